@@ -1,0 +1,29 @@
+# The two README commands. `make demo` sets everything up on a fresh machine and runs the
+# main demo; `make test` runs the linters, the architecture contracts and the test suite.
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: demo test test-all bench lint setup
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml
+	bash .ci/setup
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/skiros demo
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/lint-imports
+
+test: lint
+	$(PY) -m pytest
+
+test-all: lint
+	$(PY) -m pytest -m ""
+
+bench: $(STAMP)
+	$(VENV)/bin/skiros bench wm

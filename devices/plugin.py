@@ -1,0 +1,1 @@
+"""Entry point of the ``devices`` plugin library; its hooks arrive with issue [SIM]."""

@@ -1,0 +1,1 @@
+"""The primitives plugin library of skiros (registered through the ``skiros`` entry-point group)."""

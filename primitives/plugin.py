@@ -1,0 +1,1 @@
+"""Entry point of the ``primitives`` plugin library; its hooks arrive with issue [SIM]."""

@@ -1,0 +1,1 @@
+"""The skills plugin library of skiros (registered through the ``skiros`` entry-point group)."""

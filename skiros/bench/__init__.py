@@ -1,0 +1,1 @@
+"""Benchmarks behind ``skiros bench ...``: each prints its table beside a baseline and writes JSON."""

@@ -1,0 +1,41 @@
+"""The ``skiros`` command line (typer + rich).
+
+Every command exits with code 2 on bad input (a file that does not parse, unknown names,
+broken invariants) after printing what is wrong and where.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from skiros.cli import wm as wm_commands
+from skiros.cli.bench import app as bench_app
+from skiros.cli.common import EXIT_BAD_INPUT, err_console
+from skiros.cli.demo import demo
+from skiros.cli.validate import validate
+from skiros.world import WorldModelError
+
+app = typer.Typer(
+    name="skiros",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="skiros: a skill-based task framework for robots.",
+)
+app.add_typer(wm_commands.app, name="wm")
+app.add_typer(bench_app, name="bench")
+app.command("validate")(validate)
+app.command("demo")(demo)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Console-script entry point."""
+    try:
+        app(args=argv, prog_name="skiros")
+    except WorldModelError as exc:
+        err_console.print(f"[red]error:[/red] {exc}")
+        sys.exit(EXIT_BAD_INPUT)
+    except KeyError as exc:  # unknown prefixes and names
+        err_console.print(f"[red]error:[/red] {exc.args[0] if exc.args else exc}")
+        sys.exit(EXIT_BAD_INPUT)

@@ -1,0 +1,93 @@
+"""``skiros wm ...``: look into a world model from the shell."""
+
+from __future__ import annotations
+
+import json
+from typing import Annotated
+
+import typer
+from rich.table import Table
+from rich.tree import Tree
+
+from skiros.cli.common import console, format_pose, load_world
+from skiros.world import WorldModel
+
+app = typer.Typer(no_args_is_help=True, help="Inspect world models (scenes).")
+
+
+def frame_tree(wm: WorldModel, root: str | None = None, *, poses: bool = False, max_depth: int | None = None) -> Tree:
+    """The spatial tree below ``root`` (default: the world root) as a rich Tree."""
+    short = wm.ns.compact
+
+    def node_text(e: str) -> str:
+        label = wm.label(e)
+        text = f"[bold]{label}[/bold]  " if label else ""
+        text += f"[cyan]{short(wm.type_of(e))}[/cyan]  [dim]{short(e)}[/dim]"
+        if poses:
+            text += f"  [green]{format_pose(wm.local_pose(e))}[/green]"
+        return text
+
+    start = wm.iri(root) if root else wm.root
+    if start is None:
+        return Tree("(empty world)")
+    tree = Tree(node_text(start))
+    stack = [(start, tree, 0)]
+    while stack:
+        e, branch, depth = stack.pop()
+        if max_depth is not None and depth >= max_depth:
+            continue
+        branches = [(child, branch.add(node_text(child)), depth + 1) for child in wm.children_of(e)]
+        stack.extend(reversed(branches))
+    return tree
+
+
+@app.command("show")
+def show(
+    scene: Annotated[str, typer.Argument(help="Scene file (Turtle), or the name of a scene shipped with skiros.")],
+    poses: Annotated[bool, typer.Option("--poses", help="Print each frame's pose relative to its parent.")] = False,
+    root: Annotated[str | None, typer.Option(help="Show only the subtree of this element (e.g. ':lab_cell').")] = None,
+    depth: Annotated[int | None, typer.Option(help="Stop this many levels below the root.")] = None,
+) -> None:
+    """Print the frame tree of a scene with types and labels, then the non-spatial elements."""
+    wm = load_world(scene)
+    console.print(frame_tree(wm, root, poses=poses, max_depth=depth))
+    others = [e for e in wm.elements() if not wm.is_spatial(e)]
+    if others and root is None:
+        console.print(f"\n[bold]{len(others)} non-spatial elements[/bold]")
+        for e in others:
+            label = wm.label(e)
+            console.print(
+                f"  {wm.ns.compact(e)}  [cyan]{wm.ns.compact(wm.type_of(e))}[/cyan]" + (f"  {label}" if label else "")
+            )
+
+
+@app.command("query")
+def query(
+    scene: Annotated[str, typer.Argument(help="Scene file (Turtle), or the name of a shipped scene.")],
+    sparql: Annotated[str, typer.Argument(help="A SPARQL query; the scene's and skiros's prefixes are predefined.")],
+    as_json: Annotated[bool, typer.Option("--json", help="Print the rows as JSON.")] = False,
+) -> None:
+    """Run a SPARQL query over a scene and its ontologies."""
+    wm = load_world(scene)
+    result = wm.sparql(sparql)
+    if as_json:
+        console.print_json(json.dumps(result))
+        return
+    if isinstance(result, bool):
+        console.print("yes" if result else "no")
+        return
+    if not result:
+        console.print("(no results)")
+        return
+    if isinstance(result[0], dict):
+        table = Table(*result[0].keys())
+        for row in result:
+            table.add_row(
+                *("" if v is None else (wm.ns.compact(v) if isinstance(v, str) else str(v)) for v in row.values())
+            )
+    else:
+        table = Table("subject", "predicate", "object")
+        for s, p, o in result:
+            table.add_row(*(wm.ns.compact(v) if isinstance(v, str) else str(v) for v in (s, p, o)))
+    console.print(table)
+    console.print(f"[dim]{len(result)} rows[/dim]")

@@ -1,0 +1,1 @@
+"""Device layer: Arm, Gripper, RGBDCamera and MobileBase interfaces (issue [SIM])."""

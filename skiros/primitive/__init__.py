@@ -1,0 +1,1 @@
+"""Primitive layer: the primitive interface and the primitive manager (issue [SKILLS])."""

@@ -1,0 +1,1 @@
+"""Skill layer: skill descriptions, implementations, conditions and skill managers (issue [SKILLS])."""

@@ -1,0 +1,1 @@
+"""Task layer: the task manager, YAML tasks and goal planning (issues [SKILLS], [PLANNING])."""

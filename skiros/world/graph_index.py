@@ -1,0 +1,179 @@
+"""In-memory indexes over the world's triples: the fast path for frequent queries.
+
+Every triple of the world graph passes through :meth:`GraphIndex.add` and
+:meth:`GraphIndex.remove`, which keep these views consistent with each other:
+
+* types per element and members per class (``instances_of``),
+* outgoing values per subject and predicate, incoming subjects per object (relations),
+* the spatial tree (parents and children through the ``frameParentOf`` edges),
+* a cache of each element's local pose, rebuilt from its seven pose properties.
+
+Objects of object properties and ``rdf:type`` are IRI strings; values of data and
+annotation properties are Python values. Which is which comes from the ontology.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+from skiros.world import namespaces as ns
+from skiros.world.pose import IDENTITY, Pose
+
+_POSE_INDEX = {p: i for i, p in enumerate(ns.POSE_PROPERTIES)}
+
+
+class GraphIndex:
+    """Indexed triples of one graph (the world, or an ontology's template individuals)."""
+
+    def __init__(self, object_predicates: frozenset[str] | set[str], tree_predicates: frozenset[str]) -> None:
+        self._object_predicates = object_predicates
+        self._tree_predicates = tree_predicates
+        self.types: dict[str, list[str]] = {}
+        self.members: dict[str, dict[str, None]] = {}
+        self.out: dict[str, dict[str, list]] = {}
+        self.inn: dict[str, dict[str, list[str]]] = {}
+        self.parents: dict[str, list[tuple[str, str]]] = {}
+        self.children: dict[str, dict[str, str]] = {}
+        self._pose_cache: dict[str, Pose] = {}
+        self.triple_count = 0
+
+    # -- writes -----------------------------------------------------------------------
+    def add(self, s: str, p: str, o: object) -> bool:
+        """Add a triple; False if it was already there."""
+        if p == ns.RDF_TYPE:
+            types = self.types.setdefault(s, [])
+            if o in types:
+                return False
+            types.append(o)  # type: ignore[arg-type]
+            self.members.setdefault(o, {})[s] = None  # type: ignore[arg-type]
+            self.triple_count += 1
+            return True
+        values = self.out.setdefault(s, {}).setdefault(p, [])
+        if o in values and _same(values, o):
+            return False
+        values.append(o)
+        self.triple_count += 1
+        if p in self._object_predicates:
+            self.inn.setdefault(o, {}).setdefault(p, []).append(s)  # type: ignore[arg-type]
+            if p in self._tree_predicates:
+                self.parents.setdefault(o, []).append((s, p))  # type: ignore[arg-type]
+                self.children.setdefault(s, {})[o] = p  # type: ignore[index]
+        elif p in _POSE_INDEX:
+            self._pose_cache.pop(s, None)
+        return True
+
+    def remove(self, s: str, p: str, o: object) -> bool:
+        """Remove a triple; False if it was not there."""
+        if p == ns.RDF_TYPE:
+            types = self.types.get(s)
+            if not types or o not in types:
+                return False
+            types.remove(o)  # type: ignore[arg-type]
+            if not types:
+                del self.types[s]
+            members = self.members.get(o)  # type: ignore[arg-type]
+            if members is not None:
+                members.pop(s, None)
+                if not members:
+                    del self.members[o]  # type: ignore[arg-type]
+            self.triple_count -= 1
+            return True
+        by_p = self.out.get(s)
+        values = by_p.get(p) if by_p else None
+        if not values or not _same(values, o):
+            return False
+        _remove_same(values, o)
+        if not values:
+            del by_p[p]  # type: ignore[union-attr]
+            if not by_p:
+                del self.out[s]
+        self.triple_count -= 1
+        if p in self._object_predicates:
+            subjects = self.inn[o][p]  # type: ignore[index]
+            subjects.remove(s)
+            if not subjects:
+                del self.inn[o][p]  # type: ignore[index]
+                if not self.inn[o]:  # type: ignore[index]
+                    del self.inn[o]  # type: ignore[arg-type]
+            if p in self._tree_predicates:
+                parents = self.parents[o]  # type: ignore[index]
+                parents.remove((s, p))
+                if not parents:
+                    del self.parents[o]  # type: ignore[arg-type]
+                kids = self.children[s]
+                if kids.get(o) == p:  # type: ignore[call-overload]
+                    del kids[o]  # type: ignore[arg-type]
+                    # another edge predicate may still link the pair
+                    for other_parent, other_p in self.parents.get(o, ()):  # type: ignore[call-overload]
+                        if other_parent == s:
+                            kids[o] = other_p  # type: ignore[index]
+                if not kids:
+                    del self.children[s]
+        elif p in _POSE_INDEX:
+            self._pose_cache.pop(s, None)
+        return True
+
+    # -- reads ------------------------------------------------------------------------
+    def exists(self, element: str) -> bool:
+        return element in self.types
+
+    def values(self, s: str, p: str) -> list:
+        by_p = self.out.get(s)
+        if not by_p:
+            return []
+        return by_p.get(p, [])
+
+    def subjects(self, p: str, o: str) -> list[str]:
+        by_p = self.inn.get(o)
+        if not by_p:
+            return []
+        return by_p.get(p, [])
+
+    def parent(self, element: str) -> str | None:
+        parents = self.parents.get(element)
+        return parents[0][0] if parents else None
+
+    def parent_edge(self, element: str) -> tuple[str, str] | None:
+        parents = self.parents.get(element)
+        return parents[0] if parents else None
+
+    def local_pose(self, element: str) -> Pose:
+        """The pose relative to the parent (identity where the element states none)."""
+        pose = self._pose_cache.get(element)
+        if pose is not None:
+            return pose
+        by_p = self.out.get(element)
+        if not by_p:
+            return IDENTITY
+        v = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+        found = False
+        for p, i in _POSE_INDEX.items():
+            vals = by_p.get(p)
+            if vals:
+                v[i] = float(vals[0])
+                found = True
+        pose = Pose((v[0], v[1], v[2]), (v[3], v[4], v[5], v[6])) if found else IDENTITY
+        self._pose_cache[element] = pose
+        return pose
+
+    def triples(self) -> Iterator[tuple[str, str, object]]:
+        """Every triple as (subject, predicate, object)."""
+        for s, types in self.types.items():
+            for t in types:
+                yield s, ns.RDF_TYPE, t
+        for s, by_p in self.out.items():
+            for p, values in by_p.items():
+                for o in values:
+                    yield s, p, o
+
+
+def _same(values: list, o: object) -> bool:
+    """Membership that keeps 1, 1.0 and True apart (Python equates them)."""
+    return any(v == o and type(v) is type(o) for v in values)
+
+
+def _remove_same(values: list, o: object) -> None:
+    for i, v in enumerate(values):
+        if v == o and type(v) is type(o):
+            del values[i]
+            return

@@ -1,0 +1,190 @@
+"""Reading and writing RDF files (Turtle, RDF/XML, N-Triples) with pyoxigraph.
+
+pyoxigraph parses an order of magnitude faster than rdflib and reports syntax errors
+with line and column, which :class:`~skiros.world.errors.ParseError` carries on.
+Literals become Python values here, and Python values literals, in one place.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import tempfile
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pyoxigraph as ox
+
+from skiros.world import namespaces as ns
+from skiros.world.errors import ParseError
+
+_FLOAT_TYPES = {ns.XSD_DOUBLE, ns.XSD_FLOAT, ns.XSD_DECIMAL}
+_INT_TYPES = {
+    ns.XSD_INTEGER,
+    ns.XSD_INT,
+    ns.XSD + "long",
+    ns.XSD + "short",
+    ns.XSD + "nonNegativeInteger",
+    ns.XSD + "positiveInteger",
+    ns.XSD + "unsignedInt",
+}
+
+Value = str | float | int | bool
+
+
+@dataclass
+class ParsedFile:
+    """The triples of one file with its prefixes, ontology IRI and imports."""
+
+    path: str
+    triples: list[ox.Triple]
+    prefixes: dict[str, str]
+    ontology_iri: str | None = None
+    imports: list[str] = field(default_factory=list)
+
+    def line_of(self, iri: str) -> int | None:
+        """Best-effort line number of the first mention of ``iri`` (full or prefixed) in the file."""
+        return find_line(self.path, iri, self.prefixes)
+
+
+def _format_for(path: str, data: bytes) -> ox.RdfFormat:
+    suffix = Path(path).suffix.lower()
+    if suffix in (".nt",):
+        return ox.RdfFormat.N_TRIPLES
+    if suffix in (".rdf", ".xml"):
+        return ox.RdfFormat.RDF_XML
+    if suffix in (".ttl", ".turtle"):
+        return ox.RdfFormat.TURTLE
+    head = data[:512].lstrip()
+    if head.startswith(b"<?xml") or head.startswith(b"<rdf:RDF"):
+        return ox.RdfFormat.RDF_XML
+    return ox.RdfFormat.TURTLE
+
+
+def read_rdf(path: str | os.PathLike[str]) -> ParsedFile:
+    """Parse an RDF file; raise :class:`ParseError` with file, line and column on bad syntax."""
+    path = str(path)
+    try:
+        data = Path(path).read_bytes()
+    except OSError as exc:
+        raise ParseError(f"cannot read file: {exc.strerror or exc}", path) from None
+    fmt = _format_for(path, data)
+    parser = ox.parse(data, format=fmt, base_iri=Path(path).resolve().as_uri())
+    try:
+        quads = list(parser)
+    except SyntaxError as exc:
+        message = str(exc)
+        match = re.match(r"Parser error at line (\d+) column (\d+): (.*)", message, re.S)
+        if match:
+            raise ParseError(match.group(3).strip(), path, int(match.group(1)), int(match.group(2))) from None
+        raise ParseError(message, path, getattr(exc, "lineno", None), getattr(exc, "offset", None)) from None
+    triples = [ox.Triple(q.subject, q.predicate, q.object) for q in quads]
+    parsed = ParsedFile(path, triples, dict(parser.prefixes))
+    for t in triples:
+        p = t.predicate.value
+        if p == ns.RDF_TYPE and t.object.value == ns.OWL_ONTOLOGY and isinstance(t.subject, ox.NamedNode):
+            parsed.ontology_iri = parsed.ontology_iri or t.subject.value
+        elif p == ns.OWL_IMPORTS and isinstance(t.object, ox.NamedNode):
+            parsed.imports.append(t.object.value)
+    return parsed
+
+
+def find_line(path: str, iri: str, prefixes: dict[str, str]) -> int | None:
+    """The first line of ``path`` that mentions ``iri`` in full or prefixed form, if any."""
+    needles = [f"<{iri}>"]
+    for prefix, namespace in prefixes.items():
+        if iri.startswith(namespace) and len(iri) > len(namespace):
+            needles.append(f"{prefix}:{iri[len(namespace) :]}")
+    pattern = re.compile("|".join(re.escape(n) + r"(?![\w\-])" for n in needles))
+    try:
+        with open(path, encoding="utf-8", errors="replace") as handle:
+            for number, line in enumerate(handle, start=1):
+                if pattern.search(line):
+                    return number
+    except OSError:
+        return None
+    return None
+
+
+def to_python(literal: ox.Literal) -> Value:
+    """The Python value of a literal: float, int, bool or str."""
+    datatype = literal.datatype.value
+    text = literal.value
+    try:
+        if datatype in _FLOAT_TYPES:
+            return float(text)
+        if datatype in _INT_TYPES:
+            return int(text)
+        if datatype == ns.XSD_BOOLEAN:
+            return text in ("true", "1")
+    except ValueError:
+        return text
+    return text
+
+
+def coerce(value: object, datatype: str | None) -> Value:
+    """Convert ``value`` to the Python type of an XSD ``datatype``; raise ``ValueError`` if it cannot."""
+    if datatype is None or datatype in (ns.OWL + "real", ns.RDFS + "Literal"):
+        if isinstance(value, (str, float, int, bool)):
+            return value
+        raise ValueError(f"{value!r} is not a literal value")
+    if datatype in _FLOAT_TYPES:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{value!r} is not a number")
+        return float(value)
+    if datatype in _INT_TYPES:
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                return int(value)
+            raise ValueError(f"{value!r} is not an integer")
+        return value
+    if datatype == ns.XSD_BOOLEAN:
+        if not isinstance(value, bool):
+            raise ValueError(f"{value!r} is not a boolean")
+        return value
+    if datatype in (ns.XSD_STRING, ns.XSD + "anyURI", ns.RDF + "langString"):
+        if not isinstance(value, str):
+            raise ValueError(f"{value!r} is not a string")
+        return value
+    return value if isinstance(value, str) else str(value)
+
+
+def to_literal(value: Value, datatype: str | None = None) -> ox.Literal:
+    """The literal of a Python value, typed by ``datatype`` or by the value's own type."""
+    if isinstance(value, bool):
+        return ox.Literal("true" if value else "false", datatype=ox.NamedNode(ns.XSD_BOOLEAN))
+    if isinstance(value, float) or datatype in _FLOAT_TYPES:
+        number = float(value)
+        text = (
+            repr(number)
+            if math.isfinite(number)
+            else ("NaN" if math.isnan(number) else ("INF" if number > 0 else "-INF"))
+        )
+        return ox.Literal(text, datatype=ox.NamedNode(datatype if datatype in _FLOAT_TYPES else ns.XSD_DOUBLE))
+    if isinstance(value, int):
+        return ox.Literal(str(value), datatype=ox.NamedNode(datatype if datatype in _INT_TYPES else ns.XSD_INTEGER))
+    return ox.Literal(str(value))
+
+
+def write_atomically(path: str | os.PathLike[str], data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file and a rename, so a reader or a crash
+    never sees a half-written file."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def serialize_turtle(triples: Iterable[ox.Triple], prefixes: dict[str, str]) -> bytes:
+    """Turtle text of ``triples``, using ``prefixes``."""
+    return ox.serialize(triples, format=ox.RdfFormat.TURTLE, prefixes=prefixes)

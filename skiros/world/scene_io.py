@@ -1,0 +1,212 @@
+"""Scene files (Turtle world instances) and the on-disk world store.
+
+A scene file holds individuals that Protégé can open: an ``owl:Ontology`` header
+that imports the domain ontologies, then one block per element. Loading checks every
+statement against the ontology and reports the file and line of what is wrong;
+saving writes through a temporary file and a rename.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import pyoxigraph as ox
+
+from skiros.world import namespaces as ns
+from skiros.world.errors import ParseError, SanityCheckError
+from skiros.world.ontology import Ontology, OntologyCatalog, ParsedFileRef, load_with_imports
+from skiros.world.rdf_io import ParsedFile, coerce, read_rdf, serialize_turtle, to_python, write_atomically
+from skiros.world.store import HEADER_GRAPH, ONTOLOGY_GRAPH, WORLD_GRAPH, OxigraphStore, TripleStore
+from skiros.world.world_model import DEFAULT_WORLD_NAMESPACE, WorldModel
+
+_META = "urn:skiros:meta"
+_META_PREFIX = "urn:skiros:meta#prefix"
+_META_NAMESPACE = "urn:skiros:meta#namespace"
+
+
+def load_ontology_for(
+    parsed: ParsedFile, extra: Iterable[str | os.PathLike[str]], catalog: OntologyCatalog
+) -> Ontology:
+    """The ontology a scene needs: the core, ``extra`` files and everything the scene imports."""
+    from skiros.world.ontology import core_ontology_dir
+
+    refs = [ParsedFileRef(str(core_ontology_dir() / "skiros.owl"), ns.SKIROS_ONTOLOGY)]
+    refs += [ParsedFileRef(str(p), None) for p in extra]
+    for iri in parsed.imports:
+        target = catalog.resolve(iri, relative_to=parsed.path)
+        if target is None:
+            known = ", ".join(sorted(catalog.known())) or "none"
+            raise ParseError(
+                f"imports <{iri}>, which no known ontology declares (known: {known})", parsed.path, parsed.line_of(iri)
+            )
+        refs.append(ParsedFileRef(str(target), iri))
+    return Ontology.from_files(load_with_imports(refs, catalog))
+
+
+def load_scene(
+    path: str | os.PathLike[str],
+    *,
+    ontologies: Iterable[str | os.PathLike[str]] = (),
+    store: TripleStore | None = None,
+    catalog: OntologyCatalog | None = None,
+) -> WorldModel:
+    """A world model holding the scene in ``path`` (see the module docstring)."""
+    parsed = read_rdf(path)
+    catalog = catalog or OntologyCatalog()
+    ontology = load_ontology_for(parsed, ontologies, catalog)
+    namespace = parsed.prefixes.get("") or (
+        parsed.ontology_iri + "#" if parsed.ontology_iri else DEFAULT_WORLD_NAMESPACE
+    )
+    wm = WorldModel(ontology, store=store, namespace=namespace, create_root=False)
+    for prefix, iri in parsed.prefixes.items():
+        if prefix:
+            wm.ns.bind(prefix, iri)
+    triples = _scene_triples(wm, parsed)
+    try:
+        wm._ingest(triples)
+    except SanityCheckError as exc:
+        iri = wm.iri(exc.element) if ":" in exc.element else exc.element
+        hint = (
+            " (a scene needs one skiros:World individual as the root)"
+            if exc.check == "tree" and wm.root is None
+            else ""
+        )
+        raise ParseError(f"[{exc.check}] {exc.element}: {exc.reason}{hint}", parsed.path, parsed.line_of(iri)) from None
+    _write_meta(wm)
+    return wm
+
+
+def _scene_triples(wm: WorldModel, parsed: ParsedFile) -> list[tuple[str, str, object]]:
+    """Scene statements as (s, p, value) after checking them against the ontology."""
+    onto, short = wm.ontology, wm.ns.compact
+    result: list[tuple[str, str, object]] = []
+
+    def fail(message: str, iri: str) -> ParseError:
+        return ParseError(message, parsed.path, parsed.line_of(iri))
+
+    for t in parsed.triples:
+        s_term, p, o_term = t.subject, t.predicate.value, t.object
+        if parsed.ontology_iri and isinstance(s_term, ox.NamedNode) and s_term.value == parsed.ontology_iri:
+            wm.header.append(t)
+            continue
+        if not isinstance(s_term, ox.NamedNode):
+            raise ParseError("blank nodes are not supported in scenes: give every element an IRI", parsed.path)
+        s = s_term.value
+        if p == ns.RDF_TYPE:
+            if not isinstance(o_term, ox.NamedNode):
+                raise fail(f"rdf:type of {short(s)} must be a class", s)
+            if o_term.value == ns.OWL_NAMED_INDIVIDUAL:
+                continue
+            if not onto.is_class(o_term.value):
+                raise fail(
+                    f"unknown class {short(o_term.value)}{onto.suggest(o_term.value)} for {short(s)}", o_term.value
+                )
+            result.append((s, p, o_term.value))
+            continue
+        info = onto.property(p)
+        if info is None:
+            raise fail(f"unknown property {short(p)}{onto.suggest(p, 'property')} on {short(s)}", p)
+        if info.kind == "object":
+            if not isinstance(o_term, ox.NamedNode):
+                raise fail(f"{short(p)} of {short(s)} must point to an element, not a literal", s)
+            result.append((s, p, o_term.value))
+        else:
+            if not isinstance(o_term, ox.Literal):
+                raise fail(f"{short(p)} of {short(s)} must be a literal value, not {o_term}", s)
+            try:
+                result.append((s, p, coerce(to_python(o_term), info.datatype)))
+            except ValueError as exc:
+                raise fail(f"{short(p)} of {short(s)}: {exc} (range {short(info.datatype or '')})", s) from None
+    return result
+
+
+def scene_triples_for_saving(wm: WorldModel) -> list[ox.Triple]:
+    """Header, then each element's statements (types first), in a stable order."""
+    header = list(wm.header) or _default_header(wm)
+    body = sorted(
+        wm.world_triples(),
+        key=lambda t: (t.subject.value, t.predicate.value != ns.RDF_TYPE, t.predicate.value, str(t.object)),
+    )
+    declared = [
+        ox.Triple(ox.NamedNode(e), ox.NamedNode(ns.RDF_TYPE), ox.NamedNode(ns.OWL_NAMED_INDIVIDUAL))
+        for e in sorted(wm.elements())
+    ]
+    return header + declared + body
+
+
+def _default_header(wm: WorldModel) -> list[ox.Triple]:
+    subject = ox.NamedNode(wm.namespace.rstrip("#/") or DEFAULT_WORLD_NAMESPACE.rstrip("#"))
+    triples = [ox.Triple(subject, ox.NamedNode(ns.RDF_TYPE), ox.NamedNode(ns.OWL_ONTOLOGY))]
+    imported = {i for f in wm.ontology.files for i in f.imports}
+    for iri in sorted(wm.ontology.sources):
+        if iri not in imported:
+            triples.append(ox.Triple(subject, ox.NamedNode(ns.OWL_IMPORTS), ox.NamedNode(iri)))
+    return triples
+
+
+def save_scene(wm: WorldModel, path: str | os.PathLike[str]) -> None:
+    """Write ``wm`` as a Turtle scene file, atomically."""
+    triples = scene_triples_for_saving(wm)
+    used = "\n".join(str(t) for t in triples)
+    prefixes = {p: iri for p, iri in wm.ns.prefixes.items() if f"<{iri}" in used}
+    write_atomically(path, serialize_turtle(triples, prefixes))
+
+
+def _write_meta(wm: WorldModel) -> None:
+    meta = ox.NamedNode(_META)
+    triples = [ox.Triple(meta, ox.NamedNode(_META_NAMESPACE), ox.Literal(wm.namespace))]
+    triples += [
+        ox.Triple(meta, ox.NamedNode(_META_PREFIX), ox.Literal(f"{p}={iri}")) for p, iri in wm.ns.prefixes.items()
+    ]
+    wm._store.replace_graph(HEADER_GRAPH, list(wm.header) + triples)
+
+
+def open_persistent(
+    path: str | os.PathLike[str], *, scene: str | None = None, ontologies: Iterable[str | os.PathLike[str]] = ()
+) -> WorldModel:
+    """A world model on an on-disk store: reopened as last committed, or created from ``scene``."""
+    store = OxigraphStore(path)
+    onto_triples = list(store.triples(ONTOLOGY_GRAPH))
+    if not onto_triples:
+        if scene is not None:
+            return load_scene(scene, ontologies=ontologies, store=store)
+        wm = WorldModel(Ontology.load(ontologies), store=store)
+        _write_meta(wm)
+        return wm
+    header: list[ox.Triple] = []
+    namespace, prefixes = DEFAULT_WORLD_NAMESPACE, {}
+    for t in store.triples(HEADER_GRAPH):
+        if t.subject.value == _META and t.predicate.value == _META_NAMESPACE:
+            namespace = t.object.value
+        elif t.subject.value == _META and t.predicate.value == _META_PREFIX:
+            prefix, _, iri = t.object.value.partition("=")
+            prefixes[prefix] = iri
+        else:
+            header.append(t)
+    ontology = Ontology.from_triples(onto_triples, prefixes)
+    wm = _reopen(ontology, store, namespace, header)
+    for prefix, iri in prefixes.items():
+        wm.ns.bind(prefix, iri)
+    return wm
+
+
+def _reopen(ontology: Ontology, store: TripleStore, namespace: str, header: list[Any]) -> WorldModel:
+    wm = WorldModel(ontology, store=store, namespace=namespace, create_root=False)
+    wm.header = header
+    index, objects = wm._index, wm._object_predicates
+    for t in store.triples(WORLD_GRAPH):
+        p = t.predicate.value
+        o = t.object.value if (p == ns.RDF_TYPE or p in objects) else to_python(t.object)
+        index.add(t.subject.value, p, o)
+    return wm
+
+
+def scene_path(name: str) -> Path:
+    """A scene shipped with skiros by file name (``kitting_lab.ttl``), or ``name`` as a path."""
+    from skiros.world.ontology import core_ontology_dir
+
+    candidate = core_ontology_dir() / "scenes" / name
+    return candidate if not Path(name).exists() and candidate.exists() else Path(name)
