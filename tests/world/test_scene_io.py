@@ -1,0 +1,113 @@
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from skiros.world import ParseError, Pose, WorldModel
+from tests.conftest import KITTING_LAB
+from tests.world.test_transactions import snapshot
+
+
+def test_save_load_round_trip_gives_an_identical_graph(lab: WorldModel, tmp_path) -> None:
+    with lab.transaction() as tx:
+        tx.reparent(":alternator_1", ":gripper")
+        tx.add_element("skiros:Measurement", parent=":camera_left", pose=Pose.from_xyz_rpy(0.1, 0.2, 0.3, 0.4, 0.5, 0.6))
+        tx.set_property(":pallet", "skiros:description", ["wooden", "euro pallet"])
+    first = tmp_path / "a.ttl"
+    lab.save(str(first))
+    again = WorldModel.from_scene(str(first))
+    assert snapshot(again) == snapshot(lab)
+    second = tmp_path / "b.ttl"
+    again.save(str(second))
+    assert second.read_bytes() == first.read_bytes()
+    assert "owl:imports" in first.read_text() and "kit:Alternator" in first.read_text()
+
+
+def test_a_world_built_in_python_saves_with_imports(empty: WorldModel, tmp_path) -> None:
+    with empty.transaction() as tx:
+        tx.instantiate("kit:kitting_box_model", pose=Pose((1.0, 0.0, 0.5)))
+    path = tmp_path / "built.ttl"
+    empty.save(str(path))
+    again = WorldModel.from_scene(str(path))
+    assert snapshot(again) == snapshot(empty)
+
+
+def test_save_is_atomic(lab: WorldModel, tmp_path, monkeypatch) -> None:
+    path = tmp_path / "scene.ttl"
+    lab.save(str(path))
+    original = path.read_bytes()
+
+    def crash(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(os, "replace", crash)
+    with lab.transaction() as tx:
+        tx.remove_element(":table")
+    with pytest.raises(OSError):
+        lab.save(str(path))
+    assert path.read_bytes() == original
+    assert [p.name for p in tmp_path.iterdir()] == ["scene.ttl"]
+
+
+def _broken(tmp_path, old: str, new: str) -> tuple[str, int]:
+    text = KITTING_LAB.read_text()
+    assert old in text
+    line = text[: text.index(old)].count("\n") + 1
+    path = tmp_path / "broken.ttl"
+    path.write_text(text.replace(old, new, 1))
+    return str(path), line
+
+
+def test_bad_scenes_name_file_and_line(tmp_path) -> None:
+    path, line = _broken(tmp_path, "kit:Alternator ;", "kit:Alternatr ;")
+    with pytest.raises(ParseError) as info:
+        WorldModel.from_scene(path)
+    assert info.value.line == line and "did you mean" in str(info.value) and path in str(info.value)
+
+    path, line = _broken(tmp_path, 'rdfs:label "pallet"', 'rdfs:label "pallet" "oops"')
+    with pytest.raises(ParseError) as info:
+        WorldModel.from_scene(path)
+    assert info.value.line == line
+
+
+def test_unknown_property_and_wrong_literal_are_parse_errors(tmp_path) -> None:
+    path, line = _broken(tmp_path, 'rdfs:label "pallet"', 'skiros:weight 3.0 ; rdfs:label "pallet"')
+    with pytest.raises(ParseError, match="unknown property"):
+        WorldModel.from_scene(path)
+    path, _ = _broken(tmp_path, 'rdfs:label "pallet"', 'skiros:mass "heavy" ; rdfs:label "pallet"')
+    with pytest.raises(ParseError, match="not a number"):
+        WorldModel.from_scene(path)
+
+
+def test_persistent_world_survives_a_killed_process(tmp_path) -> None:
+    store = tmp_path / "world.db"
+    script = textwrap.dedent(
+        f"""
+        import os
+        from skiros.world import WorldModel, Pose
+        wm = WorldModel.open({str(store)!r}, scene={str(KITTING_LAB)!r})
+        with wm.transaction() as tx:
+            tx.reparent(":alternator_1", ":gripper")
+        try:
+            with wm.transaction() as tx:  # never committed: the process dies inside it
+                tx.remove_element(":table")
+                os._exit(9)
+        finally:
+            pass
+        """
+    )
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 9, result.stderr
+    wm = WorldModel.open(str(store))
+    assert wm.parent_of(":alternator_1") == wm.iri(":gripper")
+    assert wm.exists(":table")
+    assert len(wm) == 22
+    assert wm.ns.compact(wm.type_of(":pallet")) == "kit:Pallet"
+    reference = WorldModel.from_scene(str(KITTING_LAB))
+    with reference.transaction() as tx:
+        tx.reparent(":alternator_1", ":gripper")
+    assert snapshot(wm) == snapshot(reference)
