@@ -9,6 +9,7 @@ from __future__ import annotations
 import sys
 
 import typer
+from rich.markup import escape
 
 from skiros.cli import wm as wm_commands
 from skiros.cli.bench import app as bench_app
@@ -34,8 +35,8 @@ def main(argv: list[str] | None = None) -> None:
     try:
         app(args=argv, prog_name="skiros")
     except WorldModelError as exc:
-        err_console.print(f"[red]error:[/red] {exc}")
+        err_console.print(f"[red]error:[/red] {escape(str(exc))}")
         sys.exit(EXIT_BAD_INPUT)
     except KeyError as exc:  # unknown prefixes and names
-        err_console.print(f"[red]error:[/red] {exc.args[0] if exc.args else exc}")
+        err_console.print(f"[red]error:[/red] {escape(str(exc.args[0] if exc.args else exc))}")
         sys.exit(EXIT_BAD_INPUT)

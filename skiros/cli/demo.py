@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 
 from skiros.cli.common import console, format_pose, load_world
 from skiros.cli.wm import frame_tree
@@ -75,7 +76,7 @@ def demo(
             tx.add_element("skiros:Part", label="spare part", parent=":table")
             tx.reparent(":robot", ":gripper")
     except CycleError as exc:
-        console.print(f"refused: {exc}")
+        console.print(f"refused: {escape(str(exc))}")
     console.print(f"elements before {size}, after {len(wm)}: nothing half-written")
 
     console.rule("[bold]6. save and reload")

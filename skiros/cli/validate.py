@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 
 from skiros.cli.common import EXIT_BAD_INPUT, console, err_console
 from skiros.plugins import ontology_dirs, plugin_manager
@@ -26,17 +27,18 @@ def validate(
     poses; then OWL consistency with HermiT where Java is installed. Exit code 2 on a problem."""
     if file.suffix.lower() not in RDF_SUFFIXES:
         expected = ", ".join(RDF_SUFFIXES)
-        err_console.print(f"[red]error:[/red] {file}: cannot validate '{file.suffix}' files (expected {expected})")
+        message = f"{file}: cannot validate '{file.suffix}' files (expected {expected})"
+        err_console.print(f"[red]error:[/red] {escape(message)}")
         raise typer.Exit(EXIT_BAD_INPUT)
     report = validate_file(file, OntologyCatalog(ontology_dirs(plugin_manager())))
-    console.print(f"[green]✓[/green] {file}: {report.summary}")
+    console.print(f"[green]✓[/green] {escape(str(file))}: {report.summary}")
     if not reasoner:
         return
     result = check_consistency(report.triples)
     if result.consistent is None:
-        err_console.print(f"[yellow]warning:[/yellow] {result.message}")
+        err_console.print(f"[yellow]warning:[/yellow] {escape(result.message)}")
     elif result.consistent:
         console.print(f"[green]✓[/green] {result.message}")
     else:
-        err_console.print(f"[red]error:[/red] {file}: {result.message}")
+        err_console.print(f"[red]error:[/red] {escape(str(file))}: {escape(result.message)}")
         raise typer.Exit(EXIT_BAD_INPUT)

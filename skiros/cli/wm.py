@@ -6,6 +6,7 @@ import json
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 from rich.tree import Tree
 
@@ -21,7 +22,7 @@ def frame_tree(wm: WorldModel, root: str | None = None, *, poses: bool = False, 
 
     def node_text(e: str) -> str:
         label = wm.label(e)
-        text = f"[bold]{label}[/bold]  " if label else ""
+        text = f"[bold]{escape(label)}[/bold]  " if label else ""
         text += f"[cyan]{short(wm.type_of(e))}[/cyan]  [dim]{short(e)}[/dim]"
         if poses:
             text += f"  [green]{format_pose(wm.local_pose(e))}[/green]"

@@ -45,13 +45,13 @@ def check_consistency(triples: Iterable[ox.Triple]) -> ConsistencyResult:
         try:
             with onto:
                 owlready2.sync_reasoner_hermit(world, infer_property_values=False, debug=0)
+            inconsistent = [str(c) for c in world.inconsistent_classes()]
         except owlready2.OwlReadyInconsistentOntologyError:
             return ConsistencyResult(False, "HermiT: the ontology and world are inconsistent")
         except Exception as exc:  # Java crashes, HermiT errors
             return ConsistencyResult(None, f"HermiT could not run: {exc}")
         finally:
             world.close()
-        inconsistent = [str(c) for c in world.inconsistent_classes()] if hasattr(world, "inconsistent_classes") else []
     if inconsistent:
         return ConsistencyResult(False, f"HermiT: unsatisfiable classes {', '.join(inconsistent)}")
     return ConsistencyResult(True, "HermiT: consistent")

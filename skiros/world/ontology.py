@@ -22,6 +22,7 @@ import pyoxigraph as ox
 
 from skiros.world import namespaces as ns
 from skiros.world.errors import ParseError
+from skiros.world.namespaces import Namespaces
 from skiros.world.rdf_io import ParsedFile, read_rdf, to_python
 
 PropertyKind = Literal["object", "data", "annotation"]
@@ -256,11 +257,12 @@ class Ontology:
         self.properties: dict[str, PropertyInfo] = {}
         for p, kind in kinds.items():
             ts = types.get(p, set())
+            # a sub-property inherits the domains and ranges of its super-properties
             self.properties[p] = PropertyInfo(
                 iri=p,
                 kind=kind,
-                domains=frozenset(domains.get(p, ())),
-                ranges=frozenset(ranges.get(p, ())),
+                domains=frozenset(d for sup in super_props[p] for d in domains.get(sup, ())),
+                ranges=frozenset(r for sup in super_props[p] for r in ranges.get(sup, ())),
                 functional=ns.OWL_FUNCTIONAL_PROPERTY in ts,
                 symmetric=ns.OWL_SYMMETRIC_PROPERTY in ts,
                 transitive=ns.OWL_TRANSITIVE_PROPERTY in ts,
@@ -341,7 +343,7 @@ class Ontology:
         local = iri.rsplit("#", 1)[-1].rsplit("/", 1)[-1]
         by_local = {c.rsplit("#", 1)[-1].rsplit("/", 1)[-1]: c for c in pool}
         match = difflib.get_close_matches(local, by_local, n=1, cutoff=0.75)
-        return f" (did you mean {by_local[match[0]]}?)" if match else ""
+        return f" (did you mean {Namespaces(self.prefixes).compact(by_local[match[0]])}?)" if match else ""
 
 
 @dataclass

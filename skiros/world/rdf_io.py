@@ -48,6 +48,13 @@ class ParsedFile:
         """Best-effort line number of the first mention of ``iri`` (full or prefixed) in the file."""
         return find_line(self.path, iri, self.prefixes)
 
+    def subject_line_of(self, iri: str) -> int | None:
+        """Best-effort line number where ``iri`` is declared (``X a ...``), or else where a line
+        starts with it."""
+        return find_line(self.path, iri, self.prefixes, at_line_start=True, typed=True) or find_line(
+            self.path, iri, self.prefixes, at_line_start=True
+        )
+
 
 def _format_for(path: str, data: bytes) -> ox.RdfFormat:
     suffix = Path(path).suffix.lower()
@@ -76,9 +83,14 @@ def read_rdf(path: str | os.PathLike[str]) -> ParsedFile:
         quads = list(parser)
     except SyntaxError as exc:
         message = str(exc)
-        match = re.match(r"Parser error at line (\d+) column (\d+): (.*)", message, re.S)
+        match = re.match(
+            r"Parser error at line (\d+) (?:column|between columns) (\d+)(?: and \d+)?: (.*)",
+            message,
+            re.S,
+        )
         if match:
-            raise ParseError(match.group(3).strip(), path, int(match.group(1)), int(match.group(2))) from None
+            reason = re.sub(r" \(line \d+\)$", "", match.group(3).strip())
+            raise ParseError(reason, path, int(match.group(1)), int(match.group(2))) from None
         raise ParseError(message, path, getattr(exc, "lineno", None), getattr(exc, "offset", None)) from None
     triples = [ox.Triple(q.subject, q.predicate, q.object) for q in quads]
     parsed = ParsedFile(path, triples, dict(parser.prefixes))
@@ -91,13 +103,23 @@ def read_rdf(path: str | os.PathLike[str]) -> ParsedFile:
     return parsed
 
 
-def find_line(path: str, iri: str, prefixes: dict[str, str]) -> int | None:
-    """The first line of ``path`` that mentions ``iri`` in full or prefixed form, if any."""
+def find_line(
+    path: str, iri: str, prefixes: dict[str, str], *, at_line_start: bool = False, typed: bool = False
+) -> int | None:
+    """The first line of ``path`` that mentions ``iri`` in full or prefixed form (with
+    ``at_line_start``: that starts with it, where a block of statements about it begins)."""
     needles = [f"<{iri}>"]
     for prefix, namespace in prefixes.items():
         if iri.startswith(namespace) and len(iri) > len(namespace):
             needles.append(f"{prefix}:{iri[len(namespace) :]}")
-    pattern = re.compile("|".join(re.escape(n) + r"(?![\w\-])" for n in needles))
+    start = r"^\s*" if at_line_start else r"(?<![\w\-:])"
+    pattern = re.compile(
+        start
+        + "(?:"
+        + "|".join(re.escape(n) for n in needles)
+        + r")(?![\w\-])"
+        + (r"\s+(?:a|rdf:type)\b" if typed else "")
+    )
     try:
         with open(path, encoding="utf-8", errors="replace") as handle:
             for number, line in enumerate(handle, start=1):

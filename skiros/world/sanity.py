@@ -133,8 +133,11 @@ def _check_tree(wm: WorldModel, e: str, is_root: bool) -> None:
         raise SanityCheckError(
             "tree", short(e), f"a spatial element needs exactly one parent, it has {len(parents)}: {names}"
         )
+    parent = parents[0][0]
+    if not wm.is_spatial(parent):
+        raise SanityCheckError("tree", short(e), f"its parent {short(parent)} is not a skiros:SpatialThing")
     seen = {e}
-    node = parents[0][0]
+    node = parent
     while node is not None:
         if node in seen:
             raise CycleError(short(e), f"the spatial tree would contain a cycle through {short(node)}")

@@ -69,12 +69,11 @@ def load_scene(
         wm._ingest(triples)
     except SanityCheckError as exc:
         iri = wm.iri(exc.element) if ":" in exc.element else exc.element
-        hint = (
-            " (a scene needs one skiros:World individual as the root)"
-            if exc.check == "tree" and wm.root is None
-            else ""
-        )
-        raise ParseError(f"[{exc.check}] {exc.element}: {exc.reason}{hint}", parsed.path, parsed.line_of(iri)) from None
+        has_world = any(p == ns.RDF_TYPE and wm.ontology.is_subclass(str(o), ns.WORLD) for _, p, o in triples)
+        needs_root = exc.check == "tree" and not has_world
+        hint = " (a scene needs one skiros:World individual as the root)" if needs_root else ""
+        line = parsed.subject_line_of(iri) or parsed.line_of(iri)
+        raise ParseError(f"[{exc.check}] {exc.element}: {exc.reason}{hint}", parsed.path, line) from None
     _write_meta(wm)
     return wm
 

@@ -12,8 +12,10 @@ from skiros.world import namespaces as ns
 def plant(empty: WorldModel):
     with empty.transaction() as tx:
         stem = tx.add_element("skiros:PhysicalObject", label="stem")
-        trusses = [tx.add_element("skiros:PhysicalObject", parent=stem, pose=Pose((0.0, 0.0, 0.3 * i)), label=f"T{i}")
-                   for i in (1, 2, 3)]
+        trusses = [
+            tx.add_element("skiros:PhysicalObject", parent=stem, pose=Pose((0.0, 0.0, 0.3 * i)), label=f"T{i}")
+            for i in (1, 2, 3)
+        ]
         camera = tx.add_element("skiros:RGBDCamera", pose=Pose((-1.0, 0.0, 0.5)))
         d1 = tx.add_element("skiros:Measurement", parent=camera, pose=Pose((1.0, 0.0, -0.2)), label="D1")
         d2 = tx.add_element("skiros:Measurement", parent=camera, pose=Pose((1.0, 0.0, 0.1)), label="D2")
@@ -34,9 +36,7 @@ def test_queries_under_a_hypothesis(plant) -> None:
     assert set(hyp.all("open")) == {h1, h2}
     assert wm.property(h1, ns.CONFIDENCE) == 0.7
     # the associations are explicit help-elements, so SPARQL can ask the same
-    rows = wm.sparql(
-        f"SELECT ?o WHERE {{ ?a skiros:underHypothesis <{h1}> ; skiros:associatedObject ?o }}"
-    )
+    rows = wm.sparql(f"SELECT ?o WHERE {{ ?a skiros:underHypothesis <{h1}> ; skiros:associatedObject ?o }}")
     assert {r["o"] for r in rows} == {t1, t2}
 
 

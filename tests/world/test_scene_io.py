@@ -15,7 +15,9 @@ from tests.world.test_transactions import snapshot
 def test_save_load_round_trip_gives_an_identical_graph(lab: WorldModel, tmp_path) -> None:
     with lab.transaction() as tx:
         tx.reparent(":alternator_1", ":gripper")
-        tx.add_element("skiros:Measurement", parent=":camera_left", pose=Pose.from_xyz_rpy(0.1, 0.2, 0.3, 0.4, 0.5, 0.6))
+        tx.add_element(
+            "skiros:Measurement", parent=":camera_left", pose=Pose.from_xyz_rpy(0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
+        )
         tx.set_property(":pallet", "skiros:description", ["wooden", "euro pallet"])
     first = tmp_path / "a.ttl"
     lab.save(str(first))
@@ -76,8 +78,9 @@ def test_bad_scenes_name_file_and_line(tmp_path) -> None:
 
 def test_unknown_property_and_wrong_literal_are_parse_errors(tmp_path) -> None:
     path, line = _broken(tmp_path, 'rdfs:label "pallet"', 'skiros:weight 3.0 ; rdfs:label "pallet"')
-    with pytest.raises(ParseError, match="unknown property"):
+    with pytest.raises(ParseError, match="unknown property") as info:
         WorldModel.from_scene(path)
+    assert info.value.line == line
     path, _ = _broken(tmp_path, 'rdfs:label "pallet"', 'skiros:mass "heavy" ; rdfs:label "pallet"')
     with pytest.raises(ParseError, match="not a number"):
         WorldModel.from_scene(path)

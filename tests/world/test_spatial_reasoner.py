@@ -27,7 +27,8 @@ def table_world(empty: WorldModel):
         on = tx.add_element("skiros:Part", parent=table, pose=Pose((0.0, 0.2, 0.45)), properties=box)
         left = tx.add_element("skiros:Part", parent=table, pose=Pose((0.0, -0.2, 0.45)), properties=box)
         crate = tx.add_element(
-            "skiros:Container", pose=Pose((3.0, 0.0, 0.25)),
+            "skiros:Container",
+            pose=Pose((3.0, 0.0, 0.25)),
             properties={"skiros:sizeX": 0.5, "skiros:sizeY": 0.5, "skiros:sizeZ": 0.5},
         )
         inside = tx.add_element("skiros:Part", parent=crate, pose=Pose((0.0, 0.0, -0.1)), properties=box)

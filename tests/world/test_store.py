@@ -25,7 +25,10 @@ def test_same_answers_on_every_store(store_type) -> None:
         tx.set_pose(":robot", Pose((1.0, 0.0, 0.0)))
     rows = wm.sparql(QUERY)
     assert [(wm.ns.compact(r["part"]), r["mass"]) for r in rows] == [
-        (":alternator_1", 2.5), (":alternator_2", 2.5), (":alternator_3", 2.5), (":compressor_1", 3.0),
+        (":alternator_1", 2.5),
+        (":alternator_2", 2.5),
+        (":alternator_3", 2.5),
+        (":compressor_1", 3.0),
     ]
     assert wm.sparql("ASK { :gripper skiros:contain :alternator_1 }") is True
     assert store_snapshot(wm) == snapshot(wm)
