@@ -8,13 +8,16 @@ Every triple of the world graph passes through :meth:`GraphIndex.add` and
 * the spatial tree (parents and children through the ``frameParentOf`` edges),
 * a cache of each element's local pose, rebuilt from its seven pose properties.
 
-Objects of object properties and ``rdf:type`` are IRI strings; values of data and
-annotation properties are Python values. Which is which comes from the ontology.
+Objects of object properties and ``rdf:type`` are IRI strings, kept in insertion-ordered
+dicts so that adding or removing one edge of a node with thousands costs O(1); values of
+data and annotation properties are Python values in short lists. Which is which comes
+from the ontology.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Collection, Iterator
+from typing import Any
 
 from skiros.world import namespaces as ns
 from skiros.world.pose import IDENTITY, Pose
@@ -30,8 +33,8 @@ class GraphIndex:
         self._tree_predicates = tree_predicates
         self.types: dict[str, list[str]] = {}
         self.members: dict[str, dict[str, None]] = {}
-        self.out: dict[str, dict[str, list]] = {}
-        self.inn: dict[str, dict[str, list[str]]] = {}
+        self.out: dict[str, dict[str, Any]] = {}  # s -> p -> dict of IRIs, or list of values
+        self.inn: dict[str, dict[str, dict[str, None]]] = {}
         self.parents: dict[str, list[tuple[str, str]]] = {}
         self.children: dict[str, dict[str, str]] = {}
         self._pose_cache: dict[str, Pose] = {}
@@ -48,17 +51,23 @@ class GraphIndex:
             self.members.setdefault(o, {})[s] = None  # type: ignore[arg-type]
             self.triple_count += 1
             return True
+        if p in self._object_predicates:
+            targets = self.out.setdefault(s, {}).setdefault(p, {})
+            if o in targets:
+                return False
+            targets[o] = None
+            self.triple_count += 1
+            self.inn.setdefault(o, {}).setdefault(p, {})[s] = None  # type: ignore[arg-type]
+            if p in self._tree_predicates:
+                self.parents.setdefault(o, []).append((s, p))  # type: ignore[arg-type]
+                self.children.setdefault(s, {})[o] = p  # type: ignore[index]
+            return True
         values = self.out.setdefault(s, {}).setdefault(p, [])
         if o in values and _same(values, o):
             return False
         values.append(o)
         self.triple_count += 1
-        if p in self._object_predicates:
-            self.inn.setdefault(o, {}).setdefault(p, []).append(s)  # type: ignore[arg-type]
-            if p in self._tree_predicates:
-                self.parents.setdefault(o, []).append((s, p))  # type: ignore[arg-type]
-                self.children.setdefault(s, {})[o] = p  # type: ignore[index]
-        elif p in _POSE_INDEX:
+        if p in _POSE_INDEX:
             self._pose_cache.pop(s, None)
         return True
 
@@ -80,9 +89,16 @@ class GraphIndex:
             return True
         by_p = self.out.get(s)
         values = by_p.get(p) if by_p else None
-        if not values or not _same(values, o):
+        if not values:
             return False
-        _remove_same(values, o)
+        if p in self._object_predicates:
+            if o not in values:
+                return False
+            del values[o]
+        elif _same(values, o):
+            _remove_same(values, o)
+        else:
+            return False
         if not values:
             del by_p[p]  # type: ignore[union-attr]
             if not by_p:
@@ -90,7 +106,7 @@ class GraphIndex:
         self.triple_count -= 1
         if p in self._object_predicates:
             subjects = self.inn[o][p]  # type: ignore[index]
-            subjects.remove(s)
+            del subjects[s]
             if not subjects:
                 del self.inn[o][p]  # type: ignore[index]
                 if not self.inn[o]:  # type: ignore[index]
@@ -117,17 +133,24 @@ class GraphIndex:
     def exists(self, element: str) -> bool:
         return element in self.types
 
-    def values(self, s: str, p: str) -> list:
+    def values(self, s: str, p: str) -> Collection:
+        """Objects (an ordered dict of IRIs) or values (a list) of ``s p ?``; empty if none."""
         by_p = self.out.get(s)
         if not by_p:
-            return []
-        return by_p.get(p, [])
+            return ()
+        return by_p.get(p, ())
 
-    def subjects(self, p: str, o: str) -> list[str]:
+    def first(self, s: str, p: str) -> Any:
+        """The first object or value of ``s p ?``, or None."""
+        for v in self.values(s, p):
+            return v
+        return None
+
+    def subjects(self, p: str, o: str) -> Collection[str]:
         by_p = self.inn.get(o)
         if not by_p:
-            return []
-        return by_p.get(p, [])
+            return ()
+        return by_p.get(p, ())
 
     def parent(self, element: str) -> str | None:
         parents = self.parents.get(element)

@@ -127,10 +127,10 @@ class Hypotheses:
         index = wm._index
         pairs = []
         for a in self._association_elements(wm.iri(hypothesis)):
-            m = index.values(a, ns.ASSOCIATED_MEASUREMENT)
-            o = index.values(a, ns.ASSOCIATED_OBJECT)
+            m = index.first(a, ns.ASSOCIATED_MEASUREMENT)
+            o = index.first(a, ns.ASSOCIATED_OBJECT)
             if m and o:
-                pairs.append((m[0], o[0]))
+                pairs.append((m, o))
         return pairs
 
     def detected_under(self, hypothesis: str) -> list[str]:

@@ -240,7 +240,8 @@ class Ontology:
         for c, supers in self._superclasses.items():
             for sup in supers:
                 subs[sup].add(c)
-        self._subclasses = {c: frozenset(subs[c]) for c in class_iris}
+        # sorted tuples: results built from them come out in the same order in every run
+        self._subclasses = {c: tuple(sorted(subs[c])) for c in class_iris}
 
         kinds: dict[str, PropertyKind] = {}
         for s, ts in types.items():
@@ -302,9 +303,9 @@ class Ontology:
         """All superclasses of a class, itself and owl:Thing included."""
         return self._superclasses.get(iri, frozenset((iri, ns.OWL_THING)))
 
-    def subclasses(self, iri: str) -> frozenset[str]:
-        """All subclasses of a class, itself included."""
-        return self._subclasses.get(iri, frozenset((iri,)))
+    def subclasses(self, iri: str) -> tuple[str, ...]:
+        """All subclasses of a class, itself included, in a stable order."""
+        return self._subclasses.get(iri, (iri,))
 
     def is_subclass(self, sub: str, sup: str) -> bool:
         return sup in self.superclasses(sub)

@@ -51,7 +51,7 @@ class Reasoner(ABC):
         with wm.transaction() as tx:
             for e in items:
                 for p in chosen:
-                    for o in wm._index.values(e, p):
+                    for o in list(wm._index.values(e, p)):
                         if o in members:
                             tx.remove_triple(e, p, o)
             for r in fresh:

@@ -8,6 +8,7 @@ touched elements, so their cost follows the size of the change, not of the world
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
 from skiros.world import namespaces as ns
@@ -20,8 +21,17 @@ if TYPE_CHECKING:
 _POSE_PROPS = set(ns.POSE_PROPERTIES)
 
 
-def check_elements(wm: WorldModel, touched: set[str]) -> None:
-    """Run every check on ``touched``; raise on the first failure."""
+def check_elements(
+    wm: WorldModel,
+    touched: set[str],
+    added: Iterable[tuple[str, str, object]] = (),
+    removed: Iterable[tuple[str, str, object]] = (),
+) -> None:
+    """Run every check on the ``touched`` elements and the ``added`` statements; raise on the first failure.
+
+    Ranges are checked per added edge (and for the incoming edges of re-typed elements), so
+    moving an element under a parent with thousands of children costs no more than under one.
+    """
     index, onto, short = wm._index, wm.ontology, wm.ns.compact
     worlds = index.members.get(ns.WORLD, {})
     if len(worlds) > 1:
@@ -50,6 +60,16 @@ def check_elements(wm: WorldModel, touched: set[str]) -> None:
                 short(e),
                 f"{short(e)} is not a skiros:SpatialThing, so it cannot be a child of {short(parent)}",
             )
+
+    object_predicates = wm._object_predicates
+    for s, p, o in added:
+        if p in object_predicates and s in index.types:
+            _check_object(wm, s, p, o, onto.properties[p].ranges)  # type: ignore[arg-type]
+    retyped = {s for s, p, _ in (*added, *removed) if p == ns.RDF_TYPE and s in index.types}
+    for e in retyped:
+        for p, subjects in index.inn.get(e, {}).items():
+            for s in subjects:
+                _check_object(wm, s, p, e, onto.properties[p].ranges)
 
 
 def _check_absent(wm: WorldModel, e: str) -> None:
@@ -83,9 +103,6 @@ def _check_statements(wm: WorldModel, e: str, supers: set[str]) -> None:
                     short(e),
                     f"{short(p)} needs a subject of class {short(d)}, but {short(e)} is a {short(index.types[e][0])}",
                 )
-        if info.kind == "object":
-            for o in values:
-                _check_object(wm, e, p, o, info.ranges)
     if _POSE_PROPS.intersection(by_p):
         pose = index.local_pose(e)
         values = (*pose.position, *pose.orientation)

@@ -13,6 +13,7 @@ import logging
 import threading
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
+from itertools import chain
 from typing import TYPE_CHECKING, Any
 
 import pyoxigraph as ox
@@ -110,8 +111,8 @@ class WorldModel:
             self._tx, self._tx_owner = tx, me
             try:
                 yield tx
-                check_elements(self, tx.touched)
                 added, removed = tx.net_changes()
+                check_elements(self, tx.touched, added, removed)
                 self._store.apply(WORLD_GRAPH, [self._to_ox(t) for t in added], [self._to_ox(t) for t in removed])
             except BaseException:
                 tx.rollback()
@@ -220,18 +221,10 @@ class WorldModel:
         c = self.ns.expand(cls)
         members = self._index.members
         classes = (c,) if direct else self.ontology.subclasses(c)
-        result: list[str] = []
         if len(classes) == 1:
             result = list(members.get(c, ()))
-        else:
-            seen: set[str] = set()
-            for k in classes:
-                group = members.get(k)
-                if group:
-                    for e in group:
-                        if e not in seen:
-                            seen.add(e)
-                            result.append(e)
+        else:  # an element typed with two of the classes appears once
+            result = list(dict.fromkeys(chain.from_iterable(members[k] for k in classes if k in members)))
         if scene is not None:
             root = self._require(scene)
             result = [e for e in result if self.is_inside(e, root)]
@@ -447,9 +440,9 @@ class WorldModel:
 
     # defined last: inside the class body the name would shadow the builtin decorator
     def property(self, name: str, prop: str, default: Value | None = None) -> Value | None:
-        """The first value of a data property, or ``default``."""
-        values = self._index.values(self.ns.expand(name), self.ns.expand(prop))
-        return values[0] if values else default
+        """The first value of a property (for an object property: the first object), or ``default``."""
+        value = self._index.first(self.ns.expand(name), self.ns.expand(prop))
+        return default if value is None else value
 
 
 def _term_value(term: Any) -> Any:

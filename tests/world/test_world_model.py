@@ -129,3 +129,18 @@ def test_two_world_models_live_side_by_side(lab: WorldModel) -> None:
     with lab.transaction() as tx:
         tx.remove_element(":table")
     assert other.exists(":table") and not lab.exists(":table")
+
+
+def test_ranges_are_checked_for_new_edges_and_for_retyped_targets(lab: WorldModel) -> None:
+    with pytest.raises(SanityCheckError) as info:
+        with lab.transaction() as tx:
+            tx.relate(":robot", "skiros:hasSkill", ":pallet")
+    assert info.value.check == "range" and "skiros:Skill" in info.value.reason
+    with lab.transaction() as tx:
+        h = tx.add_element("skiros:Hypothesis")
+        tx.add_element("skiros:Hypothesis", relations=[("skiros:alternativeOf", h)])
+    with pytest.raises(SanityCheckError) as info:
+        with lab.transaction() as tx:  # the edge pointing at h no longer fits its range
+            tx.remove_triple(h, "rdf:type", "skiros:Hypothesis")
+            tx.add_triple(h, "rdf:type", "skiros:Skill")
+    assert info.value.check == "range"
