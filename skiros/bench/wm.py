@@ -34,6 +34,7 @@ from rich.table import Table
 
 from skiros.world import Pose, WorldModel
 from skiros.world import namespaces as ns
+from skiros.world.store import to_rdflib
 
 #: depth of the generated trees below the World root (Parts are the leaves at this depth)
 DEPTH = 5
@@ -368,23 +369,13 @@ class RdflibBaseline:
         for prefix, iri in (("skiros", ns.SKIROS), ("", wm.namespace)):
             self.graph.bind(prefix, iri)
         add = self.graph.add
-        term = self.term
+        term = to_rdflib
         for t in (*wm.ontology.triples, *wm.world_triples()):
             add((term(t.subject), term(t.predicate), term(t.object)))
         self.prefixes = (
             f"PREFIX rdf: <{ns.RDF}>\nPREFIX rdfs: <{ns.RDFS}>\nPREFIX owl: <{ns.OWL}>\n"
             f"PREFIX xsd: <{ns.XSD}>\nPREFIX skiros: <{ns.SKIROS}>\n"
         )
-
-    def term(self, t: Any) -> Any:
-        r = self.rdflib
-        if isinstance(t, ox.NamedNode):
-            return r.URIRef(t.value)
-        if isinstance(t, ox.BlankNode):
-            return r.BNode(t.value)
-        if t.language:
-            return r.Literal(t.value, lang=t.language)
-        return r.Literal(t.value, datatype=r.URIRef(t.datatype.value))
 
     def query(self, sparql: str) -> list[Any]:
         return list(self.graph.query(self.prefixes + sparql))

@@ -109,6 +109,34 @@ class OxigraphStore:
         del self._store
 
 
+def to_rdflib(term: Any) -> Any:
+    """The rdflib term of a pyoxigraph term."""
+    import rdflib
+
+    if isinstance(term, ox.NamedNode):
+        return rdflib.URIRef(term.value)
+    if isinstance(term, ox.BlankNode):
+        return rdflib.BNode(term.value)
+    if term.language:
+        return rdflib.Literal(term.value, lang=term.language)
+    return rdflib.Literal(term.value, datatype=rdflib.URIRef(term.datatype.value))
+
+
+def from_rdflib(term: Any) -> Any:
+    """The pyoxigraph term of an rdflib term."""
+    import rdflib
+
+    if isinstance(term, rdflib.URIRef):
+        return ox.NamedNode(str(term))
+    if isinstance(term, rdflib.BNode):
+        return ox.BlankNode(str(term))
+    if term.language:
+        return ox.Literal(str(term), language=term.language)
+    if term.datatype is not None:
+        return ox.Literal(str(term), datatype=ox.NamedNode(str(term.datatype)))
+    return ox.Literal(str(term))
+
+
 class RdflibStore:
     """rdflib ``Dataset`` in memory. Terms are converted at the boundary."""
 
@@ -118,34 +146,12 @@ class RdflibStore:
         self._rdflib = rdflib
         self._dataset = rdflib.Dataset(default_union=True)
 
-    def _term(self, term: Any) -> Any:
-        r = self._rdflib
-        if isinstance(term, ox.NamedNode):
-            return r.URIRef(term.value)
-        if isinstance(term, ox.BlankNode):
-            return r.BNode(term.value)
-        if term.language:
-            return r.Literal(term.value, lang=term.language)
-        return r.Literal(term.value, datatype=r.URIRef(term.datatype.value))
-
-    def _back(self, term: Any) -> Any:
-        r = self._rdflib
-        if isinstance(term, r.URIRef):
-            return ox.NamedNode(str(term))
-        if isinstance(term, r.BNode):
-            return ox.BlankNode(str(term))
-        if term.language:
-            return ox.Literal(str(term), language=term.language)
-        if term.datatype is not None:
-            return ox.Literal(str(term), datatype=ox.NamedNode(str(term.datatype)))
-        return ox.Literal(str(term))
-
     def apply(self, graph: str, added: Iterable[ox.Triple], removed: Iterable[ox.Triple]) -> None:
         g = self._dataset.graph(self._rdflib.URIRef(graph))
         for t in removed:
-            g.remove((self._term(t.subject), self._term(t.predicate), self._term(t.object)))
+            g.remove((to_rdflib(t.subject), to_rdflib(t.predicate), to_rdflib(t.object)))
         for t in added:
-            g.add((self._term(t.subject), self._term(t.predicate), self._term(t.object)))
+            g.add((to_rdflib(t.subject), to_rdflib(t.predicate), to_rdflib(t.object)))
 
     def replace_graph(self, graph: str, triples: Iterable[ox.Triple]) -> None:
         g = self._dataset.graph(self._rdflib.URIRef(graph))
@@ -155,7 +161,7 @@ class RdflibStore:
     def triples(self, graph: str) -> Iterator[ox.Triple]:
         g = self._dataset.graph(self._rdflib.URIRef(graph))
         for s, p, o in g:
-            yield ox.Triple(self._back(s), self._back(p), self._back(o))
+            yield ox.Triple(from_rdflib(s), from_rdflib(p), from_rdflib(o))
 
     def query(self, sparql: str, prefixes: dict[str, str]) -> Any:
         try:
@@ -167,9 +173,9 @@ class RdflibStore:
         if result.type == "SELECT":
             names = [str(v) for v in result.vars]
             return [
-                {n: (None if row[i] is None else self._back(row[i])) for i, n in enumerate(names)} for row in result
+                {n: (None if row[i] is None else from_rdflib(row[i])) for i, n in enumerate(names)} for row in result
             ]
-        return [ox.Triple(self._back(s), self._back(p), self._back(o)) for s, p, o in result]
+        return [ox.Triple(from_rdflib(s), from_rdflib(p), from_rdflib(o)) for s, p, o in result]
 
     def close(self) -> None:
         self._dataset = None  # type: ignore[assignment]
