@@ -30,8 +30,17 @@ class SkirosHookSpecs:
         """Folders with ontology files that scenes may import by IRI."""
 
     @hookspec
+    def skiros_ontology_files(self) -> list[str | os.PathLike[str]]:
+        """Ontology files loaded into every world built with the plugins (skill descriptions)."""
+
+    @hookspec
     def skiros_reasoners(self) -> list[Reasoner]:
         """Discrete reasoners to attach to every world model."""
+
+    @hookspec
+    def skiros_skills(self) -> list[type]:
+        """Skill implementations (``Skill`` / ``CompoundSkill`` subclasses). A class attribute
+        ``subsystem = "arm"`` restricts one to the skill manager of that subsystem."""
 
 
 def plugin_manager(*, entry_points: bool = True, plugins: Iterable[Any] = ()) -> pluggy.PluginManager:
@@ -51,6 +60,11 @@ def plugin_manager(*, entry_points: bool = True, plugins: Iterable[Any] = ()) ->
 def ontology_dirs(pm: pluggy.PluginManager) -> list[str]:
     """Every ontology folder the plugins contribute."""
     return [str(d) for dirs in pm.hook.skiros_ontology_dirs() for d in (dirs or ())]
+
+
+def ontology_files(pm: pluggy.PluginManager) -> list[str]:
+    """Every ontology file the plugins ask to load."""
+    return [str(f) for files in pm.hook.skiros_ontology_files() for f in (files or ())]
 
 
 def reasoners(pm: pluggy.PluginManager) -> list[Reasoner]:

@@ -1,1 +1,54 @@
-"""Skill layer: skill descriptions, implementations, conditions and skill managers (issue [SKILLS])."""
+"""Skill layer: skill descriptions (OWL), conditions, implementations, behaviour trees, managers."""
+
+from skiros.skill.builder import SkillEntry, TreeBuilder, TreeError
+from skiros.skill.clock import SimClock, WallClock
+from skiros.skill.conditions import Condition, ConditionCheck
+from skiros.skill.description import ParameterSpec, ParameterUsage, SkillDescription, SkillDescriptionError
+from skiros.skill.manager import SkillManager, TreeRun
+from skiros.skill.result import FailureKind, Outcome, SkillResult, Status
+from skiros.skill.skill import CompoundSkill, Skill, SkillContext
+from skiros.skill.tree_spec import (
+    CompositeNode,
+    SkillNode,
+    no_fail,
+    parallel,
+    repeat_until,
+    retry,
+    selector,
+    sequence,
+    skill,
+    timeout,
+)
+
+__all__ = [
+    "CompositeNode",
+    "CompoundSkill",
+    "Condition",
+    "ConditionCheck",
+    "FailureKind",
+    "Outcome",
+    "ParameterSpec",
+    "ParameterUsage",
+    "SimClock",
+    "Skill",
+    "SkillContext",
+    "SkillDescription",
+    "SkillDescriptionError",
+    "SkillEntry",
+    "SkillManager",
+    "SkillNode",
+    "SkillResult",
+    "Status",
+    "TreeBuilder",
+    "TreeError",
+    "TreeRun",
+    "WallClock",
+    "no_fail",
+    "parallel",
+    "repeat_until",
+    "retry",
+    "selector",
+    "sequence",
+    "skill",
+    "timeout",
+]

@@ -284,16 +284,16 @@ class Ontology:
             classes = tuple(sorted(t for t in ts if t in self.classes and t not in _SCHEMA_TYPES and t != ns.OWL_THING))
             if classes and not (ts & _SCHEMA_TYPES):
                 self.individual_types[s] = classes
-        self._individual_triples: dict[str, list[tuple[str, object, bool]]] = defaultdict(list)
+        # every named subject's statements (types excluded), for templates and skill descriptions
+        self._statements: dict[str, list[tuple[str, object, bool]]] = defaultdict(list)
         for t in self.triples:
-            if isinstance(t.subject, ox.NamedNode) and t.subject.value in self.individual_types:
-                p = t.predicate.value
-                if p == ns.RDF_TYPE:
-                    continue
+            if isinstance(t.subject, ox.NamedNode) and t.predicate.value != ns.RDF_TYPE:
                 if isinstance(t.object, ox.NamedNode):
-                    self._individual_triples[t.subject.value].append((p, t.object.value, True))
+                    self._statements[t.subject.value].append((t.predicate.value, t.object.value, True))
                 elif isinstance(t.object, ox.Literal):
-                    self._individual_triples[t.subject.value].append((p, to_python(t.object), False))
+                    self._statements[t.subject.value].append((t.predicate.value, to_python(t.object), False))
+        self._individual_triples = {i: self._statements.get(i, []) for i in self.individual_types}
+        self.asserted_types: dict[str, frozenset[str]] = {s: frozenset(ts) for s, ts in types.items()}
 
     # -- classes ----------------------------------------------------------------------
     def is_class(self, iri: str) -> bool:
@@ -331,6 +331,11 @@ class Ontology:
         """(predicate, object, object-is-IRI) of a template individual, types excluded."""
         return list(self._individual_triples.get(iri, ()))
 
+    def statements(self, iri: str) -> list[tuple[str, object, bool]]:
+        """(predicate, object, object-is-IRI) of any named subject (a class, property or
+        individual), types excluded: how classes carry annotations such as skill parameters."""
+        return list(self._statements.get(iri, ()))
+
     def template_children(self, iri: str) -> list[tuple[str, str]]:
         """(edge predicate, child) of a template individual's spatial-tree children."""
         return [
@@ -338,6 +343,13 @@ class Ontology:
         ]
 
     # -- help for error messages ------------------------------------------------------
+    def locate(self, iri: str) -> tuple[str | None, int | None]:
+        """(file, line) where ``iri`` is first described as a subject, as well as it can be found."""
+        for f in self.files:
+            if any(isinstance(t.subject, ox.NamedNode) and t.subject.value == iri for t in f.triples):
+                return f.path, f.subject_line_of(iri) or f.line_of(iri)
+        return None, None
+
     def suggest(self, iri: str, kind: str = "class") -> str:
         """' (did you mean X?)' for the closest known class or property name, or ''."""
         pool = self.classes if kind == "class" else self.properties

@@ -1,0 +1,206 @@
+"""Turn a tree spec (:mod:`skiros.skill.tree_spec`) into py_trees behaviours, checking it first.
+
+Everything that can be wrong with a tree is found here, before anything runs: unknown
+skills, unknown parameters, remaps from or to unknown keys, missing required parameters,
+values of the wrong type. Each :class:`TreeError` names the node's file and line when the
+tree came from a file.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import py_trees
+from py_trees.common import ParallelPolicy
+
+from skiros.skill.behaviour import (
+    ClockTimeout,
+    CompoundSkillBehaviour,
+    LeafSkillBehaviour,
+    NullRecorder,
+    Recorder,
+    RepeatUntil,
+)
+from skiros.skill.description import ParameterSpec, ParameterUsage, SkillDescription
+from skiros.skill.scope import Scope
+from skiros.skill.skill import CompoundSkill, Skill, SkillContext
+from skiros.skill.tree_spec import COMPOSITES, CompositeNode, Node, SkillNode, Source
+from skiros.world import namespaces as ns
+from skiros.world.errors import WorldModelError
+from skiros.world.rdf_io import coerce
+
+
+class TreeError(WorldModelError):
+    """A tree that cannot run, with the place it was written."""
+
+    def __init__(self, message: str, source: Source | None = None, key: str | None = None):
+        self.source, self.key, self.reason = source, key, message
+        where = str(source) if source and (source.path or source.line) else ""
+        super().__init__(f"{where}: {message}" if where else message)
+
+
+@dataclass(frozen=True)
+class SkillEntry:
+    """A loaded skill: implementation, description and the manager that runs it."""
+
+    impl: type[Skill] | type[CompoundSkill]
+    description: SkillDescription
+    manager: str = ""
+
+
+Lookup = Callable[[str], SkillEntry | None]
+
+
+class TreeBuilder:
+    """Builds behaviours for one world model and skill context."""
+
+    def __init__(
+        self,
+        lookup: Lookup,
+        ctx: SkillContext,
+        recorder: Recorder | None = None,
+        known: Callable[[], list[str]] | None = None,
+    ) -> None:
+        self.lookup, self.ctx = lookup, ctx
+        self.recorder = recorder or NullRecorder()
+        self.known = known or (lambda: [])
+        self._count = 0
+
+    def build(self, node: Node, scope: Scope) -> py_trees.behaviour.Behaviour:
+        if isinstance(node, SkillNode):
+            return self._skill(node, scope)
+        return self._composite(node, scope)
+
+    def _name(self, base: str) -> str:
+        self._count += 1
+        return base
+
+    def _composite(self, node: CompositeNode, scope: Scope) -> py_trees.behaviour.Behaviour:
+        if node.kind not in COMPOSITES:
+            raise TreeError(f"unknown composite '{node.kind}' (use one of {', '.join(COMPOSITES)})", node.source)
+        if not node.children:
+            raise TreeError(f"{node.kind} needs at least one child", node.source)
+        children = [self.build(c, scope) for c in node.children]
+        name = self._name(node.label or node.kind)
+        opts = node.options
+        if node.kind in ("retry", "timeout", "no_fail", "repeat_until") and len(children) != 1:
+            raise TreeError(f"{node.kind} takes exactly one child, got {len(children)}", node.source)
+        if node.kind == "sequence":
+            return py_trees.composites.Sequence(name, memory=bool(opts.get("memory", True)), children=children)
+        if node.kind == "selector":
+            return py_trees.composites.Selector(name, memory=bool(opts.get("memory", False)), children=children)
+        if node.kind == "parallel":
+            policy = opts.get("policy", "all")
+            if policy not in ("all", "one"):
+                raise TreeError(f"parallel policy must be 'all' or 'one', not '{policy}'", node.source, "policy")
+            chosen = (
+                ParallelPolicy.SuccessOnAll(synchronise=False) if policy == "all" else ParallelPolicy.SuccessOnOne()
+            )
+            return py_trees.composites.Parallel(name, policy=chosen, children=children)
+        if node.kind == "retry":
+            attempts = _positive_int(opts.get("attempts", 3), node, "attempts")
+            return py_trees.decorators.Retry(name, children[0], num_failures=attempts)
+        if node.kind == "timeout":
+            seconds = opts.get("seconds")
+            if not isinstance(seconds, (int, float)) or isinstance(seconds, bool) or seconds <= 0:
+                raise TreeError(f"timeout needs 'seconds' > 0, got {seconds!r}", node.source, "seconds")
+            return ClockTimeout(name, children[0], float(seconds), self.ctx, self.recorder)
+        if node.kind == "no_fail":
+            return py_trees.decorators.FailureIsSuccess(name, children[0])
+        until = opts.get("until", "failure")
+        if until not in ("success", "failure"):
+            raise TreeError(f"repeat_until 'until' must be success or failure, not '{until}'", node.source, "until")
+        max_repeats = opts.get("max_repeats")
+        if max_repeats is not None:
+            max_repeats = _positive_int(max_repeats, node, "max_repeats")
+        return RepeatUntil(name, children[0], until, max_repeats)
+
+    def _skill(self, node: SkillNode, scope: Scope) -> py_trees.behaviour.Behaviour:
+        entry = self.lookup(node.skill)
+        if entry is None:
+            close = difflib.get_close_matches(node.skill, self.known(), n=1, cutoff=0.6)
+            hint = f" (did you mean {close[0]}?)" if close else ""
+            raise TreeError(f"unknown skill '{node.skill}'{hint}", node.source, "skill")
+        desc = entry.description
+        specs = desc.parameters
+        short = self.ctx.wm.ns.compact
+        label = node.label or short(desc.iri)
+        for key in node.params:
+            if key not in specs:
+                raise TreeError(
+                    f"skill {label} has no parameter '{key}' (it has: {', '.join(specs) or 'none'})", node.source, key
+                )
+        for child_key, target in node.remap.items():
+            if child_key not in specs:
+                raise TreeError(
+                    f"remap of unknown parameter '{child_key}' of skill {label} (it has: {', '.join(specs) or 'none'})",
+                    node.source,
+                    child_key,
+                )
+            if target not in scope.declared:
+                raise TreeError(
+                    f"remap {child_key} -> '{target}': no key '{target}' in the enclosing {scope.name} "
+                    f"(known: {', '.join(sorted(scope.declared)) or 'none'})",
+                    node.source,
+                    child_key,
+                )
+        given = {k: self._check_value(specs[k], v, node, label) for k, v in node.params.items()}
+        for name, spec in specs.items():
+            if (
+                spec.usage is ParameterUsage.REQUIRED
+                and name not in given
+                and name not in node.remap
+                and spec.default is None
+            ):
+                raise TreeError(
+                    f"skill {label} needs its required parameter '{name}' ({short(spec.type)})", node.source, name
+                )
+        name = self._name(label)
+        if issubclass(entry.impl, CompoundSkill):
+            inner = Scope({k: given.get(k) for k in specs}, name=f"skill {label}")
+            instance = entry.impl(self.ctx, dict(given))
+            child_spec = instance.expand()
+            child = self.build(child_spec, inner)
+            return CompoundSkillBehaviour(
+                name, child, entry.impl, desc, self.ctx, given, dict(node.remap), scope, inner, self.recorder
+            )
+        return LeafSkillBehaviour(name, entry.impl, desc, self.ctx, given, dict(node.remap), scope, self.recorder)
+
+    def _check_value(self, spec: ParameterSpec, value: Any, node: SkillNode, label: str) -> Any:
+        wm = self.ctx.wm
+        if spec.is_element:
+            if not isinstance(value, str):
+                raise TreeError(
+                    f"parameter '{spec.name}' of {label} must be an element id, got {value!r}", node.source, spec.name
+                )
+            try:
+                iri = wm.iri(value)
+            except KeyError as exc:
+                raise TreeError(f"parameter '{spec.name}' of {label}: {exc.args[0]}", node.source, spec.name) from None
+            if not wm.exists(iri):
+                raise TreeError(
+                    f"parameter '{spec.name}' of {label}: no element '{value}' in the world", node.source, spec.name
+                )
+            if not wm.is_a(iri, spec.type):
+                raise TreeError(
+                    f"parameter '{spec.name}' of {label} must be a {wm.ns.compact(spec.type)}, "
+                    f"but {value} is a {wm.ns.compact(wm.type_of(iri))}",
+                    node.source,
+                    spec.name,
+                )
+            return iri
+        try:
+            return coerce(value, spec.type if spec.type.startswith(ns.XSD) else None)
+        except ValueError as exc:
+            raise TreeError(
+                f"parameter '{spec.name}' of {label}: {exc} (type {wm.ns.compact(spec.type)})", node.source, spec.name
+            ) from None
+
+
+def _positive_int(value: Any, node: CompositeNode, key: str) -> int:
+    if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+        raise TreeError(f"{node.kind} needs '{key}' as a whole number ≥ 1, got {value!r}", node.source, key)
+    return value

@@ -1,0 +1,40 @@
+"""Parameter scopes: the shared values of one compound skill (or task) and its children.
+
+A child reads a parameter through its remap (``child_param -> scope key``) and writes the
+values it inferred back the same way, which is how siblings share results. Values a
+skill inferred itself are marked, so the next time it starts it infers them afresh
+instead of reusing a stale answer.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class Scope:
+    """Named values with the set of keys declared for it (remaps to other keys are errors)."""
+
+    def __init__(self, declared: dict[str, Any] | None = None, name: str = "task") -> None:
+        self.name = name
+        self.values: dict[str, Any] = {k: v for k, v in (declared or {}).items() if v is not None}
+        self.declared: set[str] = set(declared or {})
+        self._inferred_by: dict[str, int] = {}
+
+    def declare(self, key: str) -> None:
+        self.declared.add(key)
+
+    def get(self, key: str, asker: int | None = None) -> Any:
+        """The value of ``key``; None if unset or if ``asker`` inferred it itself last time."""
+        if asker is not None and self._inferred_by.get(key) == asker:
+            return None
+        return self.values.get(key)
+
+    def set(self, key: str, value: Any, inferred_by: int | None = None) -> None:
+        self.values[key] = value
+        if inferred_by is None:
+            self._inferred_by.pop(key, None)
+        else:
+            self._inferred_by[key] = inferred_by
+
+    def snapshot(self) -> dict[str, Any]:
+        return dict(self.values)

@@ -1,0 +1,102 @@
+"""Skill implementations: leaf skills with a lifecycle, compound skills that expand.
+
+An implementation names its OWL description by IRI (``description = "common:Wait"``).
+The framework grounds its parameters, checks its conditions and reports typed
+results; the implementation only does the work::
+
+    class Wait(Skill):
+        description = "common:Wait"
+
+        def on_start(self):
+            self.until = self.clock.now() + self.params["duration"]
+
+        def tick(self):
+            if self.clock.now() >= self.until:
+                return self.success("waited")
+            return self.running(progress=...)
+
+A leaf skill whose ``tick`` blocks (a slow computation, a synchronous driver call) sets
+``blocking = True``: each ``tick`` then runs in a worker thread and the tree sees RUNNING
+until it returns, so neither its own tree nor any other tree stalls.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+from skiros.skill.clock import Clock, WallClock
+from skiros.skill.result import Outcome, SkillResult, Status
+from skiros.skill.tree_spec import Node
+from skiros.world import WorldModel
+
+
+@dataclass
+class SkillContext:
+    """What every skill of a manager can use: the world model, the clock, primitives, a logger."""
+
+    wm: WorldModel
+    clock: Clock = field(default_factory=WallClock)
+    primitives: Any = None
+    robot: str | None = None
+    log: logging.Logger = field(default_factory=lambda: logging.getLogger("skiros.skill"))
+
+
+class SkillBase:
+    """Common to leaf and compound skills."""
+
+    #: IRI or prefixed name of the skill class in the ontology
+    description: ClassVar[str] = ""
+
+    def __init__(self, ctx: SkillContext, params: dict[str, Any]) -> None:
+        self.ctx = ctx
+        self.wm = ctx.wm
+        self.clock = ctx.clock
+        self.params = params
+        self.log = ctx.log
+
+
+class Skill(SkillBase):
+    """A leaf skill: ``on_start``, then ``tick`` until it returns success or failure,
+    then ``on_end`` — or ``on_preempt`` when stopped from outside."""
+
+    #: run each ``tick`` in a worker thread (for skills that block)
+    blocking: ClassVar[bool] = False
+
+    preempt_requested: bool = False
+
+    def on_start(self) -> Outcome | None:
+        """Called once when the skill starts, after grounding and pre-conditions."""
+        return None
+
+    def tick(self) -> Outcome:
+        """One step of work: return :meth:`running`, :meth:`success` or :meth:`failure`."""
+        return self.success()
+
+    def on_end(self, result: SkillResult) -> None:
+        """Called once when the skill finished (success or failure, hold violations included)."""
+
+    def on_preempt(self) -> None:
+        """Called instead of ``on_end`` when a parent, a timeout or the manager stops the skill."""
+
+    # results
+    def success(self, message: str = "") -> Outcome:
+        return Outcome(Status.SUCCESS, message, 1.0)
+
+    def running(self, message: str = "", progress: float | None = None) -> Outcome:
+        return Outcome(Status.RUNNING, message, progress)
+
+    def failure(self, message: str) -> Outcome:
+        return Outcome(Status.FAILURE, message)
+
+
+class CompoundSkill(SkillBase):
+    """A skill made of other skills: :meth:`expand` returns the subtree (see ``tree_spec``).
+
+    Children take their parameters from this skill's parameters through remaps; values a
+    child infers are written back through the same remap, so the next sibling sees them.
+    """
+
+    def expand(self) -> Node:
+        raise NotImplementedError
