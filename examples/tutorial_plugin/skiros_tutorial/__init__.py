@@ -1,0 +1,1 @@
+"""The README tutorial: a first skiros skill plugin."""

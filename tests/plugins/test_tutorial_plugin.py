@@ -1,0 +1,58 @@
+"""The README tutorial plugin, installed as its own package outside the repository, is
+discovered through its entry point and its skill runs."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+
+from tests.conftest import KITTING_LAB, REPO
+
+PLUGIN = REPO / "examples" / "tutorial_plugin"
+
+
+def test_tutorial_plugin_installed_elsewhere_is_discovered_and_runs(tmp_path) -> None:
+    target = tmp_path / "site"
+    install = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "-q",
+            "--no-deps",
+            "--no-build-isolation",
+            "--target",
+            str(target),
+            str(PLUGIN),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert install.returncode == 0, install.stderr
+    script = textwrap.dedent(
+        f"""
+        from skiros.plugins import ontology_files, plugin_manager
+        from skiros.skill import SimClock, SkillManager, skill
+        from skiros.world import WorldModel
+
+        pm = plugin_manager()
+        names = {{pm.get_name(p) for p in pm.get_plugins()}}
+        assert "tutorial" in names, names
+        wm = WorldModel.from_scene({str(KITTING_LAB)!r}, ontologies=ontology_files(pm))
+        manager = SkillManager(wm, robot=":robot", clock=SimClock())
+        manager.load_plugins(pm)
+        run = manager.run(skill("tut:Inspect", container=":pallet"))
+        inspected = [p for p in wm.children_of(":pallet") if wm.property(p, "skiros:description") == "inspected"]
+        print(run.status.value, len(inspected), wm.ns.compact(inspected[0]))
+        """
+    )
+    env = dict(os.environ, PYTHONPATH=str(target))
+    result = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=120, cwd=tmp_path
+    )
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == ["success", "1", ":alternator_1"]
