@@ -39,6 +39,12 @@ class Transaction:
             self._undo.append((True, s, p, o))
             self._touch(s, p, o)
 
+    def add_resolved(self, s: str, p: str, o: object) -> None:
+        """``add_triple`` for statements already in full IRIs and checked values (bulk loading)."""
+        if self._index.add(s, p, o):
+            self._undo.append((True, s, p, o))
+            self._touch(s, p, o)
+
     def remove_triple(self, s: str, p: str, o: object) -> None:
         """Retract one statement if present."""
         s, p, o = self._resolve(s, p, o)

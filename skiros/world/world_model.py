@@ -60,6 +60,8 @@ class WorldModel:
         self.ns.bind("", namespace)
         self._object_predicates = frozenset(p for p, info in self.ontology.properties.items() if info.kind == "object")
         self._index = GraphIndex(self._object_predicates, self.ontology.tree_predicates)
+        self._datatypes = {p: info.datatype for p, info in self.ontology.properties.items() if info.kind != "object"}
+        self._nodes: dict[str, ox.NamedNode] = {}
         self._store: TripleStore = store if store is not None else OxigraphStore()
         self._lock = threading.RLock()
         self._tx: Transaction | None = None
@@ -144,12 +146,19 @@ class WorldModel:
 
     def _to_ox(self, triple: tuple[str, str, object]) -> ox.Triple:
         s, p, o = triple
+        node = self._node
         if p == ns.RDF_TYPE or p in self._object_predicates:
-            obj: ox.NamedNode | ox.Literal = ox.NamedNode(o)  # type: ignore[arg-type]
+            obj: ox.NamedNode | ox.Literal = node(o)  # type: ignore[arg-type]
         else:
-            info = self.ontology.property(p)
-            obj = to_literal(o, info.datatype if info else None)  # type: ignore[arg-type]
-        return ox.Triple(ox.NamedNode(s), ox.NamedNode(p), obj)
+            obj = to_literal(o, self._datatypes.get(p))  # type: ignore[arg-type]
+        return ox.Triple(node(s), node(p), obj)
+
+    def _node(self, iri: str) -> ox.NamedNode:
+        """A cached NamedNode: commits and saves turn the same few IRIs into terms over and over."""
+        term = self._nodes.get(iri)
+        if term is None:
+            term = self._nodes[iri] = ox.NamedNode(iri)
+        return term
 
     # -- ask: elements ----------------------------------------------------------------
     @property
@@ -430,10 +439,11 @@ class WorldModel:
         return open_persistent(path, scene=scene, ontologies=ontologies)
 
     def _ingest(self, triples: Iterable[tuple[str, str, object]]) -> None:
-        """Add raw triples in one transaction (used by loaders; sanity checks apply)."""
+        """Add triples that a loader already checked against the ontology (full IRIs, values of
+        the right type), in one transaction; the sanity checks still run at its end."""
         with self.transaction() as tx:
             for s, p, o in triples:
-                tx.add_triple(s, p, o)
+                tx.add_resolved(s, p, o)
 
     def close(self) -> None:
         self._store.close()
