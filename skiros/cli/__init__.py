@@ -15,6 +15,7 @@ from skiros.cli import wm as wm_commands
 from skiros.cli.bench import app as bench_app
 from skiros.cli.common import EXIT_BAD_INPUT, err_console
 from skiros.cli.demo import demo
+from skiros.cli.task_commands import run, skills, trace_app, tree
 from skiros.cli.validate import validate
 from skiros.world import WorldModelError
 
@@ -26,7 +27,11 @@ app = typer.Typer(
 )
 app.add_typer(wm_commands.app, name="wm")
 app.add_typer(bench_app, name="bench")
+app.add_typer(trace_app, name="trace")
 app.command("validate")(validate)
+app.command("run")(run)
+app.command("skills")(skills)
+app.command("tree")(tree)
 app.command("demo")(demo)
 
 

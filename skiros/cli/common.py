@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 from rich.console import Console
 
-from skiros.plugins import ontology_dirs, plugin_manager, reasoners
+from skiros.plugins import ontology_dirs, ontology_files, plugin_manager, reasoners
 from skiros.world import OntologyCatalog, Pose, WorldModel
 from skiros.world.scene_io import scene_path
 
@@ -18,11 +19,13 @@ err_console = Console(stderr=True, highlight=False, emoji=False)
 EXIT_BAD_INPUT = 2
 
 
-def load_world(scene: str | Path) -> WorldModel:
+def load_world(scene: str | Path, pm: Any = None) -> WorldModel:
     """Load a scene file (or a scene shipped with skiros, by file name) with every plugin's
-    ontology folders and reasoners."""
-    pm = plugin_manager()
-    wm = WorldModel.from_scene(str(scene_path(str(scene))), catalog=OntologyCatalog(ontology_dirs(pm)))
+    ontology folders, ontology files (skill descriptions) and reasoners."""
+    pm = pm if pm is not None else plugin_manager()
+    wm = WorldModel.from_scene(
+        str(scene_path(str(scene))), ontologies=ontology_files(pm), catalog=OntologyCatalog(ontology_dirs(pm))
+    )
     for reasoner in reasoners(pm):
         wm.add_reasoner(reasoner)
     return wm

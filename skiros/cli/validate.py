@@ -1,4 +1,4 @@
-"""``skiros validate FILE``: check an ontology or scene file before anything runs it."""
+"""``skiros validate FILE``: check an ontology, scene or task file before anything runs it."""
 
 from __future__ import annotations
 
@@ -9,24 +9,32 @@ import typer
 from rich.markup import escape
 
 from skiros.cli.common import EXIT_BAD_INPUT, console, err_console
+from skiros.cli.task_commands import short_path
 from skiros.plugins import ontology_dirs, plugin_manager
+from skiros.task import TaskManager
 from skiros.world import OntologyCatalog
 from skiros.world.consistency import check_consistency
 from skiros.world.validation import validate_file
 
 RDF_SUFFIXES = (".owl", ".ttl", ".rdf", ".nt", ".xml")
+TASK_SUFFIXES = (".yaml", ".yml")
 
 
 def validate(
-    file: Annotated[Path, typer.Argument(help="An ontology (.owl) or scene (.ttl) file.")],
+    file: Annotated[Path, typer.Argument(help="An ontology (.owl), scene (.ttl) or task (.yaml) file.")],
     reasoner: Annotated[
         bool, typer.Option("--reasoner/--no-reasoner", help="Check OWL consistency with HermiT (needs Java).")
     ] = True,
 ) -> None:
     """Check a file: syntax (with line numbers), names against the ontology, the spatial tree,
-    poses; then OWL consistency with HermiT where Java is installed. Exit code 2 on a problem."""
+    poses; then OWL consistency with HermiT where Java is installed. A task file is checked
+    fully without running: schema, skills, parameters, remaps, types against its scene.
+    Exit code 2 on a problem."""
+    if file.suffix.lower() in TASK_SUFFIXES:
+        validate_task(file)
+        return
     if file.suffix.lower() not in RDF_SUFFIXES:
-        expected = ", ".join(RDF_SUFFIXES)
+        expected = ", ".join(RDF_SUFFIXES + TASK_SUFFIXES)
         message = f"{file}: cannot validate '{file.suffix}' files (expected {expected})"
         err_console.print(f"[red]error:[/red] {escape(message)}")
         raise typer.Exit(EXIT_BAD_INPUT)
@@ -42,3 +50,16 @@ def validate(
     else:
         err_console.print(f"[red]error:[/red] {escape(str(file))}: {escape(result.message)}")
         raise typer.Exit(EXIT_BAD_INPUT)
+
+
+def validate_task(file: Path) -> None:
+    """Load the task's scene and skills and build its tree (every check of a run), run nothing."""
+    tm, task = TaskManager.from_task_file(file, trace=False)
+    tm.validate(task)
+    steps = task.steps()
+    skills = ", ".join(dict.fromkeys(step.skill for step in steps))
+    variables = ", ".join([*task.params, *task.aliases]) or "none"
+    console.print(
+        f"[green]✓[/green] {escape(str(file))}: task {escape(repr(task.name))}, {len(steps)} skill steps "
+        f"({escape(skills)}), variables: {escape(variables)}, scene {escape(short_path(task.scene))}"
+    )

@@ -1,11 +1,13 @@
 """Skill layer: skill descriptions (OWL), conditions, implementations, behaviour trees, managers."""
 
+from skiros.skill.behaviour import NullRecorder, Recorder, SkillRunner
 from skiros.skill.builder import SkillEntry, TreeBuilder, TreeError
 from skiros.skill.clock import SimClock, WallClock
 from skiros.skill.conditions import Condition, ConditionCheck
 from skiros.skill.description import ParameterSpec, ParameterUsage, SkillDescription, SkillDescriptionError
 from skiros.skill.manager import SkillManager, TreeRun
 from skiros.skill.result import FailureKind, Outcome, SkillResult, Status
+from skiros.skill.scope import Scope
 from skiros.skill.skill import CompoundSkill, Skill, SkillContext
 from skiros.skill.tree_spec import (
     CompositeNode,
@@ -26,9 +28,12 @@ __all__ = [
     "Condition",
     "ConditionCheck",
     "FailureKind",
+    "NullRecorder",
     "Outcome",
     "ParameterSpec",
     "ParameterUsage",
+    "Recorder",
+    "Scope",
     "SimClock",
     "Skill",
     "SkillContext",
@@ -38,6 +43,7 @@ __all__ = [
     "SkillManager",
     "SkillNode",
     "SkillResult",
+    "SkillRunner",
     "Status",
     "TreeBuilder",
     "TreeError",

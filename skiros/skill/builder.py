@@ -67,15 +67,17 @@ class TreeBuilder:
         self.lookup, self.ctx = lookup, ctx
         self.recorder = recorder or NullRecorder()
         self.known = known or (lambda: [])
-        self._count = 0
+        self._expanding: list[str] = []  # compound skills being expanded, outermost first
 
     def build(self, node: Node, scope: Scope) -> py_trees.behaviour.Behaviour:
+        """The behaviour tree of ``node``, its remaps pointing into ``scope``; raises :class:`TreeError`."""
         if isinstance(node, SkillNode):
             return self._skill(node, scope)
-        return self._composite(node, scope)
+        if isinstance(node, CompositeNode):
+            return self._composite(node, scope)
+        raise TreeError(f"a tree node must be a skill or a composite, not {node!r}")
 
     def _name(self, base: str) -> str:
-        self._count += 1
         return base
 
     def _composite(self, node: CompositeNode, scope: Scope) -> py_trees.behaviour.Behaviour:
@@ -96,9 +98,8 @@ class TreeBuilder:
             policy = opts.get("policy", "all")
             if policy not in ("all", "one"):
                 raise TreeError(f"parallel policy must be 'all' or 'one', not '{policy}'", node.source, "policy")
-            chosen = (
-                ParallelPolicy.SuccessOnAll(synchronise=False) if policy == "all" else ParallelPolicy.SuccessOnOne()
-            )
+            # synchronise: a child that succeeded waits for its siblings instead of running again
+            chosen = ParallelPolicy.SuccessOnAll(synchronise=True) if policy == "all" else ParallelPolicy.SuccessOnOne()
             return py_trees.composites.Parallel(name, policy=chosen, children=children)
         if node.kind == "retry":
             attempts = _positive_int(opts.get("attempts", 3), node, "attempts")
@@ -147,6 +148,7 @@ class TreeBuilder:
                     node.source,
                     child_key,
                 )
+            self._check_remap_type(specs[child_key], target, scope, node, label)
         given = {k: self._check_value(specs[k], v, node, label) for k, v in node.params.items()}
         for name, spec in specs.items():
             if (
@@ -160,14 +162,58 @@ class TreeBuilder:
                 )
         name = self._name(label)
         if issubclass(entry.impl, CompoundSkill):
-            inner = Scope({k: given.get(k) for k in specs}, name=f"skill {label}")
-            instance = entry.impl(self.ctx, dict(given))
-            child_spec = instance.expand()
-            child = self.build(child_spec, inner)
+            if desc.iri in self._expanding:
+                chain = " -> ".join(short(i) for i in [*self._expanding[self._expanding.index(desc.iri) :], desc.iri])
+                raise TreeError(f"compound skill {label} expands into itself ({chain})", node.source, "skill")
+            inner = Scope(
+                {k: given.get(k) for k in specs}, name=f"skill {label}", types={k: s.type for k, s in specs.items()}
+            )
+            self._expanding.append(desc.iri)
+            try:
+                child = self.build(self._expand(entry.impl, given, node, label), inner)
+            finally:
+                self._expanding.pop()
             return CompoundSkillBehaviour(
                 name, child, entry.impl, desc, self.ctx, given, dict(node.remap), scope, inner, self.recorder
             )
         return LeafSkillBehaviour(name, entry.impl, desc, self.ctx, given, dict(node.remap), scope, self.recorder)
+
+    def _expand(self, impl: type[CompoundSkill], given: dict[str, Any], node: SkillNode, label: str) -> Node:
+        try:
+            child = impl(self.ctx, dict(given)).expand()
+        except TreeError:
+            raise
+        except Exception as exc:
+            raise TreeError(
+                f"expand() of {label} ({impl.__module__}.{impl.__qualname__}) raised {type(exc).__name__}: {exc}",
+                node.source,
+                "skill",
+            ) from exc
+        if not isinstance(child, (SkillNode, CompositeNode)):
+            raise TreeError(f"expand() of {label} returned {child!r}, not a tree node", node.source, "skill")
+        return child
+
+    def _check_remap_type(self, spec: ParameterSpec, target: str, scope: Scope, node: SkillNode, label: str) -> None:
+        """A remap must not mix values of unrelated types under one key; a value already in the
+        scope must fit the parameter."""
+        onto = self.ctx.wm.ontology
+        short = self.ctx.wm.ns.compact
+        known = scope.types.get(target)
+        if known is not None and not _compatible(onto, known, spec.type):
+            raise TreeError(
+                f"remap {spec.name} -> '{target}': '{target}' holds a {short(known)}, but parameter "
+                f"'{spec.name}' of {label} is a {short(spec.type)}",
+                node.source,
+                spec.name,
+            )
+        if known is None or (spec.is_element and onto.is_subclass(spec.type, known)):
+            scope.types[target] = spec.type  # keep the most specific type seen
+        value = scope.values.get(target)
+        if value is not None:
+            try:
+                scope.values[target] = self._check_value(spec, value, node, label)
+            except TreeError as exc:
+                raise TreeError(f"remap {spec.name} -> '{target}': {exc.reason}", node.source, spec.name) from None
 
     def _check_value(self, spec: ParameterSpec, value: Any, node: SkillNode, label: str) -> Any:
         wm = self.ctx.wm
@@ -198,6 +244,39 @@ class TreeBuilder:
             raise TreeError(
                 f"parameter '{spec.name}' of {label}: {exc} (type {wm.ns.compact(spec.type)})", node.source, spec.name
             ) from None
+
+
+_NUMBERS = frozenset(
+    ns.XSD + t
+    for t in (
+        "double",
+        "float",
+        "decimal",
+        "integer",
+        "int",
+        "long",
+        "short",
+        "byte",
+        "nonNegativeInteger",
+        "positiveInteger",
+        "nonPositiveInteger",
+        "negativeInteger",
+        "unsignedInt",
+        "unsignedLong",
+        "unsignedShort",
+        "unsignedByte",
+    )
+)
+
+
+def _compatible(onto: Any, a: str, b: str) -> bool:
+    """Whether values of parameter types ``a`` and ``b`` can share a scope key."""
+    a_element, b_element = not a.startswith(ns.XSD), not b.startswith(ns.XSD)
+    if a_element != b_element:
+        return False
+    if a_element:
+        return bool(onto.is_subclass(a, b) or onto.is_subclass(b, a))
+    return a == b or (a in _NUMBERS and b in _NUMBERS)
 
 
 def _positive_int(value: Any, node: CompositeNode, key: str) -> int:

@@ -5,6 +5,10 @@ returns a :class:`ConditionCheck` that says whether it holds, why not, and which
 element ids were involved, so a failure can be reported and acted on. Conditions
 also propose candidates for inferred parameters (:meth:`Condition.candidates`),
 which is how grounding finds, say, the part that is on a given pallet.
+
+Hold-conditions are evaluated on every tick, so a condition that holds costs only its
+world-model reads: the check it returns is shared, and messages are written only when
+the condition fails.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ from __future__ import annotations
 import operator
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 from skiros.world import WorldModel
@@ -21,7 +26,7 @@ Params = Mapping[str, Any]
 
 @dataclass(frozen=True)
 class ConditionCheck:
-    """The outcome of evaluating one condition."""
+    """The outcome of evaluating one condition: ``message`` and ``elements`` say why it failed."""
 
     holds: bool
     condition: Condition
@@ -36,7 +41,24 @@ class Condition:
     label: str = ""
 
     def evaluate(self, wm: WorldModel, params: Params) -> ConditionCheck:
-        raise NotImplementedError
+        """Whether the condition holds for ``params`` (parameter key -> value) in ``wm``, and if
+        not, why."""
+        return self._holds if self.is_true(wm, params) else self._explain(wm, params)
+
+    def is_true(self, wm: WorldModel, params: Params) -> bool:
+        """Whether the condition holds, without a reason (the fast path of every tick).
+
+        A subclass implements ``is_true`` and ``_explain``, or just ``evaluate``.
+        """
+        if type(self).evaluate is Condition.evaluate:
+            raise NotImplementedError(f"{type(self).__name__} implements neither is_true nor evaluate")
+        return self.evaluate(wm, params).holds
+
+    def _explain(self, wm: WorldModel, params: Params) -> ConditionCheck:
+        """The failed check, with its message and elements (called only when it does not hold)."""
+        if type(self).evaluate is Condition.evaluate:
+            raise NotImplementedError(f"{type(self).__name__} implements neither _explain nor evaluate")
+        return self.evaluate(wm, params)
 
     def parameters(self) -> tuple[str, ...]:
         """The parameter keys this condition reads."""
@@ -48,10 +70,24 @@ class Condition:
         return None
 
     def describe(self) -> str:
+        """A short text for messages: the label, or one made from the condition."""
         return self.label or type(self).__name__
 
-    def _check(self, holds: bool, message: str, *elements: Any) -> ConditionCheck:
-        return ConditionCheck(holds, self, "" if holds else message, tuple(str(e) for e in elements if e is not None))
+    @cached_property
+    def _holds(self) -> ConditionCheck:
+        """The (shared) check of this condition holding."""
+        return ConditionCheck(True, self)
+
+    def _fail(self, message: str, *elements: Any) -> ConditionCheck:
+        return ConditionCheck(False, self, message, tuple(str(e) for e in elements if e is not None))
+
+    def _unbound(self, name: str) -> ConditionCheck:
+        return ConditionCheck(False, self, f"parameter '{name}' has no value")
+
+
+def _local(iri: str | None) -> str:
+    """The local name of an IRI (for descriptions, which have no world model to compact with)."""
+    return str(iri).rsplit("#", 1)[-1].rsplit("/", 1)[-1]
 
 
 def _short(wm: WorldModel, value: Any) -> str:
@@ -63,7 +99,8 @@ class RelationCondition(Condition):
     """``subject relation object`` holds (or does not, with ``holds=False``).
 
     Without an ``object`` parameter, ``object_class`` makes it existential: *some* element
-    of that class is related ("the gripper contains some part").
+    of that class is related ("the gripper contains some part"); with an object, it also
+    requires the object to be of that class.
     """
 
     subject: str
@@ -83,25 +120,35 @@ class RelationCondition(Condition):
             related = [o for o in related if wm.is_a(o, self.object_class)]
         return related
 
-    def evaluate(self, wm: WorldModel, params: Params) -> ConditionCheck:
+    def is_true(self, wm: WorldModel, params: Params) -> bool:
         s = params.get(self.subject)
         if s is None:
-            return self._check(False, f"parameter '{self.subject}' has no value")
+            return False
         if self.object is None:
-            related = self._related(wm, s)
-            found = bool(related)
-            what = _short(wm, self.object_class) if self.object_class else "anything"
-            msg = f"{_short(wm, s)} {_short(wm, self.relation)} {what}: " + (
-                "expected none, found " + ", ".join(_short(wm, r) for r in related) if found else "found none"
-            )
-            return self._check(found == self.holds, msg, s, *related)
+            return bool(self._related(wm, s)) == self.holds
         o = params.get(self.object)
         if o is None:
-            return self._check(False, f"parameter '{self.object}' has no value")
-        found = wm.holds(s, self.relation, o)
+            return False
+        found = wm.holds(s, self.relation, o) and (self.object_class is None or wm.is_a(o, self.object_class))
+        return found == self.holds
+
+    def _explain(self, wm: WorldModel, params: Params) -> ConditionCheck:
+        s = params.get(self.subject)
+        if s is None:
+            return self._unbound(self.subject)
+        if self.object is None:
+            related = self._related(wm, s)
+            what = _short(wm, self.object_class) if self.object_class else "anything"
+            found = "expected none, found " + ", ".join(_short(wm, r) for r in related) if related else "found none"
+            return self._fail(f"{_short(wm, s)} {_short(wm, self.relation)} {what}: {found}", s, *related)
+        o = params.get(self.object)
+        if o is None:
+            return self._unbound(self.object)
         expected = "" if self.holds else "not "
-        msg = f"expected {expected}{_short(wm, s)} {_short(wm, self.relation)} {_short(wm, o)}"
-        return self._check(found == self.holds, msg, s, o)
+        message = f"expected {expected}{_short(wm, s)} {_short(wm, self.relation)} {_short(wm, o)}"
+        if self.object_class is not None:
+            message += f" (a {_short(wm, self.object_class)})"
+        return self._fail(message, s, o)
 
     def candidates(self, wm: WorldModel, params: Params, name: str) -> list[str] | None:
         if not self.holds:
@@ -113,8 +160,8 @@ class RelationCondition(Condition):
         return None
 
     def describe(self) -> str:
-        target = self.object or f"some {self.object_class}"
-        return self.label or f"{'' if self.holds else 'not '}{self.subject} {self.relation} {target}"
+        target = self.object or f"some {_local(self.object_class)}"
+        return self.label or f"{'' if self.holds else 'not '}{self.subject} {_local(self.relation)} {target}"
 
 
 _OPERATORS: dict[str, Callable[[Any, Any], bool]] = {
@@ -146,31 +193,47 @@ class PropertyCondition(Condition):
     def parameters(self) -> tuple[str, ...]:
         return (self.subject,)
 
-    def evaluate(self, wm: WorldModel, params: Params) -> ConditionCheck:
+    @cached_property
+    def _compare(self) -> Callable[[Any], bool]:
+        if self.operator == "in":
+            values = self.values
+            return lambda actual: actual in values
+        op, value = _OPERATORS[self.operator], self.values[0]
+        return lambda actual: op(actual, value)
+
+    def is_true(self, wm: WorldModel, params: Params) -> bool:
         s = params.get(self.subject)
         if s is None:
-            return self._check(False, f"parameter '{self.subject}' has no value")
+            return False
         actual = wm.property(s, self.property)
         if actual is None:
-            return self._check(False, f"{_short(wm, s)} has no {_short(wm, self.property)}", s)
-        if self.operator == "in":
-            ok = actual in self.values
-        else:
-            try:
-                ok = _OPERATORS[self.operator](actual, self.values[0])
-            except TypeError:
-                ok = False
+            return False
+        try:
+            return bool(self._compare(actual))
+        except TypeError:  # a string compared with a number: false, not a crash
+            return False
+
+    def _explain(self, wm: WorldModel, params: Params) -> ConditionCheck:
+        s = params.get(self.subject)
+        if s is None:
+            return self._unbound(self.subject)
+        actual = wm.property(s, self.property)
+        if actual is None:
+            return self._fail(f"{_short(wm, s)} has no {_short(wm, self.property)}", s)
         expected = " ".join(repr(v) for v in self.values)
-        return self._check(
-            ok, f"{_short(wm, s)} {_short(wm, self.property)} is {actual!r}, expected {self.operator} {expected}", s
+        return self._fail(
+            f"{_short(wm, s)} {_short(wm, self.property)} is {actual!r}, expected {self.operator} {expected}", s
         )
 
     def describe(self) -> str:
-        return self.label or f"{self.subject}.{self.property} {self.operator} {', '.join(map(repr, self.values))}"
+        values = ", ".join(map(repr, self.values))
+        return self.label or f"{self.subject}.{_local(self.property)} {self.operator} {values}"
 
 
 @dataclass(frozen=True)
 class HasPropertyCondition(Condition):
+    """``subject`` has a value for ``property``."""
+
     subject: str
     property: str
     iri: str = ""
@@ -179,16 +242,24 @@ class HasPropertyCondition(Condition):
     def parameters(self) -> tuple[str, ...]:
         return (self.subject,)
 
-    def evaluate(self, wm: WorldModel, params: Params) -> ConditionCheck:
+    def is_true(self, wm: WorldModel, params: Params) -> bool:
+        s = params.get(self.subject)
+        return s is not None and wm.property(s, self.property) is not None
+
+    def _explain(self, wm: WorldModel, params: Params) -> ConditionCheck:
         s = params.get(self.subject)
         if s is None:
-            return self._check(False, f"parameter '{self.subject}' has no value")
-        ok = wm.property(s, self.property) is not None
-        return self._check(ok, f"{_short(wm, s)} has no {_short(wm, self.property)}", s)
+            return self._unbound(self.subject)
+        return self._fail(f"{_short(wm, s)} has no {_short(wm, self.property)}", s)
+
+    def describe(self) -> str:
+        return self.label or f"{self.subject} has {_local(self.property)}"
 
 
 @dataclass(frozen=True)
 class ParameterSpecifiedCondition(Condition):
+    """The parameter ``subject`` has a value."""
+
     subject: str
     iri: str = ""
     label: str = ""
@@ -196,12 +267,20 @@ class ParameterSpecifiedCondition(Condition):
     def parameters(self) -> tuple[str, ...]:
         return (self.subject,)
 
-    def evaluate(self, wm: WorldModel, params: Params) -> ConditionCheck:
-        return self._check(params.get(self.subject) is not None, f"parameter '{self.subject}' is not specified")
+    def is_true(self, wm: WorldModel, params: Params) -> bool:
+        return params.get(self.subject) is not None
+
+    def _explain(self, wm: WorldModel, params: Params) -> ConditionCheck:
+        return self._fail(f"parameter '{self.subject}' is not specified")
+
+    def describe(self) -> str:
+        return self.label or f"{self.subject} is specified"
 
 
 @dataclass(frozen=True)
 class TypeCondition(Condition):
+    """``subject`` is an element of class ``cls`` (or of a subclass)."""
+
     subject: str
     cls: str
     iri: str = ""
@@ -210,20 +289,28 @@ class TypeCondition(Condition):
     def parameters(self) -> tuple[str, ...]:
         return (self.subject,)
 
-    def evaluate(self, wm: WorldModel, params: Params) -> ConditionCheck:
+    def is_true(self, wm: WorldModel, params: Params) -> bool:
+        s = params.get(self.subject)
+        return s is not None and wm.exists(s) and wm.is_a(s, self.cls)
+
+    def _explain(self, wm: WorldModel, params: Params) -> ConditionCheck:
         s = params.get(self.subject)
         if s is None:
-            return self._check(False, f"parameter '{self.subject}' has no value")
-        ok = wm.exists(s) and wm.is_a(s, self.cls)
+            return self._unbound(self.subject)
         actual = _short(wm, wm.type_of(s)) if wm.exists(s) else "not an element"
-        return self._check(ok, f"{_short(wm, s)} is {actual}, expected a {_short(wm, self.cls)}", s)
+        return self._fail(f"{_short(wm, s)} is {actual}, expected a {_short(wm, self.cls)}", s)
 
     def candidates(self, wm: WorldModel, params: Params, name: str) -> list[str] | None:
         return wm.instances_of(self.cls) if name == self.subject else None
 
+    def describe(self) -> str:
+        return self.label or f"{self.subject} is a {_local(self.cls)}"
+
 
 @dataclass(frozen=True)
 class AllOf(Condition):
+    """Every operand holds (the first that does not explains the failure)."""
+
     operands: tuple[Condition, ...] = field(default_factory=tuple)
     iri: str = ""
     label: str = ""
@@ -231,12 +318,15 @@ class AllOf(Condition):
     def parameters(self) -> tuple[str, ...]:
         return tuple(dict.fromkeys(p for c in self.operands for p in c.parameters()))
 
-    def evaluate(self, wm: WorldModel, params: Params) -> ConditionCheck:
+    def is_true(self, wm: WorldModel, params: Params) -> bool:
+        return all(c.is_true(wm, params) for c in self.operands)
+
+    def _explain(self, wm: WorldModel, params: Params) -> ConditionCheck:
         for c in self.operands:
             check = c.evaluate(wm, params)
             if not check.holds:
                 return ConditionCheck(False, self, check.message, check.elements)
-        return ConditionCheck(True, self)
+        return self._holds  # pragma: no cover - only called when an operand fails
 
     def candidates(self, wm: WorldModel, params: Params, name: str) -> list[str] | None:
         for c in self.operands:
@@ -245,9 +335,14 @@ class AllOf(Condition):
                 return found
         return None
 
+    def describe(self) -> str:
+        return self.label or " and ".join(f"({c.describe()})" for c in self.operands)
+
 
 @dataclass(frozen=True)
 class AnyOf(Condition):
+    """At least one operand holds."""
+
     operands: tuple[Condition, ...] = field(default_factory=tuple)
     iri: str = ""
     label: str = ""
@@ -255,18 +350,22 @@ class AnyOf(Condition):
     def parameters(self) -> tuple[str, ...]:
         return tuple(dict.fromkeys(p for c in self.operands for p in c.parameters()))
 
-    def evaluate(self, wm: WorldModel, params: Params) -> ConditionCheck:
-        messages = []
-        for c in self.operands:
-            check = c.evaluate(wm, params)
-            if check.holds:
-                return ConditionCheck(True, self)
-            messages.append(check.message)
-        return ConditionCheck(False, self, "none holds: " + "; ".join(messages))
+    def is_true(self, wm: WorldModel, params: Params) -> bool:
+        return any(c.is_true(wm, params) for c in self.operands)
+
+    def _explain(self, wm: WorldModel, params: Params) -> ConditionCheck:
+        checks = [c.evaluate(wm, params) for c in self.operands]
+        elements = dict.fromkeys(e for check in checks for e in check.elements)
+        return ConditionCheck(False, self, "none holds: " + "; ".join(c.message for c in checks), tuple(elements))
+
+    def describe(self) -> str:
+        return self.label or " or ".join(f"({c.describe()})" for c in self.operands)
 
 
 @dataclass(frozen=True)
 class Not(Condition):
+    """The operand does not hold."""
+
     operand: Condition
     iri: str = ""
     label: str = ""
@@ -274,17 +373,20 @@ class Not(Condition):
     def parameters(self) -> tuple[str, ...]:
         return self.operand.parameters()
 
-    def evaluate(self, wm: WorldModel, params: Params) -> ConditionCheck:
-        check = self.operand.evaluate(wm, params)
-        return ConditionCheck(
-            not check.holds, self, "" if not check.holds else f"expected not: {self.operand.describe()}"
-        )
+    def is_true(self, wm: WorldModel, params: Params) -> bool:
+        return not self.operand.is_true(wm, params)
+
+    def _explain(self, wm: WorldModel, params: Params) -> ConditionCheck:
+        bound = (params.get(p) for p in self.operand.parameters())
+        return self._fail(f"expected not: {self.operand.describe()}", *bound)
+
+    def describe(self) -> str:
+        return self.label or f"not ({self.operand.describe()})"
 
 
 def first_failure(conditions: Sequence[Condition], wm: WorldModel, params: Params) -> ConditionCheck | None:
-    """The first condition of ``conditions`` that does not hold, or None."""
+    """The first condition of ``conditions`` that does not hold (its failed check), or None."""
     for condition in conditions:
-        check = condition.evaluate(wm, params)
-        if not check.holds:
-            return check
+        if not condition.is_true(wm, params):
+            return condition._explain(wm, params)
     return None

@@ -30,6 +30,7 @@ from skiros.skill.conditions import (
 from skiros.world import Ontology
 from skiros.world import namespaces as ns
 from skiros.world.errors import WorldModelError
+from skiros.world.rdf_io import coerce
 
 S = ns.SKIROS
 SKILL = S + "Skill"
@@ -111,6 +112,7 @@ class _Reader:
         self.short = ns.Namespaces(onto.prefixes).compact
         self.path, self.line = onto.locate(iri)
         self.params_by_iri: dict[str, ParameterSpec] = {}
+        self.reading: list[str] = []  # conditions being read, to refuse one that contains itself
 
     def fail(self, message: str, subject: str | None = None) -> SkillDescriptionError:
         path, line = self.onto.locate(subject) if subject else (self.path, self.line)
@@ -158,9 +160,8 @@ class _Reader:
         )
 
     def parameter(self, p_iri: str) -> ParameterSpec:
-        if not self.onto.is_individual(p_iri) or not self.onto.is_subclass(
-            self.onto.individual_types[p_iri][0], S + "Parameter"
-        ):
+        types = self.onto.individual_types.get(p_iri, ())
+        if not any(self.onto.is_subclass(t, S + "Parameter") for t in types):
             raise self.fail(f"parameter {self.short(p_iri)} is not a skiros:Parameter individual", p_iri)
         name = self.one(p_iri, "parameterName")
         ptype = self.one(p_iri, "parameterType")
@@ -177,6 +178,13 @@ class _Reader:
                 f"parameter '{name}' has usage '{usage_text}' (use required, optional or inferred)", p_iri
             ) from None
         default = self.one(p_iri, "defaultValue", required=False)
+        if default is not None and ptype.startswith(ns.XSD):
+            try:
+                default = coerce(default, ptype)
+            except ValueError as exc:
+                raise self.fail(
+                    f"parameter '{name}' has a default that is not a {self.short(ptype)}: {exc}", p_iri
+                ) from None
         return ParameterSpec(str(name), ptype, usage, default, p_iri)
 
     def param_name(self, c_iri: str, prop: str, required: bool = True) -> str | None:
@@ -213,6 +221,16 @@ class _Reader:
         return cls
 
     def condition(self, c_iri: str) -> Condition:
+        if c_iri in self.reading:
+            cycle = " -> ".join(self.short(c) for c in [*self.reading[self.reading.index(c_iri) :], c_iri])
+            raise self.fail(f"condition {self.short(c_iri)} contains itself ({cycle})", c_iri)
+        self.reading.append(c_iri)
+        try:
+            return self._condition(c_iri)
+        finally:
+            self.reading.pop()
+
+    def _condition(self, c_iri: str) -> Condition:
         onto = self.onto
         types = onto.individual_types.get(c_iri)
         if not types:
@@ -248,16 +266,36 @@ class _Reader:
             values = tuple(self.values(c_iri, "conditionValue"))
             if not values:
                 raise self.fail(f"condition {self.short(c_iri)} needs a skiros:conditionValue", c_iri)
-            return PropertyCondition(
-                subject(), self.known_property(c_iri, "conditionProperty", None), op, values, **meta
-            )
+            if op != "in" and len(values) != 1:
+                raise self.fail(
+                    f"condition {self.short(c_iri)} has {len(values)} values for operator '{op}', expected one"
+                    " (several values need the operator 'in')",
+                    c_iri,
+                )
+            prop = self.known_property(c_iri, "conditionProperty", None)
+            info = onto.property(prop)
+            datatype = info.datatype if info is not None and info.kind == "data" else None
+            if datatype is not None:
+                try:
+                    values = tuple(coerce(v, datatype) for v in values)
+                except ValueError as exc:
+                    raise self.fail(
+                        f"condition {self.short(c_iri)} compares {self.short(prop)} ({self.short(datatype)}) "
+                        f"with a value of another type: {exc}",
+                        c_iri,
+                    ) from None
+            return PropertyCondition(subject(), prop, op, values, **meta)
         if kind == S + "HasPropertyCondition":
             return HasPropertyCondition(subject(), self.known_property(c_iri, "conditionProperty", None), **meta)
         if kind == S + "ParameterSpecifiedCondition":
             return ParameterSpecifiedCondition(subject(), **meta)
         if kind == S + "TypeCondition":
             return TypeCondition(subject(), self.known_class(c_iri, "conditionClass"), **meta)
+        if kind not in (S + "AndCondition", S + "OrCondition", S + "NotCondition"):
+            raise self.fail(f"{self.short(c_iri)} has the unknown condition type {self.short(kind)}", c_iri)
         operands = [self.condition(o) for o in self.values(c_iri, "conditionOperand")]
+        if kind != S + "NotCondition" and not operands:
+            raise self.fail(f"condition {self.short(c_iri)} needs at least one conditionOperand", c_iri)
         if kind == S + "AndCondition":
             return AllOf(tuple(operands), **meta)
         if kind == S + "OrCondition":

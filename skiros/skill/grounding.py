@@ -5,17 +5,19 @@ backtracking. For each unbound inferred parameter, candidates come from the
 pre-conditions that can propose them given what is already bound (``Condition.candidates``),
 intersected when several do, else from the instances of the parameter's class. After
 each assignment every pre-condition whose parameters are all bound is evaluated; a
-false one rejects the candidate and the next is tried. The result is deterministic:
-candidates are tried in world-model order.
+false one rejects the candidate and the next is tried. A complete assignment must
+satisfy every pre-condition, those about parameters left without a value included
+(they fail with "has no value", which is what ``ParameterSpecifiedCondition`` is for).
+The result is deterministic: candidates are tried in world-model order.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from skiros.skill.conditions import ConditionCheck
+from skiros.skill.conditions import Condition, ConditionCheck
 from skiros.skill.description import ParameterUsage, SkillDescription
 from skiros.world import WorldModel
 
@@ -35,66 +37,121 @@ def ground(
 ) -> Grounding:
     """Assign every inferred parameter not in ``given`` so that all pre-conditions hold."""
     params = {k: v for k, v in given.items() if v is not None}
+    conditions = description.preconditions
     free = [
         spec.name
         for spec in description.parameters.values()
         if spec.usage is ParameterUsage.INFERRED and spec.name not in params
     ]
-    conditions = description.preconditions
-    last: list[ConditionCheck | None] = [None]
-    tried = [0]
-
-    def bound(cond_params: tuple[str, ...], assignment: Mapping[str, Any]) -> bool:
-        return all(p in assignment for p in cond_params)
-
-    def consistent(assignment: dict[str, Any], newly: str | None) -> bool:
+    if not free:  # the common case: nothing to search, just check
         for condition in conditions:
-            names = condition.parameters()
-            if (newly is None or newly in names) and bound(names, assignment):
-                check = condition.evaluate(wm, assignment)
+            check = condition.evaluate(wm, params)
+            if not check.holds:
+                return Grounding(None, check, check.message, 0)
+        return Grounding(params)
+    return _Search(description, wm, conditions, free, limit).run(params)
+
+
+class _Search:
+    """The backtracking search of :func:`ground` (state kept here, not in closures)."""
+
+    def __init__(
+        self,
+        description: SkillDescription,
+        wm: WorldModel,
+        conditions: Sequence[Condition],
+        free: list[str],
+        limit: int,
+    ) -> None:
+        self.description, self.wm, self.conditions, self.free, self.limit = description, wm, conditions, free, limit
+        self.names = [c.parameters() for c in conditions]
+        self.last: ConditionCheck | None = None
+        self.tried = 0
+        self.gave_up = False
+
+    def run(self, params: dict[str, Any]) -> Grounding:
+        if not self.consistent(params, None):  # the given values alone already break a pre-condition
+            check = self.last
+            return Grounding(None, check, check.message if check else "", 0)
+        result = self.search(0, dict(params))
+        if result is not None:
+            return Grounding(result, None, "", self.tried)
+        what = ", ".join(self.free)
+        if self.gave_up:
+            reason = f"gave up after {self.limit} candidates"
+        elif self.last is not None:
+            reason = self.last.message
+        else:
+            reason = f"no candidates of the right type for {what}"
+        return Grounding(None, self.last, f"no values for {what} satisfy the pre-conditions: {reason}", self.tried)
+
+    def consistent(self, assignment: dict[str, Any], newly: str | None) -> bool:
+        """Every pre-condition that reads ``newly`` (any, if None) and is fully bound holds."""
+        for condition, names in zip(self.conditions, self.names, strict=True):
+            if (newly is None or newly in names) and all(p in assignment for p in names):
+                check = condition.evaluate(self.wm, assignment)
                 if not check.holds:
-                    last[0] = check
+                    self.last = check
                     return False
         return True
 
-    def candidates(name: str, assignment: dict[str, Any]) -> list[Any]:
-        spec = description.parameters[name]
-        proposals = [c.candidates(wm, assignment, name) for c in conditions if name in c.parameters()]
-        proposals = [p for p in proposals if p is not None]
-        if proposals:
-            pool = list(dict.fromkeys(proposals[0]))
-            for other in proposals[1:]:
-                keep = set(other)
+    def complete(self, assignment: dict[str, Any]) -> bool:
+        """The pre-conditions about parameters that stayed unbound hold too."""
+        for condition, names in zip(self.conditions, self.names, strict=True):
+            if not all(p in assignment for p in names):
+                check = condition.evaluate(self.wm, assignment)
+                if not check.holds:
+                    self.last = check
+                    return False
+        return True
+
+    def candidates(self, name: str, assignment: dict[str, Any]) -> list[Any]:
+        wm = self.wm
+        spec = self.description.parameters[name]
+        pool: list[Any] | None = None
+        for condition, names in zip(self.conditions, self.names, strict=True):
+            if name not in names:
+                continue
+            proposal = condition.candidates(wm, assignment, name)
+            if proposal is None:
+                continue
+            if pool is None:
+                pool = list(dict.fromkeys(proposal))
+            else:
+                keep = set(proposal)
                 pool = [c for c in pool if c in keep]
-        elif spec.is_element:
+            if not pool:  # this condition leaves nothing: it is the one that fails
+                self.last = self._empty(condition, name, assignment)
+                return []
+        if pool is None and spec.is_element:
             pool = wm.instances_of(spec.type)
-        else:
+        elif pool is None:
             pool = [spec.default] if spec.default is not None else []
         if spec.is_element:
             pool = [c for c in pool if isinstance(c, str) and wm.exists(c) and wm.is_a(c, spec.type)]
         return pool
 
-    def search(i: int, assignment: dict[str, Any]) -> dict[str, Any] | None:
-        if i == len(free):
-            return assignment
-        name = free[i]
-        for candidate in candidates(name, assignment):
-            tried[0] += 1
-            if tried[0] > limit:
+    def _empty(self, condition: Condition, name: str, assignment: dict[str, Any]) -> ConditionCheck:
+        bound = [p for p in condition.parameters() if p != name and p in assignment]
+        given = ", ".join(f"{p} = {self.wm.ns.compact(str(assignment[p]))}" for p in bound)
+        message = f"no candidate for '{name}' such that {condition.describe()}" + (f" ({given})" if given else "")
+        return ConditionCheck(False, condition, message, tuple(str(assignment[p]) for p in bound))
+
+    def search(self, i: int, assignment: dict[str, Any]) -> dict[str, Any] | None:
+        if i == len(self.free):
+            return assignment if self.complete(assignment) else None
+        name = self.free[i]
+        for candidate in self.candidates(name, assignment):
+            self.tried += 1
+            if self.tried > self.limit:
+                self.gave_up = True
                 return None
             assignment[name] = candidate
-            if consistent(assignment, name):
-                found = search(i + 1, assignment)
+            if self.consistent(assignment, name):
+                found = self.search(i + 1, assignment)
                 if found is not None:
                     return found
+                if self.gave_up:
+                    return None
             del assignment[name]
         return None
-
-    if not consistent(params, None):  # the given values alone already break a pre-condition
-        return Grounding(None, last[0], last[0].message if last[0] else "", 0)
-    result = search(0, dict(params))
-    if result is None:
-        what = ", ".join(free)
-        reason = last[0].message if last[0] else f"no candidates of the right type for {what}"
-        return Grounding(None, last[0], f"no values for {what} satisfy the pre-conditions: {reason}", tried[0])
-    return Grounding(result, None, "", tried[0])

@@ -12,6 +12,7 @@ must return quickly; a leaf skill whose work blocks sets ``blocking = True`` and
 
 from __future__ import annotations
 
+import logging
 import threading
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -20,7 +21,7 @@ from typing import Any
 import py_trees
 from py_trees.common import Status as PtStatus
 
-from skiros.skill.behaviour import NullRecorder, Recorder, SkillRunner
+from skiros.skill.behaviour import NullRecorder, Recorder, SkillRunner, latest_failure, next_seq
 from skiros.skill.builder import SkillEntry, TreeBuilder
 from skiros.skill.clock import Clock, SimClock, WallClock
 from skiros.skill.description import SkillDescriptionError, load_description
@@ -31,10 +32,16 @@ from skiros.skill.tree_spec import Node
 from skiros.world import WorldModel
 from skiros.world import namespaces as ns
 
+log = logging.getLogger(__name__)
+
 
 @dataclass
 class TreeRun:
-    """A tree being ticked by a manager; ``status`` is running, success or failure."""
+    """A tree being ticked by a manager; ``status`` is running, success or failure.
+
+    ``error`` is set when ticking the tree raised (a bug outside the skills, e.g. in a
+    recorder): the tree is stopped and fails, the other trees go on.
+    """
 
     name: str
     root: py_trees.behaviour.Behaviour
@@ -43,19 +50,25 @@ class TreeRun:
     ticks: int = 0
     status: Status = Status.RUNNING
     done: threading.Event = field(default_factory=threading.Event)
+    error: BaseException | None = None
+    since: int = field(default_factory=next_seq)
     _preempt: bool = False
 
+    @property
+    def preempted(self) -> bool:
+        """True once :meth:`SkillManager.preempt` was asked for this run."""
+        return self._preempt
+
     def failure(self) -> SkillResult | None:
-        """The deepest failed skill result of the tree, if it failed."""
-        found = None
-        for node in self.root.iterate():
-            if (
-                isinstance(node, SkillRunner)
-                and node.last_result is not None
-                and node.last_result.status is Status.FAILURE
-            ):
-                found = node.last_result
-        return found
+        """Why the tree failed (None unless it failed or is failing): the latest failed skill
+        run in it, at the deepest level; PREEMPTED results of skills stopped as a
+        consequence of another failure do not count, unless the tree itself was preempted."""
+        if self.status is Status.SUCCESS:
+            return None
+        if self.error is not None:
+            message = f"ticking the tree raised {type(self.error).__name__}: {self.error}"
+            return SkillResult(f"tree {self.name}", Status.FAILURE, FailureKind.EXECUTION, message)
+        return latest_failure(self.root, self.since, prefer_preempted=self._preempt)
 
     def current(self) -> list[SkillRunner]:
         """The skills running now, outermost first."""
@@ -107,11 +120,18 @@ class SkillManager:
                 iri = self.wm.iri(impl.description)
             except KeyError as exc:
                 raise SkillDescriptionError(f"{impl.__qualname__}: {exc.args[0]}") from None
+            where = f"{impl.__module__}.{impl.__qualname__}"
             if not self.wm.ontology.is_class(iri):
                 raise SkillDescriptionError(
-                    f"{impl.__module__}.{impl.__qualname__} names the description {impl.description}, which no loaded "
+                    f"{where} names the description {impl.description}, which no loaded "
                     f"ontology declares{self.wm.ontology.suggest(iri)}"
                 )
+            if not self.wm.ontology.is_subclass(iri, ns.SKIROS + "Skill"):
+                raise SkillDescriptionError(
+                    f"{where} names the description {impl.description}, which is not a subclass of skiros:Skill"
+                )
+            if issubclass(impl, CompoundSkill) and impl.expand is CompoundSkill.expand:
+                raise SkillDescriptionError(f"{where} is a CompoundSkill but does not implement expand()")
             entry = SkillEntry(impl, load_description(self.wm.ontology, iri), self.subsystem)
             self._skills[iri] = entry
             added.append(entry)
@@ -183,7 +203,17 @@ class SkillManager:
             return
         if run.paused:
             return
-        run.root.tick_once()
+        try:
+            run.root.tick_once()
+        except Exception as exc:  # not a skill's failure (those are typed results): a bug around them
+            log.exception("tree %s raised while ticking", run.name)
+            run.error = exc
+            try:
+                run.root.stop(PtStatus.INVALID)
+            except Exception:
+                log.exception("stopping tree %s after its error raised too", run.name)
+            self._end(run, Status.FAILURE)
+            return
         run.ticks += 1
         if run.root.status == PtStatus.SUCCESS:
             self._end(run, Status.SUCCESS)

@@ -64,6 +64,7 @@ class Skill(SkillBase):
     #: run each ``tick`` in a worker thread (for skills that block)
     blocking: ClassVar[bool] = False
 
+    #: set when the skill is stopped from outside (or fails) while a blocking ``tick`` runs
     preempt_requested: bool = False
 
     def on_start(self) -> Outcome | None:
@@ -82,13 +83,20 @@ class Skill(SkillBase):
 
     # results
     def success(self, message: str = "") -> Outcome:
-        return Outcome(Status.SUCCESS, message, 1.0)
+        """The skill did its job (the framework then checks the post-conditions)."""
+        return Outcome(Status.SUCCESS, message, 1.0) if message else _SUCCESS
 
     def running(self, message: str = "", progress: float | None = None) -> Outcome:
-        return Outcome(Status.RUNNING, message, progress)
+        """Not done yet; ``progress`` in [0, 1] when the skill can tell."""
+        return Outcome(Status.RUNNING, message, progress) if message or progress is not None else _RUNNING
 
     def failure(self, message: str) -> Outcome:
+        """The skill could not do its job (an EXECUTION failure)."""
         return Outcome(Status.FAILURE, message)
+
+
+_SUCCESS = Outcome(Status.SUCCESS, "", 1.0)
+_RUNNING = Outcome(Status.RUNNING)
 
 
 class CompoundSkill(SkillBase):

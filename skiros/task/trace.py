@@ -1,0 +1,500 @@
+"""Structured traces of task runs: one JSON object per line (JSON Lines).
+
+:class:`TraceRecorder` is the skill layer's recorder (``skill_started`` / ``skill_finished``)
+and a world-model subscriber at once. It writes::
+
+    {"event": "task_start", "format": "skiros-trace", "version": 1, "task": ..., "file": ...,
+     "scene": ..., "robot": ..., "seed": ..., "clock": "simulated", "rate": 50.0,
+     "params": {...}, "started_at": "2026-01-01T12:00:00+00:00", "sim_time": 0.0, "wall_time": 0.0}
+    {"event": "skill_start", "id": 1, "parent": null, "depth": 0, "skill": "common:WmPick",
+     "node": "common:WmPick", "params": {...}, "tick": 0, "sim_time": 0.0, "wall_time": 0.0001}
+    {"event": "skill_end", "id": 1, ..., "started": true, "status": "success", "failure": null,
+     "message": "...", "condition": null, "elements": [], "progress": 1.0,
+     "changes": {"added": [[s, p, o], ...], "removed": [...]}, "summary": ["..."], ...}
+    {"event": "wm_change", ...}          # a commit while no skill was running
+    {"event": "task_end", "status": "success", "failure": null, "ticks": 27,
+     "sim_seconds": 0.54, "wall_seconds": 0.01, "summary": {...}}
+
+Times are seconds since the task started: ``sim_time`` on the task's clock (simulated, or
+the wall clock for ``clock: wall``), ``wall_time`` on the computer's monotonic clock. IRIs
+are compacted (``:alternator_1``, ``skiros:contain``). World-model changes are attributed
+to the innermost skill running when they were committed (the deepest in the tree; among
+equally deep ones, as with two leaves of a parallel, the one that started last).
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+import threading
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+import py_trees
+from rich.console import Group, RenderableType
+from rich.markup import escape
+from rich.text import Text
+
+from skiros.skill.behaviour import SkillRunner
+from skiros.skill.clock import Clock
+from skiros.skill.result import FailureKind, SkillResult, Status
+from skiros.world import ChangeSet, WorldModel
+from skiros.world import namespaces as ns
+from skiros.world.errors import WorldModelError
+
+TRACE_FORMAT = "skiros-trace"
+TRACE_VERSION = 1
+Listener = Callable[[dict[str, Any]], None]
+
+
+class TraceError(WorldModelError):
+    """A trace file that cannot be read: ``path`` and ``line`` say where."""
+
+    def __init__(self, message: str, path: str, line: int | None = None):
+        self.path, self.line, self.reason = path, line, message
+        super().__init__(f"{path}:{line}: {message}" if line else f"{path}: {message}")
+
+
+def _jsonable(value: Any, compact: Callable[[str], str]) -> Any:
+    if isinstance(value, str):
+        return compact(value) if "://" in value or value.startswith("urn:") else value
+    if value is None or isinstance(value, (bool, int, float)):
+        return value
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v, compact) for k, v in value.items()}
+    if isinstance(value, (list, tuple, set, frozenset)):
+        return [_jsonable(v, compact) for v in value]
+    return str(value)
+
+
+def failure_record(result: SkillResult | None, compact: Callable[[str], str]) -> dict[str, Any] | None:
+    """A failed result as JSON: skill, kind, message, condition (description and IRI), elements."""
+    if result is None or result.status is not Status.FAILURE:
+        return None
+    condition = result.condition
+    return {
+        "skill": result.skill,
+        "kind": result.kind.value if result.kind else None,
+        "message": result.message,
+        "condition": None
+        if condition is None
+        else {"description": condition.describe(), "iri": compact(condition.iri) if condition.iri else None},
+        "elements": [compact(e) for e in result.elements],
+    }
+
+
+@dataclass
+class _Run:
+    """One run of a skill node, between its start and its end."""
+
+    id: int
+    node: SkillRunner
+    parent: int | None
+    depth: int
+    order: int
+    sim_start: float
+    wall_start: float
+    added: list[Any] = field(default_factory=list)
+    removed: list[Any] = field(default_factory=list)
+
+
+class TraceRecorder:
+    """Records skill starts and ends and world-model changes of one task run.
+
+    Events go to a JSON Lines file (after :meth:`open`) and to ``listener`` (for live
+    displays); before :meth:`open` nothing is written, so a tree can be built (and rejected)
+    with this recorder without leaving a trace.
+    """
+
+    def __init__(self, wm: WorldModel, clock: Clock, listener: Listener | None = None) -> None:
+        self.wm, self.clock, self.listener = wm, clock, listener
+        self.compact = wm.ns.compact
+        self.path: Path | None = None
+        self.tick = 0
+        self.counts = {"started": 0, "succeeded": 0, "failed": 0, "preempted": 0}
+        self.last_failure: SkillResult | None = None
+        self._file: IO[str] | None = None
+        self._runs: dict[int, _Run] = {}
+        self._next_id = 0
+        self._order = 0
+        self._lock = threading.RLock()
+        self._subscription: Any = None
+        self._sim0 = clock.now()
+        self._wall0 = time.perf_counter()
+        self._active = False
+
+    # -- times ------------------------------------------------------------------------
+    def sim_time(self) -> float:
+        return round(self.clock.now() - self._sim0, 9)
+
+    def wall_time(self) -> float:
+        return round(time.perf_counter() - self._wall0, 6)
+
+    # -- lifecycle ----------------------------------------------------------------------
+    def open(self, path: str | Path | None, header: dict[str, Any]) -> None:
+        """Start recording: open ``path`` (None: events go only to the listener), subscribe to
+        the world model, and write the ``task_start`` event (``header`` adds task, file, seed...)."""
+        self._sim0, self._wall0 = self.clock.now(), time.perf_counter()
+        if path is not None:
+            self.path = Path(path)
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = self.path.open("w", encoding="utf-8")
+        self._subscription = self.wm.subscribe(self._changed)
+        self._active = True
+        started = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
+        self._emit(
+            {
+                "event": "task_start",
+                "format": TRACE_FORMAT,
+                "version": TRACE_VERSION,
+                **_jsonable(header, self.compact),
+                "started_at": started,
+                "sim_time": 0.0,
+                "wall_time": 0.0,
+            }
+        )
+
+    def close(
+        self, status: Status, failure: SkillResult | None, ticks: int, extra: dict[str, Any] | None = None
+    ) -> None:
+        """Write ``task_end`` and stop recording (idempotent)."""
+        if not self._active:
+            return
+        self._emit(
+            {
+                "event": "task_end",
+                "status": status.value,
+                "failure": failure_record(failure, self.compact),
+                "ticks": ticks,
+                "sim_seconds": self.sim_time(),
+                "wall_seconds": self.wall_time(),
+                "summary": {"skills": dict(self.counts), **(_jsonable(extra or {}, self.compact))},
+                "sim_time": self.sim_time(),
+                "wall_time": self.wall_time(),
+            }
+        )
+        self._active = False
+        if self._subscription is not None:
+            self._subscription.cancel()
+            self._subscription = None
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+    def _emit(self, event: dict[str, Any]) -> None:
+        if self._file is not None:
+            self._file.write(json.dumps(event, ensure_ascii=False, default=str) + "\n")
+            self._file.flush()
+        if self.listener is not None:
+            self.listener(event)
+
+    # -- the Recorder protocol ------------------------------------------------------------
+    def skill_started(self, node: SkillRunner, params: dict[str, Any]) -> None:
+        if not self._active:
+            return
+        with self._lock:
+            parent = self._enclosing(node)
+            self._next_id += 1
+            self._order += 1
+            run = _Run(
+                self._next_id,
+                node,
+                parent.id if parent else None,
+                parent.depth + 1 if parent else 0,
+                self._order,
+                self.sim_time(),
+                self.wall_time(),
+            )
+            self._runs[id(node)] = run
+            self.counts["started"] += 1
+            self._emit(
+                {
+                    "event": "skill_start",
+                    "id": run.id,
+                    "parent": run.parent,
+                    "depth": run.depth,
+                    "skill": node.skill_name,
+                    "node": node.name,
+                    "params": _jsonable(params, self.compact),
+                    "tick": self.tick,
+                    "sim_time": run.sim_start,
+                    "wall_time": run.wall_start,
+                }
+            )
+
+    def skill_finished(self, node: SkillRunner, result: SkillResult) -> None:
+        if not self._active:
+            return
+        with self._lock:
+            run = self._runs.pop(id(node), None)
+            started = run is not None
+            if run is None:  # failed before it started (grounding or a pre-condition)
+                parent = self._enclosing(node)
+                self._next_id += 1
+                run = _Run(
+                    self._next_id,
+                    node,
+                    parent.id if parent else None,
+                    parent.depth + 1 if parent else 0,
+                    0,
+                    self.sim_time(),
+                    self.wall_time(),
+                )
+            if result.status is Status.SUCCESS:
+                self.counts["succeeded"] += 1
+            elif result.kind is FailureKind.PREEMPTED:
+                self.counts["preempted"] += 1
+            else:
+                self.counts["failed"] += 1
+                self.last_failure = result
+            failure = failure_record(result, self.compact)
+            sim_end, wall_end = self.sim_time(), self.wall_time()
+            self._emit(
+                {
+                    "event": "skill_end",
+                    "id": run.id,
+                    "parent": run.parent,
+                    "depth": run.depth,
+                    "skill": node.skill_name,
+                    "node": node.name,
+                    "started": started,
+                    "status": result.status.value,
+                    "failure": failure["kind"] if failure else None,
+                    "message": result.message,
+                    "condition": failure["condition"] if failure else None,
+                    "elements": failure["elements"] if failure else [],
+                    "progress": result.progress,
+                    "params": _jsonable(result.params, self.compact),
+                    "changes": {"added": run.added, "removed": run.removed},
+                    "summary": summarize_changes(self.wm, run.added, run.removed),
+                    "tick": self.tick,
+                    "sim_time": sim_end,
+                    "wall_time": wall_end,
+                    "sim_duration": round(sim_end - run.sim_start, 9),
+                    "wall_duration": round(wall_end - run.wall_start, 6),
+                }
+            )
+
+    def _enclosing(self, node: py_trees.behaviour.Behaviour) -> _Run | None:
+        """The running skill whose subtree holds ``node`` (its nearest skill ancestor)."""
+        parent = node.parent
+        while parent is not None:
+            run = self._runs.get(id(parent))
+            if run is not None:
+                return run
+            parent = parent.parent
+        return None
+
+    # -- world-model changes ----------------------------------------------------------------
+    def _changed(self, change: ChangeSet) -> None:
+        if not self._active:
+            return
+        added = [self._triple(t) for t in change.added]
+        removed = [self._triple(t) for t in change.removed]
+        with self._lock:
+            if self._runs:
+                run = max(self._runs.values(), key=lambda r: (r.depth, r.order))
+                run.added.extend(added)
+                run.removed.extend(removed)
+                return
+            self._emit(
+                {
+                    "event": "wm_change",
+                    "revision": change.revision,
+                    "changes": {"added": added, "removed": removed},
+                    "summary": summarize_changes(self.wm, added, removed),
+                    "tick": self.tick,
+                    "sim_time": self.sim_time(),
+                    "wall_time": self.wall_time(),
+                }
+            )
+
+    def _triple(self, triple: tuple[str, str, object]) -> list[Any]:
+        s, p, o = triple
+        obj = self.compact(o) if isinstance(o, str) and (p == ns.RDF_TYPE or self._is_object(p)) else _jsonable(o, str)
+        return [self.compact(s), self.compact(p), obj]
+
+    def _is_object(self, predicate: str) -> bool:
+        info = self.wm.ontology.property(predicate)
+        return info is not None and info.kind == "object"
+
+
+# -- summaries ---------------------------------------------------------------------------------
+def summarize_changes(wm: WorldModel, added: Iterable[list[Any]], removed: Iterable[list[Any]]) -> list[str]:
+    """Readable lines for compacted change triples: moves in the spatial tree, new and removed
+    elements, property changes, relations set and cleared; pose updates folded into one line."""
+    compact = wm.ns.compact
+    tree = {compact(p) for p in wm.ontology.tree_predicates} | {compact(ns.CONTAIN), compact(ns.HAS_A)}
+    pose = {compact(p) for p in ns.POSE_PROPERTIES}
+    rdf_type = compact(ns.RDF_TYPE)
+    added, removed = [tuple(t) for t in added], [tuple(t) for t in removed]
+    lines: list[str] = []
+    new = [s for s, p, _ in added if p == rdf_type and not any(r[0] == s and r[1] == rdf_type for r in removed)]
+    gone = [s for s, p, _ in removed if p == rdf_type and not any(a[0] == s and a[1] == rdf_type for a in added)]
+    for s in dict.fromkeys(new):
+        types = ", ".join(str(o) for s2, p, o in added if s2 == s and p == rdf_type)
+        lines.append(f"+ {s} ({types})")
+    for s in dict.fromkeys(gone):
+        lines.append(f"- {s}")
+    skip = set(new) | set(gone)
+    old_parent = {o: s for s, p, o in removed if p in tree}
+    new_parent = {o: s for s, p, o in added if p in tree}
+    moved = set()
+    for child in dict.fromkeys([*new_parent, *old_parent]):
+        if child in skip:
+            continue
+        moved.add(child)
+        if child in old_parent and child in new_parent:
+            lines.append(f"{child}: {old_parent[child]} → {new_parent[child]}")
+        elif child in new_parent:
+            lines.append(f"{child}: now under {new_parent[child]}")
+        else:
+            lines.append(f"{child}: taken from {old_parent[child]}")
+    posed = [s for s, p, _ in added if p in pose and s not in moved and s not in skip]
+    for s in dict.fromkeys(posed):
+        lines.append(f"{s}: pose changed")
+    before = {(s, p): o for s, p, o in removed if p not in tree and p not in pose and p != rdf_type}
+    after = {(s, p): o for s, p, o in added if p not in tree and p not in pose and p != rdf_type}
+    for s, p in dict.fromkeys([*after, *before]):
+        if s in skip:
+            continue
+        if (s, p) in before and (s, p) in after:
+            lines.append(f"{s} {p}: {before[s, p]!r} → {after[s, p]!r}")
+        elif (s, p) in after:
+            lines.append(f"+ {s} {p} {_show(after[s, p])}")
+        else:
+            lines.append(f"- {s} {p} {_show(before[s, p])}")
+    return lines
+
+
+def _show(value: Any) -> str:
+    return value if isinstance(value, str) and ":" in value and " " not in value else repr(value)
+
+
+# -- reading and rendering ---------------------------------------------------------------------
+def read_trace(path: str | Path) -> list[dict[str, Any]]:
+    """The events of a trace file; raises :class:`TraceError` naming the line of a bad one."""
+    file = Path(path)
+    try:
+        text = file.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise TraceError("no such trace file", str(file)) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise TraceError(f"cannot read the trace: {exc}", str(file)) from None
+    events = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            event = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise TraceError(f"not a JSON object: {exc.msg} (column {exc.colno})", str(file), number) from None
+        if not isinstance(event, dict) or not isinstance(event.get("event"), str):
+            raise TraceError('each line must be a JSON object with an "event" key', str(file), number)
+        events.append(event)
+    if not events:
+        raise TraceError("the trace is empty", str(file))
+    if events[0]["event"] != "task_start" or events[0].get("format") != TRACE_FORMAT:
+        raise TraceError(f"not a skiros trace: the first event must be a {TRACE_FORMAT} task_start", str(file), 1)
+    return events
+
+
+_MARKS = {"success": ("✓", "green"), "failure": ("✗", "red"), "running": ("…", "yellow")}
+
+
+def _params_text(params: dict[str, Any]) -> str:
+    return "  ".join(f"{k}={_show(v)}" for k, v in params.items())
+
+
+def render_trace(events: list[dict[str, Any]], *, max_changes: int = 6, params: bool = True) -> RenderableType:
+    """A timeline of a trace: one line per skill run (indented by nesting) with its start,
+    duration, outcome and the world-model changes it made; failures with their condition."""
+    head = events[0]
+    lines: list[RenderableType] = []
+    title = Text.from_markup(f"[bold]task {escape(repr(head.get('task', '?')))}[/bold]")
+    facts = [
+        f"file {head['file']}" if head.get("file") else None,
+        f"scene {head['scene']}" if head.get("scene") else None,
+        f"robot {head['robot']}" if head.get("robot") else None,
+        f"seed {head['seed']}" if head.get("seed") is not None else "no seed",
+        f"{head.get('clock', 'simulated')} clock at {head.get('rate', 0):g} Hz",
+        f"started {head['started_at']}" if head.get("started_at") else None,
+    ]
+    title.append("  " + " · ".join(f for f in facts if f), style="dim")
+    lines.append(title)
+    if head.get("params"):
+        lines.append(Text("  variables: " + _params_text(head["params"]), style="dim"))
+    lines.append(Text(f"  {'sim t':>9}  {'took':>8}", style="dim"))
+    starts = {e["id"]: e for e in events if e["event"] == "skill_start"}
+    ended = {e["id"] for e in events if e["event"] == "skill_end"}
+    pad = " " * 23
+
+    def detail(indent: str, text: str, style: str = "dim") -> None:
+        lines.append(Text(f"{pad}{indent}  {text}", style=style))
+
+    for event in events[1:]:
+        kind = event["event"]
+        indent = "  " * int(event.get("depth", 0))
+        if kind == "skill_start" and event["id"] not in ended:
+            line = Text(f"  {event['sim_time']:>8.3f}s  {'':>8}  {indent}")
+            line.append("… ", style="yellow")
+            line.append(event["skill"], style="bold")
+            line.append("  never ended (the run stopped)", style="yellow")
+            lines.append(line)
+        elif kind == "skill_end":
+            start = starts.get(event["id"])
+            t0 = start["sim_time"] if start else event["sim_time"]
+            mark, style = _MARKS.get(event["status"], ("?", "white"))
+            line = Text(f"  {t0:>8.3f}s  {event.get('sim_duration', 0.0):>7.3f}s  {indent}")
+            line.append(f"{mark} ", style=style)
+            line.append(event["skill"], style="bold")
+            if event.get("node") and event["node"] != event["skill"]:
+                line.append(f" ({event['node']})", style="dim")
+            if event.get("failure"):
+                line.append(f"  [{event['failure']}]", style=style)
+            if not event.get("started", True):
+                line.append("  did not start", style=style)
+            if event.get("message"):
+                line.append(f"  {event['message']}", style=None if event["status"] == "success" else style)
+            lines.append(line)
+            shown = start["params"] if start else event.get("params", {})
+            if params and shown:
+                detail(indent, _params_text(shown))
+            if event.get("condition"):
+                cond = event["condition"]
+                iri = f" ({cond['iri']})" if cond.get("iri") else ""
+                detail(indent, f"condition: {cond.get('description')}{iri}", "red")
+            if event.get("elements"):
+                detail(indent, "elements: " + ", ".join(event["elements"]), "red")
+            summary = event.get("summary") or []
+            for change in summary[:max_changes]:
+                detail(indent, f"wm {change}", "cyan")
+            if len(summary) > max_changes:
+                detail(indent, f"wm … and {len(summary) - max_changes} more changes", "cyan")
+        elif kind == "wm_change":
+            line = Text(f"  {event['sim_time']:>8.3f}s  {'':>8}  ", style="cyan")
+            line.append("world model changed outside any skill: " + "; ".join(event.get("summary") or []))
+            lines.append(line)
+        elif kind == "task_end":
+            mark, style = _MARKS.get(event["status"], ("?", "white"))
+            counts = (event.get("summary") or {}).get("skills", {})
+            end = Text(f"{mark} task {event['status']}", style=f"bold {style}")
+            end.append(
+                f"  {event.get('ticks', '?')} ticks, {event.get('sim_seconds', 0):.3f} s "
+                f"{'simulated' if head.get('clock', 'simulated') == 'simulated' else 'on the clock'}, "
+                f"{event.get('wall_seconds', 0):.3f} s wall; skills: {counts.get('succeeded', 0)} succeeded, "
+                f"{counts.get('failed', 0)} failed, {counts.get('preempted', 0)} preempted",
+                style="dim",
+            )
+            lines.append(end)
+            failure = event.get("failure")
+            if failure:
+                lines.append(
+                    Text(f"  {failure['skill']} [{failure.get('kind')}] {failure.get('message', '')}", style=style)
+                )
+    if events[-1]["event"] != "task_end":
+        lines.append(Text("… the trace has no task_end: the run was killed or is still going", style="yellow"))
+    return Group(*lines)

@@ -1,0 +1,225 @@
+"""Traces: the JSON Lines events of a run, world-model changes attributed to the innermost
+running skill, change summaries, reading (with bad lines) and rendering."""
+
+from __future__ import annotations
+
+import io
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+from rich.console import Console
+
+from skills.common.wm_pick_place import WmPick, WmPlace
+from skiros.skill import CompoundSkill, SimClock, SkillManager, Status, sequence, skill
+from skiros.skill.tree_spec import Node
+from skiros.task import Task, TaskManager, TraceError, TraceRecorder, read_trace, render_trace, summarize_changes
+from skiros.world import Pose, WorldModel
+from tests.task.conftest import REPO, TASKS
+
+COMMON_OWL = REPO / "skills" / "common" / "common.owl"
+SCENE = REPO / "ontology" / "scenes" / "kitting_lab.ttl"
+
+COMPOUND_OWL = """\
+@prefix owl: <http://www.w3.org/2002/07/owl#> .
+@prefix rdfs: <http://www.w3.org/2000/01/rdf-schema#> .
+@prefix skiros: <http://skiros.dev/ontology/skiros.owl#> .
+@prefix ct: <http://example.org/tests/compound_trace.owl#> .
+
+<http://example.org/tests/compound_trace.owl> a owl:Ontology ;
+    owl:imports <http://skiros.dev/ontology/skiros.owl> .
+
+ct:Kit a owl:Class ; rdfs:subClassOf skiros:Skill ;
+    rdfs:label "kit one part" ;
+    skiros:hasParameter ct:Kit_gripper , ct:Kit_target , ct:Kit_part .
+ct:Kit_gripper a owl:NamedIndividual , skiros:Parameter ;
+    skiros:parameterName "gripper" ; skiros:parameterType skiros:Gripper ; skiros:parameterUsage "required" .
+ct:Kit_target a owl:NamedIndividual , skiros:Parameter ;
+    skiros:parameterName "target" ; skiros:parameterType skiros:Container ; skiros:parameterUsage "required" .
+ct:Kit_part a owl:NamedIndividual , skiros:Parameter ;
+    skiros:parameterName "part" ; skiros:parameterType skiros:Part ; skiros:parameterUsage "optional" .
+"""
+
+
+class Kit(CompoundSkill):
+    description = "http://example.org/tests/compound_trace.owl#Kit"
+
+    def expand(self) -> Node:
+        return sequence(
+            skill("common:WmPick", remap={"gripper": "gripper", "object": "part"}),
+            skill("common:WmPlace", remap={"gripper": "gripper", "target": "target", "object": "part"}),
+        )
+
+
+@pytest.fixture
+def pick_place_trace(tmp_path: Path) -> list[dict]:
+    tm, task = TaskManager.from_task_file(TASKS / "wm_pick_place.yaml", seed=3, trace=tmp_path / "t.jsonl")
+    report = tm.run(task)
+    assert report.ok
+    return read_trace(report.trace)
+
+
+def test_events_of_a_run(pick_place_trace: list[dict]) -> None:
+    events = pick_place_trace
+    kinds = [e["event"] for e in events]
+    assert kinds == ["task_start"] + ["skill_start", "skill_end"] * 3 + ["task_end"]
+    start = events[0]
+    assert start["format"] == "skiros-trace" and start["version"] == 1
+    assert start["task"] == "pick and place one part" and start["file"].endswith("wm_pick_place.yaml")
+    assert start["scene"].endswith("kitting_lab.ttl") and start["robot"] == ":robot" and start["seed"] == 3
+    assert start["clock"] == "simulated" and start["rate"] == 50.0 and start["started_at"]
+    assert start["params"] == {"part": None, "gripper": ":gripper", "pallet": ":pallet", "kit": ":compartment_a"}
+    pick_start, pick_end = events[1], events[2]
+    assert pick_start["skill"] == "common:WmPick" and pick_start["node"] == "common:WmPick"
+    assert pick_start["params"] == {"gripper": ":gripper", "location": ":pallet", "object": ":alternator_1"}
+    assert pick_start["parent"] is None and pick_start["depth"] == 0
+    assert pick_end["id"] == pick_start["id"] and pick_end["status"] == "success" and pick_end["failure"] is None
+    assert pick_end["message"] == "picked :alternator_1" and pick_end["progress"] == 1.0
+    # the world-model change the pick committed, compacted, and in words
+    added, removed = pick_end["changes"]["added"], pick_end["changes"]["removed"]
+    assert [":gripper", "skiros:contain", ":alternator_1"] in added
+    assert [":pallet", "skiros:contain", ":alternator_1"] in removed
+    assert pick_end["summary"] == [":alternator_1: :pallet → :gripper"]
+    wait_start, wait_end = events[3], events[4]
+    assert wait_end["changes"] == {"added": [], "removed": []}
+    assert wait_end["sim_time"] - wait_start["sim_time"] == pytest.approx(0.5)
+    assert wait_end["sim_duration"] == pytest.approx(0.5) and wait_end["wall_duration"] >= 0
+    assert events[6]["summary"] == [":alternator_1: :gripper → :compartment_a"]
+    end = events[-1]
+    assert end["status"] == "success" and end["failure"] is None and end["ticks"] == 26
+    assert end["sim_seconds"] == pytest.approx(0.5)
+    assert end["summary"]["skills"] == {"started": 3, "succeeded": 3, "failed": 0, "preempted": 0}
+    assert end["summary"]["params"]["part"] == ":alternator_1"
+    times = [e["sim_time"] for e in events]
+    assert times == sorted(times)
+
+
+def test_changes_go_to_the_innermost_skill_and_compound_skills_nest(tmp_path: Path) -> None:
+    owl = tmp_path / "compound_trace.owl"
+    owl.write_text(COMPOUND_OWL, encoding="utf-8")
+    wm = WorldModel.from_scene(str(SCENE), ontologies=[str(COMMON_OWL), str(owl)])
+    manager = SkillManager(wm, "arm", robot=":robot")
+    manager.load([WmPick, WmPlace, Kit])
+    tm = TaskManager(wm, [manager])
+    task = Task("kit", tree=skill("ct:Kit", gripper=":gripper", target=":compartment_d"))
+    report = tm.run(task, trace=tmp_path / "t.jsonl")
+    assert report.ok, report.failure
+    events = read_trace(report.trace)
+    starts = {e["skill"]: e for e in events if e["event"] == "skill_start"}
+    ends = {e["skill"]: e for e in events if e["event"] == "skill_end"}
+    kit = starts["ct:Kit"]
+    assert kit["parent"] is None and kit["depth"] == 0
+    for child in ("common:WmPick", "common:WmPlace"):
+        assert starts[child]["parent"] == kit["id"] and starts[child]["depth"] == 1
+    assert ends["common:WmPick"]["summary"] == [":alternator_1: :pallet → :gripper"]
+    assert ends["common:WmPlace"]["summary"] == [":alternator_1: :gripper → :compartment_d"]
+    assert ends["ct:Kit"]["changes"] == {"added": [], "removed": []}  # the children made them
+    text = render(events)
+    kit_line = next(line for line in text.splitlines() if "✓ ct:Kit" in line)
+    pick_line = next(line for line in text.splitlines() if "✓ common:WmPick" in line)
+    assert pick_line.index("✓") > kit_line.index("✓")  # indented below its compound skill
+
+
+def test_a_commit_outside_any_skill_is_its_own_event(lab: WorldModel, tmp_path: Path) -> None:
+    recorder = TraceRecorder(lab, SimClock())
+    recorder.open(tmp_path / "t.jsonl", {"task": "by hand"})
+    with lab.transaction() as tx:
+        tx.set_pose(":robot", Pose.from_xyz_rpy(1.0, 0.0, 0.0))
+    recorder.close(Status.SUCCESS, None, 0)
+    with lab.transaction() as tx:  # after close: not recorded
+        tx.set_pose(":robot", Pose.from_xyz_rpy(2.0, 0.0, 0.0))
+    events = read_trace(tmp_path / "t.jsonl")
+    assert [e["event"] for e in events] == ["task_start", "wm_change", "task_end"]
+    assert events[1]["summary"] == [":robot: pose changed"]
+
+
+def test_nothing_is_written_before_open(lab: WorldModel, tmp_path: Path) -> None:
+    recorder = TraceRecorder(lab, SimClock())
+    with lab.transaction() as tx:
+        tx.set_pose(":robot", Pose.from_xyz_rpy(1.0, 0.0, 0.0))
+    recorder.close(Status.SUCCESS, None, 0)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_summaries_of_changes(lab: WorldModel) -> None:
+    changes: list = []
+    lab.subscribe(changes.append)
+    with lab.transaction() as tx:
+        part = tx.instantiate("kit:alternator_model", parent=":pallet", pose=Pose((0.0, 0.2, 0.135)))
+    with lab.transaction() as tx:
+        tx.relate(":alternator_1", "skiros:near", ":alternator_2")
+        tx.set_property(":pallet", "rdfs:label", "the pallet")
+    with lab.transaction() as tx:
+        tx.unrelate(":alternator_1", "skiros:near", ":alternator_2")
+        tx.remove_element(part, recursive=True)
+
+    def summary(change) -> list[str]:
+        recorder = TraceRecorder(lab, SimClock())
+        return summarize_changes(
+            lab, [recorder._triple(t) for t in change.added], [recorder._triple(t) for t in change.removed]
+        )
+
+    new = summary(changes[0])
+    short = lab.ns.compact(part)
+    assert any(line.startswith(f"+ {short} (") for line in new)
+    near = summary(changes[1])
+    assert "+ :alternator_1 skiros:near :alternator_2" in near
+    assert ":pallet rdfs:label: 'pallet' → 'the pallet'" in near
+    gone = summary(changes[2])
+    assert "- :alternator_1 skiros:near :alternator_2" in gone and f"- {short}" in gone
+
+
+@pytest.mark.parametrize(
+    ("text", "line", "words"),
+    [
+        ('{"event": "task_start", "format": "skiros-trace"}\n{"event": \n', 2, "not a JSON object"),
+        ('{"event": "task_start", "format": "skiros-trace"}\n[1, 2]\n', 2, 'with an "event" key'),
+        ('{"event": "skill_end"}\n', 1, "not a skiros trace"),
+        ("\n\n", None, "the trace is empty"),
+    ],
+)
+def test_bad_trace_files(tmp_path: Path, text: str, line: int | None, words: str) -> None:
+    path = tmp_path / "t.jsonl"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(TraceError) as info:
+        read_trace(path)
+    assert info.value.line == line and words in str(info.value)
+    with pytest.raises(TraceError, match="no such trace file"):
+        read_trace(tmp_path / "nothere.jsonl")
+
+
+def render(events: list[dict], **options) -> str:
+    out = io.StringIO()
+    Console(file=out, width=300, color_system=None).print(render_trace(events, **options))
+    return out.getvalue()
+
+
+def test_rendering_a_run(pick_place_trace: list[dict]) -> None:
+    text = render(pick_place_trace)
+    assert "task 'pick and place one part'" in text and "seed 3" in text
+    lines = text.splitlines()
+    pick = next(i for i, line in enumerate(lines) if "✓ common:WmPick" in line)
+    wait = next(i for i, line in enumerate(lines) if "✓ common:Wait" in line)
+    assert pick < wait and "0.500s" in lines[wait]
+    assert "wm :alternator_1: :pallet → :gripper" in text
+    assert "gripper=:gripper" in text
+    assert "✓ task success" in text and "26 ticks" in text
+    assert "location=:pallet" in text and "location=:pallet" not in render(pick_place_trace, params=False)
+
+
+def test_rendering_a_failure_and_a_cut_trace(tmp_path: Path, write_task: Callable[..., Path]) -> None:
+    text = (TASKS / "wm_pick_place.yaml").read_text().replace("location: $pallet", "location: $kit")
+    tm, task = TaskManager.from_task_file(write_task(text), trace=tmp_path / "t.jsonl")
+    assert not tm.run(task).ok
+    events = read_trace(tmp_path / "t.jsonl")
+    shown = render(events)
+    assert "✗ common:WmPick" in shown and "[precondition]" in shown and "did not start" in shown
+    assert "condition: the part is in the location (common:WmPick_object_at_location)" in shown
+    assert "elements: :compartment_a" in shown
+    assert "✗ task failure" in shown
+    # a run killed half-way: no task_end, a skill that never ended
+    cut = [e for e in json.loads(json.dumps(events)) if e["event"] in ("task_start",)]
+    cut.append({"event": "skill_start", "id": 9, "depth": 0, "skill": "common:Wait", "sim_time": 0.0, "params": {}})
+    shown = render(cut)
+    assert "never ended" in shown and "no task_end" in shown
