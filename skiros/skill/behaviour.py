@@ -181,7 +181,8 @@ class SkillRunner:
                 self._active = True
                 self.recorder.skill_started(self, dict(self.params))
                 return True
-            grounding = ground(self.description, self.ctx.wm, inputs)
+            with self.ctx.wm.reading():  # a worker's transaction must not be seen half-done
+                grounding = ground(self.description, self.ctx.wm, inputs)
             if grounding.params is None:
                 check = grounding.failure
                 self._finish(
@@ -198,7 +199,10 @@ class SkillRunner:
         return True
 
     def _hold_violated(self) -> bool:
-        check = first_failure(self.description.holdconditions, self.ctx.wm, self.params)
+        if not self.description.holdconditions:
+            return False
+        with self.ctx.wm.reading():
+            check = first_failure(self.description.holdconditions, self.ctx.wm, self.params)
         if check is None:
             return False
         self._finish(FailureKind.HOLD, f"hold-condition failed: {check.message}", check.condition, check.elements)
@@ -207,7 +211,8 @@ class SkillRunner:
     def _succeed(self, message: str = "") -> bool:
         """Check post-conditions; write parameters back through the remaps. False on failure."""
         if self._has_post:
-            check = first_failure(self.description.postconditions, self.ctx.wm, self.params)
+            with self.ctx.wm.reading():
+                check = first_failure(self.description.postconditions, self.ctx.wm, self.params)
             if check is not None:
                 self._finish(
                     FailureKind.POSTCONDITION,

@@ -63,8 +63,12 @@ class TreeBuilder:
         ctx: SkillContext,
         recorder: Recorder | None = None,
         known: Callable[[], list[str]] | None = None,
+        context_for: Callable[[SkillEntry], SkillContext] | None = None,
     ) -> None:
+        """``context_for`` gives each skill the context of the manager that offers it (its
+        primitives, its robot); by default every skill gets ``ctx``."""
         self.lookup, self.ctx = lookup, ctx
+        self.context_for = context_for
         self.recorder = recorder or NullRecorder()
         self.known = known or (lambda: [])
         self._expanding: list[str] = []  # compound skills being expanded, outermost first
@@ -125,6 +129,15 @@ class TreeBuilder:
             close = difflib.get_close_matches(node.skill, self.known(), n=1, cutoff=0.6)
             hint = f" (did you mean {close[0]}?)" if close else ""
             raise TreeError(f"unknown skill '{node.skill}'{hint}", node.source, "skill")
+        if self.context_for is None:
+            return self._build_skill(node, entry, scope)
+        saved, self.ctx = self.ctx, self.context_for(entry)
+        try:
+            return self._build_skill(node, entry, scope)
+        finally:
+            self.ctx = saved
+
+    def _build_skill(self, node: SkillNode, entry: SkillEntry, scope: Scope) -> py_trees.behaviour.Behaviour:
         desc = entry.description
         specs = desc.parameters
         short = self.ctx.wm.ns.compact

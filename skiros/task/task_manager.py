@@ -366,7 +366,10 @@ class _TaskTreeBuilder(TreeBuilder):
         self.tm, self.task = tm, task
         self.contexts = {m.subsystem: SkillContext(tm.wm, clock, m.ctx.primitives, m.robot) for m in tm.managers}
         first = tm.managers[0]
-        super().__init__(self._lookup, SkillContext(tm.wm, clock, None, first.robot), recorder, tm.names)
+        default = SkillContext(tm.wm, clock, None, first.robot)
+        super().__init__(
+            self._lookup, default, recorder, tm.names, context_for=lambda e: self.contexts.get(e.manager, default)
+        )
         self._owners: list[str] = []
 
     def _lookup(self, name: str) -> SkillEntry | None:
@@ -381,15 +384,12 @@ class _TaskTreeBuilder(TreeBuilder):
             raise _locate(exc, node, self.task) from None
 
     def _skill(self, node: SkillNode, scope: Scope) -> py_trees.behaviour.Behaviour:
-        entry = self._lookup(node.skill)
-        saved = self.ctx
+        entry = self._lookup(node.skill)  # compound skills' children resolve ambiguity like their parent
         if entry is not None:
-            self.ctx = self.contexts.get(entry.manager, saved)
             self._owners.append(entry.manager)
         try:
             return super()._skill(node, scope)
         finally:
-            self.ctx = saved
             if entry is not None:
                 self._owners.pop()
 

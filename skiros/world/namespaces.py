@@ -102,6 +102,7 @@ class Namespaces:
         if prefixes:
             self._prefixes.update(prefixes)
         self._expanded: dict[str, str] = {}
+        self._compacted: dict[str, str] = {}
 
     @property
     def prefixes(self) -> dict[str, str]:
@@ -115,6 +116,7 @@ class Namespaces:
         if self._prefixes.get(prefix) != namespace:
             self._prefixes[prefix] = namespace
             self._expanded.clear()
+            self._compacted.clear()
 
     def expand(self, name: str) -> str:
         """Turn ``prefix:local`` (or an IRI, returned unchanged) into a full IRI.
@@ -142,6 +144,15 @@ class Namespaces:
 
     def compact(self, iri: str) -> str:
         """The shortest ``prefix:local`` form of an IRI, or the IRI itself if no prefix fits."""
+        cached = self._compacted.get(iri)
+        if cached is not None:
+            return cached
+        if len(self._compacted) > 100_000:  # bound the cache in long runs that mint many ids
+            self._compacted.clear()
+        self._compacted[iri] = result = self._compact(iri)
+        return result
+
+    def _compact(self, iri: str) -> str:
         best = ""
         best_prefix = None
         for prefix, namespace in self._prefixes.items():

@@ -161,6 +161,7 @@ class Ontology:
         self.files: list[ParsedFile] = list(files)
         #: ontology IRI -> the file it was read from
         self.sources: dict[str, str] = {f.ontology_iri: f.path for f in self.files if f.ontology_iri}
+        self._subject_files: dict[str, ParsedFile] | None = None
         self._build()
 
     # -- construction -----------------------------------------------------------------
@@ -345,10 +346,16 @@ class Ontology:
     # -- help for error messages ------------------------------------------------------
     def locate(self, iri: str) -> tuple[str | None, int | None]:
         """(file, line) where ``iri`` is first described as a subject, as well as it can be found."""
-        for f in self.files:
-            if any(isinstance(t.subject, ox.NamedNode) and t.subject.value == iri for t in f.triples):
-                return f.path, f.subject_line_of(iri) or f.line_of(iri)
-        return None, None
+        if self._subject_files is None:
+            self._subject_files = {}
+            for f in reversed(self.files):  # the first file that describes a subject wins
+                for t in f.triples:
+                    if isinstance(t.subject, ox.NamedNode):
+                        self._subject_files[t.subject.value] = f
+        f = self._subject_files.get(iri)
+        if f is None:
+            return None, None
+        return f.path, f.subject_line_of(iri) or f.line_of(iri)
 
     def suggest(self, iri: str, kind: str = "class") -> str:
         """' (did you mean X?)' for the closest known class or property name, or ''."""

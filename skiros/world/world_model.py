@@ -101,8 +101,9 @@ class WorldModel:
     def transaction(self) -> Iterator[Transaction]:
         """A block of changes that commits as a whole or not at all.
 
-        Nested blocks join the outer one. Writers from other threads wait for the lock;
-        readers do not, so they may observe a transaction in progress.
+        Nested blocks join the outer one. Writers from other threads wait for the lock; so do
+        readers inside :meth:`reading`. Plain queries do not lock, so a query from another
+        thread may observe a transaction in progress.
         """
         me = threading.get_ident()
         if self._tx is not None and self._tx_owner == me:
@@ -126,6 +127,17 @@ class WorldModel:
                 change = ChangeSet(tuple(added), tuple(removed), self.revision)
         if added or removed:
             self._notify(change)
+
+    @contextmanager
+    def reading(self) -> Iterator[WorldModel]:
+        """Hold off writers of other threads while a block reads several things that must agree.
+
+        Single queries need no lock; a group of them that must see one state (all conditions of
+        a skill, a grounding search) takes this lock, which transactions also hold until they
+        commit or roll back. Re-entrant, so it is safe inside a transaction of the same thread.
+        """
+        with self._lock:
+            yield self
 
     def tell(self, *changes: Change) -> list[Any]:
         """Apply change records in one transaction; returns what each returned (new ids)."""

@@ -188,3 +188,32 @@ def test_writers_in_two_threads_are_serialized(lab: WorldModel) -> None:
         t.join()
     assert not errors
     assert len(lab.instances_of("kit:Alternator")) == 3 + 100
+
+
+def test_reading_blocks_see_no_half_done_transaction(lab: WorldModel) -> None:
+    started, release = threading.Event(), threading.Event()
+
+    def writer() -> None:
+        with pytest.raises(RuntimeError), lab.transaction() as tx:
+            tx.reparent(":alternator_1", ":gripper")
+            started.set()
+            release.wait(5)
+            raise RuntimeError("abort: roll back")
+
+    thread = threading.Thread(target=writer)
+    thread.start()
+    started.wait(5)
+    seen: list[str | None] = []
+    reader = threading.Thread(target=lambda: seen.append(_parent_while_reading(lab)))
+    reader.start()
+    reader.join(0.2)
+    assert reader.is_alive()  # waiting for the writer's transaction to end
+    release.set()
+    reader.join(5)
+    thread.join(5)
+    assert seen == [lab.iri(":pallet")]  # the rolled-back move was never visible to the block
+
+
+def _parent_while_reading(wm: WorldModel) -> str | None:
+    with wm.reading():
+        return wm.parent_of(":alternator_1")
