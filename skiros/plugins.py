@@ -38,6 +38,14 @@ class SkirosHookSpecs:
         """Discrete reasoners to attach to every world model."""
 
     @hookspec
+    def skiros_primitives(self) -> list[type]:
+        """Primitive classes (``skiros.primitive.manager.Primitive`` subclasses)."""
+
+    @hookspec
+    def skiros_devices(self, wm: Any) -> list[Any]:
+        """Devices (``skiros.device.manager.Device`` instances) built for the world model ``wm``."""
+
+    @hookspec
     def skiros_skills(self) -> list[type]:
         """Skill implementations (``Skill`` / ``CompoundSkill`` subclasses). A class attribute
         ``subsystem = "arm"`` restricts one to the skill manager of that subsystem."""

@@ -1,1 +1,5 @@
-"""Device layer: Arm, Gripper, RGBDCamera and MobileBase interfaces (issue [SIM])."""
+"""Device layer: device interfaces and the device manager (concrete devices are plugins)."""
+
+from skiros.device.manager import Device, DeviceError, DeviceManager
+
+__all__ = ["Device", "DeviceError", "DeviceManager"]

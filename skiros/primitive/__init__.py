@@ -1,1 +1,5 @@
-"""Primitive layer: the primitive interface and the primitive manager (issue [SKILLS])."""
+"""Primitive layer: motion primitives and services behind the primitive manager."""
+
+from skiros.primitive.manager import Primitive, PrimitiveError, PrimitiveManager
+
+__all__ = ["Primitive", "PrimitiveError", "PrimitiveManager"]

@@ -4,6 +4,7 @@ import pytest
 
 from skiros.world import Pose, SanityCheckError, UnknownElementError, WorldModel
 from skiros.world import namespaces as ns
+from tests.conftest import KITTING_LAB
 
 
 def test_scene_loads_with_types_labels_and_properties(lab: WorldModel) -> None:
@@ -125,7 +126,7 @@ def test_sparql_sees_world_and_ontology(lab: WorldModel) -> None:
 
 
 def test_two_world_models_live_side_by_side(lab: WorldModel) -> None:
-    other = WorldModel.from_scene(str(__import__("tests.conftest", fromlist=["KITTING_LAB"]).KITTING_LAB))
+    other = WorldModel.from_scene(str(KITTING_LAB))
     with lab.transaction() as tx:
         tx.remove_element(":table")
     assert other.exists(":table") and not lab.exists(":table")

@@ -1,0 +1,65 @@
+"""The primitive layer's plugin point: motion primitives and services, by name.
+
+A primitive changes only the robot's own state (through devices) or computes something
+(a service); it never writes the world model — skills do that with what primitives
+return. Primitive plugins (``skiros_primitives`` hook) offer classes; the manager makes
+one instance of each, bound to the robot's devices, when it is first asked for.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any, ClassVar
+
+from skiros.device.manager import DeviceManager
+
+
+class Primitive:
+    """Base class of primitives; ``name`` is how skills ask for it (``ctx.primitives.get(name)``)."""
+
+    name: ClassVar[str] = ""
+
+    def __init__(self, devices: DeviceManager) -> None:
+        self.devices = devices
+
+
+class PrimitiveError(LookupError):
+    """A primitive that is not there, or two with one name."""
+
+
+class PrimitiveManager:
+    """The primitives of one robot, over its devices."""
+
+    def __init__(self, devices: DeviceManager | None = None, primitives: Iterable[type[Primitive]] = ()) -> None:
+        self.devices = devices or DeviceManager()
+        self._classes: dict[str, type[Primitive]] = {}
+        self._instances: dict[str, Primitive] = {}
+        self.load(primitives)
+
+    def load(self, classes: Iterable[type[Primitive]]) -> None:
+        for cls in classes:
+            if not (isinstance(cls, type) and issubclass(cls, Primitive)) or not cls.name:
+                raise PrimitiveError(f"{cls!r} is not a Primitive subclass with a name")
+            if cls.name in self._classes and self._classes[cls.name] is not cls:
+                raise PrimitiveError(
+                    f"two primitives are named '{cls.name}': {self._classes[cls.name].__qualname__} and {cls.__qualname__}"
+                )
+            self._classes[cls.name] = cls
+
+    def load_plugins(self, pm: Any) -> None:
+        """Add the primitives every plugin offers (``skiros_primitives`` hook)."""
+        self.load(cls for classes in pm.hook.skiros_primitives() for cls in (classes or ()))
+
+    def get(self, name: str) -> Primitive:
+        instance = self._instances.get(name)
+        if instance is None:
+            cls = self._classes.get(name)
+            if cls is None:
+                raise PrimitiveError(
+                    f"no primitive '{name}' (primitives: {', '.join(sorted(self._classes)) or 'none'})"
+                )
+            instance = self._instances[name] = cls(self.devices)
+        return instance
+
+    def names(self) -> list[str]:
+        return list(self._classes)
