@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 from tests.conftest import KITTING_LAB, REPO
 
@@ -56,3 +57,42 @@ def test_tutorial_plugin_installed_elsewhere_is_discovered_and_runs(tmp_path) ->
     )
     assert result.returncode == 0, result.stderr
     assert result.stdout.split() == ["success", "1", ":alternator_1"]
+
+
+def test_tutorial_plugin_runs_from_a_task_file(tmp_path) -> None:
+    target = tmp_path / "site"
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "-q",
+            "--no-deps",
+            "--no-build-isolation",
+            "--target",
+            str(target),
+            str(PLUGIN),
+        ],
+        check=True,
+        capture_output=True,
+        timeout=120,
+    )
+    task = tmp_path / "inspect.yaml"
+    task.write_text(
+        f"name: inspect a part\nscene: {KITTING_LAB}\nrobot: ':robot'\n"
+        "sequence:\n  - skill: tut:Inspect\n    params: {container: ':pallet'}\n"
+    )
+    skiros = Path(sys.executable).parent / "skiros"
+    env = dict(os.environ, PYTHONPATH=str(target))
+    result = subprocess.run(
+        [str(skiros), "run", str(task), "--trace", str(tmp_path / "trace.jsonl")],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+        cwd=tmp_path,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "inspected :alternator_1" in result.stdout
+    assert (tmp_path / "trace.jsonl").exists()
