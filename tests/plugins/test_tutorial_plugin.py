@@ -1,5 +1,5 @@
 """The README tutorial plugin, installed as its own package outside the repository, is
-discovered through its entry point and its skill runs."""
+discovered through its entry point and its skill runs — from Python and from a task file."""
 
 from __future__ import annotations
 
@@ -9,13 +9,17 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
+
 from tests.conftest import KITTING_LAB, REPO
 
 PLUGIN = REPO / "examples" / "tutorial_plugin"
 
 
-def test_tutorial_plugin_installed_elsewhere_is_discovered_and_runs(tmp_path) -> None:
-    target = tmp_path / "site"
+@pytest.fixture(scope="module")
+def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The tutorial plugin pip-installed into a folder of its own (offline: no build isolation)."""
+    target = tmp_path_factory.mktemp("site")
     install = subprocess.run(
         [
             sys.executable,
@@ -34,6 +38,10 @@ def test_tutorial_plugin_installed_elsewhere_is_discovered_and_runs(tmp_path) ->
         timeout=120,
     )
     assert install.returncode == 0, install.stderr
+    return target
+
+
+def test_tutorial_plugin_installed_elsewhere_is_discovered_and_runs(site: Path, tmp_path: Path) -> None:
     script = textwrap.dedent(
         f"""
         from skiros.plugins import ontology_files, plugin_manager
@@ -51,7 +59,7 @@ def test_tutorial_plugin_installed_elsewhere_is_discovered_and_runs(tmp_path) ->
         print(run.status.value, len(inspected), wm.ns.compact(inspected[0]))
         """
     )
-    env = dict(os.environ, PYTHONPATH=str(target))
+    env = dict(os.environ, PYTHONPATH=str(site))
     result = subprocess.run(
         [sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=120, cwd=tmp_path
     )
@@ -59,32 +67,14 @@ def test_tutorial_plugin_installed_elsewhere_is_discovered_and_runs(tmp_path) ->
     assert result.stdout.split() == ["success", "1", ":alternator_1"]
 
 
-def test_tutorial_plugin_runs_from_a_task_file(tmp_path) -> None:
-    target = tmp_path / "site"
-    subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pip",
-            "install",
-            "-q",
-            "--no-deps",
-            "--no-build-isolation",
-            "--target",
-            str(target),
-            str(PLUGIN),
-        ],
-        check=True,
-        capture_output=True,
-        timeout=120,
-    )
+def test_tutorial_plugin_runs_from_a_task_file(site: Path, tmp_path: Path) -> None:
     task = tmp_path / "inspect.yaml"
     task.write_text(
         f"name: inspect a part\nscene: {KITTING_LAB}\nrobot: ':robot'\n"
         "sequence:\n  - skill: tut:Inspect\n    params: {container: ':pallet'}\n"
     )
     skiros = Path(sys.executable).parent / "skiros"
-    env = dict(os.environ, PYTHONPATH=str(target))
+    env = dict(os.environ, PYTHONPATH=str(site))
     result = subprocess.run(
         [str(skiros), "run", str(task), "--trace", str(tmp_path / "trace.jsonl")],
         capture_output=True,
