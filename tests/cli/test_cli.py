@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -17,7 +16,6 @@ from pathlib import Path
 
 import pytest
 
-from skiros.cli import common, main
 from skiros.world import WorldModel
 
 ROOT = Path(__file__).parents[2]
@@ -31,37 +29,6 @@ needs_java = pytest.mark.skipif(not HAS_JAVA, reason="the HermiT reasoner needs 
 
 ALTERNATOR_QUERY = "SELECT ?p WHERE { ?p a kit:Alternator }"
 SCENE_ALTERNATOR_QUERY = "SELECT ?p WHERE { ?p a kit:Alternator . FILTER(STRSTARTS(STR(?p), STR(:))) }"
-
-_ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
-
-
-@pytest.fixture(autouse=True)
-def wide_consoles(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Keep rich from wrapping long paths and messages across lines."""
-    monkeypatch.setenv("COLUMNS", "4000")
-    for console in (common.console, common.err_console):
-        monkeypatch.setattr(console, "width", 4000)
-
-
-@pytest.fixture
-def run(capsys: pytest.CaptureFixture[str]):
-    """Run ``skiros ARGS`` in-process; return (exit code, stdout, stderr)."""
-
-    def _run(*args: str | Path) -> tuple[int, str, str]:
-        capsys.readouterr()
-        try:
-            main([str(a) for a in args])
-        except SystemExit as exc:
-            code = exc.code
-        else:
-            code = 0
-        out, err = capsys.readouterr()
-        if code is None:
-            code = 0
-        assert isinstance(code, int), f"exit code {code!r}"
-        return code, _ANSI.sub("", out), _ANSI.sub("", err)
-
-    return _run
 
 
 def scene_text() -> str:

@@ -12,7 +12,6 @@ from pathlib import Path
 
 import pytest
 
-from skiros.cli import common, main
 from skiros.cli.task_commands import simple_dot
 from skiros.plugins import plugin_manager
 from skiros.task import TaskManager
@@ -20,32 +19,6 @@ from tests.task.conftest import BASE_TASK, edit, line_of, make_broken_plugin
 
 ROOT = Path(__file__).parents[2]
 TASKS = ROOT / "tasks"
-_ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
-
-
-@pytest.fixture(autouse=True)
-def wide_consoles(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("COLUMNS", "4000")
-    for console in (common.console, common.err_console):
-        monkeypatch.setattr(console, "width", 4000)
-
-
-@pytest.fixture
-def run(capsys: pytest.CaptureFixture[str]):
-    """Run ``skiros ARGS`` in-process; return (exit code, stdout, stderr)."""
-
-    def _run(*args: str | Path) -> tuple[int, str, str]:
-        capsys.readouterr()
-        try:
-            main([str(a) for a in args])
-        except SystemExit as exc:
-            code = exc.code
-        else:
-            code = 0
-        out, err = capsys.readouterr()
-        return code or 0, _ANSI.sub("", out), _ANSI.sub("", err)
-
-    return _run
 
 
 @pytest.fixture
