@@ -19,8 +19,8 @@ class Device:
     def __init__(self, name: str) -> None:
         self.name = name
 
-    def close(self) -> None:
-        """Release the hardware or the simulator."""
+    def release(self) -> None:
+        """Let go of the hardware or the simulator (not ``close``: a gripper closes its fingers)."""
 
 
 class DeviceError(LookupError):
@@ -61,6 +61,7 @@ class DeviceManager:
     def names(self) -> list[str]:
         return list(self._devices)
 
-    def close(self) -> None:
+    def release(self) -> None:
+        """Release every device."""
         for device in self._devices.values():
-            device.close()
+            device.release()

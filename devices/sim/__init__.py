@@ -1,0 +1,224 @@
+"""Simulated devices in PyBullet: the digital twin of a world model and the robot in it.
+
+``build_sim(wm)`` is the front door: it builds the :class:`SimWorld` from the world model,
+loads the robot (UR10 with a parallel gripper, or the Franka Panda) at the arm element's
+pose, and returns a :class:`SimRobot` with the :class:`PhysicsClock` (tick a skill manager
+with it and the physics runs) and a skiros ``DeviceManager`` holding the arm, the gripper,
+the mobile base and one RGB-D camera per ``skiros:RGBDCamera`` element (when
+:mod:`devices.sim.camera` is available). Devices are named after their world-model elements
+(``ur10``, ``gripper``, ``mobile_base``, ``wrist_camera``…).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from devices.sim.arm import SimArm
+from devices.sim.base import SimMobileBase
+from devices.sim.camera import SimRGBDCamera
+from devices.sim.gripper import SimGripper
+from devices.sim.noise import DepthNoise
+from devices.sim.robot import (
+    MissingModelFileError,
+    RobotBody,
+    RobotSpec,
+    SimModelError,
+    build_urdf,
+    robot_spec,
+)
+from devices.sim.world import PhysicsClock, SimWorld, from_bullet, to_bullet
+from skiros.device.interfaces import CameraIntrinsics, Motion
+from skiros.device.manager import Device, DeviceManager
+from skiros.world import namespaces as ns
+from skiros.world.pose import Pose
+
+log = logging.getLogger(__name__)
+
+ARM = ns.SKIROS + "Arm"
+GRIPPER = ns.SKIROS + "Gripper"
+MOBILE_BASE = ns.SKIROS + "MobileBase"
+RGBD_CAMERA = ns.SKIROS + "RGBDCamera"
+ROBOT = ns.SKIROS + "Robot"
+
+#: a Kinect v1-like camera (the default depth-noise model is the Kinect v1's)
+DEFAULT_INTRINSICS = CameraIntrinsics(width=640, height=480, fx=525.0, fy=525.0, cx=319.5, cy=239.5, near=0.05, far=6.0)
+
+
+@dataclass
+class SimRobot:
+    """A simulated robot: its world, its clock and its devices."""
+
+    world: SimWorld
+    clock: PhysicsClock
+    devices: DeviceManager
+    arm: SimArm
+    gripper: SimGripper
+    base: SimMobileBase | None
+    cameras: dict[str, Device] = field(default_factory=dict)
+    spec: RobotSpec | None = None
+
+    def run_until(self, motion: Motion, timeout: float = 10.0, dt: float = 1.0 / 60.0) -> Motion:
+        """Advance the clock until ``motion`` is done or ``timeout`` simulated seconds passed."""
+        t_end = self.clock.now() + timeout
+        while not motion.done and self.clock.now() < t_end:
+            self.clock.advance(dt)
+        return motion
+
+    def gripper_pose(self) -> Pose:
+        """World pose of the gripper frame (ground truth)."""
+        return from_bullet(*self.arm.robot.link_pose(self.arm.robot.spec.gripper_link))
+
+    def tcp_pose(self) -> Pose:
+        """World pose of the tool centre point between the fingers (ground truth)."""
+        return from_bullet(*self.arm.robot.link_pose(self.arm.robot.spec.tcp_link))
+
+    def close(self) -> None:
+        self.world.close()
+
+
+def _first(wm: Any, cls: str, inside: str | None = None) -> str | None:
+    found = wm.instances_of(cls)
+    if inside is not None:
+        nested = [e for e in found if wm.is_inside(e, inside)]
+        found = nested or found
+    return found[0] if found else None
+
+
+def _local(wm: Any, iri: str) -> str:
+    return wm.ns.compact(iri).split(":", 1)[-1]
+
+
+KINECT_V1 = DepthNoise.kinect_v1()
+
+
+def build_sim(
+    wm: Any,
+    robot: str | None = "ur10",
+    *,
+    seed: int = 0,
+    grasp_mode: str = "friction",
+    time_step: float = 1.0 / 240.0,
+    cameras: bool = True,
+    camera_intrinsics: CameraIntrinsics = DEFAULT_INTRINSICS,
+    camera_noise: DepthNoise | None = KINECT_V1,
+    cache_dir: str | Path | None = None,
+    mesh_dirs: tuple[str | Path, ...] = (),
+    base_speed: float = 0.5,
+    base_turn_rate: float = 1.0,
+) -> SimRobot:
+    """Build the simulation of ``wm``'s robot and scene.
+
+    ``robot``: ``"ur10"``, ``"panda"``, a URDF path, or None for the arm element's
+    ``skiros:modelUri``. ``grasp_mode``: ``"friction"`` (default) or ``"weld"`` (see
+    :mod:`devices.sim.gripper`). ``camera_noise`` is handed to every camera: a
+    ``devices.sim.noise.DepthNoise`` (default: the Kinect v1 model, as a real sensor would see),
+    or None / ``DepthNoise.none()`` for exact depth in tests. A missing URDF or mesh raises
+    :class:`MissingModelFileError` naming it.
+    """
+    arm_el = _first(wm, ARM)
+    if arm_el is None:
+        raise SimModelError("the world model has no skiros:Arm element to simulate")
+    if robot is None:
+        uri = wm.property(arm_el, ns.SKIROS + "modelUri")
+        if not uri:
+            raise SimModelError(f"{wm.ns.compact(arm_el)} has no skiros:modelUri and no robot was given")
+        robot = str(uri)
+    spec = robot_spec(robot)
+    urdf = build_urdf(spec, cache_dir)
+    gripper_el = _first(wm, GRIPPER, inside=arm_el)
+    base_el = _first(wm, MOBILE_BASE)
+    world = SimWorld(wm, seed=seed, time_step=time_step, mesh_dirs=mesh_dirs, auto_sync=False)
+    world.skip.add(arm_el)
+    body = RobotBody(world.bc, spec, urdf, to_bullet(wm.pose_of(arm_el)))
+    world.register(arm_el, body.id)
+    gripper = SimGripper(_local(wm, gripper_el) if gripper_el else "gripper", world, body, grasp_mode=grasp_mode)
+    arm = SimArm(_local(wm, arm_el), world, body, held_bodies=gripper.held_bodies)
+    devices: list[Device] = [arm, gripper]
+
+    carrier: str | None = None
+    base: SimMobileBase | None = None
+    if base_el is not None:
+        carrier = next((a for a in wm.ancestors(base_el) if wm.is_a(a, ROBOT)), base_el)
+        carried_elements = {e for e in world.bodies() if wm.is_inside(e, carrier)}
+        world.carried |= carried_elements
+        base = SimMobileBase(
+            _local(wm, base_el),
+            world,
+            wm.pose_of(carrier),
+            {world.body_of(e) for e in carried_elements},
+            max_speed=base_speed,
+            max_turn_rate=base_turn_rate,
+        )
+        devices.append(base)
+
+    camera_devices: dict[str, Device] = {}
+    if cameras:
+        camera_devices = _cameras(wm, world, body, gripper_el, carrier, base, camera_intrinsics, camera_noise)
+        devices.extend(camera_devices.values())
+    world._subscription = wm.subscribe(world._on_change) if hasattr(wm, "subscribe") else None
+    return SimRobot(world, PhysicsClock(world), DeviceManager(devices), arm, gripper, base, camera_devices, spec)
+
+
+def _cameras(
+    wm: Any,
+    world: SimWorld,
+    body: RobotBody,
+    gripper_el: str | None,
+    carrier: str | None,
+    base: SimMobileBase | None,
+    intrinsics: CameraIntrinsics,
+    noise: DepthNoise | None,
+) -> dict[str, Device]:
+    """One SimRGBDCamera per skiros:RGBDCamera element."""
+    out: dict[str, Device] = {}
+    for i, cam in enumerate(wm.instances_of(RGBD_CAMERA)):
+        mount = _mount(wm, world, body, cam, gripper_el, carrier, base)
+        name = _local(wm, cam)
+        # each camera its own noise stream, fixed by the world's seed
+        out[name] = SimRGBDCamera(
+            world, name, mount, intrinsics, noise, world.seed * 1000 + i + 1, clock=lambda: world.time
+        )
+    return out
+
+
+def _mount(
+    wm: Any,
+    world: SimWorld,
+    body: RobotBody,
+    cam: str,
+    gripper_el: str | None,
+    carrier: str | None,
+    base: SimMobileBase | None,
+) -> Callable[[], Pose]:
+    """Where a camera's optical frame is: on the gripper link, on the base, or fixed."""
+    if gripper_el is not None and wm.is_inside(cam, gripper_el):
+        offset = wm.pose_of(cam, gripper_el)
+        link = body.spec.gripper_link
+
+        def on_gripper() -> Pose:
+            return from_bullet(*body.link_pose(link)) * offset
+
+        return on_gripper
+    if base is not None and carrier is not None and wm.is_inside(cam, carrier):
+        offset = wm.pose_of(cam, carrier)
+        return lambda: base.pose() * offset
+    fixed = wm.pose_of(cam)
+    return lambda: fixed
+
+
+__all__ = [
+    "DEFAULT_INTRINSICS",
+    "MissingModelFileError",
+    "PhysicsClock",
+    "SimArm",
+    "SimGripper",
+    "SimMobileBase",
+    "SimModelError",
+    "SimRobot",
+    "SimWorld",
+    "build_sim",
+]

@@ -1,0 +1,163 @@
+"""Joint-space motion planning: OMPL RRTConnect with the coal checker, simplified, with a timeout.
+
+Failures are typed (:class:`PlanFailure`) and returned, never raised: a start or goal in
+collision, joint values outside the limits, or no path within the time budget.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from primitives.motion.collision import DENSE_STEP, CollisionChecker
+
+ou.setLogLevel(ou.LOG_WARN)
+
+
+def seed_ompl(seed: int) -> bool:
+    """Seed OMPL's sampling so plans repeat run to run.
+
+    OMPL's seed is process-wide and takes effect only before its first random number (the
+    first plan); returns False when sampling had already started (then runs differ).
+    """
+    if ou.RNG.getSeed() == seed:
+        return True
+    ou.RNG.setSeed(int(seed))
+    return ou.RNG.getSeed() == seed
+
+
+class PlanFailure(StrEnum):
+    """Why a plan failed (``NONE`` when it did not)."""
+
+    NONE = "none"
+    INVALID_INPUT = "invalid_input"
+    START_INVALID = "start_in_collision"
+    GOAL_INVALID = "goal_in_collision"
+    UNREACHABLE = "unreachable"  # no IK solution for a Cartesian goal
+    TIMEOUT = "no_path_in_time"
+    PATH_INVALID = "path_in_collision"  # the dense re-check failed
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """A planned joint path (K, dof), the planning time and a typed reason when not ``ok``."""
+
+    ok: bool
+    path: np.ndarray
+    planning_time: float
+    message: str = ""
+    failure: PlanFailure = PlanFailure.NONE
+    info: dict[str, float] = field(default_factory=dict)
+
+
+class JointPlanner:
+    """RRTConnect in the arm's joint space, checked by a :class:`CollisionChecker`.
+
+    ``resolution`` is OMPL's motion-check step as a fraction of the space's extent; the
+    result is always re-checked densely (≤ 1° per joint) before it is returned.
+    """
+
+    def __init__(
+        self, checker: CollisionChecker, *, range_: float | None = None, resolution: float | None = None
+    ) -> None:
+        self.checker = checker
+        robot = checker.robot
+        self.dof = robot.dof
+        self.space = ob.RealVectorStateSpace(self.dof)
+        bounds = ob.RealVectorBounds(self.dof)
+        for i, (lo, hi) in enumerate(zip(robot.lower, robot.upper, strict=True)):
+            bounds.setLow(i, float(lo))
+            bounds.setHigh(i, float(hi))
+        self.space.setBounds(bounds)
+        self.setup = og.SimpleSetup(self.space)
+        self.setup.setStateValidityChecker(self._valid)
+        si = self.setup.getSpaceInformation()
+        extent = float(np.linalg.norm(robot.upper - robot.lower))
+        # OMPL's step is a fraction of the extent: half a dense re-check step, so that the re-check
+        # (at other points of the same segments) rarely finds what OMPL's check stepped over
+        si.setStateValidityCheckingResolution(resolution or min(0.01, 0.5 * DENSE_STEP / extent))
+        self.planner = og.RRTConnect(si)
+        if range_ is not None:
+            self.planner.setRange(range_)
+        self.setup.setPlanner(self.planner)
+
+    def _valid(self, state: ob.State) -> bool:
+        return self.checker.collision_free(np.fromiter((state[i] for i in range(self.dof)), float, self.dof))
+
+    def _state(self, q: np.ndarray) -> ob.State:
+        s = self.space.allocState()
+        for i, v in enumerate(q):
+            s[i] = float(v)
+        return s
+
+    def plan(
+        self, start: np.ndarray, goal: np.ndarray, *, timeout: float = 2.0, simplify: bool = True, attempts: int = 3
+    ) -> PlanResult:
+        """A collision-free path from ``start`` to ``goal`` (both joint vectors), within ``timeout`` s."""
+        t0 = time.perf_counter()
+        start = np.asarray(start, dtype=float).reshape(-1)
+        goal = np.asarray(goal, dtype=float).reshape(-1)
+        empty = np.zeros((0, self.dof))
+        if (
+            start.shape != (self.dof,)
+            or goal.shape != (self.dof,)
+            or not (np.all(np.isfinite(start)) and np.all(np.isfinite(goal)))
+        ):
+            return PlanResult(
+                False, empty, 0.0, f"start and goal need {self.dof} finite joint values", PlanFailure.INVALID_INPUT
+            )
+        if not self.checker.is_valid(start):
+            msg = f"start configuration is invalid: {self.checker.explain(start)}"
+            return PlanResult(False, empty, time.perf_counter() - t0, msg, PlanFailure.START_INVALID)
+        if not self.checker.is_valid(goal):
+            msg = f"goal configuration is invalid: {self.checker.explain(goal)}"
+            return PlanResult(False, empty, time.perf_counter() - t0, msg, PlanFailure.GOAL_INVALID)
+        direct = self.checker.check_path(np.vstack([start, goal]))
+        if direct.ok:  # the straight joint move is free: no sampling needed
+            path = np.vstack([start, goal])
+            return PlanResult(True, path, time.perf_counter() - t0, "direct move", info={"waypoints": 2.0})
+        result = PlanResult(
+            False,
+            empty,
+            time.perf_counter() - t0,
+            f"no collision-free path within {timeout:.2g} s (the budget ran out before the search)",
+            PlanFailure.TIMEOUT,
+        )
+        for _ in range(max(1, attempts)):  # a re-check failure is rare; a fresh search fixes it
+            remaining = timeout - (time.perf_counter() - t0)
+            if remaining <= 0:
+                break
+            result = self._search(start, goal, remaining, simplify, t0)
+            if result.failure is not PlanFailure.PATH_INVALID:
+                break
+        return result
+
+    def _search(self, start: np.ndarray, goal: np.ndarray, timeout: float, simplify: bool, t0: float) -> PlanResult:
+        empty = np.zeros((0, self.dof))
+        self.setup.clear()
+        self.setup.setStartAndGoalStates(self._state(start), self._state(goal))
+        status = self.setup.solve(float(timeout))
+        solved = status.getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+        if not solved:
+            msg = f"no collision-free path within {timeout:.2f} s ({status.asString()})"
+            return PlanResult(False, empty, time.perf_counter() - t0, msg, PlanFailure.TIMEOUT)
+        search_time = time.perf_counter() - t0
+        p = self.setup.getSolutionPath()
+        if simplify:
+            # shortcuts between vertices; OMPL's full simplify() costs 2–10× the search here
+            self.setup.getPathSimplifier().reduceVertices(p)
+        path = np.array([[p.getState(k)[i] for i in range(self.dof)] for k in range(p.getStateCount())])
+        path[0], path[-1] = start, goal
+        check = self.checker.check_path(path)
+        elapsed = time.perf_counter() - t0
+        info = {"search_time": search_time, "waypoints": float(len(path)), "dense_samples": float(check.checked)}
+        if not check.ok:
+            msg = f"planned path fails the dense re-check: {check.message}"
+            return PlanResult(False, path, elapsed, msg, PlanFailure.PATH_INVALID, info)
+        return PlanResult(True, path, elapsed, "planned", info=info)
