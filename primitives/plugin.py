@@ -9,6 +9,7 @@ from skiros.plugins import hookimpl
 @hookimpl
 def skiros_primitives():
     # imported here: pinocchio, coal and OMPL take about a second to load
+    from primitives.control import CONTROL_PRIMITIVES
     from primitives.motion import MOTION_PRIMITIVES
 
-    return list(MOTION_PRIMITIVES)
+    return [*MOTION_PRIMITIVES, *CONTROL_PRIMITIVES]

@@ -7,6 +7,9 @@ from skills.common.basic import ClearRelation, Log, SetRelation, Wait
 from skills.common.wm_pick_place import WmPick, WmPlace
 from skiros.plugins import hookimpl
 
+#: the motion skills' descriptions (arm, gripper, base), next to common.owl
+MOTION_ONTOLOGY = COMMON_ONTOLOGY.with_name("motion.owl")
+
 
 @hookimpl
 def skiros_ontology_dirs():
@@ -15,9 +18,11 @@ def skiros_ontology_dirs():
 
 @hookimpl
 def skiros_ontology_files():
-    return [COMMON_ONTOLOGY]
+    return [COMMON_ONTOLOGY, MOTION_ONTOLOGY]
 
 
 @hookimpl
 def skiros_skills():
-    return [Wait, Log, SetRelation, ClearRelation, WmPick, WmPlace]
+    from skills.common.motion import SKILLS as MOTION_SKILLS
+
+    return [Wait, Log, SetRelation, ClearRelation, WmPick, WmPlace, *MOTION_SKILLS]

@@ -88,6 +88,8 @@ class Task:
     rate: float = 50.0
     #: skill name -> skill manager (subsystem), for skills that several managers offer
     managers: dict[str, str] = field(default_factory=dict)
+    #: the ``simulation:`` section (``robot``, ``seed``, ``grasp_mode``), or None: no simulator
+    simulation: dict[str, Any] | None = None
     description: str = ""
     path: Path | None = None
     #: variable name -> the variable it aliases (resolved: never itself an alias)
@@ -197,6 +199,16 @@ TASK_SCHEMA: dict[str, Any] = {
         "rate": {"type": "number", "exclusiveMinimum": 0},
         "params": {"type": "object", "additionalProperties": {"type": ["string", "number", "boolean", "null"]}},
         "managers": {"type": "object", "additionalProperties": {"type": "string", "minLength": 1}},
+        "simulation": {
+            "type": "object",
+            "properties": {
+                "robot": {"type": "string", "minLength": 1},
+                "seed": {"type": "integer", "minimum": 0},
+                "grasp_mode": {"enum": ["friction", "weld"]},
+                "cameras": {"type": "boolean"},
+            },
+            "additionalProperties": False,
+        },
         "sequence": _CHILDREN,
         "tree": _CHILD,
         "goal": {},
@@ -474,6 +486,7 @@ class _Converter:
             clock=data.get("clock", "simulated"),
             rate=float(data.get("rate", 50.0)),
             managers=dict(data.get("managers") or {}),
+            simulation=dict(data["simulation"]) if data.get("simulation") is not None else None,
             description=data.get("description", ""),
             path=self.file,
             aliases=self.aliases,

@@ -1,0 +1,72 @@
+"""Gripper and base primitives: thin pass-throughs to the devices of those kinds.
+
+A skill asks ``ctx.primitives.get("gripper_control")`` / ``get("base_control")`` and names the
+device by its world-model element's local name (``gripper``, ``mobile_base``); with one
+device of the kind the name may be left out.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from skiros.device.interfaces import Gripper, MobileBase, Motion
+from skiros.primitive.manager import Primitive, PrimitiveError
+from skiros.world.pose import Pose
+
+
+class _DevicePrimitive(Primitive):
+    kind = ""
+    interface: type = object
+
+    def device(self, name: str | None = None) -> Any:  # a Gripper or a MobileBase
+        """The device of this kind named ``name`` (the element's local name), else the only one."""
+        found = [d for d in self.devices.of_kind(self.kind) if isinstance(d, self.interface)]
+        for device in found:
+            if name is not None and device.name == name:
+                return device
+        if len(found) == 1:
+            return found[0]
+        raise PrimitiveError(
+            f"primitive '{self.name}': the robot has {len(found)} {self.kind} devices, none named {name!r}"
+        )
+
+
+class GripperControl(_DevicePrimitive):
+    """Open and close a gripper, read what it senses."""
+
+    name = "gripper_control"
+    kind = "gripper"
+    interface = Gripper
+
+    def open(self, name: str | None = None, width: float | None = None) -> Motion:
+        return self.device(name).open(width)
+
+    def close(self, name: str | None = None, force: float = 40.0) -> Motion:
+        return self.device(name).close(force)
+
+    def sensing(self, name: str | None = None) -> tuple[bool, float]:
+        """(grasp detected, finger width in metres)."""
+        device = self.device(name)
+        return bool(device.grasp_detected()), float(device.width())
+
+
+class BaseControl(_DevicePrimitive):
+    """Drive a mobile base to a pose; read its measured pose."""
+
+    name = "base_control"
+    kind = "base"
+    interface = MobileBase
+
+    def go_to(self, pose: Pose, name: str | None = None) -> Motion:
+        return self.device(name).go_to(pose)
+
+    def pose(self, name: str | None = None) -> Pose:
+        return self.device(name).pose()
+
+    def stop(self, name: str | None = None) -> None:
+        self.device(name).stop()
+
+
+CONTROL_PRIMITIVES: tuple[type[Primitive], ...] = (GripperControl, BaseControl)
+
+__all__ = ["CONTROL_PRIMITIVES", "BaseControl", "GripperControl"]
