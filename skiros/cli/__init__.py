@@ -15,6 +15,7 @@ from skiros.cli import wm as wm_commands
 from skiros.cli.bench import app as bench_app
 from skiros.cli.common import EXIT_BAD_INPUT, err_console
 from skiros.cli.demo import demo
+from skiros.cli.precompute import precompute
 from skiros.cli.task_commands import run, skills, trace_app, tree
 from skiros.cli.validate import validate
 from skiros.world import WorldModelError
@@ -33,6 +34,7 @@ app.command("run")(run)
 app.command("skills")(skills)
 app.command("tree")(tree)
 app.command("demo")(demo)
+app.command("precompute")(precompute)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -41,3 +41,29 @@ def bench_bt(
         repeats=repeats,
         json_out=json_out,
     )
+
+
+@app.command("motion")
+def bench_motion(
+    json_out: Annotated[Path | None, typer.Option("--json", help="Write {'metrics': {name: value}} here.")] = None,
+    moves: Annotated[int, typer.Option(help="Random pick-like moves.")] = 200,
+    scene: Annotated[str, typer.Option(help="Scene file (or the name of a shipped scene).")] = "kitting_lab.ttl",
+    robot: Annotated[str, typer.Option(help="Robot model: ur10 or panda.")] = "ur10",
+    library_dir: Annotated[
+        Path, typer.Option("--library-dir", help="Folder of the stored trajectory libraries.")
+    ] = Path("out/motion_library"),
+    seed: Annotated[int, typer.Option(help="Seed of the random targets.")] = 0,
+) -> None:
+    """Planning time per move from scratch (RRTConnect + toppra) vs the trajectory library + residual."""
+    from rich.markup import escape
+
+    from skiros.bench.motion import MotionPrimitivesMissing, run_motion_bench
+    from skiros.cli.common import EXIT_BAD_INPUT, err_console, load_world
+
+    try:
+        run_motion_bench(
+            load_world(scene), moves=moves, json_out=json_out, robot=robot, library_dir=library_dir, seed=seed
+        )
+    except (MotionPrimitivesMissing, ValueError, FileNotFoundError) as exc:
+        err_console.print(f"[red]error:[/red] {escape(str(exc))}")
+        raise typer.Exit(EXIT_BAD_INPUT) from exc

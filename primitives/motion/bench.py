@@ -1,0 +1,209 @@
+"""``skiros bench motion``: random pick-like moves in the lab, from scratch vs with the trajectory library.
+
+Targets alternate between a random point above a pallet (0.2–0.5 m over its top, inside 70 %
+of its area) and a random point in a kit compartment's opening (0.05–0.12 m over its top),
+tool pointing down with a random yaw (±45°). Each method chains its own moves from ``home``:
+
+* **scratch**: verified IK seeded from the current configuration (collision-free), OMPL
+  RRTConnect (2 s budget, simplified) and toppra;
+* **library**: :meth:`TrajectoryLibrary.plan_to` — residual to the nearest library
+  configuration, the stored trajectory (re-validated against the current scene), residual to
+  the target from the nearest grid pose's IK (ruckig on the straight segment, or toppra).
+
+The goal compares the *mean* planning time per move (total planning time / moves):
+scratch times are bimodal (a free straight joint move costs ~10 ms, a searched one
+~100–200 ms), so their median jumps between the modes with the seed; the median reduction
+is reported too (``planning_time_reduction_median``).
+
+Every planned trajectory is then re-checked densely (all its samples, ≤ 1° apart) against
+the whole scene: ``collisions`` counts the library's failures (``collisions_scratch`` the
+scratch ones). Times are wall-clock seconds of compute on this machine; the library's
+precomputation (or loading) is reported apart (``precompute_s``, ``library_reused``).
+Camera capture and point-cloud times are not measured here.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from primitives.motion.library_cli import DEFAULT_DIR, HOMES, LabScene, lab_scene, open_library
+from primitives.motion.planner import JointPlanner
+from primitives.motion.timing import Limits, TimingError, time_parametrize
+from skiros.device.interfaces import JointTrajectory
+from skiros.world.pose import Pose
+from skiros.world.world_model import WorldModel
+
+GOAL_REDUCTION = 0.90
+
+
+def random_targets(scene: LabScene, n: int, rng: np.random.Generator) -> list[tuple[str, Pose]]:
+    """``n`` pick-like targets alternating pallet / kit compartment (tool down, random yaw)."""
+    targets = []
+    for k in range(n):
+        yaw = float(rng.uniform(-math.pi / 4, math.pi / 4))
+        if k % 2 == 0 and scene.pallets:
+            top, size = scene.pallets[int(rng.integers(len(scene.pallets)))]
+            x = top.position[0] + rng.uniform(-0.35, 0.35) * size[0]
+            y = top.position[1] + rng.uniform(-0.35, 0.35) * size[1]
+            z = top.position[2] + rng.uniform(0.2, 0.5)
+            targets.append(("pallet", Pose.from_xyz_rpy(float(x), float(y), float(z), roll=math.pi, yaw=yaw)))
+        else:
+            top, size = scene.compartments[int(rng.integers(len(scene.compartments)))]
+            x = top.position[0] + rng.uniform(-0.02, 0.02)
+            y = top.position[1] + rng.uniform(-0.02, 0.02)
+            z = top.position[2] + rng.uniform(0.05, 0.12)
+            targets.append(("kit", Pose.from_xyz_rpy(float(x), float(y), float(z), roll=math.pi, yaw=yaw)))
+    return targets
+
+
+def plan_scratch(
+    scene: LabScene, start: np.ndarray, target: Pose, limits: Limits, rng: np.random.Generator, timeout: float
+) -> tuple[bool, JointTrajectory | None, float, np.ndarray]:
+    """IK + RRTConnect + toppra from scratch; returns ok, trajectory, seconds, final configuration."""
+    t0 = time.perf_counter()
+    robot, checker = scene.robot, scene.checker
+    ik = robot.ik(target, start, seeds=8, rng=rng)
+    tries = 0
+    while ik.ok and not checker.is_valid(ik.q) and tries < 3:
+        ik = robot.ik(target, robot.random_configuration(rng), seeds=8, rng=rng)
+        tries += 1
+    if not ik.ok or not checker.is_valid(ik.q):
+        return False, None, time.perf_counter() - t0, start
+    result = JointPlanner(checker).plan(start, ik.q, timeout=timeout)
+    if not result.ok:
+        return False, None, time.perf_counter() - t0, start
+    try:
+        trajectory = time_parametrize(result.path, limits, robot.joint_names)
+    except TimingError:
+        return False, None, time.perf_counter() - t0, start
+    return True, trajectory, time.perf_counter() - t0, ik.q
+
+
+def _median(values: list[float]) -> float:
+    return float(np.median(values)) if values else math.nan
+
+
+def run_motion_bench(
+    wm: WorldModel,
+    *,
+    moves: int = 200,
+    json_out: Path | None = None,
+    robot: str = "ur10",
+    library_dir: str | Path = DEFAULT_DIR,
+    seed: int = 0,
+    timeout: float = 2.0,
+    console: Any = None,
+    grid: int = 3,
+    heights: tuple[float, ...] | None = None,
+) -> dict[str, float]:
+    """Run the benchmark on ``wm`` (the lab scene), print the table and the goal, write JSON."""
+    from rich.console import Console
+    from rich.table import Table
+
+    console = console or Console(highlight=False, emoji=False)
+    t_start = time.perf_counter()
+    scene = lab_scene(wm, robot)
+    console.print(f"library: {library_dir} …")
+    options: dict[str, Any] = {"grid": grid} if heights is None else {"grid": grid, "heights": tuple(heights)}
+    lib, stats = open_library(scene, robot, library_dir, timeout=timeout, **options)
+    console.print(
+        f"  {'reused' if stats['reused'] else 'precomputed'} {len(lib.trajectories)} trajectories "
+        f"between {len(lib.poses)} poses in {stats['seconds']:.2f} s"
+    )
+    rng = np.random.default_rng(seed)
+    targets = random_targets(scene, moves, rng)
+    limits = lib.limits
+    home = HOMES[robot]
+    checker = scene.checker
+    rows: dict[str, dict[str, list[float]]] = {
+        m: {"time": [], "duration": [], "ok": [], "collision": []} for m in ("scratch", "library")
+    }
+    q_scratch, q_lib = home.copy(), home.copy()
+    ik_rng = np.random.default_rng(seed + 1)
+    for k, (_, target) in enumerate(targets):
+        ok, tr, dt, q_end = plan_scratch(scene, q_scratch, target, limits, ik_rng, timeout)
+        _record(rows["scratch"], ok, tr, dt, checker)
+        if ok:
+            q_scratch = q_end
+        plan = lib.plan_to(q_lib, target, timeout=timeout)
+        _record(rows["library"], plan.ok, plan.trajectory, plan.planning_time, checker)
+        if plan.ok and plan.trajectory is not None:
+            q_lib = plan.trajectory.positions[-1].copy()
+            err = scene.robot.pose_error(q_lib, target)
+            if err[0] > 1e-3:  # the residual must reach the target
+                rows["library"]["ok"][-1] = 0.0
+        if (k + 1) % 50 == 0:
+            console.print(f"[dim]{time.perf_counter() - t_start:7.1f} s[/dim]  {k + 1}/{moves} moves")
+    s, lb = rows["scratch"], rows["library"]
+    scratch_med, lib_med = _median(s["time"]), _median(lb["time"])
+    scratch_mean, lib_mean = float(np.mean(s["time"])), float(np.mean(lb["time"]))
+    metrics = {
+        "moves": float(moves),
+        "plan_scratch_median_s": scratch_med,
+        "plan_scratch_p90_s": float(np.quantile(s["time"], 0.9)) if s["time"] else math.nan,
+        "plan_library_median_s": lib_med,
+        "plan_library_p90_s": float(np.quantile(lb["time"], 0.9)) if lb["time"] else math.nan,
+        "scratch_success_rate": float(np.mean(s["ok"])) if s["ok"] else 0.0,
+        "library_success_rate": float(np.mean(lb["ok"])) if lb["ok"] else 0.0,
+        "collisions": float(sum(lb["collision"])),
+        "collisions_scratch": float(sum(s["collision"])),
+        "duration_scratch_median_s": _median(s["duration"]),
+        "duration_library_median_s": _median(lb["duration"]),
+        "plan_scratch_mean_s": scratch_mean,
+        "plan_library_mean_s": lib_mean,
+        "planning_time_reduction": 1.0 - lib_mean / scratch_mean if scratch_mean > 0 else math.nan,
+        "planning_time_reduction_median": 1.0 - lib_med / scratch_med if scratch_med > 0 else math.nan,
+        "library_trajectories": float(len(lib.trajectories)),
+        "library_reused": stats["reused"],
+        "precompute_s": stats["seconds"],
+        "library_replanned": float(lib.replanned),
+    }
+    table = Table(title=f"motion: {moves} pick-like moves in the lab ({robot})")
+    table.add_column("metric")
+    table.add_column("scratch (RRTConnect + toppra)", justify="right")
+    table.add_column("library + residual", justify="right")
+    table.add_row("planning time per move, mean", f"{scratch_mean * 1e3:.1f} ms", f"{lib_mean * 1e3:.2f} ms")
+    table.add_row("planning time, median", f"{scratch_med * 1e3:.1f} ms", f"{lib_med * 1e3:.2f} ms")
+    table.add_row(
+        "planning time, p90",
+        f"{metrics['plan_scratch_p90_s'] * 1e3:.1f} ms",
+        f"{metrics['plan_library_p90_s'] * 1e3:.2f} ms",
+    )
+    table.add_row("success rate", f"{metrics['scratch_success_rate']:.1%}", f"{metrics['library_success_rate']:.1%}")
+    table.add_row(
+        "collisions (dense re-check)", f"{int(metrics['collisions_scratch'])}", f"{int(metrics['collisions'])}"
+    )
+    table.add_row(
+        "trajectory duration, median",
+        f"{metrics['duration_scratch_median_s']:.2f} s",
+        f"{metrics['duration_library_median_s']:.2f} s",
+    )
+    console.print(table)
+    reduction = metrics["planning_time_reduction"]
+    passed = reduction >= GOAL_REDUCTION and metrics["collisions"] == 0
+    console.print(
+        f"goal: library cuts planning time per move by ≥ {GOAL_REDUCTION:.0%} with 0 collisions — "
+        f"{reduction:.1%} (mean per move; median {metrics['planning_time_reduction_median']:.1%}), "
+        f"{int(metrics['collisions'])} collisions: " + ("[green]PASS[/green]" if passed else "[red]MISS[/red]")
+    )
+    console.print(f"[dim]total {time.perf_counter() - t_start:.1f} s; camera and point-cloud times not measured[/dim]")
+    if json_out is not None:
+        json_out = Path(json_out)
+        json_out.parent.mkdir(parents=True, exist_ok=True)
+        json_out.write_text(json.dumps({"metrics": metrics}, indent=2) + "\n")
+        console.print(f"metrics written to {json_out}")
+    return metrics
+
+
+def _record(row: dict[str, list[float]], ok: bool, tr: JointTrajectory | None, dt: float, checker: Any) -> None:
+    row["time"].append(dt)
+    row["ok"].append(float(ok))
+    if ok and tr is not None:
+        row["duration"].append(tr.duration)
+        row["collision"].append(float(not checker.check_path(tr.positions).ok))

@@ -1,0 +1,73 @@
+"""``skiros bench motion`` and ``skiros precompute``: a tiny benchmark run (metric keys, no timings
+asserted), library reuse on the second run; the full lab library is slow (marked)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from skiros.bench.motion import run_motion_bench
+from skiros.cli import app
+from skiros.cli.common import load_world
+
+KEYS = {
+    "plan_scratch_median_s",
+    "plan_library_median_s",
+    "library_success_rate",
+    "scratch_success_rate",
+    "collisions",
+    "duration_scratch_median_s",
+    "duration_library_median_s",
+    "planning_time_reduction",
+}
+#: a small library: one pallet pose at one height, the kit poses, the named poses
+SMALL = {"grid": 1, "heights": (0.35,)}
+
+
+def test_bench_motion_smoke(tmp_path: Path) -> None:
+    out = tmp_path / "motion.json"
+    wm = load_world("kitting_lab.ttl")
+    metrics = run_motion_bench(wm, moves=4, json_out=out, library_dir=tmp_path / "lib", **SMALL)
+    written = json.loads(out.read_text())["metrics"]
+    assert set(written) >= KEYS
+    assert written == pytest.approx(metrics, nan_ok=True)
+    assert written["moves"] == 4
+    assert written["library_reused"] == 0.0
+    assert 0.0 <= written["library_success_rate"] <= 1.0 and 0.0 <= written["scratch_success_rate"] <= 1.0
+    assert written["collisions"] == 0
+    assert math.isfinite(written["plan_library_median_s"]) and written["plan_library_median_s"] > 0
+    again = run_motion_bench(load_world("kitting_lab.ttl"), moves=2, library_dir=tmp_path / "lib", **SMALL)
+    assert again["library_reused"] == 1.0
+
+
+def test_precompute_missing_scene_is_bad_input(tmp_path: Path) -> None:
+    result = CliRunner().invoke(app, ["precompute", str(tmp_path / "nowhere.ttl"), "--out", str(tmp_path)])
+    assert result.exit_code != 0
+
+
+@pytest.mark.slow
+def test_precompute_cli_reuses_on_second_run(tmp_path: Path) -> None:
+    runner = CliRunner()
+    first = runner.invoke(app, ["precompute", "kitting_lab.ttl", "--out", str(tmp_path)])
+    assert first.exit_code == 0, first.output
+    assert "precomputed" in first.output
+    second = runner.invoke(app, ["precompute", "kitting_lab.ttl", "--out", str(tmp_path)])
+    assert second.exit_code == 0, second.output
+    assert "reused" in second.output and "trajectories" in second.output
+    assert len(list(tmp_path.glob("library-*.npz"))) == 1
+
+
+@pytest.mark.slow
+def test_bench_motion_cli_meets_goal(tmp_path: Path) -> None:
+    out = tmp_path / "motion.json"
+    result = CliRunner().invoke(
+        app, ["bench", "motion", "--moves", "30", "--json", str(out), "--library-dir", str(tmp_path / "lib")]
+    )
+    assert result.exit_code == 0, result.output
+    metrics = json.loads(out.read_text())["metrics"]
+    assert set(metrics) >= KEYS
+    assert metrics["collisions"] == 0 and metrics["library_success_rate"] >= 0.9
