@@ -31,16 +31,19 @@ SMALL = {"grid": 1, "heights": (0.35,)}
 def test_bench_motion_smoke(tmp_path: Path) -> None:
     out = tmp_path / "motion.json"
     wm = load_world("kitting_lab.ttl")
-    metrics = run_motion_bench(wm, moves=4, json_out=out, library_dir=tmp_path / "lib", **SMALL)
+    metrics = run_motion_bench(wm, moves=4, json_out=out, library_dir=tmp_path / "lib", camera_frames=2, **SMALL)
     written = json.loads(out.read_text())["metrics"]
-    assert set(written) >= KEYS
+    assert set(written) >= KEYS | {"camera_capture_median_s", "point_cloud_median_s"}
+    assert written["camera_capture_median_s"] > 0 and written["point_cloud_median_s"] > 0
     assert written == pytest.approx(metrics, nan_ok=True)
     assert written["moves"] == 4
     assert written["library_reused"] == 0.0
     assert 0.0 <= written["library_success_rate"] <= 1.0 and 0.0 <= written["scratch_success_rate"] <= 1.0
     assert written["collisions"] == 0
     assert math.isfinite(written["plan_library_median_s"]) and written["plan_library_median_s"] > 0
-    again = run_motion_bench(load_world("kitting_lab.ttl"), moves=2, library_dir=tmp_path / "lib", **SMALL)
+    again = run_motion_bench(
+        load_world("kitting_lab.ttl"), moves=2, library_dir=tmp_path / "lib", camera_frames=0, **SMALL
+    )
     assert again["library_reused"] == 1.0
 
 
