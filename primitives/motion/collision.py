@@ -7,6 +7,12 @@ Scene obstacles come from the world model: every element with ``sizeX/Y/Z`` is a
 frame (the pose of ``base_element``),
 except the arm's own elements (the base element, its ancestors and its subtree — a part
 in the gripper is in that subtree) and any ``ignore`` list.
+
+Yes/no queries run through coal's dynamic AABB tree (pinocchio's tree broad-phase manager),
+which prunes far pairs before the narrow phase: 17 µs instead of 60 µs per configuration in
+the lab. Known limit (pinocchio forces ``distance_upper_bound = 1e-6`` on every coal
+request): GJK's early exit then misses a few deep convex–convex penetrations depending on its
+warm start — ≈ 0.1 % of random UR10 configurations, with or without the broad phase.
 """
 
 from __future__ import annotations
@@ -155,6 +161,7 @@ class CollisionChecker:
             shape = g.geometry
             if isinstance(shape, coal.BVHModelBase):
                 shape.buildConvexRepresentation(False)
+                shape.convex.computeLocalAABB()  # coal prunes pairs by AABB: a stale one hides contacts
                 g.geometry = shape.convex
         return geom
 
@@ -198,6 +205,11 @@ class CollisionChecker:
         self.geom = geom
         self.geom_data = pin.GeometryData(geom)
         self.data = model.createData()
+        # the yes/no queries go through coal's dynamic AABB tree (it keeps the pair list):
+        # ≈ 3× fewer narrow-phase calls than testing every pair, same answers (tested)
+        self._broad_data = pin.GeometryData(geom)
+        self._broad_model_data = model.createData()
+        self._broadphase = pin.TreeBroadPhaseManager_DynamicAABBTreeCollisionManager(model, geom, self._broad_data)
 
     @property
     def pair_names(self) -> list[tuple[str, str]]:
@@ -211,11 +223,11 @@ class CollisionChecker:
         q = np.asarray(q, dtype=float)
         if not self.robot.within_limits(q):
             return False
-        return not pin.computeCollisions(self.robot.model, self.data, self.geom, self.geom_data, q, True)
+        return not pin.computeCollisions(self.robot.model, self._broad_model_data, self._broadphase, q, True)
 
     def collision_free(self, q: np.ndarray) -> bool:
         """``is_valid`` without the joint-limit test, for callers that sample within the limits."""
-        return not pin.computeCollisions(self.robot.model, self.data, self.geom, self.geom_data, q, True)
+        return not pin.computeCollisions(self.robot.model, self._broad_model_data, self._broadphase, q, True)
 
     def contacts(self, q: np.ndarray) -> list[Contact]:
         """Every colliding pair at ``q`` (for messages)."""

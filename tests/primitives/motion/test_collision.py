@@ -2,7 +2,9 @@ from __future__ import annotations
 
 import math
 
+import coal
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from primitives.motion import CollisionChecker, ModelError, Obstacle, RobotModel, densify, obstacles_from_world
@@ -165,3 +167,41 @@ def test_lab_scene_boxes_and_open_trays(lab: WorldModel, ur10: RobotModel) -> No
     without = {o.name for o in obstacles_from_world(lab, ":ur10", ignore=[":compartment_a"])}
     assert not any(n.startswith(":compartment_a") for n in without)
     assert CollisionChecker(ur10, obstacles).is_valid(UR10_HOME)
+
+
+def _exact_collision(checker: CollisionChecker, q: np.ndarray) -> bool:
+    """Every checked pair through coal's own ``collide`` with a default request (no early exit)."""
+    model, geom = checker.robot.model, checker.geom
+    data = pin.GeometryData(geom)
+    pin.updateGeometryPlacements(model, model.createData(), geom, data, q)
+
+    def placed(k: int) -> coal.Transform3s:
+        return coal.Transform3s(data.oMg[k].rotation, data.oMg[k].translation)
+
+    objs = geom.geometryObjects
+    return any(
+        coal.collide(
+            objs[p.first].geometry,
+            placed(p.first),
+            objs[p.second].geometry,
+            placed(p.second),
+            coal.CollisionRequest(),
+            coal.CollisionResult(),
+        )
+        for p in geom.collisionPairs
+    )
+
+
+def test_broad_phase_agrees_with_exact_pairwise_checks(lab: WorldModel, ur10: RobotModel) -> None:
+    """The AABB-tree broad phase keeps the pair list (adjacent links stay unchecked) and answers
+    like testing every pair exactly, with a part carried by the tool too. pinocchio forces
+    ``distance_upper_bound = 1e-6`` on coal's requests, and GJK then misses a few deep convex
+    penetrations depending on its warm start (≈ 0.1 % of random configurations, the same with
+    and without the broad phase): allowed up to 1 %."""
+    checker = CollisionChecker(ur10, obstacles_from_world(lab, ":ur10"))
+    checker.attach([Obstacle("part", (0.12, 0.12, 0.14), Pose((0.0, 0.0, 0.12)))])
+    rng = np.random.default_rng(3)
+    configurations = [ur10.random_configuration(rng) for _ in range(300)]
+    answers = [(not checker.collision_free(q), _exact_collision(checker, q)) for q in configurations]
+    assert sum(fast != exact for fast, exact in answers) <= 3
+    assert 20 < sum(exact for _, exact in answers) < len(answers) - 20  # both kinds were seen
