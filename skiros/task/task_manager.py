@@ -10,6 +10,10 @@ Two managers offering the same skill (the common skills load into every manager)
 until a task uses that skill: then the task must say which manager runs it
 (``managers: {common:Wait: arm}``), except inside a compound skill, whose children come from
 its own manager when that one has them.
+
+Goal-state tasks (``goal:``) and :meth:`TaskManager.achieve` plan a skill sequence over the
+merged skills, run it, and re-plan on failures (:mod:`skiros.task.planning.executor`); each
+step runs on the skill manager that offers its skill.
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import py_trees
@@ -43,6 +47,12 @@ from skiros.task.trace import Listener, TraceRecorder
 from skiros.world import OntologyCatalog, WorldModel
 from skiros.world import namespaces as ns
 
+if TYPE_CHECKING:
+    from skiros.task.planning.executor import GoalHandle, Observer, PlanningOptions
+    from skiros.task.planning.goal import Goal
+    from skiros.task.planning.pddl import PlanningProblem
+    from skiros.task.planning.planner import PlanResult
+
 DEFAULT_TRACE_DIR = Path("out") / "traces"
 
 
@@ -62,6 +72,8 @@ class TaskReport:
     params: dict[str, Any] = field(default_factory=dict)
     #: skill runs: started, succeeded, failed, preempted
     skills: dict[str, int] = field(default_factory=dict)
+    #: a goal-state task's request: its plans, their runs and how it ended (else None)
+    goal: GoalHandle | None = None
 
     @property
     def ok(self) -> bool:
@@ -262,9 +274,13 @@ class TaskManager:
 
     # -- building -----------------------------------------------------------------------
     def build(self, task: Task, *, recorder: Recorder | None = None, clock: Clock | None = None) -> BuiltTask:
-        """Build and check a task's tree; raises (TreeError, TaskFileError) before anything runs."""
+        """Build and check a task's tree; raises (TreeError, TaskFileError) before anything runs.
+
+        A goal-state task is planned from the current world first; its tree is the plan's."""
         if not self.managers:
             raise TaskFileError("the task manager has no skill managers: nothing can run", str(task.path or ""))
+        if task.tree is None:
+            task = self._planned(task)
         self._check_managers(task)
         clock = clock or make_clock(task.clock)
         scope = Scope(dict(task.params), name="task")
@@ -295,6 +311,92 @@ class TaskManager:
                     f"{where}: the skill manager '{subsystem}' does not offer {skill_name}", _path(task), line, where
                 )
 
+    # -- goals ----------------------------------------------------------------------------
+    def plan(
+        self, task_or_goal: Task | Goal | Any, options: PlanningOptions | None = None
+    ) -> tuple[PlanningProblem, PlanResult]:
+        """Plan for a goal-state task (or a goal) from the current world without running anything:
+        the planning problem (``.write_pddl(dir)`` exports it) and the validated plan."""
+        from skiros.task.planning.executor import PlanningOptions, as_goal, plan_goal
+
+        task = task_or_goal if isinstance(task_or_goal, Task) else None
+        if task is None:
+            goal = as_goal(task_or_goal)
+        elif task.goal is None:
+            raise TaskFileError("the task has no goal: to plan for", _path(task))
+        else:
+            goal = task.goal
+        _resolved, problem, result = plan_goal(self, goal, options or PlanningOptions.of(task), task)
+        return problem, result
+
+    def achieve(
+        self,
+        goal: Goal | Any,
+        *,
+        task: Task | None = None,
+        options: PlanningOptions | None = None,
+        observe: Observer | None = None,
+        trace: str | Path | bool | None = None,
+        **run_options: Any,
+    ) -> GoalHandle:
+        """Reach a goal state: plan, run, re-plan on failures (at most ``options.max_replans``
+        times). ``goal``: a :class:`~skiros.task.planning.goal.Goal` or ``goal:`` data
+        (``{"some": {"a": "kit:Alternator"}, "all": [...]}``). Returns the handle with the
+        status, the plan and the result (what failed and why when it was not reached). A goal
+        that names unknown things raises :class:`~skiros.task.planning.goal.GoalError`."""
+        from skiros.task.planning.executor import achieve
+
+        return achieve(
+            self,
+            goal,
+            task=task,
+            options=options,
+            observe=observe,
+            trace=self.trace if trace is None else trace,
+            **run_options,
+        )
+
+    def _planned(self, task: Task) -> Task:
+        from skiros.task.planning.executor import plan_task
+        from skiros.task.planning.planner import PlanStatus
+
+        _problem, result = self.plan(task)
+        if result.status is not PlanStatus.SOLVED:
+            line, where = task.locate("goal")
+            raise TaskFileError(f"goal: no plan: {result.message}", _path(task), line, where)
+        return plan_task(task, result.steps, self.wm)
+
+    def _run_goal(self, task: Task, **options: Any) -> TaskReport:
+        """A goal-state task's run: :meth:`achieve`, summed up as one report."""
+        from skiros.task.planning.executor import GoalStatus
+
+        wall0 = time.perf_counter()
+        handle = self.achieve(task.goal, task=task, **options)
+        reports = handle.reports
+        counts: dict[str, int] = {}
+        for report in reports:
+            for key, n in report.skills.items():
+                counts[key] = counts.get(key, 0) + n
+        result = handle.result
+        failure = None
+        if handle.status is not GoalStatus.REACHED and result is not None:
+            last = result.failures[-1] if result.failures else None
+            kind = last.kind if last is not None and last.kind is not None else FailureKind.EXECUTION
+            failure = SkillResult(f"goal of {task.name}", Status.FAILURE, kind, result.message)
+        return TaskReport(
+            task.name,
+            Status.SUCCESS if handle.ok else Status.FAILURE,
+            failure,
+            sum(r.ticks for r in reports),
+            sum(r.sim_seconds for r in reports),
+            time.perf_counter() - wall0,
+            reports[-1].trace if reports else None,
+            options.get("seed", self.seed),
+            reports[-1].params if reports else {},
+            counts,
+            handle,
+        )
+
     # -- running ------------------------------------------------------------------------
     def run(
         self,
@@ -314,7 +416,13 @@ class TaskManager:
         is called after every tick, ``on_event`` with every trace event. ``max_ticks`` and
         ``timeout`` (seconds of the task's clock) stop the tree: the run fails as PREEMPTED.
         Ctrl-C stops it the same way. A bad task raises before anything runs or is written.
+        A goal-state task runs :meth:`achieve` (plan, run, re-plan) and is summed up as one
+        report whose ``goal`` is the request's handle.
         """
+        if task.tree is None:
+            return self._run_goal(
+                task, seed=seed, trace=trace, on_tick=on_tick, on_event=on_event, max_ticks=max_ticks, timeout=timeout
+            )
         seed = self.seed if seed is None else seed
         trace = self.trace if trace is None else trace
         clock = self.clock or make_clock(task.clock)

@@ -150,8 +150,8 @@ BAD = [
         "sequence:",
         "goal: {contain: [':compartment_a', ':alternator_1']}\nsequence:",
         "goal:",
-        "",
-        "goal-state tasks need the planner (issue [PLANNING]); use sequence: or tree:",
+        "goal.contain",
+        "unknown key 'contain' in the goal item",
     ),
     (
         "unknown variable",

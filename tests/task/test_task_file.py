@@ -9,7 +9,7 @@ import pytest
 
 from skiros.skill import CompositeNode, SkillNode
 from skiros.task import TASK_SCHEMA, TaskFileError, TaskSource, load_task, parse_task
-from skiros.task.task_file import GOAL_MESSAGE, key_path
+from skiros.task.task_file import key_path
 from tests.task.conftest import BASE_TASK, REPO, TASKS, edit, line_of
 
 
@@ -269,12 +269,11 @@ def test_bad_input_names_file_line_and_key(what: str, old: str, new: str, needle
     assert str(error).startswith(f"{error.path}:{error.line}: ")
 
 
-def test_goal_is_reserved_for_the_planner() -> None:
-    text = BASE_TASK + "goal:\n  - [contain, ':compartment_a', ':alternator_1']\n"
+def test_a_goal_must_be_a_mapping_and_the_error_names_its_line() -> None:
+    text = BASE_TASK.split("sequence:")[0] + "goal:\n  - [contain, ':compartment_a', ':alternator_1']\n"
     error = error_of(text)
-    assert error.line == line_of(text, "goal:") and error.key == "goal"
-    assert GOAL_MESSAGE in str(error)
-    assert "issue [PLANNING]" in str(error) and "use sequence: or tree:" in str(error)
+    assert error.line == line_of(text, "- [contain") and error.key == "goal[0]"
+    assert "must be a mapping, got a list" in str(error)
 
 
 def test_sequence_and_tree_together_or_neither() -> None:

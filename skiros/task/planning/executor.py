@@ -1,0 +1,291 @@
+"""Reaching a goal: plan, run the plan as a behaviour tree, and on a failure plan again.
+
+:func:`achieve` is what :meth:`TaskManager.achieve <skiros.task.TaskManager.achieve>` runs:
+
+1. check the goal against the world model (:func:`~skiros.task.planning.goal.resolve_goal`);
+   when it already holds, nothing runs;
+2. write the planning problem from the skills of every skill manager and the world model
+   *as it is now* (:mod:`~skiros.task.planning.pddl`), and plan (:class:`Planner`; the plan
+   is validated);
+3. turn the plan into a sequence of skill steps with grounded parameters, each run by the
+   skill manager that offers the skill, and run it with the task manager (pre-conditions
+   are checked when each skill starts, hold-conditions on every tick, post-conditions when
+   it ends: the skill layer's typed failures);
+4. on a failure — any of those, or the goal not holding after a plan that ran to its end —
+   let ``observe`` bring what was seen into the world model (skills write their own
+   observations; the hook is for anything else), and go back to 2 from the new state, at
+   most ``max_replans`` times;
+5. end with a :class:`GoalReport`: reached, or why not (unreachable from the current state,
+   planner timeout, bound exhausted), with every attempt's failure.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from enum import StrEnum
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from skiros.skill.result import FailureKind, SkillResult
+from skiros.skill.result import Status as SkillStatus
+from skiros.skill.tree_spec import CompositeNode, SkillNode, Source
+from skiros.task.planning.domain import PlanningSkills, planning_skills
+from skiros.task.planning.goal import Goal, Resolved, describe, goal_holds, parse_goal, resolve_goal
+from skiros.task.planning.pddl import PlanningProblem, build_problem
+from skiros.task.planning.planner import DEFAULT_TIMEOUT, Planner, PlanResult, PlanStatus, PlanStep
+from skiros.task.task_file import Task, TaskFileError
+from skiros.world import WorldModel
+
+if TYPE_CHECKING:
+    from skiros.task.task_manager import TaskManager, TaskReport
+
+DEFAULT_MAX_REPLANS = 3
+
+#: called after a failed attempt, before planning again: bring observations into the world model
+Observer = Callable[[WorldModel, SkillResult], None]
+
+
+class GoalStatus(StrEnum):
+    PENDING = "pending"
+    REACHED = "reached"
+    UNREACHABLE = "unreachable"  # the planner says no plan exists from the current state
+    TIMEOUT = "timeout"  # the planner found no plan within its timeout
+    GAVE_UP = "gave_up"  # failures went on after max_replans re-plans
+
+
+@dataclass
+class Attempt:
+    """One plan and what running it did (``report`` is None when nothing ran)."""
+
+    plan: PlanResult
+    report: TaskReport | None = None
+    failure: SkillResult | None = None
+    problem_seconds: float = 0.0
+
+
+@dataclass
+class GoalReport:
+    """How a goal ended: ``message`` says what failed and why when it was not reached."""
+
+    status: GoalStatus
+    message: str
+    replans: int
+    failures: list[SkillResult] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return self.status is GoalStatus.REACHED
+
+
+@dataclass
+class GoalHandle:
+    """A goal request: its ``status``, the current (or last) ``plan``, and the ``result``."""
+
+    goal: Goal
+    text: str = ""
+    status: GoalStatus = GoalStatus.PENDING
+    attempts: list[Attempt] = field(default_factory=list)
+    result: GoalReport | None = None
+    excluded: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def plan(self) -> list[PlanStep]:
+        return self.attempts[-1].plan.steps if self.attempts else []
+
+    @property
+    def ok(self) -> bool:
+        return self.status is GoalStatus.REACHED
+
+    @property
+    def reports(self) -> list[TaskReport]:
+        return [a.report for a in self.attempts if a.report is not None]
+
+
+@dataclass
+class PlanningOptions:
+    """How to plan: ``planner`` (auto, fast-downward, pyperplan), ``timeout`` (s, per planner
+    call), ``max_replans``, ``skills`` (IRIs or prefixed names the plan may use; None: all)."""
+
+    planner: str = "auto"
+    timeout: float = DEFAULT_TIMEOUT
+    max_replans: int = DEFAULT_MAX_REPLANS
+    skills: list[str] | None = None
+
+    @classmethod
+    def of(cls, task: Task | None, **overrides: Any) -> PlanningOptions:
+        options = dict(task.planning) if task is not None else {}
+        options.update({k: v for k, v in overrides.items() if v is not None})
+        return cls(**options)
+
+
+def as_goal(goal: Goal | Any) -> Goal:
+    """A :class:`Goal`, or goal data (the ``goal:`` structure) parsed into one."""
+    return goal if isinstance(goal, Goal) else parse_goal(goal)
+
+
+def goal_skills(tm: TaskManager, options: PlanningOptions, task: Task | None = None) -> PlanningSkills:
+    """The planning actions of every skill manager of ``tm``; the task's ``managers:`` choose
+    who runs a skill several managers offer."""
+    wm = tm.wm
+    only = None
+    if options.skills is not None:
+        offered = {e.description.iri for e in tm.skills()}
+        only = []
+        for name in options.skills:
+            try:
+                iri = wm.iri(name)
+            except KeyError as exc:
+                raise _skills_error(task, f"{name}: {exc.args[0] if exc.args else exc}") from None
+            if iri not in offered:
+                raise _skills_error(task, f"no skill manager offers the skill {name}")
+            only.append(iri)
+    owners = {wm.iri(k): v for k, v in (task.managers if task is not None else {}).items()}
+    return planning_skills(tm.skills(), wm.ontology, only=only, owners=owners)
+
+
+def _skills_error(task: Task | None, message: str) -> TaskFileError:
+    if task is None:
+        return TaskFileError(f"planning skills: {message}")
+    line, where = task.locate("planning.skills")
+    return TaskFileError(f"{where}: {message}", str(task.path) if task.path else None, line, where)
+
+
+def plan_goal(
+    tm: TaskManager, goal: Goal, options: PlanningOptions, task: Task | None = None
+) -> tuple[Resolved, PlanningProblem, PlanResult]:
+    """Check the goal, write the problem from the current world, and plan (no execution)."""
+    resolved = resolve_goal(goal, tm.wm)
+    pp = build_problem(tm.wm, goal_skills(tm, options, task), resolved, name=task.name if task else "goal")
+    return resolved, pp, Planner(options.planner, options.timeout).solve(pp)
+
+
+def plan_tree(steps: list[PlanStep], wm: WorldModel, name: str = "plan") -> CompositeNode:
+    """The behaviour tree of a plan: a sequence of its skills with their grounded parameters."""
+    children = [
+        SkillNode(
+            wm.ns.compact(step.skill.iri),
+            dict(step.params),
+            label=f"{i + 1}. {step.text}",
+            source=Source(f"plan step {i + 1}: {step.text}"),
+        )
+        for i, step in enumerate(steps)
+    ]
+    return CompositeNode("sequence", children, {"memory": True}, name)
+
+
+def plan_task(task: Task, steps: list[PlanStep], wm: WorldModel) -> Task:
+    """The sequence task that runs a plan: the goal task's settings, its skills' managers."""
+    managers = dict(task.managers)
+    for step in steps:
+        managers[wm.ns.compact(step.skill.iri)] = step.manager
+    return Task(
+        name=task.name,
+        tree=plan_tree(steps, wm, task.name),
+        params=dict(task.params),
+        scene=task.scene,
+        robot=task.robot,
+        subsystem=task.subsystem,
+        clock=task.clock,
+        rate=task.rate,
+        managers=managers,
+        simulation=task.simulation,
+        description=task.description,
+        path=task.path,
+        aliases=dict(task.aliases),
+        lines=dict(task.lines),
+    )
+
+
+def achieve(
+    tm: TaskManager,
+    goal: Goal | Any,
+    *,
+    task: Task | None = None,
+    options: PlanningOptions | None = None,
+    observe: Observer | None = None,
+    trace: str | Path | bool | None = None,
+    on_plan: Callable[[PlanResult], None] | None = None,
+    **run_options: Any,
+) -> GoalHandle:
+    """Reach ``goal`` (see the module doc). ``task`` gives the run's settings (clock, rate,
+    managers) — a goal alone runs as a task named "goal" on a simulated clock; ``trace``: as
+    :meth:`TaskManager.run`, a path gets ``-2``, ``-3``... for the re-planned runs;
+    ``run_options`` go to every :meth:`TaskManager.run` (``on_event``, ``max_ticks``...)."""
+    goal = as_goal(goal)
+    options = options or PlanningOptions.of(task)
+    base = task or Task("goal", goal=goal)
+    wm = tm.wm
+    resolved = resolve_goal(goal, wm)
+    handle = GoalHandle(goal, describe(resolved, wm.ns.compact))
+    skills = goal_skills(tm, options, task)
+    handle.excluded = skills.excluded
+    planner = Planner(options.planner, options.timeout)
+    failures: list[SkillResult] = []
+    for attempt_no in range(options.max_replans + 1):
+        if goal_holds(resolved, wm):
+            return _finish(handle, GoalStatus.REACHED, _reached(handle, attempt_no), failures)
+        started = time.perf_counter()
+        pp = build_problem(wm, skills, resolved, name=base.name)
+        problem_seconds = time.perf_counter() - started
+        plan = planner.solve(pp)
+        attempt = Attempt(plan, problem_seconds=problem_seconds)
+        handle.attempts.append(attempt)
+        if on_plan is not None:
+            on_plan(plan)
+        if plan.status is not PlanStatus.SOLVED:
+            status = GoalStatus.UNREACHABLE if plan.status is PlanStatus.UNSOLVABLE else GoalStatus.TIMEOUT
+            return _finish(handle, status, _unreached(handle, plan, failures, wm), failures)
+        run = plan_task(base, plan.steps, wm)
+        report = tm.run(run, trace=_attempt_trace(trace, attempt_no), **run_options)
+        attempt.report = report
+        if report.ok and goal_holds(resolved, wm):
+            return _finish(handle, GoalStatus.REACHED, _reached(handle, attempt_no), failures)
+        failure = report.failure or SkillResult(
+            f"task {base.name}",
+            SkillStatus.FAILURE,
+            FailureKind.POSTCONDITION,
+            f"the plan ran to its end but the goal does not hold: {handle.text}",
+        )
+        attempt.failure = failure
+        failures.append(failure)
+        if failure.kind is FailureKind.PREEMPTED:  # stopped from outside (Ctrl-C, max_ticks): no re-plan
+            return _finish(handle, GoalStatus.GAVE_UP, f"stopped: {failure}", failures)
+        if observe is not None:
+            observe(wm, failure)
+    message = (
+        f"gave up after {options.max_replans} re-plan(s): every plan failed; the last failure: {failures[-1]}"
+        if failures
+        else "gave up"
+    )
+    return _finish(handle, GoalStatus.GAVE_UP, message, failures)
+
+
+def _attempt_trace(trace: str | Path | bool | None, attempt: int) -> str | Path | bool | None:
+    if attempt == 0 or not isinstance(trace, (str, Path)):
+        return trace
+    path = Path(trace)
+    return path.with_name(f"{path.stem}-{attempt + 1}{path.suffix}")
+
+
+def _reached(handle: GoalHandle, attempt: int) -> str:
+    if not handle.attempts:
+        return f"the goal already holds: {handle.text}"
+    return f"reached after {attempt} re-plan(s): {handle.text}"
+
+
+def _unreached(handle: GoalHandle, plan: PlanResult, failures: list[SkillResult], wm: WorldModel) -> str:
+    why = plan.message or plan.status.value
+    text = f"the goal cannot be reached from the current world ({why}): {handle.text}"
+    if failures:
+        text += "; after the failure(s): " + "; ".join(str(f) for f in failures)
+    if handle.excluded:
+        text += f" (skills left out of planning: {len(handle.excluded)}; `skiros plan` lists them)"
+    return text
+
+
+def _finish(handle: GoalHandle, status: GoalStatus, message: str, failures: list[SkillResult]) -> GoalHandle:
+    handle.status = status
+    handle.result = GoalReport(status, message, max(0, len(handle.attempts) - 1), list(failures))
+    return handle
