@@ -1,0 +1,194 @@
+"""Semantic association of truss detections to a plant model (seed 000, §IV-F).
+
+The model is what the world model says about one plant: its trusses and the intervals that
+their heights (plant frame) and their height differences lie in (geometric connections with a
+tolerance). Detections are heights in the same frame. A hypothesis maps some detections to
+distinct model trusses:
+
+* with two or more detections, a mapping is feasible when every pair's height difference lies in
+  the interval of the two trusses' relative connection (chained through the model's connections
+  when the two are not directly connected) — the association uses the relations between objects;
+* with one detection, when its height lies in the truss's absolute interval;
+* with more detections than a feasible mapping can explain, detections are dropped as outliers
+  (one, then two, …) until some feasible mapping is found.
+
+:func:`enumerate_hypotheses` returns **every** feasible mapping of the smallest number of dropped
+detections (no pruning by probability, as in the paper): a depth-first search over detections
+with pairwise checks — written by hand, no library enumerates constrained injective maps.
+:func:`gnn_hypothesis` is the global-nearest-neighbour baseline: one assignment minimizing the
+absolute height error (``scipy.optimize.linear_sum_assignment``), gated by the absolute intervals.
+The module knows nothing of tomatoes or plants beyond this model: a 4-truss plant is only a
+bigger model.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from itertools import combinations
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+#: detection index → model truss id
+Hypothesis = dict[int, str]
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A value known to lie in ``mean ± tol``."""
+
+    mean: float
+    tol: float
+
+    def __post_init__(self) -> None:
+        if not np.isfinite(self.mean) or not np.isfinite(self.tol) or self.tol < 0:
+            raise ValueError(f"Interval needs a finite mean and a finite tolerance ≥ 0, got {self.mean} ± {self.tol}")
+
+    @property
+    def low(self) -> float:
+        return self.mean - self.tol
+
+    @property
+    def high(self) -> float:
+        return self.mean + self.tol
+
+    def contains(self, value: float, margin: float = 0.0) -> bool:
+        return abs(value - self.mean) <= self.tol + margin
+
+    def __add__(self, other: Interval) -> Interval:
+        return Interval(self.mean + other.mean, self.tol + other.tol)
+
+    def __neg__(self) -> Interval:
+        return Interval(-self.mean, self.tol)
+
+
+@dataclass(frozen=True)
+class PlantModel:
+    """Model trusses with their absolute height intervals and the relative connections between them.
+
+    ``relative[(a, b)]`` is the interval of ``z(b) − z(a)`` for directly connected ``a``, ``b``.
+    """
+
+    trusses: tuple[str, ...]
+    absolute: Mapping[str, Interval]
+    relative: Mapping[tuple[str, str], Interval] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        missing = [t for t in self.trusses if t not in self.absolute]
+        if missing:
+            raise ValueError(f"PlantModel: no absolute interval for {', '.join(missing)}")
+        if len(set(self.trusses)) != len(self.trusses):
+            raise ValueError(f"PlantModel: duplicate trusses in {self.trusses}")
+
+    def relation(self, a: str, b: str) -> Interval | None:
+        """The interval of ``z(b) − z(a)``, chained along connections (breadth first), or None."""
+        if a == b:
+            return Interval(0.0, 0.0)
+        edges: dict[str, list[tuple[str, Interval]]] = {}
+        for (x, y), iv in self.relative.items():
+            edges.setdefault(x, []).append((y, iv))
+            edges.setdefault(y, []).append((x, -iv))
+        seen = {a: Interval(0.0, 0.0)}
+        queue = deque([a])
+        while queue:
+            x = queue.popleft()
+            for y, iv in edges.get(x, ()):
+                if y not in seen:
+                    seen[y] = seen[x] + iv
+                    if y == b:
+                        return seen[y]
+                    queue.append(y)
+        return None
+
+
+def _pair_ok(model: PlantModel, za: float, ta: str, zb: float, tb: str, margin: float) -> bool:
+    rel = model.relation(ta, tb)
+    if rel is None:  # not connected: fall back to each one's absolute interval
+        return model.absolute[ta].contains(za, margin) and model.absolute[tb].contains(zb, margin)
+    return rel.contains(zb - za, margin)
+
+
+def feasible(heights: Sequence[float], hypothesis: Mapping[int, str], model: PlantModel, margin: float = 0.01) -> bool:
+    """Whether a mapping is consistent with the model (relative with ≥ 2 detections, else absolute)."""
+    items = sorted(hypothesis.items())
+    if len({t for _, t in items}) != len(items):
+        return False
+    if len(items) == 1:
+        i, t = items[0]
+        return model.absolute[t].contains(heights[i], margin)
+    return all(_pair_ok(model, heights[i], ti, heights[j], tj, margin) for (i, ti), (j, tj) in combinations(items, 2))
+
+
+def _assignments(heights: Sequence[float], kept: Sequence[int], model: PlantModel, margin: float) -> list[Hypothesis]:
+    """Every feasible injective mapping of the ``kept`` detections (depth first, pairwise pruning)."""
+    out: list[Hypothesis] = []
+    if len(kept) == 1:
+        i = kept[0]
+        return [{i: t} for t in model.trusses if model.absolute[t].contains(heights[i], margin)]
+
+    def extend(k: int, current: Hypothesis) -> None:
+        if k == len(kept):
+            out.append(dict(current))
+            return
+        i = kept[k]
+        used = set(current.values())
+        for t in model.trusses:
+            if t in used:
+                continue
+            if all(_pair_ok(model, heights[j], tj, heights[i], t, margin) for j, tj in current.items()):
+                current[i] = t
+                extend(k + 1, current)
+                del current[i]
+
+    extend(0, {})
+    return out
+
+
+def enumerate_hypotheses(heights: Sequence[float], model: PlantModel, margin: float = 0.01) -> list[Hypothesis]:
+    """Every feasible hypothesis over ``heights`` (plant frame), dropping the fewest outliers.
+
+    No detections → one empty hypothesis (everything is missing). If no subset of the detections
+    fits at all, one empty hypothesis too: every detection is an outlier.
+    """
+    n = len(heights)
+    if n == 0:
+        return [{}]
+    for kept_n in range(min(n, len(model.trusses)), 0, -1):
+        found: list[Hypothesis] = []
+        for kept in combinations(range(n), kept_n):
+            found.extend(_assignments(heights, kept, model, margin))
+        if found:
+            return found
+    return [{}]
+
+
+def gnn_hypothesis(heights: Sequence[float], model: PlantModel, margin: float = 0.01) -> Hypothesis:
+    """The global-nearest-neighbour assignment: minimal total |height − predicted height|, pairs
+    outside the truss's absolute interval forbidden (``linear_sum_assignment``)."""
+    if not heights or not model.trusses:
+        return {}
+    big = 1e6
+    cost = np.array(
+        [
+            [abs(z - model.absolute[t].mean) if model.absolute[t].contains(z, margin) else big for t in model.trusses]
+            for z in heights
+        ]
+    )
+    rows, cols = linear_sum_assignment(cost)
+    return {int(r): model.trusses[c] for r, c in zip(rows, cols, strict=True) if cost[r, c] < big}
+
+
+def predict_height(heights: Sequence[float], hypothesis: Mapping[int, str], model: PlantModel, truss: str) -> Interval:
+    """Where ``truss`` is under ``hypothesis``: from each associated detection through the relative
+    connection (the tightest one wins), else the truss's absolute interval."""
+    best: Interval | None = None
+    for i, t in hypothesis.items():
+        rel = model.relation(t, truss)
+        if rel is None:
+            continue
+        guess = Interval(heights[i] + rel.mean, rel.tol)
+        if best is None or guess.tol < best.tol:
+            best = guess
+    return best if best is not None else model.absolute[truss]

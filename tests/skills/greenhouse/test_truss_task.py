@@ -1,0 +1,77 @@
+"""System test: the query machine scans one occluded plant and skill B finds the hidden truss."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from skiros.task import TaskManager
+from tests.conftest import REPO
+
+GH = "http://skiros.dev/ontology/greenhouse.owl#"
+
+
+def test_skill_b_finds_the_truss_hidden_behind_a_leaf(tmp_path: Path) -> None:
+    task = (REPO / "tasks" / "truss_scan.yaml").read_text()
+    assert 'situation: "2.1"' in task  # the lowest truss behind a leaf
+    path = tmp_path / "truss_scan.yaml"
+    path.write_text(
+        task.replace("scene: greenhouse_3truss.ttl", f"scene: {REPO / 'ontology/scenes/greenhouse_3truss.ttl'}")
+    )
+    tm, parsed = TaskManager.from_task_file(path, seed=0, trace=False)
+    try:
+        report = tm.run(parsed, trace=False, timeout=300.0)
+        assert report.ok, report.failure
+        wm, sim = tm.wm, tm.simulation
+        truth = {t.index: t.centre for t in sim.plant.truth()}
+        hidden = next(t for t in sim.plant.truth() if t.occluded)
+        assert hidden.index == 1
+        # the task concluded, with every model truss anchored to a measurement on the right real truss
+        assert wm.property(":plant", GH + "conclusion") == "resolved"
+        anchored = {
+            int(wm.property(t, GH + "trussOrder")): wm.pose_of(m).position
+            for m in wm.instances_of(GH + "TrussMeasurement")
+            for t in wm.related(m, "skiros:measurementOf")
+        }
+        assert set(anchored) == {1, 2, 3}
+        for order, position in anchored.items():
+            assert math.dist(position, truth[order]) < 0.06
+        # skill B searched for the hidden truss (the searched regions are in the graph) and took extra views
+        searched_for = {
+            wm.ns.compact(t) for s in wm.instances_of(GH + "SearchedRegion") for t in wm.related(s, GH + "searchedFor")
+        }
+        assert ":truss_1" in searched_for
+        assert wm.property(":plant", GH + "viewpointsTaken") > 5
+    finally:
+        tm.close()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_four_truss_plant_needs_only_its_scene(tmp_path: Path, seed: int) -> None:
+    """Situation 4: the same task file and skills, the 4-truss prior; one truss hidden behind a leaf."""
+    task = (REPO / "tasks" / "truss_scan.yaml").read_text()
+    path = tmp_path / "truss_scan_4.yaml"
+    path.write_text(
+        task.replace(
+            "scene: greenhouse_3truss.ttl", f"scene: {REPO / 'ontology/scenes/greenhouse_4truss.ttl'}"
+        ).replace('situation: "2.1"', 'situation: "4"')
+    )
+    tm, parsed = TaskManager.from_task_file(path, seed=seed, trace=False)
+    try:
+        report = tm.run(parsed, trace=False, timeout=300.0)
+        assert report.ok, report.failure
+        wm, sim = tm.wm, tm.simulation
+        truth = {t.index: t.centre for t in sim.plant.truth()}
+        assert len(truth) == 4 and wm.property(":plant", GH + "conclusion") == "resolved"
+        anchored = {
+            int(wm.property(t, GH + "trussOrder")): wm.pose_of(m).position
+            for m in wm.instances_of(GH + "TrussMeasurement")
+            for t in wm.related(m, "skiros:measurementOf")
+        }
+        assert set(anchored) == {1, 2, 3, 4}
+        assert all(math.dist(p, truth[o]) < 0.06 for o, p in anchored.items())
+    finally:
+        tm.close()
