@@ -1,6 +1,7 @@
-"""Gripper and base primitives: thin pass-throughs to the devices of those kinds.
+"""Gripper, base and camera primitives: thin pass-throughs to the devices of those kinds.
 
-A skill asks ``ctx.primitives.get("gripper_control")`` / ``get("base_control")`` and names the
+A skill asks ``ctx.primitives.get("gripper_control")`` / ``get("base_control")`` /
+``get("camera_capture")`` and names the
 device by its world-model element's local name (``gripper``, ``mobile_base``); with one
 device of the kind the name may be left out.
 """
@@ -9,7 +10,16 @@ from __future__ import annotations
 
 from typing import Any
 
-from skiros.device.interfaces import Gripper, MobileBase, Motion
+from skiros.device.interfaces import (
+    CameraIntrinsics,
+    Gripper,
+    MobileBase,
+    Motion,
+    Operator,
+    OperatorReport,
+    RGBDCamera,
+    RGBDFrame,
+)
 from skiros.primitive.manager import Primitive, PrimitiveError
 from skiros.world.pose import Pose
 
@@ -67,6 +77,36 @@ class BaseControl(_DevicePrimitive):
         self.device(name).stop()
 
 
-CONTROL_PRIMITIVES: tuple[type[Primitive], ...] = (GripperControl, BaseControl)
+class CameraCapture(_DevicePrimitive):
+    """Capture an RGB-D frame (RGB, metric depth, the optical frame's world pose) from a camera."""
 
-__all__ = ["CONTROL_PRIMITIVES", "BaseControl", "GripperControl"]
+    name = "camera_capture"
+    kind = "camera"
+    interface = RGBDCamera
+
+    def capture(self, name: str | None = None) -> RGBDFrame:
+        return self.device(name).capture()
+
+    def intrinsics(self, name: str | None = None) -> CameraIntrinsics:
+        return self.device(name).intrinsics
+
+
+class OperatorDialog(_DevicePrimitive):
+    """Report to the operator and wait for the answer (``continue`` or ``abort``)."""
+
+    name = "operator_dialog"
+    kind = "operator"
+    interface = Operator
+
+    def ask(
+        self, kind: str, message: str, *, element: str | None = None, position: tuple[float, float, float] | None = None
+    ) -> str:
+        return self.device(None).ask(OperatorReport(kind, message, element, position))
+
+    def available(self) -> bool:
+        return any(isinstance(d, Operator) for d in self.devices.of_kind(self.kind))
+
+
+CONTROL_PRIMITIVES: tuple[type[Primitive], ...] = (GripperControl, BaseControl, CameraCapture, OperatorDialog)
+
+__all__ = ["CONTROL_PRIMITIVES", "BaseControl", "CameraCapture", "GripperControl", "OperatorDialog"]

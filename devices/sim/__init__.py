@@ -43,6 +43,7 @@ GRIPPER = ns.SKIROS + "Gripper"
 MOBILE_BASE = ns.SKIROS + "MobileBase"
 RGBD_CAMERA = ns.SKIROS + "RGBDCamera"
 ROBOT = ns.SKIROS + "Robot"
+KIT_PALLET = "http://skiros.dev/ontology/kitting.owl#Pallet"
 
 #: a Kinect v1-like camera (the default depth-noise model is the Kinect v1's)
 DEFAULT_INTRINSICS = CameraIntrinsics(width=640, height=480, fx=525.0, fy=525.0, cx=319.5, cy=239.5, near=0.05, far=6.0)
@@ -60,6 +61,12 @@ class SimRobot:
     base: SimMobileBase | None
     cameras: dict[str, Device] = field(default_factory=dict)
     spec: RobotSpec | None = None
+    #: the mock tomato plant (:mod:`devices.sim.plant`) when ``build_sim(plant=...)`` asked for one
+    plant: Any = None
+    #: the loaded pallet's ground truth (:mod:`devices.sim.pallet_load`), for scoring only
+    pallet_parts: list[Any] = field(default_factory=list)
+    #: the operator device, when ``build_sim(operator=...)`` asked for one
+    operator: Any = None
 
     def run_until(self, motion: Motion, timeout: float = 10.0, dt: float = 1.0 / 60.0) -> Motion:
         """Advance the clock until ``motion`` is done or ``timeout`` simulated seconds passed."""
@@ -109,6 +116,9 @@ def build_sim(
     mesh_dirs: tuple[str | Path, ...] = (),
     base_speed: float = 0.5,
     base_turn_rate: float = 1.0,
+    plant: dict[str, Any] | None = None,
+    pallet_load: list[dict[str, Any]] | None = None,
+    operator: str | None = None,
 ) -> SimRobot:
     """Build the simulation of ``wm``'s robot and scene.
 
@@ -117,7 +127,14 @@ def build_sim(
     :mod:`devices.sim.gripper`). ``camera_noise`` is handed to every camera: a
     ``devices.sim.noise.DepthNoise`` (default: the Kinect v1 model, as a real sensor would see),
     or None / ``DepthNoise.none()`` for exact depth in tests. A missing URDF or mesh raises
-    :class:`MissingModelFileError` naming it.
+    :class:`MissingModelFileError` naming it. ``plant`` (e.g. ``{"situation": "2.1"}``) adds the
+    mock tomato plant of :func:`devices.sim.plant.add_mock_plant` (seeded by ``seed``).
+    ``pallet_load`` (``[{"template": "kit:alternator_model", "count": 3, "right": True,
+    "pallet": ":pallet"}, ...]``) puts parts the world model does not know on a pallet
+    (:func:`devices.sim.pallet_load.load_pallet`, seeded by ``seed``); ``operator`` adds the
+    operator device: ``"auto"`` (:class:`~devices.sim.kitting_operator.SimKittingOperator`,
+    removes reported wrong parts and full kits, says continue) or ``"console"`` (asks on the
+    terminal).
     """
     arm_el = _first(wm, ARM)
     if arm_el is None:
@@ -160,7 +177,47 @@ def build_sim(
         camera_devices = _cameras(wm, world, body, gripper_el, carrier, base, camera_intrinsics, camera_noise)
         devices.extend(camera_devices.values())
     world._subscription = wm.subscribe(world._on_change) if hasattr(wm, "subscribe") else None
-    return SimRobot(world, PhysicsClock(world), DeviceManager(devices), arm, gripper, base, camera_devices, spec)
+    sim = SimRobot(world, PhysicsClock(world), DeviceManager(devices), arm, gripper, base, camera_devices, spec)
+    if pallet_load:
+        sim.pallet_parts = _load_pallets(wm, world, pallet_load)
+    if operator is not None:
+        sim.operator = _operator(operator, world, sim.pallet_parts)
+        sim.devices.add(sim.operator)
+    if plant is not None:
+        from devices.sim.plant import add_mock_plant
+
+        sim.plant = add_mock_plant(world, seed=seed, **dict(plant))
+    return sim
+
+
+def _load_pallets(wm: Any, world: SimWorld, spec: list[dict[str, Any]]) -> list[Any]:
+    """Load each ``pallet_load`` entry's parts onto its pallet (default: the scene's only one)."""
+    from devices.sim.pallet_load import LoadItem, load_pallet
+
+    by_pallet: dict[str, list[LoadItem]] = {}
+    for k, entry in enumerate(spec):
+        if "template" not in entry:
+            raise SimModelError(f"pallet_load[{k}]: needs a template (e.g. kit:alternator_model)")
+        pallet = entry.get("pallet") or _first(wm, KIT_PALLET)
+        if pallet is None:
+            raise SimModelError("pallet_load: the scene has no kit:Pallet to load")
+        item = LoadItem(str(entry["template"]), int(entry.get("count", 1)), bool(entry.get("right", True)))
+        by_pallet.setdefault(wm.iri(pallet), []).append(item)
+    parts: list[Any] = []
+    for pallet, items in by_pallet.items():
+        parts.extend(load_pallet(world, pallet, items))
+    return parts
+
+
+def _operator(mode: str, world: SimWorld, parts: list[Any]) -> Device:
+    from devices.operators import ConsoleOperator
+    from devices.sim.kitting_operator import SimKittingOperator
+
+    if mode == "auto":
+        return SimKittingOperator(world, parts)
+    if mode == "console":
+        return ConsoleOperator()
+    raise SimModelError(f"unknown operator '{mode}' (use auto or console)")
 
 
 def _cameras(

@@ -12,6 +12,8 @@ drives the simulation. Nothing here is random unless drawn from ``world.rng`` (s
 The sim follows the world model (:meth:`SimWorld.sync_from_world_model`): elements added or
 removed there appear or vanish here, static objects moved there move here. It never writes
 back; skills and primitives never read it (ground truth is for :mod:`devices.sim.scoring`).
+Elements with ``skiros:fromPerception true`` (parts a skill found with a camera) get no body:
+the simulator already has the real object (e.g. from :mod:`devices.sim.pallet_load`).
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ DEVICE = SKIROS + "Device"
 MOBILE_BASE = SKIROS + "MobileBase"
 CONTAINER = SKIROS + "Container"
 COMPARTMENT = SKIROS + "Compartment"
+FROM_PERCEPTION = SKIROS + "fromPerception"
 
 #: thickness of the walls and floor of open boxes (kitting boxes, compartments), metres
 WALL = 0.005
@@ -114,6 +117,8 @@ class SimWorld:
         self.carried: set[str] = set()
         #: elements simulated otherwise (the robot and its devices): no body from their size
         self.skip: set[str] = set()
+        #: bodies the world model does not know (a pallet load, :mod:`devices.sim.pallet_load`), by name
+        self.unmodeled: dict[str, int] = {}
         self._dirty = False
         self._subscription = None
         with self.lock:
@@ -182,6 +187,8 @@ class SimWorld:
                 continue
             if wm.is_a(e, DEVICE) and not wm.is_a(e, MOBILE_BASE):
                 continue  # arms, grippers, cameras: simulated by their models
+            if wm.property(e, FROM_PERCEPTION) is True:
+                continue  # a part found by perception: the simulator has the real one
             if _size(wm, e) is None:
                 continue
             out.append(e)

@@ -109,6 +109,13 @@ def obstacles_from_world(
     return result
 
 
+def inflated(obstacles: Iterable[Obstacle], padding: float) -> list[Obstacle]:
+    """The obstacles grown by ``padding`` on every side (a clearance the plans keep)."""
+    if padding <= 0.0:
+        return list(obstacles)
+    return [Obstacle(o.name, tuple(s + 2 * padding for s in o.size), o.pose) for o in obstacles]  # type: ignore[misc]
+
+
 def _is_open(wm: WorldModel, element: str) -> bool:
     if wm.is_a(element, COMPARTMENT):
         return True

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from primitives.motion.collision import CollisionChecker, Obstacle, obstacles_from_world
+from primitives.motion.collision import CollisionChecker, Obstacle, inflated, obstacles_from_world
 from primitives.motion.kinematics import RobotModel, panda_model, ur10_model
 from primitives.motion.library import TrajectoryLibrary
 from skiros.world import namespaces as ns
@@ -48,11 +48,21 @@ class LabScene:
     static: list[Obstacle]
     pallets: list[tuple[Pose, tuple[float, float, float]]]  # centre of the top face, size
     compartments: list[tuple[Pose, tuple[float, float, float]]]  # centre of the top face, size
+    #: distance from the planning tool frame to the tool centre point (a gripper's length), m
+    tool_length: float = 0.0
 
 
 def down(x: float, y: float, z: float) -> Pose:
     """A tool pose at (x, y, z) pointing down (tool z axis along −z)."""
     return Pose.from_xyz_rpy(x, y, z, roll=np.pi)
+
+
+def home_for(robot: RobotModel) -> np.ndarray:
+    """The initial (navigation) pose of an arm, by its number of joints (6: UR10, 7: Panda)."""
+    for q in HOMES.values():
+        if len(q) == robot.dof:
+            return q.copy()
+    raise ValueError(f"no home configuration for a {robot.dof}-joint arm")
 
 
 def robot_model(name: str) -> RobotModel:
@@ -63,18 +73,27 @@ def robot_model(name: str) -> RobotModel:
     raise ValueError(f"unknown robot '{name}' (known: ur10, panda)")
 
 
-def lab_scene(wm: WorldModel, robot: str = "ur10", arm: str | None = None) -> LabScene:
+def lab_scene(
+    wm: WorldModel,
+    robot: str | RobotModel = "ur10",
+    arm: str | None = None,
+    *,
+    ignore: tuple[str, ...] = (),
+    padding: float = 0.0,
+) -> LabScene:
     """The arm (the given element or the scene's first ``skiros:Arm``), its checker with every box
-    of the scene, the static boxes, and the tops of the pallets and kit compartments."""
+    of the scene (but ``ignore``), the static boxes, and the tops of the pallets and kit
+    compartments. ``robot``: a shipped model's name or a loaded model (e.g. the arm device's);
+    ``padding`` grows every box by that clearance (the stored library then keeps it)."""
     if arm is None:
         arms = sorted(wm.instances_of(ARM))
         if not arms:
             raise ValueError("the scene has no skiros:Arm element")
         arm = arms[0]
     arm = wm.iri(arm)
-    model = robot_model(robot)
-    obstacles = obstacles_from_world(wm, arm)
-    static = obstacles_from_world(wm, arm, ignore=wm.instances_of(PART))
+    model = robot_model(robot) if isinstance(robot, str) else robot
+    obstacles = inflated(obstacles_from_world(wm, arm, ignore=ignore), padding)
+    static = inflated(obstacles_from_world(wm, arm, ignore=wm.instances_of(PART)), padding)
     base = wm.pose_of(arm)
 
     def tops(cls: str) -> list[tuple[Pose, tuple[float, float, float]]]:
@@ -85,7 +104,22 @@ def lab_scene(wm: WorldModel, robot: str = "ur10", arm: str | None = None) -> La
             out.append((pose * Pose((0.0, 0.0, size[2] / 2)), size))
         return out
 
-    return LabScene(wm, arm, model, CollisionChecker(model, obstacles), static, tops(PALLET), tops(COMPARTMENT))
+    return LabScene(
+        wm, arm, model, CollisionChecker(model, obstacles), static, tops(PALLET), tops(COMPARTMENT), tool_length(model)
+    )
+
+
+def tool_length(robot: RobotModel) -> float:
+    """How far the tool centre point (a ``tcp`` or ``panda_grasptarget`` frame on the tool's
+    joint) lies from the planning tool frame; 0 when the model has none."""
+    model = robot.model
+    tool = model.frames[robot.tool_id]
+    for name in ("tcp", "panda_grasptarget"):
+        if model.existFrame(name):
+            tcp = model.frames[model.getFrameId(name)]
+            if tcp.parentJoint == tool.parentJoint:
+                return float(np.linalg.norm((tool.placement.inverse() * tcp.placement).translation))
+    return 0.0
 
 
 def lab_spec(
@@ -93,7 +127,8 @@ def lab_spec(
 ) -> tuple[dict[str, np.ndarray], dict[str, list[Pose]]]:
     """The named joint poses and the tool-pose grids of the lab library (``grid`` × ``grid``
     poses over the inner 60 % of each pallet at each of ``heights`` above its top)."""
-    model, home = scene.robot, HOMES[robot]
+    model, home = scene.robot, home_for(scene.robot)
+    lift = scene.tool_length  # the heights are the tool centre point's: the tool frame is higher
     named = {"home": home}
     rng = np.random.default_rng(0)
     grids: dict[str, list[Pose]] = {"pallet": [], "kit": []}
@@ -103,15 +138,15 @@ def lab_spec(
         for h in heights:
             for fx in fractions:
                 for fy in fractions:
-                    grids["pallet"].append(down(x0 + float(fx) * size[0], y0 + float(fy) * size[1], z0 + h))
-        ik = model.ik(down(x0, y0, z0 + max(heights)), home, rng=rng)
+                    grids["pallet"].append(down(x0 + float(fx) * size[0], y0 + float(fy) * size[1], z0 + h + lift))
+        ik = model.ik(down(x0, y0, z0 + max(heights) + lift), home, rng=rng)
         if ik.ok and scene.checker.is_valid(ik.q) and "above_pallet" not in named:
             named["above_pallet"] = ik.q
     for top, _ in scene.compartments:
-        grids["kit"].append(down(*top.position[:2], top.position[2] + KIT_HEIGHT))
+        grids["kit"].append(down(*top.position[:2], top.position[2] + KIT_HEIGHT + lift))
     if scene.compartments:
         xs = np.mean([t.position for t, _ in scene.compartments], axis=0)
-        ik = model.ik(down(xs[0], xs[1], xs[2] + KIT_HEIGHT + 0.1), home, rng=rng)
+        ik = model.ik(down(xs[0], xs[1], xs[2] + KIT_HEIGHT + 0.1 + lift), home, rng=rng)
         if ik.ok and scene.checker.is_valid(ik.q):
             named["above_kit"] = ik.q
     return named, {g: p for g, p in grids.items() if p}
@@ -152,7 +187,7 @@ def open_library(
             grids,
             connect=connect,
             static_obstacles=scene.static,
-            seed_q=HOMES[robot],
+            seed_q=home_for(scene.robot),
             timeout=timeout,
             progress=progress,
         )

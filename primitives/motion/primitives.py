@@ -15,15 +15,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from primitives.motion.cartesian import cartesian_path
-from primitives.motion.collision import CollisionChecker, obstacles_from_world
+from primitives.motion.collision import CollisionChecker, Obstacle, inflated, obstacles_from_world
 from primitives.motion.kinematics import RobotModel, model_from_path
 from primitives.motion.planner import JointPlanner, PlanFailure
 from primitives.motion.timing import Limits, TimingError, point_to_point, time_parametrize
 from skiros.device.interfaces import Arm, JointTrajectory, Motion, MotionStatus
 from skiros.device.manager import DeviceManager
 from skiros.primitive.manager import Primitive, PrimitiveError
+from skiros.world import namespaces as ns
 from skiros.world.pose import Pose
 from skiros.world.world_model import WorldModel
+
+PART = ns.SKIROS + "Part"
 
 
 @dataclass(frozen=True)
@@ -49,6 +52,8 @@ class MotionPrimitive(Primitive):
         self.limits: Limits | None = None
         self.acceleration = 3.0
         self.velocity_scale = 1.0
+        #: clearance (m) added around every obstacle of the scene (0: touching is allowed)
+        self.padding = 0.0
 
     # -- resources -----------------------------------------------------------------------
     @property
@@ -82,10 +87,32 @@ class MotionPrimitive(Primitive):
         )
 
     def set_scene(self, wm: WorldModel, base_element: str, *, ignore: Iterable[str] = ()) -> int:
-        """Take the obstacles from ``wm`` (boxes in the frame of ``base_element``); returns their number."""
-        obstacles = obstacles_from_world(wm, base_element, ignore=ignore)
+        """Take the obstacles from ``wm`` (boxes in the frame of ``base_element``) and carry the
+        parts the arm holds (elements with a size inside ``base_element``'s subtree, e.g. in
+        its gripper) as boxes on the tool; returns the number of obstacles."""
+        obstacles = inflated(obstacles_from_world(wm, base_element, ignore=ignore), self.padding)
         self.checker.set_obstacles(obstacles)
+        self.checker.attach(inflated(self._held_boxes(wm, base_element), self.padding))
         return len(obstacles)
+
+    def _held_boxes(self, wm: WorldModel, base_element: str) -> list[Obstacle]:
+        """Boxes (tool frame) of the parts below ``base_element`` in the world model's tree."""
+        base = wm.iri(base_element)
+        held = [e for e in wm.descendants(base) if wm.is_a(e, PART)]
+        if not held:
+            return []
+        arm = self.arm
+        if arm is None:
+            return []
+        tool = self.robot.fk(np.asarray(arm.joint_positions(), dtype=float))
+        boxes = []
+        for part in held:
+            size = [wm.property(part, p) for p in (ns.SIZE_X, ns.SIZE_Y, ns.SIZE_Z)]
+            if any(not isinstance(v, int | float) or v <= 0 for v in size):
+                continue
+            local = tool.inverse() * wm.pose_of(part, base)
+            boxes.append(Obstacle(wm.ns.compact(part), (float(size[0]), float(size[1]), float(size[2])), local))
+        return boxes
 
     def current(self, q: np.ndarray | None) -> np.ndarray:
         """``q`` or the arm's joint positions now."""

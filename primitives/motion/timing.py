@@ -228,3 +228,13 @@ def _sample_times(duration: float, rate: float) -> np.ndarray:
 def _drop_repeats(path: np.ndarray, eps: float = 1e-9) -> np.ndarray:
     keep = np.concatenate([[True], np.linalg.norm(np.diff(path, axis=0), axis=1) > eps])
     return path[keep]
+
+
+def slowed(trajectory: JointTrajectory, factor: float) -> JointTrajectory:
+    """The same path ``factor`` (≥ 1) times slower: times × factor, velocities / factor,
+    accelerations / factor² (a loaded arm keeps its torques within limits)."""
+    if factor < 1.0:
+        raise TimingError(f"slow-down factor {factor} must be at least 1")
+    v = None if trajectory.velocities is None else trajectory.velocities / factor
+    a = None if trajectory.accelerations is None else trajectory.accelerations / factor**2
+    return JointTrajectory(trajectory.joint_names, trajectory.times * factor, trajectory.positions, v, a)

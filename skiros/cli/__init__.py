@@ -15,8 +15,10 @@ from skiros.cli import wm as wm_commands
 from skiros.cli.bench import app as bench_app
 from skiros.cli.common import EXIT_BAD_INPUT, err_console
 from skiros.cli.demo import demo
+from skiros.cli.plan_commands import pddl, plan
 from skiros.cli.precompute import precompute
 from skiros.cli.task_commands import run, skills, trace_app, tree
+from skiros.cli.train_part import train_part
 from skiros.cli.validate import validate
 from skiros.world import WorldModelError
 
@@ -35,6 +37,9 @@ app.command("skills")(skills)
 app.command("tree")(tree)
 app.command("demo")(demo)
 app.command("precompute")(precompute)
+app.command("plan")(plan)
+app.command("pddl")(pddl)
+app.command("train-part")(train_part)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -67,3 +67,78 @@ def bench_motion(
     except (MotionPrimitivesMissing, ValueError, FileNotFoundError) as exc:
         err_console.print(f"[red]error:[/red] {escape(str(exc))}")
         raise typer.Exit(EXIT_BAD_INPUT) from exc
+
+
+@app.command("truss")
+def bench_truss(
+    tests: Annotated[
+        int | None, typer.Option(help="Tests per situation (default: the paper's, 60 for 1 and 20 for the others).")
+    ] = None,
+    situations: Annotated[str, typer.Option(help="Comma-separated situations.")] = "1,2.1,2.2,2.3,3.1,3.2,3.3",
+    seed: Annotated[int, typer.Option(help="Seed of the drawn plants (test i uses seed·10000 + i).")] = 0,
+    json_out: Annotated[Path | None, typer.Option("--json", help="Write {'metrics': {name: value}} here.")] = None,
+    plot: Annotated[Path | None, typer.Option("--plot", help="Write Fig. 9 (conclusions) as a PNG here.")] = None,
+    gnn: Annotated[bool, typer.Option("--gnn/--no-gnn", help="Also run the global-nearest-neighbour baseline.")] = True,
+) -> None:
+    """Seed 000's Table I and Fig. 9: truss localization with MHT (and GNN) on the simulated mock plant."""
+    from rich.markup import escape
+
+    from skiros.bench.truss import TrussBenchError, run_truss_bench
+    from skiros.cli.common import EXIT_BAD_INPUT, err_console
+
+    try:
+        run_truss_bench(
+            tests=tests,
+            situations=[s.strip() for s in situations.split(",") if s.strip()],
+            seed=seed,
+            json_out=json_out,
+            plot=plot,
+            gnn=gnn,
+        )
+    except TrussBenchError as exc:
+        err_console.print(f"[red]error:[/red] {escape(str(exc))}")
+        raise typer.Exit(EXIT_BAD_INPUT) from exc
+
+
+@app.command("planning")
+def bench_planning(
+    json_out: Annotated[Path | None, typer.Option("--json", help="Write {'metrics': {name: value}} here.")] = None,
+    sizes: Annotated[str, typer.Option(help="Comma-separated part counts of the generated worlds.")] = "10,32,100",
+    repeats: Annotated[int, typer.Option(help="Timed samples per size.")] = 5,
+    baseline: Annotated[
+        bool, typer.Option("--baseline/--no-baseline", help="Also time SkiROS2-style problem generation.")
+    ] = True,
+) -> None:
+    """World → PDDL → validated plan on generated worlds (Fast Downward, pyperplan), vs SkiROS2's way."""
+    from skiros.bench.planning import run_planning_bench
+
+    run_planning_bench(
+        [int(s) for s in sizes.split(",") if s.strip()], repeats=repeats, json_out=json_out, baseline=baseline
+    )
+
+
+@app.command("kitting")
+def bench_kitting(
+    runs: Annotated[int, typer.Option(help="Runs, each a freshly randomized pallet.")] = 10,
+    scene: Annotated[str, typer.Option(help="Scene file (or the name of a shipped scene).")] = "kitting_experiment.ttl",
+    seed: Annotated[int, typer.Option(help="Seed of the first run (run k uses seed + k).")] = 0,
+    json_out: Annotated[Path | None, typer.Option("--json", help="Write {'metrics': {name: value}} here.")] = None,
+    plot: Annotated[Path | None, typer.Option("--plot", help="Write box plots of the four rows here (PNG).")] = None,
+    right_count: Annotated[int, typer.Option("--right", help="Right parts per pallet.")] = 10,
+    peers: Annotated[bool, typer.Option("--peers/--no-peers", help="Also run the Open3D / ICP peers.")] = True,
+) -> None:
+    """Seed 002's kitting experiment (Fig. 7): clear pallets of right and wrong parts in the simulated lab."""
+    import importlib
+
+    from rich.markup import escape
+
+    from skiros.cli.common import EXIT_BAD_INPUT, err_console
+
+    try:
+        bench = importlib.import_module("benchmarks.kitting")
+        bench.run_kitting_bench(
+            runs=runs, scene=scene, seed=seed, json_out=json_out, plot=plot, right_count=right_count, peers=peers
+        )
+    except (ValueError, FileNotFoundError) as exc:
+        err_console.print(f"[red]error:[/red] {escape(str(exc))}")
+        raise typer.Exit(EXIT_BAD_INPUT) from exc

@@ -162,3 +162,28 @@ class MobileBase(Device, ABC):
 
     @abstractmethod
     def follow_path(self, poses: list[Pose]) -> Motion: ...
+
+
+@dataclass(frozen=True)
+class OperatorReport:
+    """What the robot tells its operator when it stops: ``kind`` (``wrong_part``,
+    ``empty_pallet``, ``failure`` …), a message for humans, the element concerned and its
+    world position (so an operator knows where to look)."""
+
+    kind: str
+    message: str
+    element: str | None = None
+    position: tuple[float, float, float] | None = None
+
+
+class Operator(Device, ABC):
+    """A human (or a script standing in for one) the robot reports to and waits for.
+
+    ``ask`` blocks until the operator answers: ``"continue"`` or ``"abort"``. The robot is
+    stopped meanwhile, as seed 002's end user requires."""
+
+    kind = "operator"
+    ANSWERS = ("continue", "abort")
+
+    @abstractmethod
+    def ask(self, report: OperatorReport) -> str: ...

@@ -4,10 +4,11 @@ A task file names a scene, a robot, task variables and either a ``sequence:`` of
 steps or one nested ``tree:`` node (see ``docs/tasks.md``). Everything that can be checked
 without the world model is checked here, and every error names the file, the line and the
 key: YAML syntax, the schema (unknown keys, wrong types, missing keys), ``$variable``
-references and aliases (unknown names, cycles), and the reserved ``goal:``. What needs the
-world model and the loaded skills (unknown skills, parameters, types) is checked when the
-task manager builds the tree, with the same precision (:class:`TaskSource` keeps the line of
-every key of a step).
+references and aliases (unknown names, cycles), and the shape of a ``goal:`` (see
+``docs/planning.md``). What needs the world model and the loaded skills (unknown skills,
+parameters, types; a goal's relations, elements and classes) is checked when the task
+manager builds the tree or plans, with the same precision (:class:`TaskSource` keeps the
+line of every key of a step; goal nodes keep theirs).
 
 Why not ``yaml.safe_load`` alone: it forgets where values were written. The document is
 composed into PyYAML nodes first (``start_mark.line``), constructed from those nodes, and a
@@ -27,6 +28,7 @@ import jsonschema
 import yaml
 
 from skiros.skill.tree_spec import COMPOSITES, CompositeNode, Node, SkillNode, Source
+from skiros.task.planning.goal import GOAL_NODE_SCHEMA, GOAL_SCHEMA, Goal, GoalError, parse_goal
 from skiros.world.errors import WorldModelError
 from skiros.world.ontology import core_ontology_dir
 
@@ -34,7 +36,8 @@ from skiros.world.ontology import core_ontology_dir
 LIST_COMPOSITES = ("sequence", "selector", "parallel")
 DECORATORS = ("retry", "timeout", "no_fail", "repeat_until")
 NODE_KINDS = ("skill", *COMPOSITES)
-GOAL_MESSAGE = "goal-state tasks need the planner (issue [PLANNING]); use sequence: or tree:"
+#: planners a task's ``planning: planner:`` may name
+PLANNER_NAMES = ("auto", "fast-downward", "pyperplan")
 
 YamlPath = tuple[str | int, ...]
 
@@ -78,7 +81,8 @@ class Task:
     """
 
     name: str
-    tree: Node
+    #: the skill tree; None for a goal-state task (the planner makes one)
+    tree: Node | None = None
     #: task variables (the root scope): name -> initial value, None = "a skill fills it in"
     params: dict[str, Any] = field(default_factory=dict)
     scene: Path | None = None
@@ -96,6 +100,10 @@ class Task:
     aliases: dict[str, str] = field(default_factory=dict)
     #: key path (``robot``, ``params.part``, ``managers.common:Wait``) -> line, for messages
     lines: dict[str, int] = field(default_factory=dict)
+    #: the goal state of a goal-state task (``goal:``), else None
+    goal: Goal | None = None
+    #: the ``planning:`` options of a goal-state task (``planner``, ``timeout``, ``max_replans``, ``skills``)
+    planning: dict[str, Any] = field(default_factory=dict)
 
     def locate(self, key: str) -> tuple[int | None, str]:
         """The line (None if unknown) and key path of a key of the file."""
@@ -104,6 +112,8 @@ class Task:
     def steps(self) -> list[SkillNode]:
         """Every skill step of the tree, in document order."""
         found: list[SkillNode] = []
+        if self.tree is None:
+            return found
 
         def walk(node: Node) -> None:
             if isinstance(node, SkillNode):
@@ -114,6 +124,11 @@ class Task:
 
         walk(self.tree)
         return found
+
+    @property
+    def is_goal(self) -> bool:
+        """A goal-state task: the planner finds its skill sequence."""
+        return self.goal is not None
 
 
 # -- the schema -------------------------------------------------------------------------
@@ -183,7 +198,7 @@ _NODE_SCHEMAS: dict[str, dict[str, Any]] = {
     ),
 }
 
-#: The JSON schema of a task file (JSON Schema 2020-12). ``goal:`` is reserved for the planner.
+#: The JSON schema of a task file (JSON Schema 2020-12).
 TASK_SCHEMA: dict[str, Any] = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
     "$id": "urn:skiros:schema:task-file:1",
@@ -206,12 +221,40 @@ TASK_SCHEMA: dict[str, Any] = {
                 "seed": {"type": "integer", "minimum": 0},
                 "grasp_mode": {"enum": ["friction", "weld"]},
                 "cameras": {"type": "boolean"},
+                "plant": {"type": "object", "additionalProperties": {"type": ["string", "number"]}},
+                "pallet_load": {
+                    "type": "array",
+                    "minItems": 1,
+                    "items": {
+                        "type": "object",
+                        "properties": {
+                            "template": {"type": "string", "minLength": 1},
+                            "count": {"type": "integer", "minimum": 1},
+                            "right": {"type": "boolean"},
+                            "pallet": {"type": "string", "minLength": 1},
+                        },
+                        "required": ["template"],
+                        "additionalProperties": False,
+                    },
+                },
+                "operator": {"enum": ["auto", "console"]},
             },
             "additionalProperties": False,
         },
         "sequence": _CHILDREN,
         "tree": _CHILD,
-        "goal": {},
+        "goal": {"$ref": "#/$defs/goal"},
+        "planning": {
+            "title": "planning section",
+            "type": "object",
+            "properties": {
+                "planner": {"enum": list(PLANNER_NAMES)},
+                "timeout": {"type": "number", "exclusiveMinimum": 0},
+                "max_replans": {"type": "integer", "minimum": 0},
+                "skills": {"type": "array", "minItems": 1, "items": {"type": "string", "minLength": 1}},
+            },
+            "additionalProperties": False,
+        },
     },
     "required": ["scene"],
     "additionalProperties": False,
@@ -223,6 +266,8 @@ TASK_SCHEMA: dict[str, Any] = {
             "allOf": [{"if": {"required": [kind]}, "then": {"$ref": f"#/$defs/{kind}_node"}} for kind in NODE_KINDS],
         },
         **{f"{kind}_node": schema for kind, schema in _NODE_SCHEMAS.items()},
+        "goal": GOAL_SCHEMA,
+        "goal_node": GOAL_NODE_SCHEMA,
     },
 }
 
@@ -420,8 +465,6 @@ def parse_task(text: str, path: str | Path = "<task>") -> Task:
     data = doc.data
     if not isinstance(data, dict):
         raise TaskFileError(f"a task file is a mapping of keys (name, scene, ...), got {_what(data)}", str(file), 1)
-    if "goal" in data:
-        raise TaskFileError(GOAL_MESSAGE, str(file), doc.line(("goal",), key=True), "goal")
     errors = [_schema_error(doc, e) for e in _VALIDATOR.iter_errors(data)]
     if errors:  # the first in the file (of two on one line, the more specific)
         raise min(errors, key=lambda e: (e.line or 0, -len(e.key or "")))
@@ -453,10 +496,20 @@ class _Converter:
 
     def task(self) -> Task:
         data = self.data
-        if "sequence" in data and "tree" in data:
-            raise self.fail("give either sequence: or tree:, not both", ("tree",), key=True)
-        if "sequence" not in data and "tree" not in data:
-            raise TaskFileError("a task needs a sequence: of steps or a tree: (see docs/tasks.md)", self.path, 1)
+        bodies = sorted(
+            (k for k in ("sequence", "tree", "goal") if k in data), key=lambda k: self.doc.line((k,), key=True)
+        )
+        if len(bodies) > 1:
+            raise self.fail(f"give either {' or '.join(k + ':' for k in bodies)}, not both", (bodies[1],), key=True)
+        if not bodies:
+            raise TaskFileError(
+                "a task needs a sequence: of steps or a tree: (see docs/tasks.md), or a goal: for the planner "
+                "(see docs/planning.md)",
+                self.path,
+                1,
+            )
+        if "planning" in data and "goal" not in data:
+            raise self.fail("planning: options belong to a goal: task", ("planning",), key=True)
         name = data.get("name") or self.file.stem
         scene = resolve_scene(data["scene"], self.file)
         if scene is None:
@@ -465,9 +518,16 @@ class _Converter:
                 ("scene",),
             )
         self.variables, self.aliases = self._variables(data.get("params") or {})
-        if "sequence" in data:
+        goal = None
+        tree: Node | None = None
+        if "goal" in data:
+            try:
+                goal = parse_goal(data["goal"], path=self.path, line_of=lambda at: self.doc.line(("goal", *at)))
+            except GoalError as exc:
+                raise TaskFileError(exc.reason, exc.path, exc.line, exc.key) from None
+        elif "sequence" in data:
             children = [self.node(item, ("sequence", i)) for i, item in enumerate(data["sequence"])]
-            tree: Node = CompositeNode(
+            tree = CompositeNode(
                 "sequence",
                 children,
                 {"memory": True},
@@ -491,11 +551,13 @@ class _Converter:
             path=self.file,
             aliases=self.aliases,
             lines=self._lines(),
+            goal=goal,
+            planning=dict(data.get("planning") or {}),
         )
 
     def _lines(self) -> dict[str, int]:
         lines = {key: self.doc.line((key,), key=True) for key in self.data}
-        for section in ("params", "managers"):
+        for section in ("params", "managers", "planning"):
             for key in self.data.get(section) or {}:
                 lines[f"{section}.{key}"] = self.doc.line((section, key), key=True)
         return lines

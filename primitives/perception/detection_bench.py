@@ -1,0 +1,221 @@
+"""Timing and scoring of initial part detection against its Open3D peer, on the same frames.
+
+:func:`run_detection_bench` takes rendered frames with their ground truth (the caller — a bench
+such as ``skiros bench kitting`` — reads the truth through ``devices.sim.scoring`` or the
+segmentation image; nothing here touches the simulator or the world model), runs
+:func:`~primitives.perception.part_detection.detect_parts` and
+:func:`~primitives.perception.open3d_detection.detect_parts_open3d` alternately on each frame,
+and returns medians and spread of the wall time of both plus detection scores (parts found,
+missed and spurious after a one-to-one assignment within ``match_radius``; centroid errors;
+pallet pose errors).
+
+One core, one thread: numpy's OpenBLAS pool and open3d's TBB pool (open3d 0.20 here links TBB,
+not OpenMP, so ``OMP_NUM_THREADS`` alone would not limit it) are sized when they load and cannot
+be resized afterwards, and pinning an already-started pool to one CPU makes OpenBLAS's spinning
+threads fight for it (measured: a 300 000-point transform went from 8 to 100 ms). So by default
+the timing runs in a fresh process (``multiprocessing`` "spawn") started with
+``OMP_NUM_THREADS = OPENBLAS_NUM_THREADS = MKL_NUM_THREADS = 1`` and a CPU affinity of one core,
+which its thread pools see when they load. ``metrics["single_core"]`` is 1 when that process saw
+one CPU. ``isolate=False`` runs in the calling process instead (for debugging; not one core).
+Wall times on a loaded machine are noisy: the spread (p10/p90, min/max) is reported beside the
+median, and so is the CPU time of the process (``time.process_time``: the time the detector
+really ran, without the time it waited for the core — on a shared machine the better estimate
+of what one free core would take).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import statistics
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from primitives.perception.open3d_detection import detect_parts_open3d
+from primitives.perception.part_detection import DetectionParams, PalletRegion, PartDetection, detect_parts
+from skiros.device.interfaces import CameraIntrinsics
+from skiros.world.pose import Pose
+
+Detector = Callable[[np.ndarray, CameraIntrinsics, Pose, PalletRegion, DetectionParams], PartDetection]
+
+
+@dataclass(frozen=True)
+class BenchFrame:
+    """One workspace-camera frame and its ground truth: the true world positions of the parts on
+    the pallet (for scoring only) and, optionally, the true pose of the pallet top's centre."""
+
+    depth: np.ndarray
+    intrinsics: CameraIntrinsics
+    camera_pose: Pose
+    region: PalletRegion
+    parts: tuple[tuple[float, float, float], ...] = ()
+    pallet_pose: Pose | None = None
+
+
+@dataclass
+class _Scores:
+    times: list[float] = field(default_factory=list)
+    cpu: list[float] = field(default_factory=list)
+    stages: dict[str, list[float]] = field(default_factory=dict)
+    found: int = 0
+    matched: int = 0
+    spurious: int = 0
+    missed: int = 0
+    exact_frames: int = 0
+    errors: list[float] = field(default_factory=list)
+    centre_errors: list[float] = field(default_factory=list)
+    pallet_xy: list[float] = field(default_factory=list)
+    pallet_z: list[float] = field(default_factory=list)
+    status: dict[str, int] = field(default_factory=dict)
+
+
+def _score(det: PartDetection, frame: BenchFrame, radius: float, s: _Scores) -> None:
+    s.status[det.status] = s.status.get(det.status, 0) + 1
+    truth = np.asarray(frame.parts, dtype=np.float64).reshape(-1, 3)
+    cents = np.array([c.centroid for c in det.candidates]).reshape(-1, 3)
+    s.found += len(cents)
+    matched = 0
+    if len(truth) and len(cents):
+        cost = np.linalg.norm(truth[:, None, :2] - cents[None, :, :2], axis=2)
+        rows, cols = linear_sum_assignment(cost)
+        ok = cost[rows, cols] <= radius
+        matched = int(ok.sum())
+        s.errors.extend(float(e) for e in cost[rows, cols][ok])
+        centres = np.array([c.centre for c in det.candidates])
+        s.centre_errors.extend(
+            float(np.hypot(*(truth[r, :2] - centres[c, :2]))) for r, c in zip(rows[ok], cols[ok], strict=True)
+        )
+    s.matched += matched
+    s.spurious += len(cents) - matched
+    s.missed += len(truth) - matched
+    s.exact_frames += int(matched == len(truth) == len(cents))
+    if frame.pallet_pose is not None and det.pallet_pose is not None:
+        got, want = det.pallet_pose.position, frame.pallet_pose.position
+        s.pallet_xy.append(float(np.hypot(got[0] - want[0], got[1] - want[1])))
+        s.pallet_z.append(abs(got[2] - want[2]))
+
+
+def _summary(prefix: str, s: _Scores, frames: int) -> dict[str, float]:
+    t = np.asarray(s.times)
+    out: dict[str, float] = {
+        f"{prefix}detect_median_s": float(np.median(t)),
+        f"{prefix}detect_mean_s": float(t.mean()),
+        f"{prefix}detect_std_s": float(t.std()),
+        f"{prefix}detect_p10_s": float(np.percentile(t, 10)),
+        f"{prefix}detect_p90_s": float(np.percentile(t, 90)),
+        f"{prefix}detect_min_s": float(t.min()),
+        f"{prefix}detect_max_s": float(t.max()),
+        f"{prefix}detect_cpu_median_s": float(np.median(s.cpu)),
+        f"{prefix}detect_cpu_p90_s": float(np.percentile(s.cpu, 90)),
+        f"{prefix}detect_found": s.found,
+        f"{prefix}detect_matched": s.matched,
+        f"{prefix}detect_spurious": s.spurious,
+        f"{prefix}detect_missed": s.missed,
+        f"{prefix}detect_exact_frames": s.exact_frames,
+        f"{prefix}detect_frames": frames,
+        f"{prefix}detect_centroid_err_median_m": float(np.median(s.errors)) if s.errors else float("nan"),
+        f"{prefix}detect_centroid_err_max_m": max(s.errors) if s.errors else float("nan"),
+        f"{prefix}detect_centre_err_median_m": float(np.median(s.centre_errors)) if s.centre_errors else float("nan"),
+        f"{prefix}detect_centre_err_max_m": max(s.centre_errors) if s.centre_errors else float("nan"),
+        f"{prefix}detect_pallet_xy_err_median_m": statistics.median(s.pallet_xy) if s.pallet_xy else float("nan"),
+        f"{prefix}detect_pallet_height_err_median_m": statistics.median(s.pallet_z) if s.pallet_z else float("nan"),
+    }
+    for status, n in sorted(s.status.items()):
+        out[f"{prefix}detect_status_{status}"] = n
+    for stage, values in sorted(s.stages.items()):
+        out[f"{prefix}detect_stage_{stage}_median_s"] = float(np.median(values))
+    return out
+
+
+def run_detection_bench(
+    frames: Sequence[BenchFrame],
+    *,
+    params: DetectionParams = DetectionParams(),  # noqa: B008 - frozen, immutable default
+    repeats: int = 3,
+    match_radius: float = 0.05,
+    isolate: bool = True,
+    detector: Detector = detect_parts,
+    peer: Detector | None = detect_parts_open3d,
+) -> dict[str, float]:
+    """Time ``detector`` and ``peer`` on every frame ``repeats`` times (alternating, after one
+    untimed warm-up call each, which is also the one scored against the ground truth).
+
+    Returns flat metrics: ``detect_*`` for the detector and ``peer_detect_*`` for the peer —
+    wall time in seconds (median, mean, std, p10, p90, min, max), CPU time (median, p90), parts
+    found / matched within ``match_radius`` (horizontal, one-to-one by centroid) / spurious /
+    missed, frames with exactly the true parts, horizontal errors of the matched candidates'
+    ``centroid`` and ``centre`` and of the pallet pose, statuses, median time per stage — plus
+    ``detect_speedup`` (peer median / detector median, wall) and ``detect_cpu_speedup`` (CPU),
+    ``detect_parts_true`` and ``single_core``. With ``isolate`` (the default) the work runs in a
+    one-core, one-thread child process (module docstring); the detectors must then be
+    importable module-level functions, and a calling script needs the usual
+    ``if __name__ == "__main__":`` guard (the child imports the main module).
+    """
+    if not frames:
+        raise ValueError("run_detection_bench: no frames")
+    if repeats < 1:
+        raise ValueError(f"run_detection_bench: repeats must be ≥ 1, got {repeats}")
+    args = (list(frames), params, repeats, match_radius, detector, peer)
+    if not isolate:
+        return _run(*args)
+    ctx = multiprocessing.get_context("spawn")
+    saved_env = {k: os.environ.get(k) for k in _THREAD_VARS}
+    saved_mask = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
+    try:
+        os.environ.update(dict.fromkeys(_THREAD_VARS, "1"))
+        if saved_mask is not None:
+            os.sched_setaffinity(0, {min(saved_mask)})
+        pool = ctx.Pool(1)  # spawned now: inherits the environment and the one-CPU mask
+    finally:
+        for k, v in saved_env.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+        if saved_mask is not None:
+            os.sched_setaffinity(0, saved_mask)
+    with pool:
+        return pool.apply(_run, args)
+
+
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def _run(
+    frames: list[BenchFrame],
+    params: DetectionParams,
+    repeats: int,
+    match_radius: float,
+    detector: Detector,
+    peer: Detector | None,
+) -> dict[str, float]:
+    methods: list[tuple[str, Detector]] = [("", detector)] + ([("peer_", peer)] if peer is not None else [])
+    scores = {prefix: _Scores() for prefix, _ in methods}
+    for frame in frames:
+        args = (frame.depth, frame.intrinsics, frame.camera_pose, frame.region, params)
+        for prefix, fn in methods:
+            _score(fn(*args), frame, match_radius, scores[prefix])  # warm-up + scoring
+        for _ in range(repeats):
+            for prefix, fn in methods:
+                t, c = time.perf_counter(), time.process_time()
+                det = fn(*args)
+                scores[prefix].times.append(time.perf_counter() - t)
+                scores[prefix].cpu.append(time.process_time() - c)
+                for stage, v in det.timings.items():
+                    scores[prefix].stages.setdefault(stage, []).append(v)
+    one_cpu = hasattr(os, "sched_getaffinity") and len(os.sched_getaffinity(0)) == 1
+    single = one_cpu and all(os.environ.get(k) == "1" for k in _THREAD_VARS)
+    metrics: dict[str, float] = {"single_core": float(single), "detect_parts_true": sum(len(f.parts) for f in frames)}
+    for prefix, _ in methods:
+        metrics.update(_summary(prefix, scores[prefix], len(frames)))
+    if peer is not None:
+        metrics["detect_speedup"] = metrics["peer_detect_median_s"] / metrics["detect_median_s"]
+        metrics["detect_cpu_speedup"] = metrics["peer_detect_cpu_median_s"] / metrics["detect_cpu_median_s"]
+    return metrics
+
+
+__all__ = ["BenchFrame", "Detector", "run_detection_bench"]

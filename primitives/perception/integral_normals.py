@@ -1,0 +1,118 @@
+"""Surface normals of an organized cloud from integral images (summed-area tables), vectorized numpy.
+
+The normal of pixel (v, u) is the cross product of two average 3D gradients (the
+"AVERAGE_3D_GRADIENT" method of Holz et al. and PCL's ``IntegralImageNormalEstimation``):
+the horizontal gradient is the mean 3D point of the half-window right of the pixel minus the
+mean of the half-window left of it, the vertical one the mean below minus the mean above.
+Every mean comes from integral images, so the cost does not depend on the window size: a
+handful of whole-image array operations.
+
+The summed-area tables are built separably — prefix sums down the columns give the sums over
+the window's rows, prefix sums of those along the rows give the box sums — which is the same
+table arithmetic as the 2D table but keeps every running sum short (one image line), so float32
+is exact to a few micrometres (a 2D float32 table over 10⁵ points of ~1.5 m would lose
+millimetres) and the work stays in contiguous float32 lines.
+
+Undefined normals are NaN: pixels without depth, half-windows with fewer than half their
+pixels valid, and windows that hold a depth discontinuity (a neighbour step larger than
+``max_depth_change · z``, PCL's depth-change factor), so a normal never mixes two surfaces.
+
+Hand-written because no library here does it: open3d estimates normals from k-NN / radius
+neighbourhoods of unorganized clouds (KD-tree + PCA, tens of ms per frame) and has no
+organized integral-image method; PCL's is C++ only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _prefix(a: np.ndarray, axis: int) -> np.ndarray:
+    """Prefix sums along ``axis`` with a leading zero (length + 1), float32."""
+    shape = list(a.shape)
+    shape[axis] += 1
+    out = np.zeros(shape, dtype=np.float32)
+    idx = [slice(None)] * a.ndim
+    idx[axis] = slice(1, None)
+    np.cumsum(a, axis=axis, out=out[tuple(idx)])
+    return out
+
+
+def integral_image_normals(cloud: np.ndarray, *, window: int = 7, max_depth_change: float = 0.02) -> np.ndarray:
+    """Unit normals (H, W, 3) float32 of an organized cloud (H, W, 3) in the camera's optical
+    frame, oriented towards the camera (``n · p < 0``), NaN where undefined.
+
+    ``window`` (odd, ≥ 3) is the side in pixels of the square neighbourhood: the horizontal
+    gradient compares the ``window // 2`` columns right of the pixel with those left of it, over
+    ``window`` rows; the vertical one likewise. ``max_depth_change`` is the largest depth step
+    between neighbouring pixels, as a fraction of the depth, that still counts as one surface.
+    """
+    pts = np.asarray(cloud)
+    if pts.ndim != 3 or pts.shape[2] != 3:
+        raise ValueError(f"integral_image_normals: cloud must be organized (H, W, 3), got shape {pts.shape}")
+    if window < 3 or window % 2 == 0:
+        raise ValueError(f"integral_image_normals: window must be odd and ≥ 3, got {window}")
+    if max_depth_change <= 0:
+        raise ValueError(f"integral_image_normals: max_depth_change must be positive, got {max_depth_change}")
+    h, w, _ = pts.shape
+    r = window // 2
+    if h < window or w < window:
+        raise ValueError(f"integral_image_normals: cloud {h}×{w} is smaller than the window {window}")
+
+    # channel-first, padded by r with invalid (zero) pixels: x, y, z, valid, discontinuity
+    chans = np.zeros((5, h + 2 * r, w + 2 * r), dtype=np.float32)
+    inner = chans[:, r : r + h, r : r + w]
+    inner[:3] = np.moveaxis(pts, 2, 0)
+    valid = np.isfinite(inner[:3]).all(axis=0)
+    # centred on the mean point: means shift by a constant that the gradients cancel, and the
+    # running sums stay small (float32 precision)
+    centre = inner[:3][:, valid].mean(axis=1, keepdims=True) if valid.any() else np.zeros((3, 1), np.float32)
+    inner[:3] -= centre[:, :, None]
+    inner[:3][:, ~valid] = 0.0
+    inner[3] = valid
+    z = np.where(valid, pts[..., 2], np.float32(np.nan)).astype(np.float32, copy=False)
+    with np.errstate(invalid="ignore"):
+        limit = np.float32(max_depth_change) * z
+        step_u = np.abs(z[:, 1:] - z[:, :-1]) > np.fmin(limit[:, 1:], limit[:, :-1])
+        step_v = np.abs(z[1:] - z[:-1]) > np.fmin(limit[1:], limit[:-1])
+    jump = inner[4]
+    jump[:, 1:] += step_u
+    jump[:, :-1] += step_u
+    jump[1:] += step_v
+    jump[:-1] += step_v
+
+    # rows of the window summed (prefix down the columns), then half-windows left / right
+    rows = _prefix(chans, 1)
+    vsum = rows[:, 2 * r + 1 : 2 * r + 1 + h] - rows[:, :h]  # (5, h, w + 2r)
+    cols = _prefix(vsum, 2)
+    right = cols[:4, :, 2 * r + 1 : 2 * r + 1 + w] - cols[:4, :, r + 1 : r + 1 + w]
+    left = cols[:4, :, r : r + w] - cols[:4, :, :w]
+    edges = cols[4, :, 2 * r + 1 : 2 * r + 1 + w] - cols[4, :, :w]
+    # columns of the window summed (prefix along the rows), then half-windows above / below
+    cols = _prefix(chans[:4], 2)
+    hsum = cols[:, :, 2 * r + 1 : 2 * r + 1 + w] - cols[:, :, :w]  # (4, h + 2r, w)
+    rows = _prefix(hsum, 1)
+    below = rows[:, 2 * r + 1 : 2 * r + 1 + h] - rows[:, r + 1 : r + 1 + h]
+    above = rows[:, r : r + h] - rows[:, :h]
+
+    half = np.float32(0.5 * window * r)
+    ok = valid & (edges < 0.5)
+    for b in (right, left, below, above):
+        ok &= b[3] >= half
+    with np.errstate(invalid="ignore", divide="ignore"):
+        du = right[:3] / right[3] - left[:3] / left[3]
+        dv = below[:3] / below[3] - above[:3] / above[3]
+    # n = dv × du (towards the camera for a surface facing it; re-oriented below anyway)
+    n = np.empty((h, w, 3), dtype=np.float32)
+    n[..., 0] = dv[1] * du[2] - dv[2] * du[1]
+    n[..., 1] = dv[2] * du[0] - dv[0] * du[2]
+    n[..., 2] = dv[0] * du[1] - dv[1] * du[0]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        norm = np.sqrt(np.einsum("...i,...i->...", n, n))
+        ok &= norm > 0
+        scale = np.where(ok, 1.0 / norm, np.float32(np.nan)).astype(np.float32)
+        # orient towards the camera at the origin of the optical frame: n · p < 0
+        facing = n[..., 0] * pts[..., 0] + n[..., 1] * pts[..., 1] + n[..., 2] * pts[..., 2]
+    scale[facing > 0] *= -1.0
+    n *= scale[..., None]
+    return n

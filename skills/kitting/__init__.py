@@ -1,0 +1,20 @@
+"""The kitting skill library (seed 002): detect, localize and verify, pick, place, report, cycle.
+
+Descriptions in ``kitting.owl`` next to this file; implementations in :mod:`.perception`,
+:mod:`.manipulation` and :mod:`.supervision`.
+"""
+
+from pathlib import Path
+
+ONTOLOGY = Path(__file__).with_name("kitting.owl")
+
+
+def skills() -> tuple:
+    from skills.kitting.manipulation import SKILLS as MANIPULATION
+    from skills.kitting.perception import SKILLS as PERCEPTION
+    from skills.kitting.supervision import SKILLS as SUPERVISION
+
+    return (*PERCEPTION, *MANIPULATION, *SUPERVISION)
+
+
+__all__ = ["ONTOLOGY", "skills"]

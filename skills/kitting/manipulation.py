@@ -1,0 +1,304 @@
+"""Kitting manipulation skills: pick a localized part, place it into the kit, return home.
+
+Motions between the fixed poses go through the trajectory library (``library_motion``:
+stored trajectory to the grid pose nearest the target plus the residual); approaches and
+retreats are Cartesian lines (``cartesian_move``); the gripper through ``gripper_control``.
+
+- :class:`PickPart` — the part type's predefined grasps (``skiros:Grasp`` individuals of its
+  template: the tool centre point's pose in the part frame, ``skiros:gripperWidth``,
+  ``skiros:graspForce``; each also turned 180° about the approach axis — a parallel gripper
+  is symmetric) are tried in order of how far the tool would tilt from straight down; the
+  first whose grasp and pre-grasp have a collision-free IK solution wins. Then: open, library
+  move to the pre-grasp, approach, close, lift. The part goes into the gripper in the world
+  model only when the gripper senses the grasp; the post-conditions check exactly that.
+- :class:`PlacePart` — above the first compartment of the kitting order without a part,
+  lowered until the part is 1 cm over the floor, released, retreated; the part is then in
+  the compartment (aligned with its long side).
+- :class:`ReturnHome` — the library's ``home`` configuration.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from skills.common.motion import FINGER_WIDTH, GRASP_DETECTED, tcp_offset
+from skills.kitting.perception import KIT, KS, ORDER_COMPARTMENT, size_of
+from skills.kitting.steps import Step, StepFailed, StepSkill
+from skiros.skill import Outcome
+from skiros.world import namespaces as ns
+from skiros.world.pose import Pose
+
+GRASP = ns.SKIROS + "Grasp"
+GRIPPER_WIDTH, GRASP_FORCE = ns.SKIROS + "gripperWidth", ns.SKIROS + "graspForce"
+COMPARTMENT = KIT + "KitCompartment"
+#: distance of the pre-grasp from the grasp along the approach, of the lift and of the place descent (m)
+APPROACH, LIFT, PLACE_DROP = 0.12, 0.15, 0.15
+#: library moves with a part in the gripper take this many times longer (the elbow of a UR10
+#: has 150 N m: at full acceleration a 2.5 kg part makes it lag beyond the tracking tolerance)
+CARRY_SLOWDOWN = 1.5
+#: tracking tolerance (rad) of moves with a part: the simulated UR10's elbow sags ≈ 0.05 rad
+#: under a 2.5 kg part at the kit poses (the position servo's stiffness, not a collision)
+CARRY_TRACKING = 0.1
+#: how much wider than the held part the fingers open to release it (m)
+RELEASE_OPENING = 0.012
+#: the part's bottom this far above the compartment floor when released (m)
+RELEASE_CLEARANCE = 0.01
+__all__ = ["SKILLS", "PickPart", "PlacePart", "ReturnHome", "grasps_of"]
+
+
+def _pose_from(values: dict[str, Any]) -> Pose:
+    position = tuple(float(values.get(ns.SKIROS + f"position{a}", 0.0)) for a in "XYZ")
+    orientation = tuple(float(values.get(ns.SKIROS + f"orientation{a}", 0.0 if a != "W" else 1.0)) for a in "XYZW")
+    return Pose(position, orientation).normalized()  # type: ignore[arg-type]
+
+
+def grasps_of(wm: Any, part: str) -> list[tuple[str, Pose, float, float]]:
+    """(grasp IRI, TCP pose in the part frame, opening width, force) of the part's template."""
+    template = wm.property(part, ns.FROM_TEMPLATE)
+    if not template:
+        raise StepFailed(f"{wm.ns.compact(part)} has no skiros:fromTemplate: its grasps are unknown")
+    onto = wm.ontology
+    out = []
+    for pred, obj, is_iri in onto.individual_statements(str(template)):
+        if (
+            not is_iri
+            or pred != ns.HAS_A
+            or not any(onto.is_subclass(c, GRASP) for c in onto.individual_types.get(obj, ()))
+        ):
+            continue
+        values = {p: v for p, v, iri in onto.individual_statements(obj) if not iri}
+        out.append(
+            (obj, _pose_from(values), float(values.get(GRIPPER_WIDTH, 0.1)), float(values.get(GRASP_FORCE, 40.0)))
+        )
+    if not out:
+        raise StepFailed(f"the template {wm.ns.compact(str(template))} of {wm.ns.compact(part)} has no skiros:Grasp")
+    return out
+
+
+def _tilt(pose: Pose) -> float:
+    """Angle (rad) between a pose's z axis and straight down."""
+    z = _z_axis(pose)
+    return float(math.acos(max(-1.0, min(1.0, -z[2]))))
+
+
+def _z_axis(pose: Pose) -> np.ndarray:
+    x, y, z, w = pose.orientation
+    return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+
+
+class _ArmSkill(StepSkill):
+    """Shared: the primitives, the TCP offset, tool targets from TCP targets."""
+
+    def primitives(self) -> tuple[Any, Any, Any]:
+        library, cartesian = self.prim("library_motion"), self.prim("cartesian_move")
+        library.prepare(self.wm, self.params["arm"])
+        return library, cartesian, self.prim("gripper_control")
+
+    def tool_for(self, tcp_world: Pose, robot: Any) -> Pose:
+        """The planning tool frame's target (arm base frame) that puts the TCP at ``tcp_world``."""
+        return self.in_arm_frame(tcp_world * tcp_offset(robot).inverse())
+
+    def gripper_name(self) -> str:
+        return self.wm.ns.compact(self.params["gripper"]).split(":", 1)[-1]
+
+    def sense(self, gripper: Any) -> tuple[bool, float]:
+        detected, width = gripper.sensing(self.gripper_name())
+        with self.wm.transaction() as tx:
+            tx.set_property(self.params["gripper"], GRASP_DETECTED, detected)
+            tx.set_property(self.params["gripper"], FINGER_WIDTH, round(width, 6))
+        return detected, width
+
+    def line(
+        self,
+        cartesian: Any,
+        distance: float,
+        direction: tuple[float, float, float] | None,
+        ignore: list[str],
+        what: str,
+    ) -> Any:
+        cartesian.set_scene(self.wm, self.params["arm"], ignore=ignore)
+        if direction is None:
+            plan = cartesian.plan(distance)
+        else:
+            plan = cartesian.plan(distance, direction=direction, in_tool_frame=False)
+        return self.execute(cartesian, plan, what)
+
+
+class PickPart(_ArmSkill):
+    description = KS + "PickPart"
+
+    def prepare(self) -> list[Step]:
+        wm = self.wm
+        self.part = self.params["part"]
+        self.library, self.cartesian, self.gripper = self.primitives()
+        pallet = wm.parent_of(self.part)
+        robot = self.library.robot
+        part_pose = wm.pose_of(self.part)
+        options = []
+        for iri, grasp, width, force in grasps_of(wm, self.part):
+            for turn in (0.0, math.pi):
+                tcp = part_pose * grasp * Pose.from_xyz_rpy(0.0, 0.0, 0.0, yaw=turn)
+                options.append((_tilt(tcp), iri, tcp, width, force))
+        options.sort(key=lambda o: o[0])
+        q0 = self.library.current(None)
+        rng = np.random.default_rng(0)
+        reasons: list[str] = []
+        solved = []
+        for _, iri, tcp, width, force in options:
+            pre = tcp * Pose((0.0, 0.0, -APPROACH))
+            ik_grasp = robot.ik(self.tool_for(tcp, robot), q0, seeds=4, rng=rng)
+            ik_pre = robot.ik(self.tool_for(pre, robot), ik_grasp.q if ik_grasp.ok else q0, seeds=4, rng=rng)
+            if ik_grasp.ok and ik_pre.ok:
+                solved.append((iri, pre, width, force, ik_grasp.q, ik_pre.q))
+            else:
+                reasons.append(f"{wm.ns.compact(iri)}: out of reach")
+        # the fingers close around the part and may touch what it rests on: the grasp is
+        # checked without both, the pre-grasp (and every move to it) without the part only
+        checker = self.library.checker
+        self.library.set_scene(wm, self.params["arm"], ignore=[self.part, *([pallet] if pallet else [])])
+        free_grasp = [checker.is_valid(s[4]) for s in solved]
+        why_grasp = [checker.explain(s[4]) for s in solved]
+        self.library.set_scene(wm, self.params["arm"], ignore=[self.part])
+        for ok_grasp, why, (iri, pre, width, force, _, q_pre) in zip(free_grasp, why_grasp, solved, strict=True):
+            if not ok_grasp:
+                reasons.append(f"{wm.ns.compact(iri)}: the grasp is {why}")
+            elif not checker.is_valid(q_pre):
+                reasons.append(f"{wm.ns.compact(iri)}: the pre-grasp is {checker.explain(q_pre)}")
+            else:
+                self.grasp, self.pre, self.width, self.force = iri, pre, width, force
+                break
+        else:
+            raise StepFailed("no predefined grasp is reachable and collision-free: " + "; ".join(reasons[:4]))
+        return [
+            Step("open the gripper", lambda: self.gripper.open(self.gripper_name(), None), False),
+            Step("move to the pre-grasp", self.to_pregrasp),
+            Step("approach", lambda: self.line(self.cartesian, APPROACH, None, [self.part], "the grasp")),
+            Step("close the gripper", lambda: self.gripper.close(self.gripper_name(), self.force), False),
+            Step("take the part", self.take, False),
+            Step("lift", self.lift),
+        ]
+
+    def to_pregrasp(self) -> Any:
+        self.library.set_scene(self.wm, self.params["arm"], ignore=[self.part])
+        return self.execute(
+            self.library, self.library.plan(self.tool_for(self.pre, self.library.robot)), "the pre-grasp"
+        )
+
+    def take(self) -> None:
+        self.missed = ""
+        detected, width = self.sense(self.gripper)
+        if not detected:  # back off before failing, so the arm can plan from where it is
+            self.missed = (
+                f"the gripper closed on nothing with {self.wm.ns.compact(self.grasp)} (width {1000 * width:.0f} mm)"
+            )
+            return
+        with self.wm.transaction() as tx:
+            tx.reparent(self.part, self.params["gripper"], relation=ns.CONTAIN)
+
+    def lift(self) -> Any:
+        pallet = self.wm.parent_of(self.part)
+        if self.missed:
+            ignore = [self.part, *([pallet] if pallet else [])]
+            return self.line(self.cartesian, -APPROACH, None, ignore, "back off")
+        ignore = [pallet] if pallet else []
+        return self.line(self.cartesian, LIFT, (0.0, 0.0, 1.0), ignore, "lift the part")
+
+    def finish(self) -> Outcome:
+        if self.missed:
+            return self.failure(self.missed)
+        detected, width = self.sense(self.gripper)  # still held after the lift?
+        if not detected:
+            return self.failure(f"the part slipped during the lift (width {1000 * width:.0f} mm)")
+        return self.success(f"grasped {self.wm.ns.compact(self.part)} with {self.wm.ns.compact(self.grasp)}")
+
+
+class PlacePart(_ArmSkill):
+    description = KS + "PlacePart"
+
+    def prepare(self) -> list[Step]:
+        wm = self.wm
+        self.part = self.params["part"]
+        self.library, self.cartesian, self.gripper = self.primitives()
+        compartment = self.params.get("compartment") or self._free_compartment()
+        self.params["compartment"] = compartment
+        self.compartment = compartment
+        # where the part should end: centred, its x along the compartment's, bottom 1 cm over the floor
+        box = size_of(wm, compartment)
+        part_size = size_of(wm, self.part)
+        c_pose = wm.pose_of(compartment)
+        tool_now = wm.pose_of(self.params["gripper"])
+        part_in_tool = tool_now.inverse() * wm.pose_of(self.part)
+        floor = -box[2] / 2 + part_size[2] / 2 + RELEASE_CLEARANCE
+        best = None
+        for turn in (0.0, math.pi):
+            target_part = c_pose * Pose.from_xyz_rpy(0.0, 0.0, floor, yaw=turn)
+            tool = target_part * part_in_tool.inverse()
+            above = Pose((tool.position[0], tool.position[1], tool.position[2] + PLACE_DROP), tuple(tool.orientation))  # type: ignore[arg-type]
+            score = _tilt(tool)
+            if best is None or score < best[0]:
+                best = (score, above)
+        assert best is not None
+        self.above = self.in_arm_frame(best[1])
+        return [
+            Step("move above the compartment", self.to_above),
+            Step(
+                "lower the part",
+                lambda: self.line(self.cartesian, PLACE_DROP, (0.0, 0.0, -1.0), [compartment], "lower the part"),
+            ),
+            Step("open the gripper", self.open_a_little, False),
+            Step("release", self.release, False),
+            Step(
+                "retreat",
+                lambda: self.line(self.cartesian, PLACE_DROP, (0.0, 0.0, 1.0), [compartment, self.part], "retreat"),
+            ),
+        ]
+
+    def _free_compartment(self) -> str:
+        wm, order = self.wm, self.params["order"]
+        listed = [r.object for r in wm.relations_of(order) if r.predicate == ORDER_COMPARTMENT]
+        if not listed:
+            raise StepFailed(f"{wm.ns.compact(order)} names no kit:orderCompartment")
+        for c in listed:
+            if not any(wm.is_a(ch, ns.SKIROS + "Part") for ch in wm.children_of(c)):
+                return c
+        raise StepFailed(f"the kit is full: every compartment of {wm.ns.compact(order)} holds a part")
+
+    def to_above(self) -> Any:
+        self.library.set_scene(self.wm, self.params["arm"])
+        plan = self.library.plan(self.above, slowdown=CARRY_SLOWDOWN)
+        return self.execute(self.library, plan, "above the compartment", tracking_tolerance=CARRY_TRACKING)
+
+    def open_a_little(self) -> Any:
+        """Open just past the part: the compartment's walls leave the fingers little room."""
+        _, width = self.gripper.sensing(self.gripper_name())
+        return self.gripper.open(self.gripper_name(), width + RELEASE_OPENING)
+
+    def release(self) -> None:
+        self.sense(self.gripper)
+        with self.wm.transaction() as tx:
+            tx.reparent(self.part, self.compartment, relation=ns.CONTAIN)
+
+    def finish(self) -> Outcome:
+        return self.success(f"placed {self.wm.ns.compact(self.part)} into {self.wm.ns.compact(self.compartment)}")
+
+
+class ReturnHome(_ArmSkill):
+    description = KS + "ReturnHome"
+
+    def prepare(self) -> list[Step]:
+        self.library, _, _ = self.primitives()
+        return [Step("return home", self.home)]
+
+    def home(self) -> Any:
+        library = self.library
+        library.set_scene(self.wm, self.params["arm"])
+        home = library.library.poses["home"].q
+        holding = any(self.wm.is_a(c, ns.SKIROS + "Part") for c in self.wm.children_of(self.params["gripper"]))
+        plan = library.plan(library.robot.fk(home), slowdown=CARRY_SLOWDOWN if holding else 1.0)
+        return self.execute(library, plan, "the home pose", tracking_tolerance=CARRY_TRACKING if holding else 0.05)
+
+
+SKILLS = (PickPart, PlacePart, ReturnHome)

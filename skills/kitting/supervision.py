@@ -1,0 +1,209 @@
+"""Kitting supervision: the operator, the pallet-state checks, one cycle and clearing a pallet.
+
+- :class:`ReportToOperator` — stops and reports (``empty_pallet``, ``wrong_part``, ``kit_full``,
+  ``failure``) through the ``operator_dialog`` primitive and waits: ``continue`` succeeds,
+  ``abort`` fails. Reporting an empty pallet records ``ks:reportedEmpty``; after a wrong part
+  the rejected candidate is dropped (the operator has taken the part away).
+- :class:`PalletEmpty`, :class:`WrongPartFound`, :class:`PalletNotCleared`,
+  :class:`PalletCleared`, :class:`KitFull` — leaves whose pre-condition is the test: a false
+  one fails them, which is what the selectors of the cycle branch on.
+- :class:`KittingCycle` — seed 002's pipeline: detect → localize and verify → pick → place →
+  home; an empty pallet, a wrong part or a failed step is reported instead (the cycle fails
+  only when the operator says abort).
+- :class:`ClearPallet` — cycles until the pallet was reported empty, then checks it was.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from skills.kitting.perception import (
+    CANDIDATE_RANK,
+    CONFIDENCE,
+    KS,
+    ORDER_COMPARTMENT,
+    REPORTED_EMPTY,
+    WRONG_PART_FOUND,
+    candidates,
+)
+from skiros.skill import CompoundSkill, Outcome, Skill
+from skiros.skill.tree_spec import Node, no_fail, repeat_until, selector, sequence, skill
+from skiros.world import namespaces as ns
+
+KINDS = ("empty_pallet", "wrong_part", "kit_full", "failure")
+__all__ = [
+    "SKILLS",
+    "ClearPallet",
+    "KitFull",
+    "KittingCycle",
+    "PalletCleared",
+    "PalletEmpty",
+    "PalletNotCleared",
+    "ReportToOperator",
+    "WrongPartFound",
+]
+
+
+class ReportToOperator(Skill):
+    description = KS + "ReportToOperator"
+    blocking = True  # a console operator blocks on the terminal
+
+    def on_start(self) -> Outcome | None:
+        kind = str(self.params["kind"])
+        if kind not in KINDS:
+            return self.failure(f"unknown report kind {kind!r} (kinds: {', '.join(KINDS)})")
+        try:
+            self.dialog = self.ctx.primitives.get("operator_dialog") if self.ctx.primitives else None
+        except LookupError:
+            self.dialog = None
+        if self.dialog is None or not self.dialog.available():
+            return self.failure(f"the robot would report '{kind}' but has no operator to report to")
+        return None
+
+    def tick(self) -> Outcome:
+        wm, pallet, kind = self.wm, self.params["pallet"], str(self.params["kind"])
+        element, position, message = None, None, ""
+        if kind == "empty_pallet":
+            message = f"{wm.ns.compact(pallet)} is empty"
+        elif kind == "wrong_part":
+            found = candidates(wm, pallet)
+            element = found[0] if found else None
+            confidence = wm.property(element, CONFIDENCE) if element else None
+            if element is not None:
+                position = tuple(float(v) for v in wm.pose_of(element).position)
+            message = f"a wrong part lies on {wm.ns.compact(pallet)}" + (
+                f" (verification confidence {float(confidence):.2f})" if confidence is not None else ""
+            )
+        elif kind == "kit_full":
+            order = self.params.get("order")
+            message = "every compartment of the kitting order holds a part" + (
+                f" ({wm.ns.compact(order)})" if order else ""
+            )
+        else:
+            message = "a step of the kitting cycle failed (the trace says which and why)"
+        answer = self.dialog.ask(kind, message, element=element, position=position)
+        if answer != "continue":
+            return self.failure(f"the operator said {answer} after: {message}")
+        with wm.transaction() as tx:
+            if kind == "empty_pallet":
+                tx.set_property(pallet, REPORTED_EMPTY, True)
+            if kind == "wrong_part":
+                tx.set_property(pallet, WRONG_PART_FOUND, False)
+                if element is not None and wm.property(element, CANDIDATE_RANK) is not None:
+                    tx.remove_element(element)
+        return self.success(f"reported {kind}; the operator said continue")
+
+
+class _Check(Skill):
+    """A leaf that only tests its pre-condition."""
+
+    def tick(self) -> Outcome:
+        return self.success()
+
+
+class PalletEmpty(_Check):
+    description = KS + "PalletEmpty"
+
+
+class WrongPartFound(_Check):
+    description = KS + "WrongPartFound"
+
+
+class PalletNotCleared(_Check):
+    description = KS + "PalletNotCleared"
+
+
+class PalletCleared(_Check):
+    description = KS + "PalletCleared"
+
+
+class KitFull(Skill):
+    """Succeeds when every compartment of the order holds a part (a plain test, no condition
+    vocabulary says "all of")."""
+
+    description = KS + "KitFull"
+
+    def tick(self) -> Outcome:
+        wm, order = self.wm, self.params["order"]
+        listed = [r.object for r in wm.relations_of(order) if r.predicate == ORDER_COMPARTMENT]
+        full = bool(listed) and all(
+            any(wm.is_a(c, ns.SKIROS + "Part") for c in wm.children_of(compartment)) for compartment in listed
+        )
+        return self.success("the kit is full") if full else self.failure("the kit has a free compartment")
+
+
+def _remaps(**keys: str) -> dict[str, str]:
+    return dict(keys)
+
+
+class KittingCycle(CompoundSkill):
+    description = KS + "KittingCycle"
+
+    def expand(self) -> Node:
+        pallet = {"pallet": "pallet"}
+        both = {"pallet": "pallet", "order": "order"}
+
+        def report(kind: str) -> Any:
+            return skill(KS + "ReportToOperator", remap=both, kind=kind, label=f"report {kind.replace('_', ' ')}")
+
+        return sequence(
+            no_fail(sequence(skill(KS + "KitFull", remap={"order": "order"}), report("kit_full")), label="kit full?"),
+            skill(KS + "DetectParts", remap=_remaps(camera="workspace_camera", pallet="pallet"), label="detect"),
+            selector(
+                sequence(skill(KS + "PalletEmpty", remap=pallet), report("empty_pallet"), label="empty pallet"),
+                sequence(
+                    skill(
+                        KS + "LocalizePart",
+                        remap=_remaps(camera="wrist_camera", pallet="pallet", order="order", part="part"),
+                        label="localize and verify",
+                    ),
+                    skill(KS + "PickPart", remap={"part": "part"}, label="pick"),
+                    skill(KS + "PlacePart", remap={"part": "part", "order": "order"}, label="place"),
+                    skill(KS + "ReturnHome", label="home"),
+                    label="kit one part",
+                ),
+                sequence(
+                    skill(KS + "WrongPartFound", remap=pallet),
+                    report("wrong_part"),
+                    skill(KS + "ReturnHome"),
+                    label="wrong part",
+                ),
+                sequence(report("failure"), skill(KS + "ReturnHome"), label="failed step"),
+                memory=True,
+                label="outcome",
+            ),
+            label="kitting cycle",
+        )
+
+
+class ClearPallet(CompoundSkill):
+    description = KS + "ClearPallet"
+
+    def expand(self) -> Node:
+        keys = {k: k for k in ("workspace_camera", "wrist_camera", "pallet", "order")}
+        cycles = int(self.params.get("max_cycles") or 40)
+        return sequence(
+            repeat_until(
+                sequence(
+                    skill(KS + "PalletNotCleared", remap={"pallet": "pallet"}),
+                    skill(KS + "KittingCycle", remap=keys),
+                ),
+                until="failure",
+                max_repeats=cycles,
+                label="cycles until the pallet is empty",
+            ),
+            skill(KS + "PalletCleared", remap={"pallet": "pallet"}, label="cleared?"),
+            label="clear the pallet",
+        )
+
+
+SKILLS = (
+    ReportToOperator,
+    PalletEmpty,
+    WrongPartFound,
+    PalletNotCleared,
+    PalletCleared,
+    KitFull,
+    KittingCycle,
+    ClearPallet,
+)

@@ -1,0 +1,31 @@
+"""``skiros train-part``: trains and stores a part model, reuses it, refuses unknown parts."""
+
+from __future__ import annotations
+
+from primitives.perception.surfel_map import SurfelMap
+
+
+def test_train_part_writes_then_reuses_the_model(run, tmp_path) -> None:
+    code, out, err = run("train-part", "kit:Compressor", "--out", tmp_path, "--views", "6")
+    assert code == 0, err
+    assert "training the surfel model of compressor" in out and "trained compressor" in out
+    files = list(tmp_path.glob("compressor_*.npz"))
+    assert len(files) == 1
+    model = SurfelMap.load(files[0])
+    assert model.meta["part"] == "compressor" and model.meta["training"]["views"] == 6
+    assert all(len(level) > 0 for level in model.levels)
+    mtime = files[0].stat().st_mtime_ns
+    code, out, _ = run("train-part", "compressor_model", "--out", tmp_path, "--views", "6")
+    assert code == 0 and "reused compressor" in out and "training" not in out
+    assert files[0].stat().st_mtime_ns == mtime
+    # other settings are another model
+    code, out, _ = run("train-part", "compressor", "--out", tmp_path, "--views", "5")
+    assert code == 0 and "trained compressor" in out and len(list(tmp_path.glob("compressor_*.npz"))) == 2
+
+
+def test_unknown_part_exits_2_naming_it_and_the_known_parts(run, tmp_path) -> None:
+    code, _, err = run("train-part", "kit:Gearbox", "--out", tmp_path)
+    assert code == 2
+    assert "unknown part 'kit:Gearbox'" in err
+    assert "alternator (Alternator)" in err and "alternator_b (AlternatorB)" in err and "compressor" in err
+    assert not list(tmp_path.iterdir())

@@ -1,0 +1,79 @@
+"""The localization benchmark: ours and the ICP peers on the same segments and starts."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from primitives.perception.icp_peers import (
+    LocalizationCase,
+    pose_errors,
+    run_localization_bench,
+    run_peer,
+    small_gicp_available,
+)
+from primitives.perception.part_models import resolve_part
+from primitives.perception.part_segmentation import segment_part
+from tests.primitives.perception.part_scenes import perturbed, render_part_view, trained_model
+
+
+@pytest.fixture(scope="module")
+def alternator(tmp_path_factory):
+    return trained_model("alternator", tmp_path_factory)
+
+
+def case(model, part: str, yaw: float, seed: int, initial: bool = False) -> LocalizationCase:
+    view = render_part_view(resolve_part(part), yaw, (0.02, -0.03), seed=seed)
+    start = perturbed(view.truth, 0.01, 5.0, seed) if initial else None
+    return LocalizationCase(
+        view.frame, view.intrinsics, view.plane, view.expected_centroid, view.truth, model, start, part == "alternator"
+    )
+
+
+def test_peers_converge_near_a_good_start(alternator) -> None:
+    _, model = alternator
+    c = case(model, "alternator", 0.5, seed=3)
+    seg = segment_part(c.frame, c.intrinsics, c.plane, c.expected_centroid)
+    start = perturbed(c.ground_truth, 0.005, 3.0, 3)
+    res = run_peer("icp_point_to_plane", model, seg, [start])
+    te, _, add = pose_errors(res.matrix, c.ground_truth, model.levels[-1].mean)
+    assert te < 0.015 and add < 0.015 and res.fitness > 0.3, (te, add)
+    # coloured ICP runs on the same clouds; on a part of one colour its photometric term follows
+    # the shading, which differs between training views and scene, so it is not asked to converge
+    res = run_peer("colored_icp", model, seg, [start])
+    assert np.allclose(res.matrix[:3, :3] @ res.matrix[:3, :3].T, np.eye(3), atol=1e-6)
+    assert 0.0 <= res.fitness <= 1.0 and res.seconds > 0
+    with pytest.raises(ValueError, match="unknown peer"):
+        run_peer("ndt", model, seg, [start])
+
+
+def test_bench_reports_ours_peers_and_verification(alternator) -> None:
+    _, model = alternator
+    cases = [case(model, "alternator", 0.5, seed=3, initial=True), case(model, "alternator_b", -2.0, seed=4)]
+    details: list[dict] = []
+    lines: list[str] = []
+    metrics = run_localization_bench(cases, peers=("icp_point_to_plane",), log=lines.append, details=details)
+    assert metrics["localize_cases"] == 1 and metrics["localize_success_rate"] == 1.0
+    assert metrics["localize_trans_err_median_m"] < 0.005 and metrics["localize_rot_err_median_deg"] < 3.0
+    assert metrics["localize_verify_median_s"] > 0
+    assert metrics["peer_icp_point_to_plane_time_median_s"] > 0
+    assert 0.0 <= metrics["peer_icp_point_to_plane_success_rate"] <= 1.0
+    assert metrics["verify_false_rejects"] == 0 and metrics["verify_wrong_detected"] == 1
+    assert len(details) == 2 and "icp_point_to_plane" in details[0] and "icp_point_to_plane" not in details[1]
+    assert len(lines) == 2 and lines[0].startswith("case 0: ours")
+
+
+def test_small_gicp_peer_or_a_reason(alternator) -> None:
+    ok, why = small_gicp_available()
+    if not ok:
+        assert "small_gicp" in why
+        lines: list[str] = []
+        run_localization_bench([], peers=("small_gicp",), log=lines.append)
+        assert lines and "skipping peer small_gicp" in lines[0]
+        return
+    _, model = alternator
+    c = case(model, "alternator", 1.0, seed=6)
+    seg = segment_part(c.frame, c.intrinsics, c.plane, c.expected_centroid)
+    res = run_peer("small_gicp", model, seg, [perturbed(c.ground_truth, 0.005, 3.0, 6)])
+    te, _, _ = pose_errors(res.matrix, c.ground_truth, model.levels[-1].mean)
+    assert te < 0.015 and np.isfinite(res.rmse)
