@@ -90,6 +90,22 @@ class CameraCapture(_DevicePrimitive):
     def intrinsics(self, name: str | None = None) -> CameraIntrinsics:
         return self.device(name).intrinsics
 
+    def snapshot(
+        self, name: str | None, path: str, *, boxes: list[tuple[str, Any]] = (), title: str | None = None
+    ) -> str:
+        """Capture and write a PNG for humans: the RGB image with each (label, world points
+        (N, 3)) of ``boxes`` projected, outlined and labelled. Returns the path written."""
+        from primitives.perception.snapshot import save_snapshot
+
+        device = self.device(name)
+        frame = device.capture()
+        labels = [label for label, _ in boxes]
+        clusters = [points for _, points in boxes]
+        out = save_snapshot(
+            path, frame.rgb, device.intrinsics, clusters, pose=frame.camera_pose.inverse(), labels=labels, title=title
+        )
+        return str(out)
+
 
 class OperatorDialog(_DevicePrimitive):
     """Report to the operator and wait for the answer (``continue`` or ``abort``)."""

@@ -22,3 +22,5 @@ sequence:
       wrist_camera: ":wrist_camera"
       pallet: ":pallet"
       order: ":order"
+  - skill: ks:SnapshotKit            # a PNG of the kit from the camera above it
+    params: {camera: ":camera_kit", order: ":order", path: out/kitting_box.png}

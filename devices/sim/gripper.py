@@ -70,6 +70,8 @@ class SimGripper(Gripper):
         self._command: _Command | None = None
         self._weld: int | None = None
         self._weld_body: int | None = None
+        #: the body the fingers last closed on (latched until the gripper opens)
+        self._grasped: int | None = None
         # the fingers are coupled like a real parallel gripper's rack and pinion: without the
         # gear, two independently force-limited fingers could not push a held part sideways
         bc = world.bc
@@ -88,6 +90,7 @@ class SimGripper(Gripper):
             return motion
         with self.world.lock:
             self._release_weld()
+            self._grasped = None
             return self._start(target / 2, self.open_force, closing=False)
 
     def close(self, force: float = 40.0) -> Motion:
@@ -111,16 +114,34 @@ class SimGripper(Gripper):
             return False
         if self.width() < 2 * self.closed_position + MIN_GRASP_WIDTH:
             return False
-        return self._pinched() is not None
+        if self._pinched() is not None:
+            return True
+        # the fingers stopped on a body they pinched earlier in this close and still touch
+        # (a part rocking between the pads): a real gripper senses the stall the same way
+        return self._grasped is not None and self._grasped in self._touching()
 
     # -- for the arm and scoring ------------------------------------------------------
     def held_bodies(self) -> set[int]:
-        """Bodies touching both fingers (or welded to the gripper)."""
+        """Bodies touching both fingers, the body they closed on (until the gripper opens: a
+        held part that rocks in the fingers is still held), or the welded one."""
         pinched = self._pinched()
         held = {pinched} if pinched is not None else set()
+        grasped = self._grasped
+        if grasped is not None and self._command is not None and self._command.closing:
+            held.add(grasped)
         if self._weld_body is not None:
             held.add(self._weld_body)
         return held
+
+    def _touching(self) -> set[int]:
+        """Bodies (not the robot) touching any finger."""
+        bc, robot = self.world.bc, self.robot
+        return {
+            c[2]
+            for link in robot.finger_link_indices
+            for c in bc.getContactPoints(bodyA=robot.id, linkIndexA=link)
+            if c[2] != robot.id
+        }
 
     def _pinched(self) -> int | None:
         bc, robot = self.world.bc, self.robot
@@ -136,6 +157,10 @@ class SimGripper(Gripper):
 
     def after_step(self, t: float) -> None:
         cmd = self._command
+        if cmd is not None and cmd.closing:
+            pinched = self._pinched()
+            if pinched is not None:
+                self._grasped = pinched
         if cmd is None or cmd.motion.done:
             return
         states = self.world.bc.getJointStates(self.robot.id, self.robot.finger_indices)

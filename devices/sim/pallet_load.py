@@ -2,8 +2,8 @@
 
 In the kitting experiment (seed 002 §V-A) the robot's world model knows the pallet and the
 kitting box, not the parts: it has to find them. :func:`load_pallet` puts bodies of part
-templates (``kit:alternator_model`` …: mesh, size, mass from the ontology) on a pallet at
-random collision-free positions and yaws, lets them settle, and returns their ground truth.
+templates (``kit:alternator_model`` …: mesh, size, mass from the ontology) on a pallet in
+rows at random offsets and yaws, lets them settle, and returns their ground truth.
 These bodies are *unmodeled*: the sync with the world model leaves them alone, and the parts
 a skill creates from perception (``skiros:fromPerception true``) get no body of their own —
 the simulator already has the real one. Ground truth is for scoring and for the harness's
@@ -24,6 +24,8 @@ from skiros.world import namespaces as ns
 from skiros.world.pose import Pose
 
 SKIROS = ns.SKIROS
+#: the smallest gap (m) between the footprints of two loaded parts
+MIN_GAP = 0.025
 #: colour of every loaded part (wrong ones look the same: verification is by shape)
 PART_COLOR = (0.72, 0.72, 0.75, 1.0)
 
@@ -93,15 +95,16 @@ def load_pallet(
     items: Sequence[LoadItem],
     *,
     rng: np.random.Generator | None = None,
-    margin: float = 0.12,
-    gap: float = 0.04,
-    yaw_range: float = math.radians(30.0),
+    margin: tuple[float, float] = (0.2, 0.13),
+    yaw_range: float = math.radians(10.0),
     settle: float = 0.5,
 ) -> list[TruthPart]:
-    """Put the parts of ``items`` on the top of ``pallet`` (a world-model element with a size)
-    at random positions at least ``gap`` apart (bounding circles) inside its top shrunk by
-    ``margin``, each at a random yaw within ±``yaw_range`` of the pallet's, resting on its flat
-    side; step ``settle`` simulated seconds. Raises :class:`SimModelError` when they do not fit."""
+    """Put the parts of ``items`` on the top of ``pallet`` (a world-model element with a size),
+    in rows as on a real pallet: the top shrunk by ``margin`` (x, y) is cut into a grid of
+    cells with room for every part, the parts go into randomly chosen cells at a random
+    offset inside their cell and a random yaw within ±``yaw_range`` of the pallet's, resting
+    on their flat side; then ``settle`` simulated seconds pass. Raises :class:`SimModelError`
+    when they do not fit."""
     wm = world.wm
     rng = rng if rng is not None else world.rng
     pallet = wm.iri(pallet)
@@ -110,27 +113,34 @@ def load_pallet(
         raise SimModelError(f"{wm.ns.compact(pallet)} has no size: cannot load parts on it")
     sx, sy, sz = (float(v) for v in pallet_size)  # type: ignore[arg-type]
     top = wm.pose_of(pallet) * Pose((0.0, 0.0, sz / 2))
-    placed: list[tuple[float, float, float]] = []  # x, y, radius in the pallet frame
-    truth: list[TruthPart] = []
-    order = [(item, k) for item in items for k in range(item.count)]
-    for index in rng.permutation(len(order)):
-        item, _ = order[int(index)]
+    order = [item for item in items for _ in range(item.count)]
+    sizes = {}
+    for item in items:
         values = template_values(world, item.template)
-        size = tuple(float(values[k]) for k in (ns.SIZE_X, ns.SIZE_Y, ns.SIZE_Z))  # type: ignore[arg-type]
-        radius = math.hypot(size[0], size[1]) / 2
-        for _attempt in range(400):
-            x = float(rng.uniform(-sx / 2 + margin + radius, sx / 2 - margin - radius))
-            y = float(rng.uniform(-sy / 2 + margin + radius, sy / 2 - margin - radius))
-            if all(math.hypot(x - px, y - py) >= radius + pr + gap for px, py, pr in placed):
-                break
-        else:
-            raise SimModelError(
-                f"{len(order)} parts do not fit on {wm.ns.compact(pallet)} ({sx:g} × {sy:g} m, margin {margin:g} m)"
-            )
+        sizes[item.template] = tuple(float(values[k]) for k in (ns.SIZE_X, ns.SIZE_Y, ns.SIZE_Z))  # type: ignore[arg-type]
+    # the largest footprint at the largest yaw decides the cell size
+    c, s_ = math.cos(yaw_range), math.sin(yaw_range)
+    foot_x = max(a * c + b * s_ for a, b, _ in sizes.values())
+    foot_y = max(a * s_ + b * c for a, b, _ in sizes.values())
+    region_x, region_y = sx - 2 * margin[0], sy - 2 * margin[1]
+    cols, rows = max(1, int(region_x // (foot_x + MIN_GAP))), max(1, int(region_y // (foot_y + MIN_GAP)))
+    if cols * rows < len(order):
+        raise SimModelError(
+            f"{len(order)} parts do not fit on {wm.ns.compact(pallet)} ({sx:g} × {sy:g} m, margin {margin[0]:g} / "
+            f"{margin[1]:g} m: room for {cols} × {rows})"
+        )
+    cell_x, cell_y = region_x / cols, region_y / rows
+    cells = rng.permutation(cols * rows)[: len(order)]
+    truth: list[TruthPart] = []
+    for item, cell in zip((order[int(i)] for i in rng.permutation(len(order))), cells, strict=True):
+        size = sizes[item.template]
+        col, row = int(cell) % cols, int(cell) // cols
+        slack_x, slack_y = max(0.0, (cell_x - foot_x - MIN_GAP) / 2), max(0.0, (cell_y - foot_y - MIN_GAP) / 2)
+        x = -region_x / 2 + (col + 0.5) * cell_x + float(rng.uniform(-slack_x, slack_x))
+        y = -region_y / 2 + (row + 0.5) * cell_y + float(rng.uniform(-slack_y, slack_y))
         yaw = float(rng.uniform(-yaw_range, yaw_range))
         pose = top * Pose.from_xyz_rpy(x, y, size[2] / 2 + 0.002, yaw=yaw)
         body, size, part_class = _template_body(world, item.template, pose)
-        placed.append((x, y, radius))
         name = f"{wm.ns.compact(item.template).split(':')[-1].removesuffix('_model')}_{len(truth) + 1}"
         truth.append(TruthPart(name, wm.iri(item.template), part_class, body, size, item.right))
     world.unmodeled.update({t.name: t.body for t in truth})

@@ -33,7 +33,7 @@ HOMES = {
 }
 #: heights of the pallet grids above the pallet's top, and of the kit poses above a compartment's top (m)
 PALLET_HEIGHTS = (0.25, 0.45)
-KIT_HEIGHT = 0.15
+KIT_HEIGHT = 0.3
 DEFAULT_DIR = Path("out") / "motion_library"
 
 

@@ -26,7 +26,7 @@ import numpy as np
 
 from skills.common.motion import FINGER_WIDTH, GRASP_DETECTED, tcp_offset
 from skills.kitting.perception import KIT, KS, ORDER_COMPARTMENT, size_of
-from skills.kitting.steps import Step, StepFailed, StepSkill
+from skills.kitting.steps import Pause, Step, StepFailed, StepSkill
 from skiros.skill import Outcome
 from skiros.world import namespaces as ns
 from skiros.world.pose import Pose
@@ -35,13 +35,15 @@ GRASP = ns.SKIROS + "Grasp"
 GRIPPER_WIDTH, GRASP_FORCE = ns.SKIROS + "gripperWidth", ns.SKIROS + "graspForce"
 COMPARTMENT = KIT + "KitCompartment"
 #: distance of the pre-grasp from the grasp along the approach, of the lift and of the place descent (m)
-APPROACH, LIFT, PLACE_DROP = 0.12, 0.15, 0.15
+APPROACH, LIFT, PLACE_DROP = 0.12, 0.25, 0.25
 #: library moves with a part in the gripper take this many times longer (the elbow of a UR10
 #: has 150 N m: at full acceleration a 2.5 kg part makes it lag beyond the tracking tolerance)
 CARRY_SLOWDOWN = 1.5
 #: tracking tolerance (rad) of moves with a part: the simulated UR10's elbow sags ≈ 0.05 rad
 #: under a 2.5 kg part at the kit poses (the position servo's stiffness, not a collision)
 CARRY_TRACKING = 0.1
+#: seconds the fingers settle on a part before the grasp is sensed
+SETTLE = 0.3
 #: how much wider than the held part the fingers open to release it (m)
 RELEASE_OPENING = 0.012
 #: the part's bottom this far above the compartment floor when released (m)
@@ -157,11 +159,12 @@ class PickPart(_ArmSkill):
                 reasons.append(f"{wm.ns.compact(iri)}: out of reach")
         # the fingers close around the part and may touch what it rests on: the grasp is
         # checked without both, the pre-grasp (and every move to it) without the part only
-        checker = self.library.checker
-        self.library.set_scene(wm, self.params["arm"], ignore=[self.part, *([pallet] if pallet else [])])
+        # (without the library's clearance: a grasp is close to its neighbours by design)
+        checker = self.cartesian.checker
+        self.cartesian.set_scene(wm, self.params["arm"], ignore=[self.part, *([pallet] if pallet else [])])
         free_grasp = [checker.is_valid(s[4]) for s in solved]
         why_grasp = [checker.explain(s[4]) for s in solved]
-        self.library.set_scene(wm, self.params["arm"], ignore=[self.part])
+        self.cartesian.set_scene(wm, self.params["arm"], ignore=[self.part])
         for ok_grasp, why, (iri, pre, width, force, _, q_pre) in zip(free_grasp, why_grasp, solved, strict=True):
             if not ok_grasp:
                 reasons.append(f"{wm.ns.compact(iri)}: the grasp is {why}")
@@ -177,6 +180,7 @@ class PickPart(_ArmSkill):
             Step("move to the pre-grasp", self.to_pregrasp),
             Step("approach", lambda: self.line(self.cartesian, APPROACH, None, [self.part], "the grasp")),
             Step("close the gripper", lambda: self.gripper.close(self.gripper_name(), self.force), False),
+            Step("let the fingers settle", lambda: Pause(self.clock, SETTLE), False),
             Step("take the part", self.take, False),
             Step("lift", self.lift),
         ]
@@ -187,16 +191,17 @@ class PickPart(_ArmSkill):
             self.library, self.library.plan(self.tool_for(self.pre, self.library.robot)), "the pre-grasp"
         )
 
-    def take(self) -> None:
+    def take(self) -> Any:
         self.missed = ""
         detected, width = self.sense(self.gripper)
-        if not detected:  # back off before failing, so the arm can plan from where it is
+        if not detected:  # open and back off before failing, so the arm can plan from where it is
             self.missed = (
                 f"the gripper closed on nothing with {self.wm.ns.compact(self.grasp)} (width {1000 * width:.0f} mm)"
             )
-            return
+            return self.gripper.open(self.gripper_name(), None)
         with self.wm.transaction() as tx:
             tx.reparent(self.part, self.params["gripper"], relation=ns.CONTAIN)
+        return None
 
     def lift(self) -> Any:
         pallet = self.wm.parent_of(self.part)

@@ -38,7 +38,7 @@ MEASURED_BY, MEASUREMENT_OF = ns.SKIROS + "measuredBy", ns.SKIROS + "measurement
 #: height of the wrist camera above a candidate's centroid when it looks at it (m)
 VIEW_HEIGHT = 0.5
 #: margin around a candidate's points in its obstacle box (m)
-CANDIDATE_MARGIN = 0.015
+CANDIDATE_MARGIN = 0.005
 
 
 def local_name(wm: Any, iri: str) -> str:

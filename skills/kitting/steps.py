@@ -30,6 +30,23 @@ class Step:
     arm_motion: bool = True
 
 
+class Pause:
+    """A motion-like handle that is done after ``seconds`` of the skill's clock (fingers
+    settling on a part before the gripper's sensing is read)."""
+
+    def __init__(self, clock: Any, seconds: float) -> None:
+        self.clock, self.end, self.seconds = clock, clock.now() + seconds, seconds
+        self.message, self.progress = "", 0.0
+
+    @property
+    def status(self) -> str:
+        if self.clock.now() >= self.end:
+            self.progress = 1.0
+            return "succeeded"
+        self.progress = 1.0 - (self.end - self.clock.now()) / self.seconds
+        return "running"
+
+
 def _status(motion: Any) -> str:
     return str(getattr(motion, "status", "failed"))
 

@@ -40,6 +40,7 @@ __all__ = [
     "PalletEmpty",
     "PalletNotCleared",
     "ReportToOperator",
+    "SnapshotKit",
     "WrongPartFound",
 ]
 
@@ -132,6 +133,44 @@ class KitFull(Skill):
         return self.success("the kit is full") if full else self.failure("the kit has a free compartment")
 
 
+class SnapshotKit(Skill):
+    """A PNG of the kit as a camera sees it, the kitted parts outlined with their names."""
+
+    description = KS + "SnapshotKit"
+
+    def tick(self) -> Outcome:
+        wm, order = self.wm, self.params["order"]
+        try:
+            capture = self.ctx.primitives.get("camera_capture") if self.ctx.primitives else None
+            if capture is None:
+                raise LookupError("no primitives: SnapshotKit needs a robot with cameras")
+        except LookupError as exc:
+            return self.failure(str(exc))
+        boxes = []
+        compartments = [r.object for r in wm.relations_of(order) if r.predicate == ORDER_COMPARTMENT]
+        for compartment in compartments:
+            for part in (p for p in wm.children_of(compartment) if wm.is_a(p, ns.SKIROS + "Part")):
+                boxes.append((f"{wm.ns.compact(part)} in {wm.ns.compact(compartment)}", _corners(wm, part)))
+        camera = wm.ns.compact(self.params["camera"]).split(":", 1)[-1]
+        path = capture.snapshot(
+            camera,
+            str(self.params.get("path") or "out/kitting_box.png"),
+            boxes=boxes,
+            title=f"{len(boxes)} parts kitted",
+        )
+        return self.success(f"{len(boxes)} kitted parts, snapshot {path}")
+
+
+def _corners(wm: Any, element: str) -> Any:
+    """The eight corners (world frame) of an element's box."""
+    import numpy as np
+
+    size = [float(wm.property(element, p) or 0.0) for p in (ns.SIZE_X, ns.SIZE_Y, ns.SIZE_Z)]
+    pose = wm.pose_of(element)
+    signs = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
+    return np.array([pose.transform_point(tuple(s * np.asarray(size))) for s in signs])
+
+
 def _remaps(**keys: str) -> dict[str, str]:
     return dict(keys)
 
@@ -206,4 +245,5 @@ SKILLS = (
     KitFull,
     KittingCycle,
     ClearPallet,
+    SnapshotKit,
 )
