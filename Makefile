@@ -12,8 +12,10 @@ $(STAMP): pyproject.toml
 	bash .ci/setup
 	touch $(STAMP)
 
+# the kitting demo of seed 002: clear a pallet (3 alternators, 1 wrong part) into the kit in
+# the simulated lab; prints every cycle and writes out/kitting_box.png
 demo: $(STAMP)
-	$(VENV)/bin/skiros demo
+	$(VENV)/bin/skiros run tasks/kitting_lab.yaml
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -401,7 +401,8 @@ class TrajectoryLibrary:
 
     def nearest(self, target: Pose) -> LibraryPose:
         """The grid pose nearest to a tool pose (position plus ``ROTATION_WEIGHT`` × rotation)."""
-        candidates = self._grid or list(self.poses.values())
+        candidates = [p for p in (self._grid or list(self.poses.values())) if self.checker.is_valid(p.q)]
+        candidates = candidates or self._grid or list(self.poses.values())
         best, best_d = candidates[0], math.inf
         tx = np.asarray(target.position)
         for p in candidates:
@@ -415,8 +416,11 @@ class TrajectoryLibrary:
         return best
 
     def nearest_configuration(self, q: np.ndarray) -> LibraryPose:
-        """The library pose whose configuration is nearest to ``q`` (max joint difference)."""
-        return min(self.poses.values(), key=lambda p: float(np.max(np.abs(p.q - q))))
+        """The library pose whose configuration is nearest to ``q`` (max joint difference) and
+        valid in the current scene (a carried part may make some invalid); the nearest of all
+        when none is."""
+        ranked = sorted(self.poses.values(), key=lambda p: float(np.max(np.abs(p.q - q))))
+        return next((p for p in ranked if self.checker.is_valid(p.q)), ranked[0])
 
     def plan_to(self, start_q: np.ndarray, target: Pose, *, timeout: float = 1.0, seeds: int = 8) -> LibraryPlan:
         """A move from ``start_q`` to a tool pose: residual to the nearest library configuration,

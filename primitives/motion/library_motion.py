@@ -46,6 +46,7 @@ class LibraryMotion(MotionPrimitive):
         self._prepared_for: tuple[int, str, str] | None = None
         #: called with (start, target, plan) of every plan (a benchmark compares; skills never set it)
         self.observer: Callable[[np.ndarray, Pose, MotionPlan], None] | None = None
+        self._scene_args: tuple[WorldModel, str, tuple[str, ...]] | None = None
 
     def prepare(
         self, wm: WorldModel, arm_element: str, *, directory: str | Path = DEFAULT_DIR, progress: Any = None
@@ -62,6 +63,7 @@ class LibraryMotion(MotionPrimitive):
         return self.stats
 
     def set_scene(self, wm: WorldModel, base_element: str, *, ignore: Iterable[str] = ()) -> int:
+        self._scene_args = (wm, base_element, tuple(ignore))
         n = super().set_scene(wm, base_element, ignore=ignore)
         if self.library is not None:
             self.library.checker = self.checker
@@ -76,9 +78,23 @@ class LibraryMotion(MotionPrimitive):
             raise PrimitiveError("library_motion: call prepare(wm, arm) before planning")
         q0 = self.current(start)
         plan = self.library.plan_to(q0, target, timeout=timeout)
+        if not plan.ok and self.padding > 0 and self._scene_args is not None and not self.checker.is_valid(q0):
+            # the arm starts within the clearance of something (just after a lift from a crowded
+            # pallet): plan this move without the clearance, then restore it
+            wm, base, ignore = self._scene_args
+            padding, self.padding = self.padding, 0.0
+            try:
+                super().set_scene(wm, base, ignore=ignore)
+                plan = self.library.plan_to(q0, target, timeout=timeout)
+            finally:
+                self.padding = padding
+                super().set_scene(wm, base, ignore=ignore)
         times = {"planning": plan.planning_time}
         if not plan.ok or plan.trajectory is None:
-            result = MotionPlan(False, str(PlanFailure.UNREACHABLE), plan.message, plan.path, None, times)
+            message = plan.message
+            if not self.checker.is_valid(q0):
+                message += f" (the start is {self.checker.explain(q0)})"
+            result = MotionPlan(False, str(PlanFailure.UNREACHABLE), message, plan.path, None, times)
         else:
             trajectory = slowed(plan.trajectory, slowdown) if slowdown != 1.0 else plan.trajectory
             result = MotionPlan(True, str(PlanFailure.NONE), plan.message, plan.path, trajectory, times)

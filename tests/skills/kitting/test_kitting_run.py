@@ -1,0 +1,52 @@
+"""System test: a short kitting run in the simulated lab (seed 002's experiment, small)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import yaml
+
+from devices.sim.pallet_load import on_pallet, part_inside
+from skiros.task.task_manager import TaskManager
+from tests.conftest import REPO
+
+COMPARTMENTS = [":compartment_a", ":compartment_b", ":compartment_c", ":compartment_d"]
+
+
+def test_a_pallet_of_three_parts_one_wrong_is_cleared_into_the_kit_and_reported(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)  # the trajectory library, part models and snapshot go to ./out
+    task = yaml.safe_load((REPO / "tasks" / "kitting_lab.yaml").read_text())
+    task["scene"] = str(REPO / "ontology" / "scenes" / "kitting_experiment.ttl")
+    task["simulation"]["pallet_load"] = [
+        {"template": "kit:alternator_model", "count": 2},
+        {"template": "kit:compressor_model", "count": 1, "right": False},
+    ]
+    path = tmp_path / "kitting.yaml"
+    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    tm, parsed = TaskManager.from_task_file(path, seed=1, trace=tmp_path / "trace.jsonl")
+    try:
+        report = tm.run(parsed)
+        events = [json.loads(line) for line in (tmp_path / "trace.jsonl").read_text().splitlines()]
+        ends = [e for e in events if e["event"] == "skill_end"]
+        assert report.ok, [(e["skill"], e["message"]) for e in ends if e["status"] != "success"][-5:]
+        sim, wm = tm.simulation, tm.wm
+        right = [p for p in sim.pallet_parts if p.right]
+        wrong = [p for p in sim.pallet_parts if not p.right]
+        # every right part really lies in a compartment, and the world model says which
+        for part in right:
+            assert any(part_inside(sim.world, part, c) for c in COMPARTMENTS), part.name
+        kitted = [p for c in COMPARTMENTS for p in wm.children_of(c) if wm.is_a(p, "skiros:Part")]
+        assert len(kitted) == 2 and all(wm.is_a(p, "kit:Alternator") for p in kitted)
+        # the wrong part was reported and the operator took it away; the pallet was reported empty
+        reports = [
+            e["params"]["kind"] for e in ends if e["skill"] == "ks:ReportToOperator" and e["status"] == "success"
+        ]
+        assert "wrong_part" in reports and reports[-1] == "empty_pallet"
+        assert all(p.removed for p in wrong) and not on_pallet(sim.world, sim.pallet_parts, ":pallet")
+        assert [kind for kind, _ in sim.operator.removed] == ["wrong_part"]
+        assert wm.property(":pallet", "ks:reportedEmpty") is True
+        png = (tmp_path / "out" / "kitting_box.png").read_bytes()
+        assert png[:8] == b"\x89PNG\r\n\x1a\n" and int.from_bytes(png[16:20], "big") == 640  # the kit camera's image
+    finally:
+        tm.close()
