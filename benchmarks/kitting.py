@@ -28,6 +28,7 @@ import json
 import math
 import tempfile
 import time
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -76,6 +77,8 @@ class RunRecord:
     cleared: bool = False
     kitted: int = 0
     plans: list[tuple[np.ndarray, Any, float, bool]] = field(default_factory=list)
+    #: (skill, message) of every failed step that is not a check (what went wrong, for the table)
+    failures: list[tuple[str, str]] = field(default_factory=list)
     wall_s: float = 0.0
     robot_s: float = 0.0
 
@@ -110,6 +113,13 @@ def _rotation_error(a: Any, b: Any) -> float:
     ra, rb = np.asarray(a.as_matrix())[:3, :3], np.asarray(b.as_matrix())[:3, :3]
     cos = (np.trace(ra.T @ rb) - 1.0) / 2.0
     return math.degrees(math.acos(max(-1.0, min(1.0, cos))))
+
+
+def _gist(message: str) -> str:
+    """A failure message without its numbers, so that like failures count together."""
+    import re
+
+    return re.sub(r"[-+]?\d+(\.\d+)?", "#", message)[:110]
 
 
 def _stats(values: list[float]) -> tuple[float, float, float, float]:
@@ -213,6 +223,14 @@ def run_one(
             if e.get("event") != "skill_end":
                 continue
             skill, ok = e.get("skill"), e.get("status") == "success"
+            if not ok and skill in (
+                KS + "LocalizePart",
+                KS + "PickPart",
+                KS + "PlacePart",
+                KS + "ReturnHome",
+                KS + "DetectParts",
+            ):
+                rec.failures.append((str(skill), str(e.get("message", ""))))
             if skill == KS + "PickPart":
                 rec.grasp_ok.append(ok)
                 if ok:
@@ -321,6 +339,11 @@ def run_kitting_bench(
         metrics[f"{key}_median_s"] = float(np.median(values)) if values else math.nan
         metrics[f"{key}_success"], metrics[f"{key}_total"] = float(sum(oks)), float(len(oks))
     console.print(table)
+    failures = Counter((skill, _gist(message)) for r in records for skill, message in r.failures)
+    if failures:
+        console.print("failed steps (wrong parts included):")
+        for (skill, gist), n in failures.most_common(8):
+            console.print(f"  {n:3d} × {skill}: {gist}")
     metrics["detect_median_s"] = metrics.pop("detect_median_s")
     metrics["localize_verify_median_s"] = metrics["localize_median_s"]
     metrics["localize_trans_err_median_m"] = float(np.median(cat("trans_err"))) if cat("trans_err") else math.nan

@@ -119,11 +119,15 @@ def run_peer(kind: str, model: SurfelMap, segment: PartSegment, starts: Sequence
             fitness = res.num_inliers / max(1, len(source.points))
             rmse = math.sqrt(res.error / max(1, res.num_inliers))
         else:
-            res = _open3d(kind, source, target, init)
+            try:
+                res = _open3d(kind, source, target, init)
+            except RuntimeError:  # colored ICP raises when a start has no correspondences: a failed start
+                continue
             matrix, fitness, rmse = np.asarray(res.transformation), res.fitness, res.inlier_rmse
         if best is None or (fitness, -rmse) > (best[0], -best[1]):
             best = (fitness, rmse, matrix)
-    assert best is not None
+    if best is None:  # no start converged: the peer stays at its first start, with no fit
+        best = (0.0, math.inf, np.asarray(starts[0], dtype=np.float64))
     return PeerResult(best[2], best[0], best[1], time.perf_counter() - t0)
 
 

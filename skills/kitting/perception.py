@@ -12,7 +12,14 @@ and write what they measured into the world model — the skills, not the primit
   library, localizes the kitting order's part there and verifies it. A verified part becomes
   a part element on the pallet (class, template, size from the order's template,
   ``skiros:fromPerception true``, ``skiros:confidence``); a rejected one sets
-  ``ks:wrongPartFound`` on the pallet and fails.
+  ``ks:wrongPartFound`` on the pallet and fails. Given ``expected`` (a part element the world
+  model already has, e.g. announced by the logistics system with ``ks:fromLogistics``), the
+  candidate is verified against that part's template and the localization measures *that*
+  element (its pose, size, ``ks:unlocalized false``) instead of creating one; a rejection
+  also marks it ``ks:rejected`` (it is not where it was announced).
+
+Parts announced by the logistics system (``ks:fromLogistics true``) are knowledge a detection
+does not replace: :class:`DetectParts` leaves them alone.
 """
 
 from __future__ import annotations
@@ -31,6 +38,7 @@ KS = "http://skiros.dev/ontology/skills/kitting.owl#"
 KIT = "http://skiros.dev/ontology/kitting.owl#"
 CANDIDATE_COUNT, SUPPORT_HEIGHT, CANDIDATE_RANK = KS + "candidateCount", KS + "supportHeight", KS + "candidateRank"
 WRONG_PART_FOUND, REPORTED_EMPTY = KS + "wrongPartFound", KS + "reportedEmpty"
+FROM_LOGISTICS, UNLOCALIZED, REJECTED = KS + "fromLogistics", KS + "unlocalized", KS + "rejected"
 ORDER_TEMPLATE, ORDER_COMPARTMENT = KIT + "orderPartTemplate", KIT + "orderCompartment"
 MEASUREMENT, PART = ns.SKIROS + "Measurement", ns.SKIROS + "Part"
 FROM_PERCEPTION, CONFIDENCE = ns.SKIROS + "fromPerception", ns.SKIROS + "confidence"
@@ -94,6 +102,8 @@ class DetectParts(Skill):
             for old in candidates(wm, pallet):
                 tx.remove_element(old)
             for child in wm.children_of(pallet):
+                if wm.is_a(child, PART) and wm.property(child, FROM_LOGISTICS) is True:
+                    continue  # announced by the logistics system: still expected here
                 if wm.is_a(child, PART) and wm.property(child, FROM_PERCEPTION) is True:
                     tx.remove_element(child, recursive=True)  # seen again, or gone: this detection replaces it
                 elif wm.is_a(child, MEASUREMENT):
@@ -147,14 +157,22 @@ class LocalizePart(StepSkill):
 
     def prepare(self) -> list[Step]:
         wm = self.wm
-        self.pallet, self.order = self.params["pallet"], self.params["order"]
+        self.pallet, self.order = self.params["pallet"], self.params.get("order")
+        self.expected = self.params.get("expected")
         found = candidates(wm, self.pallet)
         if not found:
             raise StepFailed(f"no candidate on {wm.ns.compact(self.pallet)} (run DetectParts first)")
         self.candidate = found[0]
-        self.template = str(wm.property(self.order, ORDER_TEMPLATE) or "")
-        if not self.template:
-            raise StepFailed(f"{wm.ns.compact(self.order)} names no kit:orderPartTemplate")
+        if self.expected:
+            self.template = str(wm.property(self.expected, ns.FROM_TEMPLATE) or "")
+            if not self.template:
+                raise StepFailed(f"{wm.ns.compact(self.expected)} has no skiros:fromTemplate: nothing to verify")
+        elif self.order:
+            self.template = str(wm.property(self.order, ORDER_TEMPLATE) or "")
+            if not self.template:
+                raise StepFailed(f"{wm.ns.compact(self.order)} names no kit:orderPartTemplate")
+        else:
+            raise StepFailed("LocalizePart needs an order (its part template) or an expected part")
         return [
             Step("move the wrist camera above the candidate", self.move_to_view),
             Step("localize", self.localize, False),
@@ -194,6 +212,8 @@ class LocalizePart(StepSkill):
             with wm.transaction() as tx:
                 tx.set_property(self.pallet, WRONG_PART_FOUND, True)
                 tx.set_property(self.candidate, CONFIDENCE, round(float(run.confidence), 4))
+                if self.expected:
+                    tx.set_property(self.expected, REJECTED, True)
             raise StepFailed(
                 f"wrong part: verification confidence {run.confidence:.2f} is below {run.verification.threshold:.2f}"
             )
@@ -205,6 +225,9 @@ class LocalizePart(StepSkill):
             if p in stmts:
                 props[p] = stmts[p]
         inverse = wm.pose_of(self.pallet).inverse()
+        if self.expected:
+            self.params["part"] = self._measure(self.expected, inverse * run.pose, props)
+            return None
         with wm.transaction() as tx:
             part = tx.add_element(
                 cls,
@@ -217,6 +240,19 @@ class LocalizePart(StepSkill):
             tx.remove_element(self.candidate)  # the part replaces its candidate
         self.params["part"] = part
         return None
+
+    def _measure(self, part: str, pose: Pose, props: dict[str, Any]) -> str:
+        """The expected part is where the candidate was: its pose (on the pallet) and data."""
+        wm = self.wm
+        with wm.transaction() as tx:
+            if wm.parent_of(part) != self.pallet:
+                tx.reparent(part, self.pallet, relation=ns.CONTAIN)
+            tx.set_pose(part, pose)
+            for p, v in props.items():
+                tx.set_property(part, p, v)
+            tx.set_property(part, UNLOCALIZED, False)
+            tx.remove_element(self.candidate)  # the part replaces its candidate
+        return part
 
     def finish(self) -> Outcome:
         run = self.run

@@ -34,11 +34,13 @@ KINDS = ("empty_pallet", "wrong_part", "kit_full", "failure")
 __all__ = [
     "SKILLS",
     "ClearPallet",
+    "HoldingPart",
     "KitFull",
     "KittingCycle",
     "PalletCleared",
     "PalletEmpty",
     "PalletNotCleared",
+    "PalletNotEmpty",
     "ReportToOperator",
     "SnapshotKit",
     "WrongPartFound",
@@ -106,6 +108,10 @@ class PalletEmpty(_Check):
     description = KS + "PalletEmpty"
 
 
+class PalletNotEmpty(_Check):
+    description = KS + "PalletNotEmpty"
+
+
 class WrongPartFound(_Check):
     description = KS + "WrongPartFound"
 
@@ -116,6 +122,18 @@ class PalletNotCleared(_Check):
 
 class PalletCleared(_Check):
     description = KS + "PalletCleared"
+
+
+class HoldingPart(Skill):
+    """Names the part the gripper holds (its pre-condition: there is one)."""
+
+    description = KS + "HoldingPart"
+
+    def tick(self) -> Outcome:
+        wm = self.wm
+        held = [p for p in wm.children_of(self.params["gripper"]) if wm.is_a(p, ns.SKIROS + "Part")]
+        self.params["part"] = held[0]
+        return self.success(f"holding {wm.ns.compact(held[0])}: placing it first")
 
 
 class KitFull(Skill):
@@ -187,10 +205,23 @@ class KittingCycle(CompoundSkill):
 
         return sequence(
             no_fail(sequence(skill(KS + "KitFull", remap={"order": "order"}), report("kit_full")), label="kit full?"),
-            skill(KS + "DetectParts", remap=_remaps(camera="workspace_camera", pallet="pallet"), label="detect"),
             selector(
-                sequence(skill(KS + "PalletEmpty", remap=pallet), report("empty_pallet"), label="empty pallet"),
+                sequence(  # a placement failed in an earlier cycle: the part is still in the gripper
+                    skill(KS + "HoldingPart", remap={"part": "part"}),
+                    skill(KS + "PlacePart", remap={"part": "part", "order": "order"}, label="place the held part"),
+                    skill(KS + "ReturnHome", label="home"),
+                    label="held part",
+                ),
                 sequence(
+                    skill(
+                        KS + "DetectParts", remap=_remaps(camera="workspace_camera", pallet="pallet"), label="detect"
+                    ),
+                    skill(KS + "PalletEmpty", remap=pallet),
+                    report("empty_pallet"),
+                    label="empty pallet",
+                ),
+                sequence(
+                    skill(KS + "PalletNotEmpty", remap=pallet),
                     skill(
                         KS + "LocalizePart",
                         remap=_remaps(camera="wrist_camera", pallet="pallet", order="order", part="part"),
@@ -243,6 +274,8 @@ SKILLS = (
     PalletNotCleared,
     PalletCleared,
     KitFull,
+    HoldingPart,
+    PalletNotEmpty,
     KittingCycle,
     ClearPallet,
     SnapshotKit,
