@@ -240,16 +240,13 @@ def run_one(
             elif skill == KS + "ReportToOperator" and ok and (e.get("params") or {}).get("kind") == "empty_pallet":
                 rec.empty_reported = True
             elif skill == KS + "KittingCycle":
-                placed = any(
-                    x.get("skill") == KS + "PlacePart"
-                    and x.get("status") == "success"
-                    and x.get("parent") == e.get("id")
-                    for x in events
-                    if x.get("event") == "skill_end"
-                )
+                children = [x for x in events if x.get("event") == "skill_end" and x.get("parent") == e.get("id")]
+                placed = any(x.get("skill") == KS + "PlacePart" and x.get("status") == "success" for x in children)
+                picked = any(x.get("skill") == KS + "PickPart" and x.get("started", True) for x in children)
                 if placed:
                     rec.cycle_s.append(float(e.get("sim_duration", math.nan)))
-                rec.cycle_ok.append(placed)
+                if picked or placed:  # a cycle that tried to kit a part (not a wrong part, not the empty pallet)
+                    rec.cycle_ok.append(placed)
         tm.close()
     return rec
 

@@ -32,5 +32,5 @@ goal:
 planning:
   planner: auto
   timeout: 10
-  max_replans: 4
+  max_replans: 6
   skills: [ks:DriveTo, ks:FetchPart, ks:PlacePart]

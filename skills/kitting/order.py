@@ -18,13 +18,16 @@ turn that into plans:
   missed grasp is retried from there). When it fails, it leaves the world as it found it:
   a wrong part at the candidate is reported to the operator (who takes it away) and the part
   element is ``ks:rejected`` (its pre-condition keeps plans off it); a part the gripper lost
-  is back on the pallet, unlocalized (:class:`RecordLostPart`). Either way its post-condition
+  is back on the pallet, and a part a grasp missed may have moved: both are unlocalized
+  again (:class:`RecordLostPart`). Either way its post-condition
   ("the gripper holds the part") fails and the task manager plans again;
 - ``ks:PlacePart`` (:mod:`.manipulation`) is plannable as it is: the planner grounds its
   ``compartment``.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 from skills.common.motion import GRASP_DETECTED
 from skills.kitting.perception import FROM_PERCEPTION, KS, UNLOCALIZED, pallet_top
@@ -55,31 +58,48 @@ class PartLocalized(Skill):
 
 
 class RecordLostPart(Skill):
-    """The world model has the part in the gripper, the gripper senses nothing: it slipped.
+    """A fetch failed: what the world model says about its part is no longer to be trusted.
 
-    Where it fell is not known: it goes back on its pallet, unlocalized, without a size (no
-    obstacle at a guessed place; a localization measures it again). Fails when there is
-    nothing to record, so a fetch that failed for another reason still fails."""
+    - In the gripper by the world model, but the gripper senses nothing: it slipped. Where it
+      fell is not known: it goes back on its pallet, unlocalized.
+    - Localized on the pallet: the fingers may have pushed it (a missed grasp): unlocalized
+      again, so the next fetch measures it before it grasps.
+
+    Unlocalized means without a size too: no obstacle at a stale place (a localization
+    measures pose and size again).
+
+    Succeeds when it recorded something; fails otherwise, so a fetch that failed for another
+    reason (an empty pallet, a wrong part not reported) still fails."""
 
     description = KS + "RecordLostPart"
 
     def tick(self) -> Outcome:
         wm, part, gripper, pallet = self.wm, self.params["part"], self.params["gripper"], self.params["pallet"]
-        if wm.parent_of(part) != gripper:
-            return self.failure(f"the fetch of {wm.ns.compact(part)} failed (the trace says which step and why)")
-        if wm.property(gripper, GRASP_DETECTED) is True:
-            return self.failure(f"{wm.ns.compact(gripper)} still senses {wm.ns.compact(part)}: nothing was lost")
-        top, _ = pallet_top(wm, pallet)
-        with wm.transaction() as tx:
-            tx.reparent(part, pallet, relation=ns.CONTAIN)
-            tx.set_pose(part, Pose(tuple(top.position)), frame=wm.root)  # type: ignore[arg-type]
-            for p in (ns.SIZE_X, ns.SIZE_Y, ns.SIZE_Z):
-                tx.set_property(part, p, None)
-            tx.set_property(part, UNLOCALIZED, True)
-            tx.set_property(part, FROM_PERCEPTION, True)  # the simulator has the real one
-        return self.success(
-            f"{wm.ns.compact(gripper)} lost {wm.ns.compact(part)}: back on {wm.ns.compact(pallet)}, to be localized again"
-        )
+        name = wm.ns.compact(part)
+        if wm.parent_of(part) == gripper:
+            if wm.property(gripper, GRASP_DETECTED) is True:
+                return self.failure(f"{wm.ns.compact(gripper)} still senses {name}: nothing was lost")
+            top, _ = pallet_top(wm, pallet)
+            with wm.transaction() as tx:
+                tx.reparent(part, pallet, relation=ns.CONTAIN)
+                tx.set_pose(part, Pose(tuple(top.position)), frame=wm.root)  # type: ignore[arg-type]
+                self._unlocalize(tx, part)
+            return self.success(
+                f"{wm.ns.compact(gripper)} lost {name}: back on {wm.ns.compact(pallet)}, to be localized again"
+            )
+        if wm.parent_of(part) == pallet and wm.property(part, UNLOCALIZED) is False:
+            with wm.transaction() as tx:
+                self._unlocalize(tx, part)
+            return self.success(f"the fetch of {name} failed where it lay: to be localized again")
+        return self.failure(f"the fetch of {name} failed (the trace says which step and why)")
+
+    @staticmethod
+    def _unlocalize(tx: Any, part: str) -> None:
+        """Pose untrusted: no size either (no obstacle at a stale place), measured again later."""
+        for p in (ns.SIZE_X, ns.SIZE_Y, ns.SIZE_Z):
+            tx.set_property(part, p, None)
+        tx.set_property(part, UNLOCALIZED, True)
+        tx.set_property(part, FROM_PERCEPTION, True)  # no body of its own: the simulator has the real one
 
 
 class FetchPart(CompoundSkill):

@@ -16,7 +16,8 @@ and write what they measured into the world model — the skills, not the primit
   model already has, e.g. announced by the logistics system with ``ks:fromLogistics``), the
   candidate is verified against that part's template and the localization measures *that*
   element (its pose, size, ``ks:unlocalized false``) instead of creating one; a rejection
-  also marks it ``ks:rejected`` (it is not where it was announced).
+  also marks it ``ks:rejected`` (it is not where it was announced). Candidates where another
+  localized part lies are skipped (a part the robot missed is not a new one).
 
 Parts announced by the logistics system (``ks:fromLogistics true``) are knowledge a detection
 does not replace: :class:`DetectParts` leaves them alone.
@@ -45,6 +46,8 @@ FROM_PERCEPTION, CONFIDENCE = ns.SKIROS + "fromPerception", ns.SKIROS + "confide
 MEASURED_BY, MEASUREMENT_OF = ns.SKIROS + "measuredBy", ns.SKIROS + "measurementOf"
 #: height of the wrist camera above a candidate's centroid when it looks at it (m)
 VIEW_HEIGHT = 0.5
+#: a candidate whose centroid is this close (m, horizontally) to a localized part is that part
+EXPLAINED_RADIUS = 0.05
 #: margin around a candidate's points in its obstacle box (m)
 CANDIDATE_MARGIN = 0.005
 
@@ -164,6 +167,7 @@ class LocalizePart(StepSkill):
             raise StepFailed(f"no candidate on {wm.ns.compact(self.pallet)} (run DetectParts first)")
         self.candidate = found[0]
         if self.expected:
+            self.candidate = self._first_unexplained(found)
             self.template = str(wm.property(self.expected, ns.FROM_TEMPLATE) or "")
             if not self.template:
                 raise StepFailed(f"{wm.ns.compact(self.expected)} has no skiros:fromTemplate: nothing to verify")
@@ -177,6 +181,24 @@ class LocalizePart(StepSkill):
             Step("move the wrist camera above the candidate", self.move_to_view),
             Step("localize", self.localize, False),
         ]
+
+    def _first_unexplained(self, found: list[str]) -> str:
+        """The first candidate that is not a part the robot already localized on the pallet (one
+        it missed, say): an expected part must not be bound to another part's body."""
+        wm = self.wm
+        known = [
+            np.asarray(wm.pose_of(c).position[:2])
+            for c in wm.children_of(self.pallet)
+            if c != self.expected
+            and wm.is_a(c, PART)
+            and wm.property(c, FROM_PERCEPTION) is True
+            and wm.property(c, UNLOCALIZED) is not True
+        ]
+        for cand in found:
+            xy = np.asarray(wm.pose_of(cand).position[:2])
+            if all(np.linalg.norm(xy - k) > EXPLAINED_RADIUS for k in known):
+                return cand
+        raise StepFailed(f"every candidate on {wm.ns.compact(self.pallet)} is a part already localized")
 
     def move_to_view(self) -> Any:
         wm = self.wm

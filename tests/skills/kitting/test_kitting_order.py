@@ -23,11 +23,13 @@ KS = "http://skiros.dev/ontology/skills/kitting.owl#"
 WRONG_FIRST_SEED = 3
 
 
-def _task_file(tmp_path: Path, *, simulation: bool = True, **changes: Any) -> Path:
+def _task_file(tmp_path: Path, *, simulation: bool = True, load: list | None = None, **changes: Any) -> Path:
     task = yaml.safe_load(TASK.read_text())
     task["scene"] = str(SCENE)
     if not simulation:
         task.pop("simulation")
+    elif load is not None:
+        task["simulation"]["pallet_load"] = load
     task.update(changes)
     path = tmp_path / "kitting_order.yaml"
     path.write_text(yaml.safe_dump(task, sort_keys=False))
@@ -106,13 +108,15 @@ class SlipOnce:
             self.fired = True
 
 
-def _run(tmp_path: Path, seed: int, *, slip: bool) -> tuple[TaskManager, Any, list[dict]]:
-    tm, task = TaskManager.from_task_file(_task_file(tmp_path), seed=seed, trace=tmp_path / "trace.jsonl")
+def _run(tmp_path: Path, seed: int, *, slip: bool, load: list | None = None) -> tuple[TaskManager, Any, list[dict]]:
+    path = _task_file(tmp_path, load=load)
+    tm, task = TaskManager.from_task_file(path, seed=seed, trace=tmp_path / "trace.jsonl")
     slipper = SlipOnce(tm.simulation) if slip else None
     if slipper is not None:
         tm.simulation.world.add_listener(slipper)
     report = tm.run(task)
-    events = [json.loads(line) for f in sorted(tmp_path.glob("trace*.jsonl")) for line in f.read_text().splitlines()]
+    traces = [tmp_path / "trace.jsonl", *(tmp_path / f"trace-{n}.jsonl" for n in range(2, 12))]  # attempt order
+    events = [json.loads(line) for f in traces if f.exists() for line in f.read_text().splitlines()]
     if slipper is not None:
         assert slipper.fired
     return tm, report, events
@@ -177,7 +181,11 @@ def test_the_order_is_kitted_after_a_wrong_part_and_a_slipped_grasp(tmp_path: Pa
 @pytest.mark.slow
 def test_the_order_is_kitted_after_a_slipped_grasp_without_wrong_parts(tmp_path: Path, monkeypatch) -> None:
     monkeypatch.chdir(tmp_path)
-    tm, report, events = _run(tmp_path, 1, slip=True)
+    load = [
+        {"pallet": ":pallet_1", "template": "kit:alternator_model", "count": 2},
+        {"pallet": ":pallet_2", "template": "kit:compressor_model", "count": 2},
+    ]
+    tm, report, events = _run(tmp_path, WRONG_FIRST_SEED, slip=True, load=load)
     try:
         handle = _assert_kitted(tm, report, events)
         assert handle.result.replans == 1 and not tm.simulation.operator.removed
