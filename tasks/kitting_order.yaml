@@ -19,6 +19,7 @@ simulation:
     - {pallet: ":pallet_1", template: "kit:compressor_model", count: 1, right: false}
     - {pallet: ":pallet_2", template: "kit:compressor_model", count: 2}
   operator: auto
+  faults: [slip_once]                # the first lifted part slips out of the fingers (injected)
 rate: 20
 
 goal:

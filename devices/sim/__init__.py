@@ -67,6 +67,8 @@ class SimRobot:
     pallet_parts: list[Any] = field(default_factory=list)
     #: the operator device, when ``build_sim(operator=...)`` asked for one
     operator: Any = None
+    #: the injected faults' listeners (:mod:`devices.sim.faults`)
+    faults: list[Any] = field(default_factory=list)
 
     def run_until(self, motion: Motion, timeout: float = 10.0, dt: float = 1.0 / 60.0) -> Motion:
         """Advance the clock until ``motion`` is done or ``timeout`` simulated seconds passed."""
@@ -119,6 +121,7 @@ def build_sim(
     plant: dict[str, Any] | None = None,
     pallet_load: list[dict[str, Any]] | None = None,
     operator: str | None = None,
+    faults: list[str] | None = None,
 ) -> SimRobot:
     """Build the simulation of ``wm``'s robot and scene.
 
@@ -134,7 +137,7 @@ def build_sim(
     (:func:`devices.sim.pallet_load.load_pallet`, seeded by ``seed``); ``operator`` adds the
     operator device: ``"auto"`` (:class:`~devices.sim.kitting_operator.SimKittingOperator`,
     removes reported wrong parts and full kits, says continue) or ``"console"`` (asks on the
-    terminal).
+    terminal). ``faults`` (e.g. ``["slip_once"]``) injects :mod:`devices.sim.faults`.
     """
     arm_el = _first(wm, ARM)
     if arm_el is None:
@@ -183,6 +186,10 @@ def build_sim(
     if operator is not None:
         sim.operator = _operator(operator, world, sim.pallet_parts)
         sim.devices.add(sim.operator)
+    if faults:
+        from devices.sim.faults import inject
+
+        sim.faults = inject(sim, list(faults))
     if plant is not None:
         from devices.sim.plant import add_mock_plant
 

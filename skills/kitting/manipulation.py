@@ -42,6 +42,8 @@ CARRY_SLOWDOWN = 1.5
 #: tracking tolerance (rad) of moves with a part: the simulated UR10's elbow sags ≈ 0.05 rad
 #: under a 2.5 kg part at the kit poses (the position servo's stiffness, not a collision)
 CARRY_TRACKING = 0.1
+#: how far the arm moves straight up, unchecked, when it has stopped in contact (m)
+ESCAPE = 0.1
 #: seconds the fingers settle on a part before the grasp is sensed
 SETTLE = 0.3
 #: how much wider than the held part the fingers open to release it (m)
@@ -255,9 +257,10 @@ class PlacePart(_ArmSkill):
             ),
             Step("open the gripper", self.open_a_little, False),
             Step("release", self.release, False),
-            Step(
+            Step(  # the part is in the compartment already: a retreat that stops is noted, not a failure
                 "retreat",
                 lambda: self.line(self.cartesian, PLACE_DROP, (0.0, 0.0, 1.0), [compartment, self.part], "retreat"),
+                optional=True,
             ),
         ]
 
@@ -287,15 +290,30 @@ class PlacePart(_ArmSkill):
             tx.reparent(self.part, self.compartment, relation=ns.CONTAIN)
 
     def finish(self) -> Outcome:
-        return self.success(f"placed {self.wm.ns.compact(self.part)} into {self.wm.ns.compact(self.compartment)}")
+        note = f" ({'; '.join(self.notes)})" if self.notes else ""
+        return self.success(f"placed {self.wm.ns.compact(self.part)} into {self.wm.ns.compact(self.compartment)}{note}")
 
 
 class ReturnHome(_ArmSkill):
     description = KS + "ReturnHome"
 
     def prepare(self) -> list[Step]:
-        self.library, _, _ = self.primitives()
-        return [Step("return home", self.home)]
+        self.library, self.cartesian, _ = self.primitives()
+        steps = [Step("return home", self.home)]
+        self.library.set_scene(self.wm, self.params["arm"])
+        self.library.padding, padding = 0.0, self.library.padding
+        try:
+            self.library.set_scene(self.wm, self.params["arm"])
+            stuck = not self.library.checker.is_valid(self.library.current(None))
+        finally:
+            self.library.padding = padding
+        if stuck:  # the arm stopped touching something (a part it just released): straight up first
+            steps.insert(0, Step("escape upwards", self.escape))
+        return steps
+
+    def escape(self) -> Any:
+        plan = self.cartesian.plan(ESCAPE, direction=(0.0, 0.0, 1.0), in_tool_frame=False, check_collisions=False)
+        return self.execute(self.cartesian, plan, "escape upwards")
 
     def home(self) -> Any:
         library = self.library

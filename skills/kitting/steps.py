@@ -28,6 +28,8 @@ class Step:
     name: str
     start: Callable[[], Any]
     arm_motion: bool = True
+    #: a failure of this step is noted (``self.notes``) and the skill goes on
+    optional: bool = False
 
 
 class Pause:
@@ -65,6 +67,7 @@ class StepSkill(Skill):
     def on_start(self) -> Outcome | None:
         self._motion: Any = None
         self._index = -1
+        self.notes: list[str] = []
         self.robot_time0 = self.clock.now()
         try:
             self._steps = self.prepare()
@@ -83,7 +86,9 @@ class StepSkill(Skill):
                 if step.arm_motion:
                     self.update_gripper_pose()
                 if status != "succeeded":
-                    return self.failure(f"{step.name}: motion {status}: {self._motion.message}")
+                    if not step.optional:
+                        return self.failure(f"{step.name}: motion {status}: {self._motion.message}")
+                    self.notes.append(f"{step.name} stopped: {self._motion.message}")
                 self._motion = None
             self._index += 1
             if self._index >= len(self._steps):

@@ -238,6 +238,7 @@ TASK_SCHEMA: dict[str, Any] = {
                     },
                 },
                 "operator": {"enum": ["auto", "console"]},
+                "faults": {"type": "array", "items": {"enum": ["slip_once"]}},
             },
             "additionalProperties": False,
         },

@@ -10,6 +10,7 @@ from typing import Any
 import pytest
 import yaml
 
+from devices.sim.faults import inject
 from devices.sim.pallet_load import part_inside
 from skiros.task.planning.executor import GoalStatus
 from skiros.task.planning.planner import PlanStatus
@@ -28,8 +29,10 @@ def _task_file(tmp_path: Path, *, simulation: bool = True, load: list | None = N
     task["scene"] = str(SCENE)
     if not simulation:
         task.pop("simulation")
-    elif load is not None:
-        task["simulation"]["pallet_load"] = load
+    else:
+        task["simulation"].pop("faults", None)  # the tests inject their own
+        if load is not None:
+            task["simulation"]["pallet_load"] = load
     task.update(changes)
     path = tmp_path / "kitting_order.yaml"
     path.write_text(yaml.safe_dump(task, sort_keys=False))
@@ -83,37 +86,10 @@ def test_rejected_parts_are_avoided_and_none_left_is_unreachable(tmp_path: Path)
 
 
 # -- in the simulation --------------------------------------------------------------------------
-class SlipOnce:
-    """Test-only fault: the first time the fingers hold a loaded part and it has risen 5 cm,
-    the gripper opens (the part falls back onto the pallet). Real physics does the rest."""
-
-    def __init__(self, sim: Any) -> None:
-        self.sim, self.z0, self.fired = sim, None, False
-
-    def before_step(self, t: float) -> None:
-        pass
-
-    def after_step(self, t: float) -> None:
-        if self.fired:
-            return
-        held = self.sim.gripper.held_bodies() & {p.body for p in self.sim.pallet_parts if not p.removed}
-        if not held:
-            self.z0 = None
-            return
-        z = self.sim.world.body_pose(min(held)).position[2]
-        if self.z0 is None:
-            self.z0 = z
-        elif z > self.z0 + 0.05:
-            self.sim.gripper.open()
-            self.fired = True
-
-
 def _run(tmp_path: Path, seed: int, *, slip: bool, load: list | None = None) -> tuple[TaskManager, Any, list[dict]]:
     path = _task_file(tmp_path, load=load)
     tm, task = TaskManager.from_task_file(path, seed=seed, trace=tmp_path / "trace.jsonl")
-    slipper = SlipOnce(tm.simulation) if slip else None
-    if slipper is not None:
-        tm.simulation.world.add_listener(slipper)
+    slipper = inject(tm.simulation, ["slip_once"])[0] if slip else None
     report = tm.run(task)
     traces = [tmp_path / "trace.jsonl", *(tmp_path / f"trace-{n}.jsonl" for n in range(2, 12))]  # attempt order
     events = [json.loads(line) for f in traces if f.exists() for line in f.read_text().splitlines()]
