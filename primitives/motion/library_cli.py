@@ -3,7 +3,7 @@
 The library of a scene: named joint poses (``home``; ``above_kit`` and ``above_pallet``, the
 IK solutions of tool-down poses over the kitting box and the pallet) and grids of tool-down
 poses — ``pallet``: a 3 × 3 grid over the inner part of every pallet at two heights;
-``kit``: one pose above each ``kit:KitCompartment`` — connected named ↔ everything and
+``kit``: a pose 0.3 m above each ``kit:KitCompartment`` — connected named ↔ everything and
 pallet ↔ kit (the pick-and-place moves). The static scene (the hash key) is every box of the
 world model except parts (``skiros:Part``: they move); the checker sees everything.
 """
@@ -31,9 +31,10 @@ HOMES = {
     "ur10": np.array([0.0, -1.57, 1.57, -1.57, -1.57, 0.0]),
     "panda": np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]),
 }
-#: heights of the pallet grids above the pallet's top, and of the kit poses above a compartment's top (m)
+#: heights of the pallet grids above the pallet's top (m, of the tool centre point)
 PALLET_HEIGHTS = (0.25, 0.45)
-KIT_HEIGHT = 0.3
+#: heights of the kit poses above a compartment's top (m, of the tool centre point): high enough to carry a part over the walls
+KIT_HEIGHTS = (0.3,)
 DEFAULT_DIR = Path("out") / "motion_library"
 
 
@@ -143,10 +144,11 @@ def lab_spec(
         if ik.ok and scene.checker.is_valid(ik.q) and "above_pallet" not in named:
             named["above_pallet"] = ik.q
     for top, _ in scene.compartments:
-        grids["kit"].append(down(*top.position[:2], top.position[2] + KIT_HEIGHT + lift))
+        for h in KIT_HEIGHTS:
+            grids["kit"].append(down(*top.position[:2], top.position[2] + h + lift))
     if scene.compartments:
         xs = np.mean([t.position for t, _ in scene.compartments], axis=0)
-        ik = model.ik(down(xs[0], xs[1], xs[2] + KIT_HEIGHT + 0.1 + lift), home, rng=rng)
+        ik = model.ik(down(xs[0], xs[1], xs[2] + max(KIT_HEIGHTS) + 0.1 + lift), home, rng=rng)
         if ik.ok and scene.checker.is_valid(ik.q):
             named["above_kit"] = ik.q
     return named, {g: p for g, p in grids.items() if p}

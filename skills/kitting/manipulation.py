@@ -12,7 +12,7 @@ retreats are Cartesian lines (``cartesian_move``); the gripper through ``gripper
   move to the pre-grasp, approach, close, lift. The part goes into the gripper in the world
   model only when the gripper senses the grasp; the post-conditions check exactly that.
 - :class:`PlacePart` — above the first compartment of the kitting order without a part,
-  lowered until the part is 1 cm over the floor, released, retreated; the part is then in
+  lowered until the part is 4 cm over the floor, released, retreated; the part is then in
   the compartment (aligned with its long side).
 - :class:`ReturnHome` — the library's ``home`` configuration.
 """
@@ -43,13 +43,13 @@ CARRY_SLOWDOWN = 1.5
 #: under a 2.5 kg part at the kit poses (the position servo's stiffness, not a collision)
 CARRY_TRACKING = 0.1
 #: how far the arm moves straight up, unchecked, when it has stopped in contact (m)
-ESCAPE = 0.1
+ESCAPE = 0.25
 #: seconds the fingers settle on a part before the grasp is sensed
 SETTLE = 0.3
 #: how much wider than the held part the fingers open to release it (m)
 RELEASE_OPENING = 0.012
 #: the part's bottom this far above the compartment floor when released (m)
-RELEASE_CLEARANCE = 0.01
+RELEASE_CLEARANCE = 0.04
 __all__ = ["SKILLS", "PickPart", "PlacePart", "ReturnHome", "grasps_of"]
 
 
@@ -128,7 +128,8 @@ class _ArmSkill(StepSkill):
             plan = cartesian.plan(distance)
         else:
             plan = cartesian.plan(distance, direction=direction, in_tool_frame=False)
-        return self.execute(cartesian, plan, what)
+        holding = any(self.wm.is_a(c, ns.SKIROS + "Part") for c in self.wm.children_of(self.params["gripper"]))
+        return self.execute(cartesian, plan, what, tracking_tolerance=CARRY_TRACKING if holding else 0.05)
 
 
 class PickPart(_ArmSkill):
@@ -301,14 +302,10 @@ class ReturnHome(_ArmSkill):
         self.library, self.cartesian, _ = self.primitives()
         steps = [Step("return home", self.home)]
         self.library.set_scene(self.wm, self.params["arm"])
-        self.library.padding, padding = 0.0, self.library.padding
-        try:
-            self.library.set_scene(self.wm, self.params["arm"])
-            stuck = not self.library.checker.is_valid(self.library.current(None))
-        finally:
-            self.library.padding = padding
-        if stuck:  # the arm stopped touching something (a part it just released): straight up first
-            steps.insert(0, Step("escape upwards", self.escape))
+        stuck = not self.library.checker.is_valid(self.library.current(None))
+        if stuck or self.params.get("escape") in (True, "true"):
+            # after a failed step, or within the clearance of something: straight up first
+            steps.insert(0, Step("escape upwards", self.escape, optional=True))
         return steps
 
     def escape(self) -> Any:

@@ -97,7 +97,10 @@ class StepSkill(Skill):
             try:
                 self._motion = step.start()
             except (LookupError, StepFailed, ValueError) as exc:
-                return self.failure(f"{step.name}: {exc}")
+                if not step.optional:
+                    return self.failure(f"{step.name}: {exc}")
+                self.notes.append(f"{step.name} skipped: {exc}")
+                self._motion = None
 
     def finish(self) -> Outcome:
         return self.success()

@@ -49,7 +49,9 @@ __all__ = [
 
 class ReportToOperator(Skill):
     description = KS + "ReportToOperator"
-    blocking = True  # a console operator blocks on the terminal
+    # not a blocking skill: the robot stops and waits for the operator, so the whole tree waits
+    # with it — and a run on a simulated clock stays deterministic (a worker thread would let
+    # the clock run on by a varying number of ticks)
 
     def on_start(self) -> Outcome | None:
         kind = str(self.params["kind"])
@@ -238,7 +240,7 @@ class KittingCycle(CompoundSkill):
                     skill(KS + "ReturnHome"),
                     label="wrong part",
                 ),
-                sequence(report("failure"), skill(KS + "ReturnHome"), label="failed step"),
+                sequence(report("failure"), skill(KS + "ReturnHome", escape=True), label="failed step"),
                 memory=True,
                 label="outcome",
             ),
