@@ -24,11 +24,13 @@ from skiros.primitive.manager import Primitive, PrimitiveError
 from skiros.world.pose import Pose
 
 
-class _DevicePrimitive(Primitive):
+class DevicePrimitive(Primitive):
+    """A primitive over the devices of one kind (``kind``, ``interface``), found by name."""
+
     kind = ""
     interface: type = object
 
-    def device(self, name: str | None = None) -> Any:  # a Gripper or a MobileBase
+    def device(self, name: str | None = None) -> Any:  # a Gripper, a MobileBase, a camera...
         """The device of this kind named ``name`` (the element's local name), else the only one."""
         found = [d for d in self.devices.of_kind(self.kind) if isinstance(d, self.interface)]
         for device in found:
@@ -41,7 +43,7 @@ class _DevicePrimitive(Primitive):
         )
 
 
-class GripperControl(_DevicePrimitive):
+class GripperControl(DevicePrimitive):
     """Open and close a gripper, read what it senses."""
 
     name = "gripper_control"
@@ -60,7 +62,7 @@ class GripperControl(_DevicePrimitive):
         return bool(device.grasp_detected()), float(device.width())
 
 
-class BaseControl(_DevicePrimitive):
+class BaseControl(DevicePrimitive):
     """Drive a mobile base to a pose; read its measured pose."""
 
     name = "base_control"
@@ -77,7 +79,7 @@ class BaseControl(_DevicePrimitive):
         self.device(name).stop()
 
 
-class CameraCapture(_DevicePrimitive):
+class CameraCapture(DevicePrimitive):
     """Capture an RGB-D frame (RGB, metric depth, the optical frame's world pose) from a camera."""
 
     name = "camera_capture"
@@ -107,7 +109,7 @@ class CameraCapture(_DevicePrimitive):
         return str(out)
 
 
-class OperatorDialog(_DevicePrimitive):
+class OperatorDialog(DevicePrimitive):
     """Report to the operator and wait for the answer (``continue`` or ``abort``)."""
 
     name = "operator_dialog"
@@ -125,4 +127,4 @@ class OperatorDialog(_DevicePrimitive):
 
 CONTROL_PRIMITIVES: tuple[type[Primitive], ...] = (GripperControl, BaseControl, CameraCapture, OperatorDialog)
 
-__all__ = ["CONTROL_PRIMITIVES", "BaseControl", "CameraCapture", "GripperControl", "OperatorDialog"]
+__all__ = ["CONTROL_PRIMITIVES", "BaseControl", "CameraCapture", "DevicePrimitive", "GripperControl", "OperatorDialog"]

@@ -35,11 +35,11 @@ from primitives.perception.part_detection import (
     PalletRegion,
     PartDetection,
     check_depth,
+    detection_result,
     in_region,
     make_candidates,
     min_area_rectangle,
     no_pallet,
-    pallet_pose,
     plane_from_points,
 )
 from skiros.device.interfaces import CameraIntrinsics
@@ -133,15 +133,7 @@ def detect_parts_open3d(
         labels = np.zeros(0, dtype=np.intp)
     candidates = make_candidates(pts, pixels, labels, sel_local, sel_h, rect, plane, params.min_cluster_points)
     timings["clusters"] = time.perf_counter() - t
-    timings["total"] = time.perf_counter() - start
-    pose = pallet_pose(rect, plane)
-    if not candidates:
-        return PartDetection(
-            "empty", pose, rect.size, plane, (), timings, f"pallet found, nothing on it ({len(pts)} points above it)"
-        )
-    return PartDetection(
-        "parts", pose, rect.size, plane, candidates, timings, f"{len(candidates)} candidates on the pallet"
-    )
+    return detection_result(candidates, len(pts), rect, plane, timings, start)
 
 
 __all__ = ["DBSCAN_MIN_POINTS", "MAX_PLANES", "detect_parts_open3d"]

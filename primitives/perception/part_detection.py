@@ -509,6 +509,25 @@ def support_plane(
     return plane, rect
 
 
+def detection_result(
+    candidates: tuple[PartCandidate, ...] | list[PartCandidate],
+    points_above: int,
+    rect: Rectangle,
+    plane: Plane,
+    timings: dict[str, float],
+    start: float,
+) -> PartDetection:
+    """The result of a detection that found the pallet: "parts" or "empty", with the total time."""
+    timings["total"] = time.perf_counter() - start
+    pose = pallet_pose(rect, plane)
+    if not candidates:
+        message = f"pallet found, nothing on it ({points_above} points above it)"
+        return PartDetection("empty", pose, rect.size, plane, (), timings, message)
+    return PartDetection(
+        "parts", pose, rect.size, plane, tuple(candidates), timings, f"{len(candidates)} candidates on the pallet"
+    )
+
+
 def detect_parts(
     depth: np.ndarray,
     intrinsics: CameraIntrinsics,
@@ -570,12 +589,4 @@ def detect_parts(
     )
     candidates = make_candidates(pts, pixels, labels, local, heights, rect, plane, params.min_cluster_points)
     timings["clusters"] = time.perf_counter() - t
-    timings["total"] = time.perf_counter() - start
-    pose = pallet_pose(rect, plane)
-    if not candidates:
-        return PartDetection(
-            "empty", pose, rect.size, plane, (), timings, f"pallet found, nothing on it ({len(pts)} points above it)"
-        )
-    return PartDetection(
-        "parts", pose, rect.size, plane, candidates, timings, f"{len(candidates)} candidates on the pallet"
-    )
+    return detection_result(candidates, len(pts), rect, plane, timings, start)

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from primitives.control import DevicePrimitive
 from primitives.perception.part_detection import DetectionParams, PalletRegion, PartDetection, detect_parts
 from primitives.perception.part_models import DEFAULT_FOLDER, load_part_model
 from primitives.perception.part_segmentation import PartNotFoundError
@@ -33,19 +34,8 @@ from primitives.perception.surfel_map import SurfelMap
 from primitives.perception.surfel_registration import Localization, localize_part
 from skiros.device.interfaces import RGBDCamera, RGBDFrame
 from skiros.device.manager import DeviceManager
-from skiros.primitive.manager import Primitive, PrimitiveError
+from skiros.primitive.manager import Primitive
 from skiros.world.pose import Pose
-
-
-def _camera(devices: DeviceManager, name: str | None, primitive: str) -> RGBDCamera:
-    found = [d for d in devices.of_kind("camera") if isinstance(d, RGBDCamera)]
-    for camera in found:
-        if camera.name == name:
-            return camera
-    if name is None and len(found) == 1:
-        return found[0]
-    names = ", ".join(c.name for c in found) or "none"
-    raise PrimitiveError(f"primitive '{primitive}': no camera named {name!r} (cameras: {names})")
 
 
 def horizontal_plane(height: float) -> Plane:
@@ -64,10 +54,12 @@ class DetectionRun:
     peer_seconds: float = 0.0
 
 
-class PartDetectionService(Primitive):
+class PartDetectionService(DevicePrimitive):
     """Initial part detection on a workspace camera's frame."""
 
     name = "part_detection"
+    kind = "camera"
+    interface = RGBDCamera
 
     def __init__(self, devices: DeviceManager) -> None:
         super().__init__(devices)
@@ -87,7 +79,7 @@ class PartDetectionService(Primitive):
     ) -> DetectionRun:
         """Capture a frame of ``camera`` and find the pallet (expected at ``pallet_pose``, the
         centre of its top, with ``pallet_size``) and the candidates on it."""
-        device = _camera(self.devices, camera, self.name)
+        device = self.device(camera)
         frame = device.capture()
         region = PalletRegion(pallet_pose, (float(pallet_size[0]), float(pallet_size[1])))
         t0 = time.perf_counter()
@@ -133,10 +125,12 @@ class LocalizationRun:
         return self.verification is not None and self.verification.accepted
 
 
-class PartLocalizationService(Primitive):
+class PartLocalizationService(DevicePrimitive):
     """Part localization and verification on the wrist camera's frame."""
 
     name = "part_localization"
+    kind = "camera"
+    interface = RGBDCamera
 
     def __init__(self, devices: DeviceManager) -> None:
         super().__init__(devices)
@@ -163,7 +157,7 @@ class PartLocalizationService(Primitive):
     ) -> LocalizationRun:
         """Capture ``camera``, segment the part nearest ``expected_centroid`` above the support
         plane at ``support_height``, register ``part``'s model to it and verify the result."""
-        device = _camera(self.devices, camera, self.name)
+        device = self.device(camera)
         model = self.model(part, ontology)
         frame = device.capture()
         t0 = time.perf_counter()

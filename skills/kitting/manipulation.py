@@ -30,6 +30,7 @@ from skills.kitting.steps import Pause, Step, StepFailed, StepSkill
 from skiros.skill import Outcome
 from skiros.world import namespaces as ns
 from skiros.world.pose import Pose
+from skiros.world.transaction import pose_from_statements
 
 GRASP = ns.SKIROS + "Grasp"
 GRIPPER_WIDTH, GRASP_FORCE = ns.SKIROS + "gripperWidth", ns.SKIROS + "graspForce"
@@ -53,12 +54,6 @@ RELEASE_CLEARANCE = 0.04
 __all__ = ["SKILLS", "PickPart", "PlacePart", "ReturnHome", "grasps_of"]
 
 
-def _pose_from(values: dict[str, Any]) -> Pose:
-    position = tuple(float(values.get(ns.SKIROS + f"position{a}", 0.0)) for a in "XYZ")
-    orientation = tuple(float(values.get(ns.SKIROS + f"orientation{a}", 0.0 if a != "W" else 1.0)) for a in "XYZW")
-    return Pose(position, orientation).normalized()  # type: ignore[arg-type]
-
-
 def grasps_of(wm: Any, part: str) -> list[tuple[str, Pose, float, float]]:
     """(grasp IRI, TCP pose in the part frame, opening width, force) of the part's template."""
     template = wm.property(part, ns.FROM_TEMPLATE)
@@ -73,10 +68,10 @@ def grasps_of(wm: Any, part: str) -> list[tuple[str, Pose, float, float]]:
             or not any(onto.is_subclass(c, GRASP) for c in onto.individual_types.get(obj, ()))
         ):
             continue
-        values = {p: v for p, v, iri in onto.individual_statements(obj) if not iri}
-        out.append(
-            (obj, _pose_from(values), float(values.get(GRIPPER_WIDTH, 0.1)), float(values.get(GRASP_FORCE, 40.0)))
-        )
+        statements = onto.individual_statements(obj)
+        values = {p: v for p, v, iri in statements if not iri}
+        pose = pose_from_statements(statements).normalized()
+        out.append((obj, pose, float(values.get(GRIPPER_WIDTH, 0.1)), float(values.get(GRASP_FORCE, 40.0))))
     if not out:
         raise StepFailed(f"the template {wm.ns.compact(str(template))} of {wm.ns.compact(part)} has no skiros:Grasp")
     return out
@@ -84,13 +79,8 @@ def grasps_of(wm: Any, part: str) -> list[tuple[str, Pose, float, float]]:
 
 def _tilt(pose: Pose) -> float:
     """Angle (rad) between a pose's z axis and straight down."""
-    z = _z_axis(pose)
+    z = pose.as_matrix()[:3, 2]
     return float(math.acos(max(-1.0, min(1.0, -z[2]))))
-
-
-def _z_axis(pose: Pose) -> np.ndarray:
-    x, y, z, w = pose.orientation
-    return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
 
 
 class _ArmSkill(StepSkill):
@@ -104,6 +94,10 @@ class _ArmSkill(StepSkill):
     def tool_for(self, tcp_world: Pose, robot: Any) -> Pose:
         """The planning tool frame's target (arm base frame) that puts the TCP at ``tcp_world``."""
         return self.in_arm_frame(tcp_world * tcp_offset(robot).inverse())
+
+    def holding(self) -> bool:
+        """Whether the gripper holds a part (in the world model)."""
+        return any(self.wm.is_a(c, ns.SKIROS + "Part") for c in self.wm.children_of(self.params["gripper"]))
 
     def gripper_name(self) -> str:
         return self.wm.ns.compact(self.params["gripper"]).split(":", 1)[-1]
@@ -128,8 +122,7 @@ class _ArmSkill(StepSkill):
             plan = cartesian.plan(distance)
         else:
             plan = cartesian.plan(distance, direction=direction, in_tool_frame=False)
-        holding = any(self.wm.is_a(c, ns.SKIROS + "Part") for c in self.wm.children_of(self.params["gripper"]))
-        return self.execute(cartesian, plan, what, tracking_tolerance=CARRY_TRACKING if holding else 0.05)
+        return self.execute(cartesian, plan, what, tracking_tolerance=CARRY_TRACKING if self.holding() else 0.05)
 
 
 class PickPart(_ArmSkill):
@@ -316,7 +309,7 @@ class ReturnHome(_ArmSkill):
         library = self.library
         library.set_scene(self.wm, self.params["arm"])
         home = library.library.poses["home"].q
-        holding = any(self.wm.is_a(c, ns.SKIROS + "Part") for c in self.wm.children_of(self.params["gripper"]))
+        holding = self.holding()
         plan = library.plan(library.robot.fk(home), slowdown=CARRY_SLOWDOWN if holding else 1.0)
         return self.execute(library, plan, "the home pose", tracking_tolerance=CARRY_TRACKING if holding else 0.05)
 

@@ -191,10 +191,6 @@ def _corners(wm: Any, element: str) -> Any:
     return np.array([pose.transform_point(tuple(s * np.asarray(size))) for s in signs])
 
 
-def _remaps(**keys: str) -> dict[str, str]:
-    return dict(keys)
-
-
 class KittingCycle(CompoundSkill):
     description = KS + "KittingCycle"
 
@@ -215,9 +211,7 @@ class KittingCycle(CompoundSkill):
                     label="held part",
                 ),
                 sequence(
-                    skill(
-                        KS + "DetectParts", remap=_remaps(camera="workspace_camera", pallet="pallet"), label="detect"
-                    ),
+                    skill(KS + "DetectParts", remap={"camera": "workspace_camera", "pallet": "pallet"}, label="detect"),
                     skill(KS + "PalletEmpty", remap=pallet),
                     report("empty_pallet"),
                     label="empty pallet",
@@ -226,7 +220,7 @@ class KittingCycle(CompoundSkill):
                     skill(KS + "PalletNotEmpty", remap=pallet),
                     skill(
                         KS + "LocalizePart",
-                        remap=_remaps(camera="wrist_camera", pallet="pallet", order="order", part="part"),
+                        remap={"camera": "wrist_camera", "pallet": "pallet", "order": "order", "part": "part"},
                         label="localize and verify",
                     ),
                     skill(KS + "PickPart", remap={"part": "part"}, label="pick"),

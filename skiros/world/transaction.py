@@ -297,7 +297,7 @@ class Transaction:
         onto = self._wm.ontology
         types = onto.most_specific(onto.individual_types[t])
         statements = onto.individual_statements(t)
-        template_pose = _pose_from_statements(statements)
+        template_pose = pose_from_statements(statements)
         template_label = next((o for p, o, is_iri in statements if p == ns.RDFS_LABEL and not is_iri), None)
         element = self.add_element(
             types[0], label=label or template_label, parent=parent, pose=pose or template_pose, relation=relation, id=id
@@ -318,7 +318,9 @@ class Transaction:
         return element
 
 
-def _pose_from_statements(statements: list[tuple[str, Any, bool]]) -> Pose:
+def pose_from_statements(statements: list[tuple[str, Any, bool]]) -> Pose:
+    """The pose written by a subject's ``skiros:position*`` / ``orientation*`` statements
+    (identity for the missing ones), e.g. of a template individual."""
     v = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
     for p, o, _ in statements:
         if p in ns.POSE_PROPERTIES and isinstance(o, (int, float)):
