@@ -14,17 +14,16 @@ it. Compute (wall) time and robot (simulated) time are kept apart:
 * part localization & verification — wall time; success: a right part accepted with a
   translation error below 10 % of its diameter, or a wrong part rejected; translation and
   rotation errors of the right parts; the ICP peers from the same initial guesses on the same
-  segments (:func:`primitives.perception.icp_peers.run_localization_bench`);
+  segments (:func:`benchmarks.localization.run_localization_bench`);
 * grasping a found part — robot time of ``ks:PickPart``; success: the skill succeeded;
 * overall cycle incl. release — robot time of the ``ks:KittingCycle`` runs that kitted a part;
 * wrong-part detections, false rejects of right parts, empty-pallet reports;
 * planning per library move vs OMPL RRTConnect + toppra from scratch for the same start and
-  target (:func:`primitives.motion.bench.plan_scratch`).
+  target (:func:`benchmarks.motion.plan_scratch`).
 """
 
 from __future__ import annotations
 
-import json
 import math
 import tempfile
 import time
@@ -35,6 +34,8 @@ from typing import Any
 
 import numpy as np
 import yaml
+
+from benchmarks.common import Stat, bench_console, median, pyplot, save_figure, table, verdict, write_metrics
 
 #: seed 002, Fig. 7(b): mean, std, min, max (seconds) and successes / total
 PAPER = {
@@ -120,13 +121,6 @@ def _gist(message: str) -> str:
     import re
 
     return re.sub(r"[-+]?\d+(\.\d+)?", "#", message)[:110]
-
-
-def _stats(values: list[float]) -> tuple[float, float, float, float]:
-    if not values:
-        return (math.nan,) * 4  # type: ignore[return-value]
-    a = np.asarray(values, dtype=float)
-    return float(a.mean()), float(a.std()), float(a.min()), float(a.max())
 
 
 def run_one(
@@ -266,12 +260,9 @@ def run_kitting_bench(
     console: Any = None,
 ) -> dict[str, float]:
     """Run the experiment ``runs`` times, print the table beside the paper's, write JSON/plot."""
-    from rich.console import Console
-    from rich.table import Table
-
     from skiros.cli.common import scene_path
 
-    console = console or Console(highlight=False, emoji=False)
+    console = console or bench_console()
     scene_file = str(scene_path(scene))
     load = [{"template": right, "count": right_count, "right": True}] + [
         {"template": w, "count": 1, "right": False} for w in wrong
@@ -292,20 +283,21 @@ def run_kitting_bench(
         return [v for r in records for v in getattr(r, name)]
 
     metrics: dict[str, float] = {"runs": float(runs)}
-    table = Table(title=f"kitting: {runs} runs of {right_count} right + {len(wrong)} wrong parts (seed 002, Fig. 7)")
-    for col in (
-        "component",
-        "mean",
-        "std",
-        "min",
-        "max",
-        "success",
-        "paper mean",
-        "paper std",
-        "paper min–max",
-        "paper success",
-    ):
-        table.add_column(col, justify="left" if col == "component" else "right")
+    t = table(
+        f"kitting: {runs} runs of {right_count} right + {len(wrong)} wrong parts (seed 002, Fig. 7)",
+        [
+            "component",
+            "mean",
+            "std",
+            "min",
+            "max",
+            "success",
+            "paper mean",
+            "paper std",
+            "paper min–max",
+            "paper success",
+        ],
+    )
     rows = {
         "detect": (cat("detect_s"), cat("detect_ok"), "ms", 1e3),
         "localize": (cat("localize_s"), cat("localize_ok"), "ms", 1e3),
@@ -313,13 +305,14 @@ def run_kitting_bench(
         "cycle": (cat("cycle_s"), cat("cycle_ok"), "s", 1.0),
     }
     for key, (values, oks, unit, scale) in rows.items():
-        mean, std, lo, hi = _stats(values)
+        stat = Stat.of(values)
+        mean, std, lo, hi = stat.mean, stat.std, stat.min, stat.max
         pm, ps, plo, phi, psucc = PAPER[key]
 
         def fmt(v: float, unit: str = unit, scale: float = scale) -> str:
             return f"{v * scale:.1f} {unit}" if unit == "ms" else f"{v:.2f} {unit}"
 
-        table.add_row(
+        t.add_row(
             ROWS[key],
             fmt(mean),
             fmt(std),
@@ -333,9 +326,9 @@ def run_kitting_bench(
         )
         metrics[f"{key}_mean_s"], metrics[f"{key}_std_s"] = mean, std
         metrics[f"{key}_min_s"], metrics[f"{key}_max_s"] = lo, hi
-        metrics[f"{key}_median_s"] = float(np.median(values)) if values else math.nan
+        metrics[f"{key}_median_s"] = stat.median
         metrics[f"{key}_success"], metrics[f"{key}_total"] = float(sum(oks)), float(len(oks))
-    console.print(table)
+    console.print(t)
     failures = Counter((skill, _gist(message)) for r in records for skill, message in r.failures)
     if failures:
         console.print("failed steps (wrong parts included):")
@@ -343,8 +336,8 @@ def run_kitting_bench(
             console.print(f"  {n:3d} × {skill}: {gist}")
     metrics["detect_median_s"] = metrics.pop("detect_median_s")
     metrics["localize_verify_median_s"] = metrics["localize_median_s"]
-    metrics["localize_trans_err_median_m"] = float(np.median(cat("trans_err"))) if cat("trans_err") else math.nan
-    metrics["localize_rot_err_median_deg"] = float(np.median(cat("rot_err"))) if cat("rot_err") else math.nan
+    metrics["localize_trans_err_median_m"] = median(cat("trans_err"))
+    metrics["localize_rot_err_median_deg"] = median(cat("rot_err"))
     metrics["grasp_success"] = float(sum(cat("grasp_ok")))
     metrics["grasp_attempts"] = float(len(cat("grasp_ok")))
     metrics["wrong_detected"] = float(sum(r.wrong_detected for r in records))
@@ -356,7 +349,7 @@ def run_kitting_bench(
     metrics["robot_time_total_s"] = float(sum(r.robot_s for r in records))
     metrics["wall_time_total_s"] = float(sum(r.wall_s for r in records))
     if peers and cat("peer_detect_s"):
-        metrics["peer_detect_median_s"] = float(np.median(cat("peer_detect_s")))
+        metrics["peer_detect_median_s"] = median(cat("peer_detect_s"))
         metrics["peer_detect_success"] = float(sum(cat("peer_detect_ok")))
         metrics["detect_speedup"] = metrics["peer_detect_median_s"] / metrics["detect_median_s"]
     if peers and cat("cases"):
@@ -370,10 +363,7 @@ def run_kitting_bench(
     )
     _goals(metrics, runs, console)
     if json_out is not None:
-        json_out = Path(json_out)
-        json_out.parent.mkdir(parents=True, exist_ok=True)
-        json_out.write_text(json.dumps({"metrics": metrics}, indent=2) + "\n")
-        console.print(f"metrics written to {json_out}")
+        write_metrics(metrics, json_out, console)
     if plot is not None:
         _plot(records, Path(plot))
         console.print(f"plot written to {plot}")
@@ -382,7 +372,7 @@ def run_kitting_bench(
 
 def _localization_peers(cases: list[Any], console: Any) -> dict[str, float]:
     """Our localization vs the ICP peers, from the same initial guesses on the same segments."""
-    from primitives.perception.icp_peers import LocalizationCase, run_localization_bench
+    from benchmarks.localization import LocalizationCase, run_localization_bench
     from primitives.perception.services import horizontal_plane
 
     built = []
@@ -400,8 +390,8 @@ def _localization_peers(cases: list[Any], console: Any) -> dict[str, float]:
 
 def _planning_peers(records: list[RunRecord], scene: str, console: Any, limit: int = 60) -> dict[str, float]:
     """The library's planning time per move vs OMPL + toppra from scratch, same start and target."""
-    from primitives.motion.bench import plan_scratch
-    from primitives.motion.library_cli import lab_scene
+    from benchmarks.motion import plan_scratch
+    from primitives.motion.lab_library import lab_scene
     from skiros.cli.common import load_world
 
     plans = [p for r in records for p in r.plans if p[3]]
@@ -419,14 +409,15 @@ def _planning_peers(records: list[RunRecord], scene: str, console: Any, limit: i
         if ok:
             scratch.append(seconds)
     library = [p[2] for p in plans]
+    lib_stat, scratch_stat = Stat.of(library), Stat.of(scratch)
     out = {
-        "plan_library_median_s": float(np.median(library)),
-        "plan_library_mean_s": float(np.mean(library)),
+        "plan_library_median_s": lib_stat.median,
+        "plan_library_mean_s": lib_stat.mean,
         "plan_library_moves": float(len(library)),
     }
     if scratch:
-        out["plan_scratch_median_s"] = float(np.median(scratch))
-        out["plan_scratch_mean_s"] = float(np.mean(scratch))
+        out["plan_scratch_median_s"] = scratch_stat.median
+        out["plan_scratch_mean_s"] = scratch_stat.mean
     console.print(
         f"planning per move: library {1e3 * out['plan_library_median_s']:.1f} ms median over {len(library)} moves"
         + (
@@ -439,9 +430,6 @@ def _planning_peers(records: list[RunRecord], scene: str, console: Any, limit: i
 
 
 def _goals(m: dict[str, float], runs: int, console: Any) -> None:
-    def mark(ok: bool) -> str:
-        return "[green]met[/green]" if ok else "[red]missed[/red]"
-
     lines = [
         ("initial detection ≤ 15 ms median", m.get("detect_median_s", math.nan) <= 0.015),
         ("detection ≥ 3× faster than Open3D", m.get("detect_speedup", 0.0) >= 3.0),
@@ -458,15 +446,11 @@ def _goals(m: dict[str, float], runs: int, console: Any) -> None:
         ("every run clears the pallet and reports it empty", m["empty_reported"] == runs),
     ]
     for text, ok in lines:
-        console.print(f"goal: {text}: {mark(ok)}")
+        console.print(f"goal: {text}: {verdict(ok, 'met', 'missed')}")
 
 
 def _plot(records: list[RunRecord], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(1, 4, figsize=(14, 3.2))
     data = [
         ([v * 1e3 for r in records for v in r.detect_s], "initial detection (ms, wall)"),
@@ -478,7 +462,4 @@ def _plot(records: list[RunRecord], path: Path) -> None:
         if values:
             ax.boxplot(values)
         ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)

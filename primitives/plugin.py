@@ -1,9 +1,10 @@
 """Entry point of the ``primitives`` plugin library: motion, device control and perception
-primitives (the perception functions themselves are plain functions in ``primitives.perception``)."""
+primitives (the perception functions themselves are plain functions in ``primitives.perception``),
+and the commands that prepare them (``skiros precompute``, ``skiros train-part``)."""
 
 from __future__ import annotations
 
-from skiros.plugins import hookimpl
+from skiros.plugins import CliCommand, hookimpl
 
 
 @hookimpl
@@ -16,3 +17,10 @@ def skiros_primitives():
     from primitives.perception.tomatoes import PERCEPTION_PRIMITIVES as TOMATO_PERCEPTION
 
     return [*MOTION_PRIMITIVES, LibraryMotion, *CONTROL_PRIMITIVES, *PART_PERCEPTION, *TOMATO_PERCEPTION]
+
+
+@hookimpl
+def skiros_cli_commands():
+    from primitives.cli import precompute, train_part
+
+    return [CliCommand("precompute", precompute), CliCommand("train-part", train_part)]

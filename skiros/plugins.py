@@ -1,25 +1,43 @@
 """Plugin points of skiros (pluggy hook specifications) and the plugin manager factory.
 
-Plugin libraries — ``skills``, ``primitives``, ``devices`` of this distribution, and any
-third-party package — register a module under the ``skiros`` entry-point group;
+Plugin libraries — the skill, primitive, device and benchmark libraries of this distribution,
+and any third-party package — register a module under the ``skiros`` entry-point group;
 the module defines functions marked ``@hookimpl`` with the names below.
 """
 
 from __future__ import annotations
 
+import importlib.metadata
 import os
-from collections.abc import Iterable
-from typing import Any
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import pluggy
 
 from skiros.world.reasoner import Reasoner
+
+if TYPE_CHECKING:
+    import typer
 
 PROJECT = "skiros"
 ENTRY_POINT_GROUP = "skiros"
 
 hookspec = pluggy.HookspecMarker(PROJECT)
 hookimpl = pluggy.HookimplMarker(PROJECT)
+
+
+@dataclass(frozen=True)
+class CliCommand:
+    """A command a plugin adds to the ``skiros`` command line (see ``skiros_cli_commands``).
+
+    ``command`` is either a ``typer.Typer`` — a group, ``skiros NAME SUBCOMMAND …``, whose help is
+    the group's — or a function typer turns into one command, ``skiros NAME …``, whose docstring is
+    its help and whose annotated parameters are its arguments and options.
+    """
+
+    name: str
+    command: typer.Typer | Callable[..., Any]
 
 
 class SkirosHookSpecs:
@@ -50,19 +68,48 @@ class SkirosHookSpecs:
         """Skill implementations (``Skill`` / ``CompoundSkill`` subclasses). A class attribute
         ``subsystem = "arm"`` restricts one to the skill manager of that subsystem."""
 
+    @hookspec
+    def skiros_cli_commands(self) -> list[CliCommand]:
+        """Commands for the ``skiros`` command line. A command whose name is taken (by a built-in
+        command or an earlier plugin) is left out with a warning. Import heavy modules inside the
+        commands, not at the top of the module that defines them: ``skiros --help`` loads them all."""
 
-def plugin_manager(*, entry_points: bool = True, plugins: Iterable[Any] = ()) -> pluggy.PluginManager:
+
+def plugin_manager(
+    *,
+    entry_points: bool = True,
+    plugins: Iterable[Any] = (),
+    on_error: Callable[[str, Exception], None] | None = None,
+) -> pluggy.PluginManager:
     """A fresh plugin manager: hook specs, entry-point plugins (unless disabled) and ``plugins``.
 
-    Each call builds a new one, so two robots in one process can load different plugins.
+    Each call builds a new one, so two robots in one process can load different plugins. A plugin
+    whose module fails to import raises, unless ``on_error`` is given: then it is called with the
+    entry point's name and the exception, and the other plugins load (the command line warns).
     """
     pm = pluggy.PluginManager(PROJECT)
     pm.add_hookspecs(SkirosHookSpecs)
     if entry_points:
-        pm.load_setuptools_entrypoints(ENTRY_POINT_GROUP)
+        _load_entry_points(pm, on_error)
     for plugin in plugins:
         pm.register(plugin)
     return pm
+
+
+def _load_entry_points(pm: pluggy.PluginManager, on_error: Callable[[str, Exception], None] | None) -> None:
+    """Register the module of every ``skiros`` entry point (as pluggy's ``load_setuptools_entrypoints``
+    does), each on its own, so one broken plugin need not stop the others."""
+    for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
+        if pm.has_plugin(ep.name) or pm.is_blocked(ep.name):
+            continue
+        try:
+            plugin = ep.load()
+        except Exception as exc:
+            if on_error is None:
+                raise
+            on_error(ep.name, exc)
+            continue
+        pm.register(plugin, name=ep.name)
 
 
 def ontology_dirs(pm: pluggy.PluginManager) -> list[str]:

@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from primitives.motion.lab_library import DEFAULT_DIR, lab_scene, open_library
 from primitives.motion.library import TrajectoryLibrary
-from primitives.motion.library_cli import DEFAULT_DIR, lab_scene, open_library
 from primitives.motion.planner import PlanFailure
 from primitives.motion.primitives import MotionPlan, MotionPrimitive
 from primitives.motion.timing import slowed

@@ -12,7 +12,7 @@
   images (vectorized numpy, by hand).
 * :mod:`~primitives.perception.part_detection` — initial part detection on a pallet from a
   workspace camera (seed 002 §IV-B); :mod:`~primitives.perception.open3d_detection` — its Open3D
-  peer (RANSAC + DBSCAN); :mod:`~primitives.perception.detection_bench` — both timed and scored.
+  peer (RANSAC + DBSCAN); both are timed and scored by ``benchmarks.detection``.
 * :mod:`~primitives.perception.tomatoes` — red-blob tomato detection in RGB-D, fusion over views,
   truss clustering, and the ``tomato_perception`` primitive (seed 000).
 * :mod:`~primitives.perception.snapshot` — PNG snapshots with overlays (numpy + zlib).
@@ -23,7 +23,8 @@
 * :mod:`~primitives.perception.surfel_registration` — initial pose hypotheses and soft-assignment
   EM registration of a part model, coarse to fine.
 * :mod:`~primitives.perception.part_verification` — observation likelihood with occlusions → confidence.
-* :mod:`~primitives.perception.icp_peers` — Open3D / small_gicp peers and the localization benchmark.
+* :mod:`~primitives.perception.icp_peers` — Open3D / small_gicp peers of the registration (compared
+  with ours by ``benchmarks.localization``).
 
 They work on the images a camera returns (RGB, metric depth with NaN); the segmentation image
 is for scoring only and is never read here.
@@ -40,8 +41,7 @@ from primitives.perception.clouds import (
     voxel_downsample,
 )
 from primitives.perception.clusters import Cluster, euclidean_clusters
-from primitives.perception.detection_bench import BenchFrame, run_detection_bench
-from primitives.perception.icp_peers import LocalizationCase, run_localization_bench, run_peer
+from primitives.perception.icp_peers import run_peer
 from primitives.perception.integral_normals import integral_image_normals
 from primitives.perception.open3d_detection import detect_parts_open3d
 from primitives.perception.part_detection import (
@@ -99,11 +99,9 @@ __all__ = [
     "DEFAULT_THRESHOLD",
     "GRAVITY",
     "PALETTE",
-    "BenchFrame",
     "Cluster",
     "DetectionParams",
     "Localization",
-    "LocalizationCase",
     "PalletRegion",
     "PartCandidate",
     "PartDetection",
@@ -151,8 +149,6 @@ __all__ = [
     "refine_plane",
     "register",
     "resolve_part",
-    "run_detection_bench",
-    "run_localization_bench",
     "run_peer",
     "save_snapshot",
     "segment_part",

@@ -18,8 +18,7 @@ two on the same frames:
    fewer than ``min_cluster_points`` are dropped, the rest ordered nearest the pallet centre.
 
 open3d 0.20 parallelizes with TBB (it links no OpenMP here), so ``OMP_NUM_THREADS`` does not
-limit it; the bench pins the process to one core instead (see
-:mod:`~primitives.perception.detection_bench`).
+limit it; the bench pins the process to one core instead (see ``benchmarks.detection``).
 """
 
 from __future__ import annotations

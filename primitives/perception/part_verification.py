@@ -24,7 +24,7 @@ the log-likelihoods,
 1 when every surfel is explained perfectly and nothing is occluded, 0 when nothing is
 explained. :data:`DEFAULT_THRESHOLD` separates right from wrong parts (measured on the kitting
 parts under the Kinect v1 noise model: see tests/primitives/perception/test_part_verification.py
-and ``run_localization_bench``).
+and ``benchmarks.localization``).
 """
 
 from __future__ import annotations

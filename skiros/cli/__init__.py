@@ -1,45 +1,61 @@
 """The ``skiros`` command line (typer + rich).
 
 Every command exits with code 2 on bad input (a file that does not parse, unknown names,
-broken invariants) after printing what is wrong and where.
+broken invariants) after printing what is wrong and where. Plugins add commands of their own
+through the ``skiros_cli_commands`` hook (``skiros bench …``, ``skiros precompute``, …).
 """
 
 from __future__ import annotations
 
 import sys
 
+import pluggy
 import typer
 from rich.markup import escape
 
 from skiros.cli import wm as wm_commands
-from skiros.cli.bench import app as bench_app
 from skiros.cli.common import EXIT_BAD_INPUT, err_console
 from skiros.cli.demo import demo
 from skiros.cli.plan_commands import pddl, plan
-from skiros.cli.precompute import precompute
+from skiros.cli.plugin_commands import add_plugin_commands
 from skiros.cli.task_commands import run, skills, trace_app, tree
-from skiros.cli.train_part import train_part
 from skiros.cli.validate import validate
+from skiros.plugins import plugin_manager
 from skiros.world import WorldModelError
 
-app = typer.Typer(
-    name="skiros",
-    no_args_is_help=True,
-    pretty_exceptions_enable=False,
-    help="skiros: a skill-based task framework for robots.",
-)
-app.add_typer(wm_commands.app, name="wm")
-app.add_typer(bench_app, name="bench")
-app.add_typer(trace_app, name="trace")
-app.command("validate")(validate)
-app.command("run")(run)
-app.command("skills")(skills)
-app.command("tree")(tree)
-app.command("demo")(demo)
-app.command("precompute")(precompute)
-app.command("plan")(plan)
-app.command("pddl")(pddl)
-app.command("train-part")(train_part)
+
+def warn(message: str) -> None:
+    """Print a warning on stderr (a broken plugin, a command left out)."""
+    err_console.print(f"[yellow]warning:[/yellow] {escape(message)}")
+
+
+def _plugin_failed(name: str, exc: Exception) -> None:
+    warn(f"plugin {name!r} failed to load ({type(exc).__name__}: {exc}); its commands are left out")
+
+
+def build_app(pm: pluggy.PluginManager | None = None) -> typer.Typer:
+    """The ``skiros`` command line: the built-in commands, then those the plugins of ``pm``
+    contribute (default: every installed plugin; one that fails to load is warned about)."""
+    app = typer.Typer(
+        name="skiros",
+        no_args_is_help=True,
+        pretty_exceptions_enable=False,
+        help="skiros: a skill-based task framework for robots.",
+    )
+    app.add_typer(wm_commands.app, name="wm")
+    app.add_typer(trace_app, name="trace")
+    app.command("validate")(validate)
+    app.command("run")(run)
+    app.command("skills")(skills)
+    app.command("tree")(tree)
+    app.command("demo")(demo)
+    app.command("plan")(plan)
+    app.command("pddl")(pddl)
+    add_plugin_commands(app, pm if pm is not None else plugin_manager(on_error=_plugin_failed), warn)
+    return app
+
+
+app = build_app()
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -174,7 +174,7 @@ def test_quantified_and_disjunctive_goals_export_parse_back_and_plan_with_both_p
 def test_a_planner_without_its_own_timeout_is_stopped_when_the_time_is_up() -> None:
     import multiprocessing
 
-    from skiros.bench.planning import generate_world
+    from benchmarks.planning import generate_world
 
     world = generate_world(32)  # minutes for pyperplan's blind search
     pp = build_problem(world.wm, world.skills, world.goal)

@@ -151,7 +151,7 @@ def test_a_new_attached_box_triggers_a_full_recheck(ur10: RobotModel) -> None:
 
 
 def test_lab_library_poses_come_from_the_world_model(lab) -> None:
-    from primitives.motion.library_cli import lab_connect, lab_scene, lab_spec
+    from primitives.motion.lab_library import lab_connect, lab_scene, lab_spec
 
     scene = lab_scene(lab)
     assert scene.arm.endswith("#ur10")

@@ -1,17 +1,13 @@
-"""The localization benchmark: ours and the ICP peers on the same segments and starts."""
+"""The ICP peers of the surfel registration converge from good starts (small_gicp when installed);
+tests/benchmarks/test_localization.py compares them with ours."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from primitives.perception.icp_peers import (
-    LocalizationCase,
-    pose_errors,
-    run_localization_bench,
-    run_peer,
-    small_gicp_available,
-)
+from benchmarks.localization import LocalizationCase, pose_errors, run_localization_bench
+from primitives.perception.icp_peers import run_peer, small_gicp_available
 from primitives.perception.part_models import resolve_part
 from primitives.perception.part_segmentation import segment_part
 from tests.primitives.perception.part_scenes import perturbed, render_part_view, trained_model
@@ -45,22 +41,6 @@ def test_peers_converge_near_a_good_start(alternator) -> None:
     assert 0.0 <= res.fitness <= 1.0 and res.seconds > 0
     with pytest.raises(ValueError, match="unknown peer"):
         run_peer("ndt", model, seg, [start])
-
-
-def test_bench_reports_ours_peers_and_verification(alternator) -> None:
-    _, model = alternator
-    cases = [case(model, "alternator", 0.5, seed=3, initial=True), case(model, "alternator_b", -2.0, seed=4)]
-    details: list[dict] = []
-    lines: list[str] = []
-    metrics = run_localization_bench(cases, peers=("icp_point_to_plane",), log=lines.append, details=details)
-    assert metrics["localize_cases"] == 1 and metrics["localize_success_rate"] == 1.0
-    assert metrics["localize_trans_err_median_m"] < 0.005 and metrics["localize_rot_err_median_deg"] < 3.0
-    assert metrics["localize_verify_median_s"] > 0
-    assert metrics["peer_icp_point_to_plane_time_median_s"] > 0
-    assert 0.0 <= metrics["peer_icp_point_to_plane_success_rate"] <= 1.0
-    assert metrics["verify_false_rejects"] == 0 and metrics["verify_wrong_detected"] == 1
-    assert len(details) == 2 and "icp_point_to_plane" in details[0] and "icp_point_to_plane" not in details[1]
-    assert len(lines) == 2 and lines[0].startswith("case 0: ours")
 
 
 def test_small_gicp_peer_or_a_reason(alternator) -> None:

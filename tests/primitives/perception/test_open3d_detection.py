@@ -1,5 +1,6 @@
 """The Open3D peer (RANSAC plane + DBSCAN) agrees with the integral-image pipeline on the lab scene
-and reports an empty pallet and a missing one the same way; the bench times and scores both."""
+and reports an empty pallet and a missing one the same way (tests/benchmarks/test_detection.py
+times and scores both)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,6 @@ import math
 import numpy as np
 import pytest
 
-from primitives.perception.detection_bench import BenchFrame, run_detection_bench
 from primitives.perception.open3d_detection import detect_parts_open3d
 from primitives.perception.part_detection import PalletRegion, PartDetection
 from skiros.world.pose import Pose
@@ -53,29 +53,3 @@ def test_the_peer_reports_empty_and_missing_pallets() -> None:
     assert peer(empty).status == "empty"
     det = peer(empty, PalletRegion(Pose((2.5, 2.5, 0.15)), (1.2, 0.8)))
     assert det.status == "no_pallet" and "no points in the expected pallet region" in det.message
-
-
-def test_the_bench_times_both_in_a_one_core_process_and_scores_them(lab_scene: Rendered) -> None:
-    truth = tuple(tuple(float(v) for v in p) for p in lab_scene.parts.values())
-    frame = BenchFrame(
-        lab_scene.frame.depth,
-        lab_scene.camera.intrinsics,
-        lab_scene.frame.camera_pose,
-        lab_scene.region,
-        truth,
-        lab_scene.pallet,
-    )
-    missing_one = BenchFrame(frame.depth, frame.intrinsics, frame.camera_pose, frame.region, (*truth, (0.8, 1.2, 0.2)))
-    m = run_detection_bench([frame, missing_one], repeats=2)
-    assert m["single_core"] == 1.0
-    assert m["detect_parts_true"] == 9
-    for prefix in ("", "peer_"):
-        assert m[f"{prefix}detect_found"] == 8 and m[f"{prefix}detect_matched"] == 8
-        assert m[f"{prefix}detect_missed"] == 1 and m[f"{prefix}detect_spurious"] == 0
-        assert m[f"{prefix}detect_exact_frames"] == 1 and m[f"{prefix}detect_status_parts"] == 2
-        assert m[f"{prefix}detect_centroid_err_max_m"] < CENTROID_XY_BOUND
-        assert m[f"{prefix}detect_pallet_height_err_median_m"] < 0.005
-        assert 0 < m[f"{prefix}detect_min_s"] <= m[f"{prefix}detect_median_s"] <= m[f"{prefix}detect_max_s"]
-    assert m["detect_speedup"] > 0 and m["detect_stage_normals_median_s"] > 0
-    with pytest.raises(ValueError, match="no frames"):
-        run_detection_bench([])

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from primitives.perception.icp_peers import pose_errors
+from benchmarks.localization import pose_errors
 from primitives.perception.part_segmentation import PartNotFoundError, segment_part
 from primitives.perception.surfel_registration import (
     initial_poses,

@@ -26,17 +26,14 @@ Goals (issue [PLANNING]): ``total_32_s`` ≤ 0.5 s, ``total_100_s`` ≤ 2 s.
 
 from __future__ import annotations
 
-import json
-import statistics
-import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from rich.console import Console
-from rich.table import Table
 
+from benchmarks.common import BenchError, Stat, bench_console, table, time_each, write_metrics
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager
 from skiros.skill.manager import SkillManager
 from skiros.task.planning.domain import PlanningSkills, planning_skills
@@ -165,19 +162,12 @@ def rdflib_graph(wm: WorldModel) -> Any:
 
 
 # -- timing ------------------------------------------------------------------------------------
-def _samples(fn: Callable[[], Any], repeats: int) -> tuple[list[float], Any]:
-    times, last = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        last = fn()
-        times.append(time.perf_counter() - t0)
-    return times, last
-
-
 def _put(metrics: dict[str, float], name: str, times: Sequence[float]) -> None:
-    metrics[name] = statistics.median(times)
-    metrics[name.removesuffix("_s") + "_min_s"] = min(times)
-    metrics[name.removesuffix("_s") + "_max_s"] = max(times)
+    """``name`` (a ``…_s`` metric) = the median of ``times``; ``…_min_s`` / ``…_max_s`` their spread."""
+    stat = Stat.of(times)
+    metrics[name] = stat.median
+    metrics[name.removesuffix("_s") + "_min_s"] = stat.min
+    metrics[name.removesuffix("_s") + "_max_s"] = stat.max
 
 
 def run_planning_bench(
@@ -191,7 +181,11 @@ def run_planning_bench(
     console: Console | None = None,
 ) -> dict[str, float]:
     """Run the bench, print its table, write ``{"metrics": ...}`` to ``json_out``."""
-    console = console or Console(highlight=False)
+    if repeats < 1:
+        raise BenchError(f"--repeats must be at least 1, got {repeats}")
+    if not sizes or any(n < 1 for n in sizes):
+        raise BenchError(f"--sizes must be part counts of at least 1, got {', '.join(map(str, sizes)) or 'none'}")
+    console = console or bench_console()
     metrics: dict[str, float] = {}
     notes: list[str] = []
     fd, pyperplan = Planner(FAST_DOWNWARD, timeout), Planner(PYPERPLAN, timeout)
@@ -199,9 +193,9 @@ def run_planning_bench(
     fd.solve(build_problem(warm.wm, warm.skills, warm.goal))
     for n in sizes:
         world = generate_world(n)
-        gen_times, pp = _samples(lambda w=world, k=n: build_problem(w.wm, w.skills, w.goal, name=f"bench{k}"), repeats)
+        gen_times, pp = time_each(lambda w=world, k=n: build_problem(w.wm, w.skills, w.goal, name=f"bench{k}"), repeats)
         _put(metrics, f"gen_{n}_s", gen_times)
-        fd_times, fd_result = _samples(lambda p=pp: fd.solve(p), repeats)
+        fd_times, fd_result = time_each(lambda p=pp: fd.solve(p), repeats)
         if fd_result.status is not PlanStatus.SOLVED:
             notes.append(f"{n} parts: Fast Downward: {fd_result.message}")
         _put(metrics, f"plan_fd_{n}_s", fd_times)
@@ -210,7 +204,7 @@ def run_planning_bench(
         total = [g + p for g, p in zip(gen_times, fd_times, strict=True)]
         _put(metrics, f"total_{n}_s", total)
         if n <= pyperplan_max:
-            py_times, py_result = _samples(lambda p=pp: pyperplan.solve(p), max(1, repeats // 2))
+            py_times, py_result = time_each(lambda p=pp: pyperplan.solve(p), max(1, repeats // 2))
             _put(metrics, f"plan_pyperplan_{n}_s", py_times)
             metrics[f"plan_len_pyperplan_{n}"] = float(len(py_result.steps))
             if py_result.status is not PlanStatus.SOLVED:
@@ -222,25 +216,25 @@ def run_planning_bench(
             )
         if baseline:
             graph = rdflib_graph(world.wm)
-            base_times, (_text, queries) = _samples(
+            base_times, (_text, queries) = time_each(
                 lambda w=world, g=graph: baseline_problem(w, g), max(1, repeats // 2)
             )
             _put(metrics, f"baseline_gen_{n}_s", base_times)
             metrics[f"baseline_queries_{n}"] = float(queries)
     _print(console, sizes, metrics, notes, baseline, pyperplan_max)
     if json_out is not None:
-        json_out.parent.mkdir(parents=True, exist_ok=True)
-        json_out.write_text(json.dumps({"metrics": metrics}, indent=2) + "\n", encoding="utf-8")
-        console.print(f"wrote {json_out}")
+        write_metrics(metrics, json_out, console)
     return metrics
 
 
 def _print(
     console: Console, sizes: Sequence[int], m: dict[str, float], notes: list[str], baseline: bool, py_max: int
 ) -> None:
-    table = Table(title="goal → validated plan (seconds, median; min–max)", show_edge=False)
-    for column in ("parts", "gen", "plan FD", "total", "goal", "plan pyperplan", "steps", "SkiROS2-style gen"):
-        table.add_column(column, justify="right")
+    t = table(
+        "goal → validated plan (seconds, median; min–max)",
+        [("parts", "right"), "gen", "plan FD", "total", "goal", "plan pyperplan", "steps", "SkiROS2-style gen"],
+        show_edge=False,
+    )
 
     def cell(name: str) -> str:
         if name not in m:
@@ -254,7 +248,7 @@ def _print(
         base = cell(f"baseline_gen_{n}_s") if baseline else "—"
         if baseline:
             base += f" [{int(m[f'baseline_queries_{n}'])} queries]"
-        table.add_row(
+        t.add_row(
             str(n),
             cell(f"gen_{n}_s"),
             cell(f"plan_fd_{n}_s"),
@@ -264,7 +258,7 @@ def _print(
             str(int(m[f"plan_len_{n}"])),
             base,
         )
-    console.print(table)
+    console.print(t)
     console.print(
         f"[dim]SkiROS2 (issue [PLANNING]): {SKIROS2_GEN_800_PAIRS_S} s problem generation at 800 predicate/type "
         "pairs; it never re-plans. Compute time on this machine (shared cores: noisy).[/dim]"

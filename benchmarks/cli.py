@@ -1,13 +1,50 @@
-"""``skiros bench ...``: benchmarks that print their table beside a baseline and write JSON."""
+"""``skiros bench …``: every benchmark as a command; each prints its table beside a baseline and
+writes ``{"metrics": {name: value}}`` with ``--json OUT`` (the names: ``docs/benchmarks.md``).
+
+Registered by the ``benchmarks`` plugin (:mod:`benchmarks.plugin`). A benchmark module is imported
+when its command runs, so ``skiros --help`` does not pay for pybullet, pinocchio or open3d. Bad
+options and inputs print ``error: …`` and exit with code 2.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
+
+from benchmarks.common import BenchError
+from skiros.cli.common import EXIT_BAD_INPUT, err_console, load_world
 
 app = typer.Typer(no_args_is_help=True, help="Benchmarks (compute time on this machine).")
+
+JsonOption = Annotated[Path | None, typer.Option("--json", help="Write {'metrics': {name: value}} here.")]
+
+
+@contextmanager
+def bad_input(*errors: type[Exception]) -> Iterator[None]:
+    """Turn a :class:`BenchError` (and ``errors``) into ``error: …`` on stderr and exit code 2."""
+    try:
+        yield
+    except (BenchError, *errors) as exc:
+        err_console.print(f"[red]error:[/red] {escape(str(exc))}")
+        raise typer.Exit(EXIT_BAD_INPUT) from exc
+
+
+def parse_ints(text: str, option: str) -> list[int]:
+    """The comma-separated whole numbers of ``option`` (``"10,100"`` → ``[10, 100]``)."""
+    values = []
+    for item in (s.strip() for s in text.split(",")):
+        if not item:
+            continue
+        try:
+            values.append(int(item))
+        except ValueError:
+            raise BenchError(f"{option}: {item!r} is not a whole number (give comma-separated numbers)") from None
+    return values
 
 
 @app.command("wm")
@@ -20,32 +57,31 @@ def bench_wm(
     ] = True,
 ) -> None:
     """World-model operations on generated worlds (trees 5 deep), ours vs rdflib + SPARQL."""
-    from skiros.bench.wm import run_wm_bench
+    with bad_input():
+        from benchmarks.wm import run_wm_bench
 
-    run_wm_bench([int(s) for s in sizes.split(",") if s.strip()], repeats=repeats, json_out=json_out, baseline=baseline)
+        run_wm_bench(parse_ints(sizes, "--sizes"), repeats=repeats, json_out=json_out, baseline=baseline)
 
 
 @app.command("bt")
 def bench_bt(
-    json_out: Annotated[Path | None, typer.Option("--json", help="Write {'metrics': {name: value}} here.")] = None,
+    json_out: JsonOption = None,
     sizes: Annotated[str, typer.Option(help="Comma-separated leaf counts of the flat shape.")] = "10,100,1000",
     conditions: Annotated[str, typer.Option(help="Comma-separated hold-condition counts (1-20).")] = "5,20",
     repeats: Annotated[int, typer.Option(help="Timed samples per shape.")] = 60,
 ) -> None:
     """Skill-layer overhead per tick against raw py_trees on the same shapes."""
-    from skiros.bench.bt import run_bt_bench
+    with bad_input():
+        from benchmarks.bt import run_bt_bench
 
-    run_bt_bench(
-        [int(s) for s in sizes.split(",") if s.strip()],
-        [int(c) for c in conditions.split(",") if c.strip()],
-        repeats=repeats,
-        json_out=json_out,
-    )
+        run_bt_bench(
+            parse_ints(sizes, "--sizes"), parse_ints(conditions, "--conditions"), repeats=repeats, json_out=json_out
+        )
 
 
 @app.command("motion")
 def bench_motion(
-    json_out: Annotated[Path | None, typer.Option("--json", help="Write {'metrics': {name: value}} here.")] = None,
+    json_out: JsonOption = None,
     moves: Annotated[int, typer.Option(help="Random pick-like moves.")] = 200,
     scene: Annotated[str, typer.Option(help="Scene file (or the name of a shipped scene).")] = "kitting_lab.ttl",
     robot: Annotated[str, typer.Option(help="Robot model: ur10 or panda.")] = "ur10",
@@ -55,18 +91,12 @@ def bench_motion(
     seed: Annotated[int, typer.Option(help="Seed of the random targets.")] = 0,
 ) -> None:
     """Planning time per move from scratch (RRTConnect + toppra) vs the trajectory library + residual."""
-    from rich.markup import escape
+    with bad_input(ValueError, FileNotFoundError):  # no arm in the scene, an unknown robot, a missing URDF
+        from benchmarks.motion import run_motion_bench
 
-    from skiros.bench.motion import MotionPrimitivesMissing, run_motion_bench
-    from skiros.cli.common import EXIT_BAD_INPUT, err_console, load_world
-
-    try:
         run_motion_bench(
             load_world(scene), moves=moves, json_out=json_out, robot=robot, library_dir=library_dir, seed=seed
         )
-    except (MotionPrimitivesMissing, ValueError, FileNotFoundError) as exc:
-        err_console.print(f"[red]error:[/red] {escape(str(exc))}")
-        raise typer.Exit(EXIT_BAD_INPUT) from exc
 
 
 @app.command("truss")
@@ -76,17 +106,14 @@ def bench_truss(
     ] = None,
     situations: Annotated[str, typer.Option(help="Comma-separated situations.")] = "1,2.1,2.2,2.3,3.1,3.2,3.3",
     seed: Annotated[int, typer.Option(help="Seed of the drawn plants (test i uses seed·10000 + i).")] = 0,
-    json_out: Annotated[Path | None, typer.Option("--json", help="Write {'metrics': {name: value}} here.")] = None,
+    json_out: JsonOption = None,
     plot: Annotated[Path | None, typer.Option("--plot", help="Write Fig. 9 (conclusions) as a PNG here.")] = None,
     gnn: Annotated[bool, typer.Option("--gnn/--no-gnn", help="Also run the global-nearest-neighbour baseline.")] = True,
 ) -> None:
     """Seed 000's Table I and Fig. 9: truss localization with MHT (and GNN) on the simulated mock plant."""
-    from rich.markup import escape
+    with bad_input():
+        from benchmarks.truss import run_truss_bench
 
-    from skiros.bench.truss import TrussBenchError, run_truss_bench
-    from skiros.cli.common import EXIT_BAD_INPUT, err_console
-
-    try:
         run_truss_bench(
             tests=tests,
             situations=[s.strip() for s in situations.split(",") if s.strip()],
@@ -95,14 +122,11 @@ def bench_truss(
             plot=plot,
             gnn=gnn,
         )
-    except TrussBenchError as exc:
-        err_console.print(f"[red]error:[/red] {escape(str(exc))}")
-        raise typer.Exit(EXIT_BAD_INPUT) from exc
 
 
 @app.command("planning")
 def bench_planning(
-    json_out: Annotated[Path | None, typer.Option("--json", help="Write {'metrics': {name: value}} here.")] = None,
+    json_out: JsonOption = None,
     sizes: Annotated[str, typer.Option(help="Comma-separated part counts of the generated worlds.")] = "10,32,100",
     repeats: Annotated[int, typer.Option(help="Timed samples per size.")] = 5,
     baseline: Annotated[
@@ -110,11 +134,10 @@ def bench_planning(
     ] = True,
 ) -> None:
     """World → PDDL → validated plan on generated worlds (Fast Downward, pyperplan), vs SkiROS2's way."""
-    from skiros.bench.planning import run_planning_bench
+    with bad_input():
+        from benchmarks.planning import run_planning_bench
 
-    run_planning_bench(
-        [int(s) for s in sizes.split(",") if s.strip()], repeats=repeats, json_out=json_out, baseline=baseline
-    )
+        run_planning_bench(parse_ints(sizes, "--sizes"), repeats=repeats, json_out=json_out, baseline=baseline)
 
 
 @app.command("kitting")
@@ -122,23 +145,15 @@ def bench_kitting(
     runs: Annotated[int, typer.Option(help="Runs, each a freshly randomized pallet.")] = 10,
     scene: Annotated[str, typer.Option(help="Scene file (or the name of a shipped scene).")] = "kitting_experiment.ttl",
     seed: Annotated[int, typer.Option(help="Seed of the first run (run k uses seed + k).")] = 0,
-    json_out: Annotated[Path | None, typer.Option("--json", help="Write {'metrics': {name: value}} here.")] = None,
+    json_out: JsonOption = None,
     plot: Annotated[Path | None, typer.Option("--plot", help="Write box plots of the four rows here (PNG).")] = None,
     right_count: Annotated[int, typer.Option("--right", help="Right parts per pallet.")] = 10,
     peers: Annotated[bool, typer.Option("--peers/--no-peers", help="Also run the Open3D / ICP peers.")] = True,
 ) -> None:
     """Seed 002's kitting experiment (Fig. 7): clear pallets of right and wrong parts in the simulated lab."""
-    import importlib
+    with bad_input(ValueError, FileNotFoundError):  # the task file of a run refused (its scene, the load)
+        from benchmarks.kitting import run_kitting_bench
 
-    from rich.markup import escape
-
-    from skiros.cli.common import EXIT_BAD_INPUT, err_console
-
-    try:
-        bench = importlib.import_module("benchmarks.kitting")
-        bench.run_kitting_bench(
+        run_kitting_bench(
             runs=runs, scene=scene, seed=seed, json_out=json_out, plot=plot, right_count=right_count, peers=peers
         )
-    except (ValueError, FileNotFoundError) as exc:
-        err_console.print(f"[red]error:[/red] {escape(str(exc))}")
-        raise typer.Exit(EXIT_BAD_INPUT) from exc

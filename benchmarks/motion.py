@@ -19,22 +19,27 @@ Every planned trajectory is then re-checked densely (all its samples, ≤ 1° ap
 the whole scene: ``collisions`` counts the library's failures (``collisions_scratch`` the
 scratch ones). Times are wall-clock seconds of compute on this machine; the library's
 precomputation (or loading) is reported apart (``precompute_s``, ``library_reused``).
-Camera capture and point-cloud times are not measured here.
+
+Beside the moves, the simulated twin's first workspace camera is timed (:func:`camera_metrics`):
+a 640×480 RGB-D capture with depth noise, and depth → point cloud in the world frame.
 """
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from rich.console import Console
 
-from primitives.motion.library_cli import DEFAULT_DIR, HOMES, LabScene, lab_scene, open_library
+from benchmarks.common import BenchError, Stat, bench_console, median, table, verdict, write_metrics
+from devices.sim import build_sim
+from primitives.motion.lab_library import DEFAULT_DIR, HOMES, LabScene, lab_scene, open_library
 from primitives.motion.planner import JointPlanner
 from primitives.motion.timing import Limits, TimingError, time_parametrize
+from primitives.perception import depth_to_cloud, transform_cloud, valid_points
 from skiros.device.interfaces import JointTrajectory
 from skiros.world.pose import Pose
 from skiros.world.world_model import WorldModel
@@ -85,8 +90,45 @@ def plan_scratch(
     return True, trajectory, time.perf_counter() - t0, ik.q
 
 
-def _median(values: list[float]) -> float:
-    return float(np.median(values)) if values else math.nan
+def camera_metrics(
+    wm: WorldModel, *, robot: str = "ur10", seed: int = 0, frames: int = 15, console: Console | None = None
+) -> dict[str, float]:
+    """Capture and point-cloud times (median, p90) of the scene's first workspace camera in the
+    simulated twin (the wrist camera when there is no other); none for ``frames`` ≤ 0 or no camera."""
+    if frames <= 0:
+        return {}
+    sim = build_sim(wm, robot=robot, seed=seed)
+    try:
+        name = next((n for n in sim.cameras if n != "wrist_camera"), None) or next(iter(sim.cameras), None)
+        if name is None:
+            return {}
+        camera = sim.cameras[name]
+        camera.capture()  # warm-up: the first render builds the renderer's caches
+        capture, cloud = [], []
+        for _ in range(frames):
+            t0 = time.perf_counter()
+            frame = camera.capture()
+            t1 = time.perf_counter()
+            organized = depth_to_cloud(frame.depth, camera.intrinsics)
+            valid_points(transform_cloud(organized, frame.camera_pose))
+            t2 = time.perf_counter()
+            capture.append(t1 - t0)
+            cloud.append(t2 - t1)
+    finally:
+        sim.close()
+    cap, pc = Stat.of(capture), Stat.of(cloud)
+    intr = camera.intrinsics
+    (console or bench_console()).print(
+        f"camera {name} ({intr.width}×{intr.height}, depth noise on): capture {cap.median * 1e3:.1f} ms median "
+        f"(p90 {cap.p90 * 1e3:.1f} ms); depth → point cloud in the world frame {pc.median * 1e3:.1f} ms median "
+        f"(p90 {pc.p90 * 1e3:.1f} ms), {frames} frames"
+    )
+    return {
+        "camera_capture_median_s": cap.median,
+        "camera_capture_p90_s": cap.p90,
+        "point_cloud_median_s": pc.median,
+        "point_cloud_p90_s": pc.p90,
+    }
 
 
 def run_motion_bench(
@@ -98,15 +140,17 @@ def run_motion_bench(
     library_dir: str | Path = DEFAULT_DIR,
     seed: int = 0,
     timeout: float = 2.0,
-    console: Any = None,
+    camera_frames: int = 15,
+    console: Console | None = None,
     grid: int = 3,
     heights: tuple[float, ...] | None = None,
 ) -> dict[str, float]:
-    """Run the benchmark on ``wm`` (the lab scene), print the table and the goal, write JSON."""
-    from rich.console import Console
-    from rich.table import Table
-
-    console = console or Console(highlight=False, emoji=False)
+    """Run the benchmark on ``wm`` (the lab scene): print the table and the goal, time the camera
+    (``camera_frames`` frames), return the metrics and write them to ``json_out``. ``grid`` and
+    ``heights`` make a smaller library (tests)."""
+    if moves < 1:
+        raise BenchError(f"--moves must be at least 1, got {moves}")
+    console = console or bench_console()
     t_start = time.perf_counter()
     scene = lab_scene(wm, robot)
     console.print(f"library: {library_dir} …")
@@ -141,63 +185,54 @@ def run_motion_bench(
         if (k + 1) % 50 == 0:
             console.print(f"[dim]{time.perf_counter() - t_start:7.1f} s[/dim]  {k + 1}/{moves} moves")
     s, lb = rows["scratch"], rows["library"]
-    scratch_med, lib_med = _median(s["time"]), _median(lb["time"])
-    scratch_mean, lib_mean = float(np.mean(s["time"])), float(np.mean(lb["time"]))
+    scratch, library = Stat.of(s["time"]), Stat.of(lb["time"])
     metrics = {
         "moves": float(moves),
-        "plan_scratch_median_s": scratch_med,
-        "plan_scratch_p90_s": float(np.quantile(s["time"], 0.9)) if s["time"] else math.nan,
-        "plan_library_median_s": lib_med,
-        "plan_library_p90_s": float(np.quantile(lb["time"], 0.9)) if lb["time"] else math.nan,
-        "scratch_success_rate": float(np.mean(s["ok"])) if s["ok"] else 0.0,
-        "library_success_rate": float(np.mean(lb["ok"])) if lb["ok"] else 0.0,
+        "plan_scratch_median_s": scratch.median,
+        "plan_scratch_p90_s": scratch.p90,
+        "plan_library_median_s": library.median,
+        "plan_library_p90_s": library.p90,
+        "scratch_success_rate": float(np.mean(s["ok"])),
+        "library_success_rate": float(np.mean(lb["ok"])),
         "collisions": float(sum(lb["collision"])),
         "collisions_scratch": float(sum(s["collision"])),
-        "duration_scratch_median_s": _median(s["duration"]),
-        "duration_library_median_s": _median(lb["duration"]),
-        "plan_scratch_mean_s": scratch_mean,
-        "plan_library_mean_s": lib_mean,
-        "planning_time_reduction": 1.0 - lib_mean / scratch_mean if scratch_mean > 0 else math.nan,
-        "planning_time_reduction_median": 1.0 - lib_med / scratch_med if scratch_med > 0 else math.nan,
+        "duration_scratch_median_s": median(s["duration"]),
+        "duration_library_median_s": median(lb["duration"]),
+        "plan_scratch_mean_s": scratch.mean,
+        "plan_library_mean_s": library.mean,
+        "planning_time_reduction": 1.0 - library.mean / scratch.mean if scratch.mean > 0 else math.nan,
+        "planning_time_reduction_median": 1.0 - library.median / scratch.median if scratch.median > 0 else math.nan,
         "library_trajectories": float(len(lib.trajectories)),
         "library_reused": stats["reused"],
         "precompute_s": stats["seconds"],
         "library_replanned": float(lib.replanned),
     }
-    table = Table(title=f"motion: {moves} pick-like moves in the lab ({robot})")
-    table.add_column("metric")
-    table.add_column("scratch (RRTConnect + toppra)", justify="right")
-    table.add_column("library + residual", justify="right")
-    table.add_row("planning time per move, mean", f"{scratch_mean * 1e3:.1f} ms", f"{lib_mean * 1e3:.2f} ms")
-    table.add_row("planning time, median", f"{scratch_med * 1e3:.1f} ms", f"{lib_med * 1e3:.2f} ms")
-    table.add_row(
-        "planning time, p90",
-        f"{metrics['plan_scratch_p90_s'] * 1e3:.1f} ms",
-        f"{metrics['plan_library_p90_s'] * 1e3:.2f} ms",
+    t = table(
+        f"motion: {moves} pick-like moves in the lab ({robot})",
+        [("metric", "left"), "scratch (RRTConnect + toppra)", "library + residual"],
     )
-    table.add_row("success rate", f"{metrics['scratch_success_rate']:.1%}", f"{metrics['library_success_rate']:.1%}")
-    table.add_row(
-        "collisions (dense re-check)", f"{int(metrics['collisions_scratch'])}", f"{int(metrics['collisions'])}"
-    )
-    table.add_row(
+    t.add_row("planning time per move, mean", f"{scratch.mean * 1e3:.1f} ms", f"{library.mean * 1e3:.2f} ms")
+    t.add_row("planning time, median", f"{scratch.median * 1e3:.1f} ms", f"{library.median * 1e3:.2f} ms")
+    t.add_row("planning time, p90", f"{scratch.p90 * 1e3:.1f} ms", f"{library.p90 * 1e3:.2f} ms")
+    t.add_row("success rate", f"{metrics['scratch_success_rate']:.1%}", f"{metrics['library_success_rate']:.1%}")
+    t.add_row("collisions (dense re-check)", f"{int(metrics['collisions_scratch'])}", f"{int(metrics['collisions'])}")
+    t.add_row(
         "trajectory duration, median",
         f"{metrics['duration_scratch_median_s']:.2f} s",
         f"{metrics['duration_library_median_s']:.2f} s",
     )
-    console.print(table)
+    console.print(t)
     reduction = metrics["planning_time_reduction"]
     passed = reduction >= GOAL_REDUCTION and metrics["collisions"] == 0
     console.print(
         f"goal: library cuts planning time per move by ≥ {GOAL_REDUCTION:.0%} with 0 collisions — "
         f"{reduction:.1%} (mean per move; median {metrics['planning_time_reduction_median']:.1%}), "
-        f"{int(metrics['collisions'])} collisions: " + ("[green]PASS[/green]" if passed else "[red]MISS[/red]")
+        f"{int(metrics['collisions'])} collisions: " + verdict(passed)
     )
-    console.print(f"[dim]total {time.perf_counter() - t_start:.1f} s; camera and point-cloud times not measured[/dim]")
+    console.print(f"[dim]moves planned and checked in {time.perf_counter() - t_start:.1f} s[/dim]")
+    metrics.update(camera_metrics(wm, robot=robot, seed=seed, frames=camera_frames, console=console))
     if json_out is not None:
-        json_out = Path(json_out)
-        json_out.parent.mkdir(parents=True, exist_ok=True)
-        json_out.write_text(json.dumps({"metrics": metrics}, indent=2) + "\n")
-        console.print(f"metrics written to {json_out}")
+        write_metrics(metrics, json_out, console)
     return metrics
 
 

@@ -1,4 +1,4 @@
-"""The lab's trajectory library from a world model, and ``skiros precompute`` (called by the CLI).
+"""The lab's trajectory library from a world model (``skiros precompute`` builds it ahead of a run).
 
 The library of a scene: named joint poses (``home``; ``above_kit`` and ``above_pallet``, the
 IK solutions of tool-down poses over the kitting box and the pallet) and grids of tool-down
@@ -202,41 +202,3 @@ def open_library(
         "seconds": time.perf_counter() - t0,
     }
     return lib, stats
-
-
-def precompute_world(wm: WorldModel, robot: str = "ur10", out: str | Path = DEFAULT_DIR, console: Any = None) -> dict:
-    """``skiros precompute``: build or reuse the scene's library, with a rich progress bar."""
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-    console = console or Console(highlight=False, emoji=False)
-    scene = lab_scene(wm, robot)
-    with Progress(
-        TextColumn("planning"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TextColumn("{task.description}"),
-        console=console,
-        transient=True,
-    ) as bar:
-        task = bar.add_task("", total=None)
-
-        def progress(done: int, total: int, label: str) -> None:
-            bar.update(task, completed=done, total=total, description=label)
-
-        lib, stats = open_library(scene, robot, out, progress=progress)
-    path = Path(out) / lib.file_name(lib.key)
-    n = len(lib.trajectories)
-    if stats["reused"]:
-        console.print(f"reused {n} trajectories from {path} ({stats['seconds']:.2f} s)")
-    else:
-        failed = int(stats["pairs"]) - n
-        console.print(
-            f"precomputed {n} trajectories between {len(lib.poses)} poses in {stats['seconds']:.1f} s"
-            + (f" ({failed} pairs without a path)" if failed else "")
-            + f" → {path}"
-        )
-    if lib.skipped:
-        console.print(f"grid poses without a collision-free IK solution (left out): {', '.join(lib.skipped)}")
-    return {**stats, "path": str(path)}

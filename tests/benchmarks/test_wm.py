@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from skiros.bench import wm as bench
-from skiros.bench.wm import RdflibBaseline, generate_world, run_wm_bench, size_suffix
+from benchmarks import wm as bench
+from benchmarks.wm import RdflibBaseline, generate_world, run_wm_bench, size_suffix
 
 OPS = ("instances_of", "relations_of", "pose_of", "reparent_10_desc", "reparent_30_desc", "save", "load")
 

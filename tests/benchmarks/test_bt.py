@@ -11,7 +11,7 @@ import pytest
 from py_trees.common import Status as PtStatus
 from rich.console import Console
 
-from skiros.bench import bt
+from benchmarks import bt
 from skiros.cli import main
 
 

@@ -1,7 +1,14 @@
-"""``skiros train-part``: trains and stores a part model, reuses it, refuses unknown parts."""
+"""The commands of the primitives plugin: ``skiros train-part`` trains and stores a part model,
+reuses it, refuses unknown parts; ``skiros precompute`` builds and reuses a scene's library."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import pytest
+
+from primitives.cli import LIBRARY_DIR
+from primitives.motion.lab_library import DEFAULT_DIR
 from primitives.perception.surfel_map import SurfelMap
 
 
@@ -29,3 +36,32 @@ def test_unknown_part_exits_2_naming_it_and_the_known_parts(run, tmp_path) -> No
     assert "unknown part 'kit:Gearbox'" in err
     assert "alternator (Alternator)" in err and "alternator_b (AlternatorB)" in err and "compressor" in err
     assert not list(tmp_path.iterdir())
+
+
+def test_precompute_stores_where_the_motion_primitive_looks() -> None:
+    assert Path(LIBRARY_DIR) == Path(DEFAULT_DIR)
+
+
+def test_precompute_of_a_missing_scene_is_bad_input(run, tmp_path) -> None:
+    code, _, err = run("precompute", tmp_path / "nowhere.ttl", "--out", tmp_path / "lib")
+    assert code == 2
+    assert "nowhere.ttl" in err and "cannot read file" in err
+    assert not (tmp_path / "lib").exists()
+
+
+def test_precompute_of_an_unknown_robot_is_bad_input(run, tmp_path) -> None:
+    code, _, err = run("precompute", "kitting_lab.ttl", "--robot", "nope", "--out", tmp_path / "lib")
+    assert code == 2
+    assert "unknown robot 'nope' (known: ur10, panda)" in err
+    assert not (tmp_path / "lib").exists()
+
+
+@pytest.mark.slow
+def test_precompute_reuses_the_library_on_a_second_run(run, tmp_path) -> None:
+    code, out, err = run("precompute", "kitting_lab.ttl", "--out", tmp_path)
+    assert code == 0, err
+    assert "precomputed" in out
+    code, out, err = run("precompute", "kitting_lab.ttl", "--out", tmp_path)
+    assert code == 0, err
+    assert "reused" in out and "trajectories" in out
+    assert len(list(tmp_path.glob("library-*.npz"))) == 1

@@ -30,11 +30,7 @@ behaviour bypasses py_trees' per-call debug logging and status validation in ``t
 from __future__ import annotations
 
 import gc
-import json
 import math
-import os
-import platform
-import statistics
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -47,6 +43,17 @@ from py_trees.common import Status as PtStatus
 from rich.console import Console
 from rich.table import Table
 
+from benchmarks.common import (
+    BenchError,
+    Stat,
+    batch_size,
+    bench_console,
+    machine_summary,
+    table,
+    time_batch,
+    verdict,
+    write_metrics,
+)
 from skiros.skill import (
     Outcome,
     ParameterSpec,
@@ -79,15 +86,16 @@ from skiros.world.ontology import core_ontology_dir
 
 SIZES = (10, 100, 1000)
 CONDITION_COUNTS = (5, 20)
+#: hold-conditions of :func:`conditions` (the most a ``tick_skillK`` shape can check)
+CONDITIONS = 20
 HZ_NODES = 200
 PARALLEL_SIZE = 100
 PARAMS_SIZE = 100
 
 GOAL_OVERHEAD = 2.0
 GOAL_HZ = 100.0
-
-#: a sample is a batch of ticks lasting at least this long
-_BATCH_TARGET = 1e-3
+#: the largest batch of ticks in one sample
+_BATCH_LIMIT = 1 << 16
 
 BENCH = "http://skiros.dev/ontology/bench.owl#"
 LAB = "http://skiros.dev/scenes/kitting_lab#"
@@ -288,50 +296,16 @@ def _ensure_running(name: str, *roots: py_trees.behaviour.Behaviour) -> None:
 
 
 # -- timing ------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Stat:
-    """Microseconds per tick: median and 90th percentile of the samples."""
-
-    median: float
-    p90: float
-    samples: int
-    batch: int
-
-
-def _batch_size(tick: Callable[[], None]) -> int:
-    perf = time.perf_counter
-    batch = 1
-    while True:
-        t0 = perf()
-        for _ in range(batch):
-            tick()
-        if perf() - t0 >= _BATCH_TARGET or batch >= 1 << 16:
-            return batch
-        batch *= 2
-
-
-def _p90(values: list[float]) -> float:
-    v = sorted(values)
-    pos = 0.9 * (len(v) - 1)
-    lo = math.floor(pos)
-    hi = min(lo + 1, len(v) - 1)
-    return v[lo] + (v[hi] - v[lo]) * (pos - lo)
-
-
 def time_pair(ours: py_trees.behaviour.Behaviour, raw: py_trees.behaviour.Behaviour, samples: int) -> tuple[Stat, Stat]:
-    """Time ``tick_once`` of both trees in alternating samples."""
-    perf = time.perf_counter
+    """Microseconds per ``tick_once`` of both trees, timed in alternating samples."""
     ticks = (ours.tick_once, raw.tick_once)
-    batches = [_batch_size(t) for t in ticks]
+    batches = [batch_size(t, limit=_BATCH_LIMIT) for t in ticks]
     gc.collect()
     per_tick: list[list[float]] = [[], []]
     for _ in range(samples):
         for i, (tick, batch) in enumerate(zip(ticks, batches, strict=True)):
-            t0 = perf()
-            for _ in range(batch):
-                tick()
-            per_tick[i].append((perf() - t0) / batch * 1e6)
-    o, r = (Stat(statistics.median(v), _p90(v), len(v), b) for v, b in zip(per_tick, batches, strict=True))
+            per_tick[i].append(time_batch(tick, batch) * 1e6)
+    o, r = (Stat.of(v, batch=b) for v, b in zip(per_tick, batches, strict=True))
     return o, r
 
 
@@ -349,44 +323,29 @@ class Row:
         return self.ours.median / self.raw.median
 
 
-def _verdict(ok: bool) -> str:
-    return "[green]PASS[/green]" if ok else "[red]MISS[/red]"
-
-
 def _table(rows: list[Row], hz_name: str, hz: float) -> Table:
-    table = Table(
-        title="skiros bench bt — µs per tick (median), compute (wall) time",
+    t = table(
+        "skiros bench bt — µs per tick (median), compute (wall) time",
+        ["shape", "ours", "ours p90", "samples", "raw py_trees", "raw p90", "ratio", ("goal", "left")],
         caption=(
             f"p90 = 90th percentile of the samples; samples = count × ticks per sample; ratio = ours / raw py_trees; "
             f"goal: ratio ≤ {GOAL_OVERHEAD:g}. {hz_name} = ticks per second of the flat shape with "
             f"{hz_name.split('_')[1]} nodes; goal ≥ {GOAL_HZ:g} Hz."
         ),
-        caption_justify="left",
     )
-    for col, justify in (
-        ("shape", "left"),
-        ("ours", "right"),
-        ("ours p90", "right"),
-        ("samples", "right"),
-        ("raw py_trees", "right"),
-        ("raw p90", "right"),
-        ("ratio", "right"),
-        ("goal", "left"),
-    ):
-        table.add_column(col, justify=justify)  # type: ignore[arg-type]
     for row in rows:
-        table.add_row(
+        t.add_row(
             f"{row.metric}\n[dim]{row.what}[/dim]",
             f"{row.ours.median:,.1f}",
             f"{row.ours.p90:,.1f}",
-            f"{row.ours.samples}×{row.ours.batch}",
+            f"{row.ours.n}×{row.ours.batch}",
             f"{row.raw.median:,.1f}",
             f"{row.raw.p90:,.1f}",
             f"×{row.ratio:.2f}",
-            f"≤ ×{GOAL_OVERHEAD:g} {_verdict(row.ratio <= GOAL_OVERHEAD)}",
+            f"≤ ×{GOAL_OVERHEAD:g} {verdict(row.ratio <= GOAL_OVERHEAD)}",
         )
-    table.add_row(hz_name, f"{hz:,.0f} Hz", "", "", "", "", "", f"≥ {GOAL_HZ:g} Hz {_verdict(hz >= GOAL_HZ)}")
-    return table
+    t.add_row(hz_name, f"{hz:,.0f} Hz", "", "", "", "", "", f"≥ {GOAL_HZ:g} Hz {verdict(hz >= GOAL_HZ)}")
+    return t
 
 
 def run_bt_bench(
@@ -404,15 +363,32 @@ def run_bt_bench(
     as ``{"metrics": ...}``) the metrics: µs per tick (median, ``_p90``), ratios, and ticks
     per second of an ``hz_nodes``-node tree."""
     if repeats < 1:
-        raise ValueError("repeats must be at least 1")
+        raise BenchError(f"--repeats must be at least 1, got {repeats}")
     if any(n < 2 for n in (*sizes, hz_nodes - 1)):
-        raise ValueError("trees need at least 2 leaves")
+        raise BenchError(f"trees need at least 2 leaves, got sizes {', '.join(map(str, sizes))}")
+    if any(k < 1 or k > CONDITIONS for k in condition_counts):
+        raise BenchError(
+            f"condition counts must be between 1 and {CONDITIONS}, got {', '.join(map(str, condition_counts))}"
+        )
     bench = Bench()
-    if any(k < 1 or k > len(bench.pairs) for k in condition_counts):
-        raise ValueError(f"condition counts must be between 1 and {len(bench.pairs)}")
-    console = console or Console(highlight=False, emoji=False)
-    if not console.is_terminal:
-        console.width = max(console.width, 140)
+    try:
+        return _run(bench, sizes, condition_counts, repeats, hz_nodes, parallel_size, params_size, json_out, console)
+    finally:
+        bench.wm.close()
+
+
+def _run(
+    bench: Bench,
+    sizes: Sequence[int],
+    condition_counts: Sequence[int],
+    repeats: int,
+    hz_nodes: int,
+    parallel_size: int | None,
+    params_size: int | None,
+    json_out: Path | None,
+    console: Console | None,
+) -> dict[str, float]:
+    console = console or bench_console(min_width=140)
     start = time.perf_counter()
     rows: list[Row] = []
 
@@ -465,24 +441,14 @@ def run_bt_bench(
     console.print(_table(rows, hz_name, hz))
     worst = max(rows, key=lambda r: r.ratio)
     console.print(
-        f"goal overhead ≤ ×{GOAL_OVERHEAD:g} raw py_trees: {_verdict(worst.ratio <= GOAL_OVERHEAD)} "
+        f"goal overhead ≤ ×{GOAL_OVERHEAD:g} raw py_trees: {verdict(worst.ratio <= GOAL_OVERHEAD)} "
         f"(worst ×{worst.ratio:.2f}, {worst.metric})"
         + (f"; overhead_100 = ×{metrics['overhead_100']:.2f}" if "overhead_100" in metrics else "")
     )
-    console.print(f"goal {hz_nodes}-node tree ≥ {GOAL_HZ:g} Hz: {_verdict(hz >= GOAL_HZ)} ({hz:,.0f} Hz)")
+    console.print(f"goal {hz_nodes}-node tree ≥ {GOAL_HZ:g} Hz: {verdict(hz >= GOAL_HZ)} ({hz:,.0f} Hz)")
     console.print(
-        f"compute (wall) time on this machine: {time.perf_counter() - start:.1f} s — {platform.machine()}, "
-        f"{os.cpu_count()} CPUs, Python {platform.python_version()}, py_trees {_py_trees_version()}"
+        f"compute (wall) time on this machine: {time.perf_counter() - start:.1f} s — " + machine_summary("py_trees")
     )
     if json_out is not None:
-        json_out.parent.mkdir(parents=True, exist_ok=True)
-        json_out.write_text(json.dumps({"metrics": metrics}, indent=2) + "\n")
-        console.print(f"metrics written to {json_out}")
-    bench.wm.close()
+        write_metrics(metrics, json_out, console)
     return metrics
-
-
-def _py_trees_version() -> str:
-    from importlib.metadata import version
-
-    return version("py_trees")

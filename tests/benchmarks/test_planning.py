@@ -9,7 +9,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from skiros.bench.planning import baseline_problem, generate_world, rdflib_graph, run_planning_bench
+from benchmarks.planning import baseline_problem, generate_world, rdflib_graph, run_planning_bench
 from skiros.task.planning.pddl import build_problem
 
 

@@ -1,5 +1,5 @@
-"""``skiros bench motion`` and ``skiros precompute``: a tiny benchmark run (metric keys, no timings
-asserted), library reuse on the second run; the full lab library is slow (marked)."""
+"""``skiros bench motion``: a tiny benchmark run (metric keys, no timings asserted), library reuse
+on the second run, bad input; the full lab library is slow (marked)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from skiros.bench.motion import run_motion_bench
+from benchmarks.motion import run_motion_bench
 from skiros.cli import app
 from skiros.cli.common import load_world
 
@@ -47,21 +47,16 @@ def test_bench_motion_smoke(tmp_path: Path) -> None:
     assert again["library_reused"] == 1.0
 
 
-def test_precompute_missing_scene_is_bad_input(tmp_path: Path) -> None:
-    result = CliRunner().invoke(app, ["precompute", str(tmp_path / "nowhere.ttl"), "--out", str(tmp_path)])
-    assert result.exit_code != 0
-
-
-@pytest.mark.slow
-def test_precompute_cli_reuses_on_second_run(tmp_path: Path) -> None:
-    runner = CliRunner()
-    first = runner.invoke(app, ["precompute", "kitting_lab.ttl", "--out", str(tmp_path)])
-    assert first.exit_code == 0, first.output
-    assert "precomputed" in first.output
-    second = runner.invoke(app, ["precompute", "kitting_lab.ttl", "--out", str(tmp_path)])
-    assert second.exit_code == 0, second.output
-    assert "reused" in second.output and "trajectories" in second.output
-    assert len(list(tmp_path.glob("library-*.npz"))) == 1
+def test_bad_input_exits_2_saying_what(run, tmp_path: Path) -> None:
+    lib = tmp_path / "lib"
+    code, _, err = run("bench", "motion", "--robot", "nope", "--moves", "1", "--library-dir", lib)
+    assert code == 2 and "error: unknown robot 'nope' (known: ur10, panda)" in err
+    code, _, err = run("bench", "motion", "--scene", tmp_path / "nowhere.ttl", "--library-dir", lib)
+    assert code == 2 and "nowhere.ttl: cannot read file" in err
+    code, _, err = run("bench", "motion", "--moves", "0", "--library-dir", lib, "--json", tmp_path / "m.json")
+    assert code == 2 and "error: --moves must be at least 1, got 0" in err
+    assert not lib.exists() and not (tmp_path / "m.json").exists()
+    assert "Traceback" not in err
 
 
 @pytest.mark.slow

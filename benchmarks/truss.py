@@ -10,15 +10,10 @@ are pooled over the tests, after skill A (the first association) and after A&B (
 Conclusions: **True** — resolved, every anchored measurement on its own truss; **Undetermined** —
 not resolved, and some open hypothesis has every association right; **False** — otherwise.
 Robot time (simulated seconds) and compute time (wall seconds) are reported apart.
-
-The devices and skills plugin libraries are reached by module name at run time (the framework
-names no concrete plugin statically), like ``skiros bench motion``.
 """
 
 from __future__ import annotations
 
-import importlib
-import json
 import math
 import statistics
 import time
@@ -27,8 +22,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from rich.console import Console
-from rich.table import Table
 
+from benchmarks.common import BenchError, bench_console, median, pyplot, save_figure, table, write_metrics
+from devices.sim import build_sim
+from skills.greenhouse.queries import GH
+from skills.greenhouse.tasking import SK
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager
 from skiros.primitive.manager import PrimitiveManager
 from skiros.skill import SkillManager, skill
@@ -57,14 +55,8 @@ PAPER_FIG9 = {
     "3.2": "mostly Undetermined",
     "3.3": "mostly Undetermined",
 }
-SK = "http://skiros.dev/ontology/skills/greenhouse.owl#"
-GH = "http://skiros.dev/ontology/greenhouse.owl#"
+#: a truss measurement within this distance (m) of a real truss is correct
 CORRECT = 0.06
-DEVICES_MODULE = "devices.sim"
-
-
-class TrussBenchError(RuntimeError):
-    """The bench cannot run (a plugin library missing, a bad option)."""
 
 
 @dataclass
@@ -122,14 +114,9 @@ def _conclusion(wm: WorldModel, plant: str, truth_by_order: dict[int, Sequence[f
 
 
 class _Setup:
-    """Plugins, loaded once: the plugin manager, the ontologies, the simulator module."""
+    """Plugins, loaded once: the plugin manager and the ontologies."""
 
     def __init__(self) -> None:
-        try:
-            self.sim_module = importlib.import_module(DEVICES_MODULE)
-            importlib.import_module("skills.greenhouse.tasking")
-        except ModuleNotFoundError as exc:
-            raise TrussBenchError(f"the truss bench needs the devices and skills plugin libraries: {exc}") from exc
         self.pm = plugin_manager()
         self.ontologies = ontology_files(self.pm)
         self.dirs = ontology_dirs(self.pm)
@@ -137,7 +124,7 @@ class _Setup:
     def world(self, scene: str) -> WorldModel:
         path = resolve_scene(scene, None)
         if path is None:
-            raise TrussBenchError(f"no scene {scene!r} (a path, or a file of ontology/scenes)")
+            raise BenchError(f"no scene {scene!r} (a path, or a file of ontology/scenes)")
         return WorldModel.from_scene(str(path), ontologies=self.ontologies, catalog=OntologyCatalog(self.dirs))
 
 
@@ -147,7 +134,7 @@ def run_one(setup: _Setup, scene: str, situation: str, seed: int, mode: str, rob
     plant = wm.instances_of(GH + "Plant")[0]
     robot_el = wm.instances_of("skiros:Robot")[0]
     wall0 = time.perf_counter()
-    sim = setup.sim_module.build_sim(wm, robot, seed=seed, plant={"situation": situation})
+    sim = build_sim(wm, robot, seed=seed, plant={"situation": situation})
     try:
         primitives = PrimitiveManager(sim.devices)
         primitives.load_plugins(setup.pm)
@@ -222,8 +209,8 @@ def _metrics(stats: dict[tuple[str, str], SituationStats]) -> dict[str, float]:
         out[f"{pre}viewpoints_std_{situation}"] = s.stat("viewpoints", statistics.stdev)
         for c in ("true", "undetermined", "false"):
             out[f"{pre}{c}_{situation}"] = s.share(c)
-        out[f"{pre}robot_s_median_{situation}"] = statistics.median(r.robot_s for r in s.results)
-        out[f"{pre}compute_s_median_{situation}"] = statistics.median(r.compute_s for r in s.results)
+        out[f"{pre}robot_s_median_{situation}"] = median(r.robot_s for r in s.results)
+        out[f"{pre}compute_s_median_{situation}"] = median(r.compute_s for r in s.results)
         out[f"{pre}tests_{situation}"] = float(len(s.results))
     return out
 
@@ -235,11 +222,8 @@ def _fmt(v: float | None, digits: int = 0) -> str:
 
 
 def _print_tables(console: Console, metrics: dict[str, float], situations: Sequence[str], gnn: bool) -> None:
-    table = Table(title="Table I — precision, recall (%) and viewpoints: ours (MHT) | GNN | paper")
-    table.add_column("")
-    for s in situations:
-        table.add_column(s, justify="right")
-    table.add_row("tests", *(_fmt(metrics[f"tests_{s}"]) + f" | {PAPER['tests'][s]}" for s in situations))
+    t = table("Table I — precision, recall (%) and viewpoints: ours (MHT) | GNN | paper", ["", *situations])
+    t.add_row("tests", *(_fmt(metrics[f"tests_{s}"]) + f" | {PAPER['tests'][s]}" for s in situations))
     for key, label in (
         ("precision_A", "precision A"),
         ("precision_AB", "precision A&B"),
@@ -251,8 +235,8 @@ def _print_tables(console: Console, metrics: dict[str, float], situations: Seque
             ours = _fmt(metrics[f"{key}_{s}"])
             g = f" | {_fmt(metrics[f'gnn_{key}_{s}'])}" if gnn else ""
             row.append(f"{ours}{g} | {PAPER[key][s]}")
-        table.add_row(label, *row)
-    table.add_row(
+        t.add_row(label, *row)
+    t.add_row(
         "gain recall",
         *(
             f"{_fmt(metrics[f'recall_AB_{s}'] - metrics[f'recall_A_{s}'])} | "
@@ -265,16 +249,14 @@ def _print_tables(console: Console, metrics: dict[str, float], situations: Seque
         for s in situations:
             g = f" | {_fmt(metrics[f'gnn_{key}_{s}'], digits)}" if gnn else ""
             row.append(f"{_fmt(metrics[f'{key}_{s}'], digits)}{g} | {_fmt(PAPER[key][s], digits)}")
-        table.add_row(label, *row)
-    table.add_row("robot s (median)", *(_fmt(metrics[f"robot_s_median_{s}"], 1) for s in situations))
-    table.add_row("compute s (median)", *(_fmt(metrics[f"compute_s_median_{s}"], 2) for s in situations))
-    console.print(table)
-    fig = Table(title="Fig. 9 — conclusions (%): True / Undetermined / False")
-    fig.add_column("situation")
-    fig.add_column("ours (MHT)", justify="right")
-    if gnn:
-        fig.add_column("GNN", justify="right")
-    fig.add_column("paper (Fig. 9, as its text reads)")
+        t.add_row(label, *row)
+    t.add_row("robot s (median)", *(_fmt(metrics[f"robot_s_median_{s}"], 1) for s in situations))
+    t.add_row("compute s (median)", *(_fmt(metrics[f"compute_s_median_{s}"], 2) for s in situations))
+    console.print(t)
+    fig = table(
+        "Fig. 9 — conclusions (%): True / Undetermined / False",
+        ["situation", "ours (MHT)", *(["GNN"] if gnn else []), ("paper (Fig. 9, as its text reads)", "left")],
+    )
     for s in situations:
         ours = " / ".join(_fmt(metrics[f"{c}_{s}"]) for c in ("true", "undetermined", "false"))
         cells = [s, ours]
@@ -297,14 +279,14 @@ def run_truss_bench(
     console: Console | None = None,
 ) -> dict[str, float]:
     """Run the bench; ``tests`` per situation (default: the paper's counts). Returns the metrics."""
-    if console is None:  # the tables need ~130 columns; wider than a default pipe's 80
-        console = Console()
-        console = Console(width=max(console.width, 132))
+    console = console or bench_console(min_width=132)  # the tables need ~130 columns
     unknown = [s for s in situations if s not in SITUATIONS]
     if unknown:
-        raise TrussBenchError(f"unknown situations {', '.join(unknown)} (situations: {', '.join(SITUATIONS)})")
+        raise BenchError(f"unknown situations {', '.join(unknown)} (situations: {', '.join(SITUATIONS)})")
+    if not situations:
+        raise BenchError(f"--situations names none (situations: {', '.join(SITUATIONS)})")
     if tests is not None and tests < 1:
-        raise TrussBenchError(f"--tests must be ≥ 1, got {tests}")
+        raise BenchError(f"--tests must be ≥ 1, got {tests}")
     setup = _Setup()
     modes = ("mht", "gnn") if gnn else ("mht",)
     stats: dict[tuple[str, str], SituationStats] = {}
@@ -323,8 +305,7 @@ def run_truss_bench(
     metrics["compute_s_total"] = time.perf_counter() - wall0
     _print_tables(console, metrics, situations, gnn)
     if json_out is not None:
-        json_out.parent.mkdir(parents=True, exist_ok=True)
-        json_out.write_text(json.dumps({"metrics": metrics}, indent=2, sort_keys=True))
+        write_metrics(metrics, json_out, console)
     if plot is not None:
         _plot(metrics, situations, gnn, plot)
     return metrics
@@ -332,13 +313,7 @@ def run_truss_bench(
 
 def _plot(metrics: dict[str, float], situations: Sequence[str], gnn: bool, path: Path) -> None:
     """Fig. 9 as stacked bars (True / Undetermined / False) per situation (matplotlib, Agg)."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError as exc:
-        raise TrussBenchError(f"--plot needs matplotlib: {exc}") from exc
+    plt = pyplot()
     modes = ("", "gnn_") if gnn else ("",)
     fig, ax = plt.subplots(figsize=(8, 3.5))
     width = 0.8 / len(modes)
@@ -362,7 +337,4 @@ def _plot(metrics: dict[str, float], situations: Sequence[str], gnn: bool, path:
     ax.set_ylabel("% of tests")
     ax.set_title("Conclusions per situation (Fig. 9)")
     ax.legend(fontsize=7, ncol=2)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)

@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 from rich.console import Console
 
-from skiros.bench.truss import TrussBenchError, run_truss_bench
+from benchmarks.common import BenchError
+from benchmarks.truss import run_truss_bench
 
 
 def test_one_occluded_plant_with_both_associations(tmp_path: Path) -> None:
@@ -37,7 +38,7 @@ def test_one_occluded_plant_with_both_associations(tmp_path: Path) -> None:
 
 
 def test_bad_options_are_refused() -> None:
-    with pytest.raises(TrussBenchError, match="unknown situations 9"):
+    with pytest.raises(BenchError, match="unknown situations 9"):
         run_truss_bench(tests=1, situations=["9"])
-    with pytest.raises(TrussBenchError, match="--tests must be"):
+    with pytest.raises(BenchError, match="--tests must be"):
         run_truss_bench(tests=0, situations=["1"])

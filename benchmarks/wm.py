@@ -10,16 +10,13 @@ plain-string SPARQL, as SkiROS2 does.
 Every metric is the median of several samples in seconds of compute (wall) time on this
 machine (``time.perf_counter``); ``NAME_p10``/``NAME_p90`` give the spread. Operations faster
 than a millisecond are timed in batches (sample = batch time / batch size). The metric
-names are listed in the README (section "Benchmarks").
+names are listed in ``docs/benchmarks.md``.
 """
 
 from __future__ import annotations
 
 import gc
-import json
 import math
-import os
-import platform
 import random
 import tempfile
 import time
@@ -28,10 +25,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import pyoxigraph as ox
-from rich.console import Console
 from rich.table import Table
 
+from benchmarks.common import (
+    BenchError,
+    Stat,
+    bench_console,
+    format_seconds,
+    machine_summary,
+    progress_printer,
+    table,
+    time_batched,
+    verdict,
+    write_metrics,
+)
 from skiros.world import Pose, WorldModel
 from skiros.world import namespaces as ns
 from skiros.world.store import to_rdflib
@@ -45,9 +52,9 @@ ADDS = 1000
 #: class queried by instances_of: has many members, all through subclasses
 INSTANCES_CLASS = ns.SKIROS + "PhysicalObject"
 SEED = 0
+#: the smallest world the generator builds (three scenes, the big and the small node)
+MIN_SIZE = 100
 
-#: fast operations are timed in batches of at least this many seconds per sample
-_BATCH_TARGET = 1e-3
 #: a slow operation gets about this many seconds of samples (within the limits below)
 _SLOW_BUDGET = 1.5
 _SLOW_MAX_SAMPLES = 25
@@ -157,8 +164,8 @@ def generate_world(n: int, seed: int = SEED) -> GeneratedWorld:
     small Container between the Table of scene 1 and the first Table of scene 2, so neither
     move changes any node's number of descendants. The probe is a Part of scene 2.
     """
-    if n < 100:
-        raise ValueError(f"world size {n} is too small: use at least 100 elements")
+    if n < MIN_SIZE:
+        raise BenchError(f"world size {n} is too small: use at least {MIN_SIZE} elements")
     rng = random.Random(seed)
     wm = WorldModel()
     root = wm.root
@@ -212,56 +219,6 @@ def generate_world(n: int, seed: int = SEED) -> GeneratedWorld:
 
 
 # -- timing ---------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Stat:
-    """Median and spread (10th and 90th percentiles) of per-call seconds."""
-
-    median: float
-    p10: float
-    p90: float
-    samples: int
-    batch: int
-
-
-def _quantile(values: list[float], q: float) -> float:
-    """Linear-interpolation quantile of sorted ``values``."""
-    if len(values) == 1:
-        return values[0]
-    pos = q * (len(values) - 1)
-    lo = math.floor(pos)
-    hi = min(lo + 1, len(values) - 1)
-    return values[lo] + (values[hi] - values[lo]) * (pos - lo)
-
-
-def _stat(per_call: list[float], batch: int) -> Stat:
-    v = sorted(per_call)
-    return Stat(_quantile(v, 0.5), _quantile(v, 0.1), _quantile(v, 0.9), len(v), batch)
-
-
-def time_fast(fn: Callable[[], object], samples: int) -> Stat:
-    """Time an operation that takes well under a millisecond: a warm-up call, a batch size that
-    makes one sample last ``_BATCH_TARGET`` or more, then ``samples`` batches."""
-    perf = time.perf_counter
-    fn()
-    batch = 1
-    while True:
-        t0 = perf()
-        for _ in range(batch):
-            fn()
-        elapsed = perf() - t0
-        if elapsed >= _BATCH_TARGET or batch >= 1 << 20:
-            break
-        batch *= 2
-    gc.collect()
-    per_call = []
-    for _ in range(samples):
-        t0 = perf()
-        for _ in range(batch):
-            fn()
-        per_call.append((perf() - t0) / batch)
-    return _stat(per_call, batch)
-
-
 def time_slow(fn: Callable[[], object], repeats: int, *, teardown: Callable[[], object] | None = None) -> Stat:
     """Time an operation that takes a millisecond or more, one call per sample.
 
@@ -289,7 +246,7 @@ def time_slow(fn: Callable[[], object], repeats: int, *, teardown: Callable[[], 
         n = max(min(repeats, 5), min(_SLOW_MAX_SAMPLES, repeats, int(_SLOW_BUDGET / max(cost, 1e-9))))
         gc.collect()
         per_call = [once() for _ in range(n)]
-    return _stat(per_call, 1)
+    return Stat.of(per_call)
 
 
 # -- ours -----------------------------------------------------------------------------------
@@ -318,9 +275,9 @@ def bench_ours(world: GeneratedWorld, repeats: int, tmp: Path, progress: Callabl
     wm = world.wm
     results: dict[str, Stat] = {}
     progress("ours: queries")
-    results["instances_of"] = time_fast(lambda: wm.instances_of(INSTANCES_CLASS), repeats)
-    results["relations_of"] = time_fast(lambda: wm.relations_of(world.probe), repeats)
-    results["pose_of"] = time_fast(lambda: wm.pose_of(world.probe), repeats)
+    results["instances_of"] = time_batched(lambda: wm.instances_of(INSTANCES_CLASS), repeats)
+    results["relations_of"] = time_batched(lambda: wm.relations_of(world.probe), repeats)
+    results["pose_of"] = time_batched(lambda: wm.pose_of(world.probe), repeats)
 
     def move(node: str, parent: str) -> None:
         with wm.transaction() as tx:
@@ -329,7 +286,7 @@ def bench_ours(world: GeneratedWorld, repeats: int, tmp: Path, progress: Callabl
     progress("ours: re-parent")
     for node, parents in ((world.small, world.small_parents), (world.big, world.big_parents)):
         name = f"reparent_{world.descendants[node]}_desc"
-        results[name] = time_fast(_toggler(move, node, parents), repeats)
+        results[name] = time_batched(_toggler(move, node, parents), repeats)
         if wm.parent_of(node) != parents[0]:
             move(node, parents[0])
 
@@ -514,28 +471,13 @@ def bench_baseline(world: GeneratedWorld, repeats: int, tmp: Path, progress: Cal
 
 
 # -- report -----------------------------------------------------------------------------------
-def _fmt(seconds: float | None) -> str:
-    if seconds is None:
-        return "—"
-    if seconds < 1e-6:
-        return f"{seconds * 1e9:.0f} ns"
-    if seconds < 1e-3:
-        return f"{seconds * 1e6:.1f} µs"
-    if seconds < 1:
-        return f"{seconds * 1e3:.1f} ms"
-    return f"{seconds:.2f} s"
-
-
 def _spread(s: Stat | None) -> str:
     if s is None:
         return "—"
-    return f"{_fmt(s.p10)} – {_fmt(s.p90)}"
+    return f"{format_seconds(s.p10)} – {format_seconds(s.p90)}"
 
 
 def _goal(op: str, ours: dict[str, Stat], small_name: str) -> str:
-    def verdict(ok: bool) -> str:
-        return "[green]PASS[/green]" if ok else "[red]MISS[/red]"
-
     m = ours[op].median
     if op == "instances_of":
         return f"< 1 ms {verdict(m < _GOAL_INSTANCES)}"
@@ -552,41 +494,38 @@ def _goal(op: str, ours: dict[str, Stat], small_name: str) -> str:
 def _table(world: GeneratedWorld, ours: dict[str, Stat], base: dict[str, Stat] | None) -> Table:
     sfx = size_suffix(world.size)
     small_name = f"reparent_{SMALL_DESCENDANTS}_desc"
-    table = Table(
-        title=f"skiros bench wm — {world.size:,} elements (suffix {sfx}); median seconds, compute (wall) time",
+    t = table(
+        f"skiros bench wm — {world.size:,} elements (suffix {sfx}); median seconds, compute (wall) time",
+        [
+            "operation",
+            "ours",
+            "ours p10 – p90",
+            "samples",
+            "baseline (rdflib)",
+            "baseline p10 – p90",
+            "ratio",
+            ("goal", "left"),
+        ],
         caption=(
             f"spread = p10 – p90 of the samples; samples = count × batch size; ratio = baseline / ours; "
             f"goals are set for 10k worlds. instances_of {INSTANCES_CLASS.rsplit('#', 1)[1]} "
             f"({len(world.wm.instances_of(INSTANCES_CLASS)):,} hits), relations_of / pose_of a Part at depth "
             f"{world.depth_of_probe} ({len(world.wm.relations_of(world.probe))} edges)."
         ),
-        caption_justify="left",
     )
-    for col, justify in (
-        ("operation", "left"),
-        ("ours", "right"),
-        ("ours p10 – p90", "right"),
-        ("samples", "right"),
-        ("baseline (rdflib)", "right"),
-        ("baseline p10 – p90", "right"),
-        ("ratio", "right"),
-        ("goal", "left"),
-    ):
-        table.add_column(col, justify=justify)  # type: ignore[arg-type]
     for op, s in ours.items():
         b = base.get(op) if base else None
-        ratio = f"×{b.median / s.median:,.1f}" if b else "—"
-        table.add_row(
+        t.add_row(
             f"{op}_{sfx}",
-            _fmt(s.median),
+            format_seconds(s.median),
             _spread(s),
-            f"{s.samples}×{s.batch}",
-            _fmt(b.median if b else None),
+            f"{s.n}×{s.batch}",
+            format_seconds(b.median if b else None),
             _spread(b),
-            ratio,
+            f"×{b.median / s.median:,.1f}" if b else "—",
             _goal(op, ours, small_name),
         )
-    return table
+    return t
 
 
 def _metrics(sfx: str, prefix: str, stats: dict[str, Stat]) -> dict[str, float]:
@@ -604,14 +543,15 @@ def run_wm_bench(sizes: list[int], repeats: int, json_out: Path | None, baseline
     ``json_out``, write as ``{"metrics": ...}``) the metrics: median seconds per operation, with
     ``_p10``/``_p90`` spread keys, and ``baseline_``-prefixed ones for the rdflib baseline."""
     if repeats < 1:
-        raise ValueError("repeats must be at least 1")
-    console = Console(highlight=False, emoji=False)
-    if not console.is_terminal:
-        console.width = max(console.width, 160)
+        raise BenchError(f"--repeats must be at least 1, got {repeats}")
+    if not sizes:
+        raise BenchError("--sizes names no world size")
+    for n in sizes:
+        if n < MIN_SIZE:
+            raise BenchError(f"world size {n} is too small: use at least {MIN_SIZE} elements")
+    console = bench_console(min_width=160)
     start = time.perf_counter()
-
-    def progress(message: str) -> None:
-        console.print(f"[dim]{time.perf_counter() - start:7.1f} s[/dim]  {message}")
+    progress = progress_printer(console, start)
 
     metrics: dict[str, float] = {}
     with tempfile.TemporaryDirectory(prefix="skiros-bench-wm-") as tmpdir:
@@ -631,22 +571,10 @@ def run_wm_bench(sizes: list[int], repeats: int, json_out: Path | None, baseline
             world.wm.close()
             del world, base
             gc.collect()
-    wall = time.perf_counter() - start
     console.print(
-        f"compute (wall) time on this machine: {wall:.1f} s — {platform.machine()}, {os.cpu_count()} CPUs, "
-        f"Python {platform.python_version()}, pyoxigraph {ox.__version__}, rdflib {_rdflib_version()}"
+        f"compute (wall) time on this machine: {time.perf_counter() - start:.1f} s — "
+        + machine_summary("pyoxigraph", "rdflib")
     )
     if json_out is not None:
-        json_out.parent.mkdir(parents=True, exist_ok=True)
-        json_out.write_text(json.dumps({"metrics": metrics}, indent=2) + "\n")
-        console.print(f"metrics written to {json_out}")
+        write_metrics(metrics, json_out, console)
     return metrics
-
-
-def _rdflib_version() -> str:
-    try:
-        import rdflib
-
-        return str(rdflib.__version__)
-    except ImportError:  # pragma: no cover - rdflib is a dependency
-        return "not installed"

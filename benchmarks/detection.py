@@ -1,8 +1,8 @@
 """Timing and scoring of initial part detection against its Open3D peer, on the same frames.
 
-:func:`run_detection_bench` takes rendered frames with their ground truth (the caller — a bench
-such as ``skiros bench kitting`` — reads the truth through ``devices.sim.scoring`` or the
-segmentation image; nothing here touches the simulator or the world model), runs
+:func:`run_detection_bench` takes rendered frames with their ground truth (the caller reads the
+truth through ``devices.sim.scoring`` or the segmentation image; nothing here touches the
+simulator or the world model), runs
 :func:`~primitives.perception.part_detection.detect_parts` and
 :func:`~primitives.perception.open3d_detection.detect_parts_open3d` alternately on each frame,
 and returns medians and spread of the wall time of both plus detection scores (parts found,
@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-import statistics
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -35,6 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from benchmarks.common import BenchError, Stat, median
 from primitives.perception.open3d_detection import detect_parts_open3d
 from primitives.perception.part_detection import DetectionParams, PalletRegion, PartDetection, detect_parts
 from skiros.device.interfaces import CameraIntrinsics
@@ -100,34 +100,35 @@ def _score(det: PartDetection, frame: BenchFrame, radius: float, s: _Scores) -> 
 
 
 def _summary(prefix: str, s: _Scores, frames: int) -> dict[str, float]:
-    t = np.asarray(s.times)
+    t, cpu = Stat.of(s.times), Stat.of(s.cpu)
+    nan = float("nan")
     out: dict[str, float] = {
-        f"{prefix}detect_median_s": float(np.median(t)),
-        f"{prefix}detect_mean_s": float(t.mean()),
-        f"{prefix}detect_std_s": float(t.std()),
-        f"{prefix}detect_p10_s": float(np.percentile(t, 10)),
-        f"{prefix}detect_p90_s": float(np.percentile(t, 90)),
-        f"{prefix}detect_min_s": float(t.min()),
-        f"{prefix}detect_max_s": float(t.max()),
-        f"{prefix}detect_cpu_median_s": float(np.median(s.cpu)),
-        f"{prefix}detect_cpu_p90_s": float(np.percentile(s.cpu, 90)),
+        f"{prefix}detect_median_s": t.median,
+        f"{prefix}detect_mean_s": t.mean,
+        f"{prefix}detect_std_s": t.std,
+        f"{prefix}detect_p10_s": t.p10,
+        f"{prefix}detect_p90_s": t.p90,
+        f"{prefix}detect_min_s": t.min,
+        f"{prefix}detect_max_s": t.max,
+        f"{prefix}detect_cpu_median_s": cpu.median,
+        f"{prefix}detect_cpu_p90_s": cpu.p90,
         f"{prefix}detect_found": s.found,
         f"{prefix}detect_matched": s.matched,
         f"{prefix}detect_spurious": s.spurious,
         f"{prefix}detect_missed": s.missed,
         f"{prefix}detect_exact_frames": s.exact_frames,
         f"{prefix}detect_frames": frames,
-        f"{prefix}detect_centroid_err_median_m": float(np.median(s.errors)) if s.errors else float("nan"),
-        f"{prefix}detect_centroid_err_max_m": max(s.errors) if s.errors else float("nan"),
-        f"{prefix}detect_centre_err_median_m": float(np.median(s.centre_errors)) if s.centre_errors else float("nan"),
-        f"{prefix}detect_centre_err_max_m": max(s.centre_errors) if s.centre_errors else float("nan"),
-        f"{prefix}detect_pallet_xy_err_median_m": statistics.median(s.pallet_xy) if s.pallet_xy else float("nan"),
-        f"{prefix}detect_pallet_height_err_median_m": statistics.median(s.pallet_z) if s.pallet_z else float("nan"),
+        f"{prefix}detect_centroid_err_median_m": median(s.errors),
+        f"{prefix}detect_centroid_err_max_m": max(s.errors) if s.errors else nan,
+        f"{prefix}detect_centre_err_median_m": median(s.centre_errors),
+        f"{prefix}detect_centre_err_max_m": max(s.centre_errors) if s.centre_errors else nan,
+        f"{prefix}detect_pallet_xy_err_median_m": median(s.pallet_xy),
+        f"{prefix}detect_pallet_height_err_median_m": median(s.pallet_z),
     }
     for status, n in sorted(s.status.items()):
         out[f"{prefix}detect_status_{status}"] = n
     for stage, values in sorted(s.stages.items()):
-        out[f"{prefix}detect_stage_{stage}_median_s"] = float(np.median(values))
+        out[f"{prefix}detect_stage_{stage}_median_s"] = median(values)
     return out
 
 
@@ -156,9 +157,9 @@ def run_detection_bench(
     ``if __name__ == "__main__":`` guard (the child imports the main module).
     """
     if not frames:
-        raise ValueError("run_detection_bench: no frames")
+        raise BenchError("run_detection_bench: no frames")
     if repeats < 1:
-        raise ValueError(f"run_detection_bench: repeats must be ≥ 1, got {repeats}")
+        raise BenchError(f"run_detection_bench: repeats must be ≥ 1, got {repeats}")
     args = (list(frames), params, repeats, match_radius, detector, peer)
     if not isolate:
         return _run(*args)

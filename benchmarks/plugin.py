@@ -1,0 +1,12 @@
+"""Entry point of the ``benchmarks`` plugin library: the ``skiros bench …`` commands."""
+
+from __future__ import annotations
+
+from skiros.plugins import CliCommand, hookimpl
+
+
+@hookimpl
+def skiros_cli_commands():
+    from benchmarks.cli import app
+
+    return [CliCommand("bench", app)]
