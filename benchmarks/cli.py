@@ -157,3 +157,30 @@ def bench_kitting(
         run_kitting_bench(
             runs=runs, scene=scene, seed=seed, json_out=json_out, plot=plot, right_count=right_count, peers=peers
         )
+
+
+@app.command("detection")
+def bench_detection(
+    json_out: JsonOption = None,
+    frames: Annotated[int, typer.Option(help="Frames, each of a freshly loaded pallet.")] = 20,
+    scene: Annotated[str, typer.Option(help="Scene file (or the name of a shipped scene).")] = "kitting_experiment.ttl",
+    seed: Annotated[int, typer.Option(help="Seed of the first pallet (frame k uses seed + k).")] = 0,
+    right_count: Annotated[int, typer.Option("--right", help="Right parts per pallet.")] = 10,
+    repeats: Annotated[int, typer.Option(help="Timed runs of each detector per frame.")] = 3,
+    camera: Annotated[str, typer.Option(help="The workspace camera (its local name).")] = "camera_left",
+    peer: Annotated[bool, typer.Option("--peer/--no-peer", help="Also run the Open3D peer.")] = True,
+) -> None:
+    """Initial part detection on one core against its Open3D peer, on simulated frames of loaded pallets."""
+    with bad_input(FileNotFoundError):
+        from benchmarks.detection import run_detection_command
+
+        run_detection_command(
+            frames=frames,
+            scene=scene,
+            seed=seed,
+            right_count=right_count,
+            repeats=repeats,
+            camera=camera,
+            peer=peer,
+            json_out=json_out,
+        )

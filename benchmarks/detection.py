@@ -1,8 +1,9 @@
-"""Timing and scoring of initial part detection against its Open3D peer, on the same frames.
+"""``skiros bench detection``: initial part detection against its Open3D peer, on the same frames.
 
-:func:`run_detection_bench` takes rendered frames with their ground truth (the caller reads the
-truth through ``devices.sim.scoring`` or the segmentation image; nothing here touches the
-simulator or the world model), runs
+:func:`simulated_frames` renders the workspace camera's view of freshly loaded pallets in the
+simulated lab (seed 002's kitting experiment: right parts and one of each wrong part, where only
+the simulator knows them) with their ground truth read through ``devices.sim`` (for scoring only).
+:func:`run_detection_bench` takes such frames (or any with their truth), runs
 :func:`~primitives.perception.part_detection.detect_parts` and
 :func:`~primitives.perception.open3d_detection.detect_parts_open3d` alternately on each frame,
 and returns medians and spread of the wall time of both plus detection scores (parts found,
@@ -30,15 +31,28 @@ import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
+from rich.console import Console
 from scipy.optimize import linear_sum_assignment
 
-from benchmarks.common import BenchError, Stat, median
+from benchmarks.common import BenchError, Stat, bench_console, format_seconds, median, table, verdict, write_metrics
 from primitives.perception.open3d_detection import detect_parts_open3d
 from primitives.perception.part_detection import DetectionParams, PalletRegion, PartDetection, detect_parts
 from skiros.device.interfaces import CameraIntrinsics
+from skiros.world import namespaces as ns
 from skiros.world.pose import Pose
+
+#: the parts of a pallet: ``right_count`` of the right template and one of each wrong one (as ``skiros bench kitting``)
+RIGHT_TEMPLATE = "kit:alternator_model"
+WRONG_TEMPLATES = ("kit:alternator_b_model", "kit:compressor_model")
+PALLET_CLASS = "http://skiros.dev/ontology/kitting.owl#Pallet"
+#: seed 002, Fig. 7(b), initial part detection: mean, std, min, max (s) and successes / frames
+PAPER = (0.0263, 0.0103, 0.0152, 0.0385, "120 / 120")
+#: the goals of the kitting issue: median time on one core, speed-up over the Open3D peer
+GOAL_MEDIAN_S = 0.015
+GOAL_SPEEDUP = 3.0
 
 Detector = Callable[[np.ndarray, CameraIntrinsics, Pose, PalletRegion, DetectionParams], PartDetection]
 
@@ -219,4 +233,134 @@ def _run(
     return metrics
 
 
-__all__ = ["BenchFrame", "Detector", "run_detection_bench"]
+def simulated_frames(
+    scene: str,
+    frames: int,
+    *,
+    seed: int = 0,
+    right_count: int = 10,
+    camera: str = "camera_left",
+    console: Console | None = None,
+) -> list[BenchFrame]:
+    """``frames`` workspace-camera frames of ``scene``, frame k of a pallet loaded with seed
+    ``seed + k``, each with the true positions of the parts on the pallet and the true pose of the
+    pallet's top; the region the detector searches is where the world model expects the pallet."""
+    from devices.sim import build_sim
+    from devices.sim.pallet_load import on_pallet, true_part_pose
+    from devices.sim.scoring import true_pose
+    from skiros.cli.common import load_world
+
+    load = [{"template": RIGHT_TEMPLATE, "count": right_count, "right": True}]
+    load += [{"template": w, "count": 1, "right": False} for w in WRONG_TEMPLATES]
+    out: list[BenchFrame] = []
+    for k in range(frames):
+        wm = load_world(scene)
+        try:
+            pallets = wm.instances_of(PALLET_CLASS)
+            if not pallets:
+                raise BenchError(f"{scene}: no kit:Pallet to load parts on")
+            pallet = pallets[0]
+            size = [wm.property(pallet, p) for p in (ns.SIZE_X, ns.SIZE_Y, ns.SIZE_Z)]
+            if any(not isinstance(v, int | float) for v in size):
+                raise BenchError(f"{scene}: {wm.ns.compact(pallet)} has no size")
+            sx, sy, sz = (float(v) for v in size)  # type: ignore[arg-type]
+            sim = build_sim(wm, seed=seed + k, pallet_load=load)
+            try:
+                if camera not in sim.cameras:
+                    raise BenchError(f"{scene}: no camera {camera!r} (cameras: {', '.join(sorted(sim.cameras))})")
+                device = sim.cameras[camera]
+                frame = device.capture()
+                parts = on_pallet(sim.world, sim.pallet_parts, pallet)
+                out.append(
+                    BenchFrame(
+                        frame.depth,
+                        device.intrinsics,
+                        frame.camera_pose,
+                        PalletRegion(wm.pose_of(pallet) * Pose((0.0, 0.0, sz / 2)), (sx, sy)),
+                        tuple(tuple(float(v) for v in true_part_pose(sim.world, p).position) for p in parts),
+                        true_pose(sim.world, pallet) * Pose((0.0, 0.0, sz / 2)),
+                    )
+                )
+            finally:
+                sim.close()
+        finally:
+            wm.close()
+        if console is not None:
+            console.print(f"[dim]frame {k + 1}/{frames}: {len(out[-1].parts)} parts on the pallet[/dim]")
+    return out
+
+
+def run_detection_command(
+    *,
+    frames: int = 20,
+    scene: str = "kitting_experiment.ttl",
+    seed: int = 0,
+    right_count: int = 10,
+    repeats: int = 3,
+    camera: str = "camera_left",
+    peer: bool = True,
+    json_out: Path | None = None,
+    console: Console | None = None,
+) -> dict[str, float]:
+    """Render the frames, time and score both detectors on one core, print the table beside the
+    paper's row and the goals, write ``{"metrics": ...}`` to ``json_out``; returns the metrics."""
+    if frames < 1:
+        raise BenchError(f"--frames must be at least 1, got {frames}")
+    if repeats < 1:
+        raise BenchError(f"--repeats must be at least 1, got {repeats}")
+    if right_count < 0:
+        raise BenchError(f"--right must be 0 or more, got {right_count}")
+    console = console or bench_console(min_width=140)
+    rendered = simulated_frames(scene, frames, seed=seed, right_count=right_count, camera=camera, console=console)
+    m = run_detection_bench(rendered, repeats=repeats, peer=detect_parts_open3d if peer else None)
+    t = table(
+        f"initial part detection: {frames} frames of {camera}, {right_count} right + {len(WRONG_TEMPLATES)} wrong parts "
+        f"(seed 002, Fig. 7); wall time on {'one core' if m['single_core'] else 'all cores'}",
+        [
+            "detector",
+            "median",
+            "p10 – p90",
+            "mean",
+            "std",
+            "min",
+            "max",
+            "CPU median",
+            "exact frames",
+            "missed",
+            "spurious",
+        ],
+    )
+    for label, pre in (("ours (integral images)", ""), ("Open3D (RANSAC + DBSCAN)", "peer_")):
+        if f"{pre}detect_median_s" not in m:
+            continue
+        t.add_row(
+            label,
+            format_seconds(m[f"{pre}detect_median_s"]),
+            f"{format_seconds(m[f'{pre}detect_p10_s'])} – {format_seconds(m[f'{pre}detect_p90_s'])}",
+            format_seconds(m[f"{pre}detect_mean_s"]),
+            format_seconds(m[f"{pre}detect_std_s"]),
+            format_seconds(m[f"{pre}detect_min_s"]),
+            format_seconds(m[f"{pre}detect_max_s"]),
+            format_seconds(m[f"{pre}detect_cpu_median_s"]),
+            f"{int(m[f'{pre}detect_exact_frames'])} / {frames}",
+            str(int(m[f"{pre}detect_missed"])),
+            str(int(m[f"{pre}detect_spurious"])),
+        )
+    mean, std, lo, hi, success = PAPER
+    t.add_row("paper (Fig. 7b)", "", "", *(format_seconds(v) for v in (mean, std, lo, hi)), "", success, "", "")
+    console.print(t)
+    console.print(
+        f"goal: median ≤ {GOAL_MEDIAN_S * 1e3:g} ms: {verdict(m['detect_median_s'] <= GOAL_MEDIAN_S, 'met', 'missed')}"
+        + (
+            f"; ≥ {GOAL_SPEEDUP:g}× faster than Open3D: ×{m['detect_speedup']:.1f} wall, "
+            f"×{m['detect_cpu_speedup']:.1f} CPU: {verdict(m['detect_speedup'] >= GOAL_SPEEDUP, 'met', 'missed')}"
+            if peer
+            else ""
+        )
+    )
+    if json_out is not None:
+        write_metrics(m, json_out, console)
+    return m
+
+
+__all__ = ["BenchFrame", "Detector", "run_detection_bench", "run_detection_command", "simulated_frames"]
