@@ -8,6 +8,7 @@ through the ``skiros_cli_commands`` hook (``skiros bench …``, ``skiros precomp
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 
 import pluggy
 import typer
@@ -33,9 +34,10 @@ def _plugin_failed(name: str, exc: Exception) -> None:
     warn(f"plugin {name!r} failed to load ({type(exc).__name__}: {exc}); its commands are left out")
 
 
-def build_app(pm: pluggy.PluginManager | None = None) -> typer.Typer:
+def build_app(pm: pluggy.PluginManager | None = None, *, warn: Callable[[str], None] = warn) -> typer.Typer:
     """The ``skiros`` command line: the built-in commands, then those the plugins of ``pm``
-    contribute (default: every installed plugin; one that fails to load is warned about)."""
+    contribute (default: every installed plugin; one that fails to load is warned about).
+    ``warn`` receives what was left out and why."""
     app = typer.Typer(
         name="skiros",
         no_args_is_help=True,
