@@ -7,8 +7,10 @@ through the ``skiros_cli_commands`` hook (``skiros bench …``, ``skiros precomp
 
 from __future__ import annotations
 
+import functools
 import sys
 from collections.abc import Callable
+from typing import Any
 
 import pluggy
 import typer
@@ -57,13 +59,24 @@ def build_app(pm: pluggy.PluginManager | None = None, *, warn: Callable[[str], N
     return app
 
 
-app = build_app()
+@functools.cache
+def cli_app() -> typer.Typer:
+    """The command line of the installed plugins, built on first use — not when ``skiros.cli`` is
+    imported, since the module of a plugin's commands may itself import ``skiros.cli.common``."""
+    return build_app()
+
+
+def __getattr__(name: str) -> Any:
+    """``skiros.cli.app``: :func:`cli_app`'s command line."""
+    if name == "app":
+        return cli_app()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def main(argv: list[str] | None = None) -> None:
     """Console-script entry point."""
     try:
-        app(args=argv, prog_name="skiros")
+        cli_app()(args=argv, prog_name="skiros")
     except WorldModelError as exc:
         err_console.print(f"[red]error:[/red] {escape(str(exc))}")
         sys.exit(EXIT_BAD_INPUT)

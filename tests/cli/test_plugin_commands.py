@@ -132,3 +132,20 @@ def test_the_command_line_survives_a_broken_plugin(broken_site: Path, tmp_path: 
     )
     assert names.returncode == 0, names.stderr
     assert all(f"'{n}'" in names.stdout for n in ("bench", "precompute", "train-part", "run", "wm"))
+
+
+def test_a_plugins_command_module_may_be_imported_first(tmp_path: Path) -> None:
+    """The command line is built on first use, not on import of skiros.cli: a plugin's command
+    module that imports skiros.cli.common, imported before it, still gets its commands added."""
+    script = textwrap.dedent(
+        """
+        import benchmarks.cli, primitives.cli
+        from skiros.cli import app
+        from skiros.cli.plugin_commands import command_names
+        print(sorted(command_names(app)))
+        """
+    )
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "warning" not in result.stderr
+    assert "'bench'" in result.stdout and "'precompute'" in result.stdout and "'train-part'" in result.stdout
