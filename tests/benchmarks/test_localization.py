@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 
 from benchmarks.localization import run_localization_bench
+from primitives.perception.icp_peers import small_gicp_available
 from tests.primitives.perception.part_scenes import trained_model
 from tests.primitives.perception.test_icp_peers import case
 
@@ -29,3 +30,13 @@ def test_bench_reports_ours_peers_and_verification(alternator) -> None:
     assert metrics["verify_false_rejects"] == 0 and metrics["verify_wrong_detected"] == 1
     assert len(details) == 2 and "icp_point_to_plane" in details[0] and "icp_point_to_plane" not in details[1]
     assert len(lines) == 2 and lines[0].startswith("case 0: ours")
+
+
+def test_without_small_gicp_the_bench_says_it_skips_that_peer() -> None:
+    lines: list[str] = []
+    metrics = run_localization_bench([], peers=("small_gicp",), log=lines.append)
+    if small_gicp_available()[0]:
+        assert not any("skipping" in line for line in lines)
+    else:
+        assert lines == [f"skipping peer small_gicp: {small_gicp_available()[1]}"]
+    assert metrics == {"localize_cases": 0.0}

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from benchmarks.localization import LocalizationCase, pose_errors, run_localization_bench
+from benchmarks.localization import LocalizationCase, pose_errors
 from primitives.perception.icp_peers import run_peer, small_gicp_available
 from primitives.perception.part_models import resolve_part
 from primitives.perception.part_segmentation import segment_part
@@ -46,10 +46,7 @@ def test_peers_converge_near_a_good_start(alternator) -> None:
 def test_small_gicp_peer_or_a_reason(alternator) -> None:
     ok, why = small_gicp_available()
     if not ok:
-        assert "small_gicp" in why
-        lines: list[str] = []
-        run_localization_bench([], peers=("small_gicp",), log=lines.append)
-        assert lines and "skipping peer small_gicp" in lines[0]
+        assert "small_gicp is not installed" in why and "pip install 'skiros[peers]'" in why
         return
     _, model = alternator
     c = case(model, "alternator", 1.0, seed=6)
