@@ -6,7 +6,7 @@ from skiros.plugins import CliCommand, hookimpl
 
 
 @hookimpl
-def skiros_cli_commands():
+def skiros_cli_commands() -> list[CliCommand]:
     from benchmarks.cli import app
 
     return [CliCommand("bench", app)]

@@ -20,7 +20,7 @@ def skiros_primitives():
 
 
 @hookimpl
-def skiros_cli_commands():
+def skiros_cli_commands() -> list[CliCommand]:
     from primitives.cli import precompute, train_part
 
     return [CliCommand("precompute", precompute), CliCommand("train-part", train_part)]
