@@ -310,7 +310,7 @@ def run_detection_command(
         raise BenchError(f"--repeats must be at least 1, got {repeats}")
     if right_count < 0:
         raise BenchError(f"--right must be 0 or more, got {right_count}")
-    console = console or bench_console(min_width=140)
+    console = console or bench_console(min_width=160)
     rendered = simulated_frames(scene, frames, seed=seed, right_count=right_count, camera=camera, console=console)
     m = run_detection_bench(rendered, repeats=repeats, peer=detect_parts_open3d if peer else None)
     t = table(
