@@ -3,9 +3,8 @@
 :class:`LeafSkillBehaviour` and :class:`CompoundSkillBehaviour` ground parameters and
 check pre-conditions when they start, hold-conditions on every tick (before the work),
 and post-conditions after success; every outcome is a typed
-:class:`~skiros.skill.result.SkillResult` handed to a recorder. :class:`ClockTimeout` and
-:class:`RepeatUntil` are decorators that py_trees does not have in this form (py_trees'
-Timeout reads the wall clock; ours reads the manager's clock, simulated or not).
+:class:`~skiros.skill.result.SkillResult` handed to a recorder. The generic decorators of a
+task tree (timeouts on the manager's clock, repeats) are in :mod:`skiros.skill.decorators`.
 
 Every finished run of a skill gets a sequence number, so "why did this subtree fail" is
 answered by the latest failure in it (:func:`latest_failure`), not by tree order: a
@@ -526,72 +525,3 @@ class CompoundSkillBehaviour(SkillRunner, py_trees.decorators.Decorator):
     def terminate(self, new_status: PtStatus) -> None:
         if new_status is _INVALID:
             self._stopped()
-
-
-class ClockTimeout(py_trees.decorators.Decorator):
-    """Fails when the child runs ``seconds`` or longer by the manager's clock.
-
-    The running skills below get ``on_preempt`` and a TIMEOUT result (not PREEMPTED:
-    the task manager can tell a timeout from a stop from outside).
-    """
-
-    def __init__(
-        self, name: str, child: py_trees.behaviour.Behaviour, seconds: float, ctx: SkillContext, recorder: Recorder
-    ) -> None:
-        super().__init__(name=name, child=child)
-        self.seconds, self.ctx, self.recorder = seconds, ctx, recorder
-        self.deadline = 0.0
-        self.timed_out = False
-
-    def initialise(self) -> None:
-        self.deadline = self.ctx.clock.now() + self.seconds
-        self.timed_out = False
-
-    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
-        if self.status is not _RUNNING:
-            self.initialise()
-        if not self._expired():  # past the deadline a running child is not ticked again
-            yield from self.decorated.tick()
-        new_status = self.update()
-        if new_status is not _RUNNING:
-            self.stop(new_status)
-        self.status = new_status
-        yield self
-
-    def _expired(self) -> bool:
-        return self.decorated.status is _RUNNING and self.ctx.clock.now() >= self.deadline
-
-    def update(self) -> PtStatus:
-        if self._expired():
-            self.timed_out = True
-            self.feedback_message = f"timed out after {self.seconds:g} s"
-            mark_stop(self.decorated, FailureKind.TIMEOUT, self.feedback_message)
-            self.decorated.stop(_INVALID)
-            return _FAILURE
-        return self.decorated.status
-
-
-class RepeatUntil(py_trees.decorators.Decorator):
-    """Re-runs the child until it ends with ``until``; then SUCCESS. FAILURE after ``max_repeats``
-    runs that ended otherwise. Each new run starts on the next tick."""
-
-    def __init__(self, name: str, child: py_trees.behaviour.Behaviour, until: str, max_repeats: int | None) -> None:
-        super().__init__(name=name, child=child)
-        self.until = _SUCCESS if until == "success" else _FAILURE
-        self.max_repeats = max_repeats
-        self.count = 0
-
-    def initialise(self) -> None:
-        self.count = 0
-
-    def update(self) -> PtStatus:
-        status = self.decorated.status
-        if status is _RUNNING:
-            return _RUNNING
-        if status is self.until:
-            return _SUCCESS
-        self.count += 1
-        if self.max_repeats is not None and self.count >= self.max_repeats:
-            self.feedback_message = f"gave up after {self.count} repeats"
-            return _FAILURE
-        return _RUNNING

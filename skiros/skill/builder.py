@@ -16,14 +16,8 @@ from typing import Any
 import py_trees
 from py_trees.common import ParallelPolicy
 
-from skiros.skill.behaviour import (
-    ClockTimeout,
-    CompoundSkillBehaviour,
-    LeafSkillBehaviour,
-    NullRecorder,
-    Recorder,
-    RepeatUntil,
-)
+from skiros.skill.behaviour import CompoundSkillBehaviour, LeafSkillBehaviour, NullRecorder, Recorder
+from skiros.skill.decorators import ClockTimeout, RepeatUntil
 from skiros.skill.description import ParameterSpec, ParameterUsage, SkillDescription
 from skiros.skill.scope import Scope
 from skiros.skill.skill import CompoundSkill, Skill, SkillContext
