@@ -1,4 +1,4 @@
-"""YAML task files: parse, validate against a JSON schema, convert to a tree spec.
+"""YAML task files: what a task is (:class:`Task`) and the conversion of a checked file into one.
 
 A task file names a scene, a robot, task variables and either a ``sequence:`` of skill
 steps or one nested ``tree:`` node (see ``docs/tasks.md``). Everything that can be checked
@@ -10,45 +10,25 @@ parameters, types; a goal's relations, elements and classes) is checked when the
 manager builds the tree or plans, with the same precision (:class:`TaskSource` keeps the
 line of every key of a step; goal nodes keep theirs).
 
-Why not ``yaml.safe_load`` alone: it forgets where values were written. The document is
-composed into PyYAML nodes first (``start_mark.line``), constructed from those nodes, and a
-jsonschema error's ``absolute_path`` is walked back through the nodes to find its line.
+The pieces: :mod:`skiros.task.yaml_document` reads the YAML keeping every line,
+:mod:`skiros.task.task_schema` checks the shape, and this module turns the checked data into a
+:class:`Task` (variables, aliases, ``$`` references, tree nodes).
 """
 
 from __future__ import annotations
 
-import difflib
 import re
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import jsonschema
-import yaml
-
 from skiros.skill.tree_spec import COMPOSITES, CompositeNode, Node, SkillNode, Source
-from skiros.task.planning.goal import GOAL_NODE_SCHEMA, GOAL_SCHEMA, Goal, GoalError, parse_goal
-from skiros.world.errors import WorldModelError
+from skiros.task.planning.goal import Goal, GoalError, parse_goal
+from skiros.task.task_schema import LIST_COMPOSITES, TASK_SCHEMA, check_schema
+from skiros.task.yaml_document import TaskFileError, YamlDocument, YamlPath, hint, key_path, what
 from skiros.world.ontology import core_ontology_dir
 
-#: composites that take a list of children, and decorators that take one ``child``
-LIST_COMPOSITES = ("sequence", "selector", "parallel")
-DECORATORS = ("retry", "timeout", "no_fail", "repeat_until")
-NODE_KINDS = ("skill", *COMPOSITES)
-#: planners a task's ``planning: planner:`` may name
-PLANNER_NAMES = ("auto", "fast-downward", "pyperplan")
-
-YamlPath = tuple[str | int, ...]
-
-
-class TaskFileError(WorldModelError):
-    """A task file that cannot run: ``path``, ``line`` (1-based) and ``key`` say where."""
-
-    def __init__(self, message: str, path: str | None = None, line: int | None = None, key: str | None = None):
-        self.path, self.line, self.key, self.reason = path, line, key, message
-        where = f"{path}:{line}" if path and line else (path or "")
-        super().__init__(f"{where}: {message}" if where else message)
+__all__ = ["TASK_SCHEMA", "Task", "TaskFileError", "TaskSource", "load_task", "parse_task", "resolve_scene"]
 
 
 @dataclass
@@ -131,322 +111,6 @@ class Task:
         return self.goal is not None
 
 
-# -- the schema -------------------------------------------------------------------------
-_SCALAR = {"type": ["string", "number", "boolean"]}
-_CHILDREN = {"type": "array", "minItems": 1, "items": {"$ref": "#/$defs/node"}}
-_CHILD = {"$ref": "#/$defs/node"}
-
-
-def _list_composite(kind: str, options: dict[str, Any]) -> dict[str, Any]:
-    body = {
-        "title": kind,
-        "type": "object",
-        "properties": {**options, "children": _CHILDREN},
-        "required": ["children"],
-        "additionalProperties": False,
-    }
-    return {
-        "title": f"{kind} node",
-        "type": "object",
-        "properties": {
-            kind: {"type": ["array", "object"], "if": {"type": "array"}, "then": _CHILDREN, "else": body},
-            "label": {"type": "string"},
-        },
-        "additionalProperties": False,
-    }
-
-
-def _decorator(kind: str, options: dict[str, Any], required: Sequence[str] = ()) -> dict[str, Any]:
-    return {
-        "title": f"{kind} node",
-        "type": "object",
-        "properties": {
-            kind: {
-                "title": kind,
-                "type": "object",
-                "properties": {**options, "child": _CHILD},
-                "required": ["child", *required],
-                "additionalProperties": False,
-            },
-            "label": {"type": "string"},
-        },
-        "additionalProperties": False,
-    }
-
-
-_NODE_SCHEMAS: dict[str, dict[str, Any]] = {
-    "skill": {
-        "title": "skill step",
-        "type": "object",
-        "properties": {
-            "skill": {"type": "string", "minLength": 1},
-            "params": {"type": "object", "additionalProperties": _SCALAR},
-            "remap": {"type": "object", "additionalProperties": {"type": "string", "minLength": 1}},
-            "label": {"type": "string"},
-        },
-        "additionalProperties": False,
-    },
-    "sequence": _list_composite("sequence", {"memory": {"type": "boolean"}}),
-    "selector": _list_composite("selector", {"memory": {"type": "boolean"}}),
-    "parallel": _list_composite("parallel", {"policy": {"enum": ["all", "one"]}}),
-    "retry": _decorator("retry", {"attempts": {"type": "integer", "minimum": 1}}),
-    "timeout": _decorator("timeout", {"seconds": {"type": "number", "exclusiveMinimum": 0}}, ["seconds"]),
-    "no_fail": _decorator("no_fail", {}),
-    "repeat_until": _decorator(
-        "repeat_until",
-        {"until": {"enum": ["failure", "success"]}, "max_repeats": {"type": ["integer", "null"], "minimum": 1}},
-    ),
-}
-
-#: The JSON schema of a task file (JSON Schema 2020-12).
-TASK_SCHEMA: dict[str, Any] = {
-    "$schema": "https://json-schema.org/draft/2020-12/schema",
-    "$id": "urn:skiros:schema:task-file:1",
-    "title": "task file",
-    "type": "object",
-    "properties": {
-        "name": {"type": "string", "minLength": 1},
-        "description": {"type": "string"},
-        "scene": {"type": "string", "minLength": 1},
-        "robot": {"type": "string", "minLength": 1},
-        "subsystem": {"type": "string", "minLength": 1},
-        "clock": {"enum": ["simulated", "wall"]},
-        "rate": {"type": "number", "exclusiveMinimum": 0},
-        "params": {"type": "object", "additionalProperties": {"type": ["string", "number", "boolean", "null"]}},
-        "managers": {"type": "object", "additionalProperties": {"type": "string", "minLength": 1}},
-        "simulation": {
-            "type": "object",
-            "properties": {
-                "robot": {"type": "string", "minLength": 1},
-                "seed": {"type": "integer", "minimum": 0},
-                "grasp_mode": {"enum": ["friction", "weld"]},
-                "cameras": {"type": "boolean"},
-                "plant": {"type": "object", "additionalProperties": {"type": ["string", "number"]}},
-                "pallet_load": {
-                    "type": "array",
-                    "minItems": 1,
-                    "items": {
-                        "type": "object",
-                        "properties": {
-                            "template": {"type": "string", "minLength": 1},
-                            "count": {"type": "integer", "minimum": 1},
-                            "right": {"type": "boolean"},
-                            "pallet": {"type": "string", "minLength": 1},
-                        },
-                        "required": ["template"],
-                        "additionalProperties": False,
-                    },
-                },
-                "operator": {"enum": ["auto", "console"]},
-                "faults": {"type": "array", "items": {"enum": ["slip_once"]}},
-            },
-            "additionalProperties": False,
-        },
-        "sequence": _CHILDREN,
-        "tree": _CHILD,
-        "goal": {"$ref": "#/$defs/goal"},
-        "planning": {
-            "title": "planning section",
-            "type": "object",
-            "properties": {
-                "planner": {"enum": list(PLANNER_NAMES)},
-                "timeout": {"type": "number", "exclusiveMinimum": 0},
-                "max_replans": {"type": "integer", "minimum": 0},
-                "skills": {"type": "array", "minItems": 1, "items": {"type": "string", "minLength": 1}},
-            },
-            "additionalProperties": False,
-        },
-    },
-    "required": ["scene"],
-    "additionalProperties": False,
-    "$defs": {
-        "node": {
-            "title": "tree node",
-            "type": "object",
-            "anyOf": [{"required": [kind]} for kind in NODE_KINDS],
-            "allOf": [{"if": {"required": [kind]}, "then": {"$ref": f"#/$defs/{kind}_node"}} for kind in NODE_KINDS],
-        },
-        **{f"{kind}_node": schema for kind, schema in _NODE_SCHEMAS.items()},
-        "goal": GOAL_SCHEMA,
-        "goal_node": GOAL_NODE_SCHEMA,
-    },
-}
-
-_VALIDATOR = jsonschema.Draft202012Validator(TASK_SCHEMA)
-
-
-# -- YAML with line numbers ---------------------------------------------------------------
-class _Document:
-    """A YAML document: its data and its node tree (for line numbers)."""
-
-    def __init__(self, text: str, path: str) -> None:
-        self.path = path
-        loader = yaml.SafeLoader(text)
-        try:
-            self.root = loader.get_single_node()
-            if self.root is None:
-                raise TaskFileError("the task file is empty", path, 1)
-            self._check_keys(self.root)
-            self.data = loader.construct_document(self.root)
-        except yaml.MarkedYAMLError as exc:
-            raise _syntax_error(exc, path) from None
-        except yaml.YAMLError as exc:
-            raise TaskFileError(f"YAML error: {exc}", path, 1) from None
-        finally:
-            loader.dispose()
-
-    def _check_keys(self, node: yaml.Node) -> None:
-        """Keys must be text and unique (PyYAML would silently keep the last duplicate)."""
-        if isinstance(node, yaml.MappingNode):
-            seen: dict[str, int] = {}
-            for key, value in node.value:
-                if not isinstance(key, yaml.ScalarNode) or key.tag != "tag:yaml.org,2002:str":
-                    raise TaskFileError(
-                        f"keys must be text, got {key.value!r}", self.path, key.start_mark.line + 1, str(key.value)
-                    )
-                if key.value in seen:
-                    raise TaskFileError(
-                        f"duplicate key '{key.value}' (first on line {seen[key.value]})",
-                        self.path,
-                        key.start_mark.line + 1,
-                        key.value,
-                    )
-                seen[key.value] = key.start_mark.line + 1
-                self._check_keys(value)
-        elif isinstance(node, yaml.SequenceNode):
-            for item in node.value:
-                self._check_keys(item)
-
-    def node(self, path: YamlPath) -> tuple[yaml.Node, yaml.Node | None]:
-        """The value node at ``path`` and its key node (None for the root and list items).
-
-        Stops at the deepest node that exists, so a path into a missing key still finds
-        the line of its parent."""
-        node, key_node = self.root, None
-        for step in path:
-            if isinstance(node, yaml.MappingNode) and isinstance(step, str):
-                for k, v in node.value:
-                    if k.value == step:
-                        node, key_node = v, k
-                        break
-                else:
-                    return node, key_node
-            elif isinstance(node, yaml.SequenceNode) and isinstance(step, int) and step < len(node.value):
-                node, key_node = node.value[step], None
-            else:
-                return node, key_node
-        return node, key_node
-
-    def line(self, path: YamlPath, *, key: bool = False) -> int:
-        """1-based line of the value at ``path`` (with ``key``: of its key, where it has one)."""
-        node, key_node = self.node(path)
-        chosen = key_node if key and key_node is not None else node
-        return chosen.start_mark.line + 1
-
-
-def _syntax_error(exc: yaml.MarkedYAMLError, path: str) -> TaskFileError:
-    mark = exc.problem_mark or exc.context_mark
-    line = mark.line + 1 if mark else 1
-    message = f"YAML syntax error: {exc.problem or exc.context or 'cannot parse'}"
-    if exc.context and exc.problem:
-        context_line = exc.context_mark.line + 1 if exc.context_mark else None
-        started = f" started on line {context_line}" if context_line and context_line != line else ""
-        message += f" ({exc.context}{started})"
-    return TaskFileError(message, path, line)
-
-
-def key_path(path: YamlPath) -> str:
-    """``("sequence", 1, "params", "target")`` -> ``sequence[1].params.target``."""
-    text = ""
-    for step in path:
-        text += f"[{step}]" if isinstance(step, int) else (f".{step}" if text else str(step))
-    return text or "(top level)"
-
-
-# -- schema errors -> messages ---------------------------------------------------------------
-_TYPE_WORDS = {
-    "object": "a mapping",
-    "array": "a list",
-    "string": "text",
-    "number": "a number",
-    "integer": "a whole number",
-    "boolean": "true or false",
-    "null": "null",
-}
-
-
-def _what(value: Any) -> str:
-    if isinstance(value, dict):
-        return "a mapping"
-    if isinstance(value, list):
-        return "a list"
-    if value is None:
-        return "null"
-    return repr(value)
-
-
-def _hint(word: str, choices: Sequence[str]) -> str:
-    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
-    return f" (did you mean '{close[0]}'?)" if close else ""
-
-
-def _schema_error(doc: _Document, error: jsonschema.ValidationError) -> TaskFileError:
-    path: YamlPath = tuple(error.absolute_path)
-    where = key_path(path)
-    schema, instance, kind = error.schema, error.instance, error.validator
-    title = schema.get("title", "value") if isinstance(schema, dict) else "value"
-    line = doc.line(path)
-    if kind == "additionalProperties" and isinstance(instance, dict):
-        allowed = list(schema.get("properties", {}))
-        extras = [k for k in instance if k not in allowed]
-        extra = min(extras, key=lambda k: doc.line((*path, k), key=True))
-        kinds = sorted((k for k in instance if k in NODE_KINDS), key=lambda k: doc.line((*path, k), key=True))
-        if title.endswith((" node", " step")) and extra in NODE_KINDS and len(kinds) > 1:
-            extra = kinds[1]  # the second kind written is the one too many
-            message = (
-                f"a tree node is one skill step or one composite, but this one has both '{kinds[0]}' and '{extra}'"
-            )
-        else:
-            message = f"unknown key '{extra}' in the {title}{_hint(extra, allowed)} (allowed: {', '.join(allowed)})"
-        key = (*path, extra)
-        return TaskFileError(f"{key_path(key)}: {message}", doc.path, doc.line(key, key=True), key_path(key))
-    if kind == "required" and isinstance(instance, dict):
-        missing = next(k for k in error.validator_value if k not in instance)
-        return TaskFileError(f"{where}: the {title} needs the key '{missing}'", doc.path, line, where)
-    if kind == "anyOf" and title == "tree node" and isinstance(instance, dict):
-        unknown = [k for k in instance if k not in NODE_KINDS]
-        hint = _hint(unknown[0], NODE_KINDS) if unknown else ""
-        found = f" (found: {', '.join(map(str, instance))}{hint})" if instance else " (found an empty mapping)"
-        return TaskFileError(
-            f"{where}: a tree node needs one of the keys {', '.join(NODE_KINDS)}{found}", doc.path, line, where
-        )
-    if kind == "type":
-        expected = error.validator_value if isinstance(error.validator_value, list) else [error.validator_value]
-        words = " or ".join(_TYPE_WORDS.get(t, t) for t in expected)
-        if title == "tree node":
-            message = f"a tree node must be a mapping such as {{skill: common:Wait}}, got {_what(instance)}"
-        else:
-            message = f"must be {words}, got {_what(instance)}"
-        return TaskFileError(f"{where}: {message}", doc.path, line, where)
-    if kind == "enum":
-        choices = [str(c) for c in error.validator_value]
-        hint = _hint(str(instance), choices)
-        return TaskFileError(
-            f"{where}: must be one of {', '.join(choices)}, got {_what(instance)}{hint}", doc.path, line, where
-        )
-    if kind in ("minimum", "exclusiveMinimum"):
-        op = "≥" if kind == "minimum" else ">"
-        return TaskFileError(
-            f"{where}: must be {op} {error.validator_value}, got {_what(instance)}", doc.path, line, where
-        )
-    if kind == "minItems":
-        return TaskFileError(f"{where}: needs at least one child", doc.path, line, where)
-    if kind == "minLength":
-        return TaskFileError(f"{where}: must not be empty", doc.path, line, where)
-    return TaskFileError(f"{where}: {error.message}", doc.path, line, where)
-
-
-# -- loading -------------------------------------------------------------------------------
 def load_task(path: str | Path) -> Task:
     """Parse and check a task file; raises :class:`TaskFileError` naming file, line and key."""
     file = Path(path)
@@ -462,13 +126,11 @@ def load_task(path: str | Path) -> Task:
 def parse_task(text: str, path: str | Path = "<task>") -> Task:
     """Parse and check task-file text (``path`` is used for messages and relative scenes)."""
     file = Path(path)
-    doc = _Document(text, str(file))
+    doc = YamlDocument(text, str(file))
     data = doc.data
     if not isinstance(data, dict):
-        raise TaskFileError(f"a task file is a mapping of keys (name, scene, ...), got {_what(data)}", str(file), 1)
-    errors = [_schema_error(doc, e) for e in _VALIDATOR.iter_errors(data)]
-    if errors:  # the first in the file (of two on one line, the more specific)
-        raise min(errors, key=lambda e: (e.line or 0, -len(e.key or "")))
+        raise TaskFileError(f"a task file is a mapping of keys (name, scene, ...), got {what(data)}", str(file), 1)
+    check_schema(doc)
     return _Converter(doc, file).task()
 
 
@@ -487,7 +149,7 @@ _VARIABLE = re.compile(r"^[A-Za-z_][A-Za-z0-9_.-]*$")
 class _Converter:
     """Checked data -> :class:`Task` (variables, aliases, ``$`` references, tree nodes)."""
 
-    def __init__(self, doc: _Document, file: Path) -> None:
+    def __init__(self, doc: YamlDocument, file: Path) -> None:
         self.doc, self.file, self.path = doc, file, str(file)
         self.data: dict[str, Any] = doc.data
 
@@ -583,7 +245,7 @@ class _Converter:
             if reference not in params:
                 raise self.fail(
                     f"'{name}: ${reference}' aliases an unknown task variable '{reference}'"
-                    f"{_hint(reference, list(params))} (task variables: {', '.join(params)})",
+                    f"{hint(reference, list(params))} (task variables: {', '.join(params)})",
                     ("params", name),
                 )
             direct[name] = reference
@@ -613,7 +275,7 @@ class _Converter:
             return name
         known = [*self.variables, *self.aliases]
         raise self.fail(
-            f"{what} names the unknown task variable '{name}'{_hint(name, known)} "
+            f"{what} names the unknown task variable '{name}'{hint(name, known)} "
             f"(task variables: {', '.join(known) or 'none; declare them under params:'})",
             path,
         )

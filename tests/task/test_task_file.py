@@ -9,7 +9,7 @@ import pytest
 
 from skiros.skill import CompositeNode, SkillNode
 from skiros.task import TASK_SCHEMA, TaskFileError, TaskSource, load_task, parse_task
-from skiros.task.task_file import key_path
+from skiros.task.yaml_document import key_path
 from tests.task.conftest import BASE_TASK, REPO, TASKS, edit, line_of
 
 
