@@ -46,6 +46,13 @@ class SkirosHookSpecs:
         """Devices (``skiros.device.manager.Device`` instances) built for the world model ``wm``."""
 
     @hookspec
+    def skiros_simulators(self) -> dict[str, Any]:
+        """Simulator backends by name (``{"pybullet": SimulatorFactory(...)}``, see
+        :mod:`skiros.device.simulation`) that a task file's ``simulation: {backend: NAME}`` may
+        choose. Typed ``Any`` here so that a plugin importing this module does not import the
+        device layer (skills must not)."""
+
+    @hookspec
     def skiros_skills(self) -> list[type]:
         """Skill implementations (``Skill`` / ``CompoundSkill`` subclasses). A class attribute
         ``subsystem = "arm"`` restricts one to the skill manager of that subsystem."""

@@ -85,6 +85,14 @@ class SimRobot:
         """World pose of the tool centre point between the fingers (ground truth)."""
         return from_bullet(*self.arm.robot.link_pose(self.arm.robot.spec.tcp_link))
 
+    def info(self) -> dict[str, Any]:
+        """What is simulated, for the trace: the robot model, the seed and the grasp mode."""
+        return {
+            "robot": self.spec.name if self.spec is not None else None,
+            "seed": self.world.seed,
+            "grasp_mode": self.gripper.grasp_mode,
+        }
+
     def close(self) -> None:
         self.world.close()
 

@@ -72,7 +72,7 @@ class Task:
     rate: float = 50.0
     #: skill name -> skill manager (subsystem), for skills that several managers offer
     managers: dict[str, str] = field(default_factory=dict)
-    #: the ``simulation:`` section (``robot``, ``seed``, ``grasp_mode``), or None: no simulator
+    #: the ``simulation:`` section (``backend``, ``seed`` and the backend's options), or None: no simulator
     simulation: dict[str, Any] | None = None
     description: str = ""
     path: Path | None = None
@@ -84,6 +84,8 @@ class Task:
     goal: Goal | None = None
     #: the ``planning:`` options of a goal-state task (``planner``, ``timeout``, ``max_replans``, ``skills``)
     planning: dict[str, Any] = field(default_factory=dict)
+    #: the parsed file, for errors found later at a line of it (a simulator's options); None if built in Python
+    document: YamlDocument | None = field(default=None, repr=False, compare=False)
 
     def locate(self, key: str) -> tuple[int | None, str]:
         """The line (None if unknown) and key path of a key of the file."""
@@ -216,11 +218,12 @@ class _Converter:
             lines=self._lines(),
             goal=goal,
             planning=dict(data.get("planning") or {}),
+            document=self.doc,
         )
 
     def _lines(self) -> dict[str, int]:
         lines = {key: self.doc.line((key,), key=True) for key in self.data}
-        for section in ("params", "managers", "planning"):
+        for section in ("params", "managers", "planning", "simulation"):
             for key in self.data.get(section) or {}:
                 lines[f"{section}.{key}"] = self.doc.line((section, key), key=True)
         return lines

@@ -19,109 +19,48 @@ step runs on the skill manager that offers its skill.
 from __future__ import annotations
 
 import datetime as dt
-import importlib
 import random
 import re
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
-import py_trees
 from py_trees.common import Status as PtStatus
 
+from skiros.device.simulation import Simulation
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager, reasoners
 from skiros.primitive.manager import PrimitiveManager
-from skiros.skill.behaviour import NullRecorder, Recorder, SkillRunner, latest_failure, next_seq
-from skiros.skill.builder import SkillEntry, TreeBuilder, TreeError
+from skiros.skill.behaviour import NullRecorder, Recorder, next_seq
+from skiros.skill.builder import SkillEntry, TreeError
 from skiros.skill.clock import Clock, SimClock, WallClock
-from skiros.skill.decorators import RepeatUntil
 from skiros.skill.manager import SkillManager
 from skiros.skill.result import FailureKind, SkillResult, Status
 from skiros.skill.scope import Scope
-from skiros.skill.skill import SkillContext
-from skiros.skill.tree_spec import Node, SkillNode, Source
-from skiros.task.task_file import Task, TaskFileError, TaskSource, load_task
+from skiros.task.planning.executor import (
+    GoalHandle,
+    GoalStatus,
+    Observer,
+    PlanningOptions,
+    achieve,
+    as_goal,
+    plan_goal,
+    plan_task,
+)
+from skiros.task.planning.goal import Goal
+from skiros.task.planning.pddl import PlanningProblem
+from skiros.task.planning.planner import PlanResult, PlanStatus
+from skiros.task.run_report import TaskProgress, TaskReport
+from skiros.task.simulators import build_simulation, offered_simulators
+from skiros.task.task_file import Task, load_task
+from skiros.task.task_tree import BuiltTask, TaskTreeBuilder, diagnose
 from skiros.task.trace import Listener, TraceRecorder
+from skiros.task.yaml_document import TaskFileError
 from skiros.world import OntologyCatalog, WorldModel
 from skiros.world import namespaces as ns
 
-if TYPE_CHECKING:
-    from skiros.task.planning.executor import GoalHandle, Observer, PlanningOptions
-    from skiros.task.planning.goal import Goal
-    from skiros.task.planning.pddl import PlanningProblem
-    from skiros.task.planning.planner import PlanResult
-
 DEFAULT_TRACE_DIR = Path("out") / "traces"
-
-
-@dataclass
-class TaskReport:
-    """What a run did: its status, the failure that ended it, and how long it took."""
-
-    task: str
-    status: Status
-    failure: SkillResult | None
-    ticks: int
-    sim_seconds: float
-    wall_seconds: float
-    trace: Path | None
-    seed: int | None = None
-    #: the task variables at the end (what the skills filled in)
-    params: dict[str, Any] = field(default_factory=dict)
-    #: skill runs: started, succeeded, failed, preempted
-    skills: dict[str, int] = field(default_factory=dict)
-    #: a goal-state task's request: its plans, their runs and how it ended (else None)
-    goal: GoalHandle | None = None
-
-    @property
-    def ok(self) -> bool:
-        return self.status is Status.SUCCESS
-
-
-@dataclass
-class BuiltTask:
-    """A task's tree, built and checked, ready to tick."""
-
-    task: Task
-    root: py_trees.behaviour.Behaviour
-    scope: Scope
-    clock: Clock
-    period: float
-
-
-@dataclass(frozen=True)
-class RunningSkill:
-    skill: str
-    node: str
-    progress: float | None
-    message: str
-
-
-class TaskProgress:
-    """A live view of a run, handed to ``on_tick`` callbacks (computed on demand: cheap if unused)."""
-
-    def __init__(self, built: BuiltTask, recorder: TraceRecorder) -> None:
-        self.built, self.recorder = built, recorder
-        self.ticks = 0
-
-    @property
-    def sim_time(self) -> float:
-        return self.recorder.sim_time()
-
-    @property
-    def wall_time(self) -> float:
-        return self.recorder.wall_time()
-
-    def running(self) -> list[RunningSkill]:
-        """The skills running now, outermost first."""
-        return [
-            RunningSkill(n.skill_name, n.name, getattr(n, "progress", None), n.feedback_message or "")
-            for n in self.built.root.iterate()
-            if isinstance(n, SkillRunner) and n.status == PtStatus.RUNNING
-        ]
 
 
 def make_clock(kind: str) -> Clock:
@@ -152,12 +91,13 @@ class TaskManager:
     ``out/traces/<task>-<time>.jsonl``, a path writes there, ``False`` writes no file.
     ``clock``: the clock every run ticks on instead of a fresh one of the task's kind — a
     simulator's clock, whose time (and physics) carries over from run to run.
-    ``simulation``: the simulated robot (:func:`devices.sim.build_sim`'s result) when the
-    task file asked for one; the caller closes it (:meth:`close`).
+    ``simulation``: the simulated robot (a plugin simulator's
+    :class:`~skiros.device.simulation.Simulation`) when the task file asked for one; the caller
+    closes it (:meth:`close`).
     """
 
-    #: the simulated robot of a ``simulation:`` task (its world, clock and devices), else None
-    simulation: Any = None
+    #: the simulated robot of a ``simulation:`` task (its clock, devices, info), else None
+    simulation: Simulation | None = None
 
     def __init__(
         self,
@@ -205,7 +145,7 @@ class TaskManager:
             manager = SkillManager(wm, task.subsystem, robot=robot, clock=make_clock(task.clock), rate_hz=task.rate)
             manager.load_plugins(pm)
             return cls(wm, [manager], seed=seed, trace=trace), task
-        sim = build_simulation(wm, task, seed)
+        sim = build_simulation(wm, task, offered_simulators(pm), seed)
         try:
             primitives = PrimitiveManager(sim.devices)
             primitives.load_plugins(pm)
@@ -221,16 +161,9 @@ class TaskManager:
         return tm, task
 
     def simulation_info(self) -> dict[str, Any] | None:
-        """What is simulated (``robot``, ``seed``, ``grasp_mode``), for the trace; None without a simulation."""
-        sim = self.simulation
-        if sim is None:
-            return None
-        spec = getattr(sim, "spec", None)
-        return {
-            "robot": getattr(spec, "name", None),
-            "seed": getattr(sim.world, "seed", None),
-            "grasp_mode": getattr(sim.gripper, "grasp_mode", None),
-        }
+        """What is simulated (the backend's :meth:`~skiros.device.simulation.Simulation.info`), for
+        the trace; None without a simulation."""
+        return self.simulation.info() if self.simulation is not None else None
 
     def close(self) -> None:
         """Release the simulation, if the task file built one."""
@@ -285,7 +218,9 @@ class TaskManager:
         self._check_managers(task)
         clock = clock or make_clock(task.clock)
         scope = Scope(dict(task.params), name="task")
-        builder = _TaskTreeBuilder(self, task, clock, recorder or NullRecorder())
+        builder = TaskTreeBuilder(
+            self.wm, self.managers, self.resolve, self.names, task, clock, recorder or NullRecorder()
+        )
         root = builder.build(task.tree, scope)
         return BuiltTask(task, root, scope, clock, 1.0 / task.rate)
 
@@ -318,8 +253,6 @@ class TaskManager:
     ) -> tuple[PlanningProblem, PlanResult]:
         """Plan for a goal-state task (or a goal) from the current world without running anything:
         the planning problem (``.write_pddl(dir)`` exports it) and the validated plan."""
-        from skiros.task.planning.executor import PlanningOptions, as_goal, plan_goal
-
         task = task_or_goal if isinstance(task_or_goal, Task) else None
         if task is None:
             goal = as_goal(task_or_goal)
@@ -345,8 +278,6 @@ class TaskManager:
         (``{"some": {"a": "kit:Alternator"}, "all": [...]}``). Returns the handle with the
         status, the plan and the result (what failed and why when it was not reached). A goal
         that names unknown things raises :class:`~skiros.task.planning.goal.GoalError`."""
-        from skiros.task.planning.executor import achieve
-
         return achieve(
             self,
             goal,
@@ -358,9 +289,6 @@ class TaskManager:
         )
 
     def _planned(self, task: Task) -> Task:
-        from skiros.task.planning.executor import plan_task
-        from skiros.task.planning.planner import PlanStatus
-
         _problem, result = self.plan(task)
         if result.status is not PlanStatus.SOLVED:
             line, where = task.locate("goal")
@@ -369,8 +297,6 @@ class TaskManager:
 
     def _run_goal(self, task: Task, **options: Any) -> TaskReport:
         """A goal-state task's run: :meth:`achieve`, summed up as one report."""
-        from skiros.task.planning.executor import GoalStatus
-
         wall0 = time.perf_counter()
         handle = self.achieve(task.goal, task=task, **options)
         reports = handle.reports
@@ -507,88 +433,6 @@ class TaskManager:
         )
 
 
-class _LocatedTreeError(TreeError):
-    """A TreeError already pointed at its line in the task file."""
-
-
-class _TaskTreeBuilder(TreeBuilder):
-    """The skill layer's builder with three additions for tasks: each skill runs with the
-    context of the manager that offers it (its primitives, its robot) on the task's clock;
-    ambiguous skills are resolved by the task; and errors point at the line of the key."""
-
-    def __init__(self, tm: TaskManager, task: Task, clock: Clock, recorder: Recorder) -> None:
-        self.tm, self.task = tm, task
-        self.contexts = {m.subsystem: SkillContext(tm.wm, clock, m.ctx.primitives, m.robot) for m in tm.managers}
-        first = tm.managers[0]
-        default = SkillContext(tm.wm, clock, None, first.robot)
-        super().__init__(
-            self._lookup, default, recorder, tm.names, context_for=lambda e: self.contexts.get(e.manager, default)
-        )
-        self._owners: list[str] = []
-
-    def _lookup(self, name: str) -> SkillEntry | None:
-        return self.tm.resolve(name, self.task, self._owners[-1] if self._owners else None)
-
-    def build(self, node: Node, scope: Scope) -> py_trees.behaviour.Behaviour:
-        try:
-            return super().build(node, scope)
-        except _LocatedTreeError:
-            raise
-        except TreeError as exc:
-            raise _locate(exc, node, self.task) from None
-
-    def _skill(self, node: SkillNode, scope: Scope) -> py_trees.behaviour.Behaviour:
-        entry = self._lookup(node.skill)  # compound skills' children resolve ambiguity like their parent
-        if entry is not None:
-            self._owners.append(entry.manager)
-        try:
-            return super()._skill(node, scope)
-        finally:
-            if entry is not None:
-                self._owners.pop()
-
-
-def _locate(exc: TreeError, node: Node, task: Task) -> TreeError:
-    """``exc`` pointed at the line of its key in the task file (``sequence[1].params.target``)."""
-    source = node.source
-    if exc.source is None or exc.source is source:
-        if isinstance(source, TaskSource):
-            line, where = source.locate(exc.key)
-            reason = exc.reason
-            variable = node.remap.get(exc.key) if isinstance(node, SkillNode) and exc.key else None
-            if variable is not None and task.params.get(variable) is not None:
-                var_line, _ = task.locate(f"params.{variable}")
-                at = f", line {var_line}" if var_line else ""
-                reason += f" (task variable '{variable}' = {task.params[variable]!r} is set under params:{at})"
-            return _LocatedTreeError(f"{where}: {reason}", Source(source.path, line), exc.key)
-        return _LocatedTreeError(exc.reason, source, exc.key)
-    label = node.skill if isinstance(node, SkillNode) else node.kind
-    if isinstance(source, TaskSource):
-        return _LocatedTreeError(
-            f"{source.where}: in the expansion of {label}: {exc.reason}", Source(source.path, source.line), exc.key
-        )
-    return _LocatedTreeError(f"in the expansion of {label}: {exc}", source, exc.key)
-
-
-def diagnose(root: py_trees.behaviour.Behaviour, since: int = 0) -> SkillResult | None:
-    """Why a failed tree failed: a ``repeat_until`` that gave up, else the skill layer's
-    explanation (the latest failed skill run since ``since``, a child's cause before its
-    compound skill, timeouts as TIMEOUT)."""
-    for node in root.iterate():
-        if isinstance(node, RepeatUntil) and node.status == PtStatus.FAILURE:
-            last = latest_failure(node.decorated, since) if node.decorated.status == PtStatus.FAILURE else None
-            message = node.feedback_message or "gave up"
-            return SkillResult(
-                node.name,
-                Status.FAILURE,
-                last.kind if last else FailureKind.EXECUTION,
-                f"{message}; the last run failed: {last}" if last else message,
-                last.condition if last else None,
-                last.elements if last else (),
-            )
-    return latest_failure(root, since)
-
-
 def _failed(task: Task, message: str, kind: FailureKind = FailureKind.EXECUTION) -> SkillResult:
     return SkillResult(f"task {task.name}", Status.FAILURE, kind, message)
 
@@ -605,13 +449,6 @@ def _display(path: Path | None) -> str | None:
 
 def _path(task: Task) -> str | None:
     return str(task.path) if task.path else None
-
-
-def _where(step: SkillNode) -> str:
-    source = step.source
-    if isinstance(source, TaskSource):
-        return f"{source.where}, line {source.line}"
-    return str(source) or step.skill
 
 
 def _element(wm: WorldModel, value: Any) -> str | None:
@@ -636,38 +473,6 @@ def _chosen_manager(wm: WorldModel, task: Task, name: str) -> str | None:
         except KeyError:
             continue
     return None
-
-
-#: the module that builds simulations (the devices plugin library); see :func:`build_simulation`
-SIMULATOR_MODULE = "devices.sim"
-
-
-def build_simulation(wm: WorldModel, task: Task, seed: int | None = None) -> Any:
-    """The simulated robot a task's ``simulation:`` section asks for, built from ``wm``.
-
-    ``devices.sim`` is imported by name here: the framework may not import a concrete device
-    library statically (import-linter checks static imports only, and this is the single
-    dynamic entry), and no plugin hook can hand over a simulation — its clock must drive the
-    skill manager, which a list of devices cannot. The seed: the section's ``seed``, else the
-    run's, else 0.
-    """
-    options = dict(task.simulation or {})
-    line, where = task.locate("simulation")
-    try:
-        sim_module = importlib.import_module(SIMULATOR_MODULE)
-    except ImportError as exc:
-        raise TaskFileError(
-            f"simulation: needs the devices plugin library ({SIMULATOR_MODULE}): {exc}", _path(task), line, where
-        ) from None
-    sim_seed = options.pop("seed", None)
-    sim_seed = sim_seed if sim_seed is not None else (seed if seed is not None else 0)
-    robot = options.pop("robot", None)
-    try:
-        return sim_module.build_sim(wm, robot, seed=int(sim_seed), **options)
-    except (OSError, RuntimeError, ValueError, KeyError) as exc:
-        raise TaskFileError(
-            f"simulation: cannot simulate the scene {task.scene}: {exc}", _path(task), line, where
-        ) from None
 
 
 def _check_robot(wm: WorldModel, task: Task) -> str | None:

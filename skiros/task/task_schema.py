@@ -24,6 +24,11 @@ DECORATORS = ("retry", "timeout", "no_fail", "repeat_until")
 NODE_KINDS = ("skill", *COMPOSITES)
 #: planners a task's ``planning: planner:`` may name
 PLANNER_NAMES = ("auto", "fast-downward", "pyperplan")
+#: the keys of a ``simulation:`` section that the framework reads itself (the rest are the backend's)
+SIMULATION_KEYS: dict[str, Any] = {
+    "backend": {"type": "string", "minLength": 1},
+    "seed": {"type": "integer", "minimum": 0},
+}
 
 _SCALAR = {"type": ["string", "number", "boolean"]}
 _CHILDREN = {"type": "array", "minItems": 1, "items": {"$ref": "#/$defs/node"}}
@@ -108,32 +113,10 @@ TASK_SCHEMA: dict[str, Any] = {
         "params": {"type": "object", "additionalProperties": {"type": ["string", "number", "boolean", "null"]}},
         "managers": {"type": "object", "additionalProperties": {"type": "string", "minLength": 1}},
         "simulation": {
+            "title": "simulation section",
             "type": "object",
-            "properties": {
-                "robot": {"type": "string", "minLength": 1},
-                "seed": {"type": "integer", "minimum": 0},
-                "grasp_mode": {"enum": ["friction", "weld"]},
-                "cameras": {"type": "boolean"},
-                "plant": {"type": "object", "additionalProperties": {"type": ["string", "number"]}},
-                "pallet_load": {
-                    "type": "array",
-                    "minItems": 1,
-                    "items": {
-                        "type": "object",
-                        "properties": {
-                            "template": {"type": "string", "minLength": 1},
-                            "count": {"type": "integer", "minimum": 1},
-                            "right": {"type": "boolean"},
-                            "pallet": {"type": "string", "minLength": 1},
-                        },
-                        "required": ["template"],
-                        "additionalProperties": False,
-                    },
-                },
-                "operator": {"enum": ["auto", "console"]},
-                "faults": {"type": "array", "items": {"enum": ["slip_once"]}},
-            },
-            "additionalProperties": False,
+            # the backend's own options are checked against its schema when it is built
+            "properties": SIMULATION_KEYS,
         },
         "sequence": _CHILDREN,
         "tree": _CHILD,

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from devices.sim import scoring
+from skiros.plugins import plugin_manager
 from skiros.task import TaskFileError, TaskManager
 from skiros.world import namespaces as ns
 
@@ -82,14 +83,35 @@ def test_unknown_simulated_robot_is_a_task_file_error(tmp_path: Path) -> None:
     assert info.value.line == 3
 
 
-def test_unknown_simulation_option_is_refused(tmp_path: Path) -> None:
-    with pytest.raises(TaskFileError, match="simulation"):
+def test_unknown_simulation_option_is_refused_at_its_line(tmp_path: Path) -> None:
+    with pytest.raises(TaskFileError, match=r"simulation\.warp: unknown key 'warp' in the pybullet simulation") as info:
         TaskManager.from_task_file(_task(tmp_path, "{robot: ur10, warp: 9}"), trace=False)
+    assert info.value.line == 3 and "allowed: backend, seed, robot, grasp_mode" in str(info.value)
 
 
-def test_without_the_devices_library_the_error_says_so(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    import skiros.task.task_manager as task_manager
+def test_a_bad_pallet_load_entry_is_refused_at_its_line(tmp_path: Path) -> None:
+    path = tmp_path / "bad.yaml"
+    path.write_text(
+        'scene: sim_cell.ttl\nrobot: ":robot"\nsimulation:\n  backend: pybullet\n  pallet_load:\n'
+        "    - {count: 2}\nsequence:\n  - skill: common:Wait\n    params: {duration: 0.1}\n"
+    )
+    with pytest.raises(
+        TaskFileError, match=r"simulation\.pallet_load\[0\]: the pallet load needs the key 'template'"
+    ) as info:
+        TaskManager.from_task_file(path, trace=False)
+    assert info.value.line == 6
 
-    monkeypatch.setattr(task_manager, "SIMULATOR_MODULE", "no_such_devices.sim")
-    with pytest.raises(TaskFileError, match=r"needs the devices plugin library \(no_such_devices.sim\)"):
-        TaskManager.from_task_file(_task(tmp_path, "{robot: ur10}"), trace=False)
+
+def test_an_unknown_backend_names_the_known_ones(tmp_path: Path) -> None:
+    with pytest.raises(TaskFileError, match=r"no simulator backend 'gazebo' \(known backends: pybullet\)") as info:
+        TaskManager.from_task_file(_task(tmp_path, "{backend: gazebo}"), trace=False)
+    assert info.value.line == 3
+
+
+def test_without_a_simulator_plugin_the_error_says_so(tmp_path: Path) -> None:
+    import skills.plugin
+
+    pm = plugin_manager(entry_points=False, plugins=[skills.plugin])
+    with pytest.raises(TaskFileError, match=r"no simulator backend 'pybullet' \(known backends: none") as info:
+        TaskManager.from_task_file(_task(tmp_path, "{robot: ur10}"), trace=False, pm=pm)
+    assert info.value.line == 3

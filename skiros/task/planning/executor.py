@@ -1,6 +1,7 @@
 """Reaching a goal: plan, run the plan as a behaviour tree, and on a failure plan again.
 
-:func:`achieve` is what :meth:`TaskManager.achieve <skiros.task.TaskManager.achieve>` runs:
+:func:`achieve` is what :meth:`TaskManager.achieve <skiros.task.TaskManager.achieve>` runs (any
+:class:`TaskRunner` will do):
 
 1. check the goal against the world model (:func:`~skiros.task.planning.goal.resolve_goal`);
    when it already holds, nothing runs;
@@ -26,8 +27,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
+from skiros.skill.builder import SkillEntry
 from skiros.skill.result import FailureKind, SkillResult
 from skiros.skill.result import Status as SkillStatus
 from skiros.skill.tree_spec import CompositeNode, SkillNode, Source
@@ -35,13 +37,41 @@ from skiros.task.planning.domain import PlanningSkills, planning_skills
 from skiros.task.planning.goal import Goal, Resolved, describe, goal_holds, parse_goal, resolve_goal
 from skiros.task.planning.pddl import PlanningProblem, build_problem
 from skiros.task.planning.planner import DEFAULT_TIMEOUT, Planner, PlanResult, PlanStatus, PlanStep
-from skiros.task.task_file import Task, TaskFileError
+from skiros.task.run_report import TaskProgress, TaskReport
+from skiros.task.task_file import Task
+from skiros.task.trace import Listener
+from skiros.task.yaml_document import TaskFileError
 from skiros.world import WorldModel
 
-if TYPE_CHECKING:
-    from skiros.task.task_manager import TaskManager, TaskReport
-
 DEFAULT_MAX_REPLANS = 3
+
+
+class TaskRunner(Protocol):
+    """What reaching a goal needs of a task manager: its world, its skills, and running a task.
+
+    :class:`~skiros.task.TaskManager` is one; the executor depends on this, not on it."""
+
+    @property
+    def wm(self) -> WorldModel: ...
+
+    def skills(self) -> list[SkillEntry]:
+        """Every loaded skill, per skill manager (``entry.manager`` runs it)."""
+        ...
+
+    def run(
+        self,
+        task: Task,
+        *,
+        seed: int | None = None,
+        trace: str | Path | bool | None = None,
+        on_tick: Callable[[TaskProgress], None] | None = None,
+        on_event: Listener | None = None,
+        max_ticks: int | None = None,
+        timeout: float | None = None,
+    ) -> TaskReport:
+        """Run a sequence task to its end (building and checking it first)."""
+        ...
+
 
 #: called after a failed attempt, before planning again: bring observations into the world model
 Observer = Callable[[WorldModel, SkillResult], None]
@@ -125,7 +155,7 @@ def as_goal(goal: Goal | Any) -> Goal:
     return goal if isinstance(goal, Goal) else parse_goal(goal)
 
 
-def goal_skills(tm: TaskManager, options: PlanningOptions, task: Task | None = None) -> PlanningSkills:
+def goal_skills(tm: TaskRunner, options: PlanningOptions, task: Task | None = None) -> PlanningSkills:
     """The planning actions of every skill manager of ``tm``; the task's ``managers:`` choose
     who runs a skill several managers offer."""
     wm = tm.wm
@@ -153,7 +183,7 @@ def _skills_error(task: Task | None, message: str) -> TaskFileError:
 
 
 def plan_goal(
-    tm: TaskManager, goal: Goal, options: PlanningOptions, task: Task | None = None
+    tm: TaskRunner, goal: Goal, options: PlanningOptions, task: Task | None = None
 ) -> tuple[Resolved, PlanningProblem, PlanResult]:
     """Check the goal, write the problem from the current world, and plan (no execution)."""
     resolved = resolve_goal(goal, tm.wm)
@@ -195,11 +225,12 @@ def plan_task(task: Task, steps: list[PlanStep], wm: WorldModel) -> Task:
         path=task.path,
         aliases=dict(task.aliases),
         lines=dict(task.lines),
+        document=task.document,
     )
 
 
 def achieve(
-    tm: TaskManager,
+    tm: TaskRunner,
     goal: Goal | Any,
     *,
     task: Task | None = None,
