@@ -17,6 +17,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from devices.sim.quiet import quiet_output
+
+with quiet_output():  # PyBullet prints its build time on import
+    import pybullet  # noqa: F401
+
 from devices.sim.arm import SimArm
 from devices.sim.base import SimMobileBase
 from devices.sim.camera import SimRGBDCamera

@@ -21,6 +21,7 @@ import pybullet as p
 
 from devices.sim.camera import SimRGBDCamera, look_at
 from devices.sim.noise import DepthNoise
+from devices.sim.quiet import quiet_output
 from devices.sim.robot import MODELS_DIR
 from skiros.device.interfaces import CameraIntrinsics, RGBDFrame
 from skiros.world.pose import Pose
@@ -71,7 +72,8 @@ class _Client:
     """A DIRECT pybullet client (the ``world`` a SimRGBDCamera needs)."""
 
     def __init__(self) -> None:
-        self.client = p.connect(p.DIRECT)
+        with quiet_output():
+            self.client = p.connect(p.DIRECT)
 
     def close(self) -> None:
         if self.client >= 0:

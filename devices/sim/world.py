@@ -29,6 +29,7 @@ import numpy as np
 import pybullet as p
 from pybullet_utils.bullet_client import BulletClient
 
+from devices.sim.quiet import quiet_output
 from devices.sim.robot import MODELS_DIR, MissingModelFileError, SimModelError
 from skiros.core.clock import SimClock
 from skiros.world import namespaces as ns
@@ -99,7 +100,8 @@ class SimWorld:
         self.rng = np.random.default_rng(seed)
         self.time_step = time_step
         self.mesh_dirs = [*(Path(d) for d in mesh_dirs), MODELS_DIR]
-        self.bc = BulletClient(connection_mode=p.DIRECT)
+        with quiet_output():  # PyBullet prints argv[0]= when it connects
+            self.bc = BulletClient(connection_mode=p.DIRECT)
         #: the PyBullet client id (for code that calls pybullet functions directly)
         self.client: int = self.bc._client
         self.bc.resetSimulation()
