@@ -25,3 +25,14 @@ def empty() -> WorldModel:
     from skiros.world import Ontology
 
     return WorldModel(Ontology.load([REPO / "ontology" / "kitting.owl"]))
+
+
+@pytest.fixture
+def pick_place_trace(tmp_path: Path) -> list[dict]:
+    """The trace events of ``tasks/wm_pick_place.yaml`` run with seed 3."""
+    from skiros.task import TaskManager, read_trace
+
+    tm, task = TaskManager.from_task_file(REPO / "tasks" / "wm_pick_place.yaml", seed=3, trace=tmp_path / "t.jsonl")
+    report = tm.run(task)
+    assert report.ok
+    return read_trace(report.trace)

@@ -18,13 +18,13 @@ import typer
 from rich.markup import escape
 from rich.padding import Padding
 from rich.table import Table
-from rich.text import Text
 
 from skiros.cli.common import console, load_world
+from skiros.cli.trace_view import counts_text, plan_lines, render_trace, skill_line, task_header
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager
 from skiros.skill import SkillEntry, SkillManager
 from skiros.skill.conditions import Condition
-from skiros.task import BuiltTask, Task, TaskManager, TaskProgress, TaskReport, read_trace, render_trace
+from skiros.task import BuiltTask, Task, TaskManager, TaskProgress, TaskReport, read_trace
 from skiros.world import Ontology, OntologyCatalog, WorldModel
 
 EXIT_TASK_FAILED = 1
@@ -67,23 +67,25 @@ def run(
 
 
 def run_task(tm: TaskManager, task: Task) -> TaskReport:
-    """Run with a live status line and a line per finished skill; print the summary."""
+    """Run with a live status line and a line per finished skill; print the summary.
+
+    A goal-state task prints its plan before running it, and each re-plan with the failure it
+    answers; the task's header is printed once."""
     wm = tm.wm
     last_update = [0.0]
+    headed = [False]
     with console.status("checking the task…") as status:
 
         def on_event(event: dict[str, Any]) -> None:
             if event["event"] == "task_start":  # the task passed every check; it runs now
-                console.print(
-                    f"[bold]task {escape(repr(task.name))}[/bold] [dim]{escape(short_path(task.path))} · scene "
-                    f"{escape(short_path(task.scene))}"
-                    + (f" · robot {escape(task.robot)}" if task.robot else "")
-                    + (f" · seed {event['seed']}" if event.get("seed") is not None else "")
-                    + f" · {task.clock} clock at {task.rate:g} Hz[/dim]"
-                )
+                if not headed[0]:
+                    console.print(task_header(event))
+                    headed[0] = True
+                for line in plan_lines(event["plan"]) if event.get("plan") else ():
+                    console.print(line)
                 status.update("running…")
             elif event["event"] == "skill_end":
-                console.print(_skill_line(event))
+                console.print(skill_line(event))
 
         def on_tick(progress: TaskProgress) -> None:
             now = time.perf_counter()
@@ -95,21 +97,6 @@ def run_task(tm: TaskManager, task: Task) -> TaskReport:
         report = tm.run(task, on_tick=on_tick, on_event=on_event)
     print_report(report, wm)
     return report
-
-
-def _skill_line(event: dict[str, Any]) -> Text:
-    mark, style = ("✓", "green") if event["status"] == "success" else ("✗", "red")
-    line = Text("  " + "  " * int(event.get("depth", 0)))
-    line.append(f"{mark} ", style=style)
-    line.append(event["skill"], style="bold")
-    if event.get("node") and event["node"] != event["skill"]:
-        line.append(f" ({event['node']})", style="dim")
-    if event.get("failure"):
-        line.append(f" [{event['failure']}]", style=style)
-    if event.get("message"):
-        line.append(f"  {event['message']}")
-    line.append(f"  {event.get('sim_duration', 0.0):.3f} s", style="dim")
-    return line
 
 
 def _status_text(progress: TaskProgress) -> str:
@@ -129,12 +116,7 @@ def _status_text(progress: TaskProgress) -> str:
 
 def print_report(report: TaskReport, wm: WorldModel) -> None:
     """The result summary of a run."""
-    skills = report.skills
-    counts = f"{skills.get('succeeded', 0)} skill runs succeeded"
-    if skills.get("failed"):
-        counts += f", {skills['failed']} failed"
-    if skills.get("preempted"):
-        counts += f", {skills['preempted']} preempted"
+    counts = counts_text(report.skills)
     timing = f"{report.ticks} ticks, {report.sim_seconds:.3f} s on the task clock, {report.wall_seconds:.3f} s wall"
     if report.ok:
         console.print(f"[bold green]✓ success[/bold green]: {counts}; {timing}")
@@ -149,6 +131,9 @@ def print_report(report: TaskReport, wm: WorldModel) -> None:
                 console.print(f"  condition: {escape(failure.condition.describe())}{escape(iri)}")
             if failure.elements:
                 console.print(f"  elements: {escape(', '.join(wm.ns.compact(e) for e in failure.elements))}")
+    goal = report.goal.result if report.goal is not None else None
+    if goal is not None and report.ok:
+        console.print(f"  [dim]goal:[/dim] {escape(goal.message)}")
     if report.params:
         values = "  ".join(f"{k}={_value(wm, v)}" for k, v in report.params.items())
         console.print(f"  [dim]variables:[/dim] {escape(values)}")

@@ -5,7 +5,7 @@ from skiros.task.task_file import Task, TaskSource, load_task, parse_task
 from skiros.task.task_manager import TaskManager, default_trace_path
 from skiros.task.task_schema import TASK_SCHEMA
 from skiros.task.task_tree import BuiltTask, diagnose
-from skiros.task.trace import TraceError, TraceRecorder, read_trace, render_trace, summarize_changes
+from skiros.task.trace import TraceError, TraceRecorder, read_trace, summarize_changes
 from skiros.task.yaml_document import TaskFileError
 
 __all__ = [
@@ -24,6 +24,5 @@ __all__ = [
     "load_task",
     "parse_task",
     "read_trace",
-    "render_trace",
     "summarize_changes",
 ]

@@ -84,6 +84,9 @@ class Task:
     goal: Goal | None = None
     #: the ``planning:`` options of a goal-state task (``planner``, ``timeout``, ``max_replans``, ``skills``)
     planning: dict[str, Any] = field(default_factory=dict)
+    #: the plan this task runs when a goal's planner made it (``goal``, ``attempt``, ``steps``, ``planner``,
+    #: ``seconds``, ``replanned_after``: the failure it answers), written to the trace; None for a written task
+    plan: dict[str, Any] | None = None
     #: the parsed file, for errors found later at a line of it (a simulator's options); None if built in Python
     document: YamlDocument | None = field(default=None, repr=False, compare=False)
 

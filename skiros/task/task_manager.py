@@ -373,6 +373,7 @@ class TaskManager:
                     "skill_managers": [m.subsystem for m in self.managers],
                     "simulation": self.simulation_info(),
                     "params": {k: built.scope.values.get(k) for k in task.params},
+                    **({"plan": task.plan} if task.plan is not None else {}),
                 },
             )
         except OSError as exc:

@@ -9,11 +9,19 @@ and a world-model subscriber at once. It writes::
     {"event": "skill_start", "id": 1, "parent": null, "depth": 0, "skill": "common:WmPick",
      "node": "common:WmPick", "params": {...}, "tick": 0, "sim_time": 0.0, "wall_time": 0.0001}
     {"event": "skill_end", "id": 1, ..., "started": true, "status": "success", "failure": null,
-     "message": "...", "condition": null, "elements": [], "progress": 1.0,
-     "changes": {"added": [[s, p, o], ...], "removed": [...]}, "summary": ["..."], ...}
+     "message": "...", "condition": null, "elements": [], "handled_by": null, "answered": false,
+     "progress": 1.0, "changes": {"added": [[s, p, o], ...], "removed": [...]}, "summary": ["..."], ...}
     {"event": "wm_change", ...}          # a commit while no skill was running
     {"event": "task_end", "status": "success", "failure": null, "ticks": 27,
-     "sim_seconds": 0.54, "wall_seconds": 0.01, "summary": {...}}
+     "sim_seconds": 0.54, "wall_seconds": 0.01, "summary": {"skills": {...}, ...}}
+
+A failed skill's ``handled_by`` names the selector, ``repeat_until`` or ``no_fail`` that
+decides on the failure (:func:`~skiros.skill.failure_handling.failure_handler`), and
+``answered`` is true for a *check answered no*: a handled failure of a skill that did nothing
+(it did not start, or it ended in the tick it started without changing the world model), such
+as a selector's guard. ``summary.skills`` counts answered checks apart from failures. A run of
+a goal's plan has ``plan`` in its ``task_start`` (the goal, the attempt, the steps, the failure
+it re-plans after). Rendering is the CLI's (:mod:`skiros.cli.trace_view`).
 
 Times are seconds since the task started: ``sim_time`` on the task's clock (simulated, or
 the wall clock for ``clock: wall``), ``wall_time`` on the computer's monotonic clock. IRIs
@@ -34,12 +42,10 @@ from pathlib import Path
 from typing import IO, Any
 
 import py_trees
-from rich.console import Group, RenderableType
-from rich.markup import escape
-from rich.text import Text
 
 from skiros.skill.behaviour import SkillRunner
 from skiros.skill.clock import Clock
+from skiros.skill.failure_handling import failure_handler
 from skiros.skill.result import FailureKind, SkillResult, Status
 from skiros.world import ChangeSet, WorldModel
 from skiros.world import namespaces as ns
@@ -97,6 +103,7 @@ class _Run:
     order: int
     sim_start: float
     wall_start: float
+    tick: int
     added: list[Any] = field(default_factory=list)
     removed: list[Any] = field(default_factory=list)
 
@@ -114,7 +121,8 @@ class TraceRecorder:
         self.compact = wm.ns.compact
         self.path: Path | None = None
         self.tick = 0
-        self.counts = {"started": 0, "succeeded": 0, "failed": 0, "preempted": 0}
+        #: skill runs: started, succeeded, answered (checks answered no), failed (the others), preempted
+        self.counts = {"started": 0, "succeeded": 0, "answered": 0, "failed": 0, "preempted": 0}
         self.last_failure: SkillResult | None = None
         self._file: IO[str] | None = None
         self._runs: dict[int, _Run] = {}
@@ -207,6 +215,7 @@ class TraceRecorder:
                 self._order,
                 self.sim_time(),
                 self.wall_time(),
+                self.tick,
             )
             self._runs[id(node)] = run
             self.counts["started"] += 1
@@ -242,11 +251,22 @@ class TraceRecorder:
                     0,
                     self.sim_time(),
                     self.wall_time(),
+                    self.tick,
                 )
+            handler = None
+            if result.status is Status.FAILURE and result.kind is not FailureKind.PREEMPTED:
+                handler = failure_handler(node)
+            # a check answered no: a handled failure that did nothing (did not start, or ended in
+            # the tick it started without changing the world model)
+            answered = handler is not None and (
+                not started or (run.tick == self.tick and not run.added and not run.removed)
+            )
             if result.status is Status.SUCCESS:
                 self.counts["succeeded"] += 1
             elif result.kind is FailureKind.PREEMPTED:
                 self.counts["preempted"] += 1
+            elif answered:
+                self.counts["answered"] += 1
             else:
                 self.counts["failed"] += 1
                 self.last_failure = result
@@ -266,6 +286,8 @@ class TraceRecorder:
                     "message": result.message,
                     "condition": failure["condition"] if failure else None,
                     "elements": failure["elements"] if failure else [],
+                    "handled_by": {"kind": handler.kind.value, "node": handler.node} if handler else None,
+                    "answered": answered,
                     "progress": result.progress,
                     "params": _jsonable(result.params, self.compact),
                     "changes": {"added": run.added, "removed": run.removed},
@@ -364,17 +386,18 @@ def summarize_changes(wm: WorldModel, added: Iterable[list[Any]], removed: Itera
         if (s, p) in before and (s, p) in after:
             lines.append(f"{s} {p}: {before[s, p]!r} → {after[s, p]!r}")
         elif (s, p) in after:
-            lines.append(f"+ {s} {p} {_show(after[s, p])}")
+            lines.append(f"+ {s} {p} {show_value(after[s, p])}")
         else:
-            lines.append(f"- {s} {p} {_show(before[s, p])}")
+            lines.append(f"- {s} {p} {show_value(before[s, p])}")
     return lines
 
 
-def _show(value: Any) -> str:
+def show_value(value: Any) -> str:
+    """A compacted IRI as it is (``:pallet``), anything else as its repr."""
     return value if isinstance(value, str) and ":" in value and " " not in value else repr(value)
 
 
-# -- reading and rendering ---------------------------------------------------------------------
+# -- reading ---------------------------------------------------------------------
 def read_trace(path: str | Path) -> list[dict[str, Any]]:
     """The events of a trace file; raises :class:`TraceError` naming the line of a bad one."""
     file = Path(path)
@@ -400,101 +423,3 @@ def read_trace(path: str | Path) -> list[dict[str, Any]]:
     if events[0]["event"] != "task_start" or events[0].get("format") != TRACE_FORMAT:
         raise TraceError(f"not a skiros trace: the first event must be a {TRACE_FORMAT} task_start", str(file), 1)
     return events
-
-
-_MARKS = {"success": ("✓", "green"), "failure": ("✗", "red"), "running": ("…", "yellow")}
-
-
-def _params_text(params: dict[str, Any]) -> str:
-    return "  ".join(f"{k}={_show(v)}" for k, v in params.items())
-
-
-def render_trace(events: list[dict[str, Any]], *, max_changes: int = 6, params: bool = True) -> RenderableType:
-    """A timeline of a trace: one line per skill run (indented by nesting) with its start,
-    duration, outcome and the world-model changes it made; failures with their condition."""
-    head = events[0]
-    lines: list[RenderableType] = []
-    title = Text.from_markup(f"[bold]task {escape(repr(head.get('task', '?')))}[/bold]")
-    facts = [
-        f"file {head['file']}" if head.get("file") else None,
-        f"scene {head['scene']}" if head.get("scene") else None,
-        f"robot {head['robot']}" if head.get("robot") else None,
-        f"seed {head['seed']}" if head.get("seed") is not None else "no seed",
-        f"{head.get('clock', 'simulated')} clock at {head.get('rate', 0):g} Hz",
-        f"started {head['started_at']}" if head.get("started_at") else None,
-    ]
-    title.append("  " + " · ".join(f for f in facts if f), style="dim")
-    lines.append(title)
-    if head.get("params"):
-        lines.append(Text("  variables: " + _params_text(head["params"]), style="dim"))
-    lines.append(Text(f"  {'sim t':>9}  {'took':>8}", style="dim"))
-    starts = {e["id"]: e for e in events if e["event"] == "skill_start"}
-    ended = {e["id"] for e in events if e["event"] == "skill_end"}
-    pad = " " * 23
-
-    def detail(indent: str, text: str, style: str = "dim") -> None:
-        lines.append(Text(f"{pad}{indent}  {text}", style=style))
-
-    for event in events[1:]:
-        kind = event["event"]
-        indent = "  " * int(event.get("depth", 0))
-        if kind == "skill_start" and event["id"] not in ended:
-            line = Text(f"  {event['sim_time']:>8.3f}s  {'':>8}  {indent}")
-            line.append("… ", style="yellow")
-            line.append(event["skill"], style="bold")
-            line.append("  never ended (the run stopped)", style="yellow")
-            lines.append(line)
-        elif kind == "skill_end":
-            start = starts.get(event["id"])
-            t0 = start["sim_time"] if start else event["sim_time"]
-            mark, style = _MARKS.get(event["status"], ("?", "white"))
-            line = Text(f"  {t0:>8.3f}s  {event.get('sim_duration', 0.0):>7.3f}s  {indent}")
-            line.append(f"{mark} ", style=style)
-            line.append(event["skill"], style="bold")
-            if event.get("node") and event["node"] != event["skill"]:
-                line.append(f" ({event['node']})", style="dim")
-            if event.get("failure"):
-                line.append(f"  [{event['failure']}]", style=style)
-            if not event.get("started", True):
-                line.append("  did not start", style=style)
-            if event.get("message"):
-                line.append(f"  {event['message']}", style=None if event["status"] == "success" else style)
-            lines.append(line)
-            shown = start["params"] if start else event.get("params", {})
-            if params and shown:
-                detail(indent, _params_text(shown))
-            if event.get("condition"):
-                cond = event["condition"]
-                iri = f" ({cond['iri']})" if cond.get("iri") else ""
-                detail(indent, f"condition: {cond.get('description')}{iri}", "red")
-            if event.get("elements"):
-                detail(indent, "elements: " + ", ".join(event["elements"]), "red")
-            summary = event.get("summary") or []
-            for change in summary[:max_changes]:
-                detail(indent, f"wm {change}", "cyan")
-            if len(summary) > max_changes:
-                detail(indent, f"wm … and {len(summary) - max_changes} more changes", "cyan")
-        elif kind == "wm_change":
-            line = Text(f"  {event['sim_time']:>8.3f}s  {'':>8}  ", style="cyan")
-            line.append("world model changed outside any skill: " + "; ".join(event.get("summary") or []))
-            lines.append(line)
-        elif kind == "task_end":
-            mark, style = _MARKS.get(event["status"], ("?", "white"))
-            counts = (event.get("summary") or {}).get("skills", {})
-            end = Text(f"{mark} task {event['status']}", style=f"bold {style}")
-            end.append(
-                f"  {event.get('ticks', '?')} ticks, {event.get('sim_seconds', 0):.3f} s "
-                f"{'simulated' if head.get('clock', 'simulated') == 'simulated' else 'on the clock'}, "
-                f"{event.get('wall_seconds', 0):.3f} s wall; skills: {counts.get('succeeded', 0)} succeeded, "
-                f"{counts.get('failed', 0)} failed, {counts.get('preempted', 0)} preempted",
-                style="dim",
-            )
-            lines.append(end)
-            failure = event.get("failure")
-            if failure:
-                lines.append(
-                    Text(f"  {failure['skill']} [{failure.get('kind')}] {failure.get('message', '')}", style=style)
-                )
-    if events[-1]["event"] != "task_end":
-        lines.append(Text("… the trace has no task_end: the run was killed or is still going", style="yellow"))
-    return Group(*lines)

@@ -60,7 +60,9 @@ def test_run_writes_the_default_trace_and_shows_it(run, tmp_path: Path, monkeypa
     code, out, err = run("run", TASKS / "clear_pallet.yaml")
     assert code == 0, err
     assert out.count("✓ common:WmPlace (place into the bin)") == 4
-    assert "✗ common:WmPick (pick from the pallet) [precondition]" in out  # the expected end
+    # the expected end: a check answered no, not a failure
+    assert "○ common:WmPick (pick from the pallet) — no: no values for object satisfy the pre-conditions" in out
+    assert "✗" not in out and "8 skill runs succeeded, 1 check answered no;" in out
     match = re.search(r"trace: (out/traces/clear-the-pallet-\d{8}-\d{6}(-\d+)?\.jsonl)", out)
     assert match, out
     trace = tmp_path / match.group(1)

@@ -42,7 +42,7 @@ def test_wm_pick_place_puts_one_part_into_compartment_a(tmp_path: Path) -> None:
     assert report.sim_seconds == pytest.approx(0.5)
     assert report.ticks == 26
     assert report.wall_seconds < 5
-    assert report.skills == {"started": 3, "succeeded": 3, "failed": 0, "preempted": 0}
+    assert report.skills == {"started": 3, "succeeded": 3, "answered": 0, "failed": 0, "preempted": 0}
     assert report.trace == tmp_path / "t.jsonl" and report.trace.exists()
     # the robot got its skills
     assert SCENE_NS + "robot-robot-WmPick" in wm.related(":robot", "skiros:hasSkill")
@@ -55,12 +55,14 @@ def test_clear_pallet_ends_with_success_when_the_pallet_is_empty(tmp_path: Path)
     wm = tm.wm
     assert sorted(wm.children_of(":compartment_b")) == sorted(PARTS)
     assert [c for c in wm.children_of(":pallet") if wm.is_a(c, "skiros:Part")] == []
-    # four picks and places, then the pick that finds nothing: expected, and not the task's failure
-    assert report.skills["succeeded"] == 8 and report.skills["failed"] == 1
+    # four picks and places, then the pick that finds nothing: a check answered no, not a failure
+    assert report.skills["succeeded"] == 8 and report.skills["answered"] == 1 and report.skills["failed"] == 0
     events = read_trace(report.trace)
     failed = [e for e in events if e["event"] == "skill_end" and e["status"] == "failure"]
     assert len(failed) == 1 and failed[0]["failure"] == "precondition" and failed[0]["started"] is False
     assert failed[0]["condition"]["iri"] == "common:WmPick_object_at_location"
+    assert failed[0]["answered"] is True
+    assert failed[0]["handled_by"] == {"kind": "repeat_until", "node": "repeat_until"}
     assert events[-1]["event"] == "task_end" and events[-1]["status"] == "success"
 
 
@@ -364,7 +366,8 @@ tree:
     report = tm.run(task)
     assert report.ok, report.failure
     assert short_children(tm.wm, ":compartment_d") == [":alternator_1"]
-    assert report.skills["failed"] == 2 and report.skills["succeeded"] == 4
+    # the empty compartment C (the selector moves on) and the full gripper (no_fail): checks answered no
+    assert report.skills["answered"] == 2 and report.skills["failed"] == 0 and report.skills["succeeded"] == 4
 
 
 def test_ctrl_c_stops_the_run_and_closes_the_trace(write_task: Callable[..., Path], tmp_path: Path) -> None:

@@ -1,22 +1,18 @@
 """Traces: the JSON Lines events of a run, world-model changes attributed to the innermost
-running skill, change summaries, reading (with bad lines) and rendering."""
+running skill, change summaries, reading (with bad lines). Rendering: tests/cli/test_trace_view.py."""
 
 from __future__ import annotations
 
-import io
-import json
-from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from rich.console import Console
 
 from skills.common.wm_pick_place import WmPick, WmPlace
 from skiros.skill import CompoundSkill, SimClock, SkillManager, Status, sequence, skill
 from skiros.skill.tree_spec import Node
-from skiros.task import Task, TaskManager, TraceError, TraceRecorder, read_trace, render_trace, summarize_changes
+from skiros.task import Task, TaskManager, TraceError, TraceRecorder, read_trace, summarize_changes
 from skiros.world import Pose, WorldModel
-from tests.task.conftest import REPO, TASKS
+from tests.task.conftest import REPO
 
 COMMON_OWL = REPO / "skills" / "common" / "common.owl"
 SCENE = REPO / "ontology" / "scenes" / "kitting_lab.ttl"
@@ -52,14 +48,6 @@ class Kit(CompoundSkill):
         )
 
 
-@pytest.fixture
-def pick_place_trace(tmp_path: Path) -> list[dict]:
-    tm, task = TaskManager.from_task_file(TASKS / "wm_pick_place.yaml", seed=3, trace=tmp_path / "t.jsonl")
-    report = tm.run(task)
-    assert report.ok
-    return read_trace(report.trace)
-
-
 def test_events_of_a_run(pick_place_trace: list[dict]) -> None:
     events = pick_place_trace
     kinds = [e["event"] for e in events]
@@ -76,6 +64,7 @@ def test_events_of_a_run(pick_place_trace: list[dict]) -> None:
     assert pick_start["parent"] is None and pick_start["depth"] == 0
     assert pick_end["id"] == pick_start["id"] and pick_end["status"] == "success" and pick_end["failure"] is None
     assert pick_end["message"] == "picked :alternator_1" and pick_end["progress"] == 1.0
+    assert pick_end["handled_by"] is None and pick_end["answered"] is False
     # the world-model change the pick committed, compacted, and in words
     added, removed = pick_end["changes"]["added"], pick_end["changes"]["removed"]
     assert [":gripper", "skiros:contain", ":alternator_1"] in added
@@ -89,7 +78,7 @@ def test_events_of_a_run(pick_place_trace: list[dict]) -> None:
     end = events[-1]
     assert end["status"] == "success" and end["failure"] is None and end["ticks"] == 26
     assert end["sim_seconds"] == pytest.approx(0.5)
-    assert end["summary"]["skills"] == {"started": 3, "succeeded": 3, "failed": 0, "preempted": 0}
+    assert end["summary"]["skills"] == {"started": 3, "succeeded": 3, "answered": 0, "failed": 0, "preempted": 0}
     assert end["summary"]["params"]["part"] == ":alternator_1"
     times = [e["sim_time"] for e in events]
     assert times == sorted(times)
@@ -115,10 +104,6 @@ def test_changes_go_to_the_innermost_skill_and_compound_skills_nest(tmp_path: Pa
     assert ends["common:WmPick"]["summary"] == [":alternator_1: :pallet → :gripper"]
     assert ends["common:WmPlace"]["summary"] == [":alternator_1: :gripper → :compartment_d"]
     assert ends["ct:Kit"]["changes"] == {"added": [], "removed": []}  # the children made them
-    text = render(events)
-    kit_line = next(line for line in text.splitlines() if "✓ ct:Kit" in line)
-    pick_line = next(line for line in text.splitlines() if "✓ common:WmPick" in line)
-    assert pick_line.index("✓") > kit_line.index("✓")  # indented below its compound skill
 
 
 def test_a_commit_outside_any_skill_is_its_own_event(lab: WorldModel, tmp_path: Path) -> None:
@@ -187,39 +172,3 @@ def test_bad_trace_files(tmp_path: Path, text: str, line: int | None, words: str
     assert info.value.line == line and words in str(info.value)
     with pytest.raises(TraceError, match="no such trace file"):
         read_trace(tmp_path / "nothere.jsonl")
-
-
-def render(events: list[dict], **options) -> str:
-    out = io.StringIO()
-    Console(file=out, width=300, color_system=None).print(render_trace(events, **options))
-    return out.getvalue()
-
-
-def test_rendering_a_run(pick_place_trace: list[dict]) -> None:
-    text = render(pick_place_trace)
-    assert "task 'pick and place one part'" in text and "seed 3" in text
-    lines = text.splitlines()
-    pick = next(i for i, line in enumerate(lines) if "✓ common:WmPick" in line)
-    wait = next(i for i, line in enumerate(lines) if "✓ common:Wait" in line)
-    assert pick < wait and "0.500s" in lines[wait]
-    assert "wm :alternator_1: :pallet → :gripper" in text
-    assert "gripper=:gripper" in text
-    assert "✓ task success" in text and "26 ticks" in text
-    assert "location=:pallet" in text and "location=:pallet" not in render(pick_place_trace, params=False)
-
-
-def test_rendering_a_failure_and_a_cut_trace(tmp_path: Path, write_task: Callable[..., Path]) -> None:
-    text = (TASKS / "wm_pick_place.yaml").read_text().replace("location: $pallet", "location: $kit")
-    tm, task = TaskManager.from_task_file(write_task(text), trace=tmp_path / "t.jsonl")
-    assert not tm.run(task).ok
-    events = read_trace(tmp_path / "t.jsonl")
-    shown = render(events)
-    assert "✗ common:WmPick" in shown and "[precondition]" in shown and "did not start" in shown
-    assert "condition: the part is in the location (common:WmPick_object_at_location)" in shown
-    assert "elements: :compartment_a" in shown
-    assert "✗ task failure" in shown
-    # a run killed half-way: no task_end, a skill that never ended
-    cut = [e for e in json.loads(json.dumps(events)) if e["event"] in ("task_start",)]
-    cut.append({"event": "skill_start", "id": 9, "depth": 0, "skill": "common:Wait", "sim_time": 0.0, "params": {}})
-    shown = render(cut)
-    assert "never ended" in shown and "no task_end" in shown

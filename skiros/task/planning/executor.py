@@ -39,7 +39,7 @@ from skiros.task.planning.pddl import PlanningProblem, build_problem
 from skiros.task.planning.planner import DEFAULT_TIMEOUT, Planner, PlanResult, PlanStatus, PlanStep
 from skiros.task.run_report import TaskProgress, TaskReport
 from skiros.task.task_file import Task
-from skiros.task.trace import Listener
+from skiros.task.trace import Listener, failure_record
 from skiros.task.yaml_document import TaskFileError
 from skiros.world import WorldModel
 
@@ -205,8 +205,9 @@ def plan_tree(steps: list[PlanStep], wm: WorldModel, name: str = "plan") -> Comp
     return CompositeNode("sequence", children, {"memory": True}, name)
 
 
-def plan_task(task: Task, steps: list[PlanStep], wm: WorldModel) -> Task:
-    """The sequence task that runs a plan: the goal task's settings, its skills' managers."""
+def plan_task(task: Task, steps: list[PlanStep], wm: WorldModel, plan: dict[str, Any] | None = None) -> Task:
+    """The sequence task that runs a plan: the goal task's settings, its skills' managers;
+    ``plan`` describes the plan for the trace (see :func:`plan_record`)."""
     managers = dict(task.managers)
     for step in steps:
         managers[wm.ns.compact(step.skill.iri)] = step.manager
@@ -226,7 +227,23 @@ def plan_task(task: Task, steps: list[PlanStep], wm: WorldModel) -> Task:
         aliases=dict(task.aliases),
         lines=dict(task.lines),
         document=task.document,
+        plan=plan,
     )
+
+
+def plan_record(
+    handle: GoalHandle, plan: PlanResult, wm: WorldModel, after: SkillResult | None = None
+) -> dict[str, Any]:
+    """A plan as the trace records it: the goal, which attempt (1: the first plan), the steps,
+    the planner and its time, and the failure this plan answers (a re-plan), else None."""
+    return {
+        "goal": handle.text,
+        "attempt": len(handle.attempts),
+        "steps": [step.text for step in plan.steps],
+        "planner": plan.planner,
+        "seconds": round(plan.seconds, 6),
+        "replanned_after": failure_record(after, wm.ns.compact),
+    }
 
 
 def achieve(
@@ -268,7 +285,7 @@ def achieve(
         if plan.status is not PlanStatus.SOLVED:
             status = GoalStatus.UNREACHABLE if plan.status is PlanStatus.UNSOLVABLE else GoalStatus.TIMEOUT
             return _finish(handle, status, _unreached(handle, plan, failures, wm), failures)
-        run = plan_task(base, plan.steps, wm)
+        run = plan_task(base, plan.steps, wm, plan_record(handle, plan, wm, failures[-1] if failures else None))
         report = tm.run(run, trace=_attempt_trace(trace, attempt_no), **run_options)
         attempt.report = report
         if report.ok and goal_holds(resolved, wm):

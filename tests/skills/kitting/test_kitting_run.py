@@ -1,20 +1,26 @@
-"""System test: a short kitting run in the simulated lab (seed 002's experiment, small)."""
+"""System test: a short kitting run in the simulated lab (seed 002's experiment, small), through
+the CLI's live output: the checks the cycle branches on print dimmed, not as red failures."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
+import pytest
 import yaml
 
 from devices.sim.pallet_load import on_pallet, part_inside
+from skiros.cli.task_commands import run_task
 from skiros.task.task_manager import TaskManager
+from tests.cli.output import capture_run_output
 from tests.conftest import REPO
 
 COMPARTMENTS = [":compartment_a", ":compartment_b", ":compartment_c", ":compartment_d"]
 
 
-def test_a_pallet_of_three_parts_one_wrong_is_cleared_into_the_kit_and_reported(tmp_path: Path, monkeypatch) -> None:
+def test_a_pallet_of_three_parts_one_wrong_is_cleared_into_the_kit_and_reported(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.chdir(tmp_path)  # the trajectory library, part models and snapshot go to ./out
     task = yaml.safe_load((REPO / "tasks" / "kitting_lab.yaml").read_text())
     task["scene"] = str(REPO / "ontology" / "scenes" / "kitting_experiment.ttl")
@@ -24,9 +30,10 @@ def test_a_pallet_of_three_parts_one_wrong_is_cleared_into_the_kit_and_reported(
     ]
     path = tmp_path / "kitting.yaml"
     path.write_text(yaml.safe_dump(task, sort_keys=False))
+    output = capture_run_output(monkeypatch)
     tm, parsed = TaskManager.from_task_file(path, seed=1, trace=tmp_path / "trace.jsonl")
     try:
-        report = tm.run(parsed)
+        report = run_task(tm, parsed)
         events = [json.loads(line) for line in (tmp_path / "trace.jsonl").read_text().splitlines()]
         ends = [e for e in events if e["event"] == "skill_end"]
         assert report.ok, [(e["skill"], e["message"]) for e in ends if e["status"] != "success"][-5:]
@@ -48,5 +55,14 @@ def test_a_pallet_of_three_parts_one_wrong_is_cleared_into_the_kit_and_reported(
         assert wm.property(":pallet", "ks:reportedEmpty") is True
         png = (tmp_path / "out" / "kitting_box.png").read_bytes()
         assert png[:8] == b"\x89PNG\r\n\x1a\n" and int.from_bytes(png[16:20], "big") == 640  # the kit camera's image
+        # the output: the checks of every cycle answered, dimmed; the wrong part a real (handled) failure
+        checks = {"ks:KitFull", "ks:HoldingPart", "ks:PalletEmpty", "ks:PalletNotCleared"}
+        assert checks <= {line.split()[1] for line in output.answered()}
+        red = output.red_failures()
+        assert red and all(line.lstrip().startswith("✗ ks:LocalizePart") for line in red), red
+        assert "handled by the selector 'outcome'" in red[0]
+        answered = sum(1 for e in ends if e["answered"])
+        assert report.skills["answered"] == answered == len(output.answered()) and report.skills["failed"] == len(red)
+        assert f"{answered} checks answered no, {len(red)} failed;" in output.text
     finally:
         tm.close()
