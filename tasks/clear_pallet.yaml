@@ -2,13 +2,13 @@
 #
 # repeat_until {until: failure} runs its child again and again and succeeds as soon as the
 # child fails. The pick fails with a pre-condition failure once no part is left on the
-# pallet, which is exactly how this task is meant to end (the trace shows that last pick as
-# a failed skill run; the task succeeds).
+# pallet, which is exactly how this task is meant to end: the run prints that last pick as a
+# check answered no ("○ common:WmPick ... — no: ..."), and the task succeeds.
 #
 # Caveat: any failure of the child ends the loop the same way. The place is wrapped in a
 # retry, but a place that still fails would also end the task "successfully" with a part left
-# in the gripper; the summary counts it as a failed skill run. Composites alone cannot tell
-# the two failures apart.
+# in the gripper; that place prints red and the summary counts it as failed (a retried
+# failure is never an answered check).
 #
 #   skiros run tasks/clear_pallet.yaml
 name: clear the pallet

@@ -1,4 +1,11 @@
-"""Task layer: YAML task files, the task manager and run traces (goal planning: issue [PLANNING])."""
+"""Task layer: task files, the task manager, goals and their plans, and run traces.
+
+Modules: ``task_file`` (:class:`Task`, loading; with ``yaml_document`` and ``task_schema``),
+``task_manager`` (:class:`TaskManager`), ``task_tree`` (building and explaining a task's tree),
+``run_report`` (:class:`TaskReport`, :class:`TaskProgress`), ``simulators`` (a task's simulation
+from the plugins' backends), ``trace`` (recording and reading), ``planning`` (goals, PDDL,
+planners, the executor that plans, runs and re-plans).
+"""
 
 from skiros.task.run_report import TaskProgress, TaskReport
 from skiros.task.task_file import Task, TaskSource, load_task, parse_task

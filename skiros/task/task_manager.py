@@ -13,7 +13,9 @@ its own manager when that one has them.
 
 Goal-state tasks (``goal:``) and :meth:`TaskManager.achieve` plan a skill sequence over the
 merged skills, run it, and re-plan on failures (:mod:`skiros.task.planning.executor`); each
-step runs on the skill manager that offers its skill.
+step runs on the skill manager that offers its skill. A ``simulation:`` task runs on a plugin
+simulator's clock and devices (:mod:`skiros.task.simulators`). The tree's building and
+diagnosis are in :mod:`skiros.task.task_tree`, the reports in :mod:`skiros.task.run_report`.
 """
 
 from __future__ import annotations
