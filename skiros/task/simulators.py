@@ -45,7 +45,7 @@ def build_simulation(
         line, where = task.locate("simulation.backend" if "simulation.backend" in task.lines else "simulation")
         known = ", ".join(sorted(offered)) or "none: no plugin offers a simulator (skiros_simulators hook)"
         raise TaskFileError(
-            f"simulation: no simulator backend '{backend}' (known backends: {known})", _path(task), line, where
+            f"{where}: no simulator backend '{backend}' (known backends: {known})", _path(task), line, where
         )
     check_options(task, backend, factory)
     sim_seed = options.pop("seed", None)
