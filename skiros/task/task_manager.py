@@ -26,7 +26,7 @@ import re
 import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from py_trees.common import Status as PtStatus
@@ -40,19 +40,6 @@ from skiros.skill.clock import Clock, SimClock, WallClock
 from skiros.skill.manager import SkillManager
 from skiros.skill.result import FailureKind, SkillResult, Status
 from skiros.skill.scope import Scope
-from skiros.task.planning.executor import (
-    GoalHandle,
-    GoalStatus,
-    Observer,
-    PlanningOptions,
-    achieve,
-    as_goal,
-    plan_goal,
-    plan_task,
-)
-from skiros.task.planning.goal import Goal
-from skiros.task.planning.pddl import PlanningProblem
-from skiros.task.planning.planner import PlanResult, PlanStatus
 from skiros.task.run_report import TaskProgress, TaskReport
 from skiros.task.simulators import build_simulation, offered_simulators
 from skiros.task.task_file import Task, load_task
@@ -61,6 +48,12 @@ from skiros.task.trace import Listener, TraceRecorder
 from skiros.task.yaml_document import TaskFileError
 from skiros.world import OntologyCatalog, WorldModel
 from skiros.world import namespaces as ns
+
+if TYPE_CHECKING:  # the planning modules load unified-planning: imported where a goal is planned
+    from skiros.task.planning.executor import GoalHandle, Observer, PlanningOptions
+    from skiros.task.planning.goal import Goal
+    from skiros.task.planning.pddl import PlanningProblem
+    from skiros.task.planning.planner import PlanResult
 
 DEFAULT_TRACE_DIR = Path("out") / "traces"
 
@@ -255,6 +248,8 @@ class TaskManager:
     ) -> tuple[PlanningProblem, PlanResult]:
         """Plan for a goal-state task (or a goal) from the current world without running anything:
         the planning problem (``.write_pddl(dir)`` exports it) and the validated plan."""
+        from skiros.task.planning.executor import PlanningOptions, as_goal, plan_goal
+
         task = task_or_goal if isinstance(task_or_goal, Task) else None
         if task is None:
             goal = as_goal(task_or_goal)
@@ -280,6 +275,8 @@ class TaskManager:
         (``{"some": {"a": "kit:Alternator"}, "all": [...]}``). Returns the handle with the
         status, the plan and the result (what failed and why when it was not reached). A goal
         that names unknown things raises :class:`~skiros.task.planning.goal.GoalError`."""
+        from skiros.task.planning.executor import achieve
+
         return achieve(
             self,
             goal,
@@ -291,6 +288,9 @@ class TaskManager:
         )
 
     def _planned(self, task: Task) -> Task:
+        from skiros.task.planning.executor import plan_task
+        from skiros.task.planning.planner import PlanStatus
+
         _problem, result = self.plan(task)
         if result.status is not PlanStatus.SOLVED:
             line, where = task.locate("goal")
@@ -299,6 +299,8 @@ class TaskManager:
 
     def _run_goal(self, task: Task, **options: Any) -> TaskReport:
         """A goal-state task's run: :meth:`achieve`, summed up as one report."""
+        from skiros.task.planning.executor import GoalStatus
+
         wall0 = time.perf_counter()
         handle = self.achieve(task.goal, task=task, **options)
         reports = handle.reports
