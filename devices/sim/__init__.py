@@ -17,6 +17,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from devices.sim.quiet import quiet_output
+
+with quiet_output():  # PyBullet prints its build time on import
+    import pybullet  # noqa: F401
+
 from devices.sim.arm import SimArm
 from devices.sim.base import SimMobileBase
 from devices.sim.camera import SimRGBDCamera
@@ -84,6 +89,14 @@ class SimRobot:
     def tcp_pose(self) -> Pose:
         """World pose of the tool centre point between the fingers (ground truth)."""
         return from_bullet(*self.arm.robot.link_pose(self.arm.robot.spec.tcp_link))
+
+    def info(self) -> dict[str, Any]:
+        """What is simulated, for the trace: the robot model, the seed and the grasp mode."""
+        return {
+            "robot": self.spec.name if self.spec is not None else None,
+            "seed": self.world.seed,
+            "grasp_mode": self.gripper.grasp_mode,
+        }
 
     def close(self) -> None:
         self.world.close()

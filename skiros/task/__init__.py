@@ -1,8 +1,19 @@
-"""Task layer: YAML task files, the task manager and run traces (goal planning: issue [PLANNING])."""
+"""Task layer: task files, the task manager, goals and their plans, and run traces.
 
-from skiros.task.task_file import TASK_SCHEMA, Task, TaskFileError, TaskSource, load_task, parse_task
-from skiros.task.task_manager import BuiltTask, TaskManager, TaskProgress, TaskReport, default_trace_path, diagnose
-from skiros.task.trace import TraceError, TraceRecorder, read_trace, render_trace, summarize_changes
+Modules: ``task_file`` (:class:`Task`, loading; with ``yaml_document`` and ``task_schema``),
+``task_manager`` (:class:`TaskManager`), ``task_tree`` (building and explaining a task's tree),
+``run_report`` (:class:`TaskReport`, :class:`TaskProgress`), ``simulators`` (a task's simulation
+from the plugins' backends), ``trace`` (recording and reading), ``planning`` (goals, PDDL,
+planners, the executor that plans, runs and re-plans).
+"""
+
+from skiros.task.run_report import TaskProgress, TaskReport
+from skiros.task.task_file import Task, TaskSource, load_task, parse_task
+from skiros.task.task_manager import TaskManager, default_trace_path
+from skiros.task.task_schema import TASK_SCHEMA
+from skiros.task.task_tree import BuiltTask, diagnose
+from skiros.task.trace import TraceError, TraceRecorder, read_trace, summarize_changes
+from skiros.task.yaml_document import TaskFileError
 
 __all__ = [
     "TASK_SCHEMA",
@@ -20,6 +31,5 @@ __all__ = [
     "load_task",
     "parse_task",
     "read_trace",
-    "render_trace",
     "summarize_changes",
 ]
