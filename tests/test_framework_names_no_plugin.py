@@ -16,13 +16,6 @@ from tests.conftest import REPO
 
 PLUGIN_PACKAGES = ("skills", "primitives", "devices", "benchmarks")
 FRAMEWORK = REPO / "skiros"
-#: removed by the benchmarks move (arch-bench): the lead removes these skips at merge
-SKIPPED = (
-    FRAMEWORK / "bench",
-    FRAMEWORK / "cli" / "bench.py",
-    FRAMEWORK / "cli" / "precompute.py",
-    FRAMEWORK / "cli" / "train_part.py",
-)
 IMPORT_FUNCTIONS = ("import_module", "__import__")
 
 
@@ -62,11 +55,7 @@ def plugin_references(source: str, filename: str = "<source>") -> list[str]:
 
 
 def _framework_modules() -> list[Path]:
-    return [
-        path
-        for path in sorted(FRAMEWORK.rglob("*.py"))
-        if not any(path == skip or skip in path.parents for skip in SKIPPED)
-    ]
+    return sorted(FRAMEWORK.rglob("*.py"))
 
 
 def test_no_framework_module_names_a_plugin_package() -> None:
