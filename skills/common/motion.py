@@ -16,8 +16,9 @@ once per tick. Named poses are joint configurations per arm model (:data:`NAMED_
 a ``skiros:Arm`` element may not (yet) override them.
 
 The gripper and the base are driven through the ``gripper_control`` and ``base_control``
-primitives (:mod:`primitives.control`). Skills may not import the primitive layer (it imports
-the device layer), so a missing primitive is caught as the ``LookupError`` it is.
+primitives (:mod:`primitives.control`). Skills may not import the primitive manager (it imports
+the device layer), so a missing primitive is caught as the ``LookupError`` it is; a missing
+primitive manager raises the framework's :class:`~skiros.primitive.errors.PrimitiveError`.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from skiros.primitive.errors import PrimitiveError
 from skiros.skill import Outcome, Skill
 from skiros.world import namespaces as ns
 from skiros.world.pose import Pose
@@ -83,10 +85,6 @@ def tcp_offset(robot: Any) -> Pose:
             q = Quaternion(m.rotation)
             return Pose(tuple(float(v) for v in m.translation), (float(q.x), float(q.y), float(q.z), float(q.w)))
     return Pose((0.0, 0.0, 0.0))
-
-
-class PrimitiveError(LookupError):
-    """No primitives, or not the one a skill needs."""
 
 
 def _status(motion: Any) -> str:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +19,23 @@ err_console = Console(stderr=True, highlight=False, emoji=False)
 
 #: exit code for bad input: a file that does not parse, names unknown things, or breaks an invariant
 EXIT_BAD_INPUT = 2
+#: exit code of an internal error (a bug); commands whose work failed (no plan, a failed run) exit 1 too
+EXIT_INTERNAL_ERROR = 1
+#: environment variable that turns on ``--debug`` (``SKIROS_DEBUG=1``)
+DEBUG_ENV = "SKIROS_DEBUG"
+
+
+@dataclass
+class CliOptions:
+    """The global options of one ``skiros`` invocation (click's context object)."""
+
+    #: print the full traceback of an error
+    debug: bool = False
+
+    @classmethod
+    def from_env(cls) -> CliOptions:
+        """The defaults, with ``debug`` on when ``SKIROS_DEBUG`` is set to 1 (or true, yes, on)."""
+        return cls(debug=os.environ.get(DEBUG_ENV, "").strip().lower() in ("1", "true", "yes", "on"))
 
 
 def load_world(scene: str | Path, pm: Any = None) -> WorldModel:

@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 from rich.markup import escape
 
-from skiros.cli.common import console, format_pose, load_world
+from skiros.cli.common import EXIT_BAD_INPUT, console, err_console, format_pose, load_world
 from skiros.cli.wm import frame_tree
 from skiros.world import CycleError, Pose, WorldModel
 
@@ -80,7 +80,13 @@ def demo(
     console.print(f"elements before {size}, after {len(wm)}: nothing half-written")
 
     console.rule("[bold]6. save and reload")
-    wm.save(str(out))
+    try:
+        wm.save(str(out))
+    except OSError as exc:
+        err_console.print(
+            f"[red]error:[/red] {escape(str(out))}: cannot write the scene: {escape(exc.strerror or str(exc))}"
+        )
+        raise typer.Exit(EXIT_BAD_INPUT) from None
     again = WorldModel.from_scene(str(out))
     same = set(map(str, again.world_triples())) == set(map(str, wm.world_triples()))
     console.print(f"saved {out} ({len(wm)} elements); reloaded graph identical: {same}")

@@ -97,7 +97,14 @@ def pddl(
             raise typer.Exit(EXIT_BAD_INPUT)
         options = PlanningOptions.of(task)
         problem = build_problem(tm.wm, goal_skills(tm, options, task), resolve_goal(task.goal, tm.wm), name=task.name)
-        domain_path, problem_path = problem.write_pddl(out)
+        try:
+            domain_path, problem_path = problem.write_pddl(out)
+        except OSError as exc:
+            where = exc.filename or out
+            err_console.print(
+                f"[red]error:[/red] {escape(str(where))}: cannot write the PDDL: {escape(exc.strerror or str(exc))}"
+            )
+            raise typer.Exit(EXIT_BAD_INPUT) from None
     finally:
         tm.close()
     console.print(f"wrote {escape(str(domain_path))} and {escape(str(problem_path))}")

@@ -1,7 +1,7 @@
 """``skiros run``, ``skiros skills``, ``skiros tree`` and ``skiros trace show``: tasks from the shell.
 
 Bad input (a task file, scene or skill description that is wrong) raises a
-``WorldModelError`` before anything runs; ``skiros.cli.main`` prints it as
+``SkirosError`` before anything runs; ``skiros.cli.main`` prints it as
 ``error: FILE:LINE: message`` and exits with code 2. A task that runs and fails exits with 1.
 """
 

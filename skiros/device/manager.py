@@ -10,6 +10,8 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Any, ClassVar
 
+from skiros.core.errors import SkirosError
+
 
 class Device:
     """Base class of devices: ``kind`` is arm, gripper, camera, base… and ``name`` is unique."""
@@ -23,8 +25,8 @@ class Device:
         """Let go of the hardware or the simulator (not ``close``: a gripper closes its fingers)."""
 
 
-class DeviceError(LookupError):
-    """A device that is not there, or two with one name."""
+class DeviceError(SkirosError, LookupError):
+    """A device that is not there, or two with one name (also a ``LookupError``)."""
 
 
 class DeviceManager:

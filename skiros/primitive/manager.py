@@ -12,6 +12,7 @@ from collections.abc import Iterable
 from typing import Any, ClassVar
 
 from skiros.device.manager import DeviceManager
+from skiros.primitive.errors import PrimitiveError
 
 
 class Primitive:
@@ -21,10 +22,6 @@ class Primitive:
 
     def __init__(self, devices: DeviceManager) -> None:
         self.devices = devices
-
-
-class PrimitiveError(LookupError):
-    """A primitive that is not there, or two with one name."""
 
 
 class PrimitiveManager:

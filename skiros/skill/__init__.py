@@ -5,6 +5,7 @@ from skiros.skill.builder import SkillEntry, TreeBuilder, TreeError
 from skiros.skill.clock import SimClock, WallClock
 from skiros.skill.conditions import Condition, ConditionCheck
 from skiros.skill.description import ParameterSpec, ParameterUsage, SkillDescription, SkillDescriptionError
+from skiros.skill.errors import SkillError
 from skiros.skill.manager import SkillManager, TreeRun
 from skiros.skill.result import FailureKind, Outcome, SkillResult, Status
 from skiros.skill.scope import Scope
@@ -40,6 +41,7 @@ __all__ = [
     "SkillDescription",
     "SkillDescriptionError",
     "SkillEntry",
+    "SkillError",
     "SkillManager",
     "SkillNode",
     "SkillResult",

@@ -25,15 +25,16 @@ from skiros.skill.behaviour import (
     RepeatUntil,
 )
 from skiros.skill.description import ParameterSpec, ParameterUsage, SkillDescription
+from skiros.skill.errors import SkillError
 from skiros.skill.scope import Scope
 from skiros.skill.skill import CompoundSkill, Skill, SkillContext
 from skiros.skill.tree_spec import COMPOSITES, CompositeNode, Node, SkillNode, Source
+from skiros.world import UnknownNameError
 from skiros.world import namespaces as ns
-from skiros.world.errors import WorldModelError
 from skiros.world.rdf_io import coerce
 
 
-class TreeError(WorldModelError):
+class TreeError(SkillError):
     """A tree that cannot run, with the place it was written."""
 
     def __init__(self, message: str, source: Source | None = None, key: str | None = None):
@@ -237,7 +238,7 @@ class TreeBuilder:
                 )
             try:
                 iri = wm.iri(value)
-            except KeyError as exc:
+            except UnknownNameError as exc:
                 raise TreeError(f"parameter '{spec.name}' of {label}: {exc.args[0]}", node.source, spec.name) from None
             if not wm.exists(iri):
                 raise TreeError(

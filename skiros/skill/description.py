@@ -27,16 +27,16 @@ from skiros.skill.conditions import (
     RelationCondition,
     TypeCondition,
 )
+from skiros.skill.errors import SkillError
 from skiros.world import Ontology
 from skiros.world import namespaces as ns
-from skiros.world.errors import WorldModelError
 from skiros.world.rdf_io import coerce
 
 S = ns.SKIROS
 SKILL = S + "Skill"
 
 
-class SkillDescriptionError(WorldModelError):
+class SkillDescriptionError(SkillError):
     """A skill description (in OWL) or an implementation that does not match it."""
 
     def __init__(self, message: str, path: str | None = None, line: int | None = None):

@@ -29,7 +29,7 @@ from skiros.skill.result import FailureKind, SkillResult, Status
 from skiros.skill.scope import Scope
 from skiros.skill.skill import CompoundSkill, Skill, SkillContext
 from skiros.skill.tree_spec import Node
-from skiros.world import WorldModel
+from skiros.world import UnknownNameError, WorldModel
 from skiros.world import namespaces as ns
 
 log = logging.getLogger(__name__)
@@ -118,7 +118,7 @@ class SkillManager:
                 )
             try:
                 iri = self.wm.iri(impl.description)
-            except KeyError as exc:
+            except UnknownNameError as exc:
                 raise SkillDescriptionError(f"{impl.__qualname__}: {exc.args[0]}") from None
             where = f"{impl.__module__}.{impl.__qualname__}"
             if not self.wm.ontology.is_class(iri):
@@ -161,7 +161,7 @@ class SkillManager:
     def lookup(self, name: str) -> SkillEntry | None:
         try:
             return self._skills.get(self.wm.iri(name))
-        except KeyError:
+        except UnknownNameError:
             return None
 
     def names(self) -> list[str]:

@@ -28,8 +28,8 @@ import jsonschema
 import yaml
 
 from skiros.skill.tree_spec import COMPOSITES, CompositeNode, Node, SkillNode, Source
+from skiros.task.errors import TaskError
 from skiros.task.planning.goal import GOAL_NODE_SCHEMA, GOAL_SCHEMA, Goal, GoalError, parse_goal
-from skiros.world.errors import WorldModelError
 from skiros.world.ontology import core_ontology_dir
 
 #: composites that take a list of children, and decorators that take one ``child``
@@ -42,7 +42,7 @@ PLANNER_NAMES = ("auto", "fast-downward", "pyperplan")
 YamlPath = tuple[str | int, ...]
 
 
-class TaskFileError(WorldModelError):
+class TaskFileError(TaskError):
     """A task file that cannot run: ``path``, ``line`` (1-based) and ``key`` say where."""
 
     def __init__(self, message: str, path: str | None = None, line: int | None = None, key: str | None = None):

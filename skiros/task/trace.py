@@ -41,16 +41,16 @@ from rich.text import Text
 from skiros.skill.behaviour import SkillRunner
 from skiros.skill.clock import Clock
 from skiros.skill.result import FailureKind, SkillResult, Status
+from skiros.task.errors import TaskError
 from skiros.world import ChangeSet, WorldModel
 from skiros.world import namespaces as ns
-from skiros.world.errors import WorldModelError
 
 TRACE_FORMAT = "skiros-trace"
 TRACE_VERSION = 1
 Listener = Callable[[dict[str, Any]], None]
 
 
-class TraceError(WorldModelError):
+class TraceError(TaskError):
     """A trace file that cannot be read: ``path`` and ``line`` say where."""
 
     def __init__(self, message: str, path: str, line: int | None = None):
@@ -394,12 +394,69 @@ def read_trace(path: str | Path) -> list[dict[str, Any]]:
             raise TraceError(f"not a JSON object: {exc.msg} (column {exc.colno})", str(file), number) from None
         if not isinstance(event, dict) or not isinstance(event.get("event"), str):
             raise TraceError('each line must be a JSON object with an "event" key', str(file), number)
+        if not events and (event["event"] != "task_start" or event.get("format") != TRACE_FORMAT):
+            raise TraceError(
+                f"not a skiros trace: the first event must be a {TRACE_FORMAT} task_start", str(file), number
+            )
+        _check_fields(event, str(file), number)
         events.append(event)
     if not events:
         raise TraceError("the trace is empty", str(file))
-    if events[0]["event"] != "task_start" or events[0].get("format") != TRACE_FORMAT:
-        raise TraceError(f"not a skiros trace: the first event must be a {TRACE_FORMAT} task_start", str(file), 1)
     return events
+
+
+#: JSON types of the event fields that readers rely on (bool is not a number here)
+_JSON_TYPES: dict[str, tuple[type, ...]] = {
+    "number": (int, float),
+    "string": (str,),
+    "id": (int, str),
+    "object": (dict,),
+    "list": (list,),
+    "whole number": (int,),
+}
+#: per event kind: field -> (JSON type, required)
+_FIELDS: dict[str, dict[str, tuple[str, bool]]] = {
+    "task_start": {"rate": ("number", False), "params": ("object", False)},
+    "skill_start": {
+        "id": ("id", True),
+        "skill": ("string", True),
+        "sim_time": ("number", True),
+        "params": ("object", True),
+        "depth": ("whole number", False),
+    },
+    "skill_end": {
+        "id": ("id", True),
+        "skill": ("string", True),
+        "status": ("string", True),
+        "sim_time": ("number", True),
+        "sim_duration": ("number", False),
+        "depth": ("whole number", False),
+        "condition": ("object", False),
+        "elements": ("list", False),
+        "summary": ("list", False),
+    },
+    "wm_change": {"sim_time": ("number", True), "summary": ("list", False)},
+    "task_end": {
+        "status": ("string", True),
+        "failure": ("object", False),
+        "summary": ("object", False),
+        "sim_seconds": ("number", False),
+        "wall_seconds": ("number", False),
+    },
+}
+
+
+def _check_fields(event: dict[str, Any], path: str, line: int) -> None:
+    """Raise :class:`TraceError` for a missing field, or one of the wrong JSON type."""
+    kind = event["event"]
+    for name, (json_type, required) in _FIELDS.get(kind, {}).items():
+        value = event.get(name)
+        if value is None:
+            if required:
+                raise TraceError(f'a {kind} event has no "{name}" field', path, line)
+        elif isinstance(value, bool) or not isinstance(value, _JSON_TYPES[json_type]):
+            article = "an" if json_type[0] in "aeiou" else "a"
+            raise TraceError(f'"{name}" of a {kind} event must be {article} {json_type}, not {value!r}', path, line)
 
 
 _MARKS = {"success": ("✓", "green"), "failure": ("✗", "red"), "running": ("…", "yellow")}

@@ -5,7 +5,14 @@ The front door is :class:`WorldModel`; :class:`Pose` is the transform type used 
 
 from skiros.world.changes import ChangeSet, Subscription
 from skiros.world.element import Element, Relation
-from skiros.world.errors import CycleError, ParseError, SanityCheckError, UnknownElementError, WorldModelError
+from skiros.world.errors import (
+    CycleError,
+    ParseError,
+    SanityCheckError,
+    UnknownElementError,
+    UnknownNameError,
+    WorldModelError,
+)
 from skiros.world.ontology import Ontology, OntologyCatalog
 from skiros.world.pose import Pose, PoseError
 from skiros.world.reasoner import Reasoner
@@ -49,6 +56,7 @@ __all__ = [
     "Transaction",
     "TripleStore",
     "UnknownElementError",
+    "UnknownNameError",
     "Unrelate",
     "WorldModel",
     "WorldModelError",

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from skiros.core.errors import SkirosError
 
-class WorldModelError(Exception):
+
+class WorldModelError(SkirosError):
     """Base class of every world-model error."""
 
 
@@ -21,15 +23,21 @@ class ParseError(WorldModelError):
         super().__init__(f"{where}: {message}" if where else message)
 
 
-class UnknownElementError(WorldModelError, KeyError):
+class UnknownNameError(WorldModelError, KeyError):
+    """A name that does not resolve: an unknown prefix, a string that is neither an IRI nor a
+    prefixed name, an unregistered reasoner. Also a ``KeyError``, for callers that look names
+    up like dictionary keys."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
+
+
+class UnknownElementError(UnknownNameError):
     """An element id that is not in the world model."""
 
     def __init__(self, element: str, hint: str = ""):
         self.element = element
         super().__init__(f"no element '{element}' in the world model{hint}")
-
-    def __str__(self) -> str:  # KeyError would quote the message
-        return self.args[0]
 
 
 class SanityCheckError(WorldModelError):

@@ -7,6 +7,8 @@ back, with a cache so the hot query paths pay one dict lookup per call.
 
 from __future__ import annotations
 
+from skiros.world.errors import UnknownNameError
+
 RDF = "http://www.w3.org/1999/02/22-rdf-syntax-ns#"
 RDFS = "http://www.w3.org/2000/01/rdf-schema#"
 OWL = "http://www.w3.org/2002/07/owl#"
@@ -121,7 +123,7 @@ class Namespaces:
     def expand(self, name: str) -> str:
         """Turn ``prefix:local`` (or an IRI, returned unchanged) into a full IRI.
 
-        Raises ``KeyError`` naming the prefix when it is not bound.
+        Raises :class:`UnknownNameError` (a ``KeyError``) naming the prefix when it is not bound.
         """
         cached = self._expanded.get(name)
         if cached is not None:
@@ -133,12 +135,12 @@ class Namespaces:
         else:
             prefix, sep, local = name.partition(":")
             if not sep:
-                raise KeyError(f"'{name}' is neither an IRI nor a prefixed name (prefix:name)")
+                raise UnknownNameError(f"'{name}' is neither an IRI nor a prefixed name (prefix:name)")
             try:
                 iri = self._prefixes[prefix] + local
             except KeyError:
                 known = ", ".join(sorted(p for p in self._prefixes if p)) or "none"
-                raise KeyError(f"unknown prefix '{prefix}:' in '{name}' (known: {known})") from None
+                raise UnknownNameError(f"unknown prefix '{prefix}:' in '{name}' (known: {known})") from None
         self._expanded[name] = iri
         return iri
 

@@ -12,6 +12,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from skiros.world.errors import WorldModelError
+
 Vector3 = tuple[float, float, float]
 Quaternion = tuple[float, float, float, float]
 
@@ -19,8 +21,9 @@ Quaternion = tuple[float, float, float, float]
 UNIT_QUATERNION_TOLERANCE = 1e-3
 
 
-class PoseError(ValueError):
-    """A pose with non-finite numbers or a quaternion that is not of unit length."""
+class PoseError(WorldModelError, ValueError):
+    """A pose with non-finite numbers or a quaternion that is not of unit length (also a
+    ``ValueError``: a bad number)."""
 
 
 def _quat_multiply(a: Quaternion, b: Quaternion) -> Quaternion:

@@ -21,7 +21,7 @@ import pyoxigraph as ox
 from skiros.world import namespaces as ns
 from skiros.world.changes import ChangeSet, Subscriber, Subscription
 from skiros.world.element import Element, Relation
-from skiros.world.errors import UnknownElementError
+from skiros.world.errors import UnknownElementError, UnknownNameError
 from skiros.world.graph_index import GraphIndex
 from skiros.world.ontology import Ontology
 from skiros.world.pose import Pose
@@ -79,7 +79,9 @@ class WorldModel:
 
     # -- names ------------------------------------------------------------------------
     def iri(self, name: str) -> str:
-        """The full IRI of a prefixed name or IRI; raises ``KeyError`` for an unbound prefix."""
+        """The full IRI of a prefixed name or IRI.
+
+        Raises :class:`UnknownNameError` (a ``KeyError``) for an unbound prefix."""
         return self.ns.expand(name)
 
     def _require(self, name: str) -> str:
@@ -418,7 +420,7 @@ class WorldModel:
         try:
             return self._reasoners[name]
         except KeyError:
-            raise KeyError(
+            raise UnknownNameError(
                 f"no reasoner '{name}' (registered: {', '.join(sorted(self._reasoners)) or 'none'})"
             ) from None
 

@@ -394,6 +394,65 @@ def test_demo_writes_a_scene_that_reloads(run, tmp_path: Path) -> None:
     assert set(map(str, again.world_triples())) == set(map(str, wm.world_triples()))
 
 
+# -- bad input vs bugs ---------------------------------------------------------------------------
+BUG_LINE = "internal error (this is a bug): KeyError: 'tag'; run with --debug for the traceback"
+
+
+@pytest.fixture
+def buggy_show(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``skiros wm show`` with a bug injected: loading the scene raises a bare KeyError."""
+    import skiros.cli.wm
+
+    def broken(scene: str) -> WorldModel:
+        return {}["tag"]
+
+    monkeypatch.setattr(skiros.cli.wm, "load_world", broken)
+
+
+def test_bad_input_exits_2_with_a_sentence_and_no_traceback(run) -> None:
+    code, _, err = run("wm", "show", SCENE, "--root", "nope:x")
+    assert code == 2
+    assert err.startswith("error: unknown prefix 'nope:' in 'nope:x' (known: ")
+    assert "Traceback" not in err and "this is a bug" not in err
+
+
+def test_a_bug_exits_1_with_one_line_and_no_traceback(run, buggy_show: None) -> None:
+    code, out, err = run("wm", "show", SCENE)
+    assert code == 1
+    assert err.strip() == BUG_LINE and out == ""
+
+
+def test_debug_prints_the_traceback_of_a_bug(run, buggy_show: None) -> None:
+    code, _, err = run("--debug", "wm", "show", SCENE)
+    assert code == 1
+    assert err.startswith("Traceback (most recent call last):") and 'return {}["tag"]' in err
+    assert err.strip().endswith("internal error (this is a bug): KeyError: 'tag'")
+
+
+def test_skiros_debug_env_prints_the_traceback(run, buggy_show: None, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("SKIROS_DEBUG", "1")
+    code, _, err = run("wm", "show", SCENE)
+    assert code == 1 and "Traceback (most recent call last):" in err
+    monkeypatch.setenv("SKIROS_DEBUG", "0")
+    code, _, err = run("wm", "show", SCENE)
+    assert code == 1 and err.strip() == BUG_LINE
+
+
+def test_debug_shows_where_bad_input_was_raised(run) -> None:
+    code, _, err = run("--debug", "wm", "show", SCENE, "--root", "nope:x")
+    assert code == 2
+    assert "Traceback (most recent call last):" in err and "UnknownNameError" in err
+    assert err.strip().splitlines()[-1].startswith("error: unknown prefix 'nope:'")
+
+
+def test_unwritable_output_is_bad_input(run, tmp_path: Path) -> None:
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    code, _, err = run("demo", "--out", blocked / "scene.ttl")
+    assert code == 2 and f"error: {blocked / 'scene.ttl'}: cannot write the scene" in err
+    assert "Traceback" not in err
+
+
 # -- the console script -------------------------------------------------------------------------
 SCRIPT = Path(sys.executable).parent / "skiros"
 needs_script = pytest.mark.skipif(not SCRIPT.exists(), reason="the skiros console script is not installed")

@@ -73,6 +73,20 @@ def test_run_writes_the_default_trace_and_shows_it(run, tmp_path: Path, monkeypa
     assert "✓ task success" in shown
 
 
+def test_trace_show_of_an_edited_trace_says_which_line_is_broken(run, tmp_path: Path) -> None:
+    trace = tmp_path / "t.jsonl"
+    code, _, err = run("run", TASKS / "wm_pick_place.yaml", "--trace", trace)
+    assert code == 0, err
+    lines = trace.read_text().splitlines()
+    number, start = next((i, json.loads(line)) for i, line in enumerate(lines, 1) if '"skill_start"' in line)
+    del start["id"]
+    lines[number - 1] = json.dumps(start)
+    trace.write_text("\n".join(lines) + "\n")
+    code, _, err = run("trace", "show", trace)
+    assert code == 2
+    assert err.strip() == f'error: {trace}:{number}: a skill_start event has no "id" field'
+
+
 def test_run_a_failing_task_exits_1_with_the_typed_failure(run, task_file, tmp_path: Path) -> None:
     path = task_file(
         edit(BASE_TASK, "params: {gripper: $gripper}", "params: {gripper: $gripper, location: ':compartment_c'}")

@@ -170,12 +170,26 @@ def test_summaries_of_changes(lab: WorldModel) -> None:
     assert "- :alternator_1 skiros:near :alternator_2" in gone and f"- {short}" in gone
 
 
+HEAD = '{"event": "task_start", "format": "skiros-trace"}\n'
+
+
 @pytest.mark.parametrize(
     ("text", "line", "words"),
     [
         ('{"event": "task_start", "format": "skiros-trace"}\n{"event": \n', 2, "not a JSON object"),
         ('{"event": "task_start", "format": "skiros-trace"}\n[1, 2]\n', 2, 'with an "event" key'),
         ('{"event": "skill_end"}\n', 1, "not a skiros trace"),
+        (
+            HEAD + '{"event": "skill_end", "id": 1, "skill": "common:Wait", "status": "success"}\n',
+            2,
+            'has no "sim_time" field',
+        ),
+        (
+            HEAD + '{"event": "skill_start", "id": 1, "skill": "common:Wait", "params": {}, "sim_time": "soon"}\n',
+            2,
+            "\"sim_time\" of a skill_start event must be a number, not 'soon'",
+        ),
+        (HEAD + '{"event": "task_end", "status": "success", "failure": "x"}\n', 2, '"failure" of a task_end event'),
         ("\n\n", None, "the trace is empty"),
     ],
 )

@@ -22,9 +22,9 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
+from skiros.task.errors import TaskError
 from skiros.world import WorldModel
 from skiros.world import namespaces as ns
-from skiros.world.errors import WorldModelError
 
 #: the keys a goal node may have, per kind
 FACT_KEYS = ("relation", "property", "subject", "object", "value")
@@ -34,7 +34,7 @@ _VARIABLE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 LineOf = Callable[[tuple[str | int, ...]], int | None]
 
 
-class GoalError(WorldModelError):
+class GoalError(TaskError):
     """A goal that cannot be planned for: ``path``, ``line`` and ``key`` say where it was written."""
 
     def __init__(self, message: str, path: str | None = None, line: int | None = None, key: str | None = None):

@@ -33,9 +33,9 @@ from typing import Any
 from unified_planning.engines import CompilationKind, PlanGenerationResultStatus, ValidationResultStatus
 from unified_planning.plans import ActionInstance, SequentialPlan
 
+from skiros.task.errors import TaskError
 from skiros.task.planning.domain import PlanningSkill
 from skiros.task.planning.pddl import PlanningProblem
-from skiros.world.errors import WorldModelError
 
 FAST_DOWNWARD = "fast-downward"
 PYPERPLAN = "pyperplan"
@@ -45,7 +45,7 @@ FD_TRANSLATE_OPTIONS = ["--invariant-generation-max-candidates", "0"]
 VALIDATOR = "sequential_plan_validator"
 
 
-class PlannerError(WorldModelError):
+class PlannerError(TaskError):
     """A planner that could not be used; ``planner`` names it."""
 
     def __init__(self, planner: str, message: str) -> None:
