@@ -1,8 +1,8 @@
 """Skill layer: skill descriptions (OWL), conditions, implementations, behaviour trees, managers."""
 
+from skiros.core.clock import SimClock, WallClock
 from skiros.skill.behaviour import NullRecorder, Recorder, SkillRunner
 from skiros.skill.builder import SkillEntry, TreeBuilder, TreeError
-from skiros.skill.clock import SimClock, WallClock
 from skiros.skill.conditions import Condition, ConditionCheck
 from skiros.skill.description import ParameterSpec, ParameterUsage, SkillDescription, SkillDescriptionError
 from skiros.skill.errors import SkillError

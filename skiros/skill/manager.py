@@ -21,9 +21,9 @@ from typing import Any
 import py_trees
 from py_trees.common import Status as PtStatus
 
+from skiros.core.clock import Clock, WallClock
 from skiros.skill.behaviour import NullRecorder, Recorder, SkillRunner, latest_failure, next_seq
 from skiros.skill.builder import SkillEntry, TreeBuilder
-from skiros.skill.clock import Clock, SimClock, WallClock
 from skiros.skill.description import SkillDescriptionError, load_description
 from skiros.skill.result import FailureKind, SkillResult, Status
 from skiros.skill.scope import Scope
@@ -193,8 +193,8 @@ class SkillManager:
             runs = [r for r in self._runs if r.status is Status.RUNNING]
         for run in runs:
             self._tick(run)
-        if isinstance(self.clock, SimClock):
-            self.clock.advance(self.period)
+        if self.clock.simulated:
+            self.clock.wait(self.period)  # a simulated clock's wait advances it
 
     def _tick(self, run: TreeRun) -> None:
         if run._preempt:
@@ -242,7 +242,7 @@ class SkillManager:
                 self.preempt(run)
                 self.tick_once()
                 break
-            if not isinstance(self.clock, SimClock):
+            if not self.clock.simulated:
                 self.clock.wait(self.period)
         return run
 
@@ -266,9 +266,9 @@ class SkillManager:
 
         def loop() -> None:
             while not self._stop.is_set():
-                began = self.clock.now() if not isinstance(self.clock, SimClock) else 0.0
+                began = self.clock.now() if not self.clock.simulated else 0.0
                 self.tick_once()
-                if not isinstance(self.clock, SimClock):
+                if not self.clock.simulated:
                     self.clock.wait(self.period - (self.clock.now() - began), self._stop)
                 else:
                     self._stop.wait(0.0)

@@ -26,7 +26,7 @@ import logging
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
-from skiros.skill.clock import Clock, WallClock
+from skiros.core.clock import Clock, WallClock
 from skiros.skill.result import Outcome, SkillResult, Status
 from skiros.skill.tree_spec import Node
 from skiros.world import WorldModel

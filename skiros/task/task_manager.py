@@ -32,11 +32,11 @@ import numpy as np
 import py_trees
 from py_trees.common import Status as PtStatus
 
+from skiros.core.clock import Clock, SimClock, WallClock
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager, reasoners
 from skiros.primitive.manager import PrimitiveManager
 from skiros.skill.behaviour import NullRecorder, Recorder, RepeatUntil, SkillRunner, latest_failure, next_seq
 from skiros.skill.builder import SkillEntry, TreeBuilder, TreeError
-from skiros.skill.clock import Clock, SimClock, WallClock
 from skiros.skill.manager import SkillManager
 from skiros.skill.result import FailureKind, SkillResult, Status
 from skiros.skill.scope import Scope

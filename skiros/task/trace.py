@@ -38,8 +38,8 @@ from rich.console import Group, RenderableType
 from rich.markup import escape
 from rich.text import Text
 
+from skiros.core.clock import Clock
 from skiros.skill.behaviour import SkillRunner
-from skiros.skill.clock import Clock
 from skiros.skill.result import FailureKind, SkillResult, Status
 from skiros.task.errors import TaskError
 from skiros.world import ChangeSet, WorldModel

@@ -11,6 +11,7 @@ import pytest
 
 from skills.common.basic import Wait
 from skills.common.wm_pick_place import WmPick
+from skiros.core import Clock
 from skiros.plugins import hookimpl, plugin_manager
 from skiros.skill import (
     CompoundSkill,
@@ -314,6 +315,30 @@ def test_tick_once_pause_and_resume(manager: SkillManager, script: Script) -> No
         manager.tick_once()
     assert script.ticks["a"] == 4 and run.ticks == 4 and run.status is Status.SUCCESS
     assert run.wait(0) is Status.SUCCESS
+
+
+def test_any_simulated_clock_of_the_protocol_is_advanced_by_the_ticks(world: WorldModel, script: Script) -> None:
+    class StepClock:
+        """A simulated clock that is no SimClock: counts in whole milliseconds."""
+
+        simulated = True
+
+        def __init__(self) -> None:
+            self.ms = 0
+
+        def now(self) -> float:
+            return self.ms / 1000
+
+        def wait(self, seconds: float, stop: threading.Event | None = None) -> None:
+            self.ms += round(seconds * 1000)
+
+    clock = StepClock()
+    assert isinstance(clock, Clock)
+    manager = SkillManager(world, clock=clock, rate_hz=20.0)
+    manager.load(make_skills(script))
+    script.plan("a", "RRS")
+    run = manager.run(skill("t:Scripted", tag="a"))
+    assert run.status is Status.SUCCESS and clock.ms == 150  # three ticks of 50 ms
 
 
 def test_preempt_a_paused_tree(manager: SkillManager, script: Script) -> None:

@@ -11,8 +11,7 @@ import pytest
 
 from skills.common.wm_pick_place import WmPick, WmPlace
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager
-from skiros.skill import FailureKind, Outcome, Skill, SkillManager
-from skiros.skill.clock import SimClock
+from skiros.skill import FailureKind, Outcome, SimClock, Skill, SkillManager
 from skiros.task import TaskManager
 from skiros.task.planning.executor import GoalStatus, PlanningOptions
 from skiros.task.planning.goal import goal_holds, parse_goal, resolve_goal
