@@ -95,7 +95,44 @@ def _short(wm: WorldModel, value: Any) -> str:
 
 
 @dataclass(frozen=True)
-class RelationCondition(Condition):
+class SubjectCondition(Condition):
+    """A condition on the element bound to one parameter, ``subject``.
+
+    The base does what every such condition does alike: it names ``subject`` as the parameter
+    it reads, is false while ``subject`` has no value and then explains that. A subclass says
+    only whether it holds for a bound subject (:meth:`_holds_for`) and, if not, why
+    (:meth:`_explain_for`). ``iri`` and ``label`` are keyword-only, so a subclass's own fields
+    follow ``subject`` in its constructor.
+    """
+
+    subject: str
+    iri: str = field(default="", kw_only=True)
+    label: str = field(default="", kw_only=True)
+
+    def parameters(self) -> tuple[str, ...]:
+        return (self.subject,)
+
+    def is_true(self, wm: WorldModel, params: Params) -> bool:
+        s = params.get(self.subject)
+        return s is not None and self._holds_for(wm, s, params)
+
+    def _explain(self, wm: WorldModel, params: Params) -> ConditionCheck:
+        s = params.get(self.subject)
+        if s is None:
+            return self._unbound(self.subject)
+        return self._explain_for(wm, s, params)
+
+    def _holds_for(self, wm: WorldModel, subject: Any, params: Params) -> bool:
+        """Whether the condition holds for the bound ``subject``."""
+        raise NotImplementedError
+
+    def _explain_for(self, wm: WorldModel, subject: Any, params: Params) -> ConditionCheck:
+        """The failed check for the bound ``subject`` (called only when it does not hold)."""
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class RelationCondition(SubjectCondition):
     """``subject relation object`` holds (or does not, with ``holds=False``).
 
     Without an ``object`` parameter, ``object_class`` makes it existential: *some* element
@@ -103,13 +140,10 @@ class RelationCondition(Condition):
     requires the object to be of that class.
     """
 
-    subject: str
     relation: str
     object: str | None = None
     object_class: str | None = None
     holds: bool = True
-    iri: str = ""
-    label: str = ""
 
     def parameters(self) -> tuple[str, ...]:
         return (self.subject,) if self.object is None else (self.subject, self.object)
@@ -120,35 +154,29 @@ class RelationCondition(Condition):
             related = [o for o in related if wm.is_a(o, self.object_class)]
         return related
 
-    def is_true(self, wm: WorldModel, params: Params) -> bool:
-        s = params.get(self.subject)
-        if s is None:
-            return False
+    def _holds_for(self, wm: WorldModel, subject: Any, params: Params) -> bool:
         if self.object is None:
-            return bool(self._related(wm, s)) == self.holds
+            return bool(self._related(wm, subject)) == self.holds
         o = params.get(self.object)
         if o is None:
             return False
-        found = wm.holds(s, self.relation, o) and (self.object_class is None or wm.is_a(o, self.object_class))
+        found = wm.holds(subject, self.relation, o) and (self.object_class is None or wm.is_a(o, self.object_class))
         return found == self.holds
 
-    def _explain(self, wm: WorldModel, params: Params) -> ConditionCheck:
-        s = params.get(self.subject)
-        if s is None:
-            return self._unbound(self.subject)
+    def _explain_for(self, wm: WorldModel, subject: Any, params: Params) -> ConditionCheck:
         if self.object is None:
-            related = self._related(wm, s)
+            related = self._related(wm, subject)
             what = _short(wm, self.object_class) if self.object_class else "anything"
             found = "expected none, found " + ", ".join(_short(wm, r) for r in related) if related else "found none"
-            return self._fail(f"{_short(wm, s)} {_short(wm, self.relation)} {what}: {found}", s, *related)
+            return self._fail(f"{_short(wm, subject)} {_short(wm, self.relation)} {what}: {found}", subject, *related)
         o = params.get(self.object)
         if o is None:
             return self._unbound(self.object)
         expected = "" if self.holds else "not "
-        message = f"expected {expected}{_short(wm, s)} {_short(wm, self.relation)} {_short(wm, o)}"
+        message = f"expected {expected}{_short(wm, subject)} {_short(wm, self.relation)} {_short(wm, o)}"
         if self.object_class is not None:
             message += f" (a {_short(wm, self.object_class)})"
-        return self._fail(message, s, o)
+        return self._fail(message, subject, o)
 
     def candidates(self, wm: WorldModel, params: Params, name: str) -> list[str] | None:
         if not self.holds:
@@ -176,22 +204,16 @@ OPERATORS = (*_OPERATORS, "in")
 
 
 @dataclass(frozen=True)
-class PropertyCondition(Condition):
+class PropertyCondition(SubjectCondition):
     """``subject.property OP value``; OP is one of ``= != < > <= >= in`` (``in``: one of ``values``)."""
 
-    subject: str
     property: str
     operator: str
     values: tuple[Any, ...]
-    iri: str = ""
-    label: str = ""
 
     def __post_init__(self) -> None:
         if self.operator not in OPERATORS:
             raise ValueError(f"unknown operator '{self.operator}' (use one of {' '.join(OPERATORS)})")
-
-    def parameters(self) -> tuple[str, ...]:
-        return (self.subject,)
 
     @cached_property
     def _compare(self) -> Callable[[Any], bool]:
@@ -201,11 +223,8 @@ class PropertyCondition(Condition):
         op, value = _OPERATORS[self.operator], self.values[0]
         return lambda actual: op(actual, value)
 
-    def is_true(self, wm: WorldModel, params: Params) -> bool:
-        s = params.get(self.subject)
-        if s is None:
-            return False
-        actual = wm.property(s, self.property)
+    def _holds_for(self, wm: WorldModel, subject: Any, params: Params) -> bool:
+        actual = wm.property(subject, self.property)
         if actual is None:
             return False
         try:
@@ -213,16 +232,14 @@ class PropertyCondition(Condition):
         except TypeError:  # a string compared with a number: false, not a crash
             return False
 
-    def _explain(self, wm: WorldModel, params: Params) -> ConditionCheck:
-        s = params.get(self.subject)
-        if s is None:
-            return self._unbound(self.subject)
-        actual = wm.property(s, self.property)
+    def _explain_for(self, wm: WorldModel, subject: Any, params: Params) -> ConditionCheck:
+        actual = wm.property(subject, self.property)
         if actual is None:
-            return self._fail(f"{_short(wm, s)} has no {_short(wm, self.property)}", s)
+            return self._fail(f"{_short(wm, subject)} has no {_short(wm, self.property)}", subject)
         expected = " ".join(repr(v) for v in self.values)
         return self._fail(
-            f"{_short(wm, s)} {_short(wm, self.property)} is {actual!r}, expected {self.operator} {expected}", s
+            f"{_short(wm, subject)} {_short(wm, self.property)} is {actual!r}, expected {self.operator} {expected}",
+            subject,
         )
 
     def describe(self) -> str:
@@ -231,74 +248,47 @@ class PropertyCondition(Condition):
 
 
 @dataclass(frozen=True)
-class HasPropertyCondition(Condition):
+class HasPropertyCondition(SubjectCondition):
     """``subject`` has a value for ``property``."""
 
-    subject: str
     property: str
-    iri: str = ""
-    label: str = ""
 
-    def parameters(self) -> tuple[str, ...]:
-        return (self.subject,)
+    def _holds_for(self, wm: WorldModel, subject: Any, params: Params) -> bool:
+        return wm.property(subject, self.property) is not None
 
-    def is_true(self, wm: WorldModel, params: Params) -> bool:
-        s = params.get(self.subject)
-        return s is not None and wm.property(s, self.property) is not None
-
-    def _explain(self, wm: WorldModel, params: Params) -> ConditionCheck:
-        s = params.get(self.subject)
-        if s is None:
-            return self._unbound(self.subject)
-        return self._fail(f"{_short(wm, s)} has no {_short(wm, self.property)}", s)
+    def _explain_for(self, wm: WorldModel, subject: Any, params: Params) -> ConditionCheck:
+        return self._fail(f"{_short(wm, subject)} has no {_short(wm, self.property)}", subject)
 
     def describe(self) -> str:
         return self.label or f"{self.subject} has {_local(self.property)}"
 
 
 @dataclass(frozen=True)
-class ParameterSpecifiedCondition(Condition):
-    """The parameter ``subject`` has a value."""
+class ParameterSpecifiedCondition(SubjectCondition):
+    """The parameter ``subject`` has a value (whatever it is)."""
 
-    subject: str
-    iri: str = ""
-    label: str = ""
+    def _holds_for(self, wm: WorldModel, subject: Any, params: Params) -> bool:
+        return True
 
-    def parameters(self) -> tuple[str, ...]:
-        return (self.subject,)
-
-    def is_true(self, wm: WorldModel, params: Params) -> bool:
-        return params.get(self.subject) is not None
-
-    def _explain(self, wm: WorldModel, params: Params) -> ConditionCheck:
-        return self._fail(f"parameter '{self.subject}' is not specified")
+    def _unbound(self, name: str) -> ConditionCheck:
+        return self._fail(f"parameter '{name}' is not specified")
 
     def describe(self) -> str:
         return self.label or f"{self.subject} is specified"
 
 
 @dataclass(frozen=True)
-class TypeCondition(Condition):
+class TypeCondition(SubjectCondition):
     """``subject`` is an element of class ``cls`` (or of a subclass)."""
 
-    subject: str
     cls: str
-    iri: str = ""
-    label: str = ""
 
-    def parameters(self) -> tuple[str, ...]:
-        return (self.subject,)
+    def _holds_for(self, wm: WorldModel, subject: Any, params: Params) -> bool:
+        return wm.exists(subject) and wm.is_a(subject, self.cls)
 
-    def is_true(self, wm: WorldModel, params: Params) -> bool:
-        s = params.get(self.subject)
-        return s is not None and wm.exists(s) and wm.is_a(s, self.cls)
-
-    def _explain(self, wm: WorldModel, params: Params) -> ConditionCheck:
-        s = params.get(self.subject)
-        if s is None:
-            return self._unbound(self.subject)
-        actual = _short(wm, wm.type_of(s)) if wm.exists(s) else "not an element"
-        return self._fail(f"{_short(wm, s)} is {actual}, expected a {_short(wm, self.cls)}", s)
+    def _explain_for(self, wm: WorldModel, subject: Any, params: Params) -> ConditionCheck:
+        actual = _short(wm, wm.type_of(subject)) if wm.exists(subject) else "not an element"
+        return self._fail(f"{_short(wm, subject)} is {actual}, expected a {_short(wm, self.cls)}", subject)
 
     def candidates(self, wm: WorldModel, params: Params, name: str) -> list[str] | None:
         return wm.instances_of(self.cls) if name == self.subject else None

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import pytest
@@ -17,6 +18,7 @@ from skiros.skill.conditions import (
     ParameterSpecifiedCondition,
     PropertyCondition,
     RelationCondition,
+    SubjectCondition,
     TypeCondition,
     first_failure,
 )
@@ -155,6 +157,29 @@ def test_type_is(wm: WorldModel) -> None:
     assert check.elements == (TABLE,)
     gone = part.evaluate(wm, {"x": LAB + "no_such_thing"})
     assert not gone.holds and gone.message == ":no_such_thing is not an element, expected a skiros:Part"
+
+
+def test_a_subject_condition_says_only_what_it_checks(wm: WorldModel) -> None:
+    """A condition on one parameter implements the bound case; the base handles the unbound one."""
+
+    @dataclass(frozen=True)
+    class Labelled(SubjectCondition):
+        text: str
+
+        def _holds_for(self, wm: WorldModel, subject: Any, params: Mapping[str, Any]) -> bool:
+            return wm.label(subject) == self.text
+
+        def _explain_for(self, wm: WorldModel, subject: Any, params: Mapping[str, Any]) -> ConditionCheck:
+            return self._fail(f"{wm.ns.compact(subject)} is labelled {wm.label(subject)!r}", subject)
+
+    pallet = Labelled("x", wm.label(PALLET), label="x is the pallet")
+    assert pallet.parameters() == ("x",) and pallet.describe() == "x is the pallet"
+    assert pallet.evaluate(wm, {"x": PALLET}).holds and not pallet.is_true(wm, {"x": TABLE})
+    check = pallet.evaluate(wm, {"x": TABLE})
+    assert check.message == f":table is labelled {wm.label(TABLE)!r}" and check.elements == (TABLE,)
+    assert pallet.evaluate(wm, {}).message == "parameter 'x' has no value"
+    subject_conditions = (RelationCondition, PropertyCondition, HasPropertyCondition, ParameterSpecifiedCondition)
+    assert all(issubclass(c, SubjectCondition) for c in (*subject_conditions, TypeCondition))
 
 
 def test_all_of(wm: WorldModel) -> None:
