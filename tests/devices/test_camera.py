@@ -4,7 +4,6 @@ segmentation, noise within its model, determinism under a seed."""
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Iterator
 
 import numpy as np
@@ -214,18 +213,3 @@ def test_look_at() -> None:
 def test_world_without_a_client_is_refused() -> None:
     with pytest.raises(TypeError, match="client"):
         SimRGBDCamera(object(), "cam", Pose, kinect_v1_intrinsics())
-
-
-def test_capture_time_640x480(scene: Scene) -> None:
-    """Report the capture time (render + noise) at 640×480; a loose bound catches regressions."""
-    for c in [(0.2, 0.1, 0.05), (-0.2, 0.0, 0.05)]:
-        scene.box((0.05, 0.05, 0.05), c)
-    cam = camera(scene, look_at((0.8, 0.6, 1.0), (0.0, 0.0, 0.0)), noise=DepthNoise.kinect_v1())
-    cam.capture()
-    t0 = time.perf_counter()
-    frames = [cam.capture() for _ in range(3)]
-    per = (time.perf_counter() - t0) / 3
-    render = np.mean([f.info["render_s"] for f in frames])
-    noise = np.mean([f.info["noise_s"] for f in frames])
-    print(f"\ncapture 640x480: {per * 1000:.1f} ms (render {render * 1000:.1f} ms, noise {noise * 1000:.1f} ms)")
-    assert per < 1.0

@@ -3,9 +3,8 @@ pause / resume / tick-once / preempt, several managers side by side, the blockin
 
 from __future__ import annotations
 
-import itertools
 import threading
-from typing import Any
+from typing import Any, ClassVar
 
 import pytest
 
@@ -404,37 +403,82 @@ def test_two_worlds_and_managers_side_by_side() -> None:
 
 
 # -- the blocking contract ---------------------------------------------------------------------
-def test_a_blocking_skill_does_not_stall_other_trees(world: WorldModel, script: Script) -> None:
-    """Sleepy's tick sleeps 0.1 s in a worker thread (``blocking = True``); meanwhile the
-    manager keeps ticking every tree, the slow one included (it reads RUNNING)."""
-    manager = SkillManager(world, "arm", clock=WallClock(), rate_hz=100.0)
-    manager.load(make_skills(script))
-    script.plan("slow", "RRS")  # three sleeping ticks
+class Gated(Skill):
+    """A blocking skill whose ``tick`` waits until the test opens its gate (``blocking = True``:
+    the tick runs in a worker thread). ``entered`` is set once a worker is inside ``tick``,
+    ``workers`` lists the threads that ran it."""
+
+    description = T + "Sleepy"
+    blocking = True
+    gate: ClassVar[threading.Event]
+    entered: ClassVar[threading.Event]
+    workers: ClassVar[list[threading.Thread]]
+
+    def tick(self) -> Any:
+        type(self).workers.append(threading.current_thread())
+        type(self).entered.set()
+        if not type(self).gate.wait(timeout=30):
+            return self.failure("the test never opened the gate")
+        return self.success("through the gate")
+
+
+@pytest.fixture
+def gated() -> type[Gated]:
+    """A fresh :class:`Gated` (its events and threads belong to one test)."""
+    return type("Gated", (Gated,), {"gate": threading.Event(), "entered": threading.Event(), "workers": []})
+
+
+def test_a_blocking_skill_does_not_stall_other_trees(world: WorldModel, script: Script, gated: type[Gated]) -> None:
+    """While the gated skill's worker is blocked in ``tick``, every manager tick still ticks
+    both trees: the other tree runs on, the blocked one reads RUNNING and waits for its worker."""
+    manager = SkillManager(world, "arm", clock=SimClock(), rate_hz=10.0)
+    manager.load([*make_skills(script), gated])  # the gated skill replaces t:Sleepy
     script.plan("fast", "R")
-    fast_ticks_at_slow_end: list[int] = []
-    script.on_tick = lambda tag, i: fast_ticks_at_slow_end.append(script.ticks["fast"]) if tag == "slow" else None
     slow = manager.start_tree(skill("t:Sleepy", tag="slow"), name="slow")
     fast = manager.start_tree(skill("t:Scripted", tag="fast"), name="fast")
-    manager.start()
-    try:
-        assert slow.wait(timeout=10) is Status.SUCCESS
-    finally:
-        manager.stop()
-    assert script.ticks["slow"] == 3
-    # between two sleeping ticks of the slow skill the fast tree was ticked several times
-    # (without the worker thread it would be exactly once per slow tick)
-    gaps = [b - a for a, b in itertools.pairwise(fast_ticks_at_slow_end)]
-    assert all(gap >= 2 for gap in gaps), gaps
-    assert slow.ticks >= 4  # the slow tree itself was ticked while its worker slept
-    assert fast.status is Status.RUNNING
+    manager.tick_once()  # starts the worker
+    assert gated.entered.wait(timeout=30)
+    for _ in range(5):
+        manager.tick_once()
+    assert script.ticks["fast"] == 6 and fast.ticks == 6  # not stalled by the blocked worker
+    assert slow.ticks == 6 and slow.status is Status.RUNNING and len(gated.workers) == 1  # one tick, still inside
+    gated.gate.set()
+    gated.workers[0].join(timeout=30)
+    assert not gated.workers[0].is_alive()
+    manager.tick_once()  # collects the worker's outcome
+    assert slow.status is Status.SUCCESS and len(gated.workers) == 1
+    assert fast.status is Status.RUNNING and script.ticks["fast"] == 7
     manager.preempt(fast)
     manager.tick_once()
     assert fast.status is Status.FAILURE
 
 
-def test_preempting_a_blocking_skill_asks_its_worker_to_stop(world: WorldModel, script: Script) -> None:
-    seen: list[bool] = []
-    started = threading.Event()
+def test_a_blocking_skill_under_the_manager_loop(world: WorldModel, script: Script, gated: type[Gated]) -> None:
+    """The same with the manager's own loop (wall clock, background thread): the other tree is
+    ticked while the worker is blocked; the blocked tree ends once its gate opens."""
+    manager = SkillManager(world, "arm", clock=WallClock(), rate_hz=100.0)
+    manager.load([*make_skills(script), gated])
+    script.plan("fast", "R")
+    ticked_while_blocked = threading.Event()
+    script.on_tick = lambda tag, i: ticked_while_blocked.set() if gated.entered.is_set() and i >= 1 else None
+    slow = manager.start_tree(skill("t:Sleepy", tag="slow"), name="slow")
+    fast = manager.start_tree(skill("t:Scripted", tag="fast"), name="fast")
+    manager.start()
+    try:
+        assert gated.entered.wait(timeout=30)
+        fast_ticks = script.ticks["fast"]
+        ticked_while_blocked.clear()
+        assert ticked_while_blocked.wait(timeout=30)  # the fast tree went on while the worker was blocked
+        assert script.ticks["fast"] > fast_ticks and slow.status is Status.RUNNING
+        gated.gate.set()
+        assert slow.wait(timeout=30) is Status.SUCCESS
+    finally:
+        manager.stop()
+    assert fast.status is Status.RUNNING and len(gated.workers) == 1
+
+
+def test_preempting_a_blocking_skill_asks_its_worker_to_stop(world: WorldModel) -> None:
+    started, stopped = threading.Event(), threading.Event()
 
     class Slow(Skill):
         description = T + "Sleepy"
@@ -442,24 +486,22 @@ def test_preempting_a_blocking_skill_asks_its_worker_to_stop(world: WorldModel, 
 
         def tick(self) -> Any:
             started.set()
-            for _ in range(50):
+            deadline = threading.Event()
+            for _ in range(3000):  # polls the flag, as a blocking skill must; 30 s at most
                 if self.preempt_requested:
-                    seen.append(True)
+                    stopped.set()
                     break
-                threading.Event().wait(0.01)
+                deadline.wait(0.01)
             return self.running()
 
     manager = SkillManager(world, clock=SimClock())
     manager.load([Slow])
     run = manager.start_tree(skill("t:Sleepy", tag="s"))
     manager.tick_once()
-    assert started.wait(5)
+    assert started.wait(30)
+    assert not stopped.is_set()
     manager.preempt(run)
     manager.tick_once()
-    for _ in range(100):
-        if seen:
-            break
-        threading.Event().wait(0.01)
-    assert seen == [True]
+    assert stopped.wait(30)  # the worker saw preempt_requested
     failure = run.failure()
     assert failure is not None and failure.kind.value == "preempted"

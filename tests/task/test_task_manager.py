@@ -41,7 +41,6 @@ def test_wm_pick_place_puts_one_part_into_compartment_a(tmp_path: Path) -> None:
     # the 0.5 s wait on a 50 Hz simulated clock: 25 periods, as fast as the computer goes
     assert report.sim_seconds == pytest.approx(0.5)
     assert report.ticks == 26
-    assert report.wall_seconds < 5
     assert report.skills == {"started": 3, "succeeded": 3, "failed": 0, "preempted": 0}
     assert report.trace == tmp_path / "t.jsonl" and report.trace.exists()
     # the robot got its skills

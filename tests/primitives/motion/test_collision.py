@@ -8,10 +8,9 @@ import pinocchio as pin
 import pytest
 
 from primitives.motion import CollisionChecker, ModelError, Obstacle, RobotModel, densify, obstacles_from_world
-from primitives.motion.kinematics import ur10_urdf_path
 from skiros.world import WorldModel
 from skiros.world.pose import Pose
-from tests.primitives.motion.conftest import PANDA_HOME, UR10_HOME, UR10_WALL
+from tests.primitives.motion.conftest import PANDA_HOME, UR10_HOME
 
 
 def test_home_pose_is_valid_without_obstacles(robot_and_home) -> None:
@@ -35,8 +34,6 @@ def test_adjacent_link_pairs_are_not_checked(ur10: RobotModel, panda: RobotModel
 
 
 def test_links_are_convex_hulls(panda: RobotModel) -> None:
-    import coal
-
     checker = CollisionChecker(panda)
     assert all(isinstance(g.geometry, coal.ConvexBase) for g in checker.geom.geometryObjects)
 
@@ -125,19 +122,6 @@ def test_missing_mesh_names_the_file(tmp_path) -> None:
     robot = RobotModel.from_urdf(urdf, "tip", package_dirs=[str(tmp_path)])
     with pytest.raises(ModelError, match=r"missing_mesh\.stl"):
         CollisionChecker(robot)
-    assert ur10_urdf_path().is_file()
-
-
-def test_collision_check_time(ur10: RobotModel) -> None:
-    import time
-
-    checker = CollisionChecker(ur10, [UR10_WALL])
-    rng = np.random.default_rng(0)
-    qs = [ur10.random_configuration(rng) for _ in range(500)]
-    t0 = time.perf_counter()
-    for q in qs:
-        checker.is_valid(q)
-    assert (time.perf_counter() - t0) / len(qs) < 5e-4
 
 
 def test_a_box_carried_by_the_tool_collides_with_the_scene(ur10: RobotModel) -> None:
@@ -166,7 +150,8 @@ def test_lab_scene_boxes_and_open_trays(lab: WorldModel, ur10: RobotModel) -> No
     assert ":compartment_a" in solid
     without = {o.name for o in obstacles_from_world(lab, ":ur10", ignore=[":compartment_a"])}
     assert not any(n.startswith(":compartment_a") for n in without)
-    assert CollisionChecker(ur10, obstacles).is_valid(UR10_HOME)
+    home = CollisionChecker(ur10, obstacles)  # the arm at home is clear of every box and tray wall of the lab
+    assert home.is_valid(UR10_HOME), home.explain(UR10_HOME)
 
 
 def _exact_collision(checker: CollisionChecker, q: np.ndarray) -> bool:

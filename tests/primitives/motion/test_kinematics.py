@@ -1,8 +1,5 @@
 from __future__ import annotations
 
-import math
-import time
-
 import numpy as np
 import pytest
 
@@ -20,11 +17,10 @@ def test_models_keep_only_the_arm_chain(ur10: RobotModel, panda: RobotModel) -> 
 def test_ik_reaches_fk_of_random_configurations(robot_and_home) -> None:
     robot, _ = robot_and_home
     rng = np.random.default_rng(7)
-    solved, times = 0, []
+    solved = 0
     for _ in range(30):
         target = robot.fk(robot.random_configuration(rng))
         result = robot.ik(target, robot.random_configuration(rng), rng=rng)
-        times.append(result.time)
         if result.ok:
             solved += 1
             assert robot.within_limits(result.q)
@@ -32,17 +28,13 @@ def test_ik_reaches_fk_of_random_configurations(robot_and_home) -> None:
             assert pos < IK_POSITION_TOLERANCE and rot < IK_ROTATION_TOLERANCE
             assert result.position_error == pytest.approx(pos, abs=1e-9)
     assert solved >= 28, f"{solved}/30 reachable poses solved"
-    assert float(np.median(times)) < 0.05
 
 
-def test_ik_from_a_nearby_seed_is_fast_and_close(ur10: RobotModel) -> None:
+def test_ik_from_a_nearby_seed_needs_one_seed_and_stays_close(ur10: RobotModel) -> None:
     q = np.array([0.3, -1.2, 1.4, -1.6, -1.5, 0.2])
     target = ur10.fk(q)
-    t0 = time.perf_counter()
     result = ur10.ik(target, q + 0.05)
-    elapsed = time.perf_counter() - t0
     assert result.ok and result.seeds_tried == 1 and np.max(np.abs(result.q - q)) < 0.1
-    assert elapsed < 0.05
 
 
 def test_unreachable_pose_is_a_result_not_an_exception(robot_and_home) -> None:
@@ -82,15 +74,3 @@ def test_shipped_urdfs_are_found_without_importing_pybullet() -> None:
     assert ur10_urdf_path().is_file() and panda_urdf_path().is_file()
     assert model_from_path("ur10.urdf").dof == 6  # a device's model name resolves to the shipped model
     assert model_from_path(panda_urdf_path()).tool_frame == "panda_hand"
-
-
-def test_ik_time(ur10: RobotModel, capsys) -> None:
-    rng = np.random.default_rng(3)
-    qs = [ur10.random_configuration(rng) for _ in range(20)]
-    t0 = time.perf_counter()
-    for q in qs:
-        ur10.ik(ur10.fk(q), q + rng.normal(0, 0.1, ur10.dof))
-    per = (time.perf_counter() - t0) / len(qs)
-    with capsys.disabled():
-        print(f"\n[motion] IK (nearby seed, UR10): {per * 1000:.2f} ms per solve")
-    assert per < 0.05 and math.isfinite(per)

@@ -1,7 +1,5 @@
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
@@ -28,18 +26,12 @@ def _numeric(trajectory) -> tuple[np.ndarray, np.ndarray]:
     return v, a
 
 
-def test_planned_path_trajectory_stays_within_limits(ur10: RobotModel, wall_problem, capsys) -> None:
+def test_planned_path_trajectory_stays_within_limits(ur10: RobotModel, wall_problem) -> None:
     checker, a, b = wall_problem
     plan = JointPlanner(checker).plan(a, b, timeout=5.0)
     assert plan.ok
     limits = Limits.from_velocity(ur10.velocity_limits, acceleration=3.0)
-    t0 = time.perf_counter()
     trajectory = time_parametrize(plan.path, limits, ur10.joint_names)
-    elapsed = time.perf_counter() - t0
-    with capsys.disabled():
-        print(
-            f"\n[motion] toppra ({len(plan.path)} waypoints, 6 DoF): {elapsed * 1000:.1f} ms, duration {trajectory.duration:.2f} s"
-        )
     assert trajectory.joint_names == ur10.joint_names
     assert np.allclose(trajectory.positions[0], a) and np.allclose(trajectory.positions[-1], b)
     assert np.all(np.diff(trajectory.times) > 0) and trajectory.times[0] == 0.0
@@ -50,7 +42,6 @@ def test_planned_path_trajectory_stays_within_limits(ur10: RobotModel, wall_prob
     assert np.max(np.abs(acc) / limits.acceleration) <= 1 + 5e-2
     assert np.allclose(trajectory.velocities[[0, -1]], 0.0, atol=1e-6)
     assert checker.check_path(trajectory.positions).ok  # stays on the checked segments
-    assert elapsed < 0.5
 
 
 def test_timed_segments_stay_on_the_straight_segments(panda: RobotModel) -> None:

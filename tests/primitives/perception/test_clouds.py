@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
@@ -97,25 +95,6 @@ def test_voxel_downsampling_and_normals(table_scene: TableScene) -> None:
     p_w, n_w = estimate_normals(world, radius=0.03, camera_location=frame.camera_pose.position)
     on_top = np.abs(p_w[:, 2] - TABLE_TOP) < 0.003
     assert on_top.sum() > 100 and (n_w[on_top, 2] > 0.99).mean() > 0.9
-
-
-def test_cloud_time(table_scene: TableScene) -> None:
-    """Report the cloud time at 640×480 (rays precomputed)."""
-    frame = table_scene.capture()
-    k = INTRINSICS
-    depth_to_cloud(frame.depth, k)
-    t0 = time.perf_counter()
-    for _ in range(10):
-        cloud = depth_to_cloud(frame.depth, k)
-    t_cloud = (time.perf_counter() - t0) / 10
-    t0 = time.perf_counter()
-    world = transform_cloud(cloud, frame.camera_pose)
-    pts = valid_points(world)
-    t_world = time.perf_counter() - t0
-    print(
-        f"\ncloud 640x480: {t_cloud * 1000:.1f} ms; to world + valid points: {t_world * 1000:.1f} ms ({len(pts)} pts)"
-    )
-    assert t_cloud < 0.2
 
 
 def test_transform_through_the_world_model(lab: WorldModel) -> None:

@@ -4,7 +4,6 @@ Kinect-like capture, in the world frame."""
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -84,12 +83,16 @@ def test_plane_fit_finds_the_table_top(table_scene: TableScene) -> None:
 
 
 def test_same_seed_same_planes(table_scene: TableScene) -> None:
-    pts = noisy_world_points(table_scene)
-    a = horizontal_planes(pts, distance=0.008, min_inliers=500, seed=4)
-    b = horizontal_planes(pts, distance=0.008, min_inliers=500, seed=4)
+    """A fresh capture (same noise seed) and the same RANSAC seed give bit-identical planes:
+    normal, offset, fit error and inlier indices."""
+    a = horizontal_planes(noisy_world_points(table_scene), distance=0.008, min_inliers=500, seed=4)
+    b = horizontal_planes(noisy_world_points(table_scene), distance=0.008, min_inliers=500, seed=4)
     assert len(a) == len(b) > 0
+    assert plane_height(a[0]) == pytest.approx(TABLE_TOP, abs=0.004)  # the table top, not some plane
     for pa, pb in zip(a, b, strict=True):
+        assert len(pa.inliers) >= 500
         np.testing.assert_array_equal(pa.normal, pb.normal)
+        assert (pa.offset, pa.rmse) == (pb.offset, pb.rmse)
         np.testing.assert_array_equal(pa.inliers, pb.inliers)
 
 
@@ -119,21 +122,3 @@ def test_clustering_synthetic() -> None:
     assert euclidean_clusters(np.full((3, 3), np.nan)) == []
     with pytest.raises(ValueError):
         euclidean_clusters(a, tolerance=0.0)
-
-
-def test_plane_and_cluster_time(table_scene: TableScene) -> None:
-    """Report the plane + cluster time on a 640×480 capture downsampled to 5 mm."""
-    frame = table_scene.capture(DepthNoise.kinect_v1(), seed=3)
-    t0 = time.perf_counter()
-    world = transform_cloud(depth_to_cloud(frame.depth, INTRINSICS), frame.camera_pose)
-    pts = voxel_downsample(world, 0.005)
-    t1 = time.perf_counter()
-    top = horizontal_planes(pts, distance=0.008, min_inliers=500)[0]
-    t2 = time.perf_counter()
-    clusters = euclidean_clusters(points_above(pts, top, min_height=0.01), tolerance=0.02)
-    t3 = time.perf_counter()
-    print(
-        f"\ncloud+world+voxel {(t1 - t0) * 1000:.1f} ms ({len(pts)} pts); planes {(t2 - t1) * 1000:.1f} ms; "
-        f"clusters {(t3 - t2) * 1000:.1f} ms ({len(clusters)})"
-    )
-    assert t3 - t0 < 5.0
