@@ -41,6 +41,7 @@ def global_options(
         bool, typer.Option("--debug", help="Print the full traceback of an error (also: SKIROS_DEBUG=1).")
     ] = False,
 ) -> None:
+    """The options before the command; ``--debug`` is read back by :func:`main` from the context object."""
     if debug:
         ctx.ensure_object(CliOptions).debug = True
 
