@@ -1,30 +1,33 @@
 """The ``skiros`` command line (typer + rich).
 
 Every command exits with code 2 on bad input (a file that does not parse, unknown names,
-broken invariants) after printing what is wrong and where. Plugins add commands of their own
-through the ``skiros_cli_commands`` hook (``skiros bench …``, ``skiros precompute``, …).
+broken invariants: a :class:`~skiros.core.errors.SkirosError`) after printing what is wrong
+and where. Any other exception is a bug: exit code 1 and one line saying so; ``--debug``
+(or ``SKIROS_DEBUG=1``) prints the full traceback. Plugins add commands of their own through
+the ``skiros_cli_commands`` hook (``skiros bench …``, ``skiros precompute``, …).
 """
 
 from __future__ import annotations
 
 import functools
 import sys
+import traceback
 from collections.abc import Callable
-from typing import Any
+from typing import Annotated, Any
 
 import pluggy
 import typer
 from rich.markup import escape
 
 from skiros.cli import wm as wm_commands
-from skiros.cli.common import EXIT_BAD_INPUT, err_console
+from skiros.cli.common import EXIT_BAD_INPUT, EXIT_INTERNAL_ERROR, CliOptions, err_console
 from skiros.cli.demo import demo
 from skiros.cli.plan_commands import pddl, plan
 from skiros.cli.plugin_commands import add_plugin_commands
 from skiros.cli.task_commands import run, skills, trace_app, tree
 from skiros.cli.validate import validate
+from skiros.core.errors import SkirosError
 from skiros.plugins import plugin_manager
-from skiros.world import WorldModelError
 
 
 def warn(message: str) -> None:
@@ -34,6 +37,17 @@ def warn(message: str) -> None:
 
 def _plugin_failed(name: str, exc: Exception) -> None:
     warn(f"plugin {name!r} failed to load ({type(exc).__name__}: {exc}); its commands are left out")
+
+
+def global_options(
+    ctx: typer.Context,
+    debug: Annotated[
+        bool, typer.Option("--debug", help="Print the full traceback of an error (also: SKIROS_DEBUG=1).")
+    ] = False,
+) -> None:
+    """The options before the command; ``--debug`` is read back by :func:`main` from the context object."""
+    if debug:
+        ctx.ensure_object(CliOptions).debug = True
 
 
 def build_app(pm: pluggy.PluginManager | None = None, *, warn: Callable[[str], None] = warn) -> typer.Typer:
@@ -46,6 +60,7 @@ def build_app(pm: pluggy.PluginManager | None = None, *, warn: Callable[[str], N
         pretty_exceptions_enable=False,
         help="skiros: a skill-based task framework for robots.",
     )
+    app.callback()(global_options)
     app.add_typer(wm_commands.app, name="wm")
     app.add_typer(trace_app, name="trace")
     app.command("validate")(validate)
@@ -74,12 +89,21 @@ def __getattr__(name: str) -> Any:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Console-script entry point."""
+    """Console-script entry point: runs a command; maps bad input to exit code 2 and a bug to
+    exit code 1 with one line (the traceback only with ``--debug``)."""
+    options = CliOptions.from_env()
     try:
-        cli_app()(args=argv, prog_name="skiros")
-    except WorldModelError as exc:
+        cli_app()(args=argv, prog_name="skiros", obj=options)
+    except SkirosError as exc:
+        if options.debug:
+            traceback.print_exception(exc)
         err_console.print(f"[red]error:[/red] {escape(str(exc))}")
         sys.exit(EXIT_BAD_INPUT)
-    except KeyError as exc:  # unknown prefixes and names
-        err_console.print(f"[red]error:[/red] {escape(str(exc.args[0] if exc.args else exc))}")
-        sys.exit(EXIT_BAD_INPUT)
+    except Exception as exc:
+        if options.debug:
+            traceback.print_exception(exc)
+        err_console.print(
+            f"[red]internal error (this is a bug):[/red] {escape(type(exc).__name__)}: {escape(str(exc))}"
+            + ("" if options.debug else "; run with --debug for the traceback")
+        )
+        sys.exit(EXIT_INTERNAL_ERROR)

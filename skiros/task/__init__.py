@@ -7,6 +7,7 @@ from the plugins' backends), ``trace`` (recording and reading), ``planning`` (go
 planners, the executor that plans, runs and re-plans).
 """
 
+from skiros.task.errors import TaskError
 from skiros.task.run_report import TaskProgress, TaskReport
 from skiros.task.task_file import Task, TaskSource, load_task, parse_task
 from skiros.task.task_manager import TaskManager, default_trace_path
@@ -19,6 +20,7 @@ __all__ = [
     "TASK_SCHEMA",
     "BuiltTask",
     "Task",
+    "TaskError",
     "TaskFileError",
     "TaskManager",
     "TaskProgress",

@@ -31,12 +31,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from py_trees.common import Status as PtStatus
 
+from skiros.core.clock import Clock, SimClock, WallClock
 from skiros.device.simulation import Simulation
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager, reasoners
 from skiros.primitive.manager import PrimitiveManager
 from skiros.skill.behaviour import NullRecorder, Recorder, next_seq
 from skiros.skill.builder import SkillEntry, TreeError
-from skiros.skill.clock import Clock, SimClock, WallClock
 from skiros.skill.manager import SkillManager
 from skiros.skill.result import FailureKind, SkillResult, Status
 from skiros.skill.scope import Scope
@@ -408,10 +408,8 @@ class TaskManager:
                     root.stop(PtStatus.INVALID)
                     status, failure = Status.FAILURE, _failed(task, stop, FailureKind.PREEMPTED)
                     break
-                if isinstance(clock, SimClock):
-                    clock.advance(built.period)
-                else:
-                    clock.wait(built.period - (clock.now() - began))
+                # a simulated clock moves a whole period per tick; a wall clock waits out the rest of it
+                clock.wait(built.period if clock.simulated else built.period - (clock.now() - began))
                 if on_tick is not None:
                     on_tick(progress)
         except KeyboardInterrupt:

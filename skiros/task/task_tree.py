@@ -15,9 +15,9 @@ from dataclasses import dataclass
 import py_trees
 from py_trees.common import Status as PtStatus
 
+from skiros.core.clock import Clock
 from skiros.skill.behaviour import Recorder, latest_failure
 from skiros.skill.builder import SkillEntry, TreeBuilder, TreeError
-from skiros.skill.clock import Clock
 from skiros.skill.decorators import RepeatUntil
 from skiros.skill.manager import SkillManager
 from skiros.skill.result import FailureKind, SkillResult, Status

@@ -15,12 +15,12 @@ from typing import Any
 
 import yaml
 
-from skiros.world.errors import WorldModelError
+from skiros.task.errors import TaskError
 
 YamlPath = tuple[str | int, ...]
 
 
-class TaskFileError(WorldModelError):
+class TaskFileError(TaskError):
     """A task file that cannot run: ``path``, ``line`` (1-based) and ``key`` say where."""
 
     def __init__(self, message: str, path: str | None = None, line: int | None = None, key: str | None = None):
