@@ -47,7 +47,7 @@ PYBULLET_OPTIONS: dict[str, Any] = {
                 "additionalProperties": False,
             },
         },
-        "operator": {"enum": ["auto", "console"]},
+        "operator": {"enum": ["auto", "console", "web"]},
         "faults": {"type": "array", "items": {"enum": ["slip_once"]}},
     },
     "additionalProperties": False,

@@ -20,6 +20,7 @@ from skiros.device.interfaces import (
     RGBDCamera,
     RGBDFrame,
 )
+from skiros.primitive.feed import OperatorExchange
 from skiros.primitive.manager import Primitive, PrimitiveError
 from skiros.world.pose import Pose
 
@@ -87,7 +88,13 @@ class CameraCapture(DevicePrimitive):
     interface = RGBDCamera
 
     def capture(self, name: str | None = None) -> RGBDFrame:
-        return self.device(name).capture()
+        device = self.device(name)
+        frame = device.capture()
+        if self.feed is not None and self.feed.watched:
+            from primitives.perception.frame_feed import publish_frame
+
+            publish_frame(self.feed, device.name, frame, device.intrinsics, caption="capture")
+        return frame
 
     def intrinsics(self, name: str | None = None) -> CameraIntrinsics:
         return self.device(name).intrinsics
@@ -106,6 +113,10 @@ class CameraCapture(DevicePrimitive):
         out = save_snapshot(
             path, frame.rgb, device.intrinsics, clusters, pose=frame.camera_pose.inverse(), labels=labels, title=title
         )
+        if self.feed is not None and self.feed.watched:
+            from primitives.perception.frame_feed import publish_frame
+
+            publish_frame(self.feed, device.name, frame, device.intrinsics, list(boxes), title or "snapshot")
         return str(out)
 
 
@@ -119,7 +130,13 @@ class OperatorDialog(DevicePrimitive):
     def ask(
         self, kind: str, message: str, *, element: str | None = None, position: tuple[float, float, float] | None = None
     ) -> str:
-        return self.device(None).ask(OperatorReport(kind, message, element, position))
+        operator = self.device(None)
+        if self.feed is not None:
+            self.feed.publish(OperatorExchange(kind, message, element, position, None, {"operator": operator.name}))
+        answer = operator.ask(OperatorReport(kind, message, element, position))
+        if self.feed is not None:
+            self.feed.publish(OperatorExchange(kind, message, element, position, answer, {"operator": operator.name}))
+        return answer
 
     def available(self) -> bool:
         return any(isinstance(d, Operator) for d in self.devices.of_kind(self.kind))

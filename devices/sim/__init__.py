@@ -150,7 +150,8 @@ def build_sim(
     (:func:`devices.sim.pallet_load.load_pallet`, seeded by ``seed``); ``operator`` adds the
     operator device: ``"auto"`` (:class:`~devices.sim.kitting_operator.SimKittingOperator`,
     removes reported wrong parts and full kits, says continue) or ``"console"`` (asks on the
-    terminal). ``faults`` (e.g. ``["slip_once"]``) injects :mod:`devices.sim.faults`.
+    terminal) or ``"web"`` (a :class:`~skiros.device.prompt_operator.PromptOperator`: the monitor's page
+    answers; on ``continue`` the simulated person acts as with ``auto``). ``faults`` (e.g. ``["slip_once"]``) injects :mod:`devices.sim.faults`.
     """
     arm_el = _first(wm, ARM)
     if arm_el is None:
@@ -232,12 +233,16 @@ def _load_pallets(wm: Any, world: SimWorld, spec: list[dict[str, Any]]) -> list[
 def _operator(mode: str, world: SimWorld, parts: list[Any]) -> Device:
     from devices.operators import ConsoleOperator
     from devices.sim.kitting_operator import SimKittingOperator
+    from skiros.device.prompt_operator import PromptOperator
 
     if mode == "auto":
         return SimKittingOperator(world, parts)
     if mode == "console":
         return ConsoleOperator()
-    raise SimModelError(f"unknown operator '{mode}' (use auto or console)")
+    if mode == "web":  # you answer on the monitor's page; the simulated person acts on a continue
+        person = SimKittingOperator(world, parts)
+        return PromptOperator(on_answer=lambda report, answer: person.act(report) if answer == "continue" else None)
+    raise SimModelError(f"unknown operator '{mode}' (use auto, console or web)")
 
 
 def _cameras(

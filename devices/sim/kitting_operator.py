@@ -36,13 +36,14 @@ class SimKittingOperator(ScriptedOperator):
         answers: Sequence[str] = (),
         on_report: Callable[[OperatorReport], None] | None = None,
     ) -> None:
-        super().__init__(name, answers, on_report=self._act)
+        super().__init__(name, answers, on_report=self.act)
         self.world = world
         self.parts = list(parts)
         self.removed: list[tuple[str, TruthPart]] = []
         self._extra = on_report
 
-    def _act(self, report: OperatorReport) -> None:
+    def act(self, report: OperatorReport) -> None:
+        """What the person does about ``report``: take a wrong part off the pallet, empty a full kit."""
         if report.kind == "wrong_part" and report.position is not None:
             part = nearest_part(self.world, self.parts, report.position)
             if part is not None:

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from primitives.control import DevicePrimitive
+from primitives.perception.frame_feed import publish_frame
 from primitives.perception.part_detection import DetectionParams, PalletRegion, PartDetection, detect_parts
 from primitives.perception.part_models import DEFAULT_FOLDER, load_part_model
 from primitives.perception.part_segmentation import PartNotFoundError
@@ -94,6 +95,9 @@ class PartDetectionService(DevicePrimitive):
             run = DetectionRun(frame, detection, seconds, baseline, time.perf_counter() - t1)
         if self.observer is not None:
             self.observer(run)
+        if self.feed is not None and self.feed.watched:
+            boxes = [(f"#{i}", c.points) for i, c in enumerate(detection.candidates)]
+            publish_frame(self.feed, device.name, frame, device.intrinsics, boxes, f"detect: {detection.message}")
         return run
 
 
@@ -167,6 +171,7 @@ class PartLocalizationService(DevicePrimitive):
             missed = LocalizationRun(frame, False, str(exc), seconds=time.perf_counter() - t0)
             if self.observer is not None:
                 self.observer(missed)
+            publish_frame(self.feed, device.name, frame, device.intrinsics, (), f"localize: {exc}")
             return missed
         verification = verify_part(
             model, loc.scene, loc.matrix, frame.depth, device.intrinsics, frame.camera_pose, threshold=self.threshold
@@ -177,6 +182,12 @@ class PartLocalizationService(DevicePrimitive):
         run.part = part
         if self.observer is not None:
             self.observer(run)
+        if self.feed is not None and self.feed.watched:
+            label = f"{part.rsplit(':', 1)[-1].rsplit('#', 1)[-1]} {verification.confidence:.2f}"
+            verdict = "accepted" if verification.accepted else "rejected"
+            publish_frame(
+                self.feed, device.name, frame, device.intrinsics, [(label, loc.segment.points)], f"localize: {verdict}"
+            )
         return run
 
 

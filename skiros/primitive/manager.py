@@ -12,12 +12,17 @@ from collections.abc import Iterable
 from typing import Any, ClassVar
 
 from skiros.device.manager import DeviceManager
+from skiros.primitive.feed import PrimitiveFeed
 
 
 class Primitive:
-    """Base class of primitives; ``name`` is how skills ask for it (``ctx.primitives.get(name)``)."""
+    """Base class of primitives; ``name`` is how skills ask for it (``ctx.primitives.get(name)``).
+
+    ``feed`` is where a primitive publishes what it saw and asked (camera images, operator
+    dialogs) for monitors: set by the manager that made it, None for one made by hand."""
 
     name: ClassVar[str] = ""
+    feed: PrimitiveFeed | None = None
 
     def __init__(self, devices: DeviceManager) -> None:
         self.devices = devices
@@ -32,6 +37,8 @@ class PrimitiveManager:
 
     def __init__(self, devices: DeviceManager | None = None, primitives: Iterable[type[Primitive]] = ()) -> None:
         self.devices = devices or DeviceManager()
+        #: what this robot's primitives saw and asked (see :mod:`skiros.primitive.feed`)
+        self.feed = PrimitiveFeed()
         self._classes: dict[str, type[Primitive]] = {}
         self._instances: dict[str, Primitive] = {}
         self.load(primitives)
@@ -59,6 +66,7 @@ class PrimitiveManager:
                     f"no primitive '{name}' (primitives: {', '.join(sorted(self._classes)) or 'none'})"
                 )
             instance = self._instances[name] = cls(self.devices)
+            instance.feed = self.feed
         return instance
 
     def names(self) -> list[str]:

@@ -33,6 +33,7 @@ from py_trees.common import Status as PtStatus
 
 from skiros.device.simulation import Simulation
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager, reasoners
+from skiros.primitive.feed import PrimitiveFeed
 from skiros.primitive.manager import PrimitiveManager
 from skiros.skill.behaviour import NullRecorder, Recorder, next_seq
 from skiros.skill.builder import SkillEntry, TreeError
@@ -40,6 +41,7 @@ from skiros.skill.clock import Clock, SimClock, WallClock
 from skiros.skill.manager import SkillManager
 from skiros.skill.result import FailureKind, SkillResult, Status
 from skiros.skill.scope import Scope
+from skiros.task.run_control import RunControl
 from skiros.task.run_report import TaskProgress, TaskReport
 from skiros.task.simulators import build_simulation, offered_simulators
 from skiros.task.task_file import Task, load_task
@@ -93,6 +95,8 @@ class TaskManager:
 
     #: the simulated robot of a ``simulation:`` task (its clock, devices, info), else None
     simulation: Simulation | None = None
+    #: pause, resume and preempt requests the tick loop reads between ticks (None: none)
+    control: RunControl | None = None
 
     def __init__(
         self,
@@ -154,6 +158,15 @@ class TaskManager:
         tm = cls(wm, [manager], seed=seed, trace=trace, clock=sim.clock)
         tm.simulation = sim
         return tm, task
+
+    def _feeds(self) -> list[PrimitiveFeed]:
+        """The primitive feeds of the skill managers (operator dialogs go into the trace)."""
+        found: dict[int, PrimitiveFeed] = {}
+        for manager in self.managers:
+            feed = getattr(manager.ctx.primitives, "feed", None)
+            if isinstance(feed, PrimitiveFeed):
+                found.setdefault(id(feed), feed)
+        return list(found.values())
 
     def simulation_info(self) -> dict[str, Any] | None:
         """What is simulated (the backend's :meth:`~skiros.device.simulation.Simulation.info`), for
@@ -346,7 +359,8 @@ class TaskManager:
         and is written to the trace. ``trace`` overrides the manager's default. ``on_tick``
         is called after every tick, ``on_event`` with every trace event. ``max_ticks`` and
         ``timeout`` (seconds of the task's clock) stop the tree: the run fails as PREEMPTED.
-        Ctrl-C stops it the same way. A bad task raises before anything runs or is written.
+        Ctrl-C stops it the same way, and so does a preempt of :attr:`control` (which also
+        pauses and resumes the loop). A bad task raises before anything runs or is written.
         A goal-state task runs :meth:`achieve` (plan, run, re-plan) and is summed up as one
         report whose ``goal`` is the request's handle.
         """
@@ -383,16 +397,27 @@ class TaskManager:
         except OSError as exc:
             where = f": {exc.filename}" if exc.filename and str(exc.filename) != str(path) else ""
             raise TaskFileError(f"cannot write the trace: {exc.strerror or exc}{where}", str(path)) from None
+        recorder.record_tree(built.root)
+        feeds = [f.subscribe(recorder.observed) for f in self._feeds()]
         progress = TaskProgress(built, recorder)
         root, start, wall0, since = built.root, clock.now(), time.perf_counter(), next_seq()
         status, failure, ticks = Status.RUNNING, None, 0
+        control = self.control
         try:
             while True:
+                if control is not None:
+                    control.wait_while_paused()
+                    reason = control.take_preempt()
+                    if reason is not None:
+                        root.stop(PtStatus.INVALID)
+                        status, failure = Status.FAILURE, _failed(task, reason, FailureKind.PREEMPTED)
+                        break
                 began = clock.now()
                 recorder.tick = ticks
                 root.tick_once()
                 ticks += 1
                 progress.ticks = ticks
+                recorder.record_statuses()
                 if root.status == PtStatus.SUCCESS:
                     status = Status.SUCCESS
                     break
@@ -420,6 +445,10 @@ class TaskManager:
         except BaseException as exc:
             recorder.close(Status.FAILURE, _failed(task, f"the run crashed: {type(exc).__name__}: {exc}"), ticks)
             raise
+        finally:
+            for subscription in feeds:
+                subscription.cancel()
+        recorder.record_statuses()
         sim_seconds, wall_seconds = clock.now() - start, time.perf_counter() - wall0
         snapshot = built.scope.snapshot()
         params = {k: snapshot[k] for k in task.params if k in snapshot} | snapshot

@@ -12,6 +12,9 @@ and a world-model subscriber at once. It writes::
      "message": "...", "condition": null, "elements": [], "handled_by": null, "answered": false,
      "progress": 1.0, "changes": {"added": [[s, p, o], ...], "removed": [...]}, "summary": ["..."], ...}
     {"event": "wm_change", ...}          # a commit while no skill was running
+    {"event": "tree", "nodes": [{"id": 0, "parent": null, "name": ..., "kind": "sequence", ...}, ...]}
+    {"event": "status", "nodes": {"0": "running", "3": "success"}, "tick": 4, ...}
+    {"event": "operator", "kind": "wrong_part", "message": ..., "answer": null, ...}
     {"event": "task_end", "status": "success", "failure": null, "ticks": 27,
      "sim_seconds": 0.54, "wall_seconds": 0.01, "summary": {"skills": {...}, ...}}
 
@@ -22,6 +25,12 @@ decides on the failure (:func:`~skiros.skill.failure_handling.failure_handler`),
 as a selector's guard. ``summary.skills`` counts answered checks apart from failures. A run of
 a goal's plan has ``plan`` in its ``task_start`` (the goal, the attempt, the steps, the failure
 it re-plans after). Rendering is the CLI's (:mod:`skiros.cli.trace_view`).
+
+Version 2 added what a monitor needs to show (and replay) the tree: the ``tree`` event (the
+expanded tree once, before the first tick: :func:`~skiros.task.tree_structure.describe_tree`),
+``status`` events (after a tick, the nodes whose status changed: ``idle``, ``running``,
+``success``, ``failure``), ``tree_node`` (the node's id) in skill events, and ``operator``
+events (a question to the operator, ``answer`` null, and its answer).
 
 Times are seconds since the task started: ``sim_time`` on the task's clock (simulated, or
 the wall clock for ``clock: wall``), ``wall_time`` on the computer's monotonic clock. IRIs
@@ -43,16 +52,18 @@ from typing import IO, Any
 
 import py_trees
 
+from skiros.primitive.feed import OperatorExchange, Record
 from skiros.skill.behaviour import SkillRunner
 from skiros.skill.clock import Clock
 from skiros.skill.failure_handling import failure_handler
 from skiros.skill.result import FailureKind, SkillResult, Status
+from skiros.task.tree_structure import StatusTracker, describe_tree
 from skiros.world import ChangeSet, WorldModel
 from skiros.world import namespaces as ns
 from skiros.world.errors import WorldModelError
 
 TRACE_FORMAT = "skiros-trace"
-TRACE_VERSION = 1
+TRACE_VERSION = 2
 Listener = Callable[[dict[str, Any]], None]
 
 
@@ -133,6 +144,8 @@ class TraceRecorder:
         self._sim0 = clock.now()
         self._wall0 = time.perf_counter()
         self._active = False
+        self._tracker: StatusTracker | None = None
+        self._node_ids: dict[int, int] = {}
 
     # -- times ------------------------------------------------------------------------
     def sim_time(self) -> float:
@@ -192,6 +205,57 @@ class TraceRecorder:
             self._file.close()
             self._file = None
 
+    def record_tree(self, root: py_trees.behaviour.Behaviour) -> None:
+        """Write the ``tree`` event (the tree's nodes) and follow their statuses from now on."""
+        if not self._active:
+            return
+        records, nodes = describe_tree(root, self.compact, lambda v: _jsonable(v, self.compact))
+        self._tracker = StatusTracker(nodes)
+        self._node_ids = {id(n): i for i, n in enumerate(nodes)}
+        self._emit(
+            {
+                "event": "tree",
+                "nodes": records,
+                "tick": self.tick,
+                "sim_time": self.sim_time(),
+                "wall_time": self.wall_time(),
+            }
+        )
+
+    def record_statuses(self) -> None:
+        """Write a ``status`` event with the nodes whose status changed since the last one (none: nothing)."""
+        if not self._active or self._tracker is None:
+            return
+        changed = self._tracker.changes()
+        if changed:
+            self._emit(
+                {
+                    "event": "status",
+                    "nodes": {str(k): v for k, v in changed.items()},
+                    "tick": self.tick,
+                    "sim_time": self.sim_time(),
+                    "wall_time": self.wall_time(),
+                }
+            )
+
+    def observed(self, record: Record) -> None:
+        """A primitive feed's record: operator questions and answers become ``operator`` events."""
+        if not self._active or not isinstance(record, OperatorExchange):
+            return
+        self._emit(
+            {
+                "event": "operator",
+                "kind": record.kind,
+                "message": record.message,
+                "element": self.compact(record.element) if record.element else None,
+                "position": list(record.position) if record.position else None,
+                "answer": record.answer,
+                "tick": self.tick,
+                "sim_time": self.sim_time(),
+                "wall_time": self.wall_time(),
+            }
+        )
+
     def _emit(self, event: dict[str, Any]) -> None:
         if self._file is not None:
             self._file.write(json.dumps(event, ensure_ascii=False, default=str) + "\n")
@@ -223,6 +287,7 @@ class TraceRecorder:
                 {
                     "event": "skill_start",
                     "id": run.id,
+                    "tree_node": self._node_ids.get(id(node)),
                     "parent": run.parent,
                     "depth": run.depth,
                     "skill": node.skill_name,
@@ -276,6 +341,7 @@ class TraceRecorder:
                 {
                     "event": "skill_end",
                     "id": run.id,
+                    "tree_node": self._node_ids.get(id(node)),
                     "parent": run.parent,
                     "depth": run.depth,
                     "skill": node.skill_name,

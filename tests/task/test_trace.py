@@ -49,11 +49,11 @@ class Kit(CompoundSkill):
 
 
 def test_events_of_a_run(pick_place_trace: list[dict]) -> None:
-    events = pick_place_trace
+    events = [e for e in pick_place_trace if e["event"] not in ("tree", "status")]
     kinds = [e["event"] for e in events]
     assert kinds == ["task_start"] + ["skill_start", "skill_end"] * 3 + ["task_end"]
     start = events[0]
-    assert start["format"] == "skiros-trace" and start["version"] == 1
+    assert start["format"] == "skiros-trace" and start["version"] == 2
     assert start["task"] == "pick and place one part" and start["file"].endswith("wm_pick_place.yaml")
     assert start["scene"].endswith("kitting_lab.ttl") and start["robot"] == ":robot" and start["seed"] == 3
     assert start["clock"] == "simulated" and start["rate"] == 50.0 and start["started_at"]
@@ -172,3 +172,26 @@ def test_bad_trace_files(tmp_path: Path, text: str, line: int | None, words: str
     assert info.value.line == line and words in str(info.value)
     with pytest.raises(TraceError, match="no such trace file"):
         read_trace(tmp_path / "nothere.jsonl")
+
+
+def test_tree_and_statuses_of_a_run(pick_place_trace: list[dict]) -> None:
+    """The tree once before the first tick, node ids in the skill events, status changes per tick."""
+    tree = next(e for e in pick_place_trace if e["event"] == "tree")
+    assert pick_place_trace.index(tree) == 1
+    nodes = tree["nodes"]
+    assert [n["id"] for n in nodes] == list(range(len(nodes))) and nodes[0]["parent"] is None
+    assert nodes[0]["kind"] == "sequence" and nodes[0]["options"] == {"memory": True}
+    skills = [n for n in nodes if n["kind"] == "skill"]
+    assert [n["skill"] for n in skills] == ["common:WmPick", "common:Wait", "common:WmPlace"]
+    assert all(n["parent"] == 0 for n in skills)
+    pick = skills[0]
+    assert pick["remap"]["gripper"] == "gripper" and any(p["name"] == "object" for p in pick["parameters"])
+    assert pick["conditions"]["pre"] and pick["conditions"]["post"]
+    ends = [e for e in pick_place_trace if e["event"] == "skill_end"]
+    assert [e["tree_node"] for e in ends] == [n["id"] for n in skills]
+    statuses: dict[str, str] = {}
+    for event in pick_place_trace:
+        if event["event"] == "status":
+            assert event["nodes"], "a status event says what changed"
+            statuses.update(event["nodes"])
+    assert statuses == {str(n["id"]): "success" for n in nodes}
