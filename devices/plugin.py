@@ -17,6 +17,7 @@ the plugins stays cheap for commands that simulate nothing.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 from skiros.device.simulation import Simulation, SimulatorFactory
@@ -61,6 +62,12 @@ def build_pybullet(wm: Any, *, seed: int, **options: Any) -> Simulation:
 
     robot = options.pop("robot", None)
     return build_sim(wm, robot, seed=seed, **options)
+
+
+@hookimpl
+def skiros_mesh_dirs() -> list[Path]:
+    """The stand-in part meshes (``skiros:meshUri "parts/alternator.obj"``), without importing pybullet."""
+    return [Path(__file__).resolve().parent / "sim" / "models"]
 
 
 @hookimpl

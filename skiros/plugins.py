@@ -52,6 +52,10 @@ class SkirosHookSpecs:
         """Ontology files loaded into every world built with the plugins (skill descriptions)."""
 
     @hookspec
+    def skiros_mesh_dirs(self) -> list[str | os.PathLike[str]]:
+        """Folders where relative ``skiros:meshUri`` values are found (the monitor serves them)."""
+
+    @hookspec
     def skiros_reasoners(self) -> list[Reasoner]:
         """Discrete reasoners to attach to every world model."""
 
@@ -132,3 +136,8 @@ def ontology_files(pm: pluggy.PluginManager) -> list[str]:
 def reasoners(pm: pluggy.PluginManager) -> list[Reasoner]:
     """Every reasoner the plugins contribute."""
     return [r for rs in pm.hook.skiros_reasoners() for r in (rs or ())]
+
+
+def mesh_dirs(pm: pluggy.PluginManager) -> list[str]:
+    """Every mesh folder the plugins contribute."""
+    return [str(d) for dirs in pm.hook.skiros_mesh_dirs() for d in (dirs or ())]

@@ -19,6 +19,7 @@ from rich.markup import escape
 from skiros.cli import wm as wm_commands
 from skiros.cli.common import EXIT_BAD_INPUT, err_console
 from skiros.cli.demo import demo
+from skiros.cli.monitor import monitor
 from skiros.cli.plan_commands import pddl, plan
 from skiros.cli.plugin_commands import add_plugin_commands
 from skiros.cli.task_commands import run, skills, trace_app, tree
@@ -55,6 +56,7 @@ def build_app(pm: pluggy.PluginManager | None = None, *, warn: Callable[[str], N
     app.command("demo")(demo)
     app.command("plan")(plan)
     app.command("pddl")(pddl)
+    app.command("monitor")(monitor)
     add_plugin_commands(app, pm if pm is not None else plugin_manager(on_error=_plugin_failed), warn)
     return app
 

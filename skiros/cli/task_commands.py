@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import re
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -56,27 +57,50 @@ def run(
     trace: Annotated[
         Path | None, typer.Option("--trace", help="Where to write the trace (default: out/traces/<task>-<time>.jsonl).")
     ] = None,
+    monitor: Annotated[
+        bool, typer.Option("--monitor", help="Show the run on the web monitor (prints its URL).")
+    ] = False,
+    monitor_port: Annotated[int, typer.Option("--monitor-port", help="The monitor's port (0: any free one).")] = 8765,
+    pace: Annotated[
+        float | None, typer.Option("--pace", help="With --monitor: robot seconds per wall second (1: real time).")
+    ] = None,
 ) -> None:
     """Run a task file: check it, tick its tree until it ends, print a summary, write a trace.
 
     Exit code 0 when the task succeeds, 1 when it fails, 2 on bad input (nothing runs)."""
     tm, task = TaskManager.from_task_file(task_file, seed=seed, trace=trace)
-    report = run_task(tm, task)
+    if not monitor:
+        report = run_task(tm, task)
+    else:
+        from skiros.cli.monitor import after_run, run_monitor
+
+        tm.build(task) if task.tree is not None else None  # bad input before the page opens
+        mon, live = run_monitor(tm, task, monitor_port, pace)
+        try:
+            report = run_task(tm, task, watchers=[(live.on_event, live.on_tick)])
+        finally:
+            after_run(mon)
     if not report.ok:
         raise typer.Exit(EXIT_TASK_FAILED)
 
 
-def run_task(tm: TaskManager, task: Task) -> TaskReport:
+Watcher = tuple[Callable[[dict[str, Any]], None], Callable[[TaskProgress], None]]
+
+
+def run_task(tm: TaskManager, task: Task, watchers: list[Watcher] = ()) -> TaskReport:
     """Run with a live status line and a line per finished skill; print the summary.
 
     A goal-state task prints its plan before running it, and each re-plan with the failure it
-    answers; the task's header is printed once."""
+    answers; the task's header is printed once. ``watchers`` get every trace event and tick too
+    (the monitor)."""
     wm = tm.wm
     last_update = [0.0]
     headed = [False]
     with console.status("checking the task…") as status:
 
         def on_event(event: dict[str, Any]) -> None:
+            for watch_event, _ in watchers:
+                watch_event(event)
             if event["event"] == "task_start":  # the task passed every check; it runs now
                 if not headed[0]:
                     console.print(task_header(event))
@@ -88,6 +112,8 @@ def run_task(tm: TaskManager, task: Task) -> TaskReport:
                 console.print(skill_line(event))
 
         def on_tick(progress: TaskProgress) -> None:
+            for _, watch_tick in watchers:
+                watch_tick(progress)
             now = time.perf_counter()
             if now - last_update[0] < 0.05:
                 return

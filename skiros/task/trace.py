@@ -401,13 +401,17 @@ class TraceRecorder:
             )
 
     def _triple(self, triple: tuple[str, str, object]) -> list[Any]:
-        s, p, o = triple
-        obj = self.compact(o) if isinstance(o, str) and (p == ns.RDF_TYPE or self._is_object(p)) else _jsonable(o, str)
-        return [self.compact(s), self.compact(p), obj]
+        return compact_triple(self.wm, triple)
 
-    def _is_object(self, predicate: str) -> bool:
-        info = self.wm.ontology.property(predicate)
-        return info is not None and info.kind == "object"
+
+def compact_triple(wm: WorldModel, triple: tuple[str, str, object]) -> list[Any]:
+    """A world-model triple as the trace writes it: IRIs compacted (objects of object properties
+    and types too), literal values as JSON values."""
+    s, p, o = triple
+    compact = wm.ns.compact
+    info = wm.ontology.property(p) if isinstance(o, str) and p != ns.RDF_TYPE else None
+    is_iri = isinstance(o, str) and (p == ns.RDF_TYPE or (info is not None and info.kind == "object"))
+    return [compact(s), compact(p), compact(o) if is_iri else _jsonable(o, str)]
 
 
 # -- summaries ---------------------------------------------------------------------------------
