@@ -25,8 +25,11 @@ from skiros.monitor.replay import TraceReplay
 from skiros.monitor.run_state import RunState
 from skiros.monitor.world_view import Vocabulary, WorldView
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager
+from skiros.skill.manager import SkillManager
 from skiros.skill.tree_spec import skill as skill_node
 from skiros.task import RunControl, Task, TaskManager, read_trace
+from skiros.task.trace import jsonable
+from skiros.task.tree_structure import describe_tree
 from skiros.world import Ontology, OntologyCatalog, WorldModel, WorldModelError
 from skiros.world.scene_io import scene_path
 
@@ -44,6 +47,9 @@ def scene_view(header: dict[str, Any], pm: Any = None) -> WorldView:
     if scene:
         try:
             wm = WorldModel.from_scene(str(scene_path(str(scene))), ontologies=ontology_files(pm), catalog=catalog)
+            robot = wm.iri(header["robot"]) if header.get("robot") else None
+            for subsystem in header.get("skill_managers") or ["robot"]:  # as the run loaded them: skill elements
+                SkillManager(wm, subsystem, robot=robot).load_plugins(pm)
             return WorldView.of_world(wm)
         except (WorldModelError, OSError, KeyError):
             pass
@@ -99,8 +105,11 @@ class Controller:
         if self.tm is not None and self.closed_by_owner is False:
             self.tm.close()
         tm, task = TaskManager.from_task_file(path, pm=self.pm)
-        tm.build(task) if task.tree is not None else None  # every check before the page may start it
+        built = tm.build(task) if task.tree is not None else None  # every check before the page may start it
         self.attach(tm, task)
+        if built is not None:  # the page shows the tree before it runs (a goal's tree comes with its plan)
+            nodes, _ = describe_tree(built.root, tm.wm.ns.compact, lambda v: jsonable(v, tm.wm.ns.compact))
+            self.hub.post({"event": "tree", "nodes": nodes})
         return task
 
     def open_replay(self, replay: TraceReplay) -> None:

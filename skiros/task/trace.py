@@ -75,15 +75,15 @@ class TraceError(WorldModelError):
         super().__init__(f"{path}:{line}: {message}" if line else f"{path}: {message}")
 
 
-def _jsonable(value: Any, compact: Callable[[str], str]) -> Any:
+def jsonable(value: Any, compact: Callable[[str], str]) -> Any:
     if isinstance(value, str):
         return compact(value) if "://" in value or value.startswith("urn:") else value
     if value is None or isinstance(value, (bool, int, float)):
         return value
     if isinstance(value, dict):
-        return {str(k): _jsonable(v, compact) for k, v in value.items()}
+        return {str(k): jsonable(v, compact) for k, v in value.items()}
     if isinstance(value, (list, tuple, set, frozenset)):
-        return [_jsonable(v, compact) for v in value]
+        return [jsonable(v, compact) for v in value]
     return str(value)
 
 
@@ -171,7 +171,7 @@ class TraceRecorder:
                 "event": "task_start",
                 "format": TRACE_FORMAT,
                 "version": TRACE_VERSION,
-                **_jsonable(header, self.compact),
+                **jsonable(header, self.compact),
                 "started_at": started,
                 "sim_time": 0.0,
                 "wall_time": 0.0,
@@ -192,7 +192,7 @@ class TraceRecorder:
                 "ticks": ticks,
                 "sim_seconds": self.sim_time(),
                 "wall_seconds": self.wall_time(),
-                "summary": {"skills": dict(self.counts), **(_jsonable(extra or {}, self.compact))},
+                "summary": {"skills": dict(self.counts), **(jsonable(extra or {}, self.compact))},
                 "sim_time": self.sim_time(),
                 "wall_time": self.wall_time(),
             }
@@ -209,7 +209,7 @@ class TraceRecorder:
         """Write the ``tree`` event (the tree's nodes) and follow their statuses from now on."""
         if not self._active:
             return
-        records, nodes = describe_tree(root, self.compact, lambda v: _jsonable(v, self.compact))
+        records, nodes = describe_tree(root, self.compact, lambda v: jsonable(v, self.compact))
         self._tracker = StatusTracker(nodes)
         self._node_ids = {id(n): i for i, n in enumerate(nodes)}
         self._emit(
@@ -292,7 +292,7 @@ class TraceRecorder:
                     "depth": run.depth,
                     "skill": node.skill_name,
                     "node": node.name,
-                    "params": _jsonable(params, self.compact),
+                    "params": jsonable(params, self.compact),
                     "tick": self.tick,
                     "sim_time": run.sim_start,
                     "wall_time": run.wall_start,
@@ -355,7 +355,7 @@ class TraceRecorder:
                     "handled_by": {"kind": handler.kind.value, "node": handler.node} if handler else None,
                     "answered": answered,
                     "progress": result.progress,
-                    "params": _jsonable(result.params, self.compact),
+                    "params": jsonable(result.params, self.compact),
                     "changes": {"added": run.added, "removed": run.removed},
                     "summary": summarize_changes(self.wm, run.added, run.removed),
                     "tick": self.tick,
@@ -411,7 +411,7 @@ def compact_triple(wm: WorldModel, triple: tuple[str, str, object]) -> list[Any]
     compact = wm.ns.compact
     info = wm.ontology.property(p) if isinstance(o, str) and p != ns.RDF_TYPE else None
     is_iri = isinstance(o, str) and (p == ns.RDF_TYPE or (info is not None and info.kind == "object"))
-    return [compact(s), compact(p), compact(o) if is_iri else _jsonable(o, str)]
+    return [compact(s), compact(p), compact(o) if is_iri else jsonable(o, str)]
 
 
 # -- summaries ---------------------------------------------------------------------------------

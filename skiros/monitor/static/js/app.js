@@ -125,7 +125,10 @@ class App {
         for (const [k, v] of Object.entries(item.nodes)) { s.status.set(Number(k), v); this.tree.touch(Number(k)); }
         this.dirty.add("tree"); break;
       case "result": s.results.set(item.node, item.result); this.tree.touch(item.node); this.dirty.add("tree"); this.dirty.add("detail"); break;
-      case "progress": s.run.sim_time = item.sim_time; s.run.ticks = item.ticks; this.dirty.add("header"); break;
+      case "progress":
+        s.run.sim_time = item.sim_time; s.run.ticks = item.ticks; this.dirty.add("header");
+        if (performance.now() - (this.timelineDrawn || 0) > 250) { this.timelineDrawn = performance.now(); this.dirty.add("timeline"); }
+        break;
       case "run": s.run = item.run; this.dirty.add("header"); this.dirty.add("controls"); break;
       case "header": s.header = item.header; this.dirty.add("header"); break;
       case "world_reset":

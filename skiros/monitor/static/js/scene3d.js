@@ -12,8 +12,8 @@ export class Scene3D {
     this.renderer.setPixelRatio(window.devicePixelRatio || 1);
     el.appendChild(this.renderer.domElement);
     this.scene = new THREE.Scene(); this.scene.background = new THREE.Color(0x15171c);
-    this.camera = new THREE.PerspectiveCamera(50, 1, 0.01, 200); this.camera.up.set(0, 0, 1); this.camera.position.set(3, -3, 2.5);
-    this.controls = new THREE.OrbitControls(this.camera, this.renderer.domElement); this.controls.target.set(0.3, 0.3, 0.4);
+    this.camera = new THREE.PerspectiveCamera(50, 1, 0.01, 200); this.camera.up.set(0, 0, 1); this.camera.position.set(2.0, -1.4, 2.2);
+    this.controls = new THREE.OrbitControls(this.camera, this.renderer.domElement); this.controls.target.set(0.35, 0.35, 0.35);
     this.scene.add(new THREE.AmbientLight(0xffffff, 0.6));
     const sun = new THREE.DirectionalLight(0xffffff, 1.2); sun.position.set(3, -2, 6); this.scene.add(sun);
     const grid = new THREE.GridHelper(10, 20, 0x3a404c, 0x262b35); grid.rotation.x = Math.PI / 2; this.scene.add(grid);
