@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import re
 import tempfile
 import threading
 import time
@@ -174,7 +175,7 @@ class MonitorServer:
             replay = await run_in_threadpool(_replay_of_text, body, name, self.controller.pm)
             self.controller.open_replay(replay)
         except (WorldModelError, ControlError, ValueError) as exc:
-            return JSONResponse({"error": str(exc).replace(_TEMP_NAME, name)}, status_code=400)
+            return JSONResponse({"error": re.sub(rf"\S*{_TEMP_NAME}", name, str(exc))}, status_code=400)
         return JSONResponse({"events": len(replay.events), "duration": replay.duration, "name": name})
 
     # -- websocket ------------------------------------------------------------------------------
