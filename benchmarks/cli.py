@@ -184,3 +184,12 @@ def bench_detection(
             peer=peer,
             json_out=json_out,
         )
+
+
+@app.command("monitor")
+def bench_monitor(json_out: JsonOption = None) -> None:
+    """The web monitor: status → page latency, tick overhead with a page, 1000-node render, replay seek."""
+    with bad_input(OSError):
+        from benchmarks.monitor import run_monitor_bench
+
+        run_monitor_bench(json_out)

@@ -157,6 +157,8 @@ class MonitorHub:
             if event.get("event") == "replace":  # another state: what came before is moot
                 self.state, items, replaced = event["state"], [], True
                 continue
+            if event.get("event") == "status" and self._inbox:  # fold the statuses of many ticks into one
+                event = _fold_statuses(event, self._inbox)
             items.extend(self.state.apply(event))
         if replaced:
             self.seq += 1
@@ -182,3 +184,13 @@ class MonitorHub:
         while True:
             await asyncio.sleep(self.interval)
             self.flush()
+
+
+def _fold_statuses(event: dict[str, Any], inbox: collections.deque[Event]) -> dict[str, Any]:
+    """``event`` with the status events queued right after it merged in (the latest per node)."""
+    nodes = dict(event["nodes"])
+    last = event
+    while inbox and isinstance(inbox[0], dict) and inbox[0].get("event") == "status":
+        last = inbox.popleft()  # type: ignore[assignment]
+        nodes.update(last["nodes"])
+    return {**last, "nodes": nodes}

@@ -36,6 +36,7 @@ export class TreeView {
     if (fresh) { this.collapsed.clear(); if (nodes.length > 2000) this.collapseCompounds(false); }
     document.getElementById("tree-count").textContent = `${nodes.length} nodes`;
     this.layout(); this.rebuildRows();
+    this.renderedAt = performance.timeOrigin + performance.now(); // epoch ms of the last new tree drawn (the bench reads it)
   }
   collapseCompounds(draw = true) {
     for (const n of this.app.store.nodes) if (n.kind === "compound" && this.children[n.id].length) this.collapsed.add(n.id);
