@@ -38,7 +38,9 @@ def check_consistency(triples: Iterable[ox.Triple]) -> ConsistencyResult:
     kept = [t for t in triples if t.predicate.value != ns.OWL_IMPORTS]
     with tempfile.TemporaryDirectory(prefix="skiros-hermit-") as tmp:
         path = Path(tmp) / "world.nt"
-        path.write_bytes(ox.serialize(kept, format=ox.RdfFormat.N_TRIPLES))
+        data = ox.serialize(kept, format=ox.RdfFormat.N_TRIPLES)
+        assert data is not None  # without an output file, serialize returns the bytes
+        path.write_bytes(data)
         world = owlready2.World()
         with path.open("rb") as handle:
             onto = world.get_ontology("urn:skiros:consistency-check").load(fileobj=handle, format="ntriples")

@@ -21,6 +21,7 @@ from typing import Any
 
 from skiros.world import namespaces as ns
 from skiros.world.pose import IDENTITY, Pose
+from skiros.world.rdf_io import Value
 
 _POSE_INDEX = {p: i for i, p in enumerate(ns.POSE_PROPERTIES)}
 
@@ -41,6 +42,8 @@ class GraphIndex:
         self.triple_count = 0
 
     # -- writes -----------------------------------------------------------------------
+    # The object ``o`` of rdf:type and of an object predicate is an IRI (a str): the ignores of
+    # arg-type, index and call-overload in add and remove below rest on that.
     def add(self, s: str, p: str, o: object) -> bool:
         """Add a triple; False if it was already there."""
         if p == ns.RDF_TYPE:
@@ -77,14 +80,14 @@ class GraphIndex:
             types = self.types.get(s)
             if not types or o not in types:
                 return False
-            types.remove(o)  # type: ignore[arg-type]
+            types.remove(o)
             if not types:
                 del self.types[s]
-            members = self.members.get(o)  # type: ignore[arg-type]
+            members = self.members.get(o)
             if members is not None:
                 members.pop(s, None)
                 if not members:
-                    del self.members[o]  # type: ignore[arg-type]
+                    del self.members[o]
             self.triple_count -= 1
             return True
         by_p = self.out.get(s)
@@ -133,14 +136,23 @@ class GraphIndex:
     def exists(self, element: str) -> bool:
         return element in self.types
 
-    def values(self, s: str, p: str) -> Collection:
+    def values(self, s: str, p: str) -> Collection[Value]:
         """Objects (an ordered dict of IRIs) or values (a list) of ``s p ?``; empty if none."""
         by_p = self.out.get(s)
         if not by_p:
             return ()
-        return by_p.get(p, ())
+        found: Collection[Value] = by_p.get(p, ())
+        return found
 
-    def first(self, s: str, p: str) -> Any:
+    def objects(self, s: str, p: str) -> Collection[str]:
+        """``values`` of an object predicate ``p``: the IRIs ``s`` relates to, in insertion order."""
+        by_p = self.out.get(s)
+        if not by_p:
+            return ()
+        found: Collection[str] = by_p.get(p, ())
+        return found
+
+    def first(self, s: str, p: str) -> Value | None:
         """The first object or value of ``s p ?``, or None."""
         for v in self.values(s, p):
             return v
@@ -190,12 +202,12 @@ class GraphIndex:
                     yield s, p, o
 
 
-def _same(values: list, o: object) -> bool:
+def _same(values: list[Value], o: object) -> bool:
     """Membership that keeps 1, 1.0 and True apart (Python equates them)."""
     return any(v == o and type(v) is type(o) for v in values)
 
 
-def _remove_same(values: list, o: object) -> None:
+def _remove_same(values: list[Value], o: object) -> None:
     for i, v in enumerate(values):
         if v == o and type(v) is type(o):
             del values[i]

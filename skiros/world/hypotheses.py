@@ -129,7 +129,7 @@ class Hypotheses:
         for a in self._association_elements(wm.iri(hypothesis)):
             m = index.first(a, ns.ASSOCIATED_MEASUREMENT)
             o = index.first(a, ns.ASSOCIATED_OBJECT)
-            if m and o:
+            if isinstance(m, str) and isinstance(o, str):  # IRIs: both are object properties
                 pairs.append((m, o))
         return pairs
 
@@ -154,6 +154,6 @@ class Hypotheses:
         wm = self._wm
         result: dict[str, None] = {}
         for a in wm.related_to(ns.ASSOCIATED_MEASUREMENT, measurement):
-            for h in wm._index.values(a, ns.UNDER_HYPOTHESIS):
+            for h in wm._index.objects(a, ns.UNDER_HYPOTHESIS):
                 result.setdefault(h, None)
         return list(result)

@@ -340,7 +340,9 @@ class Ontology:
     def template_children(self, iri: str) -> list[tuple[str, str]]:
         """(edge predicate, child) of a template individual's spatial-tree children."""
         return [
-            (p, o) for p, o, is_iri in self._individual_triples.get(iri, ()) if is_iri and p in self.tree_predicates
+            (p, o)
+            for p, o, is_iri in self._individual_triples.get(iri, ())
+            if is_iri and isinstance(o, str) and p in self.tree_predicates
         ]
 
     # -- help for error messages ------------------------------------------------------
@@ -352,10 +354,10 @@ class Ontology:
                 for t in f.triples:
                     if isinstance(t.subject, ox.NamedNode):
                         self._subject_files[t.subject.value] = f
-        f = self._subject_files.get(iri)
-        if f is None:
+        found = self._subject_files.get(iri)
+        if found is None:
             return None, None
-        return f.path, f.subject_line_of(iri) or f.line_of(iri)
+        return found.path, found.subject_line_of(iri) or found.line_of(iri)
 
     def suggest(self, iri: str, kind: str = "class") -> str:
         """' (did you mean X?)' for the closest known class or property name, or ''."""

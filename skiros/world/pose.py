@@ -77,7 +77,7 @@ class Pose(NamedTuple):
         )
         return cls((float(x), float(y), float(z)), q)
 
-    def __mul__(self, other: Pose) -> Pose:  # type: ignore[override]
+    def __mul__(self, other: Pose) -> Pose:  # type: ignore[override]  # composes, where tuple's * repeats
         """Composition: ``a * b`` maps points from b's frame through a (a then b)."""
         p = _rotate(self.orientation, other.position)
         sp = self.position
@@ -132,7 +132,10 @@ class Pose(NamedTuple):
         else:
             s = 2.0 * math.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1])
             q = ((r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s, (r[1, 0] - r[0, 1]) / s)
-        return cls((float(r[0, 3]), float(r[1, 3]), float(r[2, 3])), tuple(float(v) for v in q)).normalized()
+        qx, qy, qz, qw = q
+        return cls(
+            (float(r[0, 3]), float(r[1, 3]), float(r[2, 3])), (float(qx), float(qy), float(qz), float(qw))
+        ).normalized()
 
     def normalized(self) -> Pose:
         """The same pose with its quaternion scaled to unit length and w ≥ 0."""

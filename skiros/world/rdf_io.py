@@ -92,14 +92,23 @@ def read_rdf(path: str | os.PathLike[str]) -> ParsedFile:
             reason = re.sub(r" \(line \d+\)$", "", match.group(3).strip())
             raise ParseError(reason, path, int(match.group(1)), int(match.group(2))) from None
         raise ParseError(message, path, getattr(exc, "lineno", None), getattr(exc, "offset", None)) from None
+    if any(isinstance(q.subject, ox.Triple) or isinstance(q.object, ox.Triple) for q in quads):
+        line = next((n for n, text in enumerate(data.decode("utf-8", "replace").splitlines(), 1) if "<<" in text), None)
+        raise ParseError("RDF 1.2 triple terms (<< … >>) are not supported", path, line)
     triples = [ox.Triple(q.subject, q.predicate, q.object) for q in quads]
     parsed = ParsedFile(path, triples, dict(parser.prefixes))
     for t in triples:
         p = t.predicate.value
-        if p == ns.RDF_TYPE and t.object.value == ns.OWL_ONTOLOGY and isinstance(t.subject, ox.NamedNode):
-            parsed.ontology_iri = parsed.ontology_iri or t.subject.value
-        elif p == ns.OWL_IMPORTS and isinstance(t.object, ox.NamedNode):
-            parsed.imports.append(t.object.value)
+        s, o = t.subject, t.object
+        if (
+            p == ns.RDF_TYPE
+            and isinstance(o, ox.NamedNode)
+            and o.value == ns.OWL_ONTOLOGY
+            and isinstance(s, ox.NamedNode)
+        ):
+            parsed.ontology_iri = parsed.ontology_iri or s.value
+        elif p == ns.OWL_IMPORTS and isinstance(o, ox.NamedNode):
+            parsed.imports.append(o.value)
     return parsed
 
 
@@ -128,6 +137,11 @@ def find_line(
     except OSError:
         return None
     return None
+
+
+def term_value(term: ox.NamedNode | ox.BlankNode | ox.Literal | ox.Triple) -> str:
+    """The IRI, blank-node id or lexical form of a term (a triple term, which no world holds, in N-Triples)."""
+    return str(term) if isinstance(term, ox.Triple) else term.value
 
 
 def to_python(literal: ox.Literal) -> Value:
@@ -209,4 +223,6 @@ def write_atomically(path: str | os.PathLike[str], data: bytes) -> None:
 
 def serialize_turtle(triples: Iterable[ox.Triple], prefixes: dict[str, str]) -> bytes:
     """Turtle text of ``triples``, using ``prefixes``."""
-    return ox.serialize(triples, format=ox.RdfFormat.TURTLE, prefixes=prefixes)
+    data = ox.serialize(triples, format=ox.RdfFormat.TURTLE, prefixes=prefixes)
+    assert data is not None  # without an output file, serialize returns the bytes
+    return data

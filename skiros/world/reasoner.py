@@ -35,7 +35,7 @@ class Reasoner(ABC):
     def infer(self, wm: WorldModel, elements: Iterable[str]) -> list[Relation]:
         """Every relation among ``elements`` (all ordered pairs)."""
         items = [wm.iri(e) for e in elements]
-        found = []
+        found: list[Relation] = []
         for a in items:
             for b in items:
                 if a != b:

@@ -8,7 +8,7 @@ touched elements, so their cost follows the size of the change, not of the world
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING
 
 from skiros.world import namespaces as ns
@@ -64,7 +64,7 @@ def check_elements(
     object_predicates = wm._object_predicates
     for s, p, o in added:
         if p in object_predicates and s in index.types:
-            _check_object(wm, s, p, o, onto.properties[p].ranges)  # type: ignore[arg-type]
+            _check_object(wm, s, p, o, onto.properties[p].ranges)  # type: ignore[arg-type]  # an IRI: p relates elements
     retyped = {s for s, p, _ in (*added, *removed) if p == ns.RDF_TYPE and s in index.types}
     for e in retyped:
         for p, subjects in index.inn.get(e, {}).items():
@@ -81,7 +81,7 @@ def _check_absent(wm: WorldModel, e: str) -> None:
     if incoming and not wm.ontology.is_individual(e) and not wm.ontology.is_class(e):
         p, subjects = next(iter(incoming.items()))
         raise SanityCheckError(
-            "reference", short(e), f"{short(subjects[0])} {short(p)} {short(e)}, which is not an element"
+            "reference", short(e), f"{short(next(iter(subjects)))} {short(p)} {short(e)}, which is not an element"
         )
 
 
@@ -117,7 +117,7 @@ def _check_statements(wm: WorldModel, e: str, supers: set[str]) -> None:
 
 def _check_object(wm: WorldModel, e: str, p: str, o: str, ranges: frozenset[str]) -> None:
     index, onto, short = wm._index, wm.ontology, wm.ns.compact
-    types = index.types.get(o)
+    types: Sequence[str] | None = index.types.get(o)
     if types is None:
         types = onto.individual_types.get(o)
         if types is None:
@@ -154,7 +154,7 @@ def _check_tree(wm: WorldModel, e: str, is_root: bool) -> None:
     if not wm.is_spatial(parent):
         raise SanityCheckError("tree", short(e), f"its parent {short(parent)} is not a skiros:SpatialThing")
     seen = {e}
-    node = parent
+    node: str | None = parent
     while node is not None:
         if node in seen:
             raise CycleError(short(e), f"the spatial tree would contain a cycle through {short(node)}")

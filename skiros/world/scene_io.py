@@ -11,14 +11,21 @@ from __future__ import annotations
 import os
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
 
 import pyoxigraph as ox
 
 from skiros.world import namespaces as ns
 from skiros.world.errors import ParseError, SanityCheckError
 from skiros.world.ontology import Ontology, OntologyCatalog, ParsedFileRef, load_with_imports
-from skiros.world.rdf_io import ParsedFile, coerce, read_rdf, serialize_turtle, to_python, write_atomically
+from skiros.world.rdf_io import (
+    ParsedFile,
+    coerce,
+    read_rdf,
+    serialize_turtle,
+    term_value,
+    to_python,
+    write_atomically,
+)
 from skiros.world.store import HEADER_GRAPH, ONTOLOGY_GRAPH, WORLD_GRAPH, OxigraphStore, TripleStore
 from skiros.world.world_model import DEFAULT_WORLD_NAMESPACE, WorldModel
 
@@ -127,7 +134,7 @@ def scene_triples_for_saving(wm: WorldModel) -> list[ox.Triple]:
     header = list(wm.header) or _default_header(wm)
     body = sorted(
         wm.world_triples(),
-        key=lambda t: (t.subject.value, t.predicate.value != ns.RDF_TYPE, t.predicate.value, str(t.object)),
+        key=lambda t: (term_value(t.subject), t.predicate.value != ns.RDF_TYPE, t.predicate.value, str(t.object)),
     )
     declared = [
         ox.Triple(ox.NamedNode(e), ox.NamedNode(ns.RDF_TYPE), ox.NamedNode(ns.OWL_NAMED_INDIVIDUAL))
@@ -178,10 +185,11 @@ def open_persistent(
     header: list[ox.Triple] = []
     namespace, prefixes = DEFAULT_WORLD_NAMESPACE, {}
     for t in store.triples(HEADER_GRAPH):
-        if t.subject.value == _META and t.predicate.value == _META_NAMESPACE:
-            namespace = t.object.value
-        elif t.subject.value == _META and t.predicate.value == _META_PREFIX:
-            prefix, _, iri = t.object.value.partition("=")
+        subject = term_value(t.subject)
+        if subject == _META and t.predicate.value == _META_NAMESPACE:
+            namespace = term_value(t.object)
+        elif subject == _META and t.predicate.value == _META_PREFIX:
+            prefix, _, iri = term_value(t.object).partition("=")
             prefixes[prefix] = iri
         else:
             header.append(t)
@@ -192,14 +200,14 @@ def open_persistent(
     return wm
 
 
-def _reopen(ontology: Ontology, store: TripleStore, namespace: str, header: list[Any]) -> WorldModel:
+def _reopen(ontology: Ontology, store: TripleStore, namespace: str, header: list[ox.Triple]) -> WorldModel:
     wm = WorldModel(ontology, store=store, namespace=namespace, create_root=False)
     wm.header = header
     index, objects = wm._index, wm._object_predicates
     for t in store.triples(WORLD_GRAPH):
-        p = t.predicate.value
-        o = t.object.value if (p == ns.RDF_TYPE or p in objects) else to_python(t.object)
-        index.add(t.subject.value, p, o)
+        p, obj = t.predicate.value, t.object
+        o = to_python(obj) if isinstance(obj, ox.Literal) and p != ns.RDF_TYPE and p not in objects else term_value(obj)
+        index.add(term_value(t.subject), p, o)
     return wm
 
 

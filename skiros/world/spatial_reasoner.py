@@ -41,7 +41,7 @@ class Box:
 
     def distance(self, other: Box) -> float:
         gaps = [max(0.0, other.low[i] - self.high[i], self.low[i] - other.high[i]) for i in range(3)]
-        return sum(g * g for g in gaps) ** 0.5
+        return float(sum(g * g for g in gaps) ** 0.5)
 
 
 class SpatialReasoner(Reasoner):
@@ -66,9 +66,8 @@ class SpatialReasoner(Reasoner):
             pose.transform_point((sx * half[0], sy * half[1], sz * half[2]))
             for sx, sy, sz in itertools.product((-1, 1), repeat=3)
         ]
-        low = tuple(min(c[i] for c in corners) for i in range(3))
-        high = tuple(max(c[i] for c in corners) for i in range(3))
-        return Box(low, high)  # type: ignore[arg-type]
+        xs, ys, zs = zip(*corners, strict=True)
+        return Box((min(xs), min(ys), min(zs)), (max(xs), max(ys), max(zs)))
 
     def relations(self, wm: WorldModel, subject: str, obj: str) -> list[str]:
         a, b = self.box(wm, subject), self.box(wm, obj)

@@ -14,11 +14,19 @@ from __future__ import annotations
 
 import os
 from collections.abc import Iterable, Iterator
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import pyoxigraph as ox
 
 from skiros.world.errors import WorldModelError
+
+if TYPE_CHECKING:
+    import rdflib
+
+#: an RDF term as pyoxigraph gives it
+Term = ox.NamedNode | ox.BlankNode | ox.Literal | ox.Triple
+#: what a query gives: ASK a bool, SELECT rows (variable -> term, None if unbound), CONSTRUCT triples
+QueryResult = bool | list[dict[str, Term | None]] | list[ox.Triple]
 
 ONTOLOGY_GRAPH = "urn:skiros:graph:ontology"
 WORLD_GRAPH = "urn:skiros:graph:world"
@@ -41,13 +49,13 @@ class TripleStore(Protocol):
     def triples(self, graph: str) -> Iterator[ox.Triple]:
         """The triples of ``graph``."""
 
-    def query(self, sparql: str, prefixes: dict[str, str]) -> Any:
+    def query(self, sparql: str, prefixes: dict[str, str]) -> QueryResult:
         """Run SPARQL over the union of all graphs; rows as dicts, a bool, or triples."""
 
     def close(self) -> None: ...
 
 
-def _rows(result: Any) -> Any:
+def _rows(result: ox.QuerySolutions | ox.QueryBoolean | ox.QueryTriples) -> QueryResult:
     if isinstance(result, ox.QueryBoolean):
         return bool(result)
     if isinstance(result, ox.QuerySolutions):
@@ -96,7 +104,7 @@ class OxigraphStore:
         for q in self._store.quads_for_pattern(None, None, None, ox.NamedNode(graph)):
             yield ox.Triple(q.subject, q.predicate, q.object)
 
-    def query(self, sparql: str, prefixes: dict[str, str]) -> Any:
+    def query(self, sparql: str, prefixes: dict[str, str]) -> QueryResult:
         try:
             result = self._store.query(sparql, prefixes=prefixes, use_default_graph_as_union=True)
             return _rows(result)
@@ -109,7 +117,7 @@ class OxigraphStore:
         del self._store
 
 
-def to_rdflib(term: Any) -> Any:
+def to_rdflib(term: Term) -> rdflib.term.Identifier:
     """The rdflib term of a pyoxigraph term."""
     import rdflib
 
@@ -117,12 +125,14 @@ def to_rdflib(term: Any) -> Any:
         return rdflib.URIRef(term.value)
     if isinstance(term, ox.BlankNode):
         return rdflib.BNode(term.value)
+    if isinstance(term, ox.Triple):
+        raise TypeError(f"RDF triple terms are not supported: {term}")
     if term.language:
         return rdflib.Literal(term.value, lang=term.language)
     return rdflib.Literal(term.value, datatype=rdflib.URIRef(term.datatype.value))
 
 
-def from_rdflib(term: Any) -> Any:
+def from_rdflib(term: rdflib.term.Node) -> ox.NamedNode | ox.BlankNode | ox.Literal:
     """The pyoxigraph term of an rdflib term."""
     import rdflib
 
@@ -130,6 +140,8 @@ def from_rdflib(term: Any) -> Any:
         return ox.NamedNode(str(term))
     if isinstance(term, rdflib.BNode):
         return ox.BlankNode(str(term))
+    if not isinstance(term, rdflib.Literal):
+        raise TypeError(f"not an RDF term: {term!r}")
     if term.language:
         return ox.Literal(str(term), language=term.language)
     if term.datatype is not None:
@@ -161,9 +173,11 @@ class RdflibStore:
     def triples(self, graph: str) -> Iterator[ox.Triple]:
         g = self._dataset.graph(self._rdflib.URIRef(graph))
         for s, p, o in g:
-            yield ox.Triple(from_rdflib(s), from_rdflib(p), from_rdflib(o))
+            yield _triple_from_rdflib(s, p, o)
 
-    def query(self, sparql: str, prefixes: dict[str, str]) -> Any:
+    def query(self, sparql: str, prefixes: dict[str, str]) -> QueryResult:
+        from rdflib.query import ResultRow
+
         try:
             result = self._dataset.query(sparql, initNs=prefixes)
         except Exception as exc:  # rdflib raises pyparsing and plain exceptions alike
@@ -171,11 +185,22 @@ class RdflibStore:
         if result.type == "ASK":
             return bool(result.askAnswer)
         if result.type == "SELECT":
-            names = [str(v) for v in result.vars]
-            return [
-                {n: (None if row[i] is None else from_rdflib(row[i])) for i, n in enumerate(names)} for row in result
+            names = [str(v) for v in result.vars or ()]
+            rows: list[dict[str, Term | None]] = [
+                {n: (None if row[i] is None else from_rdflib(row[i])) for i, n in enumerate(names)}
+                for row in result
+                if isinstance(row, ResultRow)
             ]
-        return [ox.Triple(from_rdflib(s), from_rdflib(p), from_rdflib(o)) for s, p, o in result]
+            return rows
+        constructed = result.graph if result.graph is not None else ()
+        return [_triple_from_rdflib(s, p, o) for s, p, o in constructed]
 
     def close(self) -> None:
-        self._dataset = None  # type: ignore[assignment]
+        self._dataset = None  # type: ignore[assignment]  # a closed store holds no dataset
+
+
+def _triple_from_rdflib(s: rdflib.term.Node, p: rdflib.term.Node, o: rdflib.term.Node) -> ox.Triple:
+    subject, predicate = from_rdflib(s), from_rdflib(p)
+    if isinstance(subject, ox.Literal) or not isinstance(predicate, ox.NamedNode):
+        raise TypeError(f"not an RDF triple: {s!r} {p!r} {o!r}")
+    return ox.Triple(subject, predicate, from_rdflib(o))

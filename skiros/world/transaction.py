@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from skiros.world import namespaces as ns
 from skiros.world.errors import CycleError, SanityCheckError, UnknownElementError
@@ -55,13 +55,13 @@ class Transaction:
     def _touch(self, s: str, p: str, o: object) -> None:
         self.touched.add(s)
         if p in self._wm._object_predicates:
-            self.touched.add(o)  # type: ignore[arg-type]
+            self.touched.add(o)  # type: ignore[arg-type]  # the object of an object predicate is an IRI
 
     def _resolve(self, s: str, p: str, o: object) -> tuple[str, str, object]:
         wm = self._wm
         s, p = wm.iri(s), wm.iri(p)
         if p == ns.RDF_TYPE:
-            return s, p, wm.iri(o)  # type: ignore[arg-type]
+            return s, p, wm.iri(o)  # type: ignore[arg-type]  # a class name; iri() refuses a non-string
         info = wm.ontology.property(p)
         if info is None:
             raise SanityCheckError(
@@ -91,7 +91,7 @@ class Transaction:
 
     def net_changes(self) -> tuple[list[tuple[str, str, object]], list[tuple[str, str, object]]]:
         """(added, removed) triples of the transaction, with add-then-remove pairs cancelled."""
-        state: dict[tuple, tuple[bool, tuple[str, str, object]]] = {}
+        state: dict[tuple[str, str, type, object], tuple[bool, tuple[str, str, object]]] = {}
         for added, s, p, o in self._undo:
             key = (s, p, type(o), o)
             previous = state.get(key)
@@ -258,12 +258,13 @@ class Transaction:
 
     def _write_pose(self, e: str, pose: Pose) -> None:
         try:
+            # lists from a caller become tuples; validated() checks their lengths
             pose = Pose(tuple(pose.position), tuple(pose.orientation)).validated()  # type: ignore[arg-type]
         except (PoseError, TypeError, ValueError) as exc:
             raise SanityCheckError("pose", self._wm.ns.compact(e), str(exc)) from None
         for p, v in zip(ns.POSE_PROPERTIES, (*pose.position, *pose.orientation), strict=True):
             current = self._index.values(e, p)
-            if len(current) == 1 and current[0] == v:
+            if len(current) == 1 and v in current:
                 continue
             for old in list(current):
                 self.remove_triple(e, p, old)
@@ -298,7 +299,9 @@ class Transaction:
         types = onto.most_specific(onto.individual_types[t])
         statements = onto.individual_statements(t)
         template_pose = pose_from_statements(statements)
-        template_label = next((o for p, o, is_iri in statements if p == ns.RDFS_LABEL and not is_iri), None)
+        template_label = next(
+            (o for p, o, is_iri in statements if p == ns.RDFS_LABEL and not is_iri and isinstance(o, str)), None
+        )
         element = self.add_element(
             types[0], label=label or template_label, parent=parent, pose=pose or template_pose, relation=relation, id=id
         )
@@ -318,7 +321,7 @@ class Transaction:
         return element
 
 
-def pose_from_statements(statements: list[tuple[str, Any, bool]]) -> Pose:
+def pose_from_statements(statements: Iterable[tuple[str, object, bool]]) -> Pose:
     """The pose written by a subject's ``skiros:position*`` / ``orientation*`` statements
     (identity for the missing ones), e.g. of a template individual."""
     v = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
@@ -332,7 +335,8 @@ def pose_from_statements(statements: list[tuple[str, Any, bool]]) -> Pose:
 class Change:
     """A change record; ``wm.tell(*changes)`` applies a list of them in one transaction."""
 
-    def apply(self, tx: Transaction) -> Any:
+    def apply(self, tx: Transaction) -> str | None:
+        """Make the change in ``tx``; the id of a new element, else None."""
         raise NotImplementedError
 
 
@@ -343,7 +347,7 @@ class AddElement(Change):
     parent: str | None = None
     pose: Pose | None = None
     id: str | None = None
-    properties: Mapping[str, Any] | None = None
+    properties: Mapping[str, Value | Iterable[Value]] | None = None
 
     def apply(self, tx: Transaction) -> str:
         return tx.add_element(
@@ -364,7 +368,7 @@ class RemoveElement(Change):
 class SetProperty(Change):
     element: str
     property: str
-    value: Any
+    value: Value | Iterable[Value] | None
 
     def apply(self, tx: Transaction) -> None:
         tx.set_property(self.element, self.property, self.value)

@@ -17,7 +17,7 @@ import pyoxigraph as ox
 from skiros.world import namespaces as ns
 from skiros.world.errors import ParseError, SanityCheckError, WorldModelError
 from skiros.world.ontology import Ontology, OntologyCatalog
-from skiros.world.rdf_io import ParsedFile, read_rdf
+from skiros.world.rdf_io import ParsedFile, read_rdf, term_value
 from skiros.world.scene_io import load_scene, scene_triples_for_saving
 from skiros.world.world_model import WorldModel
 
@@ -41,7 +41,7 @@ class ValidationReport:
 
 def is_ontology_file(parsed: ParsedFile) -> bool:
     """True if the file declares classes or properties (an ontology), False for a scene."""
-    return any(t.predicate.value == ns.RDF_TYPE and t.object.value in _DECLARATIONS for t in parsed.triples)
+    return any(t.predicate.value == ns.RDF_TYPE and term_value(t.object) in _DECLARATIONS for t in parsed.triples)
 
 
 def validate_file(path: str | os.PathLike[str], catalog: OntologyCatalog | None = None) -> ValidationReport:
@@ -67,7 +67,7 @@ def _check_declared(onto: Ontology, parsed: ParsedFile) -> None:
         p, o = t.predicate.value, t.object
         if not isinstance(o, ox.NamedNode):
             continue
-        subject_info = onto.property(t.subject.value)
+        subject_info = onto.property(term_value(t.subject))
         names_class = p in _CLASS_POSITIONS or (p == ns.RDFS_RANGE and subject_info and subject_info.kind == "object")
         if names_class and not onto.is_class(o.value):
             raise ParseError(

@@ -14,7 +14,7 @@ import threading
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from itertools import chain
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import pyoxigraph as ox
 
@@ -23,11 +23,11 @@ from skiros.world.changes import ChangeSet, Subscriber, Subscription
 from skiros.world.element import Element, Relation
 from skiros.world.errors import UnknownElementError, UnknownNameError
 from skiros.world.graph_index import GraphIndex
-from skiros.world.ontology import Ontology
+from skiros.world.ontology import Ontology, OntologyCatalog
 from skiros.world.pose import Pose
 from skiros.world.rdf_io import Value, to_literal, to_python
 from skiros.world.sanity import check_elements
-from skiros.world.store import ONTOLOGY_GRAPH, WORLD_GRAPH, OxigraphStore, TripleStore
+from skiros.world.store import ONTOLOGY_GRAPH, WORLD_GRAPH, OxigraphStore, Term, TripleStore
 from skiros.world.transaction import Change, Transaction
 
 if TYPE_CHECKING:
@@ -37,6 +37,9 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 DEFAULT_WORLD_NAMESPACE = "http://skiros.dev/worlds/world#"
+
+#: what :meth:`WorldModel.sparql` gives: ASK a bool, SELECT rows, CONSTRUCT/DESCRIBE (s, p, o) tuples
+SparqlResult = bool | list[dict[str, Value | None]] | list[tuple[Value | None, Value | None, Value | None]]
 
 
 class WorldModel:
@@ -141,7 +144,7 @@ class WorldModel:
         with self._lock:
             yield self
 
-    def tell(self, *changes: Change) -> list[Any]:
+    def tell(self, *changes: Change) -> list[str | None]:
         """Apply change records in one transaction; returns what each returned (new ids)."""
         with self.transaction() as tx:
             return [change.apply(tx) for change in changes]
@@ -162,9 +165,9 @@ class WorldModel:
         s, p, o = triple
         node = self._node
         if p == ns.RDF_TYPE or p in self._object_predicates:
-            obj: ox.NamedNode | ox.Literal = node(o)  # type: ignore[arg-type]
+            obj: ox.NamedNode | ox.Literal = node(o)  # type: ignore[arg-type]  # an IRI
         else:
-            obj = to_literal(o, self._datatypes.get(p))  # type: ignore[arg-type]
+            obj = to_literal(o, self._datatypes.get(p))  # type: ignore[arg-type]  # a Value, checked when told
         return ox.Triple(node(s), node(p), obj)
 
     def _node(self, iri: str) -> ox.NamedNode:
@@ -227,8 +230,8 @@ class WorldModel:
         return types[0] if len(types) == 1 else self.ontology.most_specific(types)[0]
 
     def label(self, name: str) -> str | None:
-        values = self._index.values(self._require(name), ns.RDFS_LABEL)
-        return values[0] if values else None
+        label = self._index.first(self._require(name), ns.RDFS_LABEL)
+        return label if isinstance(label, str) else None
 
     def is_a(self, name: str, cls: str) -> bool:
         """True if the element is an instance of ``cls`` or one of its subclasses."""
@@ -283,15 +286,15 @@ class WorldModel:
         for p in onto.subproperties(self.ns.expand(predicate)):
             info = onto.properties.get(p)
             if direction in ("out", "both"):
-                result.extend(Relation(e, p, o) for o in index.values(e, p))
+                result.extend(Relation(e, p, o) for o in index.objects(e, p))
             if direction in ("in", "both"):
                 result.extend(Relation(s, p, e) for s in index.subjects(p, e))
-            if info is not None and (info.symmetric or info.inverse):
-                mirror = p if info.symmetric else info.inverse
+            mirror = None if info is None else p if info.symmetric else info.inverse
+            if mirror:
                 if direction in ("out", "both"):
                     result.extend(Relation(e, p, s) for s in index.subjects(mirror, e))
                 if direction in ("in", "both"):
-                    result.extend(Relation(o, p, e) for o in index.values(e, mirror))
+                    result.extend(Relation(o, p, e) for o in index.objects(e, mirror))
         return result
 
     def related(self, name: str, predicate: str) -> list[str]:
@@ -386,7 +389,7 @@ class WorldModel:
         return None
 
     # -- ask: SPARQL ------------------------------------------------------------------
-    def sparql(self, query: str) -> Any:
+    def sparql(self, query: str) -> SparqlResult:
         """Run a SPARQL query over the committed world and its ontology.
 
         SELECT gives a list of dicts (variable -> IRI string or Python value, None if
@@ -396,9 +399,14 @@ class WorldModel:
         result = self._store.query(query, self.ns.prefixes)
         if isinstance(result, bool):
             return result
-        if result and isinstance(result[0], dict):
-            return [{k: _term_value(v) for k, v in row.items()} for row in result]
-        return [(_term_value(t.subject), _term_value(t.predicate), _term_value(t.object)) for t in result]
+        rows = [{k: _term_value(v) for k, v in row.items()} for row in result if isinstance(row, dict)]
+        if len(rows) == len(result):
+            return rows
+        return [
+            (_term_value(t.subject), _term_value(t.predicate), _term_value(t.object))
+            for t in result
+            if isinstance(t, ox.Triple)
+        ]
 
     # -- facades ----------------------------------------------------------------------
     @property
@@ -437,7 +445,12 @@ class WorldModel:
 
     @classmethod
     def from_scene(
-        cls, path: str, *, ontologies: Iterable[str] = (), store: TripleStore | None = None, catalog: Any = None
+        cls,
+        path: str,
+        *,
+        ontologies: Iterable[str] = (),
+        store: TripleStore | None = None,
+        catalog: OntologyCatalog | None = None,
     ) -> WorldModel:
         """Load a scene file and the ontologies it imports (plus ``ontologies``)."""
         from skiros.world.scene_io import load_scene
@@ -469,7 +482,7 @@ class WorldModel:
         return default if value is None else value
 
 
-def _term_value(term: Any) -> Any:
+def _term_value(term: Term | None) -> Value | None:
     if term is None:
         return None
     if isinstance(term, ox.NamedNode):

@@ -59,6 +59,18 @@ def test_raw_triples_that_break_the_tree_are_rolled_back(lab: WorldModel) -> Non
     assert snapshot(lab) == before
 
 
+def test_an_untyped_element_that_is_still_pointed_to_is_refused(lab: WorldModel) -> None:
+    before = snapshot(lab)
+    with pytest.raises(SanityCheckError) as info:
+        with lab.transaction() as tx:
+            for p, values in list(lab._index.out[lab.iri(":alternator_1")].items()):
+                for o in list(values):
+                    tx.remove_triple(":alternator_1", p, o)
+            tx.remove_triple(":alternator_1", ns.RDF_TYPE, lab.type_of(":alternator_1"))
+    assert info.value.check == "reference" and ":pallet skiros:contain :alternator_1" in info.value.reason
+    assert snapshot(lab) == before
+
+
 def test_invalid_poses_are_refused(lab: WorldModel) -> None:
     with pytest.raises(SanityCheckError, match="non-finite"):
         with lab.transaction() as tx:
