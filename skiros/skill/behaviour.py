@@ -22,7 +22,7 @@ from typing import Any, Protocol
 import py_trees
 from py_trees.common import Status as PtStatus
 
-from skiros.skill.conditions import first_failure
+from skiros.skill.conditions import Condition, first_failure
 from skiros.skill.description import ParameterUsage, SkillDescription
 from skiros.skill.grounding import ground
 from skiros.skill.result import FailureKind, Outcome, SkillResult, Status
@@ -242,7 +242,7 @@ class SkillRunner:
         self,
         kind: FailureKind,
         message: str,
-        condition: Any = None,
+        condition: Condition | None = None,
         elements: tuple[str, ...] = (),
         params: dict[str, Any] | None = None,
     ) -> None:

@@ -23,7 +23,7 @@ from skiros.skill.errors import SkillError
 from skiros.skill.scope import Scope
 from skiros.skill.skill import CompoundSkill, Skill, SkillContext
 from skiros.skill.tree_spec import COMPOSITES, CompositeNode, Node, SkillNode, Source
-from skiros.world import UnknownNameError
+from skiros.world import Ontology, UnknownNameError
 from skiros.world import namespaces as ns
 from skiros.world.rdf_io import coerce
 
@@ -277,7 +277,7 @@ _NUMBERS = frozenset(
 )
 
 
-def _compatible(onto: Any, a: str, b: str) -> bool:
+def _compatible(onto: Ontology, a: str, b: str) -> bool:
     """Whether values of parameter types ``a`` and ``b`` can share a scope key."""
     a_element, b_element = not a.startswith(ns.XSD), not b.startswith(ns.XSD)
     if a_element != b_element:

@@ -187,10 +187,8 @@ class _Reader:
                 ) from None
         return ParameterSpec(str(name), ptype, usage, default, p_iri)
 
-    def param_name(self, c_iri: str, prop: str, required: bool = True) -> str | None:
-        p_iri = self.one(c_iri, prop, required)
-        if p_iri is None:
-            return None
+    def param_name(self, c_iri: str, prop: str) -> str:
+        p_iri = self.one(c_iri, prop)
         spec = self.params_by_iri.get(p_iri)
         if spec is None:
             raise self.fail(
@@ -202,7 +200,7 @@ class _Reader:
     def known_property(self, c_iri: str, prop: str, kind: str | None) -> str:
         p = self.one(c_iri, prop)
         info = self.onto.property(p) if isinstance(p, str) else None
-        if info is None or (kind is not None and info.kind != kind):
+        if not isinstance(p, str) or info is None or (kind is not None and info.kind != kind):
             what = {"object": "object property", "data": "data property"}.get(kind or "", "property")
             raise self.fail(
                 f"condition {self.short(c_iri)} names {self.short(str(p))}, which is not a known {what}"
@@ -238,9 +236,12 @@ class _Reader:
         kind = onto.most_specific(types)[0]
         label = next((o for p, o, _ in onto.statements(c_iri) if p == ns.RDFS_LABEL), "")
         meta = {"iri": c_iri, "label": str(label)}
-        subject = lambda: self.param_name(c_iri, "conditionSubject")  # noqa: E731
+
+        def subject() -> str:
+            return self.param_name(c_iri, "conditionSubject")
+
         if kind == S + "RelationCondition":
-            obj = self.param_name(c_iri, "conditionObject", required=False)
+            obj = self.param_name(c_iri, "conditionObject") if self.values(c_iri, "conditionObject") else None
             obj_class = (
                 self.known_class(c_iri, "conditionObjectClass") if self.values(c_iri, "conditionObjectClass") else None
             )

@@ -14,23 +14,26 @@ from __future__ import annotations
 
 import logging
 import threading
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import py_trees
 from py_trees.common import Status as PtStatus
 
 from skiros.core.clock import Clock, WallClock
 from skiros.skill.behaviour import NullRecorder, Recorder, SkillRunner, latest_failure, next_seq
-from skiros.skill.builder import SkillEntry, TreeBuilder
+from skiros.skill.builder import Lookup, SkillEntry, TreeBuilder
 from skiros.skill.description import SkillDescriptionError, load_description
 from skiros.skill.result import FailureKind, SkillResult, Status
 from skiros.skill.scope import Scope
-from skiros.skill.skill import CompoundSkill, Skill, SkillContext
+from skiros.skill.skill import CompoundSkill, Primitives, Skill, SkillContext
 from skiros.skill.tree_spec import Node
 from skiros.world import UnknownNameError, WorldModel
 from skiros.world import namespaces as ns
+
+if TYPE_CHECKING:
+    import pluggy
 
 log = logging.getLogger(__name__)
 
@@ -90,7 +93,7 @@ class SkillManager:
         robot: str | None = None,
         clock: Clock | None = None,
         rate_hz: float = 50.0,
-        primitives: Any = None,
+        primitives: Primitives | None = None,
         recorder: Recorder | None = None,
     ) -> None:
         self.wm, self.subsystem = wm, subsystem
@@ -138,7 +141,7 @@ class SkillManager:
         self._register(added)
         return added
 
-    def load_plugins(self, pm: Any) -> list[SkillEntry]:
+    def load_plugins(self, pm: pluggy.PluginManager) -> list[SkillEntry]:
         """Load the skills every plugin offers for this subsystem (``skiros_skills`` hook)."""
         found = [impl for impls in pm.hook.skiros_skills() for impl in (impls or ())]
         mine = [impl for impl in found if getattr(impl, "subsystem", None) in (None, self.subsystem)]
@@ -168,7 +171,7 @@ class SkillManager:
         return [self.wm.ns.compact(i) for i in self._skills]
 
     # -- running ----------------------------------------------------------------------
-    def builder(self, lookup: Any = None, known: Any = None) -> TreeBuilder:
+    def builder(self, lookup: Lookup | None = None, known: Callable[[], list[str]] | None = None) -> TreeBuilder:
         return TreeBuilder(lookup or self.lookup, self.ctx, self.recorder, known or self.names)
 
     def start_tree(

@@ -24,12 +24,28 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Protocol
 
 from skiros.core.clock import Clock, WallClock
 from skiros.skill.result import Outcome, SkillResult, Status
 from skiros.skill.tree_spec import Node
 from skiros.world import WorldModel
+
+
+class Primitives(Protocol):
+    """The robot's primitives as skills ask for them by name (a ``PrimitiveManager``).
+
+    Skills see this protocol, not the primitive manager, which imports the device layer.
+    """
+
+    def get(self, name: str) -> Any:
+        """The primitive registered as ``name``; its type is its plugin's, whose methods the skill calls.
+        Raises ``PrimitiveError`` when there is none."""
+        ...
+
+    def names(self) -> list[str]:
+        """The names of the primitives offered."""
+        ...
 
 
 @dataclass
@@ -38,7 +54,7 @@ class SkillContext:
 
     wm: WorldModel
     clock: Clock = field(default_factory=WallClock)
-    primitives: Any = None
+    primitives: Primitives | None = None
     robot: str | None = None
     log: logging.Logger = field(default_factory=lambda: logging.getLogger("skiros.skill"))
 
