@@ -18,7 +18,15 @@ import pluggy
 from skiros.world.reasoner import Reasoner
 
 if TYPE_CHECKING:
+    # Type-only: the hook specifications name what each layer contributes, but importing this
+    # module (every plugin library does, for ``hookimpl``) loads none of those layers.
     import typer
+
+    from skiros.device.manager import Device
+    from skiros.device.simulation import SimulatorFactory
+    from skiros.primitive.manager import Primitive
+    from skiros.skill.skill import CompoundSkill, Skill
+    from skiros.world.world_model import WorldModel
 
 PROJECT = "skiros"
 ENTRY_POINT_GROUP = "skiros"
@@ -56,22 +64,21 @@ class SkirosHookSpecs:
         """Discrete reasoners to attach to every world model."""
 
     @hookspec
-    def skiros_primitives(self) -> list[type]:
+    def skiros_primitives(self) -> list[type[Primitive]]:
         """Primitive classes (``skiros.primitive.manager.Primitive`` subclasses)."""
 
     @hookspec
-    def skiros_devices(self, wm: Any) -> list[Any]:
+    def skiros_devices(self, wm: WorldModel) -> list[Device]:
         """Devices (``skiros.device.manager.Device`` instances) built for the world model ``wm``."""
 
     @hookspec
-    def skiros_simulators(self) -> dict[str, Any]:
+    def skiros_simulators(self) -> dict[str, SimulatorFactory]:
         """Simulator backends by name (``{"pybullet": SimulatorFactory(...)}``, see
         :mod:`skiros.device.simulation`) that a task file's ``simulation: {backend: NAME}`` may
-        choose. Typed ``Any`` here so that a plugin importing this module does not import the
-        device layer (skills must not)."""
+        choose."""
 
     @hookspec
-    def skiros_skills(self) -> list[type]:
+    def skiros_skills(self) -> list[type[Skill] | type[CompoundSkill]]:
         """Skill implementations (``Skill`` / ``CompoundSkill`` subclasses). A class attribute
         ``subsystem = "arm"`` restricts one to the skill manager of that subsystem."""
 
@@ -85,7 +92,7 @@ class SkirosHookSpecs:
 def plugin_manager(
     *,
     entry_points: bool = True,
-    plugins: Iterable[Any] = (),
+    plugins: Iterable[object] = (),
     on_error: Callable[[str, Exception], None] | None = None,
 ) -> pluggy.PluginManager:
     """A fresh plugin manager: hook specs, entry-point plugins (unless disabled) and ``plugins``.

@@ -6,8 +6,8 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
+import pluggy
 from rich.console import Console
 
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager, reasoners
@@ -38,7 +38,7 @@ class CliOptions:
         return cls(debug=os.environ.get(DEBUG_ENV, "").strip().lower() in ("1", "true", "yes", "on"))
 
 
-def load_world(scene: str | Path, pm: Any = None) -> WorldModel:
+def load_world(scene: str | Path, pm: pluggy.PluginManager | None = None) -> WorldModel:
     """Load a scene file (or a scene shipped with skiros, by file name) with every plugin's
     ontology folders, ontology files (skill descriptions) and reasoners."""
     pm = pm if pm is not None else plugin_manager()

@@ -36,7 +36,7 @@ def demo(
     with wm.transaction() as tx:
         tx.reparent(":alternator_1", ":gripper")
     console.print(
-        f"alternator_1 now under {short(wm.parent_of(':alternator_1'))}, world pose kept: "
+        f"alternator_1 now under {short(wm.parent_of(':alternator_1') or 'nothing')}, world pose kept: "
         f"{wm.pose_of(':alternator_1').distance_to(before)[0]:.1e} m moved"
     )
     with wm.transaction() as tx:

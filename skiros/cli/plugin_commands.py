@@ -7,7 +7,7 @@ import, whose hook raises, or that offers something that is not a :class:`~skiro
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 
 import pluggy
 import typer
@@ -33,7 +33,10 @@ def add_plugin_commands(app: typer.Typer, pm: pluggy.PluginManager, warn: Callab
     for impl in pm.hook.skiros_cli_commands.get_hookimpls():
         plugin = impl.plugin_name
         try:
-            commands = list(impl.function() or ())
+            found = impl.function() or ()
+            if not isinstance(found, Iterable):
+                raise TypeError(f"it returned {type(found).__name__}, not a list of CliCommand")
+            commands = list(found)
         except Exception as exc:  # a plugin's bug must not take the other commands down
             warn(f"plugin {plugin!r}: its commands failed to load ({type(exc).__name__}: {exc}); they are left out")
             continue
@@ -42,6 +45,7 @@ def add_plugin_commands(app: typer.Typer, pm: pluggy.PluginManager, warn: Callab
             if problem is not None:
                 warn(f"plugin {plugin!r}: {problem}; left out")
                 continue
+            assert isinstance(command, CliCommand)  # _problem refuses anything else
             if isinstance(command.command, typer.Typer):
                 app.add_typer(command.command, name=command.name)
             else:

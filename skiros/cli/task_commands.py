@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 from typing import Annotated, Any
 
+import pluggy
 import py_trees
 import typer
 from rich.markup import escape
@@ -163,7 +164,7 @@ def skills(
     console.print(f"[dim]{len(entries)} skills[/dim]")
 
 
-def load_all_skills(wm: WorldModel, pm: Any) -> list[SkillEntry]:
+def load_all_skills(wm: WorldModel, pm: pluggy.PluginManager) -> list[SkillEntry]:
     """Every plugin skill, loaded (and so checked against its description) by a manager of its
     own subsystem; skills for any subsystem are listed once, under ``any``."""
     impls = [impl for found in pm.hook.skiros_skills() for impl in (found or ())]

@@ -8,9 +8,14 @@ manager hands them to the primitives. Nothing above the primitive layer sees a d
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 from skiros.core.errors import SkirosError
+
+if TYPE_CHECKING:
+    import pluggy
+
+    from skiros.world.world_model import WorldModel
 
 
 class Device:
@@ -44,7 +49,7 @@ class DeviceManager:
             raise DeviceError(f"two devices are named '{device.name}'")
         self._devices[device.name] = device
 
-    def load_plugins(self, pm: Any, wm: Any) -> list[Device]:
+    def load_plugins(self, pm: pluggy.PluginManager, wm: WorldModel) -> list[Device]:
         """Add the devices every plugin builds for ``wm`` (``skiros_devices`` hook)."""
         added = [d for devices in pm.hook.skiros_devices(wm=wm) for d in (devices or ())]
         for device in added:

@@ -12,12 +12,15 @@ A plugin offers simulators under backend names through the ``skiros_simulators``
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 from skiros.core.clock import SimClock
 from skiros.device.manager import DeviceManager
+
+if TYPE_CHECKING:
+    from skiros.world.world_model import WorldModel
 
 
 class Simulation(Protocol):
@@ -42,8 +45,10 @@ class Simulation(Protocol):
         ...
 
 
-#: ``build(wm, seed=..., **options)``: the simulation of a world model's scene and robot
-SimulationBuilder = Callable[..., Simulation]
+class SimulationBuilder(Protocol):
+    """``build(wm, seed=..., **options)``: the simulation of a world model's scene and robot."""
+
+    def __call__(self, wm: WorldModel, *, seed: int, **options: Any) -> Simulation: ...
 
 
 @dataclass(frozen=True)

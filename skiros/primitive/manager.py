@@ -9,10 +9,13 @@ one instance of each, bound to the robot's devices, when it is first asked for.
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 from skiros.device.manager import DeviceManager
 from skiros.primitive.errors import PrimitiveError
+
+if TYPE_CHECKING:
+    import pluggy
 
 
 class Primitive:
@@ -43,7 +46,7 @@ class PrimitiveManager:
                 )
             self._classes[cls.name] = cls
 
-    def load_plugins(self, pm: Any) -> None:
+    def load_plugins(self, pm: pluggy.PluginManager) -> None:
         """Add the primitives every plugin offers (``skiros_primitives`` hook)."""
         self.load(cls for classes in pm.hook.skiros_primitives() for cls in (classes or ()))
 

@@ -77,6 +77,9 @@ class SkillRunner:
     result: SkillResult | None
     params: dict[str, Any]
     progress: float | None
+    # from the py_trees behaviour class that each skill behaviour also derives from
+    name: str
+    parent: py_trees.behaviour.Behaviour | None
 
     def _setup(
         self,

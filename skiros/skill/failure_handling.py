@@ -17,6 +17,7 @@ from enum import StrEnum
 import py_trees
 from py_trees.common import Status as PtStatus
 
+from skiros.skill.behaviour import SkillRunner
 from skiros.skill.decorators import RepeatUntil
 
 
@@ -38,7 +39,7 @@ class Handler:
         return f"the {self.kind.value} '{self.node}'"
 
 
-def failure_handler(node: py_trees.behaviour.Behaviour) -> Handler | None:
+def failure_handler(node: py_trees.behaviour.Behaviour | SkillRunner) -> Handler | None:
     """The composite or decorator that handles a failure of ``node`` as a choice, or None when the
     failure goes up to the root (or is retried: a real failure run again)."""
     child, parent = node, node.parent

@@ -308,7 +308,11 @@ class _Converter:
         for option in options:
             option_path = (*kind_path, option)
             source.keys[option] = (self.doc.line(option_path, key=True), key_path(option_path))
-        defaults = {"sequence": {"memory": True}, "selector": {"memory": False}, "parallel": {"policy": "all"}}
+        defaults: dict[str, dict[str, Any]] = {
+            "sequence": {"memory": True},
+            "selector": {"memory": False},
+            "parallel": {"policy": "all"},
+        }
         return CompositeNode(kind, children, {**defaults.get(kind, {}), **options}, data.get("label"), source)
 
     def skill(self, data: dict[str, Any], path: YamlPath) -> SkillNode:

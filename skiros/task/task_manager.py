@@ -50,8 +50,10 @@ from skiros.world import OntologyCatalog, WorldModel
 from skiros.world import namespaces as ns
 
 if TYPE_CHECKING:  # the planning modules load unified-planning: imported where a goal is planned
+    import pluggy
+
     from skiros.task.planning.executor import GoalHandle, Observer, PlanningOptions
-    from skiros.task.planning.goal import Goal
+    from skiros.task.planning.goal import Goal, GoalData
     from skiros.task.planning.pddl import PlanningProblem
     from skiros.task.planning.planner import PlanResult
 
@@ -120,7 +122,12 @@ class TaskManager:
 
     @classmethod
     def from_task_file(
-        cls, path: str | Path, seed: int | None = None, trace: str | Path | bool | None = None, *, pm: Any = None
+        cls,
+        path: str | Path,
+        seed: int | None = None,
+        trace: str | Path | bool | None = None,
+        *,
+        pm: pluggy.PluginManager | None = None,
     ) -> tuple[TaskManager, Task]:
         """Parse a task file, load its scene with the plugins' ontologies, and one skill manager
         (the file's ``subsystem``, default ``robot``) with every plugin skill.
@@ -210,6 +217,7 @@ class TaskManager:
             raise TaskFileError("the task manager has no skill managers: nothing can run", str(task.path or ""))
         if task.tree is None:
             task = self._planned(task)
+        assert task.tree is not None  # a goal's tree is its plan
         self._check_managers(task)
         clock = clock or make_clock(task.clock)
         scope = Scope(dict(task.params), name="task")
@@ -244,25 +252,25 @@ class TaskManager:
 
     # -- goals ----------------------------------------------------------------------------
     def plan(
-        self, task_or_goal: Task | Goal | Any, options: PlanningOptions | None = None
+        self, task_or_goal: Task | Goal | GoalData, options: PlanningOptions | None = None
     ) -> tuple[PlanningProblem, PlanResult]:
         """Plan for a goal-state task (or a goal) from the current world without running anything:
         the planning problem (``.write_pddl(dir)`` exports it) and the validated plan."""
         from skiros.task.planning.executor import PlanningOptions, as_goal, plan_goal
 
         task = task_or_goal if isinstance(task_or_goal, Task) else None
-        if task is None:
+        if not isinstance(task_or_goal, Task):
             goal = as_goal(task_or_goal)
-        elif task.goal is None:
-            raise TaskFileError("the task has no goal: to plan for", _path(task))
+        elif task_or_goal.goal is None:
+            raise TaskFileError("the task has no goal: to plan for", _path(task_or_goal))
         else:
-            goal = task.goal
+            goal = task_or_goal.goal
         _resolved, problem, result = plan_goal(self, goal, options or PlanningOptions.of(task), task)
         return problem, result
 
     def achieve(
         self,
-        goal: Goal | Any,
+        goal: Goal | GoalData,
         *,
         task: Task | None = None,
         options: PlanningOptions | None = None,
@@ -301,6 +309,8 @@ class TaskManager:
         """A goal-state task's run: :meth:`achieve`, summed up as one report."""
         from skiros.task.planning.executor import GoalStatus
 
+        if task.goal is None:
+            raise TaskFileError("the task has neither a tree nor a goal: nothing to run", _path(task))
         wall0 = time.perf_counter()
         handle = self.achieve(task.goal, task=task, **options)
         reports = handle.reports

@@ -9,7 +9,7 @@ checks them when the simulation is built (:mod:`skiros.task.simulators`).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import jsonschema
@@ -168,8 +168,10 @@ def schema_error(doc: YamlDocument, error: jsonschema.ValidationError, prefix: Y
     (``("simulation",)`` for a simulator's options)."""
     path: YamlPath = (*prefix, *error.absolute_path)
     where = key_path(path)
-    schema, instance, kind = error.schema, error.instance, error.validator
-    title = schema.get("title", "value") if isinstance(schema, dict) else "value"
+    schema = error.schema if isinstance(error.schema, Mapping) else {}
+    instance, kind = error.instance, error.validator
+    value: Any = error.validator_value  # the failed keyword's value in the schema: any JSON
+    title = schema.get("title", "value")
     line = doc.line(path)
     if kind == "additionalProperties" and isinstance(instance, dict):
         allowed = list(schema.get("properties", {}))
@@ -186,7 +188,7 @@ def schema_error(doc: YamlDocument, error: jsonschema.ValidationError, prefix: Y
         key = (*path, extra)
         return TaskFileError(f"{key_path(key)}: {message}", doc.path, doc.line(key, key=True), key_path(key))
     if kind == "required" and isinstance(instance, dict):
-        missing = next(k for k in error.validator_value if k not in instance)
+        missing = next(k for k in value if k not in instance)
         return TaskFileError(f"{where}: the {title} needs the key '{missing}'", doc.path, line, where)
     if kind == "anyOf" and title == "tree node" and isinstance(instance, dict):
         unknown = [k for k in instance if k not in NODE_KINDS]
@@ -196,24 +198,22 @@ def schema_error(doc: YamlDocument, error: jsonschema.ValidationError, prefix: Y
             f"{where}: a tree node needs one of the keys {', '.join(NODE_KINDS)}{found}", doc.path, line, where
         )
     if kind == "type":
-        expected = error.validator_value if isinstance(error.validator_value, list) else [error.validator_value]
-        words = " or ".join(_TYPE_WORDS.get(t, t) for t in expected)
+        expected = value if isinstance(value, list) else [value]
+        words = " or ".join(_TYPE_WORDS.get(t, str(t)) for t in expected)
         if title == "tree node":
             message = f"a tree node must be a mapping such as {{skill: common:Wait}}, got {what(instance)}"
         else:
             message = f"must be {words}, got {what(instance)}"
         return TaskFileError(f"{where}: {message}", doc.path, line, where)
     if kind == "enum":
-        choices = [str(c) for c in error.validator_value]
+        choices = [str(c) for c in value]
         close = hint(str(instance), choices)
         return TaskFileError(
             f"{where}: must be one of {', '.join(choices)}, got {what(instance)}{close}", doc.path, line, where
         )
     if kind in ("minimum", "exclusiveMinimum"):
         op = "≥" if kind == "minimum" else ">"
-        return TaskFileError(
-            f"{where}: must be {op} {error.validator_value}, got {what(instance)}", doc.path, line, where
-        )
+        return TaskFileError(f"{where}: must be {op} {value}, got {what(instance)}", doc.path, line, where)
     if kind == "minItems":
         return TaskFileError(f"{where}: needs at least one child", doc.path, line, where)
     if kind == "minLength":

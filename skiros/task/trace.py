@@ -36,7 +36,7 @@ import datetime as dt
 import json
 import threading
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
@@ -300,7 +300,7 @@ class TraceRecorder:
                 }
             )
 
-    def _enclosing(self, node: py_trees.behaviour.Behaviour) -> _Run | None:
+    def _enclosing(self, node: py_trees.behaviour.Behaviour | SkillRunner) -> _Run | None:
         """The running skill whose subtree holds ``node`` (its nearest skill ancestor)."""
         parent = node.parent
         while parent is not None:
@@ -345,7 +345,7 @@ class TraceRecorder:
 
 
 # -- summaries ---------------------------------------------------------------------------------
-def summarize_changes(wm: WorldModel, added: Iterable[list[Any]], removed: Iterable[list[Any]]) -> list[str]:
+def summarize_changes(wm: WorldModel, added: Iterable[Sequence[Any]], removed: Iterable[Sequence[Any]]) -> list[str]:
     """Readable lines for compacted change triples: moves in the spatial tree, new and removed
     elements, property changes, relations set and cleared; pose updates folded into one line."""
     compact = wm.ns.compact
@@ -407,7 +407,7 @@ def read_trace(path: str | Path) -> list[dict[str, Any]]:
         raise TraceError("no such trace file", str(file)) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise TraceError(f"cannot read the trace: {exc}", str(file)) from None
-    events = []
+    events: list[dict[str, Any]] = []
     for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip():
             continue

@@ -36,9 +36,10 @@ class YamlDocument:
         self.path = path
         loader = yaml.SafeLoader(text)
         try:
-            self.root = loader.get_single_node()
-            if self.root is None:
+            root = loader.get_single_node()
+            if root is None:
                 raise TaskFileError("the task file is empty", path, 1)
+            self.root: yaml.Node = root
             self._check_keys(self.root)
             self.data = loader.construct_document(self.root)
         except yaml.MarkedYAMLError as exc:

@@ -381,3 +381,8 @@ def test_ctrl_c_stops_the_run_and_closes_the_trace(write_task: Callable[..., Pat
     assert report.failure is not None and report.failure.kind is FailureKind.PREEMPTED
     assert "interrupted" in report.failure.message
     assert read_trace(report.trace)[-1]["event"] == "task_end"
+
+
+def test_a_task_with_neither_tree_nor_goal_says_so(two_managers: TaskManager) -> None:
+    with pytest.raises(TaskFileError, match="neither a tree nor a goal"):
+        two_managers.run(Task("empty"))

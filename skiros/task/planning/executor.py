@@ -32,9 +32,9 @@ from typing import Any, Protocol
 from skiros.skill.builder import SkillEntry
 from skiros.skill.result import FailureKind, SkillResult
 from skiros.skill.result import Status as SkillStatus
-from skiros.skill.tree_spec import CompositeNode, SkillNode, Source
+from skiros.skill.tree_spec import CompositeNode, Node, SkillNode, Source
 from skiros.task.planning.domain import PlanningSkills, planning_skills
-from skiros.task.planning.goal import Goal, Resolved, describe, goal_holds, parse_goal, resolve_goal
+from skiros.task.planning.goal import Goal, GoalData, Resolved, describe, goal_holds, parse_goal, resolve_goal
 from skiros.task.planning.pddl import PlanningProblem, build_problem
 from skiros.task.planning.planner import DEFAULT_TIMEOUT, Planner, PlanResult, PlanStatus, PlanStep
 from skiros.task.run_report import TaskProgress, TaskReport
@@ -150,7 +150,7 @@ class PlanningOptions:
         return cls(**options)
 
 
-def as_goal(goal: Goal | Any) -> Goal:
+def as_goal(goal: Goal | GoalData) -> Goal:
     """A :class:`Goal`, or goal data (the ``goal:`` structure) parsed into one."""
     return goal if isinstance(goal, Goal) else parse_goal(goal)
 
@@ -193,7 +193,7 @@ def plan_goal(
 
 def plan_tree(steps: list[PlanStep], wm: WorldModel, name: str = "plan") -> CompositeNode:
     """The behaviour tree of a plan: a sequence of its skills with their grounded parameters."""
-    children = [
+    children: list[Node] = [
         SkillNode(
             wm.ns.compact(step.skill.iri),
             dict(step.params),
@@ -248,7 +248,7 @@ def plan_record(
 
 def achieve(
     tm: TaskRunner,
-    goal: Goal | Any,
+    goal: Goal | GoalData,
     *,
     task: Task | None = None,
     options: PlanningOptions | None = None,

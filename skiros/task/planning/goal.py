@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import difflib
 import re
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -174,6 +174,10 @@ GOAL_SCHEMA: dict[str, Any] = {
 }
 
 
+#: ``goal:`` data as YAML or JSON gives it: one item (a mapping) or a list of items
+GoalData = Mapping[str, Any] | Sequence[Mapping[str, Any]]
+
+
 # -- data -> goal nodes ------------------------------------------------------------------------
 def goal_key_path(path: tuple[str | int, ...]) -> str:
     text = "goal"
@@ -231,9 +235,9 @@ class _Parser:
             raise self.fail(f"{quantifiers[0]}: binds variables of an all: list, not of a {kind}: item", at)
         if kind in ("relation", "property"):
             return self.fact(data, kind, at)
-        extra = [k for k in ("subject", "object", "value") if k in data]
-        if extra:
-            raise self.fail(f"'{extra[0]}' belongs to a relation or property fact, not to a {kind}: item", at)
+        misplaced = [k for k in ("subject", "object", "value") if k in data]
+        if misplaced:
+            raise self.fail(f"'{misplaced[0]}' belongs to a relation or property fact, not to a {kind}: item", at)
         if kind == "not":
             return Negation(self.node(data["not"], (*at, "not")), self.source(at))
         items = data[kind]

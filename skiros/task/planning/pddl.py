@@ -258,8 +258,9 @@ class _Builder:
             for p in onto.subproperties(r):
                 targets.setdefault(p, []).append((fluent, False))
                 info = onto.property(p)
-                if info is not None and (info.symmetric or info.inverse):
-                    targets.setdefault(p if info.symmetric else info.inverse, []).append((fluent, True))
+                mirror = None if info is None else p if info.symmetric else info.inverse
+                if mirror:
+                    targets.setdefault(mirror, []).append((fluent, True))
         facts: set[tuple[upm.Fluent, str, str]] = set()
         objects = self.objects
         for element in list(objects):

@@ -129,7 +129,8 @@ class Planner:
         """Plan, validate the plan against the original problem, and ground it into steps."""
         name = self.choose(pp)
         factory = pp.environment.factory
-        problem, back = pp.problem, []
+        problem = pp.problem
+        back: list[Any] = []
         started = time.perf_counter()
         if name.startswith(PYPERPLAN):
             problem, back = _compile_for_pyperplan(pp)
