@@ -17,10 +17,13 @@ the plugins stays cheap for commands that simulate nothing.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from skiros.device.simulation import Simulation, SimulatorFactory
 from skiros.plugins import hookimpl
+
+if TYPE_CHECKING:
+    from skiros.world import WorldModel
 
 #: the options of a ``simulation:`` section with the pybullet backend (JSON schema 2020-12)
 PYBULLET_OPTIONS: dict[str, Any] = {
@@ -54,7 +57,7 @@ PYBULLET_OPTIONS: dict[str, Any] = {
 }
 
 
-def build_pybullet(wm: Any, *, seed: int, **options: Any) -> Simulation:
+def build_pybullet(wm: WorldModel, *, seed: int, **options: Any) -> Simulation:
     """The PyBullet simulation of ``wm``: ``robot`` (default: the arm element's model) and the
     other options go to :func:`devices.sim.build_sim`."""
     from devices.sim import build_sim

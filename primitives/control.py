@@ -8,6 +8,7 @@ device of the kind the name may be left out.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 from skiros.device.interfaces import (
@@ -93,7 +94,7 @@ class CameraCapture(DevicePrimitive):
         return self.device(name).intrinsics
 
     def snapshot(
-        self, name: str | None, path: str, *, boxes: list[tuple[str, Any]] = (), title: str | None = None
+        self, name: str | None, path: str, *, boxes: Sequence[tuple[str, Any]] = (), title: str | None = None
     ) -> str:
         """Capture and write a PNG for humans: the RGB image with each (label, world points
         (N, 3)) of ``boxes`` projected, outlined and labelled. Returns the path written."""

@@ -10,6 +10,7 @@ Only the planar pose changes (x, y, yaw). Touching a static obstacle stops it wi
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from devices.sim.world import SimWorld
@@ -121,7 +122,7 @@ class SimMobileBase(MobileBase):
                 state = tuple(a + s * (b - a) for a, b in zip(seg.start, seg.end, strict=True))  # type: ignore[assignment]
                 break
             left -= seg.duration
-        self._move_to(state)  # type: ignore[arg-type]
+        self._move_to(state)
         drive.motion.progress = min(1.0, tau / drive.total) if drive.total > 0 else 1.0
         if tau >= drive.total:
             drive.motion.status = MotionStatus.SUCCEEDED
@@ -156,7 +157,7 @@ class SimMobileBase(MobileBase):
     def _obstacle(self) -> str:
         """The first static obstacle a carried body penetrates, or '' (AABB test first)."""
         world, bc = self.world, self.world.bc
-        boxes = []
+        boxes: list[tuple[int, tuple[Sequence[float], Sequence[float]]]] = []
         for mine in sorted(self.carried):
             links = range(-1, bc.getNumJoints(mine))
             boxes.extend((mine, bc.getAABB(mine, link)) for link in links)

@@ -14,6 +14,7 @@ model. Ground truth (the part's pose) is what the caller put there; perception n
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -106,7 +107,7 @@ def render_training_views(
         _mesh_body(world.client, Path(mesh), Pose(), PART_RGBA)
         frames = []
         for i, pose in enumerate(sphere_cap_viewpoints(views, radius=radius, min_elevation_deg=min_elevation_deg)):
-            camera = SimRGBDCamera(world, f"train_{i}", lambda pose=pose: pose, intrinsics, noise, seed + i)
+            camera = SimRGBDCamera(world, f"train_{i}", _fixed(pose), intrinsics, noise, seed + i)
             frames.append(camera.capture())
         return frames
     finally:
@@ -166,3 +167,8 @@ __all__ = [
     "resolve_mesh_uri",
     "sphere_cap_viewpoints",
 ]
+
+
+def _fixed(pose: Pose) -> Callable[[], Pose]:
+    """A camera mount that stays at ``pose``."""
+    return lambda: pose

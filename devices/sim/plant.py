@@ -134,7 +134,8 @@ def _truss(
         along = col * pitch + (0.5 * pitch if row else 0.0)
         offset = u * along + v * rng.uniform(-0.006, 0.006) + np.array([0.0, 0.0, (0.5 - row) * 1.9 * radius])
         offset += rng.normal(0.0, 0.002, 3)
-        centres.append(tuple(float(c) for c in base + offset))
+        x, y, z = base + offset
+        centres.append((float(x), float(y), float(z)))
     return TrussSpec(index, float(azimuth), tuple(centres), radius)
 
 
@@ -264,11 +265,11 @@ class MockPlant:
     def truth(self) -> list[TrueTruss]:
         """Every real truss in the scene (the plant's, then the neighbour's), world frame."""
         out = [
-            TrueTruss(t.index, self.frame.transform_point(t.centre), t.index in self.spec.occluded)  # type: ignore[arg-type]
+            TrueTruss(t.index, self.frame.transform_point(t.centre), t.index in self.spec.occluded)
             for t in self.spec.trusses
         ]
         if self.spec.extra is not None:
-            out.append(TrueTruss(0, self.frame.transform_point(self.spec.extra.centre), False))  # type: ignore[arg-type]
+            out.append(TrueTruss(0, self.frame.transform_point(self.spec.extra.centre), False))
         return out
 
     def remove(self) -> None:

@@ -14,6 +14,7 @@ import os
 import sys
 from collections.abc import Iterator
 from contextlib import ExitStack, contextmanager
+from typing import TextIO
 
 _LIBC = ctypes.CDLL(None)
 
@@ -28,9 +29,9 @@ def quiet_output() -> Iterator[None]:
 
 
 @contextmanager
-def _silenced(stream: object) -> Iterator[None]:
+def _silenced(stream: TextIO | None) -> Iterator[None]:
     try:
-        fd = stream.fileno()  # type: ignore[attr-defined]
+        fd = stream.fileno()  # type: ignore[union-attr]  # None (no such stream) raises AttributeError: handled
     except (AttributeError, OSError, ValueError):  # no real file behind it (an embedding host): nothing to do
         yield
         return
@@ -48,8 +49,8 @@ def _silenced(stream: object) -> Iterator[None]:
         os.close(devnull)
 
 
-def _flush(stream: object) -> None:
+def _flush(stream: TextIO | None) -> None:
     """Flush Python's buffers (``print``) so that they land where the fd points now."""
     for python_stream in (sys.stdout, sys.stderr, stream):
         if python_stream is not None:
-            python_stream.flush()  # type: ignore[attr-defined]
+            python_stream.flush()

@@ -168,7 +168,7 @@ def robot_spec(robot: str) -> RobotSpec:
 
 
 # -- URDF files -----------------------------------------------------------------------------
-def _parse(path: Path) -> ET.ElementTree:
+def _parse(path: Path) -> ET.ElementTree[ET.Element]:
     if not path.is_file():
         raise MissingModelFileError(f"URDF not found: {path}")
     try:
@@ -195,7 +195,7 @@ def resolve_mesh(filename: str, urdf: Path, package_dirs: tuple[Path, ...]) -> P
     raise MissingModelFileError(f"mesh not found: {filename} (referenced by {urdf}; looked in {candidates[0].parent})")
 
 
-def _absolutize(tree: ET.ElementTree, urdf: Path, package_dirs: tuple[Path, ...]) -> None:
+def _absolutize(tree: ET.ElementTree[ET.Element], urdf: Path, package_dirs: tuple[Path, ...]) -> None:
     for mesh in tree.getroot().iter("mesh"):
         mesh.set("filename", str(resolve_mesh(mesh.get("filename", ""), urdf, package_dirs)))
 

@@ -34,6 +34,7 @@ from devices.sim.robot import MODELS_DIR, MissingModelFileError, SimModelError
 from skiros.core.clock import SimClock
 from skiros.world import namespaces as ns
 from skiros.world.pose import Pose
+from skiros.world.rdf_io import Value
 from skiros.world.world_model import WorldModel
 
 log = logging.getLogger(__name__)
@@ -354,7 +355,7 @@ class PhysicsClock(SimClock):
 
 
 # -- helpers ----------------------------------------------------------------------------
-def _prop(wm: WorldModel, e: str, prop: str) -> object:
+def _prop(wm: WorldModel, e: str, prop: str) -> Value | None:
     """A property of an element, else of its ``skiros:fromTemplate`` individual."""
     value = wm.property(e, prop)
     if value is not None:
@@ -383,7 +384,7 @@ def _color(wm: WorldModel, e: str) -> tuple[float, float, float, float]:
         try:
             rgba = tuple(float(v) for v in str(raw).split())
             if len(rgba) == 4:
-                return rgba  # type: ignore[return-value]
+                return rgba
         except ValueError:
             pass
         log.warning("%s: ignoring skiros:color %r (want four numbers 0..1)", e, raw)

@@ -95,7 +95,7 @@ def cartesian_path(
     start = robot.fk(q0)
     d = d / np.linalg.norm(d)
     if in_tool_frame:
-        d = np.asarray(start.rotate_vector(tuple(d)))  # type: ignore[arg-type]
+        d = np.asarray(start.rotate_vector(tuple(d)))
     targets = line_poses(start, d, distance, step)
     path = [q0]
     for k, target in enumerate(targets[1:], start=1):

@@ -97,10 +97,11 @@ def obstacles_from_world(
         if element in skip:
             continue
         size = [wm.property(element, p) for p in (ns.SIZE_X, ns.SIZE_Y, ns.SIZE_Z)]
-        if any(not isinstance(s, int | float) or s <= 0 for s in size):
+        positive = [s for s in size if isinstance(s, int | float) and s > 0]
+        if len(positive) != 3:
             continue
         pose = base_pose.inverse() * wm.pose_of(element)
-        dims = (float(size[0]), float(size[1]), float(size[2]))
+        dims = (float(positive[0]), float(positive[1]), float(positive[2]))
         name = wm.ns.compact(element)
         if open_containers and _is_open(wm, element):
             result.extend(_tray(name, dims, pose, wall))
@@ -113,7 +114,8 @@ def inflated(obstacles: Iterable[Obstacle], padding: float) -> list[Obstacle]:
     """The obstacles grown by ``padding`` on every side (a clearance the plans keep)."""
     if padding <= 0.0:
         return list(obstacles)
-    return [Obstacle(o.name, tuple(s + 2 * padding for s in o.size), o.pose) for o in obstacles]  # type: ignore[misc]
+    grow = 2 * padding
+    return [Obstacle(o.name, (o.size[0] + grow, o.size[1] + grow, o.size[2] + grow), o.pose) for o in obstacles]
 
 
 def _is_open(wm: WorldModel, element: str) -> bool:

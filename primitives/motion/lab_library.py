@@ -100,7 +100,8 @@ def lab_scene(
     def tops(cls: str) -> list[tuple[Pose, tuple[float, float, float]]]:
         out = []
         for e in sorted(wm.instances_of(cls)):
-            size = tuple(float(wm.property(e, p) or 0.0) for p in (ns.SIZE_X, ns.SIZE_Y, ns.SIZE_Z))
+            sx, sy, sz = (float(wm.property(e, p) or 0.0) for p in (ns.SIZE_X, ns.SIZE_Y, ns.SIZE_Z))
+            size = (sx, sy, sz)
             pose = base.inverse() * wm.pose_of(e)
             out.append((pose * Pose((0.0, 0.0, size[2] / 2)), size))
         return out

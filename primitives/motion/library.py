@@ -27,9 +27,10 @@ import hashlib
 import json
 import math
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -103,7 +104,7 @@ def robot_hash(robot: RobotModel) -> str:
 
 
 def poses_hash(
-    named: dict[str, np.ndarray], grids: dict[str, Sequence[Pose]], connect: Sequence[tuple[str, str]]
+    named: dict[str, np.ndarray], grids: Mapping[str, Sequence[Pose]], connect: Sequence[tuple[str, str]]
 ) -> str:
     """The hash of the library's poses (named configurations, grid tool poses) and connections."""
     items = {
@@ -183,7 +184,7 @@ class TrajectoryLibrary:
         robot: RobotModel,
         static_obstacles: Iterable[Obstacle],
         named: dict[str, np.ndarray],
-        grids: dict[str, Sequence[Pose]],
+        grids: Mapping[str, Sequence[Pose]],
         connect: Sequence[tuple[str, str]],
     ) -> dict[str, str]:
         return {
@@ -198,7 +199,7 @@ class TrajectoryLibrary:
         robot: RobotModel,
         checker: CollisionChecker,
         named: dict[str, np.ndarray],
-        grids: dict[str, Sequence[Pose]],
+        grids: Mapping[str, Sequence[Pose]],
         *,
         connect: Sequence[tuple[str, str]] | None = None,
         static_obstacles: Iterable[Obstacle] | None = None,
@@ -284,7 +285,7 @@ class TrajectoryLibrary:
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
         path = directory / self.file_name(self.key)
-        meta = {
+        meta: dict[str, Any] = {
             "version": FORMAT_VERSION,
             "key": self.key,
             "connect": [list(c) for c in self.connect],
@@ -305,7 +306,8 @@ class TrajectoryLibrary:
             arrays[f"vel_{k}"] = _or_zero(tr.velocities, tr)
             arrays[f"acc_{k}"] = _or_zero(tr.accelerations, tr)
         tmp = path.with_suffix(".tmp.npz")
-        np.savez_compressed(tmp, meta=np.array(json.dumps(meta)), **arrays)
+        # numpy's stub takes a ** mapping to maybe hold allow_pickle, which these keys never are
+        np.savez_compressed(tmp, meta=np.array(json.dumps(meta)), **arrays)  # type: ignore[arg-type]
         tmp.replace(path)
         return path
 

@@ -108,10 +108,13 @@ class MotionPrimitive(Primitive):
         boxes = []
         for part in held:
             size = [wm.property(part, p) for p in (ns.SIZE_X, ns.SIZE_Y, ns.SIZE_Z)]
-            if any(not isinstance(v, int | float) or v <= 0 for v in size):
+            positive = [v for v in size if isinstance(v, int | float) and v > 0]
+            if len(positive) != 3:
                 continue
             local = tool.inverse() * wm.pose_of(part, base)
-            boxes.append(Obstacle(wm.ns.compact(part), (float(size[0]), float(size[1]), float(size[2])), local))
+            boxes.append(
+                Obstacle(wm.ns.compact(part), (float(positive[0]), float(positive[1]), float(positive[2])), local)
+            )
         return boxes
 
     def current(self, q: np.ndarray | None) -> np.ndarray:

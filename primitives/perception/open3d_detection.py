@@ -84,10 +84,10 @@ def detect_parts_open3d(
         if len(remaining) < max(3, params.min_plane_points):
             break
         pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(world[remaining]))
-        _, inl = pcd.segment_plane(
+        _, plane_inliers = pcd.segment_plane(
             distance_threshold=params.plane_distance, ransac_n=3, num_iterations=params.ransac_iterations
         )
-        inl = np.asarray(inl, dtype=np.intp)
+        inl = np.asarray(plane_inliers, dtype=np.intp)
         if len(inl) < params.min_plane_points:
             break
         candidate = plane_from_points(world[remaining[inl]], pix[remaining[inl]])

@@ -98,7 +98,7 @@ def _scene_terms(
     q = (scene.mean - t) @ rot
     k = min(s.neighbours, max(1, len(model)))
     dist, idx = model.tree.query(q, k=k, distance_upper_bound=s.radius_factor * res)
-    dist, idx = dist.reshape(n, k), idx.reshape(n, k)
+    dist, idx = np.asarray(dist).reshape(n, k), np.asarray(idx).reshape(n, k)
     valid = np.isfinite(dist)
     idx_safe = np.where(valid, idx, 0)
     valid &= model.bins[idx_safe] == view_bins(view @ rot)[:, None]

@@ -115,7 +115,8 @@ class SurfelMap:
             for name in ("keys", "bins", "count", "mean", "cov", "normal", "color"):
                 arrays[f"l{i}_{name}"] = getattr(lvl, name)
         with path.open("wb") as fh:
-            np.savez_compressed(fh, **arrays)
+            # numpy's stub takes a ** mapping to maybe hold allow_pickle, which these keys never are
+            np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
         return path
 
     @classmethod

@@ -220,7 +220,7 @@ def associate(
     q = (scene.mean - t) @ rot  # scene means in the model frame
     k = min(settings.neighbours, max(1, len(model)))
     dist, idx = model.tree.query(q, k=k, distance_upper_bound=settings.radius_factor * res)
-    dist, idx = dist.reshape(len(q), k), idx.reshape(len(q), k)
+    dist, idx = np.asarray(dist).reshape(len(q), k), np.asarray(idx).reshape(len(q), k)
     bins = view_bins(scene_view @ rot)
     valid = np.isfinite(dist)
     idx_safe = np.where(valid, idx, 0)
@@ -283,7 +283,9 @@ def _gauss_newton_step(
 def _clamped(delta: np.ndarray, max_step: tuple[float, float]) -> np.ndarray:
     """``delta`` scaled down so that its rotation and translation stay within ``max_step``."""
     scale = min(
-        1.0, max_step[0] / max(np.linalg.norm(delta[:3]), 1e-12), max_step[1] / max(np.linalg.norm(delta[3:]), 1e-12)
+        1.0,
+        max_step[0] / max(float(np.linalg.norm(delta[:3])), 1e-12),
+        max_step[1] / max(float(np.linalg.norm(delta[3:])), 1e-12),
     )
     return delta * scale
 

@@ -83,7 +83,8 @@ def tcp_offset(robot: Any) -> Pose:
             from pinocchio import Quaternion  # the model is pinocchio's: so is the package
 
             q = Quaternion(m.rotation)
-            return Pose(tuple(float(v) for v in m.translation), (float(q.x), float(q.y), float(q.z), float(q.w)))
+            x, y, z = (float(v) for v in m.translation)
+            return Pose((x, y, z), (float(q.x), float(q.y), float(q.z), float(q.w)))
     return Pose((0.0, 0.0, 0.0))
 
 
@@ -225,9 +226,9 @@ class _GripperSkill(Skill):
     def on_start(self) -> Outcome | None:
         self.motion: Any = None
         try:
-            self.control = self.ctx.primitives.get("gripper_control") if self.ctx.primitives else None
-            if self.control is None:
+            if self.ctx.primitives is None:
                 raise PrimitiveError(f"no primitives: {type(self).__name__} needs a robot with a gripper")
+            self.control = self.ctx.primitives.get("gripper_control")
             self.device = _local(self.wm, self.params["gripper"])
             self.motion = self.command()
         except LookupError as exc:
@@ -304,7 +305,8 @@ class CloseGripper(_GripperSkill):
     def _nearest_part(self) -> str | None:
         tcp = self.wm.pose_of(self.params["gripper"])
         try:
-            tcp = tcp * tcp_offset(self.ctx.primitives.get("plan_to_pose").robot)
+            if self.ctx.primitives is not None:
+                tcp = tcp * tcp_offset(self.ctx.primitives.get("plan_to_pose").robot)
         except LookupError:
             pass
         best, best_d = None, GRASP_RADIUS
@@ -349,7 +351,7 @@ class NavigateBase(Skill):
         measured = self.control.pose(self.device)
         old = self.wm.pose_of(robot)
         x, y, _ = measured.position
-        pose = Pose((x, y, old.position[2]), tuple(measured.orientation))  # type: ignore[arg-type]
+        pose = Pose((x, y, old.position[2]), tuple(measured.orientation))
         with self.wm.transaction() as tx:
             tx.set_pose(robot, pose, frame=self.wm.root)
             tx.unrelate(robot, ns.SKIROS + "at")

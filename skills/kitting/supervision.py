@@ -86,6 +86,7 @@ class ReportToOperator(Skill):
             )
         else:
             message = "a step of the kitting cycle failed (the trace says which and why)"
+        assert self.dialog is not None  # on_start does not start without one
         answer = self.dialog.ask(kind, message, element=element, position=position)
         if answer != "continue":
             return self.failure(f"the operator said {answer} after: {message}")

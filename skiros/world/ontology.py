@@ -23,7 +23,7 @@ import pyoxigraph as ox
 from skiros.world import namespaces as ns
 from skiros.world.errors import ParseError
 from skiros.world.namespaces import Namespaces
-from skiros.world.rdf_io import ParsedFile, read_rdf, to_python
+from skiros.world.rdf_io import ParsedFile, Value, read_rdf, to_python
 
 PropertyKind = Literal["object", "data", "annotation"]
 
@@ -286,7 +286,7 @@ class Ontology:
             if classes and not (ts & _SCHEMA_TYPES):
                 self.individual_types[s] = classes
         # every named subject's statements (types excluded), for templates and skill descriptions
-        self._statements: dict[str, list[tuple[str, object, bool]]] = defaultdict(list)
+        self._statements: dict[str, list[tuple[str, Value, bool]]] = defaultdict(list)
         for t in self.triples:
             if isinstance(t.subject, ox.NamedNode) and t.predicate.value != ns.RDF_TYPE:
                 if isinstance(t.object, ox.NamedNode):
@@ -328,11 +328,11 @@ class Ontology:
     def is_individual(self, iri: str) -> bool:
         return iri in self.individual_types
 
-    def individual_statements(self, iri: str) -> list[tuple[str, object, bool]]:
+    def individual_statements(self, iri: str) -> list[tuple[str, Value, bool]]:
         """(predicate, object, object-is-IRI) of a template individual, types excluded."""
         return list(self._individual_triples.get(iri, ()))
 
-    def statements(self, iri: str) -> list[tuple[str, object, bool]]:
+    def statements(self, iri: str) -> list[tuple[str, Value, bool]]:
         """(predicate, object, object-is-IRI) of any named subject (a class, property or
         individual), types excluded: how classes carry annotations such as skill parameters."""
         return list(self._statements.get(iri, ()))
