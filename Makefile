@@ -17,9 +17,12 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/skiros run tasks/kitting_lab.yaml
 
+# mypy: skiros/ (strict on skiros.world and skiros.skill) and the plugin libraries, as
+# configured in pyproject.toml; its incremental cache in .mypy_cache/ makes a re-run fast
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/lint-imports
+	$(VENV)/bin/mypy
 
 test: lint
 	$(PY) -m pytest

@@ -165,7 +165,7 @@ class RawChecked(py_trees.behaviour.Behaviour):
 
 
 # -- the conditions: ours and the same check by hand ---------------------------------------------------
-PARAMS = {
+PARAMS: dict[str, Any] = {
     "part": LAB + "alternator_1",
     "pallet": LAB + "pallet",
     "gripper": LAB + "gripper",

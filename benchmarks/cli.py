@@ -27,9 +27,10 @@ JsonOption = Annotated[Path | None, typer.Option("--json", help="Write {'metrics
 @contextmanager
 def bad_input(*errors: type[Exception]) -> Iterator[None]:
     """Turn a :class:`BenchError` (and ``errors``) into ``error: …`` on stderr and exit code 2."""
+    caught: tuple[type[Exception], ...] = (BenchError, *errors)
     try:
         yield
-    except (BenchError, *errors) as exc:
+    except caught as exc:
         err_console.print(f"[red]error:[/red] {escape(str(exc))}")
         raise typer.Exit(EXIT_BAD_INPUT) from exc
 

@@ -277,7 +277,10 @@ def simulated_frames(
                         device.intrinsics,
                         frame.camera_pose,
                         PalletRegion(wm.pose_of(pallet) * Pose((0.0, 0.0, sz / 2)), (sx, sy)),
-                        tuple(tuple(float(v) for v in true_part_pose(sim.world, p).position) for p in parts),
+                        tuple(
+                            (float(x), float(y), float(z))
+                            for x, y, z in (true_part_pose(sim.world, p).position for p in parts)
+                        ),
                         true_pose(sim.world, pallet) * Pose((0.0, 0.0, sz / 2)),
                     )
                 )

@@ -133,6 +133,7 @@ def run_one(
     keep_cases: bool = True,
 ) -> RunRecord:
     """One run: build the task, observe the primitives, run, score."""
+    from devices.sim import SimRobot
     from devices.sim.pallet_load import nearest_part, on_pallet, true_part_pose
     from skiros.task.task_manager import TaskManager
     from skiros.task.trace import read_trace
@@ -143,8 +144,10 @@ def run_one(
         path.write_text(_task_yaml(scene, load, camera))
         tm, task = TaskManager.from_task_file(path, seed=seed, trace=Path(tmp) / "trace.jsonl")
         sim = tm.simulation
-        world, truth = sim.world, sim.pallet_parts
         prims = tm.managers[0].ctx.primitives
+        if not isinstance(sim, SimRobot) or prims is None:
+            raise RuntimeError(f"the kitting task ran on {sim!r}, not on the pybullet simulation it asks for")
+        world, truth = sim.world, sim.pallet_parts
         detection, localization, library = (
             prims.get("part_detection"),
             prims.get("part_localization"),
@@ -212,6 +215,8 @@ def run_one(
             rec.wall_s = time.perf_counter() - t0
         rec.cleared = bool(report.ok)
         rec.robot_s = float(sim.clock.now()) if hasattr(sim.clock, "now") else math.nan
+        if report.trace is None:
+            raise RuntimeError("the kitting run wrote no trace, though it was asked for one")
         events = read_trace(report.trace)
         for e in events:
             if e.get("event") != "skill_end":

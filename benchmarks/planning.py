@@ -28,6 +28,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -112,8 +113,9 @@ def baseline_problem(world: BenchWorld, graph: Any) -> tuple[str, int]:
             relation = getattr(cond, "relation", None)
             if relation is not None:
                 predicates.add(relation)
-            if getattr(cond, "object_class", None):
-                types.append(cond.object_class)
+            object_class = getattr(cond, "object_class", None)
+            if object_class:
+                types.append(object_class)
     types = sorted(set(types))
     prefix = f"PREFIX rdf: <{ns.RDF}> PREFIX rdfs: <{ns.RDFS}> "
     queries = 0
@@ -193,9 +195,9 @@ def run_planning_bench(
     fd.solve(build_problem(warm.wm, warm.skills, warm.goal))
     for n in sizes:
         world = generate_world(n)
-        gen_times, pp = time_each(lambda w=world, k=n: build_problem(w.wm, w.skills, w.goal, name=f"bench{k}"), repeats)
+        gen_times, pp = time_each(partial(build_problem, world.wm, world.skills, world.goal, name=f"bench{n}"), repeats)
         _put(metrics, f"gen_{n}_s", gen_times)
-        fd_times, fd_result = time_each(lambda p=pp: fd.solve(p), repeats)
+        fd_times, fd_result = time_each(partial(fd.solve, pp), repeats)
         if fd_result.status is not PlanStatus.SOLVED:
             notes.append(f"{n} parts: Fast Downward: {fd_result.message}")
         _put(metrics, f"plan_fd_{n}_s", fd_times)
@@ -204,7 +206,7 @@ def run_planning_bench(
         total = [g + p for g, p in zip(gen_times, fd_times, strict=True)]
         _put(metrics, f"total_{n}_s", total)
         if n <= pyperplan_max:
-            py_times, py_result = time_each(lambda p=pp: pyperplan.solve(p), max(1, repeats // 2))
+            py_times, py_result = time_each(partial(pyperplan.solve, pp), max(1, repeats // 2))
             _put(metrics, f"plan_pyperplan_{n}_s", py_times)
             metrics[f"plan_len_pyperplan_{n}"] = float(len(py_result.steps))
             if py_result.status is not PlanStatus.SOLVED:
@@ -216,9 +218,7 @@ def run_planning_bench(
             )
         if baseline:
             graph = rdflib_graph(world.wm)
-            base_times, (_text, queries) = time_each(
-                lambda w=world, g=graph: baseline_problem(w, g), max(1, repeats // 2)
-            )
+            base_times, (_text, queries) = time_each(partial(baseline_problem, world, graph), max(1, repeats // 2))
             _put(metrics, f"baseline_gen_{n}_s", base_times)
             metrics[f"baseline_queries_{n}"] = float(queries)
     _print(console, sizes, metrics, notes, baseline, pyperplan_max)

@@ -20,6 +20,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from rich.console import Console
 
@@ -36,7 +37,7 @@ from skiros.world.world_model import WorldModel
 
 SITUATIONS = ("1", "2.1", "2.2", "2.3", "3.1", "3.2", "3.3")
 #: seed 000, Table I (percent; None where the paper prints nothing)
-PAPER = {
+PAPER: dict[str, dict[str, Any]] = {
     "tests": dict(zip(SITUATIONS, (60, 20, 20, 20, 20, 20, 20), strict=True)),
     "precision_A": dict(zip(SITUATIONS, (97, 98, 100, 91, 90, 90, 98), strict=True)),
     "precision_AB": dict(zip(SITUATIONS, (97, 98, 98, 86, 90, 90, 99), strict=True)),

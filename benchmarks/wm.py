@@ -562,8 +562,9 @@ def run_wm_bench(sizes: list[int], repeats: int, json_out: Path | None, baseline
             t0 = time.perf_counter()
             world = generate_world(n)
             progress(f"{sfx}: generated in {time.perf_counter() - t0:.1f} s")
-            ours = bench_ours(world, repeats, tmp, lambda m, s=sfx: progress(f"{s}: {m}"))
-            base = bench_baseline(world, repeats, tmp, lambda m, s=sfx: progress(f"{s}: {m}")) if baseline else None
+            say = _prefixed(progress, sfx)
+            ours = bench_ours(world, repeats, tmp, say)
+            base = bench_baseline(world, repeats, tmp, say) if baseline else None
             metrics.update(_metrics(sfx, "", ours))
             if base is not None:
                 metrics.update(_metrics(sfx, "baseline_", base))
@@ -578,3 +579,8 @@ def run_wm_bench(sizes: list[int], repeats: int, json_out: Path | None, baseline
     if json_out is not None:
         write_metrics(metrics, json_out, console)
     return metrics
+
+
+def _prefixed(progress: Callable[[str], None], prefix: str) -> Callable[[str], None]:
+    """``progress`` with each message led by ``prefix``."""
+    return lambda message: progress(f"{prefix}: {message}")

@@ -64,7 +64,7 @@ class SimRobot:
     arm: SimArm
     gripper: SimGripper
     base: SimMobileBase | None
-    cameras: dict[str, Device] = field(default_factory=dict)
+    cameras: dict[str, SimRGBDCamera] = field(default_factory=dict)
     spec: RobotSpec | None = None
     #: the mock tomato plant (:mod:`devices.sim.plant`) when ``build_sim(plant=...)`` asked for one
     plant: Any = None
@@ -188,7 +188,7 @@ def build_sim(
         )
         devices.append(base)
 
-    camera_devices: dict[str, Device] = {}
+    camera_devices: dict[str, SimRGBDCamera] = {}
     if cameras:
         camera_devices = _cameras(wm, world, body, gripper_el, carrier, base, camera_intrinsics, camera_noise)
         devices.extend(camera_devices.values())
@@ -249,9 +249,9 @@ def _cameras(
     base: SimMobileBase | None,
     intrinsics: CameraIntrinsics,
     noise: DepthNoise | None,
-) -> dict[str, Device]:
+) -> dict[str, SimRGBDCamera]:
     """One SimRGBDCamera per skiros:RGBDCamera element."""
-    out: dict[str, Device] = {}
+    out: dict[str, SimRGBDCamera] = {}
     for i, cam in enumerate(wm.instances_of(RGBD_CAMERA)):
         mount = _mount(wm, world, body, cam, gripper_el, carrier, base)
         name = _local(wm, cam)

@@ -88,7 +88,7 @@ def test_unknown_property_and_wrong_literal_are_parse_errors(tmp_path) -> None:
 
 def test_an_rdf_triple_term_is_a_parse_error_at_its_line(tmp_path) -> None:
     """RDF 1.2 triple terms parse, but no world holds them: refused where they are, not a crash."""
-    path, line = _broken(tmp_path, 'rdfs:label "pallet"', 'rdfs:label <<( :pallet a kit:Pallet )>>')
+    path, line = _broken(tmp_path, 'rdfs:label "pallet"', "rdfs:label <<( :pallet a kit:Pallet )>>")
     with pytest.raises(ParseError, match="triple terms") as info:
         WorldModel.from_scene(path)
     assert info.value.line == line and info.value.path == path
