@@ -38,6 +38,7 @@ from devices.sim.robot import (
 from devices.sim.world import PhysicsClock, SimWorld, from_bullet, to_bullet
 from skiros.device.interfaces import CameraIntrinsics, Motion
 from skiros.device.manager import Device, DeviceManager
+from skiros.world import WorldModel
 from skiros.world import namespaces as ns
 from skiros.world.pose import Pose
 
@@ -102,7 +103,7 @@ class SimRobot:
         self.world.close()
 
 
-def _first(wm: Any, cls: str, inside: str | None = None) -> str | None:
+def _first(wm: WorldModel, cls: str, inside: str | None = None) -> str | None:
     found = wm.instances_of(cls)
     if inside is not None:
         nested = [e for e in found if wm.is_inside(e, inside)]
@@ -110,7 +111,7 @@ def _first(wm: Any, cls: str, inside: str | None = None) -> str | None:
     return found[0] if found else None
 
 
-def _local(wm: Any, iri: str) -> str:
+def _local(wm: WorldModel, iri: str) -> str:
     return wm.ns.compact(iri).split(":", 1)[-1]
 
 
@@ -118,7 +119,7 @@ KINECT_V1 = DepthNoise.kinect_v1()
 
 
 def build_sim(
-    wm: Any,
+    wm: WorldModel,
     robot: str | None = "ur10",
     *,
     seed: int = 0,
@@ -210,7 +211,7 @@ def build_sim(
     return sim
 
 
-def _load_pallets(wm: Any, world: SimWorld, spec: list[dict[str, Any]]) -> list[Any]:
+def _load_pallets(wm: WorldModel, world: SimWorld, spec: list[dict[str, Any]]) -> list[Any]:
     """Load each ``pallet_load`` entry's parts onto its pallet (default: the scene's only one)."""
     from devices.sim.pallet_load import LoadItem, load_pallet
 
@@ -241,7 +242,7 @@ def _operator(mode: str, world: SimWorld, parts: list[Any]) -> Device:
 
 
 def _cameras(
-    wm: Any,
+    wm: WorldModel,
     world: SimWorld,
     body: RobotBody,
     gripper_el: str | None,
@@ -263,7 +264,7 @@ def _cameras(
 
 
 def _mount(
-    wm: Any,
+    wm: WorldModel,
     world: SimWorld,
     body: RobotBody,
     cam: str,

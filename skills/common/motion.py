@@ -31,6 +31,7 @@ import numpy as np
 
 from skiros.primitive.errors import PrimitiveError
 from skiros.skill import Outcome, Skill
+from skiros.world import WorldModel
 from skiros.world import namespaces as ns
 from skiros.world.pose import Pose
 
@@ -63,7 +64,7 @@ TCP_FRAMES = ("tcp", "panda_grasptarget")
 
 
 # -- helpers ------------------------------------------------------------------------------
-def _local(wm: Any, iri: str) -> str:
+def _local(wm: WorldModel, iri: str) -> str:
     return wm.ns.compact(iri).split(":", 1)[-1]
 
 

@@ -19,10 +19,11 @@ import numpy as np
 from skills.greenhouse import queries as q
 from skills.greenhouse.viewpoints import camera_looking_at, facing_azimuth
 from skiros.skill import Outcome, Skill
+from skiros.world import WorldModel
 from skiros.world.pose import Pose
 
 
-def _local(wm: Any, iri: str) -> str:
+def _local(wm: WorldModel, iri: str) -> str:
     return wm.ns.compact(iri).split(":", 1)[-1]
 
 

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
-from typing import Any
 
 from skills.greenhouse.association import Hypothesis, Interval, PlantModel, predict_height
+from skiros.world import WorldModel
 from skiros.world import namespaces as ns
 from skiros.world.pose import Pose
 
@@ -39,11 +39,11 @@ class PlantQueryError(LookupError):
     """The world model lacks what the task needs about a plant (names the plant and what is missing)."""
 
 
-def _name(wm: Any, e: str) -> str:
+def _name(wm: WorldModel, e: str) -> str:
     return wm.ns.compact(e)
 
 
-def stem_of(wm: Any, plant: str) -> str:
+def stem_of(wm: WorldModel, plant: str) -> str:
     plant = wm.iri(plant)
     stems = [e for e in wm.related(plant, PHYSICAL) if wm.is_a(e, STEM)]
     stems += [e for e in wm.children_of(plant) if wm.is_a(e, STEM) and e not in stems]
@@ -52,13 +52,13 @@ def stem_of(wm: Any, plant: str) -> str:
     return stems[0]
 
 
-def trusses_of(wm: Any, plant: str) -> list[str]:
+def trusses_of(wm: WorldModel, plant: str) -> list[str]:
     """The model trusses physically connected to the plant's stem."""
     plant = wm.iri(plant)
     return [e for e in wm.related(stem_of(wm, plant), PHYSICAL) if wm.is_a(e, TRUSS)]
 
 
-def level_of(wm: Any, plant: str) -> str:
+def level_of(wm: WorldModel, plant: str) -> str:
     plant = wm.iri(plant)
     levels = wm.related_to(LEVEL_OF, plant)
     if not levels:
@@ -66,7 +66,7 @@ def level_of(wm: Any, plant: str) -> str:
     return levels[0]
 
 
-def connections(wm: Any, plant: str) -> list[tuple[str, str, Interval]]:
+def connections(wm: WorldModel, plant: str) -> list[tuple[str, str, Interval]]:
     """(from, to, z interval) of every geometric connection expressed in the plant frame."""
     plant = wm.iri(plant)
     out = []
@@ -81,7 +81,7 @@ def connections(wm: Any, plant: str) -> list[tuple[str, str, Interval]]:
     return out
 
 
-def absolute_intervals(wm: Any, plant: str) -> dict[str, Interval]:
+def absolute_intervals(wm: WorldModel, plant: str) -> dict[str, Interval]:
     """Height interval (plant frame) of every element reachable from the plant frame over connections."""
     plant = wm.iri(plant)
     edges: dict[str, list[tuple[str, Interval]]] = {}
@@ -100,7 +100,7 @@ def absolute_intervals(wm: Any, plant: str) -> dict[str, Interval]:
     return seen
 
 
-def plant_model(wm: Any, plant: str) -> PlantModel:
+def plant_model(wm: WorldModel, plant: str) -> PlantModel:
     """The association's model of a plant: trusses lowest first (by predicted height)."""
     plant = wm.iri(plant)
     trusses = trusses_of(wm, plant)
@@ -115,7 +115,7 @@ def plant_model(wm: Any, plant: str) -> PlantModel:
     return PlantModel(tuple(trusses), {t: absolute[t] for t in trusses}, relative)
 
 
-def scan_range(wm: Any, plant: str) -> tuple[float, float]:
+def scan_range(wm: WorldModel, plant: str) -> tuple[float, float]:
     """Skill A's region of interest (plant-frame heights): the lowest predicted truss position to
     the highest predicted leaf-removal level."""
     plant = wm.iri(plant)
@@ -127,38 +127,38 @@ def scan_range(wm: Any, plant: str) -> tuple[float, float]:
     return min(iv.low for iv in trusses), absolute[level].high
 
 
-def plant_frame(wm: Any, plant: str) -> Pose:
+def plant_frame(wm: WorldModel, plant: str) -> Pose:
     plant = wm.iri(plant)
     return wm.pose_of(plant)
 
 
-def in_plant(wm: Any, plant: str, world_point: tuple[float, float, float]) -> tuple[float, float, float]:
+def in_plant(wm: WorldModel, plant: str, world_point: tuple[float, float, float]) -> tuple[float, float, float]:
     plant = wm.iri(plant)
     return plant_frame(wm, plant).inverse().transform_point(world_point)
 
 
-def truss_measurements(wm: Any, plant: str) -> list[str]:
+def truss_measurements(wm: WorldModel, plant: str) -> list[str]:
     plant = wm.iri(plant)
     return [m for m in wm.instances_of(TRUSS_MEASUREMENT) if _of(wm, m, plant)]
 
 
-def _of(wm: Any, measurement: str, plant: str) -> bool:
+def _of(wm: WorldModel, measurement: str, plant: str) -> bool:
     plant = wm.iri(plant)
     plants = wm.related(measurement, OF_PLANT)
     return not plants or plant in plants
 
 
-def tomato_measurements(wm: Any, plant: str) -> list[str]:
+def tomato_measurements(wm: WorldModel, plant: str) -> list[str]:
     plant = wm.iri(plant)
     return [m for m in wm.instances_of(TOMATO_MEASUREMENT) if _of(wm, m, plant)]
 
 
-def measurement_heights(wm: Any, plant: str, measurements: list[str]) -> list[float]:
+def measurement_heights(wm: WorldModel, plant: str, measurements: list[str]) -> list[float]:
     plant = wm.iri(plant)
     return [in_plant(wm, plant, wm.pose_of(m).position)[2] for m in measurements]
 
 
-def open_hypotheses(wm: Any, plant: str) -> list[str]:
+def open_hypotheses(wm: WorldModel, plant: str) -> list[str]:
     """Open hypotheses about this plant's trusses, in creation order."""
     plant = wm.iri(plant)
     trusses = set(trusses_of(wm, plant))
@@ -180,7 +180,7 @@ class Prediction:
     height: Interval
 
 
-def predictions(wm: Any, plant: str) -> list[Prediction]:
+def predictions(wm: WorldModel, plant: str) -> list[Prediction]:
     """For each open hypothesis, its missing trusses and where they should be: the queries that
     configure skill B (measured trusses + relative connections, else the prior)."""
     plant = wm.iri(plant)
@@ -197,7 +197,7 @@ def predictions(wm: Any, plant: str) -> list[Prediction]:
     return out
 
 
-def searched_heights(wm: Any, plant: str) -> list[float]:
+def searched_heights(wm: WorldModel, plant: str) -> list[float]:
     plant = wm.iri(plant)
     return [in_plant(wm, plant, wm.pose_of(s).position)[2] for s in wm.instances_of(SEARCHED) if _of(wm, s, plant)]
 
@@ -209,7 +209,7 @@ def prior_distance(model: PlantModel, prediction: Prediction) -> float:
     return abs(prediction.height.mean - prior.mean) / max(prior.tol, 1e-9)
 
 
-def next_search(wm: Any, plant: str, tolerance: float = 0.06) -> Prediction | None:
+def next_search(wm: WorldModel, plant: str, tolerance: float = 0.06) -> Prediction | None:
     """The prediction of a missing truss that no search has covered yet (within ``tolerance`` in
     height), the one closest to its truss's prior first (ties: the older hypothesis first)."""
     plant = wm.iri(plant)

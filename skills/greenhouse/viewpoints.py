@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 
+from skiros.world import WorldModel
 from skiros.world.pose import Pose
 
 
@@ -26,7 +26,7 @@ def camera_looking_at(frame: Pose, eye: tuple[float, float, float], target: tupl
     return frame * Pose.from_matrix(m)
 
 
-def facing_azimuth(wm: Any, plant: str, arm: str) -> float:
+def facing_azimuth(wm: WorldModel, plant: str, arm: str) -> float:
     """Azimuth (plant frame, about z) of the arm's base seen from the stem: the robot's side."""
     x, y, _ = wm.pose_of(arm, plant).position
     if math.hypot(x, y) < 1e-6:

@@ -180,7 +180,7 @@ def load_all_skills(wm: WorldModel, pm: pluggy.PluginManager) -> list[SkillEntry
 def _formal(condition: Condition, wm: WorldModel) -> str:
     """The condition without its label, IRIs compacted (``not gripper skiros:contain some skiros:Part``)."""
     try:
-        bare = dataclasses.replace(condition, label="")  # type: ignore[type-var]
+        bare = dataclasses.replace(condition, label="")  # type: ignore[type-var]  # a dataclass, else TypeError below
     except TypeError:
         return ""
     text = bare.describe()

@@ -402,7 +402,7 @@ class LeafSkillBehaviour(SkillRunner, py_trees.behaviour.Behaviour):
                 return _RUNNING
         else:
             try:
-                outcome = self.instance.tick()  # type: ignore[union-attr]
+                outcome = self.instance.tick()  # type: ignore[union-attr]  # set by initialise, before any update
             except Exception as exc:
                 outcome = exc
         if not isinstance(outcome, Outcome):
