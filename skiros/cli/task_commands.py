@@ -10,10 +10,11 @@ from __future__ import annotations
 import dataclasses
 import re
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Annotated, Any
 
+import pluggy
 import py_trees
 import typer
 from rich.markup import escape
@@ -87,7 +88,7 @@ def run(
 Watcher = tuple[Callable[[dict[str, Any]], None], Callable[[TaskProgress], None]]
 
 
-def run_task(tm: TaskManager, task: Task, watchers: list[Watcher] = ()) -> TaskReport:
+def run_task(tm: TaskManager, task: Task, watchers: Sequence[Watcher] = ()) -> TaskReport:
     """Run with a live status line and a line per finished skill; print the summary.
 
     A goal-state task prints its plan before running it, and each re-plan with the failure it
@@ -189,7 +190,7 @@ def skills(
     console.print(f"[dim]{len(entries)} skills[/dim]")
 
 
-def load_all_skills(wm: WorldModel, pm: Any) -> list[SkillEntry]:
+def load_all_skills(wm: WorldModel, pm: pluggy.PluginManager) -> list[SkillEntry]:
     """Every plugin skill, loaded (and so checked against its description) by a manager of its
     own subsystem; skills for any subsystem are listed once, under ``any``."""
     impls = [impl for found in pm.hook.skiros_skills() for impl in (found or ())]
@@ -205,7 +206,7 @@ def load_all_skills(wm: WorldModel, pm: Any) -> list[SkillEntry]:
 def _formal(condition: Condition, wm: WorldModel) -> str:
     """The condition without its label, IRIs compacted (``not gripper skiros:contain some skiros:Part``)."""
     try:
-        bare = dataclasses.replace(condition, label="")  # type: ignore[type-var]
+        bare = dataclasses.replace(condition, label="")  # type: ignore[type-var]  # a dataclass, else TypeError below
     except TypeError:
         return ""
     text = bare.describe()

@@ -149,11 +149,10 @@ class MonitorHub:
         items: list[dict[str, Any]] = []
         replaced = False
         while self._inbox:
-            event = self._inbox.popleft()
-            if callable(event):
-                event = event()
-                if event is None:
-                    continue
+            queued = self._inbox.popleft()
+            event = queued() if callable(queued) else queued
+            if event is None:
+                continue
             if event.get("event") == "replace":  # another state: what came before is moot
                 self.state, items, replaced = event["state"], [], True
                 continue

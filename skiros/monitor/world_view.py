@@ -44,12 +44,12 @@ class Vocabulary:
         tree = {c(p) for p in onto.tree_predicates} | {c(ns.CONTAIN), c(ns.HAS_A)}
         objects = {c(p) for p, info in onto.properties.items() if info.kind == "object"}
         supers = {c(k): frozenset(c(s) for s in onto.superclasses(k)) for k in onto.classes}
-        labels = {c(k): info.label for k, info in onto.classes.items() if getattr(info, "label", None)}
+        labels = {c(k): str(info.label) for k, info in onto.classes.items() if getattr(info, "label", None)}
         templates: dict[str, dict[str, list[Any]]] = {}
         for individual in onto.individual_types:
             values: dict[str, list[Any]] = {}
             for p, o, is_iri in onto.individual_statements(individual):
-                values.setdefault(c(p), []).append(c(o) if is_iri else _plain(o))
+                values.setdefault(c(p), []).append(c(str(o)) if is_iri else _plain(o))
             templates[c(individual)] = values
         return cls(frozenset(tree), frozenset(objects | tree), supers, labels, templates)
 

@@ -45,7 +45,7 @@ import datetime as dt
 import json
 import threading
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
@@ -366,7 +366,7 @@ class TraceRecorder:
                 }
             )
 
-    def _enclosing(self, node: py_trees.behaviour.Behaviour) -> _Run | None:
+    def _enclosing(self, node: py_trees.behaviour.Behaviour | SkillRunner) -> _Run | None:
         """The running skill whose subtree holds ``node`` (its nearest skill ancestor)."""
         parent = node.parent
         while parent is not None:
@@ -411,11 +411,11 @@ def compact_triple(wm: WorldModel, triple: tuple[str, str, object]) -> list[Any]
     compact = wm.ns.compact
     info = wm.ontology.property(p) if isinstance(o, str) and p != ns.RDF_TYPE else None
     is_iri = isinstance(o, str) and (p == ns.RDF_TYPE or (info is not None and info.kind == "object"))
-    return [compact(s), compact(p), compact(o) if is_iri else jsonable(o, str)]
+    return [compact(s), compact(p), compact(str(o)) if is_iri else jsonable(o, str)]
 
 
 # -- summaries ---------------------------------------------------------------------------------
-def summarize_changes(wm: WorldModel, added: Iterable[list[Any]], removed: Iterable[list[Any]]) -> list[str]:
+def summarize_changes(wm: WorldModel, added: Iterable[Sequence[Any]], removed: Iterable[Sequence[Any]]) -> list[str]:
     """Readable lines for compacted change triples: moves in the spatial tree, new and removed
     elements, property changes, relations set and cleared; pose updates folded into one line."""
     compact = wm.ns.compact
@@ -477,7 +477,7 @@ def read_trace(path: str | Path) -> list[dict[str, Any]]:
         raise TraceError("no such trace file", str(file)) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise TraceError(f"cannot read the trace: {exc}", str(file)) from None
-    events = []
+    events: list[dict[str, Any]] = []
     for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip():
             continue
