@@ -4,7 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-all bench lint setup
+.PHONY: demo test test-all bench lint docs setup
 
 setup: $(STAMP)
 
@@ -21,10 +21,15 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/lint-imports
 
-test: lint
+# the API reference of skiros and the plugin libraries, from the docstrings (pdoc), into out/api;
+# a pdoc warning or a cross-reference that does not resolve fails it (tools/api_docs.py)
+docs: $(STAMP)
+	$(PY) tools/api_docs.py out/api
+
+test: lint docs
 	$(PY) -m pytest
 
-test-all: lint
+test-all: lint docs
 	$(PY) -m pytest -m ""
 
 bench: $(STAMP)

@@ -26,7 +26,7 @@ JsonOption = Annotated[Path | None, typer.Option("--json", help="Write {'metrics
 
 @contextmanager
 def bad_input(*errors: type[Exception]) -> Iterator[None]:
-    """Turn a :class:`BenchError` (and ``errors``) into ``error: …`` on stderr and exit code 2."""
+    """Turn a :class:`~benchmarks.common.BenchError` (and ``errors``) into ``error: …`` on stderr and exit code 2."""
     try:
         yield
     except (BenchError, *errors) as exc:

@@ -6,7 +6,7 @@ tool pointing down with a random yaw (±45°). Each method chains its own moves 
 
 * **scratch**: verified IK seeded from the current configuration (collision-free), OMPL
   RRTConnect (2 s budget, simplified) and toppra;
-* **library**: :meth:`TrajectoryLibrary.plan_to` — residual to the nearest library
+* **library**: :meth:`primitives.motion.library.TrajectoryLibrary.plan_to` — residual to the nearest library
   configuration, the stored trajectory (re-validated against the current scene), residual to
   the target from the nearest grid pose's IK (ruckig on the straight segment, or toppra).
 

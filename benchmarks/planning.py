@@ -10,7 +10,7 @@ compartments per pallet (at 100 parts: 4 pallets, 4 boxes, 16 compartments). The
 Timed (seconds of compute on this machine, median of ``repeats`` samples; ``_min``/``_max``
 give the spread):
 
-- ``gen_N_s``: world model → unified-planning problem (:func:`build_problem`; the indexed
+- ``gen_N_s``: world model → unified-planning problem (:func:`~skiros.task.planning.pddl.build_problem`; the indexed
   queries ``instances_of`` and ``relations_of``);
 - ``plan_fd_N_s`` / ``plan_pyperplan_N_s``: planning, plan validation included (Fast
   Downward writes PDDL and runs its translator and search as subprocesses; pyperplan runs

@@ -38,7 +38,7 @@ class _Execution:
 
 
 class SimArm(Arm):
-    """The arm of a simulated robot (UR10 or Panda) in a :class:`SimWorld`.
+    """The arm of a simulated robot (UR10 or Panda) in a :class:`~devices.sim.world.SimWorld`.
 
     ``held_bodies`` tells which bodies the gripper holds (their contacts are no collisions);
     ``collision_depth`` is the penetration (m) from which a contact counts as a collision.

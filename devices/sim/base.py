@@ -41,7 +41,7 @@ class _Drive:
 
 
 class SimMobileBase(MobileBase):
-    """A kinematic base for a :class:`SimWorld`.
+    """A kinematic base for a :class:`~devices.sim.world.SimWorld`.
 
     ``frame_pose`` is the pose of the carried frame at build time; ``carried`` are the bodies
     that move rigidly with it (the sim adds bodies resting on or held by them as it goes).

@@ -103,7 +103,7 @@ def load_pallet(
     in rows as on a real pallet: the top shrunk by ``margin`` (x, y) is cut into a grid of
     cells with room for every part, the parts go into randomly chosen cells at a random
     offset inside their cell and a random yaw within ±``yaw_range`` of the pallet's, resting
-    on their flat side; then ``settle`` simulated seconds pass. Raises :class:`SimModelError`
+    on their flat side; then ``settle`` simulated seconds pass. Raises :class:`~devices.sim.robot.SimModelError`
     when they do not fit."""
     wm = world.wm
     rng = rng if rng is not None else world.rng

@@ -1,7 +1,7 @@
 """Rendered views of a single part: training views on a sphere cap and a part-on-a-table scene.
 
 :func:`render_training_views` builds a small PyBullet (DIRECT) world that holds only the part's
-mesh at the origin (its part frame), and captures RGB-D frames with :class:`SimRGBDCamera` from
+mesh at the origin (its part frame), and captures RGB-D frames with :class:`~devices.sim.camera.SimRGBDCamera` from
 viewpoints on a sphere cap around it, looking at the origin. The frames' camera poses are in the
 part frame, so the clouds fuse into a model without any registration (the paper's training
 phase, where view poses are known or optimized).

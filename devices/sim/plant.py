@@ -1,4 +1,4 @@
-"""The mock tomato plant of seed 000 (§V-A, Fig. 7 and 8), built in a :class:`SimWorld`.
+"""The mock tomato plant of seed 000 (§V-A, Fig. 7 and 8), built in a :class:`~devices.sim.world.SimWorld`.
 
 A vertical pole stands for the stem; trusses are clusters of red spheres (two rows of 5-7
 tomatoes hanging off the stem at a random azimuth); leaves are thin green plates; an occluding
@@ -231,7 +231,7 @@ class TrueTruss:
 
 
 class MockPlant:
-    """The bodies of a :class:`PlantSpec` in a :class:`SimWorld`, at the plant frame ``frame``."""
+    """The bodies of a :class:`PlantSpec` in a :class:`~devices.sim.world.SimWorld`, at the plant frame ``frame``."""
 
     def __init__(self, world: SimWorld, spec: PlantSpec, frame: Pose) -> None:
         self.world = world

@@ -6,7 +6,7 @@ loaded from ``directory`` when stored under the same robot / poses / static-scen
 precomputed and saved — with the arm device's own model (its gripper included). Then
 :meth:`LibraryMotion.plan` gives a move to a tool pose: residual to the nearest library
 configuration, the stored trajectory (re-validated against the current scene), residual to the
-target. :meth:`set_scene` keeps the checker on the current world model (perceived parts
+target. :meth:`LibraryMotion.set_scene` keeps the checker on the current world model (perceived parts
 included, minus the ones a skill is about to touch) and carries what the gripper holds.
 """
 

@@ -57,7 +57,7 @@ class PlanResult:
 
 
 class JointPlanner:
-    """RRTConnect in the arm's joint space, checked by a :class:`CollisionChecker`.
+    """RRTConnect in the arm's joint space, checked by a :class:`~primitives.motion.collision.CollisionChecker`.
 
     ``resolution`` is OMPL's motion-check step as a fraction of the space's extent; the
     result is always re-checked densely (≤ 1° per joint) before it is returned.

@@ -14,7 +14,7 @@ the mock plant's tomatoes are red spheres, so a colour rule finds them here:
 3. **Filtering over viewpoints** (:func:`fuse_tomatoes`): a detection within ``merge_radius`` of a
    track (``scipy.spatial.cKDTree``, one-to-one) updates the track's running mean; others start
    tracks.
-4. **Trusses** (:func:`cluster_trusses`): DBSCAN (open3d, via :func:`euclidean_clusters`) over the
+4. **Trusses** (:func:`cluster_trusses`): DBSCAN (open3d, via :func:`~primitives.perception.clusters.euclidean_clusters`) over the
    track centres; a cluster of at least ``min_tomatoes`` tracks is a truss.
 
 Written by hand: the peak suppression and the track update (a few lines each; no library does this

@@ -54,7 +54,7 @@ def _status(motion: Any) -> str:
 
 
 class StepSkill(Skill):
-    """Runs :meth:`steps` in order; subclasses build them in :meth:`prepare`."""
+    """Runs the steps its :meth:`prepare` builds, in order (subclasses implement ``prepare``)."""
 
     def prim(self, name: str) -> Any:
         if self.ctx.primitives is None:

@@ -69,7 +69,7 @@ class TreeBuilder:
         self._expanding: list[str] = []  # compound skills being expanded, outermost first
 
     def build(self, node: Node, scope: Scope) -> py_trees.behaviour.Behaviour:
-        """The behaviour tree of ``node``, its remaps pointing into ``scope``; raises :class:`TreeError`."""
+        """The behaviour tree of ``node``, its remaps pointing into ``scope``; raises :class:`~skiros.skill.builder.TreeError`."""
         if isinstance(node, SkillNode):
             return self._skill(node, scope)
         if isinstance(node, CompositeNode):

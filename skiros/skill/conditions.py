@@ -100,8 +100,8 @@ class SubjectCondition(Condition):
 
     The base does what every such condition does alike: it names ``subject`` as the parameter
     it reads, is false while ``subject`` has no value and then explains that. A subclass says
-    only whether it holds for a bound subject (:meth:`_holds_for`) and, if not, why
-    (:meth:`_explain_for`). ``iri`` and ``label`` are keyword-only, so a subclass's own fields
+    only whether it holds for a bound subject (``_holds_for``) and, if not, why
+    (``_explain_for``). ``iri`` and ``label`` are keyword-only, so a subclass's own fields
     follow ``subject`` in its constructor.
     """
 

@@ -107,7 +107,7 @@ class SkillManager:
 
     # -- loading ----------------------------------------------------------------------
     def load(self, implementations: Iterable[type[Skill] | type[CompoundSkill]]) -> list[SkillEntry]:
-        """Check and add skill implementations; raises :class:`SkillDescriptionError` saying where."""
+        """Check and add skill implementations; raises :class:`~skiros.skill.description.SkillDescriptionError` saying where."""
         added = []
         for impl in implementations:
             if not (isinstance(impl, type) and issubclass(impl, (Skill, CompoundSkill))):

@@ -8,6 +8,7 @@ instead of reusing a stale answer.
 
 from __future__ import annotations
 
+import builtins
 from typing import Any
 
 
@@ -24,7 +25,7 @@ class Scope:
     ) -> None:
         self.name = name
         self.values: dict[str, Any] = {k: v for k, v in (declared or {}).items() if v is not None}
-        self.declared: set[str] = set(declared or {})
+        self.declared: builtins.set[str] = set(declared or {})  # `set` alone would name the method below
         self.types: dict[str, str] = dict(types or {})
         self._inferred_by: dict[str, int] = {}
 

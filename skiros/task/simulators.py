@@ -5,7 +5,7 @@ hook (:class:`~skiros.device.simulation.SimulatorFactory`). A section
 ``simulation: {backend: pybullet, seed: 3, robot: ur10, ...}`` picks a backend (``pybullet``
 when it names none, so older task files run unchanged), ``seed`` seeds it (else the run's
 seed, else 0), and the other keys are the backend's options, checked against its schema
-before anything is built: an unknown backend or option is a :class:`TaskFileError` at its line.
+before anything is built: an unknown backend or option is a :class:`~skiros.task.yaml_document.TaskFileError` at its line.
 """
 
 from __future__ import annotations

@@ -183,7 +183,7 @@ class TaskManager:
         return [e for e in self.skills() if e.description.iri == iri]
 
     def resolve(self, name: str, task: Task | None = None, prefer: str | None = None) -> SkillEntry | None:
-        """The one skill ``name`` refers to: None if unknown; a :class:`TreeError` if several
+        """The one skill ``name`` refers to: None if unknown; a :class:`~skiros.skill.builder.TreeError` if several
         managers offer it and neither the task's ``managers:`` nor ``prefer`` picks one."""
         found = self.entries(name)
         if len(found) <= 1:

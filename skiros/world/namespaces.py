@@ -123,7 +123,7 @@ class Namespaces:
     def expand(self, name: str) -> str:
         """Turn ``prefix:local`` (or an IRI, returned unchanged) into a full IRI.
 
-        Raises :class:`UnknownNameError` (a ``KeyError``) naming the prefix when it is not bound.
+        Raises :class:`~skiros.world.errors.UnknownNameError` (a ``KeyError``) naming the prefix when it is not bound.
         """
         cached = self._expanded.get(name)
         if cached is not None:

@@ -71,7 +71,7 @@ def _format_for(path: str, data: bytes) -> ox.RdfFormat:
 
 
 def read_rdf(path: str | os.PathLike[str]) -> ParsedFile:
-    """Parse an RDF file; raise :class:`ParseError` with file, line and column on bad syntax."""
+    """Parse an RDF file; raise :class:`~skiros.world.errors.ParseError` with file, line and column on bad syntax."""
     path = str(path)
     try:
         data = Path(path).read_bytes()

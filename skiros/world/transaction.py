@@ -23,7 +23,7 @@ if TYPE_CHECKING:
 
 
 class Transaction:
-    """A change in progress. Obtain it from :meth:`WorldModel.transaction`."""
+    """A change in progress. Obtain it from :meth:`skiros.world.world_model.WorldModel.transaction`."""
 
     def __init__(self, wm: WorldModel) -> None:
         self._wm = wm

@@ -45,7 +45,7 @@ def is_ontology_file(parsed: ParsedFile) -> bool:
 
 
 def validate_file(path: str | os.PathLike[str], catalog: OntologyCatalog | None = None) -> ValidationReport:
-    """Check an ontology or scene file; raise :class:`ParseError` (with file and line) on the first problem."""
+    """Check an ontology or scene file; raise :class:`~skiros.world.errors.ParseError` (with file and line) on the first problem."""
     path = str(path)
     parsed = read_rdf(path)
     catalog = catalog or OntologyCatalog()

@@ -81,7 +81,7 @@ class WorldModel:
     def iri(self, name: str) -> str:
         """The full IRI of a prefixed name or IRI.
 
-        Raises :class:`UnknownNameError` (a ``KeyError``) for an unbound prefix."""
+        Raises :class:`~skiros.world.errors.UnknownNameError` (a ``KeyError``) for an unbound prefix."""
         return self.ns.expand(name)
 
     def _require(self, name: str) -> str:

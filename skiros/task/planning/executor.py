@@ -6,7 +6,7 @@
 1. check the goal against the world model (:func:`~skiros.task.planning.goal.resolve_goal`);
    when it already holds, nothing runs;
 2. write the planning problem from the skills of every skill manager and the world model
-   *as it is now* (:mod:`~skiros.task.planning.pddl`), and plan (:class:`Planner`; the plan
+   *as it is now* (:mod:`~skiros.task.planning.pddl`), and plan (:class:`~skiros.task.planning.planner.Planner`; the plan
    is validated);
 3. turn the plan into a sequence of skill steps with grounded parameters, each run by the
    skill manager that offers the skill, and run it with the task manager (pre-conditions
@@ -151,7 +151,7 @@ class PlanningOptions:
 
 
 def as_goal(goal: Goal | Any) -> Goal:
-    """A :class:`Goal`, or goal data (the ``goal:`` structure) parsed into one."""
+    """A :class:`~skiros.task.planning.goal.Goal`, or goal data (the ``goal:`` structure) parsed into one."""
     return goal if isinstance(goal, Goal) else parse_goal(goal)
 
 
@@ -259,8 +259,8 @@ def achieve(
 ) -> GoalHandle:
     """Reach ``goal`` (see the module doc). ``task`` gives the run's settings (clock, rate,
     managers) — a goal alone runs as a task named "goal" on a simulated clock; ``trace``: as
-    :meth:`TaskManager.run`, a path gets ``-2``, ``-3``... for the re-planned runs;
-    ``run_options`` go to every :meth:`TaskManager.run` (``on_event``, ``max_ticks``...)."""
+    :meth:`skiros.task.task_manager.TaskManager.run`, a path gets ``-2``, ``-3``... for the re-planned runs;
+    ``run_options`` go to every :meth:`skiros.task.task_manager.TaskManager.run` (``on_event``, ``max_ticks``...)."""
     goal = as_goal(goal)
     options = options or PlanningOptions.of(task)
     base = task or Task("goal", goal=goal)

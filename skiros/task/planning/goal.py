@@ -440,7 +440,7 @@ class _Resolver:
 # -- evaluating against a world model -----------------------------------------------------------
 def goal_holds(node: Resolved, wm: WorldModel, scope: dict[str, str] | None = None) -> bool:
     """Whether the (resolved) goal holds in ``wm`` now, read through its indexes (relations
-    with sub-properties, symmetry and inverses as :meth:`WorldModel.holds` follows them)."""
+    with sub-properties, symmetry and inverses as :meth:`skiros.world.world_model.WorldModel.holds` follows them)."""
     scope = scope or {}
     if isinstance(node, ResolvedFact):
         s = scope[node.subject] if node.subject_var else node.subject

@@ -100,7 +100,7 @@ class PlanResult:
 
 
 class Planner:
-    """Plans for :class:`PlanningProblem` s: ``name`` is ``auto``, ``fast-downward`` or
+    """Plans for planning problems (:class:`~skiros.task.planning.pddl.PlanningProblem`): ``name`` is ``auto``, ``fast-downward`` or
     ``pyperplan``; ``timeout`` in seconds of wall time; ``params`` go to the engine."""
 
     def __init__(self, name: str = "auto", timeout: float = DEFAULT_TIMEOUT, params: dict[str, Any] | None = None):
