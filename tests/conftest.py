@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -11,6 +13,7 @@ from skiros.world import WorldModel
 REPO = Path(__file__).resolve().parents[1]
 SCENES = REPO / "ontology" / "scenes"
 KITTING_LAB = SCENES / "kitting_lab.ttl"
+TUTORIAL_PLUGIN = REPO / "examples" / "tutorial_plugin"
 
 
 @pytest.fixture
@@ -36,3 +39,28 @@ def pick_place_trace(tmp_path: Path) -> list[dict]:
     report = tm.run(task)
     assert report.ok
     return read_trace(report.trace)
+
+
+@pytest.fixture(scope="session")
+def tutorial_plugin_site(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The tutorial plugin pip-installed into a folder of its own (offline: no build isolation)."""
+    target = tmp_path_factory.mktemp("site")
+    install = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "-q",
+            "--no-deps",
+            "--no-build-isolation",
+            "--target",
+            str(target),
+            str(TUTORIAL_PLUGIN),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert install.returncode == 0, install.stderr
+    return target

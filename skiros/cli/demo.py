@@ -1,4 +1,6 @@
-"""``skiros demo``: a tour of the world model on the kitting lab scene (the main demo for now)."""
+"""``skiros demo``: a tour of the world model on the kitting lab scene — queries, the spatial tree,
+a pick and a drive, hypotheses, a change the sanity checks refuse, save and reload. (The robot
+demo, ``make demo``, runs a task: ``skiros run tasks/kitting_lab.yaml``.)"""
 
 from __future__ import annotations
 

@@ -9,39 +9,10 @@ import sys
 import textwrap
 from pathlib import Path
 
-import pytest
-
-from tests.conftest import KITTING_LAB, REPO
-
-PLUGIN = REPO / "examples" / "tutorial_plugin"
+from tests.conftest import KITTING_LAB
 
 
-@pytest.fixture(scope="module")
-def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The tutorial plugin pip-installed into a folder of its own (offline: no build isolation)."""
-    target = tmp_path_factory.mktemp("site")
-    install = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pip",
-            "install",
-            "-q",
-            "--no-deps",
-            "--no-build-isolation",
-            "--target",
-            str(target),
-            str(PLUGIN),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert install.returncode == 0, install.stderr
-    return target
-
-
-def test_tutorial_plugin_installed_elsewhere_is_discovered_and_runs(site: Path, tmp_path: Path) -> None:
+def test_tutorial_plugin_installed_elsewhere_is_discovered_and_runs(tutorial_plugin_site: Path, tmp_path: Path) -> None:
     script = textwrap.dedent(
         f"""
         from skiros.plugins import ontology_files, plugin_manager
@@ -59,7 +30,7 @@ def test_tutorial_plugin_installed_elsewhere_is_discovered_and_runs(site: Path, 
         print(run.status.value, len(inspected), wm.ns.compact(inspected[0]))
         """
     )
-    env = dict(os.environ, PYTHONPATH=str(site))
+    env = dict(os.environ, PYTHONPATH=str(tutorial_plugin_site))
     result = subprocess.run(
         [sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=120, cwd=tmp_path
     )
@@ -67,14 +38,14 @@ def test_tutorial_plugin_installed_elsewhere_is_discovered_and_runs(site: Path, 
     assert result.stdout.split() == ["success", "1", ":alternator_1"]
 
 
-def test_tutorial_plugin_runs_from_a_task_file(site: Path, tmp_path: Path) -> None:
+def test_tutorial_plugin_runs_from_a_task_file(tutorial_plugin_site: Path, tmp_path: Path) -> None:
     task = tmp_path / "inspect.yaml"
     task.write_text(
         f"name: inspect a part\nscene: {KITTING_LAB}\nrobot: ':robot'\n"
         "sequence:\n  - skill: tut:Inspect\n    params: {container: ':pallet'}\n"
     )
     skiros = Path(sys.executable).parent / "skiros"
-    env = dict(os.environ, PYTHONPATH=str(site))
+    env = dict(os.environ, PYTHONPATH=str(tutorial_plugin_site))
     result = subprocess.run(
         [str(skiros), "run", str(task), "--trace", str(tmp_path / "trace.jsonl")],
         capture_output=True,
