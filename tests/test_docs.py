@@ -7,7 +7,7 @@
 - every ``$ skiros ...`` line of a ``console`` block prints what the block shows below it (wall
   times and planner milliseconds aside; ``…`` stands for any text);
 - the README's list of commands is every command and sub-command of ``skiros --help``;
-- every relative link points to a file that exists.
+- every relative link points to a file that exists (and a heading of it, for an anchor).
 """
 
 from __future__ import annotations
@@ -170,12 +170,20 @@ def test_readme_lists_every_command() -> None:
     assert listed == commands, f"missing from the README: {commands - listed}; not commands: {listed - commands}"
 
 
+def _anchors(doc: Path) -> set[str]:
+    """The anchors of a Markdown file's headings, as GitHub makes them (``## The trace`` → ``the-trace``)."""
+    headings = re.findall(r"^#+\s+(.*?)\s*$", doc.read_text(encoding="utf-8"), re.MULTILINE)
+    return {re.sub(r"[^\w\- ]", "", h.lower()).replace(" ", "-") for h in headings}
+
+
 @pytest.mark.parametrize("doc", [*DOCS, REPO / "ontology" / "README.md"], ids=lambda p: str(p.relative_to(REPO)))
 def test_relative_links_resolve(doc: Path) -> None:
     broken = []
     for target in _LINK.findall(doc.read_text(encoding="utf-8")):
-        if re.match(r"[a-z]+:", target) or target.startswith("#"):
+        if re.match(r"[a-z]+:", target):
             continue
-        if not (doc.parent / target.split("#", 1)[0]).exists():
+        path, _, anchor = target.partition("#")
+        linked = doc.parent / path if path else doc
+        if not linked.exists() or (anchor and linked.suffix == ".md" and anchor not in _anchors(linked)):
             broken.append(target)
-    assert not broken, f"{doc.relative_to(REPO)}: links to missing files: {broken}"
+    assert not broken, f"{doc.relative_to(REPO)}: links to missing files or headings: {broken}"
