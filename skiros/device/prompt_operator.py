@@ -2,8 +2,8 @@
 (the monitor's page, ``operator: web``) answers it.
 
 :meth:`PromptOperator.ask` posts an :class:`OperatorPrompt`, tells the listeners, and blocks
-the asking thread (the robot waits, as with a person at a console) until :meth:`answer` is
-called with the prompt's id — from any thread — or :meth:`cancel_all` gives up (``abort``).
+the asking thread (the robot waits, as with a person at a console) until :meth:`PromptOperator.answer` is
+called with the prompt's id — from any thread — or :meth:`PromptOperator.cancel_all` gives up (``abort``).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ PromptListener = Callable[[OperatorPrompt], None]
 
 
 class PromptOperator(Operator):
-    """Questions wait as prompts until :meth:`answer`; ``on_answer(report, answer)`` runs
+    """Questions wait as prompts until :meth:`PromptOperator.answer`; ``on_answer(report, answer)`` runs
     before the robot goes on (a simulation lets its stand-in person act on a ``continue``)."""
 
     def __init__(
@@ -76,7 +76,7 @@ class PromptOperator(Operator):
 
     def answer(self, prompt_id: int, answer: str) -> None:
         """Answer a waiting prompt; ``ValueError`` for an unknown id or an answer that is not one
-        of :attr:`Operator.ANSWERS`."""
+        of :attr:`skiros.device.interfaces.Operator.ANSWERS`."""
         if answer not in self.ANSWERS:
             raise ValueError(f"an operator answers {' or '.join(self.ANSWERS)}, not {answer!r}")
         with self._lock:

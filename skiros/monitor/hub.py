@@ -105,7 +105,7 @@ def coalesce(items: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 class MonitorHub:
-    """Collects events, keeps the :class:`RunState`, and feeds every connected page."""
+    """Collects events, keeps the :class:`~skiros.monitor.run_state.RunState`, and feeds every connected page."""
 
     def __init__(self, state: RunState | None = None, *, interval: float = DEFAULT_INTERVAL) -> None:
         self.state = state or RunState(world_from_trace=False)

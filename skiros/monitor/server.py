@@ -49,7 +49,7 @@ PROTOCOL_VERSION = 1
 
 
 class MonitorServer:
-    """Serves a :class:`Controller`'s hub (see the module docstring). ``port`` 0 picks a free one."""
+    """Serves a :class:`~skiros.monitor.control.Controller`'s hub (see the module docstring). ``port`` 0 picks a free one."""
 
     def __init__(
         self,
