@@ -56,14 +56,30 @@ def run(
     trace: Annotated[
         Path | None, typer.Option("--trace", help="Where to write the trace (default: out/traces/<task>-<time>.jsonl).")
     ] = None,
+    wm_url: Annotated[
+        str | None,
+        typer.Option("--wm", help="Run on the world served at zenoh://HOST:PORT/WORLD, not the task's scene."),
+    ] = None,
 ) -> None:
     """Run a task file: check it, tick its tree until it ends, print a summary, write a trace.
 
     Exit code 0 when the task succeeds, 1 when it fails, 2 on bad input (nothing runs)."""
-    tm, task = TaskManager.from_task_file(task_file, seed=seed, trace=trace)
-    report = run_task(tm, task)
+    wm = _connect(wm_url) if wm_url is not None else None
+    try:
+        tm, task = TaskManager.from_task_file(task_file, seed=seed, trace=trace, wm=wm)
+        report = run_task(tm, task)
+    finally:
+        if wm is not None:
+            wm.close()
     if not report.ok:
         raise typer.Exit(EXIT_TASK_FAILED)
+
+
+def _connect(url: str) -> WorldModel:
+    """A replica of the world served at ``url`` (skiros.remote; requests time out, see docs/remote.md)."""
+    from skiros.remote import connect
+
+    return connect(url)
 
 
 def run_task(tm: TaskManager, task: Task) -> TaskReport:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -92,3 +93,60 @@ def query(
             table.add_row(*(wm.ns.compact(v) if isinstance(v, str) else str(v) for v in (s, p, o)))
     console.print(table)
     console.print(f"[dim]{len(result)} rows[/dim]")
+
+
+@app.command("serve")
+def serve(
+    scene: Annotated[str, typer.Argument(help="Scene file (Turtle), or the name of a scene shipped with skiros.")],
+    store: Annotated[
+        str, typer.Option(help="memory, or oxigraph: kept on disk at --path, a restart loses no commit.")
+    ] = "memory",
+    path: Annotated[Path | None, typer.Option(help="Folder of the oxigraph store (reopened if it exists).")] = None,
+    world: Annotated[
+        str | None, typer.Option(help="The world's name in the key space skiros/<world>/… (default: the scene's).")
+    ] = None,
+    listen: Annotated[
+        list[str] | None, typer.Option("--listen", help="Zenoh endpoint to listen on (repeatable).")
+    ] = None,
+    connect: Annotated[
+        list[str] | None, typer.Option("--connect", help="Zenoh endpoint to connect to, e.g. a router (repeatable).")
+    ] = None,
+    auth: Annotated[
+        Path | None, typer.Option(help="Require Zenoh user/password authentication: a file of user:password lines.")
+    ] = None,
+    read_only: Annotated[
+        list[str] | None, typer.Option("--read-only", help="A user of --auth who may ask but not tell (repeatable).")
+    ] = None,
+    history: Annotated[int, typer.Option(help="Commits kept for clients that missed some.")] = 2000,
+    max_request_bytes: Annotated[int, typer.Option(help="Larger requests get an error reply.")] = 16 * 2**20,
+    zenoh_config: Annotated[
+        Path | None, typer.Option(help="A Zenoh JSON5 configuration merged under these settings (TLS, …).")
+    ] = None,
+) -> None:
+    """Serve a world model to other processes over Zenoh until Ctrl-C or SIGTERM (see docs/remote.md).
+
+    Loopback only unless --listen says otherwise; prints one 'serving world …' line when ready."""
+    from skiros.remote.serve import DEFAULT_LISTEN, default_world_name, open_world
+    from skiros.remote.serve import serve as serve_world
+    from skiros.remote.server import ServerLimits
+
+    name = world or default_world_name(scene)
+    limits = ServerLimits(max_request_bytes=max_request_bytes, history=history)
+    wm, origin = open_world(scene, store=store, path=path)
+    console.print(f"[dim]{escape(origin)}[/dim]")
+
+    def say(line: str) -> None:  # flushed: a launcher reads the readiness line from a pipe
+        console.print(escape(line), soft_wrap=True)
+        console.file.flush()
+
+    serve_world(
+        wm,
+        name,
+        listen=listen or [DEFAULT_LISTEN],
+        connect=connect or [],
+        auth=auth,
+        read_only=read_only or [],
+        limits=limits,
+        zenoh_config=zenoh_config,
+        say=say,
+    )

@@ -184,19 +184,27 @@ class TaskManager:
 
     @classmethod
     def from_task_file(
-        cls, path: str | Path, seed: int | None = None, trace: str | Path | bool | None = None, *, pm: Any = None
+        cls,
+        path: str | Path,
+        seed: int | None = None,
+        trace: str | Path | bool | None = None,
+        *,
+        pm: Any = None,
+        wm: WorldModel | None = None,
     ) -> tuple[TaskManager, Task]:
         """Parse a task file, load its scene with the plugins' ontologies, and one skill manager
         (the file's ``subsystem``, default ``robot``) with every plugin skill.
 
         The file is checked before anything is loaded; the tree is checked by :meth:`build`
         (which :meth:`run` calls first). ``pm`` is a plugin manager (default: the entry points).
+        ``wm``: a world to run on instead of loading the file's scene (e.g. a remote one).
         """
         task = load_task(path)
         pm = pm if pm is not None else plugin_manager()
-        wm = WorldModel.from_scene(
-            str(task.scene), ontologies=ontology_files(pm), catalog=OntologyCatalog(ontology_dirs(pm))
-        )
+        if wm is None:
+            wm = WorldModel.from_scene(
+                str(task.scene), ontologies=ontology_files(pm), catalog=OntologyCatalog(ontology_dirs(pm))
+            )
         for reasoner in reasoners(pm):
             wm.add_reasoner(reasoner)
         robot = _check_robot(wm, task)

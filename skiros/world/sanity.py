@@ -81,7 +81,7 @@ def _check_absent(wm: WorldModel, e: str) -> None:
     if incoming and not wm.ontology.is_individual(e) and not wm.ontology.is_class(e):
         p, subjects = next(iter(incoming.items()))
         raise SanityCheckError(
-            "reference", short(e), f"{short(subjects[0])} {short(p)} {short(e)}, which is not an element"
+            "reference", short(e), f"{short(next(iter(subjects)))} {short(p)} {short(e)}, which is not an element"
         )
 
 

@@ -56,6 +56,9 @@ def test_raw_triples_that_break_the_tree_are_rolled_back(lab: WorldModel) -> Non
         with lab.transaction() as tx:
             tx.remove_triple(":world", "skiros:contain", ":lab_cell")
             tx.add_triple(":gripper", "skiros:contain", ":lab_cell")
+    with pytest.raises(SanityCheckError, match=r":pallet skiros:contain :ghost, which is not an element"):
+        with lab.transaction() as tx:
+            tx.add_triple(":pallet", "skiros:contain", ":ghost")
     assert snapshot(lab) == before
 
 

@@ -1,0 +1,137 @@
+"""The Zenoh key space of a skiros world, and the ``zenoh://`` addresses that name one.
+
+Everything of one world lives under ``skiros/<world>/``, one subtree per service so that
+later services (skill managers, device servers) get their own without touching this one::
+
+    skiros/<world>/alive/wm           liveliness token of the world-model server
+    skiros/<world>/wm/ask/<kind>      queryables: element, instances_of, relations_of, pose_of,
+                                      children, hypotheses, sparql, version
+    skiros/<world>/wm/tell            queryable: one transaction per request
+    skiros/<world>/wm/changes         publications: every commit, once, in sequence
+    skiros/<world>/wm/log             queryable: the recent commits from a sequence number on
+    skiros/<world>/wm/snapshot        queryable: the whole world at the current version
+    skiros/<world>/wm/ontology        queryable: the ontology, prefixes and namespace
+
+Reserved for the services to come: ``skiros/<world>/alive/skills/<robot>/<subsystem>`` and
+``skiros/<world>/skills/…`` (skill managers), ``skiros/<world>/alive/sim`` and
+``skiros/<world>/sim/…`` (device servers). ``docs/remote.md`` documents the payloads.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from urllib.parse import unquote, urlsplit
+
+from skiros.remote.errors import RequestError
+
+#: the kinds of ask a world-model server answers (``skiros/<world>/wm/ask/<kind>``)
+ASK_KINDS = ("element", "instances_of", "relations_of", "pose_of", "children", "hypotheses", "sparql", "version")
+
+_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]{0,63}$")
+DEFAULT_PORT = 7447
+
+
+def check_world_name(name: str) -> str:
+    """``name`` if it can be one chunk of a key expression (letters, digits, ``_ . -``), else a RequestError."""
+    if not _NAME.match(name):
+        raise RequestError(
+            f"world name '{name}' must be 1-64 letters, digits, '_', '.' or '-' (it becomes a key-expression chunk)"
+        )
+    return name
+
+
+@dataclass(frozen=True)
+class WorldKeys:
+    """The key expressions of one world."""
+
+    world: str
+
+    def __post_init__(self) -> None:
+        check_world_name(self.world)
+
+    @property
+    def root(self) -> str:
+        return f"skiros/{self.world}"
+
+    @property
+    def alive(self) -> str:
+        """The world-model server's liveliness token."""
+        return f"{self.root}/alive/wm"
+
+    @property
+    def wm(self) -> str:
+        return f"{self.root}/wm"
+
+    def ask(self, kind: str) -> str:
+        return f"{self.wm}/ask/{kind}"
+
+    @property
+    def asks(self) -> str:
+        """The one queryable that answers every ask kind (and names the unknown ones)."""
+        return f"{self.wm}/ask/*"
+
+    @property
+    def tell(self) -> str:
+        return f"{self.wm}/tell"
+
+    @property
+    def changes(self) -> str:
+        return f"{self.wm}/changes"
+
+    @property
+    def log(self) -> str:
+        return f"{self.wm}/log"
+
+    @property
+    def snapshot(self) -> str:
+        return f"{self.wm}/snapshot"
+
+    @property
+    def ontology(self) -> str:
+        return f"{self.wm}/ontology"
+
+
+@dataclass(frozen=True)
+class WorldAddress:
+    """Where a world is served: ``zenoh://[user[:password]@]host[:port]/world``."""
+
+    host: str
+    port: int
+    world: str
+    user: str | None = None
+    password: str | None = None
+
+    @property
+    def endpoint(self) -> str:
+        """The Zenoh endpoint to connect to (``tcp/host:port``)."""
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"tcp/{host}:{self.port}"
+
+    @property
+    def keys(self) -> WorldKeys:
+        return WorldKeys(self.world)
+
+    def __str__(self) -> str:
+        user = f"{self.user}@" if self.user else ""
+        return f"zenoh://{user}{self.host}:{self.port}/{self.world}"
+
+    @classmethod
+    def parse(cls, url: str) -> WorldAddress:
+        """Read a ``zenoh://`` address; a RequestError says what is wrong with it."""
+        parts = urlsplit(url)
+        if parts.scheme != "zenoh":
+            raise RequestError(f"'{url}': a world address starts with zenoh:// (zenoh://HOST:PORT/WORLD)")
+        try:
+            port = parts.port or DEFAULT_PORT
+        except ValueError:
+            raise RequestError(f"'{url}': the port is not a number in 1-65535") from None
+        if not parts.hostname:
+            raise RequestError(f"'{url}': no host (zenoh://HOST:PORT/WORLD)")
+        world = parts.path.strip("/")
+        if not world:
+            raise RequestError(f"'{url}': no world name after the host (zenoh://HOST:PORT/WORLD)")
+        check_world_name(world)
+        user = unquote(parts.username) if parts.username else None
+        password = unquote(parts.password) if parts.password else None
+        return cls(parts.hostname, port, world, user, password)

@@ -1,0 +1,163 @@
+"""Fixtures of the remote tests: world-model servers in their own processes, on free loopback ports.
+
+Every wait is bounded in time; every server is stopped (killed if it does not stop) at teardown.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+
+from skiros.remote import RemoteWorldModel
+
+REPO = Path(__file__).resolve().parents[2]
+WORKER = Path(__file__).with_name("worker.py")
+START_TIMEOUT = 30.0
+
+
+def free_port() -> int:
+    """A TCP port nobody listens on now (bind port 0, read it, release it)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_until(condition: Callable[[], bool], timeout: float = 5.0, what: str = "condition") -> None:
+    """Poll ``condition`` every 10 ms until it holds; fail the test after ``timeout`` seconds."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            pytest.fail(f"timed out after {timeout} s waiting for {what}")
+        time.sleep(0.01)
+
+
+class ServerProcess:
+    """``skiros wm serve`` in a subprocess; :meth:`start` returns once it printed its readiness line."""
+
+    def __init__(self, scene: str = "kitting_lab.ttl", *, world: str = "lab", args: tuple[str, ...] = ()) -> None:
+        self.scene, self.world, self.args = scene, world, args
+        self.port = free_port()
+        self.process: subprocess.Popen[str] | None = None
+        self.output: list[str] = []
+
+    @property
+    def url(self) -> str:
+        return f"zenoh://127.0.0.1:{self.port}/{self.world}"
+
+    def start(self) -> ServerProcess:
+        command = [
+            sys.executable,
+            "-m",
+            "skiros",
+            "wm",
+            "serve",
+            self.scene,
+            "--world",
+            self.world,
+            "--listen",
+            f"tcp/127.0.0.1:{self.port}",
+            *self.args,
+        ]
+        env = {**os.environ, "COLUMNS": "400"}
+        self.output = []
+        self.process = subprocess.Popen(
+            command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env
+        )
+        ready = threading.Event()
+
+        def read(process: subprocess.Popen[str]) -> None:
+            assert process.stdout is not None
+            for line in process.stdout:
+                self.output.append(line.rstrip("\n"))
+                if line.startswith("serving world"):
+                    ready.set()
+
+        threading.Thread(target=read, args=(self.process,), daemon=True).start()
+        deadline = time.monotonic() + START_TIMEOUT
+        while not ready.wait(0.05):
+            if self.process.poll() is not None or time.monotonic() > deadline:
+                self.kill()
+                pytest.fail("the server did not start:\n" + "\n".join(self.output))
+        return self
+
+    def stop(self) -> int | None:
+        """SIGTERM, then SIGKILL after 10 s; the exit code."""
+        if self.process is None:
+            return None
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(10)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait(10)
+        return self.process.returncode
+
+    def kill(self) -> None:
+        """SIGKILL: the server dies without closing anything."""
+        if self.process is not None and self.process.poll() is None:
+            self.process.kill()
+            self.process.wait(10)
+
+
+@pytest.fixture
+def server_factory() -> Iterator[Callable[..., ServerProcess]]:
+    """Start servers (``server_factory(scene, world=..., args=(...))``); all are stopped at teardown."""
+    started: list[ServerProcess] = []
+
+    def start(scene: str = "kitting_lab.ttl", **options: object) -> ServerProcess:
+        server = ServerProcess(scene, **options)  # type: ignore[arg-type]
+        started.append(server)
+        return server.start()
+
+    yield start
+    for server in started:
+        server.stop()
+
+
+@pytest.fixture
+def server(server_factory: Callable[..., ServerProcess]) -> ServerProcess:
+    """A kitting-lab world served in memory, for one test."""
+    return server_factory()
+
+
+@pytest.fixture
+def client_factory() -> Iterator[Callable[..., RemoteWorldModel]]:
+    """Connect replicas (``client_factory(url, timeout=...)``); all are closed at teardown."""
+    opened: list[RemoteWorldModel] = []
+
+    def connect(url: str, **options: object) -> RemoteWorldModel:
+        wm = RemoteWorldModel.connect(url, **options)  # type: ignore[arg-type]
+        opened.append(wm)
+        return wm
+
+    yield connect
+    for wm in opened:
+        wm.close()
+
+
+def run_worker(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess[str]:
+    """Run ``tests/remote/worker.py ARGS`` to the end (bounded by ``timeout``)."""
+    return subprocess.run(
+        [sys.executable, str(WORKER), *args], cwd=REPO, capture_output=True, text=True, timeout=timeout, check=False
+    )
+
+
+def start_worker(*args: str) -> subprocess.Popen[str]:
+    """``tests/remote/worker.py ARGS`` in the background, its stdin, stdout and stderr piped."""
+    return subprocess.Popen(
+        [sys.executable, str(WORKER), *args],
+        cwd=REPO,
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
