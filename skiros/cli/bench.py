@@ -142,3 +142,18 @@ def bench_kitting(
     except (ValueError, FileNotFoundError) as exc:
         err_console.print(f"[red]error:[/red] {escape(str(exc))}")
         raise typer.Exit(EXIT_BAD_INPUT) from exc
+
+
+@app.command("remote")
+def bench_remote(
+    json_out: Annotated[Path | None, typer.Option("--json", help="Write {'metrics': {name: value}} here.")] = None,
+    size: Annotated[int, typer.Option(help="Elements of the served world.")] = 10_000,
+    samples: Annotated[int, typer.Option(help="Timed asks per kind (tells: half as many).")] = 2000,
+    commits: Annotated[int, typer.Option(help="Commits timed to the replicas.")] = 300,
+    tells: Annotated[int, typer.Option(help="Tells per writer process.")] = 1000,
+) -> None:
+    """The world model across processes over Zenoh on loopback: asks, tells, change latency, throughput, consistency."""
+    import importlib
+
+    bench = importlib.import_module("benchmarks.remote")
+    bench.run_remote_bench(size=size, samples=samples, commits=commits, tells=tells, json_out=json_out)

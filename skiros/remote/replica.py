@@ -24,6 +24,7 @@ client's tag (``Part-1a2b3c4d-1``), so two clients never mint the same one.
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import os
 import threading
@@ -82,8 +83,13 @@ class RemoteWorldModel(WorldModel):
         self._pending: dict[int, Commit] = {}
         self._applied = threading.Condition()
         self._subscriber: zenoh.Subscriber | None = None
+        self._following = False
+        self._server_gone = False
         self._closed = False
+        #: re-syncs from a snapshot so far (the first one is the connection)
         self.resyncs = 0
+        #: the server's wall-clock time (``time.time()``) of the last commit applied here, None after a snapshot
+        self.commit_time: float | None = None
         self.resume()
         self._presence = client.watch_server(self._on_presence)
 
@@ -123,6 +129,7 @@ class RemoteWorldModel(WorldModel):
     def pause(self) -> None:
         """Stop receiving the change stream (tools and tests: a replica that misses commits)."""
         with self._apply_lock:
+            self._following = False  # samples already on their way are dropped too
             if self._subscriber is not None:
                 self._subscriber.undeclare()
                 self._subscriber = None
@@ -130,6 +137,7 @@ class RemoteWorldModel(WorldModel):
     def resume(self) -> None:
         """Follow the change stream again and catch up on what was missed (log, else snapshot)."""
         with self._apply_lock:
+            self._following = True
             if self._subscriber is None:
                 self._subscriber = self.client.subscribe_changes(self._on_sample)
             if self.epoch is None:
@@ -150,7 +158,9 @@ class RemoteWorldModel(WorldModel):
             log.exception("cannot apply a change of %s", self.client.address)
 
     def _on_presence(self, alive: bool) -> None:
-        if alive and self.epoch is not None and not self._closed:
+        """The server's token came or went: a server that comes back is caught up with (a restart: re-synced)."""
+        was_gone, self._server_gone = self._server_gone, not alive
+        if alive and was_gone and self._following and not self._closed:
             try:
                 self.sync()  # a restarted server is a new epoch: this re-syncs from its snapshot
             except RemoteError as exc:
@@ -158,7 +168,7 @@ class RemoteWorldModel(WorldModel):
 
     def _receive(self, commit: Commit, *, from_stream: bool) -> None:
         with self._apply_lock:
-            if self._closed:
+            if self._closed or (from_stream and not self._following):
                 return
             if commit.epoch != self.epoch:
                 if from_stream:
@@ -177,6 +187,7 @@ class RemoteWorldModel(WorldModel):
             commit = pending.pop(self.revision + 1, None)
             if commit is None:
                 break
+            self.commit_time = commit.time
             self._apply(commit.added, commit.removed, commit.seq)
         for seq in [s for s in pending if s <= self.revision]:
             del pending[seq]
@@ -227,7 +238,7 @@ class RemoteWorldModel(WorldModel):
             current = {_key(t): t for t in self._index.triples()}
         removed = [t for k, t in current.items() if k not in target]
         added = [t for k, t in target.items() if k not in current]
-        self.epoch = f["epoch"]
+        self.epoch, self.commit_time = f["epoch"], None
         self._apply(added, removed, f["version"])
         self._pending = {s: c for s, c in self._pending.items() if c.epoch == self.epoch and s > self.revision}
         self.resyncs += 1
@@ -370,6 +381,12 @@ class Attempt:
             self._wm.sync()
             return True
         return False
+
+
+def fingerprint(wm: WorldModel) -> str:
+    """A hash of every triple of a world (order-free, 1, 1.0 and True apart): equal worlds, equal prints."""
+    lines = sorted(f"{s} {p} {type(o).__name__} {o!r}" for s, p, o in wm._index.triples())
+    return hashlib.sha256("\n".join(lines).encode()).hexdigest()
 
 
 def _key(t: Triple) -> tuple[str, str, type, object]:

@@ -11,9 +11,10 @@ import pytest
 
 from skiros.remote import ConflictError, RemoteWorldModel
 from skiros.remote.asks import pose_from_json
+from skiros.remote.replica import fingerprint
 from skiros.world import SanityCheckError
 from tests.remote.conftest import ServerProcess, start_worker, wait_until
-from tests.remote.worker import digest, shift_x
+from tests.remote.worker import shift_x
 
 PARTS = [":alternator_1", ":alternator_2", ":compressor_1"]
 
@@ -64,7 +65,7 @@ def test_writes_reach_every_replica_and_subscribers_see_each_commit_once(
     wait_until(lambda: reader.revision == writer.revision, what="the reader to follow")
     assert seen == list(range(start + 1, start + 21))
     assert x_of(reader, ":alternator_1") == x_of(writer, ":alternator_1")
-    assert digest(reader) == digest(writer)
+    assert fingerprint(reader) == fingerprint(writer)
 
 
 def test_a_tell_refused_by_the_servers_checks_changes_nothing(server: ServerProcess, client_factory: Callable) -> None:
@@ -131,12 +132,15 @@ def test_new_ids_of_two_clients_never_collide(server: ServerProcess, client_fact
     b.pause()  # b does not see a's next part, then tries to create one with the same id
     _add_part(a, id=":twin")
     with pytest.raises(ConflictError, match="already exists"):
-        _add_part(b, id=":twin")
+        _add_part(b, id=":twin", retries=0)
 
 
-def _add_part(wm: RemoteWorldModel, id: str | None = None) -> str:
-    with wm.transaction() as tx:
-        return tx.add_element("kit:Alternator", parent=":pallet", id=id)
+def _add_part(wm: RemoteWorldModel, id: str | None = None, retries: int = 5) -> str:
+    """A new part on the pallet (the pallet changes too: a retry if another client just added one)."""
+    for attempt in wm.transaction(retries=retries):
+        with attempt as tx:
+            part = tx.add_element("kit:Alternator", parent=":pallet", id=id)
+    return part
 
 
 def test_a_replica_that_missed_commits_catches_up_from_the_log(server: ServerProcess, client_factory: Callable) -> None:
@@ -150,7 +154,7 @@ def test_a_replica_that_missed_commits_catches_up_from_the_log(server: ServerPro
             shift_x(tx, a, ":alternator_2", 1.0)
     assert b.revision == start  # paused: nothing arrived
     b.resume()
-    assert b.revision == a.revision and digest(b) == digest(a)
+    assert b.revision == a.revision and fingerprint(b) == fingerprint(a)
     assert seen == list(range(start + 1, start + 6)) and b.resyncs == 1  # the one at connect
 
 
@@ -161,7 +165,7 @@ def test_a_gap_in_the_stream_is_noticed_at_the_next_commit(server: ServerProcess
         with a.transaction() as tx:
             shift_x(tx, a, ":alternator_2", 1.0)
     missed = b.revision
-    b._subscriber = b.client.subscribe_changes(b._on_sample)  # listening again, but not caught up
+    b._following, b._subscriber = True, b.client.subscribe_changes(b._on_sample)  # listening, not caught up
     for _ in range(20):  # commit until the new subscription delivers one (it takes a moment to reach the server)
         with a.transaction() as tx:
             shift_x(tx, a, ":alternator_2", 1.0)
@@ -171,7 +175,7 @@ def test_a_gap_in_the_stream_is_noticed_at_the_next_commit(server: ServerProcess
         except pytest.fail.Exception:
             continue
     wait_until(lambda: b.revision == a.revision, what="b to fill the gap")
-    assert digest(b) == digest(a) and b.resyncs == 1  # filled from the log, not a snapshot
+    assert fingerprint(b) == fingerprint(a) and b.resyncs == 1  # filled from the log, not a snapshot
 
 
 def test_a_replica_behind_the_kept_history_resyncs_from_a_snapshot(
@@ -186,7 +190,7 @@ def test_a_replica_behind_the_kept_history_resyncs_from_a_snapshot(
         with a.transaction() as tx:
             shift_x(tx, a, ":alternator_3", 1.0)
     b.resume()
-    assert b.resyncs == 2 and b.revision == a.revision and digest(b) == digest(a)
+    assert b.resyncs == 2 and b.revision == a.revision and fingerprint(b) == fingerprint(a)
     assert seen == [a.revision]  # one change holding the difference
 
 
@@ -210,19 +214,19 @@ def test_two_clients_writing_the_same_elements_never_leave_replicas_different(
     assert [d["done"] for d in done] == [150, 150]
     observer.sync()
     assert finals[0]["version"] == finals[1]["version"] == observer.revision
-    assert finals[0]["digest"] == finals[1]["digest"] == digest(observer)
+    assert finals[0]["digest"] == finals[1]["digest"] == fingerprint(observer)
     assert sum(x_of(observer, p) - start[p] for p in PARTS) == pytest.approx(300.0)  # no increment lost
 
 
 def test_a_killed_client_leaves_no_half_applied_transaction(server: ServerProcess, client_factory: Callable) -> None:
     observer = client_factory(server.url)
-    before = digest(observer)
+    before = fingerprint(observer)
     holder = start_worker("hold", server.url)
     read_event(holder, "in-block")
     holder.send_signal(signal.SIGKILL)
     holder.wait(10)
     observer.sync()
-    assert not observer.exists(":half_written") and digest(observer) == before
+    assert not observer.exists(":half_written") and fingerprint(observer) == before
 
     x1, x2 = x_of(observer, ":alternator_1"), x_of(observer, ":alternator_2")
     writer = start_worker("pairs", server.url)

@@ -9,9 +9,10 @@ from pathlib import Path
 import pytest
 
 from skiros.remote import ServerUnavailableError
+from skiros.remote.replica import fingerprint
 from tests.remote.conftest import ServerProcess, start_worker, wait_until
 from tests.remote.test_consistency import read_event, x_of
-from tests.remote.worker import digest, shift_x
+from tests.remote.worker import shift_x
 
 
 @pytest.mark.timeout(120)
@@ -25,7 +26,7 @@ def test_a_killed_server_restarts_from_its_store_with_every_committed_change(
             shift_x(tx, wm, ":alternator_1", 1.0)
     with wm.transaction() as tx:
         tx.add_element("kit:Alternator", id=":kept", parent=":pallet")
-    acknowledged, before, epoch = x_of(wm, ":alternator_1"), digest(wm), wm.epoch
+    acknowledged, before, epoch = x_of(wm, ":alternator_1"), fingerprint(wm), wm.epoch
 
     server.kill()  # SIGKILL: no flush, no goodbye
     with pytest.raises(ServerUnavailableError):
@@ -36,9 +37,9 @@ def test_a_killed_server_restarts_from_its_store_with_every_committed_change(
 
     fresh = client_factory(server.url)
     assert fresh.exists(":kept") and x_of(fresh, ":alternator_1") == acknowledged
-    assert digest(fresh) == before
+    assert fingerprint(fresh) == before
     wait_until(lambda: wm.epoch != epoch, timeout=10, what="the old replica to follow the restarted server")
-    assert digest(wm) == before
+    assert fingerprint(wm) == before
     with wm.transaction() as tx:  # and it writes again
         shift_x(tx, wm, ":alternator_1", 1.0)
     wait_until(lambda: fresh.revision == wm.revision, what="the fresh replica to follow")

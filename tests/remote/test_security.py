@@ -13,10 +13,11 @@ import pytest
 
 from skiros.remote import AccessDeniedError, RemoteWorldModel, ServerUnavailableError
 from skiros.remote.payloads import Commit, dumps, encode_commit, pack_triples
+from skiros.remote.replica import fingerprint
 from skiros.remote.session import PASSWORD_ENV
 from skiros.world import namespaces as ns
 from tests.remote.conftest import ServerProcess, free_port, wait_until
-from tests.remote.worker import digest, shift_x
+from tests.remote.worker import shift_x
 
 
 @pytest.fixture
@@ -62,7 +63,7 @@ def test_read_only_users_ask_and_follow_but_cannot_tell(
         with reader.transaction() as tx:
             shift_x(tx, reader, ":alternator_1", 100.0)
     assert writer.client.ask("version")["version"] == version
-    assert digest(reader) == digest(writer)
+    assert fingerprint(reader) == fingerprint(writer)
 
     # a wildcard key gets past the access rule's key, but not the server: it serves exact keys only
     tell = {
@@ -98,7 +99,7 @@ def test_nobody_but_the_server_publishes_changes_or_answers_tells(
     assert writer.local_pose(":alternator_1").position[0] != 999.0
     wait_until(lambda: reader.revision == writer.revision, what="the reader to follow")
     fresh = client_factory(f"zenoh://writer:w-secret@127.0.0.1:{server.port}/lab")
-    assert digest(writer) == digest(reader) == digest(fresh)
+    assert fingerprint(writer) == fingerprint(reader) == fingerprint(fresh)
 
 
 def test_no_server_is_a_clear_error_not_a_hang() -> None:

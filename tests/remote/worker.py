@@ -13,20 +13,14 @@ Modes (each prints JSON lines on stdout):
 
 from __future__ import annotations
 
-import hashlib
 import json
 import random
 import sys
 import time
 
 from skiros.remote import ConflictError, RemoteWorldModel
+from skiros.remote.replica import fingerprint
 from skiros.world import Pose
-
-
-def digest(wm: RemoteWorldModel) -> str:
-    """A hash of every triple of the replica (order-free, types kept apart)."""
-    lines = sorted(f"{s} {p} {type(o).__name__} {o!r}" for s, p, o in wm._index.triples())
-    return hashlib.sha256("\n".join(lines).encode()).hexdigest()
 
 
 def shift_x(tx, wm: RemoteWorldModel, element: str, dx: float) -> None:
@@ -53,7 +47,7 @@ def increment(wm: RemoteWorldModel, count: int, seed: int, elements: list[str]) 
     say(event="done", done=done, conflicts=conflicts)
     sys.stdin.readline()
     wm.sync()
-    say(event="final", version=wm.revision, epoch=wm.epoch, digest=digest(wm), resyncs=wm.resyncs)
+    say(event="final", version=wm.revision, epoch=wm.epoch, digest=fingerprint(wm), resyncs=wm.resyncs)
 
 
 def pairs(wm: RemoteWorldModel) -> None:
