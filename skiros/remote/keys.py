@@ -92,21 +92,30 @@ class WorldKeys:
         return f"{self.wm}/ontology"
 
 
+#: address scheme -> Zenoh link protocol
+SCHEMES = {"zenoh": "tcp", "zenoh+tcp": "tcp", "zenoh+tls": "tls", "zenoh+quic": "quic"}
+
+
 @dataclass(frozen=True)
 class WorldAddress:
-    """Where a world is served: ``zenoh://[user[:password]@]host[:port]/world``."""
+    """Where a world is served: ``zenoh://[user[:password]@]host[:port]/world``.
+
+    ``zenoh+tls://`` and ``zenoh+quic://`` connect over TLS or QUIC (certificates in a Zenoh
+    configuration file, see ``docs/remote.md``).
+    """
 
     host: str
     port: int
     world: str
     user: str | None = None
     password: str | None = None
+    protocol: str = "tcp"
 
     @property
     def endpoint(self) -> str:
         """The Zenoh endpoint to connect to (``tcp/host:port``)."""
         host = f"[{self.host}]" if ":" in self.host else self.host
-        return f"tcp/{host}:{self.port}"
+        return f"{self.protocol}/{host}:{self.port}"
 
     @property
     def keys(self) -> WorldKeys:
@@ -114,13 +123,14 @@ class WorldAddress:
 
     def __str__(self) -> str:
         user = f"{self.user}@" if self.user else ""
-        return f"zenoh://{user}{self.host}:{self.port}/{self.world}"
+        scheme = "zenoh" if self.protocol == "tcp" else f"zenoh+{self.protocol}"
+        return f"{scheme}://{user}{self.host}:{self.port}/{self.world}"
 
     @classmethod
     def parse(cls, url: str) -> WorldAddress:
         """Read a ``zenoh://`` address; a RequestError says what is wrong with it."""
         parts = urlsplit(url)
-        if parts.scheme != "zenoh":
+        if parts.scheme not in SCHEMES:
             raise RequestError(f"'{url}': a world address starts with zenoh:// (zenoh://HOST:PORT/WORLD)")
         try:
             port = parts.port or DEFAULT_PORT
@@ -134,4 +144,4 @@ class WorldAddress:
         check_world_name(world)
         user = unquote(parts.username) if parts.username else None
         password = unquote(parts.password) if parts.password else None
-        return cls(parts.hostname, port, world, user, password)
+        return cls(parts.hostname, port, world, user, password, SCHEMES[parts.scheme])

@@ -254,7 +254,10 @@ class RemoteWorldModel(WorldModel):
                     break
                 self._applied.wait(remaining)
         if self.revision < seq and self.epoch == epoch:
-            self.sync()
+            try:
+                self.sync()
+            except RemoteError as exc:  # the commit is the server's; the replica catches up later
+                log.warning("commit %d is applied on the server but not yet here: %s", seq, exc)
 
     # -- tell ---------------------------------------------------------------------------
     def transaction(self, retries: int = 0) -> TransactionBlock:  # type: ignore[override]
@@ -302,6 +305,10 @@ class RemoteWorldModel(WorldModel):
             self._refresh_after(conflict)
             raise
         if "seq" in reply:
+            if self._lock._is_owned():  # type: ignore[attr-defined]
+                # nested in reading(): the applier needs the lock this thread holds, so the
+                # commit shows when that block ends (the stream brings it), not here
+                return
             commit = decode_commit(reply, self._iri_predicates)
             self._receive(commit, from_stream=False)
             self._wait_for(commit.epoch, commit.seq)

@@ -238,3 +238,14 @@ def test_a_killed_client_leaves_no_half_applied_transaction(server: ServerProces
     moved1, moved2 = x_of(observer, ":alternator_1") - x1, x_of(observer, ":alternator_2") - x2
     assert moved1 == moved2 >= 20  # both of every pair, or neither
     assert observer.revision >= committed["version"]
+
+
+def test_a_tell_inside_a_reading_block_shows_once_the_block_ends(
+    server: ServerProcess, client_factory: Callable
+) -> None:
+    wm = client_factory(server.url)
+    start = x_of(wm, ":alternator_1")
+    with wm.reading():  # holds the replica's lock: the commit cannot be applied inside
+        with wm.transaction() as tx:
+            shift_x(tx, wm, ":alternator_1", 1.0)
+    wait_until(lambda: x_of(wm, ":alternator_1") == start + 1.0, what="the commit to be applied")

@@ -43,6 +43,7 @@ def test_addresses_parse_and_name_what_is_wrong() -> None:
     assert address.endpoint == "tcp/10.0.0.2:7448"
     assert str(address) == "zenoh://robot@10.0.0.2:7448/lab"  # the password is not printed
     assert WorldAddress.parse("zenoh://localhost/lab").port == 7447
+    assert WorldAddress.parse("zenoh+tls://robot.local:7448/lab").endpoint == "tls/robot.local:7448"
     for url, reason in [
         ("http://localhost:7447/lab", "zenoh://"),
         ("zenoh://localhost:7447", "no world name"),
