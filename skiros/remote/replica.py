@@ -2,7 +2,8 @@
 
 It *is* a :class:`~skiros.world.WorldModel` — the replica — so every read (``element``,
 ``instances_of``, ``pose_of``, SPARQL, …) is answered locally at in-process speed, and the
-skills, the planner and the task manager use it unchanged. What differs is how it changes:
+skills, the planner and the task manager use it unchanged. (Its RDF store, which only SPARQL
+needs, is filled on the first query and kept up to date from then on.) What differs is how it changes:
 
 * it follows the server's change stream and applies each commit once, in the server's
   sequence order, so the replica is always exactly some server version (``revision``, within
@@ -85,6 +86,7 @@ class RemoteWorldModel(WorldModel):
         self._subscriber: zenoh.Subscriber | None = None
         self._following = False
         self._server_gone = False
+        self._store_filled = False  # the local RDF store is filled on the first SPARQL query
         self._closed = False
         #: re-syncs from a snapshot so far (the first one is the connection)
         self.resyncs = 0
@@ -201,7 +203,8 @@ class RemoteWorldModel(WorldModel):
                 index.remove(*t)
             for t in added:
                 index.add(*t)
-            self._store.apply(WORLD_GRAPH, [self._to_ox(t) for t in added], [self._to_ox(t) for t in removed])
+            if self._store_filled:
+                self._store.apply(WORLD_GRAPH, [self._to_ox(t) for t in added], [self._to_ox(t) for t in removed])
             self.revision = seq
         with self._applied:
             self._applied.notify_all()
@@ -258,6 +261,14 @@ class RemoteWorldModel(WorldModel):
                 self.sync()
             except RemoteError as exc:  # the commit is the server's; the replica catches up later
                 log.warning("commit %d is applied on the server but not yet here: %s", seq, exc)
+
+    def sparql(self, query: str) -> Any:
+        """SPARQL over the replica (see :meth:`WorldModel.sparql`); its store is filled on first use."""
+        with self._lock:
+            if not self._store_filled:
+                self._store.replace_graph(WORLD_GRAPH, self.world_triples())
+                self._store_filled = True
+            return super().sparql(query)
 
     # -- tell ---------------------------------------------------------------------------
     def transaction(self, retries: int = 0) -> TransactionBlock:  # type: ignore[override]

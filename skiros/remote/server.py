@@ -95,6 +95,7 @@ class WorldServer:
         self._subscription: Any = None
         self._publisher: zenoh.Publisher | None = None
         self._ontology_reply = self._ontology_payload()
+        self._snapshot_cache: tuple[int, bytes] | None = None
 
     # -- lifecycle ----------------------------------------------------------------------
     def start(self) -> None:
@@ -308,11 +309,17 @@ class WorldServer:
         return head[:-2] + b",".join(batch) + b"]}"
 
     def _snapshot(self, key: str, request: Mapping[str, Any]) -> bytes:
+        """The whole world graph; clients joining at one version share one encoding of it."""
         fields(request, "snapshot")
         with self.wm.reading():
             version = self.wm.revision
+            cached = self._snapshot_cache
+            if cached is not None and cached[0] == version:
+                return cached[1]
             triples = list(self.wm._index.triples())
-        return self._versioned({"triples": pack_triples(triples, self._iri_predicates)}, version)
+        data = self._versioned({"triples": pack_triples(triples, self._iri_predicates)}, version)
+        self._snapshot_cache = (version, data)
+        return data
 
     def _ontology(self, request: Mapping[str, Any]) -> bytes:
         fields(request, "ontology")

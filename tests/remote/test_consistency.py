@@ -249,3 +249,14 @@ def test_a_tell_inside_a_reading_block_shows_once_the_block_ends(
         with wm.transaction() as tx:
             shift_x(tx, wm, ":alternator_1", 1.0)
     wait_until(lambda: x_of(wm, ":alternator_1") == start + 1.0, what="the commit to be applied")
+
+
+def test_sparql_on_a_replica_follows_the_commits(server: ServerProcess, client_factory: Callable) -> None:
+    a, b = client_factory(server.url), client_factory(server.url)
+    query = "SELECT ?p WHERE { :gripper skiros:contain ?p }"
+    assert b.sparql(query) == []  # fills b's store
+    with a.transaction() as tx:
+        tx.reparent(":alternator_1", ":gripper")
+    wait_until(lambda: b.revision == a.revision, what="b to follow")
+    assert b.sparql(query) == [{"p": b.iri(":alternator_1")}]
+    assert b.sparql(query) == a.sparql(query) == a.client.ask("sparql", query=query)["rows"]

@@ -129,4 +129,5 @@ def test_a_hanging_server_times_out(server: ServerProcess, client_factory: Calla
             wm.client.ask("version")
     finally:
         os.kill(server.process.pid, signal.SIGCONT)
-    assert wm.client.ask("version")["version"] == wm.revision  # and it serves again
+    again = wm.client.request(wm.client.keys.ask("version"), what="ask version", timeout=10.0)
+    assert again["version"] == wm.revision  # and it serves again
