@@ -20,6 +20,7 @@ compute (wall) time on this machine, median and 99th percentile, noisy on a shar
 from __future__ import annotations
 
 import json
+import queue
 import random
 import socket
 import statistics
@@ -122,7 +123,7 @@ def served(scene: Path, world: str) -> Iterator[str]:
 
 
 class Workers:
-    """Worker processes of this module, talking JSON lines over stdin / stdout."""
+    """Worker processes of this module, talking JSON lines over stdin / stdout; every wait is bounded."""
 
     def __init__(self, *argvs: list[str]) -> None:
         self.processes = [
@@ -134,15 +135,28 @@ class Workers:
             )
             for argv in argvs
         ]
+        self._lines: list[queue.Queue[str | None]] = [queue.Queue() for _ in self.processes]
+        for process, lines in zip(self.processes, self._lines, strict=True):
+            threading.Thread(target=self._pump, args=(process, lines), daemon=True).start()
 
-    def read(self, event: str) -> list[dict[str, Any]]:
-        """The next ``event`` line of every worker (a worker that ends first is an error)."""
+    @staticmethod
+    def _pump(process: subprocess.Popen[str], lines: queue.Queue[str | None]) -> None:
+        assert process.stdout is not None
+        for line in process.stdout:
+            lines.put(line)
+        lines.put(None)
+
+    def read(self, event: str, timeout: float = WORKER_TIMEOUT) -> list[dict[str, Any]]:
+        """The next ``event`` line of every worker; a worker that ends or stays silent is an error."""
+        deadline = time.monotonic() + timeout
         records = []
-        for process in self.processes:
-            assert process.stdout is not None
-            for _ in range(1_000_000):
-                line = process.stdout.readline()
-                if not line:
+        for process, lines in zip(self.processes, self._lines, strict=True):
+            while True:
+                try:
+                    line = lines.get(timeout=max(0.0, deadline - time.monotonic()))
+                except queue.Empty:
+                    raise RuntimeError(f"no '{event}' from a benchmark worker within {timeout:g} s") from None
+                if line is None:
                     raise RuntimeError(f"a benchmark worker ended (exit {process.wait(10)}) before '{event}'")
                 record = json.loads(line)
                 if record.get("event") == event:
@@ -157,9 +171,10 @@ class Workers:
             process.stdin.flush()
 
     def close(self) -> None:
+        """Wait a little for the workers to end, then kill the ones that did not."""
         for process in self.processes:
             try:
-                process.wait(WORKER_TIMEOUT)
+                process.wait(30)
             except subprocess.TimeoutExpired:
                 process.kill()
                 process.wait(10)
@@ -292,7 +307,7 @@ def run_remote_bench(
         world.wm.save(str(scene))
         local = WorldModel.from_scene(str(scene))
         parts = local.instances_of(ns.SKIROS + "Part")
-        probes = random.Random(0).sample(parts, 200)
+        probes = random.Random(0).sample(parts, min(200, len(parts) // 2))
         with served(scene, "bench") as url:
             replica = RemoteWorldModel.connect(url, timeout=10.0)
             try:

@@ -144,20 +144,25 @@ def client_factory() -> Iterator[Callable[..., RemoteWorldModel]]:
         wm.close()
 
 
-def run_worker(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess[str]:
-    """Run ``tests/remote/worker.py ARGS`` to the end (bounded by ``timeout``)."""
-    return subprocess.run(
-        [sys.executable, str(WORKER), *args], cwd=REPO, capture_output=True, text=True, timeout=timeout, check=False
-    )
+@pytest.fixture
+def start_worker() -> Iterator[Callable[..., subprocess.Popen[str]]]:
+    """Start ``tests/remote/worker.py ARGS`` in the background (stdin, stdout, stderr piped); killed at teardown."""
+    started: list[subprocess.Popen[str]] = []
 
+    def start(*args: str) -> subprocess.Popen[str]:
+        process = subprocess.Popen(
+            [sys.executable, str(WORKER), *args],
+            cwd=REPO,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        started.append(process)
+        return process
 
-def start_worker(*args: str) -> subprocess.Popen[str]:
-    """``tests/remote/worker.py ARGS`` in the background, its stdin, stdout and stderr piped."""
-    return subprocess.Popen(
-        [sys.executable, str(WORKER), *args],
-        cwd=REPO,
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    yield start
+    for process in started:
+        if process.poll() is None:
+            process.kill()
+        process.wait(10)

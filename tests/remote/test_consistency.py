@@ -13,8 +13,10 @@ from skiros.remote import ConflictError, RemoteWorldModel
 from skiros.remote.asks import pose_from_json
 from skiros.remote.replica import fingerprint
 from skiros.world import SanityCheckError
-from tests.remote.conftest import ServerProcess, start_worker, wait_until
+from tests.remote.conftest import ServerProcess, wait_until
 from tests.remote.worker import shift_x
+
+pytestmark = pytest.mark.timeout(120)  # every wait on a worker process is bounded
 
 PARTS = [":alternator_1", ":alternator_2", ":compressor_1"]
 
@@ -195,7 +197,7 @@ def test_a_replica_behind_the_kept_history_resyncs_from_a_snapshot(
 
 
 def test_two_clients_writing_the_same_elements_never_leave_replicas_different(
-    server: ServerProcess, client_factory: Callable
+    server: ServerProcess, client_factory: Callable, start_worker: Callable
 ) -> None:
     observer = client_factory(server.url)
     start = {p: x_of(observer, p) for p in PARTS}
@@ -218,7 +220,9 @@ def test_two_clients_writing_the_same_elements_never_leave_replicas_different(
     assert sum(x_of(observer, p) - start[p] for p in PARTS) == pytest.approx(300.0)  # no increment lost
 
 
-def test_a_killed_client_leaves_no_half_applied_transaction(server: ServerProcess, client_factory: Callable) -> None:
+def test_a_killed_client_leaves_no_half_applied_transaction(
+    server: ServerProcess, client_factory: Callable, start_worker: Callable
+) -> None:
     observer = client_factory(server.url)
     before = fingerprint(observer)
     holder = start_worker("hold", server.url)

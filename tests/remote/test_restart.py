@@ -10,7 +10,7 @@ import pytest
 
 from skiros.remote import ServerUnavailableError
 from skiros.remote.replica import fingerprint
-from tests.remote.conftest import ServerProcess, start_worker, wait_until
+from tests.remote.conftest import ServerProcess, wait_until
 from tests.remote.test_consistency import read_event, x_of
 from tests.remote.worker import shift_x
 
@@ -48,7 +48,7 @@ def test_a_killed_server_restarts_from_its_store_with_every_committed_change(
 
 @pytest.mark.timeout(120)
 def test_a_server_killed_under_a_writer_keeps_every_acknowledged_tell(
-    server_factory: Callable[..., ServerProcess], client_factory: Callable, tmp_path: Path
+    server_factory: Callable[..., ServerProcess], client_factory: Callable, tmp_path: Path, start_worker: Callable
 ) -> None:
     server = server_factory(args=("--store", "oxigraph", "--path", str(tmp_path / "store")))
     observer = client_factory(server.url)
