@@ -37,7 +37,7 @@ from typing import Any
 import pyoxigraph as ox
 import zenoh
 
-from skiros.remote.client import WorldClient
+from skiros.remote.client import DEFAULT_SNAPSHOT_TIMEOUT, DEFAULT_TIMEOUT, WorldClient
 from skiros.remote.errors import ConflictError, HistoryGoneError, RemoteError
 from skiros.remote.keys import WorldAddress
 from skiros.remote.payloads import Commit, Triple, decode_commit, fields, loads, pack_triples, unpack_triples
@@ -100,8 +100,8 @@ class RemoteWorldModel(WorldModel):
         cls,
         address: WorldAddress | str,
         *,
-        timeout: float = 2.0,
-        snapshot_timeout: float = 30.0,
+        timeout: float = DEFAULT_TIMEOUT,
+        snapshot_timeout: float = DEFAULT_SNAPSHOT_TIMEOUT,
         zenoh_config: str | os.PathLike[str] | None = None,
     ) -> RemoteWorldModel:
         """A replica of the world at ``zenoh://HOST:PORT/WORLD``; every request bounded by ``timeout`` seconds."""

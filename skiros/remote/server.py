@@ -32,7 +32,7 @@ import zenoh
 
 from skiros.remote.asks import ASKS
 from skiros.remote.errors import ConflictError, HistoryGoneError, RequestError
-from skiros.remote.keys import WorldKeys
+from skiros.remote.keys import ASK_KINDS, WorldKeys
 from skiros.remote.payloads import (
     ENCODING,
     Commit,
@@ -187,7 +187,7 @@ class WorldServer:
             return self._versioned({}, wm.revision)
         ask = ASKS.get(kind)
         if ask is None:
-            raise RequestError(f"{key}: unknown ask '{kind}' (known: {', '.join([*ASKS, 'version'])})")
+            raise RequestError(f"{key}: unknown ask '{kind}' (known: {', '.join(ASK_KINDS)})")
         if kind == "sparql":  # the store answers from its own snapshot; the version is a lower bound
             version = wm.revision
             return self._versioned(ask(wm, request), version)

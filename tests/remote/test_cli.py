@@ -91,3 +91,15 @@ def test_serve_refuses_a_bad_scene_and_a_port_in_use(cli: Callable, server: Serv
     assert code == 2 and "bad.ttl:" in err
     code, _, err = cli("wm", "serve", "kitting_lab.ttl", "--world", "other", "--listen", f"tcp/127.0.0.1:{server.port}")
     assert code == 2 and "Address already in use" in err
+
+
+@pytest.mark.slow
+def test_a_simulated_task_runs_on_a_remote_world(
+    cli: Callable, server_factory: Callable, client_factory: Callable
+) -> None:
+    """The twin is built from the replica in the task's process; the world it changes is the server's."""
+    server = server_factory("sim_cell.ttl", world="cell")
+    code, out, err = cli("run", REPO / "tasks" / "sim_move_grasp.yaml", "--wm", server.url, "--trace", "/dev/null")
+    assert code == 0, out + err
+    wm = client_factory(server.url)
+    assert wm.parent_of(":box") == wm.iri(":dock_table")
