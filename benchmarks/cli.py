@@ -194,3 +194,18 @@ def bench_monitor(json_out: JsonOption = None) -> None:
         from benchmarks.monitor import run_monitor_bench
 
         run_monitor_bench(json_out)
+
+
+@app.command("remote")
+def bench_remote(
+    json_out: JsonOption = None,
+    size: Annotated[int, typer.Option(help="Elements of the served world.")] = 10_000,
+    samples: Annotated[int, typer.Option(help="Timed asks per kind (tells: half as many).")] = 2000,
+    commits: Annotated[int, typer.Option(help="Commits timed to the replicas.")] = 300,
+    tells: Annotated[int, typer.Option(help="Tells per writer process.")] = 1000,
+) -> None:
+    """The world model across processes over Zenoh on loopback: asks, tells, change latency, throughput, consistency."""
+    with bad_input(OSError):
+        from benchmarks.remote import run_remote_bench
+
+        run_remote_bench(size=size, samples=samples, commits=commits, tells=tells, json_out=json_out)
