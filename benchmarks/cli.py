@@ -127,7 +127,7 @@ def bench_truss(
 @app.command("planning")
 def bench_planning(
     json_out: JsonOption = None,
-    sizes: Annotated[str, typer.Option(help="Comma-separated part counts of the generated worlds.")] = "10,32,100",
+    sizes: Annotated[str, typer.Option(help="Comma-separated part counts of the generated worlds.")] = "10,32,100,1000",
     repeats: Annotated[int, typer.Option(help="Timed samples per size.")] = 5,
     baseline: Annotated[
         bool, typer.Option("--baseline/--no-baseline", help="Also time SkiROS2-style problem generation.")

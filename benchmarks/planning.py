@@ -3,25 +3,31 @@
 For each size N (parts) a deterministic world is generated from the ``kitting_lab`` scene
 (robot, gripper, a kitting box with four compartments, a pallet): N parts (alternators and
 compressors, alternately) on pallets of at most 25 parts, and a kitting box of four
-compartments per pallet (at 100 parts: 4 pallets, 4 boxes, 16 compartments). The goal needs every part moved: part *i* in compartment
-*i mod C*. The planning skills are the world-model-only pick and place (``common:WmPick``,
+compartments per pallet (at 100 parts: 4 pallets, 4 boxes, 16 compartments; at 1000: 40 of
+each, 160 compartments). The goal needs every part moved: part *i* in compartment *i mod C*.
+The planning skills are the world-model-only pick and place (``common:WmPick``,
 ``common:WmPlace``) of the skills plugin, loaded through the entry points.
 
 Timed (seconds of compute on this machine, median of ``repeats`` samples; ``_min``/``_max``
 give the spread):
 
-- ``gen_N_s``: world model → unified-planning problem (:func:`build_problem`; the indexed
-  queries ``instances_of`` and ``relations_of``);
-- ``plan_fd_N_s`` / ``plan_pyperplan_N_s``: planning, plan validation included (Fast
-  Downward writes PDDL and runs its translator and search as subprocesses; pyperplan runs
-  in process after compiling quantifiers and negative conditions away);
+- ``gen_N_s``: world model → planning problem (:func:`build_problem`, its domain included; the
+  indexed queries ``instances_of`` and ``relations_of``);
+- ``replan_gen_N_s``: the same from a kept :class:`PlanningDomain` (what each re-plan costs);
+- ``plan_fd_N_s`` / ``plan_pyperplan_N_s``: planning, plan validation included (for Fast
+  Downward: relevance analysis, the PDDL text, its translator and search as subprocesses;
+  pyperplan runs in process after compiling quantifiers and negative conditions away);
+- ``validate_N_s``: of ``plan_fd``, the validation of the last plan;
+- ``actions_N``: action instances in the sub-problem Fast Downward solved (relevance analysis;
+  0 when it solved the whole problem);
 - ``total_N_s``: ``gen`` + ``plan_fd``: a goal request to a validated plan, end to end;
 - ``baseline_gen_N_s``: the same problem written SkiROS2's way: the world in an rdflib
   graph, one SPARQL query per type for the objects and one per predicate and type pair for
   the facts, PDDL text assembled from the rows;
 - ``plan_len_N``: steps of the Fast Downward plan (2 N: a pick and a place per part).
 
-Goals (issue [PLANNING]): ``total_32_s`` ≤ 0.5 s, ``total_100_s`` ≤ 2 s.
+Goals (issue [PERF] 20): ``total_32_s`` ≤ 0.2 s, ``total_100_s`` ≤ 1 s, ``total_1000_s`` ≤ 5 s
+(issue [PLANNING] had 0.5 s and 2 s).
 """
 
 from __future__ import annotations
@@ -38,19 +44,19 @@ from skiros.plugins import ontology_dirs, ontology_files, plugin_manager
 from skiros.skill.manager import SkillManager
 from skiros.task.planning.domain import PlanningSkills, planning_skills
 from skiros.task.planning.goal import Resolved, parse_goal, resolve_goal
-from skiros.task.planning.pddl import build_problem, pddl_name
+from skiros.task.planning.pddl import PlanningDomain, build_problem, pddl_name
 from skiros.task.planning.planner import FAST_DOWNWARD, PYPERPLAN, Planner, PlanStatus
 from skiros.world import OntologyCatalog, WorldModel
 from skiros.world import namespaces as ns
 from skiros.world.scene_io import scene_path
 
-SIZES = (10, 32, 100)
+SIZES = (10, 32, 100, 1000)
 SKILLS = ("common:WmPick", "common:WmPlace")
 PARTS_PER_PALLET = 25
 PARTS_PER_KIT = 25
 #: pyperplan (pure Python, blind to the problem's structure) is skipped above this many parts
 PYPERPLAN_MAX_PARTS = 10
-GOALS = {"total_32_s": 0.5, "total_100_s": 2.0}
+GOALS = {"total_32_s": 0.2, "total_100_s": 1.0, "total_1000_s": 5.0}
 #: what SkiROS2 took for its problem generation at 800 predicate/type pairs (issue [PLANNING])
 SKIROS2_GEN_800_PAIRS_S = 27.7
 
@@ -195,12 +201,18 @@ def run_planning_bench(
         world = generate_world(n)
         gen_times, pp = time_each(lambda w=world, k=n: build_problem(w.wm, w.skills, w.goal, name=f"bench{k}"), repeats)
         _put(metrics, f"gen_{n}_s", gen_times)
+        domain = PlanningDomain(world.skills, world.goal, name=f"bench{n}")
+        domain.problem(world.wm)
+        replan_times, _ = time_each(lambda d=domain, w=world: d.problem(w.wm), repeats)
+        _put(metrics, f"replan_gen_{n}_s", replan_times)
         fd_times, fd_result = time_each(lambda p=pp: fd.solve(p), repeats)
         if fd_result.status is not PlanStatus.SOLVED:
             notes.append(f"{n} parts: Fast Downward: {fd_result.message}")
         _put(metrics, f"plan_fd_{n}_s", fd_times)
         metrics[f"validate_{n}_s"] = fd_result.validate_seconds
         metrics[f"plan_len_{n}"] = float(len(fd_result.steps))
+        metrics[f"actions_{n}"] = float(fd_result.instances or 0)
+        notes.extend(f"{n} parts: {note}" for note in fd_result.notes)
         total = [g + p for g, p in zip(gen_times, fd_times, strict=True)]
         _put(metrics, f"total_{n}_s", total)
         if n <= pyperplan_max:

@@ -78,7 +78,7 @@ def plan(
         params = ", ".join(f"{k}={wm.ns.compact(v)}" for k, v in step.params.items())
         table.add_row(str(i), escape(wm.ns.compact(step.skill.iri)), escape(params), escape(step.manager))
     console.print(table)
-    console.print(f"[green]{len(result.steps)} step(s)[/green], validated by unified-planning's plan validator")
+    console.print(f"[green]{len(result.steps)} step(s)[/green], validated (simulated over the whole problem)")
 
 
 def pddl(

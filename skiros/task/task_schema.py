@@ -129,6 +129,8 @@ TASK_SCHEMA: dict[str, Any] = {
                 "timeout": {"type": "number", "exclusiveMinimum": 0},
                 "max_replans": {"type": "integer", "minimum": 0},
                 "skills": {"type": "array", "minItems": 1, "items": {"type": "string", "minLength": 1}},
+                "search": {"type": "string", "minLength": 1},
+                "optimal": {"type": "boolean"},
             },
             "additionalProperties": False,
         },

@@ -35,8 +35,9 @@ from skiros.skill.result import Status as SkillStatus
 from skiros.skill.tree_spec import CompositeNode, SkillNode, Source
 from skiros.task.planning.domain import PlanningSkills, planning_skills
 from skiros.task.planning.goal import Goal, Resolved, describe, goal_holds, parse_goal, resolve_goal
-from skiros.task.planning.pddl import PlanningProblem, build_problem
+from skiros.task.planning.pddl import PlanningDomain, PlanningProblem, build_problem
 from skiros.task.planning.planner import DEFAULT_TIMEOUT, Planner, PlanResult, PlanStatus, PlanStep
+from skiros.task.planning.search import DEFAULT_SEARCH, search_named
 from skiros.task.run_report import TaskProgress, TaskReport
 from skiros.task.task_file import Task
 from skiros.task.trace import Listener, failure_record
@@ -136,18 +137,37 @@ class GoalHandle:
 @dataclass
 class PlanningOptions:
     """How to plan: ``planner`` (auto, fast-downward, pyperplan), ``timeout`` (s, per planner
-    call), ``max_replans``, ``skills`` (IRIs or prefixed names the plan may use; None: all)."""
+    call, validation included), ``max_replans``, ``skills`` (IRIs or prefixed names the plan
+    may use; None: all), ``search`` (Fast Downward's: ``first``, ``anytime``, ``optimal`` or a
+    search configuration, see :mod:`~skiros.task.planning.search`), ``optimal`` (the same as
+    ``search: optimal``)."""
 
     planner: str = "auto"
     timeout: float = DEFAULT_TIMEOUT
     max_replans: int = DEFAULT_MAX_REPLANS
     skills: list[str] | None = None
+    search: str = DEFAULT_SEARCH
+    optimal: bool = False
+
+    def __post_init__(self) -> None:
+        if self.optimal:
+            if self.search not in (DEFAULT_SEARCH, "optimal"):
+                raise ValueError(f"optimal: true asks for the optimal search, but search: is {self.search}")
+            self.search = "optimal"
+        search_named(self.search)  # ValueError for an unknown one
 
     @classmethod
     def of(cls, task: Task | None, **overrides: Any) -> PlanningOptions:
         options = dict(task.planning) if task is not None else {}
         options.update({k: v for k, v in overrides.items() if v is not None})
-        return cls(**options)
+        try:
+            return cls(**options)
+        except ValueError as exc:
+            if task is None:
+                raise
+            key = "planning.search" if "search" in options else "planning.optimal"
+            line, where = task.locate(key)
+            raise TaskFileError(f"{where}: {exc}", str(task.path) if task.path else None, line, where) from None
 
 
 def as_goal(goal: Goal | Any) -> Goal:
@@ -188,7 +208,12 @@ def plan_goal(
     """Check the goal, write the problem from the current world, and plan (no execution)."""
     resolved = resolve_goal(goal, tm.wm)
     pp = build_problem(tm.wm, goal_skills(tm, options, task), resolved, name=task.name if task else "goal")
-    return resolved, pp, Planner(options.planner, options.timeout).solve(pp)
+    return resolved, pp, planner_of(options).solve(pp)
+
+
+def planner_of(options: PlanningOptions) -> Planner:
+    """The planner the options ask for."""
+    return Planner(options.planner, options.timeout, search=options.search)
 
 
 def plan_tree(steps: list[PlanStep], wm: WorldModel, name: str = "plan") -> CompositeNode:
@@ -269,13 +294,14 @@ def achieve(
     handle = GoalHandle(goal, describe(resolved, wm.ns.compact))
     skills = goal_skills(tm, options, task)
     handle.excluded = skills.excluded
-    planner = Planner(options.planner, options.timeout)
+    planner = planner_of(options)
+    domain = PlanningDomain(skills, resolved, name=base.name)  # kept for the re-plans
     failures: list[SkillResult] = []
     for attempt_no in range(options.max_replans + 1):
         if goal_holds(resolved, wm):
             return _finish(handle, GoalStatus.REACHED, _reached(handle, attempt_no), failures)
         started = time.perf_counter()
-        pp = build_problem(wm, skills, resolved, name=base.name)
+        pp = domain.problem(wm)
         problem_seconds = time.perf_counter() - started
         plan = planner.solve(pp)
         attempt = Attempt(plan, problem_seconds=problem_seconds)

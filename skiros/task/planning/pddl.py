@@ -26,13 +26,13 @@ model, the PDDL text and the parsing back are unified-planning's.
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import unified_planning.model as upm
 from unified_planning.environment import Environment, get_environment
-from unified_planning.io import PDDLWriter
 
 from skiros.skill.conditions import (
     AllOf,
@@ -55,6 +55,9 @@ from skiros.task.planning.goal import (
     ResolvedOr,
     ResolvedQuantified,
 )
+from skiros.task.planning.model import TRUE, Atom, Formula, Model, Or, Quantified, Schema, Var, conjunction, read_action
+from skiros.task.planning.model import Not as ModelNot
+from skiros.task.planning.pddl_text import pddl_text
 from skiros.world import WorldModel
 from skiros.world import namespaces as ns
 
@@ -87,47 +90,116 @@ class ClosedWorldProblem(upm.Problem):
 
 @dataclass
 class PlanningProblem:
-    """A unified-planning problem and the ways back to the world: ``objects`` (object name ->
-    element IRI), ``skills`` (action name -> planning skill), ``runtime_only`` (action name ->
-    pre-conditions checked only when the skill starts), ``holdconditions`` (action name ->
-    hold-conditions, monitored while it runs)."""
+    """A planning problem and the ways back to the world: ``model`` (the problem as plain data,
+    what the planner is given), ``objects`` (object name -> element IRI), ``skills`` (action
+    name -> planning skill), ``runtime_only`` (action name -> pre-conditions checked only when
+    the skill starts), ``holdconditions`` (action name -> hold-conditions, monitored while it
+    runs). :attr:`problem` is the same problem in unified-planning's model, built when first
+    asked for (pyperplan, unified-planning's own tools)."""
 
-    problem: upm.Problem
+    model: Model
     skills: PlanningSkills
     objects: dict[str, str]
     runtime_only: dict[str, list[str]] = field(default_factory=dict)
     holdconditions: dict[str, tuple[Condition, ...]] = field(default_factory=dict)
     #: true facts of the initial state
     facts: int = 0
+    environment: Environment = field(default_factory=get_environment, repr=False)
+    unified: Callable[[], upm.Problem] | None = field(default=None, repr=False)
+    _problem: upm.Problem | None = field(default=None, repr=False)
 
     @property
-    def environment(self) -> Environment:
-        return self.problem.environment
+    def problem(self) -> upm.Problem:
+        """The problem in unified-planning's model (built on first use)."""
+        if self._problem is None:
+            if self.unified is None:
+                raise ValueError("this planning problem has no unified-planning form")
+            self._problem = self.unified()
+        return self._problem
 
     def write_pddl(self, directory: str | Path) -> tuple[Path, Path]:
-        """Write ``domain.pddl`` and ``problem.pddl`` into ``directory`` (created if missing)."""
+        """Write ``domain.pddl`` and ``problem.pddl`` into ``directory`` (created if missing):
+        the text Fast Downward is given for the whole problem, every fact included."""
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
-        writer = PDDLWriter(self.problem)
+        text = pddl_text(self.model)
         domain, problem = out / "domain.pddl", out / "problem.pddl"
-        writer.write_domain(str(domain))
-        writer.write_problem(str(problem))
+        domain.write_text(text.domain)
+        problem.write_text(text.problem)
         return domain, problem
+
+
+class PlanningDomain:
+    """The planning domain of a goal — types, fluents and actions from the skill descriptions —
+    built with the first problem and kept for the next ones: the task manager re-plans the same
+    goal from the world as it is after each failure, and only the objects, the initial state
+    and the goal's objects change between those problems. An element keeps its object name
+    across the problems; a new one gets a name no type, fluent or action has."""
+
+    def __init__(
+        self,
+        skills: PlanningSkills,
+        goal: Resolved | None = None,
+        *,
+        env: Environment | None = None,
+        name: str = "skiros",
+    ) -> None:
+        self.skills, self.goal = skills, goal
+        self.env = env or get_environment()
+        self.env.credits_stream = None  # engines would print their credits into `skiros plan`'s output
+        self.name = pddl_name(name)
+        self._builder: _Builder | None = None
+
+    def problem(self, wm: WorldModel) -> PlanningProblem:
+        """The problem of reaching the goal from the current state of ``wm``."""
+        builder = self._builder
+        if builder is None or builder.onto is not wm.ontology:
+            builder = self._builder = _Builder(wm, self.skills, self.env, self.name)
+            builder.collect(self.goal)
+            builder.reserve_object_names()
+            builder.actions()
+        builder.wm = wm
+        snapshot = builder.snapshot()
+        objects = {name: iri for iri, name in snapshot.objects.items()}
+        return PlanningProblem(
+            builder.model(snapshot),
+            self.skills,
+            objects,
+            builder.runtime,
+            builder.holds,
+            len(snapshot.facts),
+            self.env,
+            lambda: builder.unified(snapshot),
+        )
+
+
+@dataclass(frozen=True)
+class _Snapshot:
+    """What one problem takes from the world: its elements (IRI -> object name), their
+    classes, and the true facts (a fluent and its elements)."""
+
+    objects: dict[str, str]
+    classes: dict[str, str]
+    facts: list[tuple[upm.Fluent, tuple[str, ...]]]
 
 
 class _Builder:
     def __init__(self, wm: WorldModel, skills: PlanningSkills, env: Environment, name: str) -> None:
         self.wm, self.onto, self.skills, self.env = wm, wm.ontology, skills, env
         self.em = env.expression_manager
-        self.problem = ClosedWorldProblem(name, environment=env)
+        self.name = name
         self.types: dict[str, upm.Type] = {}
         self.fluents: dict[tuple[str, str], upm.Fluent] = {}  # (kind, IRI) -> fluent
-        self.objects: dict[str, upm.Object] = {}  # element IRI -> object
         self.needed: set[str] = set()
         self.var_count = 0
-        self.facts = 0
         self.constants: list[str] = []  # elements the goal names
+        self.goal_node: Resolved | None = None
         self.object_names: dict[str, str] = {}  # element IRI -> reserved object name
+        self.object_cache: dict[tuple[str, str], upm.Object] = {}  # (element, class) -> object
+        self.schemas: dict[str, Schema] = {}  # the actions read into the planning model
+        self.action_list: list[upm.InstantaneousAction] = []
+        self.runtime: dict[str, list[str]] = {}
+        self.holds: dict[str, tuple[Condition, ...]] = {}
         self.names: set[str] = set(skills.skills)  # one namespace for types, fluents, objects, actions
 
     def unique(self, base: str) -> str:
@@ -139,6 +211,7 @@ class _Builder:
 
     # -- what the model needs ------------------------------------------------------------------
     def collect(self, goal: Resolved | None) -> None:
+        self.goal_node = goal
         for skill in self.skills.skills.values():
             for spec in skill.parameters:
                 self.needed.add(self.param_class(skill, spec))
@@ -226,30 +299,40 @@ class _Builder:
             self.fluents[key] = found
         return found
 
-    def add_object(self, element: str) -> upm.Object:
-        found = self.objects.get(element)
-        if found is None:
-            name = self.object_names.get(element) or self.unique(pddl_name(self.wm.ns.compact(element)))
-            found = upm.Object(name, self.type(self.wm.type_of(element)), environment=self.env)
-            self.objects[element] = found
-        return found
-
-    def build_objects(self) -> None:
-        """The objects: the goal's elements and every instance of a needed class (their names
-        are reserved before the types are named, so an element keeps its own name)."""
+    def elements(self) -> list[str]:
+        """The goal's elements and every instance of a needed class."""
         elements = dict.fromkeys(self.constants)
         for cls in sorted(self.needed):
             elements.update(dict.fromkeys(self.wm.instances_of(cls)))
-        for element in elements:
+        return list(elements)
+
+    def reserve_object_names(self) -> None:
+        """Names for the objects of the current world, reserved before the types are named, so
+        that an element keeps its own name (the type gets a suffix)."""
+        for element in self.elements():
             self.object_names[element] = self.unique(pddl_name(self.wm.ns.compact(element)))
         for cls in sorted(self.needed):
             self.type(cls)
-        for element in elements:
-            self.add_object(element)
 
-    # -- the initial state ------------------------------------------------------------------------
-    def initial_state(self) -> None:
-        problem, onto = self.problem, self.onto
+    def object_name(self, element: str) -> str:
+        name = self.object_names.get(element)
+        if name is None:
+            name = self.object_names[element] = self.unique(pddl_name(self.wm.ns.compact(element)))
+        return name
+
+    def snapshot(self) -> _Snapshot:
+        """The objects and true facts of the current world."""
+        objects, classes = {}, {}
+        for element in self.elements():
+            objects[element] = self.object_name(element)
+            classes[element] = cls = self.wm.type_of(element)
+            self.type(cls)
+        return _Snapshot(objects, classes, self.true_facts(objects))
+
+    def true_facts(self, objects: dict[str, str]) -> list[tuple[upm.Fluent, tuple[str, ...]]]:
+        """The facts between ``objects`` (element IRIs) that hold in the world: relations (with
+        their sub-properties, symmetric and inverse forms), boolean properties, properties present."""
+        onto = self.onto
         relations = {iri: f for (kind, iri), f in self.fluents.items() if kind == "relation"}
         # raw predicate -> [(fluent, flipped)]: r(s, o) holds when (s p o) is stated with p a
         # sub-property of r, or (o p s) with p the symmetric or inverse form of one
@@ -260,26 +343,61 @@ class _Builder:
                 info = onto.property(p)
                 if info is not None and (info.symmetric or info.inverse):
                     targets.setdefault(p if info.symmetric else info.inverse, []).append((fluent, True))
-        facts: set[tuple[upm.Fluent, str, str]] = set()
-        objects = self.objects
-        for element in list(objects):
+        facts: set[tuple[upm.Fluent, tuple[str, ...]]] = set()
+        for element in objects:
             for rel in self.wm.relations_of(element):
                 for fluent, flipped in targets.get(rel.predicate, ()):
                     s, o = (rel.object, rel.subject) if flipped else (rel.subject, rel.object)
                     if s in objects and o in objects:
-                        facts.add((fluent, s, o))
-        em = self.em
-        for fluent, s, o in sorted(facts, key=lambda f: (f[0].name, f[1], f[2])):
-            problem.set_initial_value(em.FluentExp(fluent, (objects[s], objects[o])), True)
-        self.facts = len(facts)
+                        facts.add((fluent, (s, o)))
+        found = sorted(facts, key=lambda f: (f[0].name, f[1]))
         for (kind, iri), fluent in self.fluents.items():
             if kind == "relation":
                 continue
-            for element, obj in objects.items():
+            for element in objects:
                 value = self.wm.property(element, iri)
                 if (kind == "has" and value is not None) or (kind == "property" and value is True):
-                    problem.set_initial_value(em.FluentExp(fluent, (obj,)), True)
-                    self.facts += 1
+                    found.append((fluent, (element,)))
+        return found
+
+    def model(self, snapshot: _Snapshot) -> Model:
+        """The problem as plain data, straight from the snapshot (unified-planning's model is
+        built only when asked for: its objects set is quadratic to fill)."""
+        types = {t.name: (t.father.name if t.father is not None else None) for t in self.types.values()}
+        names = snapshot.objects
+        objects = {names[e]: self.types[cls].name for e, cls in snapshot.classes.items()}
+        fluents = {f.name: tuple(p.type.name for p in f.signature) for f in self.fluents.values()}
+        schemas = {}
+        for action in self.action_list:
+            schema = self.schemas.get(action.name)
+            if schema is None:
+                schema = self.schemas[action.name] = read_action(action)
+            schemas[action.name] = schema
+        init = frozenset((f.name, *(names[e] for e in args)) for f, args in snapshot.facts)
+        goal = self.goal_formula(self.goal_node, {}, names) if self.goal_node is not None else TRUE
+        return Model(self.name, types, objects, fluents, schemas, init, goal)
+
+    def unified(self, snapshot: _Snapshot) -> ClosedWorldProblem:
+        """The problem in unified-planning's model."""
+        problem = ClosedWorldProblem(self.name, environment=self.env)
+        objects = {}
+        for element, name in snapshot.objects.items():
+            cls = snapshot.classes[element]
+            found = self.object_cache.get((element, cls))
+            if found is None or found.name != name:
+                found = self.object_cache[(element, cls)] = upm.Object(name, self.type(cls), environment=self.env)
+            objects[element] = found
+        for fluent in self.fluents.values():
+            problem.add_fluent(fluent, default_initial_value=False)
+        for action in self.action_list:
+            problem.add_action(action)
+        problem.add_objects(sorted(objects.values(), key=lambda o: o.name))
+        em = self.em
+        for fluent, args in snapshot.facts:
+            problem.set_initial_value(em.FluentExp(fluent, tuple(objects[e] for e in args)), True)
+        if self.goal_node is not None:
+            problem.add_goal(self.goal(self.goal_node, {}, objects))
+        return problem
 
     # -- conditions -> expressions ---------------------------------------------------------------
     def variable(self, cls: str) -> upm.Variable:
@@ -356,9 +474,10 @@ class _Builder:
                     positive = lit.values[0] is (lit.operator == "=")
                     action.add_effect(em.FluentExp(self.fluent("property", lit.property), (s,)), positive)
 
-    def actions(self) -> tuple[dict[str, list[str]], dict[str, tuple[Condition, ...]]]:
-        runtime: dict[str, list[str]] = {}
-        holds: dict[str, tuple[Condition, ...]] = {}
+    def actions(self) -> None:
+        """The actions of the planning skills, with the pre-conditions left to run time and the
+        hold-conditions of each."""
+        runtime, holds = self.runtime, self.holds
         for name, skill in self.skills.skills.items():
             desc = skill.entry.description
             signature = {pddl_name(spec.name): self.type(self.param_class(skill, spec)) for spec in skill.parameters}
@@ -374,34 +493,58 @@ class _Builder:
             for cond in desc.postconditions:
                 self.effects(action, cond, params)
             holds[name] = desc.holdconditions
-            self.problem.add_action(action)
-        return runtime, holds
+            self.action_list.append(action)
 
     # -- the goal ---------------------------------------------------------------------------------
-    def goal(self, node: Resolved, scope: dict[str, upm.Variable]) -> Any:
+    def goal(self, node: Resolved, scope: dict[str, upm.Variable], objects: dict[str, upm.Object]) -> Any:
         em = self.em
         if isinstance(node, ResolvedFact):
-            args = [scope[node.subject] if node.subject_var else self.objects[node.subject]]
+            args = [scope[node.subject] if node.subject_var else objects[node.subject]]
             if node.kind == "relation":
                 assert node.object is not None
-                args.append(scope[node.object] if node.object_var else self.objects[node.object])
+                args.append(scope[node.object] if node.object_var else objects[node.object])
                 return em.FluentExp(self.fluent("relation", node.predicate), args)
             atom = em.FluentExp(self.fluent("property", node.predicate), args)
             return atom if node.value else em.Not(atom)
         if isinstance(node, ResolvedNot):
-            return em.Not(self.goal(node.operand, scope))
+            return em.Not(self.goal(node.operand, scope, objects))
         if isinstance(node, ResolvedAnd):
-            return em.And([self.goal(o, scope) for o in node.operands])
+            return em.And([self.goal(o, scope, objects) for o in node.operands])
         if isinstance(node, ResolvedOr):
-            return em.Or([self.goal(o, scope) for o in node.operands])
+            return em.Or([self.goal(o, scope, objects) for o in node.operands])
         inner = dict(scope)
         variables = []
         for name, cls in node.variables:
             v = upm.Variable(f"{pddl_name(name)}_{len(inner)}", self.type(cls), environment=self.env)
             inner[name] = v
             variables.append(v)
-        body = self.goal(node.body, inner)
+        body = self.goal(node.body, inner, objects)
         return em.Exists(body, *variables) if node.quantifier == "some" else em.Forall(body, *variables)
+
+    def goal_formula(self, node: Resolved, scope: dict[str, Var], names: dict[str, str]) -> Formula:
+        """The goal as a planning-model formula (the same as :meth:`goal`, without unified-planning)."""
+        if isinstance(node, ResolvedFact):
+            args: list[str | Var] = [scope[node.subject] if node.subject_var else names[node.subject]]
+            if node.kind == "relation":
+                assert node.object is not None
+                args.append(scope[node.object] if node.object_var else names[node.object])
+                return Atom(self.fluent("relation", node.predicate).name, tuple(args))
+            atom = Atom(self.fluent("property", node.predicate).name, tuple(args))
+            return atom if node.value else ModelNot(atom)
+        if isinstance(node, ResolvedNot):
+            return ModelNot(self.goal_formula(node.operand, scope, names))
+        if isinstance(node, ResolvedAnd):
+            return conjunction([self.goal_formula(o, scope, names) for o in node.operands])
+        if isinstance(node, ResolvedOr):
+            return Or(tuple(self.goal_formula(o, scope, names) for o in node.operands))
+        inner = dict(scope)
+        variables = []
+        for name, cls in node.variables:
+            v = Var(f"{pddl_name(name)}_{len(inner)}", self.type(cls).name)
+            inner[name] = v
+            variables.append(v)
+        body = self.goal_formula(node.body, inner, names)
+        return Quantified("exists" if node.quantifier == "some" else "forall", tuple(variables), body)
 
 
 def build_problem(
@@ -413,23 +556,10 @@ def build_problem(
     name: str = "skiros",
 ) -> PlanningProblem:
     """The planning problem of reaching ``goal`` (None: no goal, the domain alone) from the
-    current state of ``wm`` with ``skills``.
+    current state of ``wm`` with ``skills`` (a :class:`PlanningDomain` of its own; re-plans
+    of one goal share theirs).
 
     ``env``: unified-planning's environment, by default its shared one — its plan validator
     grounds actions in the shared environment whatever the problem's (unified-planning 1.3),
-    so a private one breaks validation. The problem itself holds no state between calls."""
-    env = env or get_environment()
-    env.credits_stream = None  # engines would print their credits into `skiros plan`'s output
-    builder = _Builder(wm, skills, env, pddl_name(name))
-    builder.collect(goal)
-    builder.build_objects()
-    runtime, holds = builder.actions()
-    problem = builder.problem
-    for fluent in builder.fluents.values():
-        problem.add_fluent(fluent, default_initial_value=False)
-    problem.add_objects(sorted(builder.objects.values(), key=lambda o: o.name))
-    builder.initial_state()
-    if goal is not None:
-        problem.add_goal(builder.goal(goal, {}))
-    objects = {obj.name: iri for iri, obj in builder.objects.items()}
-    return PlanningProblem(problem, skills, objects, runtime, holds, builder.facts)
+    so a private one breaks validation."""
+    return PlanningDomain(skills, goal, env=env, name=name).problem(wm)

@@ -1,0 +1,66 @@
+"""Which search Fast Downward runs: a task's ``planning: search:`` (or ``optimal: true``).
+
+==============  ==========================================  ==========================================
+name            Fast Downward                                what it costs
+==============  ==========================================  ==========================================
+``first``       greedy best-first search (lazy) with the     the default: the first plan found, usually
+                FF heuristic and its preferred operators     a few steps longer than the shortest; the
+                (LAMA's first search without landmarks)      problem is cut to what can matter first
+                                                             (:mod:`~skiros.task.planning.relevance`)
+``lama-first``  ``lama-first``: the same with the landmark   better guided on puzzle-like problems, but
+                heuristic beside FF                          finding the landmarks grows with their
+                                                             square: 3.4 s of CPU at 1000 parts where
+                                                             ``first`` takes 0.7 s; cut as ``first``
+``anytime``     ``seq-sat-lama-2011``: LAMA, then weighted   uses the whole timeout improving the plan
+                A* with falling weights while time is left   (the best one found is kept); the whole
+                                                             problem, so that no shorter plan is cut
+``optimal``     ``seq-opt-lmcut``: A* with the LM-cut        a shortest plan (each step costs 1),
+                heuristic                                    proved; exponential in the problem's size:
+                                                             seconds for a dozen parts, beyond any
+                                                             timeout for hundreds; the whole problem
+==============  ==========================================  ==========================================
+
+Anything else with a parenthesis is a Fast Downward search configuration
+(``astar(blind())``) run on the full problem.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+DEFAULT_SEARCH = "first"
+
+
+@dataclass(frozen=True)
+class Search:
+    """A search: its name, the driver's arguments, whether it improves plans until the
+    timeout (``anytime``) and whether a sub-problem may stand for the problem (``restrict``:
+    only when any plan will do)."""
+
+    name: str
+    arguments: tuple[str, ...]
+    anytime: bool = False
+    restrict: bool = False
+
+
+#: LAMA's first iteration without the landmark heuristic
+_GREEDY_FF = "let(hff, ff(), lazy_greedy([hff], preferred=[hff], cost_type=one, reopen_closed=false))"
+
+SEARCHES = {
+    "first": Search("first", ("--search", _GREEDY_FF), restrict=True),
+    "lama-first": Search("lama-first", ("--alias", "lama-first"), restrict=True),
+    "anytime": Search("anytime", ("--alias", "seq-sat-lama-2011"), anytime=True),
+    "optimal": Search("optimal", ("--alias", "seq-opt-lmcut")),
+}
+
+
+def search_named(name: str) -> Search:
+    """The search called ``name``, or a Fast Downward configuration; ValueError if neither."""
+    found = SEARCHES.get(name)
+    if found is not None:
+        return found
+    if "(" in name and name.endswith(")"):
+        return Search(name, ("--search", name))
+    raise ValueError(
+        f"unknown search '{name}' (one of {', '.join(SEARCHES)}, or a Fast Downward search such as astar(blind()))"
+    )
