@@ -10,10 +10,17 @@ limits each action to its allowed instances with a static predicate (``ok_ACTION
 exactly those argument tuples): Fast Downward's translator then grounds only them. Names are
 lower case (Fast Downward lowers them) and PDDL keywords get a suffix; :class:`PddlText`
 maps the plan's names back.
+
+``without_axioms`` is for searches whose heuristics take no axioms (A* with LM-cut): the
+translator turns quantified conditions and a goal that is not a conjunction of facts into
+axioms, so quantifiers are expanded over the objects (which then become the domain's
+constants) and the goal becomes the pre-condition of a last action that marks it reached
+(as unified-planning's optimal Fast Downward engine does), dropped from the plan read back.
 """
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
@@ -64,6 +71,8 @@ class PddlText:
     domain: str
     problem: str
     names: dict[str, str] = field(default_factory=dict)
+    #: the action that marks the goal reached (``without_axioms``), not part of the plan
+    goal_action: str | None = None
 
     def plan(self, text: str) -> list[Step]:
         """The steps of a plan file (``(action arg ...)`` lines; ``;`` comments skipped)."""
@@ -75,20 +84,24 @@ class PddlText:
             words = line.strip("()").split()
             if not words:
                 continue
+            if words[0].lower() == self.goal_action:
+                continue
             name = self.names.get(words[0].lower(), words[0])
             steps.append((name, tuple(self.names.get(w.lower(), w) for w in words[1:])))
         return steps
 
 
-def pddl_text(model: Model, restriction: Restriction | None = None) -> PddlText:
+def pddl_text(model: Model, restriction: Restriction | None = None, *, without_axioms: bool = False) -> PddlText:
     """The PDDL of ``model``; with ``restriction``, of that sub-problem (its objects, facts and
-    action instances)."""
-    return _Writer(model, restriction).write()
+    action instances); ``without_axioms``: nothing the translator would make axioms of (see
+    the module doc)."""
+    return _Writer(model, restriction, without_axioms).write()
 
 
 class _Writer:
-    def __init__(self, model: Model, restriction: Restriction | None) -> None:
-        self.model, self.restriction = model, restriction
+    def __init__(self, model: Model, restriction: Restriction | None, without_axioms: bool = False) -> None:
+        self.model, self.restriction, self.without_axioms = model, restriction, without_axioms
+        self.objects = sorted(restriction.objects if restriction is not None else model.objects)
         self.to_pddl: dict[str, str] = {}
         self.used: set[str] = set()
         for name in (*model.types, *model.fluents, *model.schemas, *model.objects):
@@ -116,12 +129,26 @@ class _Writer:
                 guard = self.name(f"ok_{action}")
                 guards[action] = guard
         n = self.name
+        goal = model.goal
+        goal_action = goal_fact = None
+        if self.without_axioms:
+            goal = self.expand(goal, {})
+            goal_action, goal_fact = n("reach_goal"), n("goal_reached")
+        by_type: dict[str, list[str]] = {}
+        for o in self.objects:
+            by_type.setdefault(model.objects[o], []).append(n(o))
         domain_name = n(model.name + "_domain")
         out = [f"(define (domain {domain_name})", f" (:requirements {' '.join(self.requirements())})", " (:types"]
         for t, parent in self.model.types.items():
             out.append(f"   {n(t)} - {n(parent) if parent is not None else 'object'}")
         out.append(" )")
+        if self.without_axioms:  # the expanded conditions name objects: they are the domain's
+            out.append(" (:constants")
+            out.extend(f"   {' '.join(members)} - {n(t)}" for t, members in by_type.items())
+            out.append(" )")
         out.append(" (:predicates")
+        if goal_fact is not None:
+            out.append(f"   ({goal_fact})")
         for fluent, arg_types in model.fluents.items():
             params = " ".join(f"?a{i} - {n(t)}" for i, t in enumerate(arg_types))
             out.append(f"   ({n(fluent)}{' ' + params if params else ''})")
@@ -133,7 +160,8 @@ class _Writer:
             if allowed is not None and not allowed.get(action):
                 continue  # no instance of it can matter
             params = " ".join(f"?{p.name} - {n(p.type)}" for p in schema.parameters)
-            pre = self.formula(schema.precondition)
+            precondition = self.expand(schema.precondition, {}) if self.without_axioms else schema.precondition
+            pre = self.formula(precondition)
             if action in guards:
                 guard = f"({guards[action]}{''.join(' ?' + p.name for p in schema.parameters)})"
                 pre = f"(and {guard} {pre})"
@@ -145,28 +173,50 @@ class _Writer:
             out.append(f"  :parameters ({params})")
             out.append(f"  :precondition {pre}")
             out.append(f"  :effect (and {effects}))")
+        if goal_action is not None:
+            out.append(f" (:action {goal_action}")
+            out.append("  :parameters ()")
+            out.append(f"  :precondition {self.formula(goal)}")
+            out.append(f"  :effect ({goal_fact}))")
         out.append(")")
         domain = "\n".join(out) + "\n"
 
-        objects = sorted(r.objects if r is not None else model.objects)
         facts = sorted(r.facts if r is not None else model.init)
-        by_type: dict[str, list[str]] = {}
-        for o in objects:
-            by_type.setdefault(model.objects[o], []).append(n(o))
-        out = [f"(define (problem {n(model.name)})", f" (:domain {domain_name})", " (:objects"]
-        for t, members in by_type.items():
-            out.append(f"   {' '.join(members)} - {n(t)}")
-        out.append(" )")
+        out = [f"(define (problem {n(model.name)})", f" (:domain {domain_name})"]
+        if not self.without_axioms:
+            out.append(" (:objects")
+            out.extend(f"   {' '.join(members)} - {n(t)}" for t, members in by_type.items())
+            out.append(" )")
         out.append(" (:init")
         out.extend(f"   ({' '.join(n(x) for x in fact)})" for fact in facts)
         for action, guard in guards.items():
             for instance in sorted(allowed.get(action, ())):  # type: ignore[union-attr]
                 out.append(f"   ({guard}{''.join(' ' + n(o) for o in instance)})")
         out.append(" )")
-        out.append(f" (:goal {self.formula(model.goal)})")
+        out.append(f" (:goal {f'({goal_fact})' if goal_fact is not None else self.formula(goal)})")
         out.append(")")
         problem = "\n".join(out) + "\n"
-        return PddlText(domain, problem, {v: k for k, v in self.to_pddl.items()})
+        return PddlText(domain, problem, {v: k for k, v in self.to_pddl.items()}, goal_action)
+
+    def expand(self, f: Formula, env: dict[Var, str]) -> Formula:
+        """``f`` with its quantifiers expanded over the objects (their variables replaced)."""
+        if isinstance(f, Atom):
+            return Atom(f.fluent, tuple(env.get(a, a) if isinstance(a, Var) else a for a in f.args))
+        if isinstance(f, Not):
+            return Not(self.expand(f.operand, env))
+        if isinstance(f, And):
+            return And(tuple(self.expand(o, env) for o in f.operands))
+        if isinstance(f, Or):
+            return Or(tuple(self.expand(o, env) for o in f.operands))
+        if isinstance(f, Quantified):
+            kept = set(self.objects)
+            parts: list[Formula] = []
+            for values in itertools.product(
+                *([o for o in self.model.objects_of(v.type) if o in kept] for v in f.variables)
+            ):
+                parts.append(self.expand(f.body, {**env, **dict(zip(f.variables, values, strict=True))}))
+            return And(tuple(parts)) if f.kind == "forall" else Or(tuple(parts))
+        return f
 
     def requirements(self) -> list[str]:
         found = {":strips", ":typing"}
@@ -174,7 +224,7 @@ class _Writer:
         for f in _walk(formulas):
             if isinstance(f, Not):
                 found.add(":negative-preconditions")
-            elif isinstance(f, Or):
+            elif isinstance(f, Or) or (isinstance(f, Quantified) and self.without_axioms):
                 found.add(":disjunctive-preconditions")
             elif isinstance(f, Quantified):
                 found.add(":existential-preconditions" if f.kind == "exists" else ":universal-preconditions")

@@ -188,7 +188,7 @@ class Planner:
                 return attempt.fast_downward()
             return attempt.pyperplan()
         except DeadlineExceeded:
-            return attempt.timed_out("validating its plan did not end in time" if attempt.validating else "")
+            return attempt.timed_out("validating its plan did not end in time" if attempt.validation_ran_out else "")
 
     def _run(self, engine: Any, name: str, problem: Any, timeout: float) -> Any:
         """``engine.solve`` for an engine without a timeout of its own (pyperplan): in a forked
@@ -264,7 +264,7 @@ class _Attempt:
         self.planner, self.pp, self.name = planner, pp, name
         self.started, self.deadline = started, deadline
         self.validate_seconds = 0.0
-        self.validating = False
+        self.validation_ran_out = False
         self.notes: list[str] = []
 
     def left(self) -> float:
@@ -284,7 +284,7 @@ class _Attempt:
         )
 
     def timed_out(self, why: str = "") -> PlanResult:
-        text = f"{self.name} found no plan in {self.planner.timeout:g} s"
+        text = f"{self.name} found no {'validated ' if why else ''}plan in {self.planner.timeout:g} s"
         return self.result(PlanStatus.TIMEOUT, f"{text} ({why})" if why else text)
 
     def solved(self, steps: list[Step], level: Restriction) -> PlanResult:
@@ -299,13 +299,14 @@ class _Attempt:
 
     def check(self, steps: list[Step]) -> str | None:
         """None if ``steps`` are a valid plan of the whole problem, else why not."""
-        self.validating = True
         started = time.perf_counter()
         try:
             verdict = validate(self.pp.model, steps, self.deadline)
+        except DeadlineExceeded:
+            self.validation_ran_out = True
+            raise
         finally:
             self.validate_seconds += time.perf_counter() - started
-            self.validating = False
         return None if verdict.valid else verdict.reason
 
     def fast_downward(self) -> PlanResult:
@@ -316,7 +317,7 @@ class _Attempt:
             if self.left() <= 0:
                 return self.timed_out()
             run = fast_downward.run(
-                pddl_text(model, level),
+                pddl_text(model, level, without_axioms=not search.axioms),
                 list(search.arguments),
                 self.left(),
                 translate_options=self.planner.translate_options,

@@ -117,11 +117,21 @@ def _restricted(model: Model, level: str, allowed: dict[str, frozenset[tuple[str
     for instances in allowed.values():
         for instance in instances:
             keep.update(instance)
-    used = [model.schemas[name] for name, instances in allowed.items() if instances]
-    for q in _quantifiers([model.goal, *(s.precondition for s in used)]):
+    # each quantifier with the values its formula's parameters take: none in the goal, each
+    # allowed instance's (as far as the quantifier names them) in a pre-condition
+    contexts: list[tuple[Quantified, list[dict[Var, str]]]] = [(q, [{}]) for q in _quantifiers([model.goal])]
+    for name, instances in allowed.items():
+        schema = model.schemas[name]
+        for q in _quantifiers([schema.precondition]):
+            named = [k for k, p in enumerate(schema.parameters) if p in _parameters_in(q, schema.parameters)]
+            seen = {tuple(i[k] for k in named) for i in instances}
+            contexts.append(
+                (q, [{schema.parameters[k]: v for k, v in zip(named, values, strict=True)} for values in seen])
+            )
+    for q, envs in contexts:
         for v in q.variables:
             for o in model.objects_of(v.type):
-                if o not in keep and not _indifferent(model, q, v, o):
+                if o not in keep and not all(_indifferent(model, q, {**env, v: o}, o) for env in envs):
                     keep.add(o)
     readers = _Readers(model, allowed)
     facts = frozenset(f for f in model.init if all(o in keep for o in f[1:]) and readers.reads(f))
@@ -473,12 +483,16 @@ def _quantifiers(formulas: list[Formula]) -> Iterator[Quantified]:
             yield from _quantifiers(list(f.operands))
 
 
-def _indifferent(model: Model, q: Quantified, v: Var, o: str) -> bool:
-    """Whether ``o``, which no kept action instance names, cannot change ``q``'s truth: its facts
-    (fixed at their initial values) make ``q``'s body false for ``exists``, true for ``forall``,
-    whatever the facts of other objects are."""
-    value = _three_valued(q.body, {v: o}, o, model.init)
-    return value is (q.kind == "forall")
+def _indifferent(model: Model, q: Quantified, env: dict[Var, str], o: str) -> bool:
+    """Whether ``o`` (bound in ``env``), which no kept action instance names, cannot change
+    ``q``'s truth: its facts (fixed at their initial values) make ``q``'s body false for
+    ``exists``, true for ``forall``, whatever the facts of other objects are."""
+    return _three_valued(q.body, env, o, model.init) is (q.kind == "forall")
+
+
+def _parameters_in(f: Formula, parameters: tuple[Var, ...]) -> set[Var]:
+    """The parameters among ``parameters`` that ``f`` names."""
+    return {a for atom in atoms(f) for a in atom.args if isinstance(a, Var) and a in parameters}
 
 
 def _three_valued(f: Formula, env: dict[Var, str], o: str, init: frozenset[Fact]) -> bool | None:

@@ -34,13 +34,15 @@ DEFAULT_SEARCH = "first"
 @dataclass(frozen=True)
 class Search:
     """A search: its name, the driver's arguments, whether it improves plans until the
-    timeout (``anytime``) and whether a sub-problem may stand for the problem (``restrict``:
-    only when any plan will do)."""
+    timeout (``anytime``), whether a sub-problem may stand for the problem (``restrict``:
+    only when any plan will do) and whether its heuristics take axioms (``axioms``: else
+    quantified conditions are expanded first, see :mod:`~skiros.task.planning.pddl_text`)."""
 
     name: str
     arguments: tuple[str, ...]
     anytime: bool = False
     restrict: bool = False
+    axioms: bool = True
 
 
 #: LAMA's first iteration without the landmark heuristic
@@ -50,7 +52,7 @@ SEARCHES = {
     "first": Search("first", ("--search", _GREEDY_FF), restrict=True),
     "lama-first": Search("lama-first", ("--alias", "lama-first"), restrict=True),
     "anytime": Search("anytime", ("--alias", "seq-sat-lama-2011"), anytime=True),
-    "optimal": Search("optimal", ("--alias", "seq-opt-lmcut")),
+    "optimal": Search("optimal", ("--alias", "seq-opt-lmcut"), axioms=False),
 }
 
 

@@ -30,7 +30,7 @@ from skiros.task.planning.model import (
     negation,
 )
 
-#: how many search nodes pass between two looks at the clock
+#: how many search nodes pass between two looks at the clock (the first looks)
 _CLOCK_EVERY = 2048
 
 
@@ -201,7 +201,7 @@ class Evaluator:
 
     def _tick(self) -> None:
         self._nodes += 1
-        if self.deadline is not None and self._nodes % _CLOCK_EVERY == 0 and time.perf_counter() > self.deadline:
+        if self.deadline is not None and self._nodes % _CLOCK_EVERY == 1 and time.perf_counter() > self.deadline:
             raise DeadlineExceeded()
 
 

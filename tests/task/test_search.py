@@ -1,0 +1,91 @@
+"""Choosing Fast Downward's search: ``planning: {search: …}`` or ``optimal: true`` in a task file,
+``PlanningOptions(search=…)`` from Python; an optimal plan is a shortest one, an anytime search
+keeps the best plan it found within the timeout, a bad name is an error at its line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from skills.common.wm_pick_place import WmPick, WmPlace
+from skiros.task import TaskManager
+from skiros.task.planning.executor import PlanningOptions
+from skiros.task.planning.planner import Planner
+from skiros.task.planning.search import SEARCHES, search_named
+from skiros.task.yaml_document import TaskFileError
+from tests.task.conftest import TASKS
+from tests.task.test_plan_execution import make_tm, make_world
+from tests.task.test_plan_validator import up_says_valid
+from tests.task.test_relevance import problem
+
+#: a part that has to make room: with alternator 1 in the gripper, put alternator 2 and the
+#: compressor away (the shortest plan is 5 steps: place, pick, place, pick, place)
+MAKE_ROOM = [
+    {"relation": "skiros:contain", "subject": ":compartment_a", "object": ":alternator_2"},
+    {"relation": "skiros:contain", "subject": ":compartment_b", "object": ":compressor_1"},
+]
+
+
+@pytest.mark.parametrize("search", ["first", "lama-first", "anytime", "optimal", "astar(blind())"])
+def test_every_search_gives_a_valid_plan(search: str) -> None:
+    wm = make_world()
+    with wm.transaction() as tx:
+        tx.reparent(":alternator_1", ":gripper")
+    pp = problem(wm, MAKE_ROOM)
+    timeout = 3.0 if search == "anytime" else 30.0
+    result = Planner("fast-downward", timeout=timeout, search=search).solve(pp)
+    assert result.ok and result.validated and result.search == search, result
+    assert up_says_valid(pp, result.actions)
+    if search in ("optimal", "astar(blind())"):
+        assert len(result.steps) == 5
+        assert result.instances is None  # the whole problem: no shorter plan is cut away
+    assert result.seconds <= timeout + 1.0  # the anytime search stops at the timeout, with its best plan
+
+
+def test_the_task_file_chooses_the_search(tmp_path: Path) -> None:
+    text = (TASKS / "wm_goal.yaml").read_text()
+    optimal = tmp_path / "optimal.yaml"
+    optimal.write_text(text.replace("  max_replans: 3\n", "  max_replans: 3\n  optimal: true\n"))
+    tm, task = TaskManager.from_task_file(optimal, trace=False)
+    assert PlanningOptions.of(task).search == "optimal"
+    _problem, result = tm.plan(task)
+    assert result.ok and result.search == "optimal" and len(result.steps) == 4
+    anytime = tmp_path / "anytime.yaml"
+    anytime.write_text(text.replace("  timeout: 10 ", "  search: anytime\n  timeout: 2 "))
+    tm, task = TaskManager.from_task_file(anytime, trace=False)
+    _problem, result = tm.plan(task)
+    assert result.ok and result.search == "anytime"
+
+
+@pytest.mark.parametrize(
+    ("setting", "message"),
+    [
+        ("  search: fastest\n", "planning.search: unknown search 'fastest'"),
+        ("  search: anytime\n  optimal: true\n", "optimal: true asks for the optimal search, but search: is anytime"),
+    ],
+)
+def test_a_bad_search_is_an_error_at_its_line(tmp_path: Path, setting: str, message: str) -> None:
+    text = (TASKS / "wm_goal.yaml").read_text().replace("  max_replans: 3\n", "  max_replans: 3\n" + setting)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text)
+    tm, task = TaskManager.from_task_file(bad, trace=False)
+    with pytest.raises(TaskFileError, match=message) as caught:
+        PlanningOptions.of(task)
+    line = next(i for i, row in enumerate(text.splitlines(), 1) if row.startswith("  search:"))
+    assert caught.value.line == line and str(bad) in str(caught.value)
+    tm.close()
+
+
+def test_search_names() -> None:
+    assert set(SEARCHES) == {"first", "lama-first", "anytime", "optimal"}
+    assert search_named("first").restrict and not search_named("optimal").restrict
+    assert search_named("anytime").anytime
+    assert search_named("eager_greedy([ff()])").arguments == ("--search", "eager_greedy([ff()])")
+    with pytest.raises(ValueError, match="unknown search"):
+        search_named("quick")
+    with pytest.raises(ValueError, match="unknown search"):
+        PlanningOptions(search="quick")
+    tm = make_tm([WmPick, WmPlace])
+    handle = tm.achieve(MAKE_ROOM, options=PlanningOptions(optimal=True))
+    assert handle.ok and handle.attempts[0].plan.search == "optimal"
