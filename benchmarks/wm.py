@@ -70,6 +70,9 @@ _GOAL_INSTANCES = 1e-3
 _GOAL_RELATIONS = 50e-6
 _GOAL_POSE = 50e-6
 _GOAL_REPARENT_RATIO = 2.0
+#: a single small transaction (issue [PERF] 20: ~190 µs before), and loading the 10k scene (~2 s before)
+_GOAL_SMALL_TX = 50e-6
+_GOAL_LOAD = 0.5
 
 
 # -- names --------------------------------------------------------------------------------
@@ -290,6 +293,17 @@ def bench_ours(world: GeneratedWorld, repeats: int, tmp: Path, progress: Callabl
         if wm.parent_of(node) != parents[0]:
             move(node, parents[0])
 
+    progress("ours: a small transaction")
+    labels = ("probe", "probe, relabelled")
+    state = [0]
+
+    def relabel() -> None:
+        state[0] ^= 1
+        with wm.transaction() as tx:
+            tx.set_label(world.probe, labels[state[0]])
+
+    results["small_tx"] = time_batched(relabel, repeats)
+
     progress(f"ours: {ADDS} adds in one transaction")
     items = _new_parts(world, random.Random(SEED + 1))
 
@@ -383,6 +397,13 @@ class RdflibBaseline:
             f"WHERE {{ VALUES ?edge {{ skiros:contain skiros:hasA }} ?old ?edge <{element}> . <{element}> {old} }}"
         )
 
+    def relabel(self, element: str, label: str) -> None:
+        """One DELETE/INSERT update of the element's label."""
+        self.update(
+            f'DELETE {{ <{element}> rdfs:label ?old }} INSERT {{ <{element}> rdfs:label "{label}" }} '
+            f"WHERE {{ <{element}> rdfs:label ?old }}"
+        )
+
     def add_parts(self, parent: str, items: list[tuple[str, str, Pose]]) -> None:
         """INSERT DATA updates with the same triples as ours, ``_INSERT_CHUNK`` elements per update.
 
@@ -456,6 +477,14 @@ def bench_baseline(world: GeneratedWorld, repeats: int, tmp: Path, progress: Cal
         if len(base.query(f"SELECT ?x WHERE {{ <{parents[0]}> skiros:contain <{node}> }}")) == 0:
             toggle()
 
+    labels, state = ("probe", "probe, relabelled"), [0]
+
+    def relabel() -> None:
+        state[0] ^= 1
+        base.relabel(world.probe, labels[state[0]])
+
+    results["small_tx"] = time_slow(relabel, repeats)
+
     progress(f"baseline: {ADDS} adds ({_INSERT_CHUNK} per INSERT DATA update)")
     items = _new_parts(world, random.Random(SEED + 1))
     ids = [e for e, _, _ in items]
@@ -488,6 +517,10 @@ def _goal(op: str, ours: dict[str, Stat], small_name: str) -> str:
     if op.startswith("reparent_") and op != small_name:
         ratio = m / ours[small_name].median
         return f"×{ratio:.2f} of {SMALL_DESCENDANTS}-desc (< ×2) {verdict(ratio < _GOAL_REPARENT_RATIO)}"
+    if op in (small_name, "small_tx"):
+        return f"< 50 µs {verdict(m < _GOAL_SMALL_TX)}"
+    if op == "load":
+        return f"< 0.5 s {verdict(m < _GOAL_LOAD)}"
     return ""
 
 

@@ -23,6 +23,7 @@ from skiros.world import namespaces as ns
 from skiros.world.pose import IDENTITY, Pose
 
 _POSE_INDEX = {p: i for i, p in enumerate(ns.POSE_PROPERTIES)}
+_RDF_TYPE = ns.RDF_TYPE
 
 
 class GraphIndex:
@@ -43,27 +44,45 @@ class GraphIndex:
     # -- writes -----------------------------------------------------------------------
     def add(self, s: str, p: str, o: object) -> bool:
         """Add a triple; False if it was already there."""
-        if p == ns.RDF_TYPE:
-            types = self.types.setdefault(s, [])
-            if o in types:
+        if p == _RDF_TYPE:
+            types = self.types.get(s)
+            if types is None:
+                types = self.types[s] = []
+            elif o in types:
                 return False
             types.append(o)  # type: ignore[arg-type]
-            self.members.setdefault(o, {})[s] = None  # type: ignore[arg-type]
+            members = self.members.get(o)  # type: ignore[arg-type]
+            if members is None:
+                members = self.members[o] = {}  # type: ignore[index]
+            members[s] = None
             self.triple_count += 1
             return True
+        by_p = self.out.get(s)
+        if by_p is None:
+            by_p = self.out[s] = {}
         if p in self._object_predicates:
-            targets = self.out.setdefault(s, {}).setdefault(p, {})
-            if o in targets:
+            targets = by_p.get(p)
+            if targets is None:
+                targets = by_p[p] = {}
+            elif o in targets:
                 return False
             targets[o] = None
             self.triple_count += 1
-            self.inn.setdefault(o, {}).setdefault(p, {})[s] = None  # type: ignore[arg-type]
+            incoming = self.inn.get(o)  # type: ignore[arg-type]
+            if incoming is None:
+                incoming = self.inn[o] = {}  # type: ignore[index]
+            subjects = incoming.get(p)
+            if subjects is None:
+                subjects = incoming[p] = {}
+            subjects[s] = None
             if p in self._tree_predicates:
                 self.parents.setdefault(o, []).append((s, p))  # type: ignore[arg-type]
                 self.children.setdefault(s, {})[o] = p  # type: ignore[index]
             return True
-        values = self.out.setdefault(s, {}).setdefault(p, [])
-        if o in values and _same(values, o):
+        values = by_p.get(p)
+        if values is None:
+            values = by_p[p] = []
+        elif o in values and _same(values, o):
             return False
         values.append(o)
         self.triple_count += 1
@@ -128,6 +147,19 @@ class GraphIndex:
         elif p in _POSE_INDEX:
             self._pose_cache.pop(s, None)
         return True
+
+    def replace_value(self, s: str, p: str, value: object) -> list:
+        """Make ``value`` the only value of the data property ``p`` of ``s`` and return the values
+        it replaced (a pose write: seven of these, where a remove and an add would be fourteen)."""
+        by_p = self.out.get(s)
+        if by_p is None:
+            by_p = self.out[s] = {}
+        old = by_p.get(p) or []
+        by_p[p] = [value]
+        self.triple_count += 1 - len(old)
+        if p in _POSE_INDEX:
+            self._pose_cache.pop(s, None)
+        return old
 
     # -- reads ------------------------------------------------------------------------
     def exists(self, element: str) -> bool:

@@ -32,14 +32,20 @@ _INT_TYPES = {
 }
 
 Value = str | float | int | bool
+_RDF_TYPE, _OWL_ONTOLOGY, _OWL_IMPORTS, _XSD_DOUBLE, _XSD_STRING = (
+    ox.NamedNode(i) for i in (ns.RDF_TYPE, ns.OWL_ONTOLOGY, ns.OWL_IMPORTS, ns.XSD_DOUBLE, ns.XSD_STRING)
+)
 
 
 @dataclass
 class ParsedFile:
-    """The triples of one file with its prefixes, ontology IRI and imports."""
+    """The triples of one file with its prefixes, ontology IRI and imports. ``triples`` are
+    the parser's statements as it gives them (quads of the default graph, which have the
+    ``subject``, ``predicate`` and ``object`` of a triple: building 100 000 triples again costs
+    as much as parsing them)."""
 
     path: str
-    triples: list[ox.Triple]
+    triples: list[ox.Quad | ox.Triple]
     prefixes: dict[str, str]
     ontology_iri: str | None = None
     imports: list[str] = field(default_factory=list)
@@ -92,13 +98,14 @@ def read_rdf(path: str | os.PathLike[str]) -> ParsedFile:
             reason = re.sub(r" \(line \d+\)$", "", match.group(3).strip())
             raise ParseError(reason, path, int(match.group(1)), int(match.group(2))) from None
         raise ParseError(message, path, getattr(exc, "lineno", None), getattr(exc, "offset", None)) from None
-    triples = [ox.Triple(q.subject, q.predicate, q.object) for q in quads]
-    parsed = ParsedFile(path, triples, dict(parser.prefixes))
-    for t in triples:
-        p = t.predicate.value
-        if p == ns.RDF_TYPE and t.object.value == ns.OWL_ONTOLOGY and isinstance(t.subject, ox.NamedNode):
-            parsed.ontology_iri = parsed.ontology_iri or t.subject.value
-        elif p == ns.OWL_IMPORTS and isinstance(t.object, ox.NamedNode):
+    parsed = ParsedFile(path, quads, dict(parser.prefixes))
+    rdf_type, ontology, imports = _RDF_TYPE, _OWL_ONTOLOGY, _OWL_IMPORTS
+    for t in quads:
+        p = t.predicate
+        if p == rdf_type:
+            if t.object == ontology and type(t.subject) is ox.NamedNode:
+                parsed.ontology_iri = parsed.ontology_iri or t.subject.value
+        elif p == imports and type(t.object) is ox.NamedNode:
             parsed.imports.append(t.object.value)
     return parsed
 
@@ -144,6 +151,18 @@ def to_python(literal: ox.Literal) -> Value:
     except ValueError:
         return text
     return text
+
+
+def literal_value(literal: ox.Literal, datatype: str | None) -> Value:
+    """``coerce(to_python(literal), datatype)``, with a quick way for the common doubles and strings."""
+    if datatype == ns.XSD_DOUBLE and literal.datatype == _XSD_DOUBLE:
+        try:
+            return float(literal.value)
+        except ValueError:
+            pass  # the general way says what is wrong
+    elif datatype == ns.XSD_STRING and literal.datatype == _XSD_STRING and not literal.language:
+        return literal.value
+    return coerce(to_python(literal), datatype)
 
 
 def coerce(value: object, datatype: str | None) -> Value:

@@ -8,8 +8,10 @@ saving writes through a temporary file and a rename.
 
 from __future__ import annotations
 
+import gc
 import os
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +20,7 @@ import pyoxigraph as ox
 from skiros.world import namespaces as ns
 from skiros.world.errors import ParseError, SanityCheckError
 from skiros.world.ontology import Ontology, OntologyCatalog, ParsedFileRef, load_with_imports
-from skiros.world.rdf_io import ParsedFile, coerce, read_rdf, serialize_turtle, to_python, write_atomically
+from skiros.world.rdf_io import ParsedFile, literal_value, read_rdf, serialize_turtle, to_python, write_atomically
 from skiros.world.store import HEADER_GRAPH, ONTOLOGY_GRAPH, WORLD_GRAPH, OxigraphStore, TripleStore
 from skiros.world.world_model import DEFAULT_WORLD_NAMESPACE, WorldModel
 
@@ -54,6 +56,16 @@ def load_scene(
     catalog: OntologyCatalog | None = None,
 ) -> WorldModel:
     """A world model holding the scene in ``path`` (see the module docstring)."""
+    with collector_paused():
+        return _load_scene(path, ontologies, store, catalog)
+
+
+def _load_scene(
+    path: str | os.PathLike[str],
+    ontologies: Iterable[str | os.PathLike[str]],
+    store: TripleStore | None,
+    catalog: OntologyCatalog | None,
+) -> WorldModel:
     parsed = read_rdf(path)
     catalog = catalog or OntologyCatalog()
     ontology = load_ontology_for(parsed, ontologies, catalog)
@@ -64,12 +76,16 @@ def load_scene(
     for prefix, iri in parsed.prefixes.items():
         if prefix:
             wm.ns.bind(prefix, iri)
-    triples = _scene_triples(wm, parsed)
     try:
-        wm._ingest(triples)
+        wm._ingest(_scene_triples(wm, parsed))  # checked and indexed in one pass
     except SanityCheckError as exc:
         iri = wm.iri(exc.element) if ":" in exc.element else exc.element
-        has_world = any(p == ns.RDF_TYPE and wm.ontology.is_subclass(str(o), ns.WORLD) for _, p, o in triples)
+        has_world = any(
+            t.predicate.value == ns.RDF_TYPE
+            and type(t.object) is ox.NamedNode
+            and wm.ontology.is_subclass(t.object.value, ns.WORLD)
+            for t in parsed.triples
+        )
         needs_root = exc.check == "tree" and not has_world
         hint = " (a scene needs one skiros:World individual as the root)" if needs_root else ""
         line = parsed.subject_line_of(iri) or parsed.line_of(iri)
@@ -78,48 +94,74 @@ def load_scene(
     return wm
 
 
-def _scene_triples(wm: WorldModel, parsed: ParsedFile) -> list[tuple[str, str, object]]:
-    """Scene statements as (s, p, value) after checking them against the ontology."""
+def _scene_triples(wm: WorldModel, parsed: ParsedFile) -> Iterator[tuple[str, str, object]]:
+    """Scene statements as (s, p, value), each checked against the ontology as it comes (what a
+    predicate is — a type, a relation or a data property of some datatype — is looked up once)."""
     onto, short = wm.ontology, wm.ns.compact
-    result: list[tuple[str, str, object]] = []
+    header = parsed.ontology_iri
+    named, literal = ox.NamedNode, ox.Literal
+    kinds: dict[str, Any] = {}  # predicate -> _TYPE, _RELATION or the data property's datatype
 
     def fail(message: str, iri: str) -> ParseError:
         return ParseError(message, parsed.path, parsed.line_of(iri))
 
     for t in parsed.triples:
-        s_term, p, o_term = t.subject, t.predicate.value, t.object
-        if parsed.ontology_iri and isinstance(s_term, ox.NamedNode) and s_term.value == parsed.ontology_iri:
-            wm.header.append(t)
-            continue
-        if not isinstance(s_term, ox.NamedNode):
+        s_term, o_term = t.subject, t.object
+        if type(s_term) is not named:
             raise ParseError("blank nodes are not supported in scenes: give every element an IRI", parsed.path)
         s = s_term.value
-        if p == ns.RDF_TYPE:
-            if not isinstance(o_term, ox.NamedNode):
-                raise fail(f"rdf:type of {short(s)} must be a class", s)
-            if o_term.value == ns.OWL_NAMED_INDIVIDUAL:
-                continue
-            if not onto.is_class(o_term.value):
-                raise fail(
-                    f"unknown class {short(o_term.value)}{onto.suggest(o_term.value)} for {short(s)}", o_term.value
-                )
-            result.append((s, p, o_term.value))
+        if s == header:
+            wm.header.append(ox.Triple(s_term, t.predicate, o_term))
             continue
-        info = onto.property(p)
-        if info is None:
-            raise fail(f"unknown property {short(p)}{onto.suggest(p, 'property')} on {short(s)}", p)
-        if info.kind == "object":
-            if not isinstance(o_term, ox.NamedNode):
+        p = t.predicate.value
+        kind = kinds.get(p)
+        if kind is None:
+            if p == ns.RDF_TYPE:
+                kind = _TYPE
+            else:
+                info = onto.property(p)
+                if info is None:
+                    raise fail(f"unknown property {short(p)}{onto.suggest(p, 'property')} on {short(s)}", p)
+                kind = _RELATION if info.kind == "object" else (info.datatype or "")
+            kinds[p] = kind
+        if kind is _TYPE:
+            if type(o_term) is not named:
+                raise fail(f"rdf:type of {short(s)} must be a class", s)
+            cls = o_term.value
+            if cls == ns.OWL_NAMED_INDIVIDUAL:
+                continue
+            if not onto.is_class(cls):
+                raise fail(f"unknown class {short(cls)}{onto.suggest(cls)} for {short(s)}", cls)
+            yield s, p, cls
+        elif kind is _RELATION:
+            if type(o_term) is not named:
                 raise fail(f"{short(p)} of {short(s)} must point to an element, not a literal", s)
-            result.append((s, p, o_term.value))
+            yield s, p, o_term.value
         else:
-            if not isinstance(o_term, ox.Literal):
+            if type(o_term) is not literal:
                 raise fail(f"{short(p)} of {short(s)} must be a literal value, not {o_term}", s)
             try:
-                result.append((s, p, coerce(to_python(o_term), info.datatype)))
+                value = literal_value(o_term, kind or None)
             except ValueError as exc:
-                raise fail(f"{short(p)} of {short(s)}: {exc} (range {short(info.datatype or '')})", s) from None
-    return result
+                raise fail(f"{short(p)} of {short(s)}: {exc} (range {short(kind)})", s) from None
+            yield s, p, value
+
+
+_TYPE, _RELATION = object(), object()
+
+
+@contextmanager
+def collector_paused() -> Iterator[None]:
+    """Python's cyclic garbage collector off for a bulk load: loading makes no reference cycles
+    to collect, but every collection would walk the growing indexes again (a third of the time
+    to load 10 000 elements). It is turned back on, if it was on, at the end."""
+    was_on = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_on:
+            gc.enable()
 
 
 def scene_triples_for_saving(wm: WorldModel) -> list[ox.Triple]:
@@ -160,7 +202,7 @@ def _write_meta(wm: WorldModel) -> None:
     triples += [
         ox.Triple(meta, ox.NamedNode(_META_PREFIX), ox.Literal(f"{p}={iri}")) for p, iri in wm.ns.prefixes.items()
     ]
-    wm._store.replace_graph(HEADER_GRAPH, list(wm.header) + triples)
+    wm._raw_store.replace_graph(HEADER_GRAPH, list(wm.header) + triples)  # a graph of its own: no sync
 
 
 def open_persistent(

@@ -30,7 +30,9 @@ class QueryError(WorldModelError):
 
 
 class TripleStore(Protocol):
-    """What the world model needs from an RDF store."""
+    """What the world model needs from an RDF store. A store may say it is not ``durable``
+    (in memory): the world model then brings it up to date only when it is read (a store
+    that does not say is taken for durable and gets every commit at once)."""
 
     def apply(self, graph: str, added: Iterable[ox.Triple], removed: Iterable[ox.Triple]) -> None:
         """Remove then add triples in ``graph``, atomically."""
@@ -65,6 +67,11 @@ class OxigraphStore:
             self._store = ox.Store(self.path)
         except OSError as exc:
             raise WorldModelError(f"cannot open the world store at {self.path}: {exc}") from None
+
+    @property
+    def durable(self) -> bool:
+        """On disk: every commit is written at once."""
+        return self.path is not None
 
     def apply(self, graph: str, added: Iterable[ox.Triple], removed: Iterable[ox.Triple]) -> None:
         g = ox.NamedNode(graph)
@@ -145,6 +152,8 @@ class RdflibStore:
 
         self._rdflib = rdflib
         self._dataset = rdflib.Dataset(default_union=True)
+
+    durable = False
 
     def apply(self, graph: str, added: Iterable[ox.Triple], removed: Iterable[ox.Triple]) -> None:
         g = self._dataset.graph(self._rdflib.URIRef(graph))

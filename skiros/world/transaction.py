@@ -45,9 +45,24 @@ class Transaction:
             self._undo.append((True, s, p, o))
             self._touch(s, p, o)
 
+    def add_all_resolved(self, triples: Iterable[tuple[str, str, object]]) -> None:
+        """``add_resolved`` of many statements (a scene being loaded), with the lookups hoisted."""
+        add, undo, touch = self._index.add, self._undo.append, self.touched.add
+        relations = self._wm._object_predicates
+        for s, p, o in triples:
+            if add(s, p, o):
+                undo((True, s, p, o))
+                touch(s)
+                if p in relations:
+                    touch(o)  # type: ignore[arg-type]
+
     def remove_triple(self, s: str, p: str, o: object) -> None:
         """Retract one statement if present."""
         s, p, o = self._resolve(s, p, o)
+        self._remove_resolved(s, p, o)
+
+    def _remove_resolved(self, s: str, p: str, o: object) -> None:
+        """``remove_triple`` of a statement in full IRIs, as the index holds it."""
         if self._index.remove(s, p, o):
             self._undo.append((False, s, p, o))
             self._touch(s, p, o)
@@ -91,6 +106,8 @@ class Transaction:
 
     def net_changes(self) -> tuple[list[tuple[str, str, object]], list[tuple[str, str, object]]]:
         """(added, removed) triples of the transaction, with add-then-remove pairs cancelled."""
+        if all(entry[0] for entry in self._undo):  # only additions: each one a triple that was not there
+            return [(s, p, o) for _, s, p, o in self._undo], []
         state: dict[tuple, tuple[bool, tuple[str, str, object]]] = {}
         for added, s, p, o in self._undo:
             key = (s, p, type(o), o)
@@ -252,8 +269,11 @@ class Transaction:
             node = self._index.parent(node)
         old_parent, old_relation = edge
         pose = wm.pose_of(e, target) if keep_world_pose else self._index.local_pose(e)
-        self.remove_triple(old_parent, old_relation, e)
-        self.add_triple(target, wm.iri(relation) if relation else old_relation, e)
+        self._remove_resolved(old_parent, old_relation, e)
+        if relation:
+            self.add_triple(target, wm.iri(relation), e)  # checked: a known object property
+        else:
+            self.add_resolved(target, old_relation, e)
         self._write_pose(e, pose)
 
     def _write_pose(self, e: str, pose: Pose) -> None:
@@ -261,13 +281,26 @@ class Transaction:
             pose = Pose(tuple(pose.position), tuple(pose.orientation)).validated()  # type: ignore[arg-type]
         except (PoseError, TypeError, ValueError) as exc:
             raise SanityCheckError("pose", self._wm.ns.compact(e), str(exc)) from None
+        index, undo = self._index, self._undo
+        changed = False
         for p, v in zip(ns.POSE_PROPERTIES, (*pose.position, *pose.orientation), strict=True):
-            current = self._index.values(e, p)
-            if len(current) == 1 and current[0] == v:
-                continue
-            for old in list(current):
-                self.remove_triple(e, p, old)
-            self.add_triple(e, p, 0.0 if v == 0 else v)
+            v = 0.0 if v == 0 else float(v)  # the values as the ontology types them (xsd:double)
+            current = index.values(e, p)
+            if any(c == v and type(c) is float for c in current):
+                if len(current) == 1:
+                    continue
+                for old in list(current):
+                    if index.remove(e, p, old):
+                        undo.append((False, e, p, old))
+                index.add(e, p, v)
+                undo.append((True, e, p, v))
+            else:
+                for old in index.replace_value(e, p, v):
+                    undo.append((False, e, p, old))
+                undo.append((True, e, p, v))
+            changed = True
+        if changed:
+            self.touched.add(e)
 
     # -- templates --------------------------------------------------------------------
     def instantiate(

@@ -4,6 +4,12 @@ Reads (*ask*) come from in-memory indexes (:mod:`skiros.world.graph_index`); wri
 (*tell*) go through transactions (:mod:`skiros.world.transaction`) with sanity checks
 and rollback; committed triples land in an RDF store (:mod:`skiros.world.store`) for
 SPARQL and persistence. Several world models can live in one process.
+
+A durable store (on disk) gets every commit as it happens. An in-memory store only serves
+SPARQL, so it follows the indexes lazily: a commit records its net changes, and the next
+SPARQL query (or anything else that reads the store) applies what was recorded first —
+turning every changed triple into RDF terms and writing it costs more than the rest of a
+small transaction, and more than parsing, checking and indexing a whole scene.
 """
 
 from __future__ import annotations
@@ -12,21 +18,21 @@ import itertools
 import logging
 import threading
 from collections.abc import Iterable, Iterator
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager
 from itertools import chain
 from typing import TYPE_CHECKING, Any
 
 import pyoxigraph as ox
 
 from skiros.world import namespaces as ns
-from skiros.world.changes import ChangeSet, Subscriber, Subscription
+from skiros.world.changes import ChangeSet, Subscriber, Subscription, Triple
 from skiros.world.element import Element, Relation
 from skiros.world.errors import UnknownElementError
 from skiros.world.graph_index import GraphIndex
 from skiros.world.ontology import Ontology
 from skiros.world.pose import Pose
 from skiros.world.rdf_io import Value, to_literal, to_python
-from skiros.world.sanity import check_elements
+from skiros.world.sanity import OntologyFacts, check_elements
 from skiros.world.store import ONTOLOGY_GRAPH, WORLD_GRAPH, OxigraphStore, TripleStore
 from skiros.world.transaction import Change, Transaction
 
@@ -61,8 +67,16 @@ class WorldModel:
         self._object_predicates = frozenset(p for p, info in self.ontology.properties.items() if info.kind == "object")
         self._index = GraphIndex(self._object_predicates, self.ontology.tree_predicates)
         self._datatypes = {p: info.datatype for p, info in self.ontology.properties.items() if info.kind != "object"}
+        self._ontology_facts = OntologyFacts(self.ontology)
         self._nodes: dict[str, ox.NamedNode] = {}
-        self._store: TripleStore = store if store is not None else OxigraphStore()
+        self._raw_store: TripleStore = store if store is not None else OxigraphStore()
+        #: a store on disk takes each commit at once; an in-memory one is brought up to date when read
+        self._durable = bool(getattr(self._raw_store, "durable", True))
+        # commits not yet in an in-memory store: the first as it came (a loaded scene, say), the
+        # later ones merged into their net effect (a triple added and removed again cancels out)
+        self._pending_first: tuple[list[Triple], list[Triple]] | None = None
+        self._pending_net: dict[tuple, tuple[bool, Triple]] = {}
+        self._pending_ontology = False
         self._lock = threading.RLock()
         self._tx: Transaction | None = None
         self._tx_owner: int | None = None
@@ -72,7 +86,10 @@ class WorldModel:
         self.revision = 0
         #: statements about the scene file itself (its owl:Ontology header), kept for saving
         self.header: list[ox.Triple] = []
-        self._store.replace_graph(ONTOLOGY_GRAPH, self.ontology.triples)
+        if self._durable:
+            self._raw_store.replace_graph(ONTOLOGY_GRAPH, self.ontology.triples)
+        else:
+            self._pending_ontology = True
         if create_root:
             with self.transaction() as tx:
                 tx.add_element(ns.WORLD, id=namespace + "world", label="world")
@@ -97,36 +114,32 @@ class WorldModel:
                 return candidate
 
     # -- tell -------------------------------------------------------------------------
-    @contextmanager
-    def transaction(self) -> Iterator[Transaction]:
+    def transaction(self) -> AbstractContextManager[Transaction]:
         """A block of changes that commits as a whole or not at all.
 
         Nested blocks join the outer one. Writers from other threads wait for the lock; so do
         readers inside :meth:`reading`. Plain queries do not lock, so a query from another
         thread may observe a transaction in progress.
         """
-        me = threading.get_ident()
-        if self._tx is not None and self._tx_owner == me:
-            yield self._tx
-            return
-        with self._lock:
-            tx = Transaction(self)
-            self._tx, self._tx_owner = tx, me
-            try:
-                yield tx
-                added, removed = tx.net_changes()
-                check_elements(self, tx.touched, added, removed)
-                self._store.apply(WORLD_GRAPH, [self._to_ox(t) for t in added], [self._to_ox(t) for t in removed])
-            except BaseException:
-                tx.rollback()
-                raise
-            finally:
-                self._tx, self._tx_owner = None, None
-            if added or removed:
-                self.revision += 1
-                change = ChangeSet(tuple(added), tuple(removed), self.revision)
-        if added or removed:
-            self._notify(change)
+        return _Commit(self)
+
+    def _commit(self, tx: Transaction) -> ChangeSet | None:
+        """Check a finished transaction and commit it (the caller holds the lock); the change
+        to announce, if any. A failed check rolls it back and raises."""
+        try:
+            added, removed = tx.net_changes()
+            check_elements(self, tx.touched, added, removed)
+            if self._durable:
+                self._raw_store.apply(WORLD_GRAPH, [self._to_ox(t) for t in added], [self._to_ox(t) for t in removed])
+            elif added or removed:
+                self._defer(added, removed)
+        except BaseException:
+            tx.rollback()
+            raise
+        if not (added or removed):
+            return None
+        self.revision += 1
+        return ChangeSet(tuple(added), tuple(removed), self.revision)
 
     @contextmanager
     def reading(self) -> Iterator[WorldModel]:
@@ -155,6 +168,44 @@ class WorldModel:
                 callback(change)
             except Exception:  # a monitor's bug must not undo a committed change
                 log.exception("world-model subscriber %r failed", callback)
+
+    # -- the store ---------------------------------------------------------------------
+    @property
+    def _store(self) -> TripleStore:
+        """The RDF store, up to date with every commit."""
+        if self._pending_first is not None or self._pending_ontology:
+            self._sync_store()
+        return self._raw_store
+
+    def _defer(self, added: list[Triple], removed: list[Triple]) -> None:
+        """Record a commit's changes for the in-memory store, in time proportional to them."""
+        if self._pending_first is None:
+            self._pending_first = (added, removed)
+            return
+        net = self._pending_net
+        for flag, triples in ((False, removed), (True, added)):
+            for t in triples:
+                key = (t[0], t[1], type(t[2]), t[2])
+                previous = net.get(key)
+                if previous is not None and previous[0] != flag:
+                    del net[key]
+                else:
+                    net[key] = (flag, t)
+
+    def _sync_store(self) -> None:
+        with self._lock:
+            store, to_ox = self._raw_store, self._to_ox
+            if self._pending_ontology:
+                store.replace_graph(ONTOLOGY_GRAPH, self.ontology.triples)
+                self._pending_ontology = False
+            if self._pending_first is not None:
+                added, removed = self._pending_first
+                store.apply(WORLD_GRAPH, [to_ox(t) for t in added], [to_ox(t) for t in removed])
+                net = self._pending_net.values()
+                adds, removes = [to_ox(t) for a, t in net if a], [to_ox(t) for a, t in net if not a]
+                if adds or removes:
+                    store.apply(WORLD_GRAPH, adds, removes)
+                self._pending_first, self._pending_net = None, {}
 
     def _to_ox(self, triple: tuple[str, str, object]) -> ox.Triple:
         s, p, o = triple
@@ -454,17 +505,55 @@ class WorldModel:
         """Add triples that a loader already checked against the ontology (full IRIs, values of
         the right type), in one transaction; the sanity checks still run at its end."""
         with self.transaction() as tx:
-            for s, p, o in triples:
-                tx.add_resolved(s, p, o)
+            tx.add_all_resolved(triples)
 
     def close(self) -> None:
-        self._store.close()
+        self._raw_store.close()  # a durable store is up to date; an in-memory one is dropped
 
     # defined last: inside the class body the name would shadow the builtin decorator
     def property(self, name: str, prop: str, default: Value | None = None) -> Value | None:
         """The first value of a property (for an object property: the first object), or ``default``."""
         value = self._index.first(self.ns.expand(name), self.ns.expand(prop))
         return default if value is None else value
+
+
+class _Commit:
+    """The context of :meth:`WorldModel.transaction` (a class rather than a generator: it is
+    entered for every change a skill makes)."""
+
+    __slots__ = ("nested", "tx", "wm")
+
+    def __init__(self, wm: WorldModel) -> None:
+        self.wm = wm
+
+    def __enter__(self) -> Transaction:
+        wm = self.wm
+        me = threading.get_ident()
+        if wm._tx is not None and wm._tx_owner == me:
+            self.nested = True
+            return wm._tx
+        self.nested = False
+        wm._lock.acquire()
+        tx = self.tx = Transaction(wm)
+        wm._tx, wm._tx_owner = tx, me
+        return tx
+
+    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None, tb: Any) -> bool:
+        if self.nested:
+            return False
+        wm = self.wm
+        change = None
+        try:
+            if kind is not None:
+                self.tx.rollback()
+                return False
+            change = wm._commit(self.tx)
+        finally:
+            wm._tx, wm._tx_owner = None, None
+            wm._lock.release()
+        if change is not None:
+            wm._notify(change)
+        return False
 
 
 def _term_value(term: Any) -> Any:

@@ -25,6 +25,7 @@ WM_OPS = [
     "pose_of",
     "reparent_10_desc",
     "reparent_20_desc",
+    "small_tx",
     "add_1000_tx",
     "save",
     "load",
@@ -42,10 +43,10 @@ BT = (
 )
 
 #: ``skiros bench planning --sizes 10``
+_PLANNING_TIMES = ("gen", "replan_gen", "plan_fd", "total", "plan_pyperplan", "baseline_gen")
 PLANNING = (
-    spread([f"{m}_10" for m in ("gen", "plan_fd", "total", "plan_pyperplan", "baseline_gen")], "_s", "_min_s", "_max_s")
-    - {f"{m}_10" for m in ("gen", "plan_fd", "total", "plan_pyperplan", "baseline_gen")}
-) | {"validate_10_s", "plan_len_10", "plan_len_pyperplan_10", "baseline_queries_10"}
+    spread([f"{m}_10" for m in _PLANNING_TIMES], "_s", "_min_s", "_max_s") - {f"{m}_10" for m in _PLANNING_TIMES}
+) | {"validate_10_s", "plan_len_10", "plan_len_pyperplan_10", "baseline_queries_10", "actions_10"}
 
 #: ``skiros bench motion --moves 3``
 MOTION = {

@@ -12,7 +12,7 @@ import pytest
 from benchmarks import wm as bench
 from benchmarks.wm import RdflibBaseline, generate_world, run_wm_bench, size_suffix
 
-OPS = ("instances_of", "relations_of", "pose_of", "reparent_10_desc", "reparent_30_desc", "save", "load")
+OPS = ("instances_of", "relations_of", "pose_of", "reparent_10_desc", "reparent_30_desc", "small_tx", "save", "load")
 
 
 def expected_names(suffix: str, adds: int, baseline: bool) -> set[str]:

@@ -459,11 +459,74 @@ def goal_holds(node: Resolved, wm: WorldModel, scope: dict[str, str] | None = No
 
 
 def _quantified(node: ResolvedQuantified, wm: WorldModel, scope: dict[str, str], i: int) -> bool:
+    if node.quantifier == "some":
+        return _some(node.variables, _conjuncts(node.body), wm, scope)
     if i == len(node.variables):
         return goal_holds(node.body, wm, scope)
     name, cls = node.variables[i]
-    results = (_quantified(node, wm, {**scope, name: e}, i + 1) for e in wm.instances_of(cls))
-    return any(results) if node.quantifier == "some" else all(results)
+    return all(_quantified(node, wm, {**scope, name: e}, i + 1) for e in wm.instances_of(cls))
+
+
+def _some(variables: tuple[tuple[str, str], ...], parts: list[Resolved], wm: WorldModel, scope: dict[str, str]) -> bool:
+    """Values for ``variables`` that make every part true: a join, not every combination — each
+    part is checked once its variables are bound, and a variable that a relation ties to a
+    bound element takes the elements related to it (``compartment_a contain $p``: its contents)."""
+    for part in parts:
+        if all(v in scope for v in _variables_of(part)) and not goal_holds(part, wm, scope):
+            return False
+    unbound = [(name, cls) for name, cls in variables if name not in scope]
+    if not unbound:
+        return True
+    best: tuple[str, list[str]] | None = None
+    for name, cls in unbound:
+        found = _related_candidates(name, cls, parts, wm, scope)
+        if found is not None and (best is None or len(found) < len(best[1])):
+            best = (name, found)
+    if best is None:
+        name, cls = unbound[0]
+        best = (name, wm.instances_of(cls))
+    name, candidates = best
+    return any(_some(variables, parts, wm, {**scope, name: e}) for e in candidates)
+
+
+def _related_candidates(
+    name: str, cls: str, parts: list[Resolved], wm: WorldModel, scope: dict[str, str]
+) -> list[str] | None:
+    """The elements of ``cls`` a relation part ties the variable ``name`` to, given what is
+    bound; None when no part does."""
+    found: list[str] | None = None
+    for part in parts:
+        if not isinstance(part, ResolvedFact) or part.kind != "relation" or part.object is None:
+            continue
+        subject = scope.get(part.subject) if part.subject_var else part.subject
+        obj = scope.get(part.object) if part.object_var else part.object
+        if part.object_var and part.object == name and subject is not None:
+            values = wm.related(subject, part.predicate)
+        elif part.subject_var and part.subject == name and obj is not None:
+            values = wm.related_to(part.predicate, obj)
+        else:
+            continue
+        values = [e for e in values if wm.exists(e) and wm.is_a(e, cls)]
+        if found is None or len(values) < len(found):
+            found = values
+    return found
+
+
+def _conjuncts(node: Resolved) -> list[Resolved]:
+    if isinstance(node, ResolvedAnd):
+        return [c for o in node.operands for c in _conjuncts(o)]
+    return [node]
+
+
+def _variables_of(node: Resolved) -> set[str]:
+    """The variables a resolved node uses and does not bind itself."""
+    if isinstance(node, ResolvedFact):
+        return {v for v, is_var in ((node.subject, node.subject_var), (node.object, node.object_var)) if is_var and v}
+    if isinstance(node, ResolvedNot):
+        return _variables_of(node.operand)
+    if isinstance(node, ResolvedQuantified):
+        return _variables_of(node.body) - {name for name, _ in node.variables}
+    return {v for o in node.operands for v in _variables_of(o)}
 
 
 def describe(node: Resolved | GoalNode, short: Callable[[str], str] = str) -> str:
