@@ -53,10 +53,10 @@ def plan(
     finally:
         tm.close()
     wm = tm.wm
-    pddl = problem.problem
+    model = problem.model
     console.print(
-        f"[bold]plan for {escape(repr(task.name))}[/bold] [dim]· {len(pddl.all_objects)} objects · "
-        f"{len(pddl.actions)} actions · {problem.facts} initial facts · {result.planner} "
+        f"[bold]plan for {escape(repr(task.name))}[/bold] [dim]· {len(model.objects)} objects · "
+        f"{len(model.schemas)} actions · {problem.facts} initial facts · {result.planner} "
         f"{result.seconds * 1000:.0f} ms[/dim]"
     )
     if why or not result.ok:
@@ -65,6 +65,10 @@ def plan(
         for action, conditions in sorted(problem.runtime_only.items()):
             for text in conditions:
                 console.print(f"  [dim]{escape(action)}: checked only when it starts: {escape(text)}[/dim]")
+        for note in result.notes:
+            console.print(f"  [dim]no plan in a smaller problem: {escape(note)}[/dim]")
+        if result.restriction:
+            console.print(f"  [dim]planned in the sub-problem {escape(result.restriction)}[/dim]")
     if not result.ok:
         console.print(f"[red]no plan[/red] ({result.status.value}): {escape(result.message)}")
         raise typer.Exit(EXIT_NO_PLAN)

@@ -16,7 +16,7 @@ fluents of their parameters true or false, conditions and goals made of atoms, `
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -316,14 +316,3 @@ def _term(node: Any, scope: Mapping[str, Var]) -> Term:
     if name is None or name not in scope:
         raise ModelError(f"unsupported argument {node} ({kind.name})")
     return scope[name]
-
-
-def facts_of(objects: Iterable[str], init: Iterable[Fact]) -> dict[str, list[Fact]]:
-    """The facts each object takes part in."""
-    wanted = set(objects)
-    found: dict[str, list[Fact]] = {o: [] for o in wanted}
-    for fact in init:
-        for o in set(fact[1:]):
-            if o in wanted:
-                found[o].append(fact)
-    return found

@@ -1,5 +1,7 @@
 """A planning problem from the ontology: the domain from skill descriptions, the problem from
-the world model, built with unified-planning's model API (so it exports as PDDL).
+the world model. The domain's actions are built with unified-planning's model API; each
+problem is kept as plain data (:mod:`~skiros.task.planning.model`, what the planner, the
+validator and the PDDL text work on) and as a unified-planning problem built on first use.
 
 - **Types**: the OWL classes of the skills' parameters, of the goal's variables and of the
   objects, with their superclasses up to ``owl:Thing``, as a type tree (a class with several
@@ -19,8 +21,11 @@ the world model, built with unified-planning's model API (so it exports as PDDL)
   symmetric and inverse relations followed as the world model does), properties by
   ``property`` reads. No SPARQL: the world model's indexes answer every question.
 
+- **Re-plans**: :class:`PlanningDomain` keeps the domain of a goal between the problems of
+  its re-plans.
+
 Written by hand because no library maps OWL skill descriptions to a planning model; the
-model, the PDDL text and the parsing back are unified-planning's.
+action model and the parsing back of exported PDDL are unified-planning's.
 """
 
 from __future__ import annotations
