@@ -11,7 +11,7 @@ import pytest
 from skills.common.wm_pick_place import WmPick, WmPlace
 from skiros.task import TaskManager
 from skiros.task.planning.executor import PlanningOptions
-from skiros.task.planning.planner import Planner
+from skiros.task.planning.planner import Planner, PlannerCrashed
 from skiros.task.planning.search import SEARCHES, search_named
 from skiros.task.yaml_document import TaskFileError
 from tests.task.conftest import TASKS
@@ -89,3 +89,5 @@ def test_search_names() -> None:
     tm = make_tm([WmPick, WmPlace])
     handle = tm.achieve(MAKE_ROOM, options=PlanningOptions(optimal=True))
     assert handle.ok and handle.attempts[0].plan.search == "optimal"
+    with pytest.raises(PlannerCrashed, match="unknown parameter"):
+        Planner("fast-downward", params={"fast_downward_anytime_alias": "lama"}).solve(problem(make_world(), MAKE_ROOM))

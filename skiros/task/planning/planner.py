@@ -311,6 +311,11 @@ class _Attempt:
 
     def fast_downward(self) -> PlanResult:
         search = self.planner.search
+        if self.planner.params:
+            unknown = ", ".join(sorted(self.planner.params))
+            raise PlannerCrashed(
+                self.name, f"unknown parameter(s) {unknown} (it takes a search and translator options)"
+            )
         model = self.pp.model
         levels = restrictions(model, self.deadline) if search.restrict else iter([full(model)])
         for level in levels:

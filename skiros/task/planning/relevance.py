@@ -23,13 +23,15 @@ sub-problem without a plan sends the planner to the next one.
 The backward chaining: a needed literal (an atom that must become true, or false) that does
 not already hold in the initial state is achieved by the action schemas with a matching
 effect; the effect binds some parameters, the others are bound by the action's positive
-pre-conditions matched against the facts reached so far (static facts first), then by its
-other effects matched against needed literals (put the part where it is needed), and the
-rest range over their type. The found instances' pre-conditions are needed in turn. A
-literal that holds initially is needed again once a found instance undoes it (the gripper
-must be empty for the second pick). This is a relaxed (delete-free) analysis, repeated until
-the reached facts stop growing, so it can miss instances a plan needs (a part moved aside to
-make room); the next sub-problem has them.
+pre-conditions matched against the initial facts, else against the facts its instances found
+so far make true (the atom with the most bound arguments first, a static one of equal ones),
+then by its other effects matched against the needed literals (those that do not hold yet
+first: put the part where it is needed, not back where it was), and the rest range over their
+type. The found instances' pre-conditions are needed in turn. A literal that holds initially
+is needed again once a found instance undoes it for another (the gripper must be empty for the
+second pick; a pick taking its own part off the pallet does not count). Like a relaxed plan,
+this can miss instances a plan needs (a detour the goal does not hint at); the next
+sub-problem has them.
 """
 
 from __future__ import annotations
