@@ -135,3 +135,28 @@ def test_validation_past_its_deadline_is_a_timeout(monkeypatch: pytest.MonkeyPat
     result = Planner("fast-downward", timeout=30).solve(pp)
     assert result.status is PlanStatus.TIMEOUT and not result.steps
     assert "validating its plan did not end in time" in result.message
+
+
+def test_miniscoping_splits_an_existential_into_its_independent_parts() -> None:
+    import random
+
+    from skiros.task.planning.model import And, Not, Quantified, miniscoped
+    from skiros.task.planning.pddl_text import pddl_text
+
+    _tm, pp = problem_of(SEVEN_VARIABLES)
+    goal = pp.model.goal
+    split = miniscoped(goal)
+    assert isinstance(split, And) and len(split.operands) == 5
+    assert sorted(len(q.variables) for q in split.operands if isinstance(q, Quantified)) == [1, 1, 1, 2, 2]
+    rng = random.Random(0)
+    facts = sorted(pp.model.init)
+    parts = [o for o in pp.model.objects_of("part")]
+    places = [o for o in pp.model.objects_of("container")]
+    for _ in range(30):  # the same truth value in random states
+        state = {f for f in facts if rng.random() < 0.7}
+        state |= {("contain", rng.choice(places), rng.choice(parts)) for _ in range(rng.randint(0, 6))}
+        evaluator = Evaluator(pp.model, State(state))
+        assert evaluator.holds(goal) == evaluator.holds(split) == evaluator.holds(Not(Not(split)))
+    # Fast Downward gets each part as a derived predicate; the export keeps the goal as written
+    assert pddl_text(pp.model, split_goal=True).domain.count("(:derived") == 5
+    assert "(:derived" not in pddl_text(pp.model).domain

@@ -91,3 +91,43 @@ def test_search_names() -> None:
     assert handle.ok and handle.attempts[0].plan.search == "optimal"
     with pytest.raises(PlannerCrashed, match="unknown parameter"):
         Planner("fast-downward", params={"fast_downward_anytime_alias": "lama"}).solve(problem(make_world(), MAKE_ROOM))
+
+
+def test_fast_downward_is_stopped_when_the_time_is_up() -> None:
+    import multiprocessing
+
+    from benchmarks.planning import generate_world
+    from skiros.task.planning.pddl import build_problem
+    from skiros.task.planning.planner import PlanStatus
+
+    world = generate_world(60)  # blind search over the whole problem: far beyond a second
+    pp = build_problem(world.wm, world.skills, world.goal)
+    result = Planner("fast-downward", timeout=1.0, search="astar(blind())").solve(pp)
+    assert result.status is PlanStatus.TIMEOUT and "found no plan in 1 s" in result.message
+    assert result.seconds < 5.0  # stopped, not waited for
+    assert multiprocessing.active_children() == []
+
+
+def test_the_aliases_are_fast_downwards_own() -> None:
+    """The searches spelled out in skiros are the ones Fast Downward's driver runs by those names."""
+    import importlib.util
+    import sys
+
+    from skiros.task.planning.search import ALIASES
+
+    driver = Path(importlib.util.find_spec("up_fast_downward").origin).parent / "downward" / "driver"
+    spec = importlib.util.spec_from_file_location(
+        "fd_driver_for_test", driver / "__init__.py", submodule_search_locations=[str(driver)]
+    )
+    package = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = package
+    try:
+        spec.loader.exec_module(package)
+        theirs = importlib.import_module(f"{spec.name}.aliases").ALIASES
+    finally:
+        for name in [n for n in sys.modules if n.startswith(spec.name)]:
+            del sys.modules[name]
+    for name, ours in ALIASES.items():
+        assert [a.replace(" ", "").replace("\n", "") for a in ours] == [
+            a.replace(" ", "").replace("\n", "") for a in theirs[name]
+        ], name

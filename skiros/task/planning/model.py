@@ -216,6 +216,56 @@ def negation(formula: Formula) -> Formula:
     return Not(formula)
 
 
+def miniscoped(formula: Formula) -> Formula:
+    """``formula`` with each ``exists`` over a conjunction split into the groups of conjuncts
+    that share variables: ``exists c1 p1 c2 p2: A(c1, p1) and B(c2, p2)`` becomes ``(exists
+    c1 p1: A) and (exists c2 p2: B)``, and a conjunct without any of its variables moves out.
+    The same formula; but Fast Downward's translator grounds an existential goal as an axiom
+    over every combination of its variables' objects, 16 384 for a goal of seven variables over
+    four compartments and parts, where the groups need 44."""
+    if isinstance(formula, Not):
+        return Not(miniscoped(formula.operand))
+    if isinstance(formula, And):
+        return conjunction([miniscoped(o) for o in formula.operands])
+    if isinstance(formula, Or):
+        return Or(tuple(miniscoped(o) for o in formula.operands))
+    if not isinstance(formula, Quantified):
+        return formula
+    body = miniscoped(formula.body)
+    if formula.kind != "exists":
+        return Quantified(formula.kind, formula.variables, body)
+    parts = conjuncts(body)
+    if isinstance(body, Quantified) and body.kind == "exists":
+        variables, parts = (*formula.variables, *body.variables), conjuncts(body.body)
+    else:
+        variables = formula.variables
+    groups: list[tuple[set[Var], list[Formula]]] = []
+    outside: list[Formula] = []
+    for part in parts:
+        used = {v for v in variables if _mentions(part, v)}
+        if not used:
+            outside.append(part)
+            continue
+        joined = [g for g in groups if g[0] & used]
+        merged = (used.union(*(g[0] for g in joined)), [f for g in joined for f in g[1]] + [part])
+        groups = [g for g in groups if not any(g is j for j in joined)] + [merged]
+    unused = [v for v in variables if not any(v in g[0] for g in groups)]
+    if unused:  # still quantified (an empty class makes the existential false)
+        if groups:
+            groups[0] = (groups[0][0] | set(unused), groups[0][1])
+        else:
+            groups.append((set(unused), []))
+    quantified = [
+        Quantified("exists", tuple(v for v in variables if v in used), conjunction(members) if members else TRUE)
+        for used, members in groups
+    ]
+    return conjunction([*outside, *quantified])
+
+
+def _mentions(formula: Formula, v: Var) -> bool:
+    return any(v in atom.args for atom in atoms(formula))
+
+
 # -- reading unified-planning's model ------------------------------------------------------------
 def read_problem(problem: Any, schemas: dict[Any, Schema] | None = None) -> Model:
     """The model of a unified-planning problem. ``schemas`` caches converted actions by the

@@ -11,6 +11,12 @@ exactly those argument tuples): Fast Downward's translator then grounds only the
 lower case (Fast Downward lowers them) and PDDL keywords get a suffix; :class:`PddlText`
 maps the plan's names back.
 
+For Fast Downward (``split_goal``) a goal with several quantified parts gets a derived predicate
+per part: its translator pulls all of a goal's quantified variables into one axiom and grounds
+it over the product of their classes (16 384 instances for seven variables over four
+compartments and four parts), where each part alone is grounded over its own (44 in all).
+``skiros pddl`` exports the goal as it is (unified-planning's reader takes no derived predicates).
+
 ``without_axioms`` is for searches whose heuristics take no axioms (A* with LM-cut): the
 translator turns quantified conditions and a goal that is not a conjunction of facts into
 axioms, so quantifiers are expanded over the objects (which then become the domain's
@@ -24,7 +30,7 @@ import itertools
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
-from skiros.task.planning.model import And, Atom, Const, Formula, Model, Not, Or, Quantified, Var
+from skiros.task.planning.model import And, Atom, Const, Formula, Model, Not, Or, Quantified, Var, conjuncts, miniscoped
 from skiros.task.planning.relevance import Restriction
 from skiros.task.planning.validator import Step
 
@@ -91,16 +97,25 @@ class PddlText:
         return steps
 
 
-def pddl_text(model: Model, restriction: Restriction | None = None, *, without_axioms: bool = False) -> PddlText:
+def pddl_text(
+    model: Model, restriction: Restriction | None = None, *, without_axioms: bool = False, split_goal: bool = False
+) -> PddlText:
     """The PDDL of ``model``; with ``restriction``, of that sub-problem (its objects, facts and
-    action instances); ``without_axioms``: nothing the translator would make axioms of (see
-    the module doc)."""
-    return _Writer(model, restriction, without_axioms).write()
+    action instances); ``without_axioms``: nothing the translator would make axioms of;
+    ``split_goal``: the goal's quantified parts as derived predicates (see the module doc)."""
+    return _Writer(model, restriction, without_axioms, split_goal).write()
 
 
 class _Writer:
-    def __init__(self, model: Model, restriction: Restriction | None, without_axioms: bool = False) -> None:
-        self.model, self.restriction, self.without_axioms = model, restriction, without_axioms
+    def __init__(
+        self, model: Model, restriction: Restriction | None, without_axioms: bool = False, split_goal: bool = False
+    ) -> None:
+        self.model, self.restriction, self.without_axioms, self.split_goal = (
+            model,
+            restriction,
+            without_axioms,
+            split_goal,
+        )
         self.objects = sorted(restriction.objects if restriction is not None else model.objects)
         self.to_pddl: dict[str, str] = {}
         self.used: set[str] = set()
@@ -129,11 +144,15 @@ class _Writer:
                 guard = self.name(f"ok_{action}")
                 guards[action] = guard
         n = self.name
-        goal = model.goal
+        goal = miniscoped(model.goal)
         goal_action = goal_fact = None
+        derived: list[tuple[str, Formula]] = []
         if self.without_axioms:
             goal = self.expand(goal, {})
             goal_action, goal_fact = n("reach_goal"), n("goal_reached")
+        elif self.split_goal:
+            goal = self.split(goal, derived)
+        constants = self.without_axioms or bool(derived)
         by_type: dict[str, list[str]] = {}
         for o in self.objects:
             by_type.setdefault(model.objects[o], []).append(n(o))
@@ -142,13 +161,14 @@ class _Writer:
         for t, parent in self.model.types.items():
             out.append(f"   {n(t)} - {n(parent) if parent is not None else 'object'}")
         out.append(" )")
-        if self.without_axioms:  # the expanded conditions name objects: they are the domain's
+        if constants:  # conditions in the domain name objects: they are the domain's
             out.append(" (:constants")
             out.extend(f"   {' '.join(members)} - {n(t)}" for t, members in by_type.items())
             out.append(" )")
         out.append(" (:predicates")
         if goal_fact is not None:
             out.append(f"   ({goal_fact})")
+        out.extend(f"   ({n(name)})" for name, _ in derived)
         for fluent, arg_types in model.fluents.items():
             params = " ".join(f"?a{i} - {n(t)}" for i, t in enumerate(arg_types))
             out.append(f"   ({n(fluent)}{' ' + params if params else ''})")
@@ -156,11 +176,15 @@ class _Writer:
             params = " ".join(f"?{p.name} - {n(p.type)}" for p in model.schemas[action].parameters)
             out.append(f"   ({guard}{' ' + params if params else ''})")
         out.append(" )")
+        for name, body in derived:
+            out.append(f" (:derived ({n(name)}) {self.formula(body)})")
         for action, schema in model.schemas.items():
             if allowed is not None and not allowed.get(action):
                 continue  # no instance of it can matter
             params = " ".join(f"?{p.name} - {n(p.type)}" for p in schema.parameters)
-            precondition = self.expand(schema.precondition, {}) if self.without_axioms else schema.precondition
+            precondition = miniscoped(schema.precondition)
+            if self.without_axioms:
+                precondition = self.expand(precondition, {})
             pre = self.formula(precondition)
             if action in guards:
                 guard = f"({guards[action]}{''.join(' ?' + p.name for p in schema.parameters)})"
@@ -183,7 +207,7 @@ class _Writer:
 
         facts = sorted(r.facts if r is not None else model.init)
         out = [f"(define (problem {n(model.name)})", f" (:domain {domain_name})"]
-        if not self.without_axioms:
+        if not constants:
             out.append(" (:objects")
             out.extend(f"   {' '.join(members)} - {n(t)}" for t, members in by_type.items())
             out.append(" )")
@@ -197,6 +221,25 @@ class _Writer:
         out.append(")")
         problem = "\n".join(out) + "\n"
         return PddlText(domain, problem, {v: k for k, v in self.to_pddl.items()}, goal_action)
+
+    def split(self, goal: Formula, derived: list[tuple[str, Formula]]) -> Formula:
+        """``goal`` with each quantified conjunct (or its negation) replaced by a derived predicate
+        of its own, when there are several: the translator grounds a derived predicate over its own
+        variables, but the goal's quantifiers all together (the product of their classes)."""
+        parts = conjuncts(goal)
+        quantified = [p for p in parts if isinstance(p.operand if isinstance(p, Not) else p, Quantified)]
+        if len(quantified) < 2:
+            return goal
+        out: list[Formula] = []
+        for part in parts:
+            inner = part.operand if isinstance(part, Not) else part
+            if not isinstance(inner, Quantified):
+                out.append(part)
+                continue
+            name = f"goal_part_{len(derived) + 1}"
+            derived.append((name, inner))
+            out.append(Not(Atom(name, ())) if isinstance(part, Not) else Atom(name, ()))
+        return And(tuple(out))
 
     def expand(self, f: Formula, env: dict[Var, str]) -> Formula:
         """``f`` with its quantifiers expanded over the objects (their variables replaced)."""
@@ -228,8 +271,10 @@ class _Writer:
                 found.add(":disjunctive-preconditions")
             elif isinstance(f, Quantified):
                 found.add(":existential-preconditions" if f.kind == "exists" else ":universal-preconditions")
+        if self.split_goal and not self.without_axioms:
+            found.add(":derived-predicates")  # harmless when the goal needs none
         order = [":strips", ":typing", ":negative-preconditions", ":disjunctive-preconditions"]
-        order += [":existential-preconditions", ":universal-preconditions"]
+        order += [":existential-preconditions", ":universal-preconditions", ":derived-predicates"]
         return [r for r in order if r in found]
 
     def atom(self, atom: Atom) -> str:

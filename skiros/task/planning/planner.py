@@ -1,12 +1,13 @@
 """The planner adapter: Fast Downward or pyperplan, with one timeout for planning and
 validation, and every plan validated against the whole problem before anything runs.
 
-``fast-downward`` (its driver ships in the ``up-fast-downward`` wheel) is the default;
+``fast-downward`` (its search binary ships in the ``up-fast-downward`` wheel) is the default;
 ``pyperplan`` is the pure-Python fallback. ``auto`` takes Fast Downward when it is installed
-and supports the problem's kind, else pyperplan.
+(it takes every problem skiros writes), else pyperplan.
 
 **Fast Downward** runs on the PDDL text of :mod:`~skiros.task.planning.pddl_text` with the
-search the task asks for (:mod:`~skiros.task.planning.search`). With the default search any
+search the task asks for (:mod:`~skiros.task.planning.search`), its translator in a forked
+child and its search binary started directly (:mod:`~skiros.task.planning.fast_downward`). With the default search any
 plan will do, so it plans first for the sub-problems of
 :mod:`~skiros.task.planning.relevance` — the action instances that can matter for the goal,
 interchangeable objects represented by a few — and goes on to a larger one only when a
@@ -49,7 +50,7 @@ from skiros.task.planning.domain import PlanningSkill
 from skiros.task.planning.pddl import PlanningProblem
 from skiros.task.planning.pddl_text import pddl_text
 from skiros.task.planning.relevance import Restriction, full, restrictions
-from skiros.task.planning.search import DEFAULT_SEARCH, Search, search_named
+from skiros.task.planning.search import DEFAULT_SEARCH, Search, alias_named, search_named
 from skiros.task.planning.state import DeadlineExceeded
 from skiros.task.planning.validator import Step, validate
 from skiros.world.errors import WorldModelError
@@ -159,7 +160,7 @@ class Planner:
         if config is not None:
             self.search = Search(config, ("--search", config))
         elif alias is not None:
-            self.search = Search(alias, ("--alias", alias))
+            self.search = alias_named(alias)
 
     def choose(self, pp: PlanningProblem) -> str:
         """The engine to use: the one named, or for ``auto`` the first installed one (Fast
@@ -322,7 +323,7 @@ class _Attempt:
             if self.left() <= 0:
                 return self.timed_out()
             run = fast_downward.run(
-                pddl_text(model, level, without_axioms=not search.axioms),
+                pddl_text(model, level, without_axioms=not search.axioms, split_goal=True),
                 list(search.arguments),
                 self.left(),
                 translate_options=self.planner.translate_options,
