@@ -177,6 +177,14 @@ class WorldModel:
             self._sync_store()
         return self._raw_store
 
+    @_store.setter
+    def _store(self, store: TripleStore) -> None:
+        """Swap the store (what is pending goes to the old one first)."""
+        if getattr(self, "_raw_store", None) is not None:
+            self._sync_store()
+        self._raw_store = store
+        self._durable = bool(getattr(store, "durable", True))
+
     def _defer(self, added: list[Triple], removed: list[Triple]) -> None:
         """Record a commit's changes for the in-memory store, in time proportional to them."""
         if self._pending_first is None:
