@@ -271,7 +271,7 @@ class RemoteWorldModel(WorldModel):
             return super().sparql(query)
 
     # -- tell ---------------------------------------------------------------------------
-    def transaction(self, retries: int = 0) -> TransactionBlock:  # type: ignore[override]
+    def transaction(self, retries: int = 0) -> TransactionBlock:
         """A block of changes sent to the server as one tell (see the module docstring).
 
         ``with wm.transaction() as tx:`` tries once; a conflict raises ConflictError.
