@@ -19,6 +19,7 @@ import pluggy
 import typer
 from rich.markup import escape
 
+from skiros.cli import sim as sim_commands
 from skiros.cli import wm as wm_commands
 from skiros.cli.common import EXIT_BAD_INPUT, EXIT_INTERNAL_ERROR, CliOptions, err_console
 from skiros.cli.demo import demo
@@ -63,6 +64,7 @@ def build_app(pm: pluggy.PluginManager | None = None, *, warn: Callable[[str], N
     )
     app.callback()(global_options)
     app.add_typer(wm_commands.app, name="wm")
+    app.add_typer(sim_commands.app, name="sim")
     app.add_typer(trace_app, name="trace")
     app.command("validate")(validate)
     app.command("run")(run)

@@ -69,13 +69,19 @@ def run(
         str | None,
         typer.Option("--wm", help="Run on the world served at zenoh://HOST:PORT/WORLD, not the task's scene."),
     ] = None,
+    sim_url: Annotated[
+        str | None,
+        typer.Option("--sim", help="Run on the simulation served at zenoh://HOST:PORT/WORLD (skiros sim serve)."),
+    ] = None,
 ) -> None:
     """Run a task file: check it, tick its tree until it ends, print a summary, write a trace.
 
     Exit code 0 when the task succeeds, 1 when it fails, 2 on bad input (nothing runs)."""
     wm = _connect(wm_url) if wm_url is not None else None
+    simulator = _simulator(sim_url) if sim_url is not None else None
+    tm: TaskManager | None = None
     try:
-        tm, task = TaskManager.from_task_file(task_file, seed=seed, trace=trace, wm=wm)
+        tm, task = TaskManager.from_task_file(task_file, seed=seed, trace=trace, wm=wm, simulator=simulator)
         if not monitor:
             report = run_task(tm, task)
         else:
@@ -88,6 +94,8 @@ def run(
             finally:
                 after_run(mon)
     finally:
+        if tm is not None:
+            tm.close()
         if wm is not None:
             wm.close()
     if not report.ok:
@@ -99,6 +107,13 @@ def _connect(url: str) -> WorldModel:
     from skiros.remote import connect
 
     return connect(url)
+
+
+def _simulator(url: str) -> Callable[[WorldModel, Task], Any]:
+    """How a run connects to the simulation served at ``url`` (skiros.remote; requests time out, see docs/remote.md)."""
+    from skiros.remote.device_proxies import RemoteSimulation
+
+    return lambda wm, task: RemoteSimulation.for_task(url, wm, task)
 
 
 Watcher = tuple[Callable[[dict[str, Any]], None], Callable[[TaskProgress], None]]

@@ -1,11 +1,14 @@
 """Errors of the world model across processes.
 
-Every one is a :class:`~skiros.world.errors.WorldModelError`, so code written for an
-in-process world (and the CLI's error handling) treats them like any other world-model error.
+Every error of the world model's link is a :class:`~skiros.world.errors.WorldModelError`, so code
+written for an in-process world (and the CLI's error handling) treats them like any other
+world-model error; every error of a device link is a :class:`~skiros.device.manager.DeviceError`,
+as a real driver's would be.
 """
 
 from __future__ import annotations
 
+from skiros.device.manager import DeviceError
 from skiros.world.errors import WorldModelError
 
 
@@ -43,3 +46,19 @@ class HistoryGoneError(RemoteError):
 
 class ConfigurationError(RemoteError):
     """A server or client set up wrongly: a bad endpoint, a missing credentials file, an unknown user."""
+
+
+class DeviceLinkError(DeviceError):
+    """A failure between device proxies and a device server (``skiros sim serve``): base class.
+
+    A :class:`~skiros.device.manager.DeviceError`, so a primitive or skill that handles device
+    errors handles these too; a skill whose tick raises one ends with a typed EXECUTION failure.
+    """
+
+
+class SimulationUnavailableError(DeviceLinkError):
+    """No device server answered within the timeout: not running, unreachable, gone or hanging."""
+
+
+class DeviceRequestError(DeviceLinkError):
+    """A device request the server could not read or serve: a bad payload, an unknown robot, device or operation."""

@@ -12,9 +12,17 @@ later services (skill managers, device servers) get their own without touching t
     skiros/<world>/wm/snapshot        queryable: the whole world at the current version
     skiros/<world>/wm/ontology        queryable: the ontology, prefixes and namespace
 
+A simulation's device server (``skiros sim serve``, :class:`SimKeys`) has its own subtree::
+
+    skiros/<world>/alive/sim                              liveliness token of the device server
+    skiros/<world>/sim/info                               queryable: the robots, their devices, the clock
+    skiros/<world>/sim/clock                              publications: the simulated time after each advance
+    skiros/<world>/sim/clock/advance                      queryable: step the simulation by a time
+    skiros/<world>/sim/robots/<robot>/state               publications (and queryable): joint states, poses, motions
+    skiros/<world>/sim/robots/<robot>/devices/<device>/<operation>   queryables: execute, open, capture, …
+
 Reserved for the services to come: ``skiros/<world>/alive/skills/<robot>/<subsystem>`` and
-``skiros/<world>/skills/…`` (skill managers), ``skiros/<world>/alive/sim`` and
-``skiros/<world>/sim/…`` (device servers). ``docs/remote.md`` documents the payloads.
+``skiros/<world>/skills/…`` (skill managers). ``docs/remote.md`` documents the payloads.
 """
 
 from __future__ import annotations
@@ -90,6 +98,91 @@ class WorldKeys:
     @property
     def ontology(self) -> str:
         return f"{self.wm}/ontology"
+
+    @property
+    def protected(self) -> list[str]:
+        """What only the server may publish on or declare (access control, :mod:`skiros.remote.session`)."""
+        return [f"{self.wm}/**", self.alive]
+
+    @property
+    def commands(self) -> list[str]:
+        """What read-only users may not query."""
+        return [self.tell]
+
+
+@dataclass(frozen=True)
+class SimKeys:
+    """The key expressions of the simulation (the device server) of one world.
+
+    Devices are named per robot (``robots/<robot>/devices/<device>/…``), so the devices of
+    several robots in one simulated hall never share a key.
+    """
+
+    world: str
+
+    def __post_init__(self) -> None:
+        check_world_name(self.world)
+
+    @property
+    def root(self) -> str:
+        return f"skiros/{self.world}/sim"
+
+    @property
+    def alive(self) -> str:
+        """The device server's liveliness token (its readiness signal)."""
+        return f"skiros/{self.world}/alive/sim"
+
+    @property
+    def served(self) -> str:
+        """The one queryable that answers every request under :attr:`root` (and names the unknown ones)."""
+        return f"{self.root}/**"
+
+    @property
+    def info(self) -> str:
+        return f"{self.root}/info"
+
+    @property
+    def clock(self) -> str:
+        return f"{self.root}/clock"
+
+    @property
+    def advance(self) -> str:
+        return f"{self.root}/clock/advance"
+
+    def state(self, robot: str) -> str:
+        return f"{self.root}/robots/{check_name(robot, 'robot')}/state"
+
+    @property
+    def states(self) -> str:
+        """Every robot's state publications."""
+        return f"{self.root}/robots/*/state"
+
+    def device(self, robot: str, device: str, operation: str) -> str:
+        return f"{self.root}/robots/{check_name(robot, 'robot')}/devices/{check_name(device, 'device')}/{operation}"
+
+    @property
+    def operations(self) -> str:
+        """Every device operation."""
+        return f"{self.root}/robots/*/devices/**"
+
+    @property
+    def protected(self) -> list[str]:
+        """What only the device server may publish on or declare (access control)."""
+        return [f"{self.root}/**", self.alive]
+
+    @property
+    def commands(self) -> list[str]:
+        """What read-only users may not query: the clock and the devices (they may read info and streams)."""
+        return [self.advance, self.operations]
+
+
+def check_name(name: str, what: str) -> str:
+    """``name`` if it can be one chunk of a key expression, else a RequestError naming ``what`` it is."""
+    if not _NAME.match(name):
+        raise RequestError(
+            f"{what} name '{name}' must be 1-64 letters, digits, '_', '.' or '-' (a key-expression chunk)"
+        )
+    return name
 
 
 #: address scheme -> Zenoh link protocol

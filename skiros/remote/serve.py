@@ -14,6 +14,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+import zenoh
+
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager, reasoners
 from skiros.remote.errors import ConfigurationError
 from skiros.remote.keys import WorldKeys, check_world_name
@@ -91,12 +93,10 @@ def serve(
     session = open_session(config, f"world '{world}' on {', '.join(listen)}")
     server = WorldServer(wm, session, world, limits=limits)
     stop = stop if stop is not None else threading.Event()
-    restore = _stop_on_sigterm(stop)
+    restore = stop_on_sigterm(stop)
     try:
-        if any(r.ok is not None for r in session.liveliness().get(keys.alive, timeout=0.3)):
-            raise ConfigurationError(f"another server already serves world '{world}' on this Zenoh network")
-        if auth is None and not all(_loopback(e) for e in listen):
-            say(f"warning: listening on {', '.join(listen)} without --auth: anyone who reaches it can tell the world")
+        refuse_second(session, keys.alive, f"world '{world}'")
+        warn_if_exposed(listen, auth, say, "tell the world")
         server.start()
         access = f", user/password auth ({len(read_only)} read-only user(s))" if auth else ""
         say(
@@ -114,12 +114,25 @@ def serve(
         wm.close()
 
 
-def _loopback(endpoint: str) -> bool:
+def refuse_second(session: zenoh.Session, alive: str, what: str) -> None:
+    """A ConfigurationError if another server's liveliness token ``alive`` is on this Zenoh network already."""
+    if any(r.ok is not None for r in session.liveliness().get(alive, timeout=0.3)):
+        raise ConfigurationError(f"another server already serves {what} on this Zenoh network")
+
+
+def warn_if_exposed(listen: Sequence[str], auth: object, say: Callable[[str], None], risk: str) -> None:
+    """Say a warning when a server listens beyond loopback without authentication (anyone could ``risk``)."""
+    if auth is None and not all(is_loopback(e) for e in listen):
+        say(f"warning: listening on {', '.join(listen)} without --auth: anyone who reaches it can {risk}")
+
+
+def is_loopback(endpoint: str) -> bool:
+    """True if a Zenoh endpoint (``tcp/127.0.0.1:7447``) listens on this machine's loopback only."""
     host = endpoint.split("/", 1)[-1].rsplit(":", 1)[0].strip("[]")
     return host in ("127.0.0.1", "localhost", "::1") or host.startswith("127.")
 
 
-def _stop_on_sigterm(stop: threading.Event) -> Callable[[], None]:
+def stop_on_sigterm(stop: threading.Event) -> Callable[[], None]:
     """Make SIGTERM set ``stop`` (main thread only); returns what undoes it."""
     if threading.current_thread() is not threading.main_thread():
         return lambda: None

@@ -21,11 +21,12 @@ import os
 import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Protocol
 
 import zenoh
 
 from skiros.remote.errors import ConfigurationError, ServerUnavailableError
-from skiros.remote.keys import WorldAddress, WorldKeys
+from skiros.remote.keys import WorldAddress
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
 #: where a client looks for its password when the address carries only the user name
@@ -92,15 +93,30 @@ def read_users(path: str | os.PathLike[str]) -> list[str]:
     return users
 
 
-def access_rules(keys: WorldKeys, users: Sequence[str], read_only: Sequence[str]) -> dict[str, object]:
-    """Zenoh access control for a world served to authenticated ``users`` (``read_only`` ones ask only)."""
+class ServedKeys(Protocol):
+    """The keys of a served service (:class:`~skiros.remote.keys.WorldKeys`, :class:`~skiros.remote.keys.SimKeys`)."""
+
+    @property
+    def protected(self) -> list[str]:
+        """Key expressions only the server may put on, declare queryables or tokens under."""
+        ...
+
+    @property
+    def commands(self) -> list[str]:
+        """Key expressions read-only users may not query (they change the served state)."""
+        ...
+
+
+def access_rules(keys: ServedKeys, users: Sequence[str], read_only: Sequence[str]) -> dict[str, object]:
+    """Zenoh access control for a service served to authenticated ``users`` (``read_only`` ones may not query
+    its commands: a world's tell, a simulation's clock and devices)."""
     rules: list[dict[str, object]] = [
         {
             "id": "only-the-server-speaks-for-the-world",
             "messages": ["put", "delete", "declare_queryable", "liveliness_token"],
             "flows": ["ingress"],
             "permission": "deny",
-            "key_exprs": [f"{keys.wm}/**", keys.alive],
+            "key_exprs": keys.protected,
         }
     ]
     subjects: list[dict[str, object]] = [{"id": "users", "usernames": list(users)}]
@@ -112,7 +128,7 @@ def access_rules(keys: WorldKeys, users: Sequence[str], read_only: Sequence[str]
                 "messages": ["query"],
                 "flows": ["ingress"],
                 "permission": "deny",
-                "key_exprs": [keys.tell],
+                "key_exprs": keys.commands,
             }
         )
         subjects.append({"id": "read-only", "usernames": list(read_only)})
@@ -127,7 +143,7 @@ def access_rules(keys: WorldKeys, users: Sequence[str], read_only: Sequence[str]
 
 
 def server_config(
-    keys: WorldKeys,
+    keys: ServedKeys,
     *,
     listen: Iterable[str] = (DEFAULT_LISTEN,),
     connect: Iterable[str] = (),
@@ -135,7 +151,8 @@ def server_config(
     read_only: Sequence[str] = (),
     extra: str | os.PathLike[str] | None = None,
 ) -> zenoh.Config:
-    """The configuration of a world-model server's session (see the module docstring)."""
+    """The configuration of a server's session (see the module docstring): a world-model server's, or a
+    simulation's device server's (``keys`` says which keys are its own and which are commands)."""
     config = base_config("peer", extra)
     _insert(config, "listen/endpoints", check_endpoints(listen, "--listen"))
     connect = check_endpoints(connect, "--connect")

@@ -32,6 +32,7 @@ import numpy as np
 from py_trees.common import Status as PtStatus
 
 from skiros.core.clock import Clock, SimClock, WallClock
+from skiros.device.manager import DeviceError
 from skiros.device.simulation import Simulation
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager, reasoners
 from skiros.primitive.feed import PrimitiveFeed
@@ -133,6 +134,7 @@ class TaskManager:
         *,
         pm: pluggy.PluginManager | None = None,
         wm: WorldModel | None = None,
+        simulator: Callable[[WorldModel, Task], Simulation] | None = None,
     ) -> tuple[TaskManager, Task]:
         """Parse a task file, load its scene with the plugins' ontologies, and one skill manager
         (the file's ``subsystem``, default ``robot``) with every plugin skill.
@@ -140,6 +142,8 @@ class TaskManager:
         The file is checked before anything is loaded; the tree is checked by :meth:`build`
         (which :meth:`run` calls first). ``pm`` is a plugin manager (default: the entry points).
         ``wm``: a world to run on instead of loading the file's scene (e.g. a remote one).
+        ``simulator(wm, task)``: the simulation to run on instead of the one the file's
+        ``simulation:`` section builds (e.g. one served by another process).
         """
         task = load_task(path)
         pm = pm if pm is not None else plugin_manager()
@@ -150,11 +154,11 @@ class TaskManager:
         for reasoner in reasoners(pm):
             wm.add_reasoner(reasoner)
         robot = _check_robot(wm, task)
-        if task.simulation is None:
+        if task.simulation is None and simulator is None:
             manager = SkillManager(wm, task.subsystem, robot=robot, clock=make_clock(task.clock), rate_hz=task.rate)
             manager.load_plugins(pm)
             return cls(wm, [manager], seed=seed, trace=trace), task
-        sim = build_simulation(wm, task, offered_simulators(pm), seed)
+        sim = simulator(wm, task) if simulator is not None else build_simulation(wm, task, offered_simulators(pm), seed)
         try:
             primitives = PrimitiveManager(sim.devices)
             primitives.load_plugins(pm)
@@ -447,7 +451,12 @@ class TaskManager:
                     status, failure = Status.FAILURE, _failed(task, stop, FailureKind.PREEMPTED)
                     break
                 # a simulated clock moves a whole period per tick; a wall clock waits out the rest of it
-                clock.wait(built.period if clock.simulated else built.period - (clock.now() - began))
+                try:
+                    clock.wait(built.period if clock.simulated else built.period - (clock.now() - began))
+                except DeviceError as exc:  # a simulation in another process that went away or hangs
+                    root.stop(PtStatus.INVALID)
+                    status, failure = Status.FAILURE, _failed(task, f"the clock stopped: {exc}")
+                    break
                 if on_tick is not None:
                     on_tick(progress)
         except KeyboardInterrupt:
