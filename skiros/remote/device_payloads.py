@@ -204,7 +204,7 @@ def _from_json(value: Any, hint: Any, arrays: Mapping[str, np.ndarray], what: st
         try:
             return hint(value)
         except ValueError:
-            known = ", ".join(str(m.value) for m in hint)  # type: ignore[attr-defined]
+            known = ", ".join(str(m.value) for m in hint)
             raise DeviceRequestError(f"{what}: {value!r:.40} is not one of {known}") from None
     if isinstance(hint, type) and dataclasses.is_dataclass(hint):
         return build(hint, value, arrays, what)

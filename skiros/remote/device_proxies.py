@@ -58,6 +58,7 @@ from skiros.device.manager import Device, DeviceError, DeviceManager
 from skiros.remote.device_payloads import Message, build, decode, encode, fields_of, pose_from, pose_to_list, read_error
 from skiros.remote.errors import (
     ConfigurationError,
+    DeviceAccessError,
     DeviceLinkError,
     DeviceRequestError,
     ServerUnavailableError,
@@ -137,7 +138,21 @@ class DeviceLink:
             raise SimulationUnavailableError(
                 f"{what}: no answer from {self._where} within {timeout:g} s (the server is gone, hangs or is overloaded)"
             )
+        if key != self.keys.info and self._answers_info():
+            user = f"user '{self.address.user}'" if self.address.user else "this client"
+            raise DeviceAccessError(
+                f"{what}: the server's access control refused it: {user} has read-only access to {self._where} "
+                "(nothing was driven)"
+            )
         raise SimulationUnavailableError(f"{what}: no simulation answers for {self._where} (not running, or gone)")
+
+    def _answers_info(self) -> bool:
+        """True if the server answers ``info``: then a request it left unanswered was dropped by its access control."""
+        try:
+            self.request(self.keys.info, what="info", timeout=min(self.timeout, 1.0))
+        except DeviceLinkError:
+            return False
+        return True
 
     def watch(self, callback: Callable[[bool], None]) -> Any:
         """Call ``callback(True)`` when the server's token appears (now, if it is there) and ``False`` when it goes."""

@@ -34,7 +34,7 @@ import re
 import threading
 import time
 import xml.etree.ElementTree as ET
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -152,11 +152,22 @@ class DeviceServer:
         self._done_at: dict[int, int] = {}
         self._next_motion = 1
         self._queue: queue.Queue[zenoh.Query] = queue.Queue(self.limits.queue)
-        self._stop = threading.Event()
+        self._stopping = threading.Event()
         self._thread: threading.Thread | None = None
         self._entities: list[Any] = []
         self._clock_publisher: zenoh.Publisher | None = None
         self._state_publishers: dict[str, zenoh.Publisher] = {}
+        self._operations: dict[str, Callable[[str, Any, Message, str], tuple[dict[str, Any], dict[str, Any]]]] = {
+            "execute": self._execute,
+            "stop": self._stop,
+            "model": self._model,
+            "open": self._open,
+            "close": self._close,
+            "capture": self._capture,
+            "go_to": self._go_to,
+            "follow_path": self._follow_path,
+            "ask": self._ask,
+        }
         #: advances served, simulated seconds stepped, and wall seconds spent serving (for the summary)
         self.advances = 0
         self.requests = 0
@@ -184,7 +195,7 @@ class DeviceServer:
             except zenoh.ZError:
                 pass
         self._entities.clear()
-        self._stop.set()
+        self._stopping.set()
         if self._thread is not None:
             self._thread.join(10.0)
             self._thread = None
@@ -201,7 +212,7 @@ class DeviceServer:
             self._answer(query, None, error_reply("device", "the simulation is busy: too many requests waiting"))
 
     def _serve_loop(self) -> None:
-        while not self._stop.is_set():
+        while not self._stopping.is_set():
             try:
                 query = self._queue.get(timeout=0.1)
             except queue.Empty:
@@ -233,7 +244,7 @@ class DeviceServer:
                 attachment, payload = reply
                 query.reply(query.key_expr, payload, attachment=attachment)
             else:
-                query.reply_err(error)  # type: ignore[arg-type]
+                query.reply_err(error)
         except zenoh.ZError as exc:  # the querier went away; nothing to tell it
             log.debug("cannot answer %s: %s", query.key_expr, exc)
 
@@ -282,7 +293,7 @@ class DeviceServer:
                 f"{key}: the {interface} '{device}' has no operation '{operation}' "
                 f"(operations: {', '.join(OPERATIONS[interface])})"
             )
-        result, arrays = getattr(self, f"_{operation}")(robot, instance, message, key)
+        result, arrays = self._operations[operation](robot, instance, message, key)
         return encode({**result, "time": self._now(), "state": self._state(robot)}, arrays)
 
     # -- what is served -----------------------------------------------------------------
@@ -408,7 +419,7 @@ class DeviceServer:
                 f"{f['revision']}, after {self.limits.world_wait:g} s"
             )
 
-    # -- device operations (``_<operation>(robot, device, message, key)`` → (fields, arrays)) -----
+    # -- device operations: ``(robot, device, message, key)`` → (reply fields, reply arrays) ---------
     def _execute(self, robot: str, arm: Arm, message: Message, key: str) -> tuple[dict[str, Any], dict]:
         f = _take(message, key, {"trajectory": dict}, {"tracking_tolerance": (int, float)})
         trajectory = build(JointTrajectory, f["trajectory"], message.arrays, f"{key} trajectory")

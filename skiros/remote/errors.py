@@ -62,3 +62,7 @@ class SimulationUnavailableError(DeviceLinkError):
 
 class DeviceRequestError(DeviceLinkError):
     """A device request the server could not read or serve: a bad payload, an unknown robot, device or operation."""
+
+
+class DeviceAccessError(DeviceLinkError):
+    """The device server's access control refused a request: a read-only user may read, not drive."""

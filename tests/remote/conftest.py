@@ -42,6 +42,9 @@ def wait_until(condition: Callable[[], bool], timeout: float = 5.0, what: str = 
 class ServerProcess:
     """``skiros wm serve`` in a subprocess; :meth:`start` returns once it printed its readiness line."""
 
+    #: the command group (``skiros wm serve``) and the start of the line that says it serves
+    group, ready_line = "wm", "serving world"
+
     def __init__(self, scene: str = "kitting_lab.ttl", *, world: str = "lab", args: tuple[str, ...] = ()) -> None:
         self.scene, self.world, self.args = scene, world, args
         self.port = free_port()
@@ -57,7 +60,7 @@ class ServerProcess:
             sys.executable,
             "-m",
             "skiros",
-            "wm",
+            self.group,
             "serve",
             self.scene,
             "--world",
@@ -77,7 +80,7 @@ class ServerProcess:
             assert process.stdout is not None
             for line in process.stdout:
                 self.output.append(line.rstrip("\n"))
-                if line.startswith("serving world"):
+                if line.startswith(self.ready_line):
                     ready.set()
 
         threading.Thread(target=read, args=(self.process,), daemon=True).start()
@@ -108,6 +111,12 @@ class ServerProcess:
             self.process.wait(10)
 
 
+class SimProcess(ServerProcess):
+    """``skiros sim serve TASK_OR_SCENE`` in a subprocess (a simulation's device server)."""
+
+    group, ready_line = "sim", "serving the simulation"
+
+
 @pytest.fixture
 def server_factory() -> Iterator[Callable[..., ServerProcess]]:
     """Start servers (``server_factory(scene, world=..., args=(...))``); all are stopped at teardown."""
@@ -121,6 +130,21 @@ def server_factory() -> Iterator[Callable[..., ServerProcess]]:
     yield start
     for server in started:
         server.stop()
+
+
+@pytest.fixture
+def sim_factory() -> Iterator[Callable[..., SimProcess]]:
+    """Start simulations (``sim_factory(task_or_scene, world=..., args=(...))``); all are stopped at teardown."""
+    started: list[SimProcess] = []
+
+    def start(task_or_scene: str, **options: object) -> SimProcess:
+        sim = SimProcess(task_or_scene, **options)  # type: ignore[arg-type]
+        started.append(sim)
+        return sim.start()  # type: ignore[return-value]
+
+    yield start
+    for sim in started:
+        sim.stop()
 
 
 @pytest.fixture
