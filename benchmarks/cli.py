@@ -203,9 +203,22 @@ def bench_remote(
     samples: Annotated[int, typer.Option(help="Timed asks per kind (tells: half as many).")] = 2000,
     commits: Annotated[int, typer.Option(help="Commits timed to the replicas.")] = 300,
     tells: Annotated[int, typer.Option(help="Tells per writer process.")] = 1000,
+    kitting: Annotated[
+        bool, typer.Option(help="Also run the kitting lab in one process and in three (minutes).")
+    ] = True,
+    kitting_runs: Annotated[int, typer.Option(help="Kitting runs of each kind (after a warm-up run).", min=1)] = 3,
 ) -> None:
-    """The world model across processes over Zenoh on loopback: asks, tells, change latency, throughput, consistency."""
+    """The world model and devices across processes over Zenoh on loopback: asks, tells, change latency,
+    throughput, consistency, and a distributed kitting run against an in-process one."""
     with bad_input(OSError):
         from benchmarks.remote import run_remote_bench
 
-        run_remote_bench(size=size, samples=samples, commits=commits, tells=tells, json_out=json_out)
+        run_remote_bench(
+            size=size,
+            samples=samples,
+            commits=commits,
+            tells=tells,
+            kitting=kitting,
+            kitting_runs=kitting_runs,
+            json_out=json_out,
+        )

@@ -53,6 +53,7 @@ GOALS: dict[str, tuple[str, Callable[[float, float | None], bool]]] = {
     "remote_tells_per_s": ("≥ 1000", lambda v, _: v >= 1000),
     "remote_lost": ("0", lambda v, _: v == 0),
     "remote_divergent": ("0", lambda v, _: v == 0),
+    "remote_kitting_wall_ratio": ("≤ 1.15", lambda v, _: v <= 1.15),
 }
 START_TIMEOUT = 120.0
 WORKER_TIMEOUT = 600.0
@@ -83,36 +84,36 @@ def timed(fn: Callable[[], object], samples: int) -> Spread:
     return Spread.of(times)
 
 
-def _free_port() -> int:
+def free_port() -> int:
+    """A loopback TCP port nobody listens on now."""
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
 
 
 @contextmanager
-def served(scene: Path, world: str) -> Iterator[str]:
-    """``skiros wm serve SCENE`` in its own process on a free loopback port; yields its address."""
-    port = _free_port()
-    command = [sys.executable, "-m", "skiros", "wm", "serve", str(scene), "--world", world]
-    command += ["--listen", f"tcp/127.0.0.1:{port}", "--history", "20000"]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    ready = threading.Event()
+def serving(command: list[str], ready: str, what: str, *, cwd: Path | None = None) -> Iterator[list[str]]:
+    """Run a server command until the block ends (SIGTERM, then SIGKILL); yields its output lines, complete
+    (the summary it prints when it stops included) once the block has ended. Ready once a line starts with ``ready``."""
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=cwd)
+    started = threading.Event()
     lines: list[str] = []
 
     def read() -> None:
         assert process.stdout is not None
         for line in process.stdout:
             lines.append(line)
-            if line.startswith("serving world"):
-                ready.set()
+            if line.startswith(ready):
+                started.set()
 
-    threading.Thread(target=read, daemon=True).start()
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
     try:
         deadline = time.monotonic() + START_TIMEOUT
-        while not ready.wait(0.1):
+        while not started.wait(0.1):
             if process.poll() is not None or time.monotonic() > deadline:
-                raise RuntimeError("the world-model server did not start:\n" + "".join(lines))
-        yield f"zenoh://127.0.0.1:{port}/{world}"
+                raise RuntimeError(f"{what} did not start:\n" + "".join(lines))
+        yield lines
     finally:
         process.terminate()
         try:
@@ -120,6 +121,17 @@ def served(scene: Path, world: str) -> Iterator[str]:
         except subprocess.TimeoutExpired:
             process.kill()
             process.wait(10)
+        reader.join(10)
+
+
+@contextmanager
+def served(scene: Path, world: str) -> Iterator[str]:
+    """``skiros wm serve SCENE`` in its own process on a free loopback port; yields its address."""
+    port = free_port()
+    command = [sys.executable, "-m", "skiros", "wm", "serve", str(scene), "--world", world]
+    command += ["--listen", f"tcp/127.0.0.1:{port}", "--history", "20000"]
+    with serving(command, "serving world", "the world-model server"):
+        yield f"zenoh://127.0.0.1:{port}/{world}"
 
 
 class Workers:
@@ -295,10 +307,15 @@ def run_remote_bench(
     tells: int = 1000,
     writers: int = 4,
     replicas: int = 4,
+    kitting: bool = True,
+    kitting_runs: int = 3,
     json_out: Path | None = None,
     console: Console | None = None,
 ) -> dict[str, float]:
-    """Run every measurement, print the table beside the goals, write ``{"metrics": {...}}``."""
+    """Run every measurement, print the table beside the goals, write ``{"metrics": {...}}``.
+
+    ``kitting``: also run the kitting lab ``kitting_runs`` times in one process and in three
+    (:mod:`benchmarks.remote_kitting`, minutes)."""
     console = console or Console()
     with tempfile.TemporaryDirectory(prefix="skiros-bench-remote-") as tmp:
         console.print(f"[dim]generating a world of {size} elements…[/dim]")
@@ -322,6 +339,11 @@ def run_remote_bench(
                 consistency = bench_consistency(url, replica, probes[2 : 2 + SHARED_ELEMENTS], writers, tells)
             finally:
                 replica.close()
+    kitted = None
+    if kitting:
+        from benchmarks.remote_kitting import bench_kitting
+
+        kitted = bench_kitting(kitting_runs, say=lambda line: console.print(f"[dim]{line}[/dim]"))
     metrics = {
         "remote_ask_local_s": asks["ask_local"].median,
         "remote_ask_local_p99_s": asks["ask_local"].p99,
@@ -338,6 +360,16 @@ def run_remote_bench(
         "remote_divergent": consistency["divergent"],
         "remote_conflicts": consistency["conflicts"],
     }
+    if kitted is not None:
+        metrics.update(
+            remote_kitting_wall_ratio=kitted["ratio"],
+            remote_kitting_wall_ratio_max=max(kitted["ratios"]),
+            remote_kitting_wall_ratio_min=min(kitted["ratios"]),
+            remote_kitting_inprocess_s=kitted["in_process_s"],
+            remote_kitting_distributed_s=kitted["distributed_s"],
+            remote_kitting_robot_s=kitted["sim_seconds"],
+            remote_kitting_same_outcome=float(kitted["same_outcome"]),
+        )
     rows = [
         ("remote_ask_local_s", asks["ask_local"], asks["ask_local_inprocess"]),
         ("remote_ask_server_s", asks["ask_server"], asks["ask_server_inprocess"]),
@@ -371,12 +403,41 @@ def run_remote_bench(
     ):
         goal, ok = GOALS[name]
         table.add_row(name, f"{value:.0f}", "", extra, goal, _verdict(ok(value, None)))
+    if kitted is not None:
+        goal, ok = GOALS["remote_kitting_wall_ratio"]
+        spread = ", ".join(f"{r:.2f}" for r in kitted["ratios"])
+        extra = (
+            f"in one process {kitted['in_process_s']:.2f} s, in three {kitted['distributed_s']:.2f} s wall "
+            f"(runs: {spread}); robot time {kitted['sim_seconds']:.2f} s, "
+            f"{'the same' if kitted['same_outcome'] else '[red]not the same[/red]'} ticks and outcome"
+        )
+        table.add_row(
+            "remote_kitting_wall_ratio", f"{kitted['ratio']:.3f}", "", extra, goal, _verdict(ok(kitted["ratio"], None))
+        )
     console.print(table)
+    if kitted is not None:
+        console.print(kitting_time_text(kitted))
     if json_out is not None:
         json_out.parent.mkdir(parents=True, exist_ok=True)
         json_out.write_text(json.dumps({"metrics": metrics}, indent=2) + "\n")
         console.print(f"[dim]metrics written to {json_out}[/dim]")
     return metrics
+
+
+def kitting_time_text(kitted: dict[str, Any]) -> str:
+    """Where a distributed kitting run's time went: the simulation's own work, requests, images, per advance."""
+    local, remote = kitted["pairs"][-1]
+    server = remote.server
+    if not server:
+        return "[dim]the simulation printed no summary: where the time went is not known[/dim]"
+    extra = remote.wall_seconds - local.wall_seconds
+    per_advance = extra / server["advances"] if server["advances"] else float("nan")
+    return (
+        f"[dim]where the time goes (last distributed run): the simulation process was busy {server['busy']:.2f} s of "
+        f"the run's {remote.wall_seconds:.2f} s (physics, rendering, encoding; {server['served']}), sent "
+        f"{server['mb']:.0f} MB of arrays; {extra:+.2f} s against one process, {per_advance * 1e3:+.2f} ms per "
+        f"advance (one round trip per tick)[/dim]"
+    )
 
 
 def _verdict(ok: bool) -> str:

@@ -31,8 +31,9 @@ SNIPPET_FOLDERS = ("ontology", "tasks", "examples")
 
 _FENCE = re.compile(r"^```(\S*)\s*$")
 _MARKER = re.compile(r"^<!--\s*(file|part of):\s*(\S+)\s*-->\s*$")
-#: a Python snippet that runs beside a world-model server: ``<!-- beside: wm serve SCENE WORLD -->``
-_BESIDE = re.compile(r"^<!--\s*beside:\s*wm serve\s+(\S+)\s+(\S+)\s*-->\s*$")
+#: a Python snippet that runs beside a world-model server (``<!-- beside: wm serve SCENE WORLD -->``) or a
+#: simulation (``<!-- beside: sim serve TASK_OR_SCENE WORLD -->``)
+_BESIDE = re.compile(r"^<!--\s*beside:\s*(wm|sim) serve\s+(\S+)\s+(\S+)\s*-->\s*$")
 _ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
 _LINK = re.compile(r"\]\(([^)\s]+)\)")
 
@@ -46,7 +47,7 @@ class Block:
     lang: str
     text: str
     marker: tuple[str, str] | None  # ("file" | "part of", path) from the line before the fence
-    beside: tuple[str, str] | None = None  # (scene, world) of the server a snippet talks to
+    beside: tuple[str, str, str] | None = None  # (wm | sim, scene, world) of the server a snippet talks to
 
     @property
     def id(self) -> str:
@@ -67,7 +68,7 @@ def code_blocks(doc: Path) -> list[Block]:
         previous = _MARKER.match(lines[i - 1]) if i > 0 else None
         marker = (previous.group(1), previous.group(2)) if previous else None
         server = _BESIDE.match(lines[i - 1]) if i > 0 else None
-        beside = (server.group(1), server.group(2)) if server else None
+        beside = (server.group(1), server.group(2), server.group(3)) if server else None
         text = "\n".join(lines[i + 1 : end]) + "\n"
         blocks.append(Block(doc, i + 1, opening.group(1), text, marker, beside))
         i = end + 1
@@ -101,13 +102,13 @@ def test_python_snippet_runs(block: Block, repo_like: Path, request: pytest.Fixt
     if "tut:" in block.text:  # the tutorial plugin, installed as its own package
         request.getfixturevalue("monkeypatch").syspath_prepend(str(request.getfixturevalue("tutorial_plugin_site")))
     text = block.text
-    if block.beside is not None:  # the documented port (7447) becomes the free one the test's server took
-        from tests.remote.conftest import ServerProcess
+    if block.beside is not None:  # the documented port (7447, 7448) becomes the free one the test's server took
+        from tests.remote.conftest import ServerProcess, SimProcess
 
-        scene, world = block.beside
-        server = ServerProcess(scene, world=world).start()
+        kind, scene, world = block.beside
+        server = (ServerProcess if kind == "wm" else SimProcess)(scene, world=world).start()
         request.addfinalizer(server.stop)
-        text = text.replace("127.0.0.1:7447", f"127.0.0.1:{server.port}")
+        text = text.replace("127.0.0.1:7447" if kind == "wm" else "127.0.0.1:7448", f"127.0.0.1:{server.port}")
     code = compile(text, block.id, "exec")
     exec(code, {"__name__": "__snippet__"})
 

@@ -18,6 +18,7 @@ sent (a remote run computes on exactly the numbers an in-process one would).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import types
@@ -161,8 +162,7 @@ def build(cls: type[T], data: Any, arrays: Mapping[str, np.ndarray], what: str) 
     """An instance of the dataclass ``cls`` from its JSON fields (and arrays), every field checked against its type hint."""
     if not isinstance(data, dict):
         raise DeviceRequestError(f"{what}: must be an object of {cls.__name__}'s fields")
-    hints = typing.get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    hints, fields = _shape(cls)  # type: ignore[arg-type]  # a class is hashable
     unknown = sorted(set(data) - set(fields))
     if unknown:
         raise DeviceRequestError(f"{what}: unknown field(s) {', '.join(unknown)} of {cls.__name__}")
@@ -177,6 +177,12 @@ def build(cls: type[T], data: Any, arrays: Mapping[str, np.ndarray], what: str) 
         return cls(**values)
     except (ValueError, TypeError) as exc:
         raise DeviceRequestError(f"{what}: not a valid {cls.__name__}: {exc}") from None
+
+
+@functools.cache
+def _shape(cls: Any) -> tuple[dict[str, Any], dict[str, dataclasses.Field[Any]]]:
+    """A dataclass's type hints and fields (resolved once: resolving hints compiles their text)."""
+    return typing.get_type_hints(cls), {f.name: f for f in dataclasses.fields(cls)}
 
 
 def _from_json(value: Any, hint: Any, arrays: Mapping[str, np.ndarray], what: str) -> Any:

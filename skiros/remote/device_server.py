@@ -34,6 +34,7 @@ import re
 import threading
 import time
 import xml.etree.ElementTree as ET
+from collections import Counter
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -172,6 +173,9 @@ class DeviceServer:
         self.advances = 0
         self.requests = 0
         self.busy_seconds = 0.0
+        #: requests served per operation (``advance``, ``capture``, …), and the bytes of their replies' arrays
+        self.served: Counter[str] = Counter()
+        self.bytes_sent = 0
 
     # -- lifecycle ----------------------------------------------------------------------
     def start(self) -> None:
@@ -237,11 +241,11 @@ class DeviceServer:
             return
         self._answer(query, reply, None)
 
-    @staticmethod
-    def _answer(query: zenoh.Query, reply: tuple[bytes, bytes] | None, error: bytes | None) -> None:
+    def _answer(self, query: zenoh.Query, reply: tuple[bytes, bytes] | None, error: bytes | None) -> None:
         try:
             if reply is not None:
                 attachment, payload = reply
+                self.bytes_sent += len(payload)
                 query.reply(query.key_expr, payload, attachment=attachment)
             else:
                 query.reply_err(error)
@@ -271,6 +275,7 @@ class DeviceServer:
             _take(message, key)
             return encode({"time": self._now()})
         if rest == "clock/advance":
+            self.served["advance"] += 1
             return encode(self._advance(message, key))
         match = re.fullmatch(r"robots/([^/]+)/(?:state|devices/([^/]+)/([^/]+))", rest)
         if match is None:
@@ -294,6 +299,7 @@ class DeviceServer:
                 f"(operations: {', '.join(OPERATIONS[interface])})"
             )
         result, arrays = self._operations[operation](robot, instance, message, key)
+        self.served[operation] += 1
         return encode({**result, "time": self._now(), "state": self._state(robot)}, arrays)
 
     # -- what is served -----------------------------------------------------------------
@@ -334,19 +340,20 @@ class DeviceServer:
     def _state(self, robot: str) -> dict[str, Any]:
         """What the proxies of ``robot`` read between requests: every device's readings and its motions."""
         devices: dict[str, Any] = {}
-        for name, (_interface, device) in self.robots[robot].items():
-            if isinstance(device, Arm):
-                devices[name] = {"positions": [float(v) for v in device.joint_positions()]}
-            elif isinstance(device, Gripper):
+        for name, (interface, device) in self.robots[robot].items():
+            if interface == "arm":
+                devices[name] = {"positions": [float(v) for v in device.joint_positions()]}  # type: ignore[attr-defined]
+            elif interface == "gripper":
+                gripper: Gripper = device  # type: ignore[assignment]
                 devices[name] = {
-                    "width": float(device.width()),
-                    "force": float(device.force()),
-                    "grasp": bool(device.grasp_detected()),
+                    "width": float(gripper.width()),
+                    "force": float(gripper.force()),
+                    "grasp": bool(gripper.grasp_detected()),
                 }
-            elif isinstance(device, MobileBase):
-                devices[name] = {"pose": pose_to_list(device.pose())}
-            elif isinstance(device, RGBDCamera):
-                devices[name] = {"extrinsics": pose_to_list(device.extrinsics())}
+            elif interface == "base":
+                devices[name] = {"pose": pose_to_list(device.pose())}  # type: ignore[attr-defined]
+            elif interface == "camera":
+                devices[name] = {"extrinsics": pose_to_list(device.extrinsics())}  # type: ignore[attr-defined]
         motions = {}
         for motion_id, (owner, motion) in list(self._motions.items()):
             if owner != robot:
@@ -384,11 +391,12 @@ class DeviceServer:
         self.advances += 1
         now = self._now()
         states = {robot: self._state(robot) for robot in self.robots}
-        if self._clock_publisher is not None:
-            self._clock_publisher.put(b"", attachment=encode({"time": now})[0])
+        clock = self._clock_publisher
+        if clock is not None and clock.matching_status:  # encoded only when someone follows
+            clock.put(b"", attachment=encode({"time": now})[0])
         for robot, state in states.items():
             publisher = self._state_publishers.get(robot)
-            if publisher is not None:
+            if publisher is not None and publisher.matching_status:
                 publisher.put(b"", attachment=encode({"time": now, "state": state})[0])
         return {"time": now, "robots": states}
 

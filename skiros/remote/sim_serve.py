@@ -193,10 +193,15 @@ def serve_simulation(
         simulated, wall = served.simulation.clock.now() - start_time, time.perf_counter() - wall0
         say(
             f"stopped: {simulated:.3f} s of simulated time in {server.advances} advances; "
-            f"{wall:.3f} s wall, {server.busy_seconds:.3f} s of it serving {server.requests} requests"
+            f"{wall:.3f} s wall, {server.busy_seconds:.3f} s of it serving {server.requests} requests "
+            f"({_served_text(server)}; {server.bytes_sent / 1e6:.1f} MB of arrays sent)"
         )
         served.close()
     return server
+
+
+def _served_text(server: DeviceServer) -> str:
+    return ", ".join(f"{n} {op}" for op, n in server.served.most_common()) or "none"
 
 
 def _devices_text(devices: DeviceManager) -> str:
