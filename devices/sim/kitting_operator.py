@@ -4,8 +4,8 @@ Seed 002's robot stops and waits whenever it finds a wrong part or an empty pall
 operator removes the wrong part and says continue". :class:`SimKittingOperator` is that
 person in the simulation, for unattended runs and benchmarks: on ``wrong_part`` it lifts the
 loaded part nearest the reported position off the pallet; on ``kit_full`` it takes the kitted
-parts away (out of the simulation and out of the world model — the kit leaves on its
-trolley); then it says ``continue``. It acts on ground truth, as a person looking at the
+parts out of the simulation (the kit leaves on its trolley); then it says ``continue``. It never
+writes the world model: the robot's report skill drops what the operator took away. It acts on ground truth, as a person looking at the
 pallet would; skills never see it, only its answers.
 """
 
@@ -17,7 +17,6 @@ from devices.operators import ScriptedOperator
 from devices.sim.pallet_load import TruthPart, nearest_part, part_inside, remove_part
 from devices.sim.world import SimWorld
 from skiros.device.interfaces import OperatorReport
-from skiros.world import namespaces as ns
 
 KIT = "http://skiros.dev/ontology/kitting.owl#"
 COMPARTMENT = KIT + "KitCompartment"
@@ -55,21 +54,16 @@ class SimKittingOperator(ScriptedOperator):
             self._extra(report)
 
     def empty_kit(self) -> int:
-        """Take every kitted part away: loaded parts inside a compartment leave the simulation,
-        parts the world model has in a compartment leave the world model. Returns how many."""
-        wm = self.world.wm
-        compartments = sorted(wm.instances_of(COMPARTMENT))
+        """Take every kitted part away: loaded parts inside a compartment leave the simulation.
+        Returns how many. (The world model learns it from the robot's report: the simulation never
+        writes it — ``ks:ReportToOperator`` drops the kitted parts when the operator says continue.)"""
+        compartments = sorted(self.world.wm.instances_of(COMPARTMENT))
         taken = 0
         for part in self.parts:
             if not part.removed and any(part_inside(self.world, part, c) for c in compartments):
                 remove_part(self.world, part)
                 self.removed.append(("kit_full", part))
                 taken += 1
-        kitted = [p for c in compartments for p in wm.children_of(c) if wm.is_a(p, ns.SKIROS + "Part")]
-        if kitted:
-            with wm.transaction() as tx:
-                for p in kitted:
-                    tx.remove_element(p, recursive=True)
         return taken
 
 

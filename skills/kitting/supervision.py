@@ -3,7 +3,8 @@
 - :class:`ReportToOperator` — stops and reports (``empty_pallet``, ``wrong_part``, ``kit_full``,
   ``failure``) through the ``operator_dialog`` primitive and waits: ``continue`` succeeds,
   ``abort`` fails. Reporting an empty pallet records ``ks:reportedEmpty``; after a wrong part
-  the rejected candidate is dropped (the operator has taken the part away).
+  the rejected candidate is dropped (the operator has taken the part away), after a full kit
+  the kitted parts (the operator has taken the kit away).
 - :class:`PalletEmpty`, :class:`WrongPartFound`, :class:`PalletNotCleared`,
   :class:`PalletCleared`, :class:`KitFull` — leaves whose pre-condition is the test: a false
   one fails them, which is what the selectors of the cycle branch on.
@@ -20,6 +21,7 @@ from typing import Any
 from skills.kitting.perception import (
     CANDIDATE_RANK,
     CONFIDENCE,
+    KIT,
     KS,
     ORDER_COMPARTMENT,
     REPORTED_EMPTY,
@@ -91,6 +93,9 @@ class ReportToOperator(Skill):
         if answer != "continue":
             return self.failure(f"the operator said {answer} after: {message}")
         with wm.transaction() as tx:
+            if kind == "kit_full":  # the operator took the full kit away: its parts are gone
+                for part in _kitted(wm):
+                    tx.remove_element(part, recursive=True)
             if kind == "empty_pallet":
                 tx.set_property(pallet, REPORTED_EMPTY, True)
             if kind == "wrong_part":
@@ -98,6 +103,12 @@ class ReportToOperator(Skill):
                 if element is not None and wm.property(element, CANDIDATE_RANK) is not None:
                     tx.remove_element(element)
         return self.success(f"reported {kind}; the operator said continue")
+
+
+def _kitted(wm: Any) -> list[str]:
+    """The parts the world model has in a kit compartment."""
+    compartments = sorted(wm.instances_of(KIT + "KitCompartment"))
+    return [p for c in compartments for p in wm.children_of(c) if wm.is_a(p, ns.SKIROS + "Part")]
 
 
 class _Check(Skill):
