@@ -327,3 +327,24 @@ def test_serving_says_when_it_is_ready_and_sums_up_robot_time_and_wall_time_apar
     stop.set()
     thread.join(15.0)
     assert lines[-1].startswith("stopped: 0.300 s of simulated time in 3 advances; ") and " s wall, " in lines[-1]
+
+
+def test_a_run_whose_simulation_goes_away_ends_with_a_typed_failure(serve: Callable, tmp_path: Path) -> None:
+    from skiros.skill.result import FailureKind
+    from skiros.task.task_manager import TaskManager
+    from tests.remote.conftest import REPO
+
+    served = serve("sim_cell.ttl")
+    trace = tmp_path / "run.jsonl"
+    tm, task = TaskManager.from_task_file(
+        REPO / "tasks" / "sim_move_grasp.yaml",
+        trace=trace,
+        simulator=lambda wm, task: RemoteSimulation.for_task(served.url, wm, task, timeout=2.0),
+    )
+    try:
+        report = tm.run(task, on_tick=lambda progress: served.close() if progress.ticks == 60 else None)
+    finally:
+        tm.close()
+    assert not report.ok and report.failure is not None and report.failure.kind is FailureKind.EXECUTION
+    assert "went away" in report.failure.message or "the clock stopped" in report.failure.message
+    assert 60 <= report.ticks < 80 and '"task_end"' in trace.read_text().splitlines()[-1]
