@@ -5,6 +5,11 @@ manager's ticks (advancing it steps the physics), the devices the primitives dri
 trace records about it (:meth:`Simulation.info`), and :meth:`Simulation.close`. A list of
 devices alone cannot be that: the clock must reach the skill manager.
 
+A simulation of several robots in one world may split its devices per robot with a method
+``robot_devices() -> Mapping[str, DeviceManager]`` (robot name → its devices): a served simulation
+(``skiros sim serve``) then names each robot's devices under its own key; without it, all devices
+are the task's robot's.
+
 A plugin offers simulators under backend names through the ``skiros_simulators`` hook
 (``{"pybullet": SimulatorFactory(...)}``); a task file picks one with
 ``simulation: {backend: pybullet, ...}``. The framework knows only this protocol.

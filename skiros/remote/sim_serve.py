@@ -57,6 +57,12 @@ class ServedSimulation:
     world: str
     source: dict[str, Any] = field(default_factory=dict)
 
+    def robots(self) -> dict[str, DeviceManager]:
+        """The devices served per robot: the simulation's own split if it simulates several robots (a
+        ``robot_devices()`` method: robot name → its devices), else all of them under :attr:`robot`."""
+        split = getattr(self.simulation, "robot_devices", None)
+        return dict(split()) if callable(split) else {self.robot: self.simulation.devices}
+
     def close(self) -> None:
         self.simulation.close()
         self.wm.close()
@@ -162,7 +168,7 @@ def serve_simulation(
         raise
     server = DeviceServer(
         served.simulation,
-        {served.robot: served.simulation.devices},
+        served.robots(),
         session,
         served.world,
         source=served.source,
@@ -176,10 +182,8 @@ def serve_simulation(
         refuse_second(session, keys.alive, f"the simulation of world '{served.world}'")
         warn_if_exposed(listen, auth, say, "drive the robot")
         server.start()
-        say(
-            f"serving the simulation of world '{served.world}' (robot '{served.robot}': "
-            f"{_devices_text(served.simulation.devices)}; {_info_text(served)}) on {', '.join(listen)}"
-        )
+        robots = "; ".join(f"robot '{r}': {_devices_text(d)}" for r, d in served.robots().items())
+        say(f"serving the simulation of world '{served.world}' ({robots}; {_info_text(served)}) on {', '.join(listen)}")
         if ready is not None:
             ready(server)
         while not stop.wait(0.2):

@@ -348,3 +348,36 @@ def test_a_run_whose_simulation_goes_away_ends_with_a_typed_failure(serve: Calla
     assert not report.ok and report.failure is not None and report.failure.kind is FailureKind.EXECUTION
     assert "went away" in report.failure.message or "the clock stopped" in report.failure.message
     assert 60 <= report.ticks < 80 and '"task_end"' in trace.read_text().splitlines()[-1]
+
+
+def test_the_devices_of_several_robots_are_named_per_robot(connect: Callable) -> None:
+    """Two robots in one simulated hall: each one's devices under its own name, one clock for both."""
+    from skiros.remote.errors import ConfigurationError
+
+    sim = open_simulation("kitting_experiment.ttl", world="hall")
+    devices = sim.simulation.devices
+    robots = {
+        "robot_1": DeviceManager([devices.get("ur10"), devices.get("gripper")]),
+        "robot_2": DeviceManager([devices.get("mobile_base"), devices.get("camera_left")]),
+    }
+    port = free_port()
+    session = open_session(server_config(SimKeys("hall"), listen=[f"tcp/127.0.0.1:{port}"]), "a test hall")
+    server = DeviceServer(sim.simulation, robots, session, "hall")
+    server.start()
+    try:
+        url = f"zenoh://127.0.0.1:{port}/hall"
+        with pytest.raises(ConfigurationError, match="serves robots robot_1, robot_2: say which"):
+            RemoteSimulation.connect(url, timeout=5.0)
+        first, second = connect(url, robot="robot_1", timeout=5.0), connect(url, robot="robot_2", drive=False)
+        assert first.devices.names() == ["ur10", "gripper"] and second.devices.names() == ["mobile_base", "camera_left"]
+        with pytest.raises(DeviceError, match="no robot 'robot_3'"):
+            connect(url, robot="robot_3", timeout=5.0)
+        motion = second.devices.get("mobile_base").go_to(Pose((1.0, 0.0, 0.0)))  # a follower commands too
+        for _ in range(10):
+            first.clock.advance(0.1)  # one process drives the hall's clock
+        wait_until(lambda: second.clock.now() >= 1.0 - 1e-9, 5.0, "the follower's clock")
+        wait_until(lambda: motion.progress > 0, 5.0, "the follower's motion to progress")
+    finally:
+        server.close()
+        session.close()
+        sim.close()
