@@ -405,10 +405,10 @@ def run_remote_bench(
         table.add_row(name, f"{value:.0f}", "", extra, goal, _verdict(ok(value, None)))
     if kitted is not None:
         goal, ok = GOALS["remote_kitting_wall_ratio"]
-        spread = ", ".join(f"{r:.2f}" for r in kitted["ratios"])
+        ratios = ", ".join(f"{r:.2f}" for r in kitted["ratios"])
         extra = (
             f"in one process {kitted['in_process_s']:.2f} s, in three {kitted['distributed_s']:.2f} s wall "
-            f"(runs: {spread}); robot time {kitted['sim_seconds']:.2f} s, "
+            f"(runs: {ratios}); robot time {kitted['sim_seconds']:.2f} s, "
             f"{'the same' if kitted['same_outcome'] else '[red]not the same[/red]'} ticks and outcome"
         )
         table.add_row(
