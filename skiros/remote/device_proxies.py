@@ -674,7 +674,10 @@ def robot_name(wm: WorldModel, task: Task) -> str:
     """The name a task's robot's devices are served under: the local name of the task's ``robot:``, else of
     the scene's only ``skiros:Robot``, else ``robot``."""
     if task.robot is not None:
-        return local_name(wm, wm.iri(task.robot))
+        iri = wm.iri(task.robot)
+        if not wm.exists(iri):
+            raise ConfigurationError(f"robot: no element {task.robot!r} in the scene {task.scene}")
+        return local_name(wm, iri)
     robots = wm.instances_of(ns.SKIROS + "Robot")
     if len(robots) > 1:
         names = ", ".join(wm.ns.compact(r) for r in robots)

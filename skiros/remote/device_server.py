@@ -203,6 +203,13 @@ class DeviceServer:
         if self._thread is not None:
             self._thread.join(10.0)
             self._thread = None
+        while True:  # requests that came in as it stopped: told so, not left to time out
+            try:
+                query = self._queue.get_nowait()
+            except queue.Empty:
+                break
+            with query:
+                self._answer(query, None, error_reply("device", "the simulation is stopping"))
         for publisher in [self._clock_publisher, *self._state_publishers.values()]:
             if publisher is not None:
                 publisher.undeclare()

@@ -107,6 +107,10 @@ def test_serve_refuses_bad_simulation_sections_at_their_line(cli: Callable, tmp_
     assert code == 2 and "simulation.warp" in err
     code, _, err = cli("sim", "serve", _task(tmp_path, {"operator": "web"}), *listen)
     assert code == 2 and "use operator: auto or console" in err and "Traceback" not in err
+    nobody = _task(tmp_path, {})
+    nobody.write_text(nobody.read_text().replace("robot: :robot", "robot: :nobody"))
+    code, _, err = cli("sim", "serve", nobody, *listen)
+    assert code == 2 and "robot: no element ':nobody' in the scene" in err
 
 
 def test_serve_refuses_a_port_in_use(cli: Callable, cell: SimProcess) -> None:
