@@ -133,6 +133,27 @@ def server_factory() -> Iterator[Callable[..., ServerProcess]]:
 
 
 @pytest.fixture
+def cli(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> Callable[..., tuple[int, str, str]]:
+    """Run ``skiros ARGS`` in this process (servers run in their own); (exit code, stdout, stderr)."""
+    from skiros.cli import common, main
+
+    for console in (common.console, common.err_console):
+        monkeypatch.setattr(console, "width", 4000)
+
+    def run(*args: str | Path) -> tuple[int, str, str]:
+        capsys.readouterr()
+        try:
+            main([str(a) for a in args])
+            code = 0
+        except SystemExit as exc:
+            code = exc.code if isinstance(exc.code, int) else 0
+        out, err = capsys.readouterr()
+        return code, out, err
+
+    return run
+
+
+@pytest.fixture
 def sim_factory() -> Iterator[Callable[..., SimProcess]]:
     """Start simulations (``sim_factory(task_or_scene, world=..., args=(...))``); all are stopped at teardown."""
     started: list[SimProcess] = []

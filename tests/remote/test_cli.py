@@ -8,27 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from skiros.cli import common, main
 from tests.remote.conftest import REPO, ServerProcess, free_port
-
-
-@pytest.fixture
-def cli(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> Callable[..., tuple[int, str, str]]:
-    """Run ``skiros ARGS`` in this process (the server runs in its own); (exit code, stdout, stderr)."""
-    for console in (common.console, common.err_console):
-        monkeypatch.setattr(console, "width", 4000)
-
-    def run(*args: str | Path) -> tuple[int, str, str]:
-        capsys.readouterr()
-        try:
-            main([str(a) for a in args])
-            code = 0
-        except SystemExit as exc:
-            code = exc.code if isinstance(exc.code, int) else 0
-        out, err = capsys.readouterr()
-        return code, out, err
-
-    return run
 
 
 def test_the_goal_task_plans_and_runs_on_a_remote_world(

@@ -9,7 +9,6 @@ from pathlib import Path
 import pytest
 import yaml
 
-from skiros.cli import common, main
 from tests.remote.conftest import REPO, SimProcess, free_port
 
 SIM_MOVE_GRASP = REPO / "tasks" / "sim_move_grasp.yaml"
@@ -21,25 +20,6 @@ def cell() -> Iterator[SimProcess]:
     sim = SimProcess(str(SIM_MOVE_GRASP), world="cell").start()
     yield sim  # type: ignore[misc]
     sim.stop()
-
-
-@pytest.fixture
-def cli(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> Callable[..., tuple[int, str, str]]:
-    """Run ``skiros ARGS`` in this process; (exit code, stdout, stderr)."""
-    for console in (common.console, common.err_console):
-        monkeypatch.setattr(console, "width", 4000)
-
-    def run(*args: str | Path) -> tuple[int, str, str]:
-        capsys.readouterr()
-        try:
-            main([str(a) for a in args])
-            code = 0
-        except SystemExit as exc:
-            code = exc.code if isinstance(exc.code, int) else 0
-        out, err = capsys.readouterr()
-        return code, out, err
-
-    return run
 
 
 def test_a_task_drives_a_simulation_served_by_another_process(cli: Callable, cell: SimProcess, tmp_path: Path) -> None:
