@@ -55,6 +55,8 @@ ASSOCIATION = SKIROS + "Association"
 FRAME_PARENT_OF = SKIROS + "frameParentOf"
 CONTAIN = SKIROS + "contain"
 HAS_A = SKIROS + "hasA"
+#: annotation of a class: the class(es) an element of it may have as its parent in the spatial tree
+ALLOWED_PARENT = SKIROS + "allowedParent"
 FROM_TEMPLATE = SKIROS + "fromTemplate"
 ASSOCIATED_MEASUREMENT = SKIROS + "associatedMeasurement"
 ASSOCIATED_OBJECT = SKIROS + "associatedObject"

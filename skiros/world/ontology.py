@@ -295,6 +295,14 @@ class Ontology:
                     self._statements[t.subject.value].append((t.predicate.value, to_python(t.object), False))
         self._individual_triples = {i: self._statements.get(i, []) for i in self.individual_types}
         self.asserted_types: dict[str, frozenset[str]] = {s: frozenset(ts) for s, ts in types.items()}
+        # parent rules: ``C skiros:allowedParent P`` on a class says an element of C (or of a
+        # subclass) has a parent of class P, or of another class C allows; checked after every write
+        allowed: dict[str, set[str]] = defaultdict(set)
+        for c in self.classes:
+            for p, o, is_iri in self._statements.get(c, ()):
+                if p == ns.ALLOWED_PARENT and is_iri and isinstance(o, str):
+                    allowed[c].add(o)
+        self.parent_rules: dict[str, frozenset[str]] = {c: frozenset(ps) for c, ps in allowed.items()}
 
     # -- classes ----------------------------------------------------------------------
     def is_class(self, iri: str) -> bool:
@@ -307,6 +315,20 @@ class Ontology:
     def subclasses(self, iri: str) -> tuple[str, ...]:
         """All subclasses of a class, itself included, in a stable order."""
         return self._subclasses.get(iri, (iri,))
+
+    def parent_rules_of(self, classes: Iterable[str]) -> list[tuple[str, frozenset[str]]]:
+        """The parent rules an element of ``classes`` (its superclasses included) must satisfy:
+        (the class that declares a rule, the classes its parent may have)."""
+        rules = self.parent_rules
+        if not rules:
+            return []
+        found: dict[str, frozenset[str]] = {}
+        for c in classes:
+            for sup in self.superclasses(c):
+                rule = rules.get(sup)
+                if rule is not None:
+                    found[sup] = rule
+        return sorted(found.items())
 
     def is_subclass(self, sub: str, sup: str) -> bool:
         return sup in self.superclasses(sub)

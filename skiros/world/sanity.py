@@ -55,6 +55,7 @@ class OntologyFacts:
         self.supers: dict[tuple[str, ...], frozenset[str]] = {}
         self.fits: dict[tuple[str, frozenset[str]], PropertyInfo] = {}  # (property, subject classes) checked
         self.ranges: set[tuple[str, frozenset[str]]] = set()  # (property, object classes) checked
+        self.rules_ok: set[tuple[tuple[str, ...], tuple[str, ...]]] = set()  # (types, parent types) that satisfy the parent rules
 
 
 class _Check:
@@ -64,6 +65,7 @@ class _Check:
     def __init__(self, wm: WorldModel, facts: OntologyFacts) -> None:
         self.wm, self.index, self.onto, self.short = wm, wm._index, wm.ontology, wm.ns.compact
         self.supers, self.fits, self.ranges = facts.supers, facts.fits, facts.ranges
+        self.rules_ok = facts.rules_ok
         self.rooted: set[str] = set()
 
     def run(self, touched: set[str], added: list[Triple], removed: list[Triple]) -> None:
@@ -127,6 +129,10 @@ class _Check:
                 for p, subjects in index.inn.get(e, {}).items():
                     for s in subjects:
                         self.object(s, p, e, properties[p].ranges)
+                if onto.parent_rules:  # a parent of another type may break its children's rules
+                    for child in index.children.get(e, ()):
+                        if child in index.types:
+                            self.parent_rule(child, e)
 
     def supers_of(self, types: Sequence[str] | frozenset[str]) -> frozenset[str]:
         key = tuple(types)
@@ -218,6 +224,8 @@ class _Check:
         parent_types = index.types.get(parent)
         if not parent_types or ns.SPATIAL_THING not in self.supers_of(parent_types):
             raise SanityCheckError("tree", short(e), f"its parent {short(parent)} is not a skiros:SpatialThing")
+        if self.onto.parent_rules:
+            self.parent_rule(e, parent)
         rooted = self.rooted
         seen = [e]
         node: str | None = parent
@@ -227,6 +235,29 @@ class _Check:
             seen.append(node)
             node = index.parent(node)
         rooted.update(seen)
+
+
+    def parent_rule(self, e: str, parent: str) -> None:
+        """``e``'s parent satisfies every parent rule (``skiros:allowedParent``) of ``e``'s classes."""
+        index, short = self.index, self.short
+        types = index.types.get(e)
+        if not types:
+            return
+        key = (tuple(types), tuple(index.types.get(parent, ())))
+        if key in self.rules_ok:
+            return
+        parent_supers = self.supers_of(key[1]) if key[1] else frozenset()
+        for declared_by, allowed in self.onto.parent_rules_of(types):
+            if not allowed & parent_supers:
+                names = " or ".join(sorted(short(a) for a in allowed))
+                parent_type = short(key[1][0]) if key[1] else "untyped element"
+                raise SanityCheckError(
+                    "parent",
+                    short(e),
+                    f"parent rule of {short(declared_by)}: the parent of {short(e)} must be a {names}, "
+                    f"but its parent {short(parent)} is a {parent_type}",
+                )
+        self.rules_ok.add(key)
 
 
 def _check_absent(wm: WorldModel, e: str) -> None:
