@@ -284,3 +284,29 @@ def run_mission(
     mission = Mission(wm, interfaces or local_interfaces(wm, log), seed=seed)
     mission.log = log  # type: ignore[attr-defined]
     return mission.run(rounds)
+
+
+def run_served_mission(*, seed: int = 0, rounds: int = 2, world: str = "arches") -> MissionResult:
+    """The mission against a world-model server (in a thread of this process, on loopback) with
+    its interfaces served over Zenoh: every component holds its own client (its own Zenoh session)
+    of its one interface; the log is the server's, every call with its caller."""
+    from skiros.remote.in_process import served_in_process
+    from skiros.remote.interface_services import CLIENTS, InterfaceClient, InterfaceServices
+
+    wm = empty_world()
+    services = InterfaceServices()
+    clients: list[InterfaceClient] = []
+    with served_in_process(wm, world, services=[services]) as (_server, url):
+
+        def make(component: str, interface: str) -> Any:
+            client = CLIENTS[interface](url, component)
+            clients.append(client)
+            return client
+
+        try:
+            mission = Mission(wm, make, seed=seed)
+            mission.log = services.log  # type: ignore[attr-defined]
+            return mission.run(rounds)
+        finally:
+            for client in clients:
+                client.close()

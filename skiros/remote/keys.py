@@ -11,6 +11,8 @@ later services (skill managers, device servers) get their own without touching t
     skiros/<world>/wm/log             queryable: the recent commits from a sequence number on
     skiros/<world>/wm/snapshot        queryable: the whole world at the current version
     skiros/<world>/wm/ontology        queryable: the ontology, prefixes and namespace
+    skiros/<world>/wm/<iface>/tell/<op>   queryables of served interfaces (seed 003's generic, file,
+    skiros/<world>/wm/<iface>/ask/<op>    physical, perception, decision; service providers)
 
 A simulation's device server (``skiros sim serve``, :class:`SimKeys`) has its own subtree::
 
@@ -106,8 +108,12 @@ class WorldKeys:
 
     @property
     def commands(self) -> list[str]:
-        """What read-only users may not query."""
-        return [self.tell]
+        """What read-only users may not query: the tell, and the tells of served interfaces."""
+        return [self.tell, f"{self.wm}/*/tell/*"]
+
+    def interface(self, name: str, kind: str, operation: str) -> str:
+        """An interface's operation (``…/wm/<interface>/<tell|ask>/<operation>``, :mod:`skiros.remote.interface_services`)."""
+        return f"{self.wm}/{name}/{kind}/{operation}"
 
 
 @dataclass(frozen=True)

@@ -22,10 +22,10 @@ import threading
 import time
 import uuid
 from collections import deque
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import pyoxigraph as ox
 import zenoh
@@ -68,17 +68,36 @@ class ServerLimits:
     log_batch: int = 500
 
 
+#: a request handler: (key, decoded request) -> the encoded reply
+Handler = Callable[[str, Mapping[str, Any]], bytes]
+
+
+class ServiceProvider(Protocol):
+    """More services on a world-model server (the interfaces of :mod:`skiros.remote.interface_services`):
+    the queryables to declare under ``skiros/<world>/wm/…``, each answered like the server's own
+    (bad requests get error replies; tells go through :meth:`WorldServer.transaction`)."""
+
+    def handlers(self, server: WorldServer) -> Mapping[str, Handler]: ...
+
+
 class WorldServer:
     """Serves ``wm`` on ``session`` as the world ``world`` (see the module docstring).
 
     Write to a served world only through tells or :meth:`transaction`, which keep commits and
-    their publication in one order.
+    their publication in one order. ``services`` add queryables of their own (service providers).
     """
 
     def __init__(
-        self, wm: WorldModel, session: zenoh.Session, world: str, *, limits: ServerLimits | None = None
+        self,
+        wm: WorldModel,
+        session: zenoh.Session,
+        world: str,
+        *,
+        limits: ServerLimits | None = None,
+        services: Sequence[ServiceProvider] = (),
     ) -> None:
         self.wm = wm
+        self.services = list(services)
         self.session = session
         self.keys = WorldKeys(world)
         self.limits = limits or ServerLimits()
@@ -105,13 +124,15 @@ class WorldServer:
             keys.changes, encoding=ENCODING, congestion_control=zenoh.CongestionControl.DROP
         )
         self._subscription = self.wm.subscribe(self._committed)
-        handlers: dict[str, Callable[[str, Mapping[str, Any]], bytes]] = {
+        handlers: dict[str, Handler] = {
             keys.asks: self._ask,
             keys.tell: self._tell,
             keys.log: self._log,
             keys.snapshot: self._snapshot,
             keys.ontology: lambda _key, request: self._ontology(request),
         }
+        for provider in self.services:
+            handlers.update(provider.handlers(self))
         for key, handler in handlers.items():
             self._entities.append(session.declare_queryable(key, self._serving(handler)))
         self._entities.append(session.liveliness().declare_token(keys.alive))
@@ -138,7 +159,7 @@ class WorldServer:
             yield tx
 
     # -- serving ------------------------------------------------------------------------
-    def _serving(self, handler: Callable[[str, Mapping[str, Any]], bytes]) -> Callable[[zenoh.Query], None]:
+    def _serving(self, handler: Handler) -> Callable[[zenoh.Query], None]:
         """The Zenoh callback of a queryable: read the request, answer it, or answer why not."""
         limit = self.limits.max_request_bytes
 
