@@ -29,6 +29,7 @@ import pinocchio as pin
 
 from primitives.motion.kinematics import ModelError, RobotModel, pose_to_se3
 from skiros.world import namespaces as ns
+from skiros.world.interfaces.physical import CollisionObject
 from skiros.world.pose import Pose
 from skiros.world.world_model import WorldModel
 
@@ -108,6 +109,14 @@ def obstacles_from_world(
         else:
             result.append(Obstacle(name, dims, pose))
     return result
+
+
+def obstacles_from_collision_objects(objects: Iterable[CollisionObject]) -> list[Obstacle]:
+    """Boxes for the collision objects the world model's physical interface gives
+    (:meth:`skiros.world.interfaces.PhysicalInterface.collision_world`, asked in the arm's base
+    frame): the seam through which a planner uses the world model's collision world instead of
+    walking the world itself. Every shape becomes the box of its extent (a cylinder, a mesh too)."""
+    return [Obstacle(o.name, o.size, o.pose) for o in objects]
 
 
 def inflated(obstacles: Iterable[Obstacle], padding: float) -> list[Obstacle]:

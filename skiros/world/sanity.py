@@ -55,7 +55,9 @@ class OntologyFacts:
         self.supers: dict[tuple[str, ...], frozenset[str]] = {}
         self.fits: dict[tuple[str, frozenset[str]], PropertyInfo] = {}  # (property, subject classes) checked
         self.ranges: set[tuple[str, frozenset[str]]] = set()  # (property, object classes) checked
-        self.rules_ok: set[tuple[tuple[str, ...], tuple[str, ...]]] = set()  # (types, parent types) that satisfy the parent rules
+        self.rules_ok: set[tuple[tuple[str, ...], tuple[str, ...]]] = (
+            set()
+        )  # (types, parent types) that satisfy the parent rules
 
 
 class _Check:
@@ -235,7 +237,6 @@ class _Check:
             seen.append(node)
             node = index.parent(node)
         rooted.update(seen)
-
 
     def parent_rule(self, e: str, parent: str) -> None:
         """``e``'s parent satisfies every parent rule (``skiros:allowedParent``) of ``e``'s classes."""

@@ -45,7 +45,7 @@ class DecisionInterface(Interface):
         """Fig. 5 (1): the storages under ``scene`` that hold nothing."""
         wm = self.wm
         found = sorted(s for s in wm.instances_of(STORAGE, scene=scene) if is_empty(wm, s))
-        self._record("empty_storages", "ask", {"scene": scene}, facts={"results": len(found)})
+        self._record("empty_storages", "ask", {"scene": scene}, found, {"results": len(found)})
         return found
 
     def robot_storages(self, robot: str, *, empty: bool | None = None) -> list[str]:
@@ -55,7 +55,7 @@ class DecisionInterface(Interface):
         found = [s for p, s in tree_pairs(wm, ROBOT, STORAGE) if p == iri]
         if empty is not None:
             found = [s for s in found if is_empty(wm, s) == empty]
-        self._record("robot_storages", "ask", {"robot": iri, "empty": empty}, (iri,), {"results": len(found)})
+        self._record("robot_storages", "ask", {"robot": iri, "empty": empty}, (iri, *found), {"results": len(found)})
         return found
 
     def marked_storages(self, *, scene: str | None = None, empty: bool | None = None) -> list[str]:
@@ -65,7 +65,7 @@ class DecisionInterface(Interface):
         found = sorted(s for body, s in tree_pairs(wm, PHYSICAL_BODY, STORAGE, scene) if body in marked)
         if empty is not None:
             found = [s for s in found if is_empty(wm, s) == empty]
-        self._record("marked_storages", "ask", {"scene": scene, "empty": empty}, facts={"results": len(found)})
+        self._record("marked_storages", "ask", {"scene": scene, "empty": empty}, found, {"results": len(found)})
         return found
 
     def grasp_approaches(self, body: str) -> list[tuple[str, str]]:
@@ -73,14 +73,16 @@ class DecisionInterface(Interface):
         wm = self.wm
         iri = wm.iri(body)
         found = [(g, a) for b, g, a in tree_triplets(wm, (PHYSICAL_OBJECT, GRASP, APPROACH)) if b == iri]
-        self._record("grasp_approaches", "ask", {"body": iri}, (iri,), {"results": len(found)})
+        self._record(
+            "grasp_approaches", "ask", {"body": iri}, (iri, *(e for p in found for e in p)), {"results": len(found)}
+        )
         return found
 
     def storage_approaches(self, storage: str) -> list[str]:
         wm = self.wm
         iri = wm.iri(storage)
         found = sorted(c for c in wm.children_of(iri) if wm.is_a(c, APPROACH))
-        self._record("storage_approaches", "ask", {"storage": iri}, (iri,), {"results": len(found)})
+        self._record("storage_approaches", "ask", {"storage": iri}, (iri, *found), {"results": len(found)})
         return found
 
     def support_of(self, target: str) -> tuple[str | None, str | None]:
@@ -92,7 +94,7 @@ class DecisionInterface(Interface):
         storage, holder = None, parent
         if parent is not None and wm.is_a(parent, STORAGE):
             storage, holder = parent, wm.parent_of(parent)
-        self._record("support_of", "ask", {"target": iri}, (iri,))
+        self._record("support_of", "ask", {"target": iri}, [e for e in (iri, storage, holder) if e is not None])
         return storage, holder
 
     def expect_placed(self, body: str, storage: str) -> None:

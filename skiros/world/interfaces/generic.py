@@ -117,14 +117,16 @@ class GenericInterface(Interface):
     def children(self, node: str) -> list[str]:
         iri = self.wm.iri(node)
         result = self.wm.children_of(iri)
-        self._record("children", "ask", {"node": iri}, (iri,), {"results": len(result)})
+        self._record("children", "ask", {"node": iri}, (iri, *result), {"results": len(result)})
         return result
 
     def pose(self, node: str, frame: str | None = None) -> Pose:
         """``node``'s pose in ``frame`` (default: the world root), resolved through the tree."""
         iri = self.wm.iri(node)
         result = self.wm.pose_of(iri, frame)
-        self._record("pose", "ask", {"node": iri, "frame": frame}, (iri,))
+        self._record(
+            "pose", "ask", {"node": iri, "frame": frame}, (iri,) if frame is None else (iri, self.wm.iri(frame))
+        )
         return result
 
     def pairs(
@@ -143,7 +145,8 @@ class GenericInterface(Interface):
             "pairs",
             "ask",
             {"parent_class": parent_class, "child_class": child_class, "scene": scene},
-            facts={"results": len(found)},
+            [e for pair in found for e in pair],
+            {"results": len(found)},
         )
         return found
 
@@ -156,7 +159,13 @@ class GenericInterface(Interface):
     ) -> list[tuple[str, str, str]]:
         """(grandparent, parent, child) of the three ``classes``, each satisfying its ``where``."""
         found = tree_triplets(self.wm, classes, scene, where)
-        self._record("triplets", "ask", {"classes": list(classes), "scene": scene}, facts={"results": len(found)})
+        self._record(
+            "triplets",
+            "ask",
+            {"classes": list(classes), "scene": scene},
+            [e for t in found for e in t],
+            {"results": len(found)},
+        )
         return found
 
 

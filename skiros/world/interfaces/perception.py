@@ -55,7 +55,11 @@ class PerceptionInterface(Interface):
     def marker_geometry(self, body: str) -> list[MarkerGeometry]:
         found = markers_of(self.wm, body)
         self._record(
-            "marker_geometry", "ask", {"body": self.wm.iri(body)}, (self.wm.iri(body),), {"results": len(found)}
+            "marker_geometry",
+            "ask",
+            {"body": self.wm.iri(body)},
+            (self.wm.iri(body), *(m.marker for m in found)),
+            {"results": len(found)},
         )
         return found
 
@@ -64,7 +68,9 @@ class PerceptionInterface(Interface):
         wm = self.wm
         bodies = sorted({p for m in wm.instances_of(FIDUCIAL_MARKER, scene=scene) if (p := wm.parent_of(m))})
         found = [m for b in bodies for m in markers_of(wm, b)]
-        self._record("markers", "ask", {"scene": scene}, facts={"results": len(found)})
+        self._record(
+            "markers", "ask", {"scene": scene}, [e for m in found for e in (m.body, m.marker)], {"results": len(found)}
+        )
         return found
 
     def marker_owner(self, family: str, marker_id: int) -> MarkerGeometry:
@@ -84,7 +90,7 @@ class PerceptionInterface(Interface):
         wm = self.wm
         iri = wm.iri(body)
         found = [(c, wm.local_pose(c)) for c in wm.children_of(iri) if wm.is_a(c, SHAPE)]
-        self._record("features", "ask", {"body": iri}, (iri,), {"results": len(found)})
+        self._record("features", "ask", {"body": iri}, (iri, *(f for f, _ in found)), {"results": len(found)})
         return found
 
     def tell_body_pose(self, body: str, pose: Pose, frame: str) -> None:

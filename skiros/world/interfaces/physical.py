@@ -135,6 +135,7 @@ class PhysicalInterface(Interface):
             "collision_world",
             "ask",
             {"scene": scene, "frame": frame, "exclude": skip},
+            sorted({o.body for o in found}),
             facts={"searched_nodes": searched, "state_nodes": len(self.wm), "objects": len(found)},
         )
         return found
