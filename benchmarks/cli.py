@@ -222,3 +222,28 @@ def bench_remote(
             kitting_runs=kitting_runs,
             json_out=json_out,
         )
+
+
+@app.command("aimm")
+def bench_aimm(
+    json_out: JsonOption = None,
+    rounds: Annotated[
+        int, typer.Option(help="Rounds of the mission (1 ≈ the paper's size: ≈ 200 moves, ≈ 340 nodes).")
+    ] = 1,
+    seed: Annotated[int, typer.Option(help="Seed of the site, the truth and the noise.")] = 0,
+    served: Annotated[
+        bool, typer.Option("--served/--local", help="Run the mission against a served world (Zenoh) or in one process.")
+    ] = True,
+    bad: Annotated[int, typer.Option(help="Bad tells sent to the server.")] = 1000,
+    checks: Annotated[int, typer.Option(help="Validity checks per motion-planner query.")] = 100,
+    log_out: Annotated[
+        Path | None, typer.Option("--log", help="Write the mission's call log (JSON lines) here.")
+    ] = None,
+) -> None:
+    """Seed 003's Table II from the logged ARCHES-like mission: counted as the paper counts, and measured."""
+    with bad_input():
+        from benchmarks.aimm import run_aimm_bench
+
+        run_aimm_bench(
+            rounds=rounds, seed=seed, served=served, bad=bad, checks=checks, log_out=log_out, json_out=json_out
+        )
