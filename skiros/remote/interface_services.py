@@ -4,8 +4,8 @@
 it declares one queryable per operation of the five interfaces of
 :mod:`skiros.world.interfaces` under ``skiros/<world>/wm/<interface>/<tell|ask>/<operation>``.
 A request is a JSON object ``{"caller": NAME, "args": {...}}``; the reply ``{"result": ...}``.
-Tells run inside :meth:`WorldServer.transaction` (ordered with the other tells, published once
-on ``…/wm/changes``), asks under the world model's read lock. Every call is recorded with its
+Tells run under :meth:`WorldServer.ordered` (ordered with the other tells, each checked and
+published once on ``…/wm/changes``), asks under the world model's read lock. Every call is recorded with its
 caller in the provider's :class:`~skiros.world.interfaces.CallLog`, which
 ``…/wm/calls`` returns (``{"calls": [...]}``, from ``from`` on).
 
@@ -156,7 +156,7 @@ class InterfaceServices:
             method: Callable[..., Any] = getattr(interface, op)
             try:
                 if signature.kind == "tell":
-                    with server.transaction():
+                    with server.ordered():
                         result = method(**args)
                 else:
                     with server.wm.reading():

@@ -158,6 +158,13 @@ class WorldServer:
         with self._commit_lock, self.wm.transaction() as tx:
             yield tx
 
+    @contextmanager
+    def ordered(self) -> Iterator[None]:
+        """Hold the order of commits while a service runs transactions of its own (each one
+        checked and committed, or rolled back, before the block goes on)."""
+        with self._commit_lock:
+            yield
+
     # -- serving ------------------------------------------------------------------------
     def _serving(self, handler: Handler) -> Callable[[zenoh.Query], None]:
         """The Zenoh callback of a queryable: read the request, answer it, or answer why not."""
