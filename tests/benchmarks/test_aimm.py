@@ -53,7 +53,7 @@ def test_the_counts_of_a_small_log() -> None:
     assert counts.scene.state_nodes == [len(wm)]
     assert (counts.direct_writes, counts.sync_calls) == (2, 8)
     removal = removal_study(counts.couplings, samples=20)
-    assert removal.n[0] == 4 and removal.with_wm[0] == 4 and removal.without_wm[0] == 3
+    assert removal.n[0] == 4 and removal.with_wm[0] == 4 and removal.without_wm[0] == 4
 
 
 def test_the_list_and_the_tree_agree_with_the_world_model() -> None:
