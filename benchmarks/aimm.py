@@ -55,7 +55,7 @@ from missions.aimm.mission import MissionResult, empty_world, run_mission, run_s
 from missions.aimm.replay import MOVES, REPARENTS, apply_tell, as_interface_call, replay
 from skiros.remote.errors import RemoteError
 from skiros.remote.in_process import served_in_process
-from skiros.remote.interface_services import CLIENTS, InterfaceClient, InterfaceServices
+from skiros.remote.interface_services import CLIENTS, GenericClient, InterfaceClient, InterfaceServices
 from skiros.remote.replica import fingerprint
 from skiros.world.errors import WorldModelError
 from skiros.world.interfaces import Call
@@ -241,7 +241,12 @@ def time_scene_vs_state(calls: list[Call], *, checks: int = 100, seed: int = 0) 
     checker = CollisionChecker(robot)
     rng = np.random.default_rng(seed)
     configurations = [robot.random_configuration(rng) for _ in range(checks)]
-    b_scene, b_state, p_scene, p_state, n_scene, n_state = [], [], [], [], [], []
+    b_scene: list[float] = []
+    b_state: list[float] = []
+    p_scene: list[float] = []
+    p_state: list[float] = []
+    n_scene: list[int] = []
+    n_state: list[int] = []
     perf = time.perf_counter
 
     def plan(wm: WorldModel, scene: str | None, builds: list[float], plans: list[float], counts: list[int]) -> None:
@@ -363,7 +368,7 @@ def bad_writes(prior_calls: list[Call], count_: int = 1000, seed: int = 0) -> Ba
     iri_predicates = frozenset(wm._object_predicates | {ns.RDF_TYPE})
     with served_in_process(wm, "aimm_bad", services=[InterfaceServices()]) as (_server, url):
         client = WorldClient(url, timeout=5.0)
-        generic = CLIENTS["generic"](client, "fuzzer")
+        generic = GenericClient(client, "fuzzer")
         before = fingerprint(wm)
         kinds = ("wrong_parent", "cycle", "second_parent", "bad_pose")
         try:

@@ -285,7 +285,8 @@ class Decision:
         return list(self.decision.robot_storages(ROVER, empty=False))
 
     def grasp_of(self, body: str) -> tuple[str, str]:
-        return tuple(self.decision.grasp_approaches(body)[0])  # type: ignore[return-value]
+        grasp, approach = self.decision.grasp_approaches(body)[0]
+        return str(grasp), str(approach)
 
     def approach_of(self, storage: str) -> str:
         return str(self.decision.storage_approaches(storage)[0])

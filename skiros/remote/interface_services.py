@@ -305,7 +305,8 @@ class PhysicalClient(InterfaceClient):
 
     def mass_properties(self, root: str, *, include_root: bool = False) -> MassProperties:
         m = self.call("mass_properties", root=root, include_root=include_root)
-        return MassProperties(float(m["mass"]), tuple(m["center"]), int(m["bodies"]))  # type: ignore[arg-type]
+        x, y, z = (float(v) for v in m["center"])
+        return MassProperties(float(m["mass"]), (x, y, z), int(m["bodies"]))
 
 
 class PerceptionClient(InterfaceClient):

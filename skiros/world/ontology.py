@@ -299,9 +299,9 @@ class Ontology:
         # subclass) has a parent of class P, or of another class C allows; checked after every write
         allowed: dict[str, set[str]] = defaultdict(set)
         for c in self.classes:
-            for p, o, is_iri in self._statements.get(c, ()):
-                if p == ns.ALLOWED_PARENT and is_iri and isinstance(o, str):
-                    allowed[c].add(o)
+            for predicate, value, is_iri in self._statements.get(c, ()):
+                if predicate == ns.ALLOWED_PARENT and is_iri and isinstance(value, str):
+                    allowed[c].add(value)
         self.parent_rules: dict[str, frozenset[str]] = {c: frozenset(ps) for c, ps in allowed.items()}
 
     # -- classes ----------------------------------------------------------------------

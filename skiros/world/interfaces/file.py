@@ -157,6 +157,12 @@ class _Names:
         self.wm, self.where = wm, where
         self.namespace = str(document.get("namespace") or wm.namespace)
 
+    def need(self, name: object, what: str) -> str:
+        iri = self.iri(name, what)
+        if iri is None:
+            raise ParseError(f"{what}: a name is missing", self.where)
+        return iri
+
     def iri(self, name: object, what: str) -> str | None:
         if name is None:
             return None
@@ -188,7 +194,7 @@ def _walk(item: Any, parent: str | None, path: str) -> Iterator[tuple[Mapping[st
     if not isinstance(children, list):
         raise ParseError(f"{path}.children must be a list")
     for i, child in enumerate(children):
-        yield from _walk(child, _Pending(own), f"{path}.children[{i}]")  # type: ignore[arg-type]
+        yield from _walk(child, _Pending(own), f"{path}.children[{i}]")
 
 
 class _Pending(str):
@@ -219,11 +225,11 @@ def _tell_node(tx: Any, item: Mapping[str, Any], parent: str | None, names: _Nam
             for p, v in zip(ns.POSE_PROPERTIES, (*pose.position, *pose.orientation), strict=True):
                 tx.add_triple(element, p, float(v))
         for prop, value in dict(item.get("properties") or {}).items():
-            p = names.iri(prop, f"{what}.properties")
+            p = names.need(prop, f"{what}.properties")
             for v in value if isinstance(value, list) else [value]:
                 tx.add_triple(element, p, v)
         for prop, objects in dict(item.get("relations") or {}).items():
-            p = names.iri(prop, f"{what}.relations")
+            p = names.need(prop, f"{what}.relations")
             for o in objects if isinstance(objects, list) else [objects]:
                 tx.add_triple(element, p, names.iri(o, f"{what}.relations.{prop}"))
     except (ValueError, TypeError, KeyError) as exc:
