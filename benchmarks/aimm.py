@@ -51,7 +51,7 @@ from benchmarks.common import (
     verdict,
     write_metrics,
 )
-from missions.aimm.mission import MissionResult, empty_world, run_mission, run_served_mission
+from missions.aimm.mission import CAMERAS, MissionResult, empty_world, run_mission, run_served_mission
 from missions.aimm.replay import MOVES, REPARENTS, apply_tell, as_interface_call, replay
 from skiros.remote.errors import RemoteError
 from skiros.remote.in_process import served_in_process
@@ -450,14 +450,19 @@ def run_aimm_bench(
     checks: int = 100,
     log_out: Path | None = None,
     json_out: Path | None = None,
+    camera: str = "model",
 ) -> dict[str, float]:
     console = bench_console(120)
     progress = progress_printer(console)
     if rounds < 1:
         raise BenchError("--rounds must be at least 1")
+    if camera not in CAMERAS:
+        raise BenchError(f"--camera must be one of {', '.join(CAMERAS)}, not '{camera}'")
     progress(f"mission ({rounds} round(s), {'served over Zenoh' if served else 'in one process'})")
     result: MissionResult = (
-        run_served_mission(seed=seed, rounds=rounds) if served else run_mission(seed=seed, rounds=rounds)
+        run_served_mission(seed=seed, rounds=rounds, camera=camera)
+        if served
+        else run_mission(seed=seed, rounds=rounds, camera=camera)
     )
     calls = list(result.log)
     if log_out is not None:

@@ -239,11 +239,21 @@ def bench_aimm(
     log_out: Annotated[
         Path | None, typer.Option("--log", help="Write the mission's call log (JSON lines) here.")
     ] = None,
+    camera: Annotated[
+        str, typer.Option(help="Marker sightings: 'model' (noisy poses) or 'rendered' (PyBullet images, OpenCV aruco).")
+    ] = "model",
 ) -> None:
     """Seed 003's Table II from the logged ARCHES-like mission: counted as the paper counts, and measured."""
     with bad_input():
         from benchmarks.aimm import run_aimm_bench
 
         run_aimm_bench(
-            rounds=rounds, seed=seed, served=served, bad=bad, checks=checks, log_out=log_out, json_out=json_out
+            rounds=rounds,
+            seed=seed,
+            served=served,
+            bad=bad,
+            checks=checks,
+            log_out=log_out,
+            json_out=json_out,
+            camera=camera,
         )

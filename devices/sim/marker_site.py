@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -27,13 +28,14 @@ from skiros.world.pose import Pose
 
 @dataclass(frozen=True)
 class MarkerTruth:
-    """A marker as it really is: its ``body``, ``family``/``id``, and its pose on the body."""
+    """A marker as it really is: its ``body``, ``family``/``id``, its pose on the body and its size."""
 
     name: str
     body: str
     family: str
     id: int
     pose_on_body: Pose
+    size: float = 0.1
 
 
 @dataclass(frozen=True)
@@ -83,6 +85,7 @@ class MarkerSite:
         self.odometry_drift = odometry_drift
         self.rng = np.random.default_rng(seed)
         self.held: dict[str, Pose] = {}  # body -> its pose in the base frame while carried
+        self._scene: Any = None  # the PyBullet scene of the markers, made on the first render
         self._odometry = base
 
     # -- the base ---------------------------------------------------------------------------
@@ -116,6 +119,30 @@ class MarkerSite:
         return self.base * held if held is not None else self.bodies[body]
 
     # -- the camera -------------------------------------------------------------------------
+    def render(self, camera_in_base: Pose, intrinsics: object) -> np.ndarray:
+        """An RGB image of the markers as they really are, from the camera at ``camera_in_base``:
+        every marker a textured quad of its printed size in a PyBullet scene of its own."""
+        from devices.sim.fiducials import MarkerScene
+
+        if self._scene is None:
+            self._scene = MarkerScene()
+        scene = self._scene
+        for m in self.markers:
+            key = (m.family, m.id)
+            pose = self.body_pose(m.body) * m.pose_on_body if m.body in self.bodies or m.body in self.held else None
+            if pose is None:
+                continue
+            if key not in scene.bodies:
+                scene.add(m.family, m.id, m.size, pose)
+            else:
+                scene.move(m.family, m.id, pose)
+        return scene.render(self.base * camera_in_base, intrinsics)  # type: ignore[arg-type]
+
+    def close(self) -> None:
+        if self._scene is not None:
+            self._scene.close()
+            self._scene = None
+
     def sightings(self, camera_in_base: Pose, bodies: set[str] | None = None) -> list[MarkerSighting]:
         """Markers the camera at ``camera_in_base`` (optical frame) sees, on ``bodies`` if given."""
         cam = self.base * camera_in_base
@@ -180,7 +207,7 @@ def add_bodies(
             pose = pose * Pose.from_xyz_rpy(float(dx), float(dy), 0.0, yaw=float(rng.normal(0.0, error / 10)))
         site.bodies[body] = pose
         for g in markers_of(wm, body):  # type: ignore[arg-type]
-            site.markers.append(MarkerTruth(g.marker, body, g.family, g.id, g.pose))
+            site.markers.append(MarkerTruth(g.marker, body, g.family, g.id, g.pose, g.size))
 
 
 def stones_in_view(site: MarkerSite, stones: dict[str, Pose], camera_in_base: Pose, sigma: float = 0.01) -> list[Pose]:

@@ -16,6 +16,8 @@ import yaml
 
 from devices.sim.marker_site import MarkerSighting
 from missions.aimm.site import stone_document
+from primitives.perception.fiducials import marker_poses
+from skiros.world.errors import UnknownElementError
 from skiros.world.pose import Pose
 
 ROVER = ":rover"
@@ -97,6 +99,22 @@ class MarkerDetector:
     def __init__(self, perception: Any) -> None:
         self.perception = perception
 
+    def update_from_image(
+        self, rgb: Any, intrinsics: Any, family: str, camera: str = CAMERA, only: set[str] | None = None
+    ) -> list[str]:
+        """Find the markers in a camera image (their sizes from the perception interface) and tell the bodies' poses."""
+        sizes: dict[int, float | None] = {}
+
+        def size_of(marker_id: int) -> float | None:
+            if marker_id not in sizes:
+                try:
+                    sizes[marker_id] = self.perception.marker_owner(family, marker_id).size
+                except UnknownElementError:  # a marker the world model does not know: no pose for it
+                    sizes[marker_id] = None
+            return sizes[marker_id]
+
+        return self.update(sightings_in_image(rgb, intrinsics, family, size_of), camera, only)
+
     def update(self, sightings: list[MarkerSighting], camera: str = CAMERA, only: set[str] | None = None) -> list[str]:
         """Tell the pose of every body (of ``only``) seen by a marker; the bodies told."""
         estimates: dict[str, list[Pose]] = {}
@@ -110,6 +128,12 @@ class MarkerDetector:
         return sorted(estimates)
 
 
+def sightings_in_image(rgb: Any, intrinsics: Any, family: str, size_of: Any) -> list[MarkerSighting]:
+    """The markers of ``family`` an image shows, with their poses in the camera's optical frame
+    (OpenCV's aruco and the marker sizes ``size_of(id)`` gives)."""
+    return [MarkerSighting(m.family, m.id, m.pose) for m in marker_poses(rgb, family, intrinsics, size_of)]
+
+
 class Localization:
     """Estimates the rover's pose from landmark markers and tells it (generic interface)."""
 
@@ -118,6 +142,12 @@ class Localization:
     def __init__(self, generic: Any) -> None:
         self.generic = generic
         self._markers: dict[tuple[str, int], tuple[str, str]] | None = None
+        self.sizes: dict[tuple[str, int], float] = {}
+
+    def localize_from_image(self, rgb: Any, intrinsics: Any, family: str, camera: str = CAMERA) -> bool:
+        """Find the landmarks' markers in a camera image and tell the rover's pose from them."""
+        self._landmark_markers()
+        return self.localize(sightings_in_image(rgb, intrinsics, family, lambda i: self.sizes.get((family, i))), camera)
 
     def _landmark_markers(self) -> dict[tuple[str, int], tuple[str, str]]:
         if self._markers is None:
@@ -128,6 +158,7 @@ class Localization:
                 family = props["http://skiros.dev/ontology/aimm.owl#markerFamily"][0]
                 number = props["http://skiros.dev/ontology/aimm.owl#markerId"][0]
                 found[(family, int(number))] = (landmark, marker)
+                self.sizes[(family, int(number))] = float(props["http://skiros.dev/ontology/aimm.owl#markerSize"][0])
             self._markers = found
         return self._markers
 

@@ -23,9 +23,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from devices.sim.camera import intrinsics_from_fov
 from devices.sim.marker_site import MarkerSite, site_from_world, stones_in_view
 from missions.aimm import components as c
-from missions.aimm.site import NAMESPACE, arches_prior, deploy_site, stone_positions
+from missions.aimm.site import MARKER_FAMILY, NAMESPACE, arches_prior, deploy_site, stone_positions
 from skiros.world import Ontology, WorldModel
 from skiros.world.interfaces import (
     CallLog,
@@ -63,6 +64,8 @@ LOCAL_INTERFACES = {
 }
 MOVABLE = ("http://skiros.dev/ontology/aimm.owl#PayloadBox", "http://skiros.dev/ontology/aimm.owl#Tool")
 InterfaceFactory = Callable[[str, str], Any]
+#: where marker sightings come from: the camera model's noisy poses, or OpenCV's aruco on rendered images
+CAMERAS = ("model", "rendered")
 
 
 def aimm_ontology() -> Ontology:
@@ -98,8 +101,11 @@ class Mission:
     """One run (see the module docstring). ``wm`` is the harness's view for the simulated
     hardware's kinematics (where the camera is mounted), never a component's."""
 
-    def __init__(self, wm: WorldModel, interfaces: InterfaceFactory, *, seed: int = 0) -> None:
-        self.wm, self.seed = wm, seed
+    def __init__(self, wm: WorldModel, interfaces: InterfaceFactory, *, seed: int = 0, camera: str = "model") -> None:
+        if camera not in CAMERAS:
+            raise ValueError(f"camera must be one of {', '.join(CAMERAS)}, not '{camera}'")
+        self.wm, self.seed, self.camera = wm, seed, camera
+        self.intrinsics = intrinsics_from_fov(640, 480, 60.0, near=0.05, far=20.0)
         parts = {name: interfaces(name, iface) for name, iface in COMPONENTS.items()}
         self.file_system = c.FileSystem(parts["file_system"])
         self.mission_control = c.MissionControl(parts["mission_control"])
@@ -126,6 +132,10 @@ class Mission:
     def _sightings(self, bodies: set[str] | None = None) -> list[Any]:
         assert self.site is not None
         return self.site.sightings(self._camera(), bodies)
+
+    def _image(self) -> Any:
+        assert self.site is not None
+        return self.site.render(self._camera(), self.intrinsics)
 
     def _sync(self) -> None:
         """A replica reads what its server committed (a no-op for a local world model)."""
@@ -159,6 +169,7 @@ class Mission:
             self.go(":lander_site", ":lander_site_nav_0")
             self.file_system.dump()
         final = self.file_system.dump()
+        self.site.close()
         return self.result(prior, final)
 
     def go(self, scene: str, location: str) -> None:
@@ -173,7 +184,11 @@ class Mission:
         for landmark in sorted(self.wm.instances_of("aimm:Landmark", scene=scene)):
             self.pan_tilt.look_at(landmark)
             self._sync()
-            self.localization.localize(self._sightings({landmark}))
+            if self.camera == "rendered":
+                image = self._image()
+                self.localization.localize_from_image(image, self.intrinsics, MARKER_FAMILY)
+            else:
+                self.localization.localize(self._sightings({landmark}))
         self.environment_map.known_objects(scene)
 
     def manipulate(
@@ -184,7 +199,10 @@ class Mission:
         self.decision.support_of(body)
         self.pan_tilt.look_at(body)
         self._sync()
-        self.detector.update(self._sightings({body}), only={self.wm.iri(body)})
+        if self.camera == "rendered":
+            self.detector.update_from_image(self._image(), self.intrinsics, MARKER_FAMILY, only={self.wm.iri(body)})
+        else:
+            self.detector.update(self._sightings({body}), only={self.wm.iri(body)})
         self.controller.payload()
         self.planner.prepare(scene)
         if grasp is not None:
@@ -277,16 +295,19 @@ def run_mission(
     wm: WorldModel | None = None,
     interfaces: InterfaceFactory | None = None,
     log: CallLog | None = None,
+    camera: str = "model",
 ) -> MissionResult:
     """Run the mission in one process (the default) or with the given interface factory."""
     wm = wm if wm is not None else empty_world()
     log = log if log is not None else CallLog()
-    mission = Mission(wm, interfaces or local_interfaces(wm, log), seed=seed)
+    mission = Mission(wm, interfaces or local_interfaces(wm, log), seed=seed, camera=camera)
     mission.log = log  # type: ignore[attr-defined]
     return mission.run(rounds)
 
 
-def run_served_mission(*, seed: int = 0, rounds: int = 2, world: str = "arches") -> MissionResult:
+def run_served_mission(
+    *, seed: int = 0, rounds: int = 2, world: str = "arches", camera: str = "model"
+) -> MissionResult:
     """The mission against a world-model server (in a thread of this process, on loopback) with
     its interfaces served over Zenoh: every component holds its own client (its own Zenoh session)
     of its one interface; the log is the server's, every call with its caller."""
@@ -304,7 +325,7 @@ def run_served_mission(*, seed: int = 0, rounds: int = 2, world: str = "arches")
             return client
 
         try:
-            mission = Mission(wm, make, seed=seed)
+            mission = Mission(wm, make, seed=seed, camera=camera)
             mission.log = services.log  # type: ignore[attr-defined]
             return mission.run(rounds)
         finally:

@@ -131,8 +131,8 @@ class _Builder:
             Pose.from_xyz_rpy(x, y, 0.0, yaw=yaw),
             [
                 self.shape(f"{id}_shape", (0.1, 0.1, 1.0), Pose((0.0, 0.0, 0.5)), "cylinder"),
-                self.marker(f"{id}_marker_a", Pose.from_xyz_rpy(0.05, 0.0, 0.9, pitch=math.pi / 2), 0.16),
-                self.marker(f"{id}_marker_b", Pose.from_xyz_rpy(-0.05, 0.0, 0.9, pitch=-math.pi / 2), 0.16),
+                self.marker(f"{id}_marker_a", Pose.from_xyz_rpy(0.05, 0.0, 0.9, pitch=math.pi / 2), 0.3),
+                self.marker(f"{id}_marker_b", Pose.from_xyz_rpy(-0.05, 0.0, 0.9, pitch=-math.pi / 2), 0.3),
             ],
             skiros__mass=5.0,
         )

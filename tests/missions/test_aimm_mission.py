@@ -59,3 +59,12 @@ def test_over_zenoh_the_mission_makes_the_same_calls(run) -> None:
         (c.caller, c.interface, c.operation, c.args) for c in result.log
     ]
     assert served.rover_error == pytest.approx(result.rover_error)
+
+
+def test_with_rendered_markers_the_rover_localizes_from_images() -> None:
+    result = m.run_mission(rounds=1, camera="rendered")
+    tells = [c for c in result.log if c.kind == "tell" and c.caller in ("localization", "marker_detector")]
+    assert {c.caller for c in tells} == {"localization", "marker_detector"}
+    assert result.rover_error < 0.2  # from OpenCV's aruco on 640×480 TinyRenderer images
+    with pytest.raises(ValueError, match="camera must be one of"):
+        m.run_mission(rounds=1, camera="lidar")
