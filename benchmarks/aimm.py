@@ -12,8 +12,8 @@ server logs every tell and ask with its caller. From that log:
   2. five world-model servers that synchronize over Zenoh replay the log's tells (each tell to
      the server of its interface, then as the same call to the other four) against one server
      replaying it once: messages and wall time;
-  3. a list of global poses (:class:`GlobalPoseList`) against a tree of local transforms
-     (:class:`LocalPoseTree`), both plain dictionaries of :class:`~skiros.world.Pose`, replaying
+  3. a list of global poses (:class:`~benchmarks.aimm.GlobalPoseList`) against a tree of local transforms
+     (:class:`~benchmarks.aimm.LocalPoseTree`), both plain dictionaries of :class:`~skiros.world.Pose`, replaying
      the log's moves: wall time per move (and the world model's own time per move beside it);
   4. at every motion-planner query of the replay: the collision world built from the scene and
      from the whole state (the physical interface), a coal collision checker of the UR10 set up

@@ -1,16 +1,16 @@
-"""Table II of seed 003 counted from a mission log, the way the paper counts.
+"""Table II of seed 003 counted from a mission log, the way the paper counts (:func:`~benchmarks.aimm_counts.count`, one replay).
 
-- **1. central WM vs distributed states** (:func:`couplings`): the data couplings with the world
+- **1. central WM vs distributed states** (:class:`~benchmarks.aimm_counts.Couplings`): the data couplings with the world
   model — an edge component → WM for a component that tells, WM → component for one that asks
   — against those without it: an edge A → B when B asked about an element whose last change A
-  told (B would have had to get it from A). The paper's random removal (:func:`removal_study`),
+  told (B would have had to get it from A). The paper's random removal (:func:`~benchmarks.aimm_counts.removal_study`),
   its bounds and the fitted growth (linear with, quadratic without).
-- **2. single vs multiple WMs** (:func:`sync_counts`): with five world models, one per
+- **2. single vs multiple WMs** (:attr:`~benchmarks.aimm_counts.Counts.sync_calls`): with five world models, one per
   interface, every tell must be sent on to the other four.
-- **3. tree vs list** (:func:`tree_counts`): at every pose update and re-parenting, the nodes a
+- **3. tree vs list** (:class:`~benchmarks.aimm_counts.TreeCounts`): at every pose update and re-parenting, the nodes a
   list of global poses would rewrite — the moved node and everything below it — where the tree
   rewrites one transform.
-- **4. scene vs no scene** (:func:`scene_counts`): at every motion-planner query, the nodes
+- **4. scene vs no scene** (:class:`~benchmarks.aimm_counts.SceneCounts`): at every motion-planner query, the nodes
   under the current scene against the whole state.
 """
 

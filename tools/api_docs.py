@@ -39,7 +39,7 @@ import pdoc.render
 import pdoc.render_helpers
 
 #: skiros and the plugin libraries of this repository
-PACKAGES = ("skiros", "skills", "primitives", "devices", "benchmarks")
+PACKAGES = ("skiros", "skills", "primitives", "devices", "benchmarks", "missions")
 
 #: a cross-reference role of a docstring: ``:class:`~skiros.world.WorldModel```
 ROLE = re.compile(r"(?::py)?:(mod|func|data|const|class|meth|attr|exc|obj):`([^`]+)`")

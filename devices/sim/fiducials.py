@@ -1,8 +1,8 @@
 """Fiducial markers in the PyBullet twin: AprilTag / ArUco textures on flat quads, and a camera
 that renders them.
 
-:func:`marker_image` draws a marker of an OpenCV ``aruco`` dictionary (``DICT_APRILTAG_36h11``,
-``DICT_4X4_50``, …) with a white quiet zone; :class:`MarkerScene` puts each marker as a textured
+:func:`~devices.sim.fiducials.marker_image` draws a marker of an OpenCV ``aruco`` dictionary (``DICT_APRILTAG_36h11``,
+``DICT_4X4_50``, …) with a white quiet zone; :class:`~devices.sim.fiducials.MarkerScene` puts each marker as a textured
 quad (two triangles with texture coordinates) on a PyBullet client at a world pose — the marker
 in its frame's x-y plane, facing +z, its black square ``size`` metres wide, as ``aimm:markerSize``
 says — moves them, and renders RGB images from an optical-frame pose with TinyRenderer. Detecting
@@ -14,6 +14,7 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pybullet as p
 from PIL import Image
@@ -26,10 +27,8 @@ from skiros.world.pose import Pose
 QUIET_ZONE = 0.25
 
 
-def aruco_dictionary(family: str) -> object:
+def aruco_dictionary(family: str) -> cv2.aruco.Dictionary:
     """OpenCV's predefined dictionary named ``family`` (``DICT_APRILTAG_36h11``, …); a ValueError for an unknown name."""
-    import cv2
-
     code = getattr(cv2.aruco, family, None)
     if not family.startswith("DICT_") or not isinstance(code, int):
         raise ValueError(
@@ -40,8 +39,6 @@ def aruco_dictionary(family: str) -> object:
 
 def marker_image(family: str, marker_id: int, pixels: int = 240) -> np.ndarray:
     """The marker as an RGB image (``pixels`` for the black square, plus the quiet zone)."""
-    import cv2
-
     square = cv2.aruco.generateImageMarker(aruco_dictionary(family), int(marker_id), pixels)
     margin = round(pixels * QUIET_ZONE)
     framed = cv2.copyMakeBorder(square, margin, margin, margin, margin, cv2.BORDER_CONSTANT, value=255)

@@ -7,8 +7,8 @@ drifts as it drives. The marker camera reports each marker it sees — in front 
 within range and field of view — as a pose in its optical frame (x right, y down, z forward)
 with Gaussian noise, the way a fiducial detector would from an image. Perception turns those
 into body poses with the marker geometry the world model gives; localization into a base pose.
-No physics: bodies move only when the robot carries them (:meth:`MarkerSite.pick` /
-:meth:`MarkerSite.place`).
+No physics: bodies move only when the robot carries them (:meth:`~devices.sim.marker_site.MarkerSite.pick` /
+:meth:`~devices.sim.marker_site.MarkerSite.place`).
 
 Rendering the markers as textures in PyBullet and detecting them in RGB images with OpenCV's
 ``aruco`` module is the next step (``docs/aimm.md``); this model stands in for the detector's
@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from skiros.device.interfaces import CameraIntrinsics
 from skiros.world.pose import Pose
 
 
@@ -119,7 +120,7 @@ class MarkerSite:
         return self.base * held if held is not None else self.bodies[body]
 
     # -- the camera -------------------------------------------------------------------------
-    def render(self, camera_in_base: Pose, intrinsics: object) -> np.ndarray:
+    def render(self, camera_in_base: Pose, intrinsics: CameraIntrinsics) -> np.ndarray:
         """An RGB image of the markers as they really are, from the camera at ``camera_in_base``:
         every marker a textured quad of its printed size in a PyBullet scene of its own."""
         from devices.sim.fiducials import MarkerScene
@@ -136,7 +137,7 @@ class MarkerSite:
                 scene.add(m.family, m.id, m.size, pose)
             else:
                 scene.move(m.family, m.id, pose)
-        return scene.render(self.base * camera_in_base, intrinsics)  # type: ignore[arg-type]
+        return scene.render(self.base * camera_in_base, intrinsics)
 
     def close(self) -> None:
         if self._scene is not None:

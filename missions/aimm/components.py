@@ -190,7 +190,7 @@ class Navigation:
 
     def drive(self, location: str, scene: str, base: Any) -> None:
         """Drive to ``location`` (in ``scene``): the rover moves to the scene's subtree when it
-        enters it, and its pose is told every :data:`WAYPOINT_SPACING` metres from odometry."""
+        enters it, and its pose is told every :data:`~missions.aimm.components.WAYPOINT_SPACING` metres from odometry."""
         goal = self.generic.pose(location)
         start = self.generic.pose(ROVER)
         dx, dy = goal.position[0] - start.position[0], goal.position[1] - start.position[1]

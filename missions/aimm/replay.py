@@ -3,8 +3,8 @@
 Every tell the interfaces log carries what it changed (a pose as the local transform it left,
 a re-parenting with its new parent, a file's YAML text), so applying the tells in order to an
 empty world model reconstructs the state at each call — as seed 003 §VI does with its ROS
-service log. :func:`replay` calls ``before(call, wm)`` with the state a call saw, then applies it
-if it is a tell; :func:`as_interface_call` turns a logged tell into the interface call that
+service log. :func:`~missions.aimm.replay.replay` calls ``before(call, wm)`` with the state a call saw, then applies it
+if it is a tell; :func:`~missions.aimm.replay.as_interface_call` turns a logged tell into the interface call that
 repeats it against a server.
 """
 

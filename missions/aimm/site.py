@@ -261,7 +261,7 @@ def lander_scene(b: _Builder) -> list[dict[str, Any]]:
 
 def sampling_scene(b: _Builder) -> list[dict[str, Any]]:
     """Rocks, landmarks and navigation locations; the stones are not known before the rover
-    looks (the object localizer tells them, :func:`stone_node`)."""
+    looks (the object localizer tells them, :func:`~missions.aimm.site.stone_node`)."""
     return b.scene_common("sampling_site", 16)
 
 
@@ -383,7 +383,7 @@ def _document(tree: dict[str, Any], parent: str | None = None) -> dict[str, Any]
 def arches_prior(seed: int = 0) -> dict[str, Any]:
     """The mission's initial state as a YAML state document (:mod:`skiros.world.interfaces.file`):
     the rover at the lander, the sampling site and the tool site (the deployment site comes later
-    from mission control, :func:`deploy_site`; the stones from the object localizer)."""
+    from mission control, :func:`~missions.aimm.site.deploy_site`; the stones from the object localizer)."""
     b = _Builder(seed)
     builders = {"lander_site": lander_scene, "sampling_site": sampling_scene, "tool_site": tool_scene}
     scenes = []

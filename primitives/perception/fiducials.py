@@ -1,7 +1,7 @@
 """Fiducial markers found in RGB images with OpenCV's ``aruco`` module, and their poses.
 
-:func:`find_markers` finds the markers of one dictionary (``DICT_APRILTAG_36h11``, …) and their
-four corners in pixels; :func:`marker_pose` solves a marker's pose in the camera's optical frame
+:func:`~primitives.perception.fiducials.find_markers` finds the markers of one dictionary (``DICT_APRILTAG_36h11``, …) and their
+four corners in pixels; :func:`~primitives.perception.fiducials.marker_pose` solves a marker's pose in the camera's optical frame
 (x right, y down, z forward) from its corners, its edge length (what the world model's perception
 interface gives, ``aimm:markerSize``) and the camera's intrinsics — ``cv2.solvePnP`` with
 ``SOLVEPNP_IPPE_SQUARE``, the solver for a square of known size. The marker's frame is the one of
@@ -14,6 +14,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from skiros.device.interfaces import CameraIntrinsics
@@ -39,18 +40,11 @@ class MarkerPose:
     error_px: float
 
 
-def _cv2():  # type: ignore[no-untyped-def]
-    import cv2
-
-    return cv2
-
-
 def find_markers(rgb: np.ndarray, family: str, *, refine: str = "subpix") -> list[FoundMarker]:
     """The markers of ``family`` in an RGB image (H, W, 3) uint8, their corners refined to
     sub-pixel (``refine``: ``subpix``, ``apriltag``, ``contour`` or ``none``) — unrefined corners
     sit about half a pixel inside the square, which shows as a depth error growing with the
     distance squared (4 cm at 2 m in a 640×480 image of 60°; 4 mm refined)."""
-    cv2 = _cv2()
     code = getattr(cv2.aruco, family, None)
     if not family.startswith("DICT_") or not isinstance(code, int):
         raise ValueError(f"unknown marker family '{family}' (OpenCV aruco names it, e.g. DICT_APRILTAG_36h11)")
@@ -77,7 +71,6 @@ def find_markers(rgb: np.ndarray, family: str, *, refine: str = "subpix") -> lis
 
 def marker_pose(found: FoundMarker, size: float, intrinsics: CameraIntrinsics, family: str = "") -> MarkerPose:
     """The pose of a found marker with edge ``size`` (m), from its corners."""
-    cv2 = _cv2()
     h = size / 2.0
     # the corners in the marker's frame (x right, y up the printed image), in OpenCV's corner order
     points = np.array([[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])

@@ -1,16 +1,16 @@
 """AIMM-WM's five interfaces as Zenoh services of a world-model server, and a client for each.
 
-:class:`InterfaceServices` is a service provider of :class:`~skiros.remote.server.WorldServer`:
+:class:`~skiros.remote.interface_services.InterfaceServices` is a service provider of :class:`~skiros.remote.server.WorldServer`:
 it declares one queryable per operation of the five interfaces of
 :mod:`skiros.world.interfaces` under ``skiros/<world>/wm/<interface>/<tell|ask>/<operation>``.
 A request is a JSON object ``{"caller": NAME, "args": {...}}``; the reply ``{"result": ...}``.
-Tells run under :meth:`WorldServer.ordered` (ordered with the other tells, each checked and
+Tells run under :meth:`~skiros.remote.server.WorldServer.ordered` (ordered with the other tells, each checked and
 published once on ``…/wm/changes``), asks under the world model's read lock. Every call is recorded with its
 caller in the provider's :class:`~skiros.world.interfaces.CallLog`, which
 ``…/wm/calls`` returns (``{"calls": [...]}``, from ``from`` on).
 
-A component in its own process holds one client — :class:`GenericClient`, :class:`FileClient`,
-:class:`PhysicalClient`, :class:`PerceptionClient` or :class:`DecisionClient` — whose methods
+A component in its own process holds one client — :class:`~skiros.remote.interface_services.GenericClient`, :class:`~skiros.remote.interface_services.FileClient`,
+:class:`~skiros.remote.interface_services.PhysicalClient`, :class:`~skiros.remote.interface_services.PerceptionClient` or :class:`~skiros.remote.interface_services.DecisionClient` — whose methods
 are the Python API's, with the same arguments and results. ``docs/aimm.md`` lists the operations.
 """
 

@@ -83,7 +83,7 @@ class ServiceProvider(Protocol):
 class WorldServer:
     """Serves ``wm`` on ``session`` as the world ``world`` (see the module docstring).
 
-    Write to a served world only through tells or :meth:`transaction`, which keep commits and
+    Write to a served world only through tells or :meth:`~skiros.remote.server.WorldServer.transaction`, which keep commits and
     their publication in one order. ``services`` add queryables of their own (service providers).
     """
 

@@ -1,11 +1,11 @@
 """AIMM-WM's five tell/ask interfaces (seed 003 §IV) over one world model.
 
 Each interface is a small facade of :class:`~skiros.world.WorldModel` for one kind of
-component — :class:`GenericInterface` (nodes, edges, pair/triplet queries), :class:`FileInterface`
-(YAML state in and out), :class:`PhysicalInterface` (collision worlds, mass properties),
-:class:`PerceptionInterface` (marker and feature geometry, detected poses told back) and
-:class:`DecisionInterface` (lists of objects and conditions, expected results). Every call is
-logged with its caller in a :class:`CallLog` when one is given. The node types and their
+component — :class:`~skiros.world.interfaces.GenericInterface` (nodes, edges, pair/triplet queries), :class:`~skiros.world.interfaces.FileInterface`
+(YAML state in and out), :class:`~skiros.world.interfaces.PhysicalInterface` (collision worlds, mass properties),
+:class:`~skiros.world.interfaces.PerceptionInterface` (marker and feature geometry, detected poses told back) and
+:class:`~skiros.world.interfaces.DecisionInterface` (lists of objects and conditions, expected results). Every call is
+logged with its caller in a :class:`~skiros.world.interfaces.CallLog` when one is given. The node types and their
 parent rules are in ``ontology/aimm.owl``; ``skiros.remote.interface_services`` serves the
 interfaces over Zenoh.
 """

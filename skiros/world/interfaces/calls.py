@@ -1,6 +1,6 @@
 """The log of every tell and ask made through the interfaces, with its caller (seed 003 §VI).
 
-Each call is one :class:`Call`: who made it (a component's name), through which interface,
+Each call is one :class:`~skiros.world.interfaces.calls.Call`: who made it (a component's name), through which interface,
 which operation, whether it told or asked, the elements it named or changed, and a few facts
 an analysis needs (how many nodes a query saw, say). A mission's log, together with its
 initial state, replays the mission: the benchmarks reconstruct the world at every step from it.

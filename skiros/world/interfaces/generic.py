@@ -25,7 +25,7 @@ def pose_json(pose: Pose) -> dict[str, list[float]]:
 
 
 def pose_from_json(data: Any, what: str) -> Pose:
-    """The :class:`~skiros.world.Pose` of :func:`pose_json`'s form; a ValueError saying what is wrong."""
+    """The :class:`~skiros.world.Pose` of :func:`~skiros.world.interfaces.generic.pose_json`'s form; a ValueError saying what is wrong."""
     try:
         position, orientation = data["position"], data.get("orientation", (0.0, 0.0, 0.0, 1.0))
         if len(position) != 3 or len(orientation) != 4:
@@ -191,7 +191,7 @@ def tree_pairs(
     parent_where: Where | None = None,
     child_where: Where | None = None,
 ) -> list[tuple[str, str]]:
-    """The pair query of :meth:`GenericInterface.pairs`, unlogged (other interfaces build on it)."""
+    """The pair query of :meth:`~skiros.world.interfaces.generic.GenericInterface.pairs`, unlogged (other interfaces build on it)."""
     child_cls = wm.iri(child_class)
     result = []
     for parent in wm.instances_of(parent_class, scene=scene):
@@ -206,7 +206,7 @@ def tree_pairs(
 def tree_triplets(
     wm: Any, classes: Sequence[str], scene: str | None = None, where: Sequence[Where | None] = ()
 ) -> list[tuple[str, str, str]]:
-    """The triplet query of :meth:`GenericInterface.triplets`, unlogged."""
+    """The triplet query of :meth:`~skiros.world.interfaces.generic.GenericInterface.triplets`, unlogged."""
     if len(classes) != 3:
         raise ValueError(f"a triplet query names three classes (grandparent, parent, child), not {len(classes)}")
     conditions = [*where, None, None, None][:3]

@@ -1,9 +1,9 @@
 """The perception interface (seed 003 §IV-4): marker and feature geometry per object.
 
 A marker detector asks which markers an object carries, their family, id, size and pose on
-the object (:meth:`PerceptionInterface.marker_geometry`), finds the object a detected marker
-belongs to (:meth:`PerceptionInterface.marker_owner`), and tells the pose it computed for the
-object (:meth:`PerceptionInterface.tell_body_pose`): the object's transform to its parent
+the object (:meth:`~skiros.world.interfaces.perception.PerceptionInterface.marker_geometry`), finds the object a detected marker
+belongs to (:meth:`~skiros.world.interfaces.perception.PerceptionInterface.marker_owner`), and tells the pose it computed for the
+object (:meth:`~skiros.world.interfaces.perception.PerceptionInterface.tell_body_pose`): the object's transform to its parent
 changes, so everything it carries moves with it.
 """
 

@@ -1,8 +1,8 @@
 """The physical interface (seed 003 §IV-3): collision geometry and mass properties.
 
-:meth:`PhysicalInterface.collision_world` extracts the concrete objects of a scene (or of the
+:meth:`~skiros.world.interfaces.physical.PhysicalInterface.collision_world` extracts the concrete objects of a scene (or of the
 whole state) and their shapes — what a motion planner builds its collision environment from,
-so that no planner walks the world model itself. :meth:`PhysicalInterface.mass_properties`
+so that no planner walks the world model itself. :meth:`~skiros.world.interfaces.physical.PhysicalInterface.mass_properties`
 sums the mass and the centre of gravity of a subtree — what an arm's controller needs for the
 payload at its end effector.
 """
@@ -128,7 +128,7 @@ class PhysicalInterface(Interface):
     def collision_world(
         self, *, scene: str | None = None, frame: str | None = None, exclude: Iterable[str] = ()
     ) -> list[CollisionObject]:
-        """See :func:`collision_objects`; logs how many nodes the scene and the state hold."""
+        """See :func:`~skiros.world.interfaces.physical.collision_objects`; logs how many nodes the scene and the state hold."""
         skip = list(exclude)
         found, searched = collision_objects(self.wm, scene=scene, frame=frame, exclude=skip)
         self._record(
