@@ -122,10 +122,18 @@ def serve(
     zenoh_config: Annotated[
         Path | None, typer.Option(help="A Zenoh JSON5 configuration merged under these settings (TLS, …).")
     ] = None,
+    interfaces: Annotated[
+        bool,
+        typer.Option(
+            "--interfaces/--no-interfaces",
+            help="Also serve seed 003's five interfaces (generic, file, physical, perception, decision; docs/aimm.md).",
+        ),
+    ] = False,
 ) -> None:
     """Serve a world model to other processes over Zenoh until Ctrl-C or SIGTERM (see docs/remote.md).
 
     Loopback only unless --listen says otherwise; prints one 'serving world …' line when ready."""
+    from skiros.remote.interface_services import InterfaceServices
     from skiros.remote.serve import DEFAULT_LISTEN, default_world_name, open_world
     from skiros.remote.serve import serve as serve_world
     from skiros.remote.server import ServerLimits
@@ -149,4 +157,5 @@ def serve(
         limits=limits,
         zenoh_config=zenoh_config,
         say=say,
+        services=[InterfaceServices()] if interfaces else [],
     )

@@ -19,7 +19,7 @@ import zenoh
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager, reasoners
 from skiros.remote.errors import ConfigurationError
 from skiros.remote.keys import WorldKeys, check_world_name
-from skiros.remote.server import ServerLimits, WorldServer
+from skiros.remote.server import ServerLimits, ServiceProvider, WorldServer
 from skiros.remote.session import DEFAULT_LISTEN, open_session, server_config
 from skiros.world.ontology import OntologyCatalog
 from skiros.world.scene_io import load_scene, open_persistent, scene_path
@@ -82,6 +82,7 @@ def serve(
     zenoh_config: str | os.PathLike[str] | None = None,
     say: Callable[[str], None] = print,
     stop: threading.Event | None = None,
+    services: Sequence[ServiceProvider] = (),
 ) -> None:
     """Serve ``wm`` as ``world`` until ``stop`` is set, SIGTERM or Ctrl-C; then close it (store flushed).
 
@@ -91,7 +92,7 @@ def serve(
     listen = list(listen) or [DEFAULT_LISTEN]
     config = server_config(keys, listen=listen, connect=connect, auth=auth, read_only=read_only, extra=zenoh_config)
     session = open_session(config, f"world '{world}' on {', '.join(listen)}")
-    server = WorldServer(wm, session, world, limits=limits)
+    server = WorldServer(wm, session, world, limits=limits, services=services)
     stop = stop if stop is not None else threading.Event()
     restore = stop_on_sigterm(stop)
     try:

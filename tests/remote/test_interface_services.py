@@ -94,3 +94,48 @@ def test_the_servers_log_names_each_caller(site: WorldModel, interface_server: t
     finally:
         nav.close()
         planner.close()
+
+
+COMPONENT = """
+import sys
+from skiros.remote.interface_services import GenericClient, PhysicalClient
+from skiros.world import Pose
+
+url = sys.argv[1]
+navigation = GenericClient(url, "navigation")
+navigation.set_pose(":rover", Pose((4.0, 0.0, 0.0)))
+planner = PhysicalClient(url, "motion_planner")
+print(len(planner.collision_world(scene=":lander_site", exclude=[":rover"])))
+navigation.close()
+planner.close()
+"""
+
+
+def test_components_in_their_own_processes(
+    site: WorldModel, interface_server: tuple[str, InterfaceServices], tmp_path
+) -> None:
+    import subprocess
+    import sys
+
+    url, services = interface_server
+    script = tmp_path / "component.py"
+    script.write_text(COMPONENT)
+    done = subprocess.run([sys.executable, str(script), url], capture_output=True, text=True, timeout=60, check=False)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "2"  # the lander's shape and the box
+    assert site.pose_of(":rover").position == pytest.approx((14.0, 0.0, 0.0))
+    assert [(c.caller, c.operation) for c in services.log] == [
+        ("navigation", "set_pose"),
+        ("motion_planner", "collision_world"),
+    ]
+
+
+def test_skiros_wm_serve_serves_the_interfaces(server_factory) -> None:
+    server = server_factory("sim_cell.ttl", world="cell", args=("--interfaces",))
+    client = CLIENTS["generic"](server.url, "tester")
+    try:
+        assert client.children(":world")
+        with pytest.raises(SanityCheckError):
+            client.reparent(":world", ":world")
+    finally:
+        client.close()
