@@ -126,6 +126,8 @@ def count(calls: Iterable[Call], *, world_models: int = 5, planner: str = "motio
         if call.kind == "tell":
             with_wm.add((caller, "WM"))
             tells += 1
+            for e in call.elements:  # what it changes is its own from now on (the asks come after)
+                writer[e] = caller
             key = (call.interface, call.operation)
             if key in MOVES:
                 node = call.args["node"]
@@ -147,26 +149,6 @@ def count(calls: Iterable[Call], *, world_models: int = 5, planner: str = "motio
         sizes.append(len(wm))
 
     wm = replay(calls, before)
-    # the writers: every element a tell changed, after it (the log says which)
-    # (a second pass keeps `before` simple: the writer of an element at each ask is the last teller before it)
-    writer.clear()
-    without.clear()
-
-    def before_second(call: Call, w: WorldModel) -> None:
-        if call.kind == "ask":
-            for e in _read_set(w, call):
-                source = writer.get(e)
-                if source is not None and source != call.caller:
-                    without.add((source, call.caller))
-
-    def after_tells(calls: list[Call]) -> Iterable[Call]:
-        for call in calls:
-            yield call
-            if call.kind == "tell":
-                for e in call.elements:
-                    writer[e] = call.caller
-
-    replay(after_tells(calls), before_second)
     components = sorted({c.caller for c in calls})
     return Counts(
         Couplings(components, with_wm, set(without)),
