@@ -92,12 +92,14 @@ class WorldClient:
     def _no_answer(self, key: str, what: str, elapsed: float, timeout: float) -> None:
         if elapsed >= timeout * 0.9:
             maybe = (
-                " It may or may not have been applied: the replica shows it if it was." if key == self.keys.tell else ""
+                " It may or may not have been applied: the replica shows it if it was."
+                if self.keys.is_tell(key)
+                else ""
             )
             raise ServerUnavailableError(
                 f"{what}: no answer from {self._where} within {timeout:g} s (the server is gone, hangs or is overloaded).{maybe}"
             )
-        if key == self.keys.tell and self._answers_asks():
+        if self.keys.is_tell(key) and self._answers_asks():
             user = f"user '{self.address.user}'" if self.address.user else "this client"
             raise AccessDeniedError(
                 f"{what}: the server's access control refused it: {user} has read-only access to "

@@ -111,6 +111,13 @@ class WorldKeys:
         """What read-only users may not query: the tell, and the tells of served interfaces."""
         return [self.tell, f"{self.wm}/*/tell/*"]
 
+    def is_tell(self, key: str) -> bool:
+        """True for the tell and the tells of served interfaces (what changes the world)."""
+        if key == self.tell:
+            return True
+        parts = key.removeprefix(self.wm + "/").split("/")
+        return key.startswith(self.wm + "/") and len(parts) == 3 and parts[1] == "tell"
+
     def interface(self, name: str, kind: str, operation: str) -> str:
         """An interface's operation (``…/wm/<interface>/<tell|ask>/<operation>``, :mod:`skiros.remote.interface_services`)."""
         return f"{self.wm}/{name}/{kind}/{operation}"

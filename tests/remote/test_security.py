@@ -131,3 +131,24 @@ def test_a_hanging_server_times_out(server: ServerProcess, client_factory: Calla
         os.kill(server.process.pid, signal.SIGCONT)
     again = wm.client.request(wm.client.keys.ask("version"), what="ask version", timeout=10.0)
     assert again["version"] == wm.revision  # and it serves again
+
+
+def test_read_only_users_cannot_tell_through_the_interfaces(
+    server_factory: Callable[..., ServerProcess], users: Path
+) -> None:
+    from skiros.remote.interface_services import GenericClient
+    from skiros.world import Pose
+
+    server = server_factory(args=("--auth", str(users), "--read-only", "reader", "--interfaces"))
+    reader = GenericClient(f"zenoh://reader:r-secret@127.0.0.1:{server.port}/lab", "reader", timeout=2.0)
+    writer = GenericClient(f"zenoh://writer:w-secret@127.0.0.1:{server.port}/lab", "writer", timeout=2.0)
+    try:
+        before = reader.pose(":alternator_1")  # asks are allowed
+        with pytest.raises(AccessDeniedError, match="read-only access"):
+            reader.set_pose(":alternator_1", Pose((9.0, 9.0, 9.0)))
+        assert writer.pose(":alternator_1") == before
+        writer.set_pose(":alternator_1", Pose((0.1, 0.2, 0.3)))
+        assert reader.pose(":alternator_1") != before
+    finally:
+        reader.close()
+        writer.close()
