@@ -5,6 +5,10 @@
   tick that changed a node's status (the trace's ``status`` event reaching the monitor) to the
   page writing the row's ``data-status`` (the page's ``performance.timeOrigin + now()``; both
   clocks are this machine's epoch clock). Goal ≤ 100 ms.
+- ``monitor_remote_update_latency_s``: the same run on a world served by ``skiros wm serve`` in
+  its own process, announced over Zenoh (:mod:`skiros.remote.run_channel`), shown by a monitor
+  that follows it as ``skiros monitor --connect`` does (its own replica and Zenoh session); the
+  run's batches add up to 20 ms. Goal ≤ 100 ms (as in-process).
 - ``monitor_tick_overhead``: ticks per second of a 200-node tree (a sequence of 199 skills of two
   ticks each, simulated clock, as fast as possible) without a monitor over with a monitor and a
   connected page; alternating runs, medians. Goal ≤ 1.05.
@@ -36,6 +40,7 @@ from skiros.task import TaskManager, parse_task
 
 GOALS = {
     "monitor_update_latency_s": 0.100,
+    "monitor_remote_update_latency_s": 0.100,
     "monitor_tick_overhead": 1.05,
     "monitor_render_1000_s": 1.0,
     "monitor_replay_seek_s": 0.200,
@@ -77,9 +82,39 @@ def _wait(condition: Any, timeout: float, what: str) -> None:
 
 
 def update_latency(driver: Any, steps: int = 40) -> list[float]:
+    """Status changes of a run of this process → the page's DOM (seconds each)."""
     tm, task = TaskManager(*_manager()), parse_task(_wait_task(steps, 0.05, "wall", 20))
     mon = Monitor(port=0)
     live = mon.attach(tm, task)
+    return _page_latencies(driver, mon, lambda on_event: tm.run(task, on_event=on_event, trace=False), live.on_event)
+
+
+def remote_update_latency(driver: Any, steps: int = 40) -> list[float]:
+    """Status changes of a run on a served world, announced over Zenoh → the DOM of a page of
+    ``skiros monitor --connect`` (its own replica and session; the server in its own process)."""
+    from benchmarks.remote import served
+    from skiros.monitor.run_announcer import RunAnnouncer
+    from skiros.remote import RemoteWorldModel
+
+    with served(Path(_SCENE), "bench") as url:
+        wm = RemoteWorldModel.connect(url)
+        tm, task = TaskManager(*_manager(wm)), parse_task(_wait_task(steps, 0.05, "wall", 20))
+        announcer = RunAnnouncer(tm, wm.client, task.name)
+        mon = Monitor(port=0)
+        try:
+            mon.connect(url, run=announcer.run)
+            _wait(lambda: mon.controller.remote is not None and mon.controller.remote.run is not None, 20, "the run")
+            run = lambda on_event: tm.run(task, on_event=on_event, trace=False)  # noqa: E731
+            return _page_latencies(driver, mon, run, announcer.on_event)
+        finally:
+            announcer.close()
+            tm.close()
+            wm.close()
+
+
+def _page_latencies(driver: Any, mon: Monitor, run: Any, forward: Any) -> list[float]:
+    """Open ``mon``'s page, ``run(on_event)`` forwarding each event to ``forward``; the delays from
+    each node status change to the page's DOM showing it."""
     driver.get(mon.start())
     try:
         _wait(
@@ -95,9 +130,9 @@ def update_latency(driver: Any, steps: int = 40) -> list[float]:
                 now = time.time() * 1000
                 for node, status in event["nodes"].items():
                     changed.setdefault((int(node), status), now)
-            live.on_event(event)
+            forward(event)
 
-        tm.run(task, on_event=on_event, trace=False)
+        run(on_event)
         time.sleep(0.5)
         log = driver.execute_script("return window.monitor.tree.statusLog")
     finally:
@@ -108,12 +143,12 @@ def update_latency(driver: Any, steps: int = 40) -> list[float]:
     return [(shown[k] - t) / 1000 for k, t in changed.items() if k in shown and shown[k] >= t - 5]
 
 
-def _manager() -> tuple[Any, list[Any]]:
+def _manager(wm: Any = None) -> tuple[Any, list[Any]]:
     from skiros.cli.common import load_world
     from skiros.plugins import plugin_manager
     from skiros.skill import SkillManager
 
-    wm = load_world(_SCENE)
+    wm = wm if wm is not None else load_world(_SCENE)
     manager = SkillManager(wm, "robot")
     manager.load_plugins(plugin_manager())
     return wm, [manager]
@@ -243,21 +278,24 @@ def run_monitor_bench(json_out: Path | None = None) -> dict[str, float]:
         driver = _browser(Path(folder))
         try:
             latencies = update_latency(driver)
+            remote_latencies = remote_update_latency(driver)
             ratio, without, with_page = tick_overhead(driver)
             renders = render_tree(driver)
         finally:
             driver.quit()
     seeks, index_seconds, n_events = replay_seek()
-    if not latencies:
+    if not latencies or not remote_latencies:
         raise BenchError("the page showed none of the run's status changes")
     metrics = {
         "monitor_update_latency_s": statistics.median(latencies),
+        "monitor_remote_update_latency_s": statistics.median(remote_latencies),
         "monitor_tick_overhead": ratio,
         "monitor_render_1000_s": statistics.median(renders),
         "monitor_replay_seek_s": statistics.median(seeks),
     }
     spread = {
         "monitor_update_latency_s": f"p90 {sorted(latencies)[int(0.9 * (len(latencies) - 1))] * 1000:.0f} ms over {len(latencies)} changes",
+        "monitor_remote_update_latency_s": f"p90 {sorted(remote_latencies)[int(0.9 * (len(remote_latencies) - 1))] * 1000:.0f} ms over {len(remote_latencies)} changes",
         "monitor_tick_overhead": f"{without:.0f} ticks/s without, {with_page:.0f} with a page",
         "monitor_render_1000_s": f"{min(renders) * 1000:.0f}–{max(renders) * 1000:.0f} ms",
         "monitor_replay_seek_s": f"max {max(seeks) * 1000:.0f} ms; {n_events} events indexed in {index_seconds:.1f} s",

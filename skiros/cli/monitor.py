@@ -1,5 +1,5 @@
-"""``skiros monitor``: the web monitor of a task, a trace, or (later) a remote robot; and the
-monitor of ``skiros run --monitor``.
+"""``skiros monitor``: the web monitor of a task, a trace, or a robot of another process
+(``--connect``); and the monitor of ``skiros run --monitor``.
 
 The page's URL is printed once, with its token: whoever has the URL may watch and control.
 The server listens on loopback unless ``--host`` says otherwise. See ``docs/monitor.md``.
@@ -65,7 +65,13 @@ def _serve_until_interrupted(mon: Monitor) -> None:
 def monitor(
     task_file: Annotated[Path | None, typer.Argument(help="A task file to load: start it from the page.")] = None,
     trace: Annotated[Path | None, typer.Option("--trace", help="A JSONL trace to replay.")] = None,
-    connect: Annotated[str | None, typer.Option("--connect", help="A remote robot (zenoh://…).")] = None,
+    connect: Annotated[
+        str | None,
+        typer.Option("--connect", help="The world served at zenoh://HOST:PORT/WORLD and the runs announced there."),
+    ] = None,
+    run: Annotated[
+        str | None, typer.Option("--run-name", help="With --connect: show this announced run (default: the newest).")
+    ] = None,
     run_now: Annotated[bool, typer.Option("--run", help="Start the task at once.")] = False,
     host: Annotated[str, typer.Option("--host", help="The address to listen on (default loopback).")] = LOOPBACK,
     port: PortOption = 8765,
@@ -76,10 +82,8 @@ def monitor(
     given = [x for x in (task_file, trace, connect) if x is not None]
     if len(given) > 1:
         raise _bad("give one of TASK, --trace and --connect")
-    if connect is not None:
-        raise _bad(
-            f"--connect {connect}: the monitor connects to robots over Zenoh once the remote world model lands; for now run the task with `skiros run TASK --monitor`"
-        )
+    if run is not None and connect is None:
+        raise _bad("--run-name needs --connect (it names the remote run to show)")
     if run_now and task_file is None:
         raise _bad("--run needs a TASK to run")
     if pace is not None and pace <= 0:
@@ -91,6 +95,8 @@ def monitor(
         task = mon.load_task(task_file) if task_file is not None else None
         if trace is not None:
             mon.open_trace(trace)
+        if connect is not None:
+            mon.connect(connect, run=run)
     except BaseException:
         mon.controller.close()
         raise

@@ -73,6 +73,13 @@ def run(
         str | None,
         typer.Option("--sim", help="Run on the simulation served at zenoh://HOST:PORT/WORLD (skiros sim serve)."),
     ] = None,
+    announce: Annotated[
+        bool,
+        typer.Option(
+            "--announce/--no-announce",
+            help="With --wm: announce the run in the served world (skiros monitor --connect shows and controls it).",
+        ),
+    ] = True,
 ) -> None:
     """Run a task file: check it, tick its tree until it ends, print a summary, write a trace.
 
@@ -80,20 +87,27 @@ def run(
     wm = _connect(wm_url) if wm_url is not None else None
     simulator = _simulator(sim_url) if sim_url is not None else None
     tm: TaskManager | None = None
+    announcer: Any = None
     try:
         tm, task = TaskManager.from_task_file(task_file, seed=seed, trace=trace, wm=wm, simulator=simulator)
+        watchers: list[Watcher] = []
+        if wm is not None and announce:
+            announcer = _announce(tm, wm, task.name)
+            watchers.append((announcer.on_event, _no_tick))
         if not monitor:
-            report = run_task(tm, task)
+            report = run_task(tm, task, watchers=watchers)
         else:
             from skiros.cli.monitor import after_run, run_monitor
 
             tm.build(task) if task.tree is not None else None  # bad input before the page opens
             mon, live = run_monitor(tm, task, monitor_port, pace)
             try:
-                report = run_task(tm, task, watchers=[(live.on_event, live.on_tick)])
+                report = run_task(tm, task, watchers=[*watchers, (live.on_event, live.on_tick)])
             finally:
                 after_run(mon)
     finally:
+        if announcer is not None:
+            announcer.close()
         if tm is not None:
             tm.close()
         if wm is not None:
@@ -107,6 +121,19 @@ def _connect(url: str) -> WorldModel:
     from skiros.remote import connect
 
     return connect(url)
+
+
+def _announce(tm: TaskManager, wm: WorldModel, task: str) -> Any:
+    """The run announced in the world ``wm`` replicates (skiros.monitor.run_announcer; the run's name printed)."""
+    from skiros.monitor.run_announcer import RunAnnouncer
+
+    announcer = RunAnnouncer(tm, wm.client, task)  # type: ignore[attr-defined]  # a RemoteWorldModel
+    console.print(f"[dim]announced as run {escape(announcer.run)} (skiros monitor --connect URL)[/dim]")
+    return announcer
+
+
+def _no_tick(progress: TaskProgress) -> None:
+    pass
 
 
 def _simulator(url: str) -> Callable[[WorldModel, Task], Any]:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 import threading
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from skiros.core.errors import SkirosError
 from skiros.monitor.hub import MonitorHub
@@ -33,6 +33,9 @@ from skiros.task.trace import jsonable
 from skiros.task.tree_structure import describe_tree
 from skiros.world import Ontology, OntologyCatalog, WorldModel
 from skiros.world.scene_io import scene_path
+
+if TYPE_CHECKING:  # zenoh loads only for a monitor that connects to a robot of another process
+    from skiros.monitor.remote_robot import RemoteRobot
 
 
 class ControlError(SkirosError, ValueError):
@@ -77,6 +80,8 @@ class Controller:
         self._worker: threading.Thread | None = None
         self._lock = threading.Lock()
         self.closed_by_owner = False
+        #: the robot of another process this monitor follows (``skiros monitor --connect``), if any
+        self.remote: RemoteRobot | None = None
 
     # -- what is loaded ---------------------------------------------------------------------
     @property
@@ -98,6 +103,11 @@ class Controller:
                 {"event": "run", "status": "ready", "task": task.name, "message": "loaded: start it from the page"}
             )
         return self.live
+
+    def follow_remote(self, robot: RemoteRobot) -> None:
+        """Show a robot of another process (its world, its announced runs); the page's pause,
+        resume, preempt and answers go to its run, and tasks start where they run, not here."""
+        self.remote = robot
 
     def load_task(self, path: str | Path) -> Task:
         """Load a task file (its scene, simulation and skills) as the monitor's task manager."""
@@ -185,6 +195,8 @@ class Controller:
         """Do a checked request; the reply message (``ControlError`` when it cannot be done)."""
         kind, f = request.type, request.fields
         reply: dict[str, Any] = {"type": "reply", "to": kind, "request": request.request}
+        if self.remote is not None:
+            return self._handle_remote(self.remote, kind, f, reply)
         if kind == "pause":
             self._need_run()
             self.control.pause()
@@ -240,11 +252,30 @@ class Controller:
             raise ControlError(f"{kind} is not a control request")
         return reply
 
+    def _handle_remote(self, robot: RemoteRobot, kind: str, f: dict[str, Any], reply: dict[str, Any]) -> dict[str, Any]:
+        if kind == "skills":
+            reply["skills"] = []
+            return reply
+        if kind not in ("pause", "resume", "preempt", "answer"):
+            raise ControlError(
+                f"{kind}: this monitor follows a robot of another process; its tasks start where they run "
+                "(skiros run TASK --wm URL)"
+            )
+        request = {"type": kind, **({"prompt": f["prompt"], "answer": f["answer"]} if kind == "answer" else {})}
+        try:
+            robot.control(request)
+        except (SkirosError, ValueError) as exc:
+            raise ControlError(f"{kind}: {exc}") from None
+        return reply
+
     def _need_run(self) -> None:
         if not self.running:
             raise ControlError("no task is running")
 
     def close(self) -> None:
+        if self.remote is not None:
+            self.remote.close()
+            self.remote = None
         if self.running:
             self.control.preempt("the monitor stopped")
             self.wait(10.0)

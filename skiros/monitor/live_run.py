@@ -25,7 +25,7 @@ from skiros.monitor.world_view import WorldView
 from skiros.primitive.feed import CameraImage, PrimitiveFeed, Record
 from skiros.task import TaskManager, TaskProgress
 from skiros.task.trace import compact_triple
-from skiros.world import ChangeSet
+from skiros.world import ChangeSet, WorldModel
 
 
 def prompt_event(prompt: OperatorPrompt, operator: str) -> dict[str, Any]:
@@ -62,14 +62,38 @@ def primitive_feeds(tm: TaskManager) -> list[PrimitiveFeed]:
     return list(found.values())
 
 
+def follow_world(hub: MonitorHub, wm: WorldModel) -> Callable[[], None]:
+    """Show ``wm`` on ``hub`` (its view now, then each commit, compacted in the server's thread);
+    returns the function that stops following it."""
+
+    def compacted(change: ChangeSet) -> dict[str, Any]:
+        return {
+            "event": "wm_commit",
+            "revision": change.revision,
+            "added": [compact_triple(wm, t) for t in change.added],
+            "removed": [compact_triple(wm, t) for t in change.removed],
+        }
+
+    hub.post({"event": "world", "view": WorldView.of_world(wm)})
+    return wm.subscribe(lambda change: hub.post(functools.partial(compacted, change))).cancel
+
+
+def answer_prompt(operators: list[PromptOperator], prompt_id: int, answer: str) -> None:
+    """Answer the prompt ``prompt_id`` of whichever of ``operators`` asked it; ``ValueError`` if none waits."""
+    for operator in operators:
+        if any(p.id == prompt_id for p in operator.pending()):
+            operator.answer(prompt_id, answer)
+            return
+    raise ValueError(f"no operator prompt {prompt_id} is waiting")
+
+
 class LiveRun:
     """Feeds ``hub`` from ``tm`` (see the module docstring); :meth:`close` unsubscribes."""
 
     def __init__(self, hub: MonitorHub, tm: TaskManager, images: ImageStore, *, pace: float | None = None) -> None:
         self.hub, self.tm, self.images, self.pace = hub, tm, images, pace
         self.operators = prompt_operators(tm)
-        hub.post({"event": "world", "view": WorldView.of_world(tm.wm)})
-        self._cancel: list[Callable[[], None]] = [tm.wm.subscribe(self._committed).cancel]
+        self._cancel: list[Callable[[], None]] = [follow_world(hub, tm.wm)]
         for feed in primitive_feeds(tm):
             self._cancel.append(feed.subscribe(self._observed).cancel)
         for operator in self.operators:
@@ -95,18 +119,6 @@ class LiveRun:
         if ahead > 0:
             time.sleep(ahead)
 
-    def _committed(self, change: ChangeSet) -> None:
-        self.hub.post(functools.partial(self._compacted, change))
-
-    def _compacted(self, change: ChangeSet) -> dict[str, Any]:
-        wm = self.tm.wm
-        return {
-            "event": "wm_commit",
-            "revision": change.revision,
-            "added": [compact_triple(wm, t) for t in change.added],
-            "removed": [compact_triple(wm, t) for t in change.removed],
-        }
-
     def _observed(self, record: Record) -> None:
         if isinstance(record, CameraImage):
             self.hub.post({"event": "image", **self.images.put(record)})
@@ -116,11 +128,7 @@ class LiveRun:
 
     def answer(self, prompt_id: int, answer: str) -> None:
         """Answer a prompt of one of the robot's prompt operators; ``ValueError`` if none waits."""
-        for operator in self.operators:
-            if any(p.id == prompt_id for p in operator.pending()):
-                operator.answer(prompt_id, answer)
-                return
-        raise ValueError(f"no operator prompt {prompt_id} is waiting")
+        answer_prompt(self.operators, prompt_id, answer)
 
     def close(self) -> None:
         for operator in self.operators:

@@ -3,14 +3,15 @@
 ``Monitor(...).start()`` serves the page and returns its URL; :meth:`Monitor.attach` shows a
 task manager's runs (``skiros run --monitor``), :meth:`Monitor.load_task` loads a task file for
 the page to start, :meth:`Monitor.open_trace` replays a trace. Everything runs in this process
-(the server in a thread of its own); over Zenoh the same hub will be fed remotely.
+(the server in a thread of its own); :meth:`Monitor.connect` feeds the same hub from a robot of
+another process over Zenoh (:mod:`skiros.monitor.remote_robot`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from skiros.monitor.control import Controller, load_replay
 from skiros.monitor.exposure import LOOPBACK
@@ -20,6 +21,10 @@ from skiros.monitor.live_run import LiveRun
 from skiros.monitor.server import MonitorServer
 from skiros.plugins import mesh_dirs, plugin_manager
 from skiros.task import Task, TaskManager
+
+if TYPE_CHECKING:  # zenoh loads only for a monitor that connects to a robot of another process
+    from skiros.monitor.remote_robot import RemoteRobot
+    from skiros.remote import RemoteWorldModel
 
 
 class Monitor:
@@ -41,6 +46,7 @@ class Monitor:
         self.images = ImageStore()
         self.controller = Controller(self.hub, self.images, pm=self.pm, pace=pace)
         folders = [*extra_mesh_dirs, Path.cwd(), *mesh_dirs(self.pm)]
+        self._replica: RemoteWorldModel | None = None
         self.server = MonitorServer(self.controller, host=host, port=port, token=token, mesh_dirs=folders)
 
     @property
@@ -63,9 +69,28 @@ class Monitor:
         self.controller.closed_by_owner = False
         return self.controller.load_task(path)
 
+    def connect(self, url: str, *, run: str | None = None) -> RemoteRobot:
+        """Follow the robot whose world is served at ``url`` (``zenoh://HOST:PORT/WORLD``) and the
+        runs announced there (``run``: that one only); the monitor closes the replica when it closes."""
+        from skiros.monitor.remote_robot import RemoteRobot
+        from skiros.remote import connect
+
+        wm = connect(url)
+        try:
+            robot = RemoteRobot(self.hub, wm, run=run)
+        except BaseException:
+            wm.close()
+            raise
+        self._replica = wm
+        self.controller.follow_remote(robot)
+        return robot
+
     def open_trace(self, path: str | Path) -> None:
         self.controller.open_replay(load_replay(path, self.pm))
 
     def close(self) -> None:
         self.controller.close()
         self.server.stop()
+        if self._replica is not None:
+            self._replica.close()
+            self._replica = None

@@ -21,6 +21,9 @@ A simulation's device server (``skiros sim serve``, :class:`SimKeys`) has its ow
     skiros/<world>/sim/robots/<robot>/state               publications (and queryable): joint states, poses, motions
     skiros/<world>/sim/robots/<robot>/devices/<device>/<operation>   queryables: execute, open, capture, …
 
+A task manager's runs (:mod:`skiros.remote.run_channel`) are announced under
+``skiros/<world>/alive/runs/<run>`` and ``skiros/<world>/runs/<run>/…``.
+
 Reserved for the services to come: ``skiros/<world>/alive/skills/<robot>/<subsystem>`` and
 ``skiros/<world>/skills/…`` (skill managers). ``docs/remote.md`` documents the payloads.
 """
@@ -106,8 +109,8 @@ class WorldKeys:
 
     @property
     def commands(self) -> list[str]:
-        """What read-only users may not query."""
-        return [self.tell]
+        """What read-only users may not query: the tell, and the control of the runs announced in the world."""
+        return [self.tell, f"{self.root}/runs/*/control"]
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from tests.monitor.browser import needs_browser
 @pytest.mark.parametrize(
     ("args", "says"),
     [
-        (["monitor", "--connect", "zenoh://robot"], "over Zenoh once the remote world model lands"),
+        (["monitor", "--connect", "zenoh://robot", "--port", "0"], "no world name after the host"),
         (["monitor", "--trace", "no/such.jsonl"], "no such trace file"),
         (["monitor", "--run"], "--run needs a TASK"),
         (["monitor", "tasks/kitting_lab.yaml", "--trace", "x.jsonl"], "give one of TASK, --trace and --connect"),
