@@ -86,7 +86,7 @@ def pddl(
     out: Annotated[Path, typer.Option("--out", help="Folder for domain.pddl and problem.pddl.")] = Path("out/pddl"),
 ) -> None:
     """Write a goal-state task's planning domain and problem as PDDL, for use with any planner."""
-    from skiros.task.planning.executor import PlanningOptions, goal_skills
+    from skiros.task.planning.executor import PlanningOptions, goal_skills, plan_robot
     from skiros.task.planning.goal import resolve_goal
     from skiros.task.planning.pddl import build_problem
 
@@ -96,7 +96,13 @@ def pddl(
             err_console.print(f"[red]error:[/red] {escape(str(task_file))}: the task has no goal: to export")
             raise typer.Exit(EXIT_BAD_INPUT)
         options = PlanningOptions.of(task)
-        problem = build_problem(tm.wm, goal_skills(tm, options, task), resolve_goal(task.goal, tm.wm), name=task.name)
+        problem = build_problem(
+            tm.wm,
+            goal_skills(tm, options, task),
+            resolve_goal(task.goal, tm.wm),
+            name=task.name,
+            robot=plan_robot(tm.wm, task),
+        )
         try:
             domain_path, problem_path = problem.write_pddl(out)
         except OSError as exc:

@@ -24,10 +24,12 @@ from py_trees.common import Status as PtStatus
 
 from skiros.skill.conditions import Condition, first_failure
 from skiros.skill.description import ParameterUsage, SkillDescription
-from skiros.skill.grounding import ground
+from skiros.skill.grounding import Grounding, ground
+from skiros.skill.reservations import Reservation, release
 from skiros.skill.result import FailureKind, Outcome, SkillResult, Status
 from skiros.skill.scope import Scope
 from skiros.skill.skill import CompoundSkill, Skill, SkillContext
+from skiros.world.errors import WorldModelError
 
 _RUNNING, _SUCCESS, _FAILURE, _INVALID = PtStatus.RUNNING, PtStatus.SUCCESS, PtStatus.FAILURE, PtStatus.INVALID
 _INFERRED = ParameterUsage.INFERRED
@@ -108,6 +110,9 @@ class SkillRunner:
         self._has_post = bool(description.postconditions)
         self._simple = not description.parameters and not remap and not given
         self._inferred = any(p.usage is _INFERRED for p in description.parameters.values())
+        #: what a run reserves for the manager's robot (None: nothing), and the elements the current run took
+        self._reservation = Reservation.of(description, ctx.robot)
+        self._reserved: tuple[str, ...] = ()
         #: per parameter: name, spec, is an element, usage, given value (or _UNSET), scope key
         self._plan = tuple(
             (name, spec, spec.is_element, spec.usage, given.get(name, _UNSET), remap.get(name))
@@ -170,6 +175,8 @@ class SkillRunner:
         """Ground and check pre-conditions; False (with ``self.result`` set) on failure."""
         self.result, self.cause, self._stop_reason = None, None, None
         self.started_seq = next(_sequence)
+        if self._reservation is not None:
+            return self._start_reserving(self._reservation)
         if self._simple and not self._has_pre:  # nothing to read, ground or check
             self._started_with, self.params = {}, {}
         else:
@@ -186,19 +193,58 @@ class SkillRunner:
             with self.ctx.wm.reading():  # a worker's transaction must not be seen half-done
                 grounding = ground(self.description, self.ctx.wm, inputs)
             if grounding.params is None:
-                check = grounding.failure
-                self._finish(
-                    FailureKind.PRECONDITION,
-                    grounding.message,
-                    check.condition if check else None,
-                    check.elements if check else (),
-                    inputs,
-                )
+                self._not_grounded(grounding, inputs)
                 return False
             self.params = grounding.params
         self._active = True
         self.recorder.skill_started(self, dict(self.params))
         return True
+
+    def _not_grounded(self, grounding: Grounding, inputs: dict[str, Any]) -> None:
+        check = grounding.failure
+        self._finish(
+            FailureKind.PRECONDITION,
+            grounding.message,
+            check.condition if check else None,
+            check.elements if check else (),
+            inputs,
+        )
+
+    def _start_reserving(self, reservation: Reservation) -> bool:
+        """:meth:`_start` for a skill that reserves elements: ground and reserve in one transaction
+        (on a served world, one tell that the server refuses if another robot reserved first)."""
+        inputs, bad = self._inputs()
+        if bad is not None:
+            self._finish(FailureKind.PRECONDITION, bad[0], None, bad[1], inputs)
+            return False
+        self._started_with = dict(inputs)
+        wm = self.ctx.wm
+        try:
+            with wm.transaction() as tx:
+                grounding = ground(self.description, wm, inputs, extra=reservation.conditions)
+                if grounding.params is not None:
+                    self.params = grounding.params
+                    self._reserved = reservation.take(wm, tx, grounding.params)
+                    self._active = True
+                    # recorded before the commit: the reservation is the skill's own change
+                    self.recorder.skill_started(self, dict(self.params))
+        except WorldModelError as exc:  # refused: another robot reserved first (a conflict), or the world is gone
+            self._reserved = ()  # nothing was applied
+            what = ", ".join(reservation.parameters)
+            self._finish(
+                FailureKind.PRECONDITION, f"could not reserve {what} for {wm.ns.compact(reservation.robot)}: {exc}"
+            )
+            return False
+        if grounding.params is None:
+            self._not_grounded(grounding, inputs)
+            return False
+        return True
+
+    def _release(self) -> None:
+        """End the reservations the current run took (it ended, whichever way)."""
+        reserved, self._reserved = self._reserved, ()
+        if self._reservation is not None:
+            release(self.ctx.wm, self._reservation.robot, reserved)
 
     def _hold_violated(self) -> bool:
         if not self.description.holdconditions:
@@ -223,6 +269,13 @@ class SkillRunner:
                     check.elements,
                 )
                 return False
+        if self._reserved:
+            self._release()
+        self._complete(message)
+        return True
+
+    def _complete(self, message: str) -> None:
+        """The run succeeded: write its parameters back through the remaps and report the result."""
         for name, key in self.remap.items():
             if name not in self.params:
                 continue
@@ -239,7 +292,6 @@ class SkillRunner:
         )
         self.progress = 1.0
         self.recorder.skill_finished(self, self.result)
-        return True
 
     def _finish(
         self,
@@ -249,6 +301,8 @@ class SkillRunner:
         elements: tuple[str, ...] = (),
         params: dict[str, Any] | None = None,
     ) -> None:
+        if self._reserved:
+            self._release()
         self._active = False
         self.finished_seq = next(_sequence)
         self.result = self.last_result = SkillResult(
@@ -324,12 +378,26 @@ class _Job:
             self.outcome = exc
 
 
-class LeafSkillBehaviour(SkillRunner, py_trees.behaviour.Behaviour):
-    """Runs one leaf :class:`~skiros.skill.skill.Skill`.
+class LeanBehaviour(py_trees.behaviour.Behaviour):
+    """A py_trees behaviour whose ``tick`` and ``stop`` are py_trees' own, minus their debug
+    logging and status validation: the hot path of every tree (each skill is one)."""
 
-    ``tick`` and ``stop`` are py_trees' own, minus their debug logging and status
-    validation: this is the hot path of every tree.
-    """
+    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
+        if self.status is not _RUNNING:
+            self.initialise()
+        new_status = self.update()
+        if new_status is not _RUNNING:
+            self.stop(new_status)
+        self.status = new_status
+        yield self
+
+    def stop(self, new_status: PtStatus) -> None:
+        self.terminate(new_status)
+        self.status = new_status
+
+
+class LeafSkillBehaviour(SkillRunner, LeanBehaviour):
+    """Runs one leaf :class:`~skiros.skill.skill.Skill`."""
 
     def __init__(
         self,
@@ -349,19 +417,6 @@ class LeafSkillBehaviour(SkillRunner, py_trees.behaviour.Behaviour):
         self._blocking = bool(impl.blocking)
         self._job: _Job | None = None
         self._early: Outcome | None = None
-
-    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
-        if self.status is not _RUNNING:
-            self.initialise()
-        new_status = self.update()
-        if new_status is not _RUNNING:
-            self.stop(new_status)
-        self.status = new_status
-        yield self
-
-    def stop(self, new_status: PtStatus) -> None:
-        self.terminate(new_status)
-        self.status = new_status
 
     def initialise(self) -> None:
         self.instance, self.progress, self._job, self._early = None, None, None, None

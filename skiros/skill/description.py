@@ -60,6 +60,8 @@ class ParameterSpec:
     usage: ParameterUsage
     default: Any = None
     iri: str = ""
+    #: the element this parameter names is reserved for the skill's robot while it runs (``skiros:reservedBy``)
+    reserved: bool = False
 
     @property
     def is_element(self) -> bool:
@@ -185,7 +187,16 @@ class _Reader:
                 raise self.fail(
                     f"parameter '{name}' has a default that is not a {self.short(ptype)}: {exc}", p_iri
                 ) from None
-        return ParameterSpec(str(name), ptype, usage, default, p_iri)
+        reserved = self.one(p_iri, "parameterReserved", required=False)
+        if reserved is not None and not isinstance(reserved, bool):
+            raise self.fail(f"parameter '{name}' has skiros:parameterReserved {reserved!r}, not true or false", p_iri)
+        if reserved and ptype.startswith(ns.XSD):
+            raise self.fail(
+                f"parameter '{name}' is reserved (skiros:parameterReserved true) but is a {self.short(ptype)}, "
+                "not an element: only elements can be reserved",
+                p_iri,
+            )
+        return ParameterSpec(str(name), ptype, usage, default, p_iri, bool(reserved))
 
     def param_name(self, c_iri: str, prop: str) -> str:
         p_iri = self.one(c_iri, prop)

@@ -33,11 +33,19 @@ class Grounding:
 
 
 def ground(
-    description: SkillDescription, wm: WorldModel, given: Mapping[str, Any], *, limit: int = 100_000
+    description: SkillDescription,
+    wm: WorldModel,
+    given: Mapping[str, Any],
+    *,
+    limit: int = 100_000,
+    extra: Sequence[Condition] = (),
 ) -> Grounding:
-    """Assign every inferred parameter not in ``given`` so that all pre-conditions hold."""
+    """Assign every inferred parameter not in ``given`` so that all pre-conditions hold.
+
+    ``extra``: conditions the framework adds to the description's (a reserved element must not
+    be reserved by another robot, :mod:`skiros.skill.reservations`), checked and searched alike."""
     params = {k: v for k, v in given.items() if v is not None}
-    conditions = description.preconditions
+    conditions = (*description.preconditions, *extra) if extra else description.preconditions
     free = [
         spec.name
         for spec in description.parameters.values()

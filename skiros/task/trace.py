@@ -385,8 +385,7 @@ class TraceRecorder:
         with self._lock:
             if self._runs:
                 run = max(self._runs.values(), key=lambda r: (r.depth, r.order))
-                run.added.extend(added)
-                run.removed.extend(removed)
+                _net(run.added, run.removed, added, removed)
                 return
             self._emit(
                 {
@@ -402,6 +401,23 @@ class TraceRecorder:
 
     def _triple(self, triple: tuple[str, str, object]) -> list[Any]:
         return compact_triple(self.wm, triple)
+
+
+def _net(
+    run_added: list[list[Any]], run_removed: list[list[Any]], added: list[list[Any]], removed: list[list[Any]]
+) -> None:
+    """Add a commit to a skill run's changes, netted: a statement the run added and then removed
+    (a reservation taken and released) is no change of the run."""
+    for triple in removed:
+        if triple in run_added:
+            run_added.remove(triple)
+        else:
+            run_removed.append(triple)
+    for triple in added:
+        if triple in run_removed:
+            run_removed.remove(triple)
+        else:
+            run_added.append(triple)
 
 
 def compact_triple(wm: WorldModel, triple: tuple[str, str, object]) -> list[Any]:

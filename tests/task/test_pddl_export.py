@@ -38,7 +38,11 @@ def test_the_domain_comes_from_the_skill_descriptions() -> None:
         ("location", "container"),
     ]
     pre = [str(c) for c in pick.preconditions]
-    assert pre == ["(not Exists (part - physicalobject v1) contain(gripper, v1))", "contain(location, object)"]
+    assert pre == [
+        "(not Exists (part - physicalobject v1) contain(gripper, v1))",
+        "contain(location, object)",
+        "(not reserved_by_another_robot(object))",  # the pick reserves its part (skiros:parameterReserved)
+    ]
     effects = sorted(str(e) for e in pick.effects)
     assert effects == ["contain(gripper, object) := true", "contain(location, object) := false"]
     # the OWL class hierarchy is the type tree

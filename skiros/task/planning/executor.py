@@ -22,6 +22,7 @@
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -44,6 +45,11 @@ from skiros.task.yaml_document import TaskFileError
 from skiros.world import WorldModel
 
 DEFAULT_MAX_REPLANS = 3
+
+#: unified-planning's environment belongs to the process (its validator grounds actions in the shared
+#: one, see :func:`~skiros.task.planning.pddl.build_problem`), and two problems built or solved in it at
+#: once break each other: two task managers of one process (two robots) plan one at a time
+_PLANNING = threading.Lock()
 
 
 class TaskRunner(Protocol):
@@ -155,9 +161,12 @@ def as_goal(goal: Goal | GoalData) -> Goal:
     return goal if isinstance(goal, Goal) else parse_goal(goal)
 
 
-def goal_skills(tm: TaskRunner, options: PlanningOptions, task: Task | None = None) -> PlanningSkills:
+def goal_skills(
+    tm: TaskRunner, options: PlanningOptions, task: Task | None = None, *, strict: bool = True
+) -> PlanningSkills:
     """The planning actions of every skill manager of ``tm``; the task's ``managers:`` choose
-    who runs a skill several managers offer."""
+    who runs a skill several managers offer. A planning skill no manager offers is an error, or
+    with ``strict=False`` (a re-plan after a skill manager went away) left out."""
     wm = tm.wm
     only = None
     if options.skills is not None:
@@ -168,7 +177,7 @@ def goal_skills(tm: TaskRunner, options: PlanningOptions, task: Task | None = No
                 iri = wm.iri(name)
             except KeyError as exc:
                 raise _skills_error(task, f"{name}: {exc.args[0] if exc.args else exc}") from None
-            if iri not in offered:
+            if iri not in offered and strict:
                 raise _skills_error(task, f"no skill manager offers the skill {name}")
             only.append(iri)
     owners = {wm.iri(k): v for k, v in (task.managers if task is not None else {}).items()}
@@ -187,8 +196,25 @@ def plan_goal(
 ) -> tuple[Resolved, PlanningProblem, PlanResult]:
     """Check the goal, write the problem from the current world, and plan (no execution)."""
     resolved = resolve_goal(goal, tm.wm)
-    pp = build_problem(tm.wm, goal_skills(tm, options, task), resolved, name=task.name if task else "goal")
-    return resolved, pp, Planner(options.planner, options.timeout).solve(pp)
+    with _PLANNING:
+        pp = build_problem(
+            tm.wm,
+            goal_skills(tm, options, task),
+            resolved,
+            name=task.name if task else "goal",
+            robot=plan_robot(tm.wm, task),
+        )
+        return resolved, pp, Planner(options.planner, options.timeout).solve(pp)
+
+
+def plan_robot(wm: WorldModel, task: Task | None) -> str | None:
+    """The robot a plan is for (its own reservations do not keep it from an element)."""
+    if task is None or task.robot is None:
+        return None
+    try:
+        return wm.iri(task.robot)
+    except KeyError:
+        return None
 
 
 def plan_tree(steps: list[PlanStep], wm: WorldModel, name: str = "plan") -> CompositeNode:
@@ -269,22 +295,28 @@ def achieve(
     handle = GoalHandle(goal, describe(resolved, wm.ns.compact))
     skills = goal_skills(tm, options, task)
     handle.excluded = skills.excluded
+    first_offered = _offered(tm)
     planner = Planner(options.planner, options.timeout)
+    robot = plan_robot(wm, task)
     failures: list[SkillResult] = []
     for attempt_no in range(options.max_replans + 1):
         if goal_holds(resolved, wm):
             return _finish(handle, GoalStatus.REACHED, _reached(handle, attempt_no), failures)
-        started = time.perf_counter()
-        pp = build_problem(wm, skills, resolved, name=base.name)
-        problem_seconds = time.perf_counter() - started
-        plan = planner.solve(pp)
+        if attempt_no:  # a skill manager may have gone (its skills with it) or come back
+            skills = goal_skills(tm, options, task, strict=False)
+        with _PLANNING:
+            started = time.perf_counter()
+            pp = build_problem(wm, skills, resolved, name=base.name, robot=robot)
+            problem_seconds = time.perf_counter() - started
+            plan = planner.solve(pp)
         attempt = Attempt(plan, problem_seconds=problem_seconds)
         handle.attempts.append(attempt)
         if on_plan is not None:
             on_plan(plan)
         if plan.status is not PlanStatus.SOLVED:
             status = GoalStatus.UNREACHABLE if plan.status is PlanStatus.UNSOLVABLE else GoalStatus.TIMEOUT
-            return _finish(handle, status, _unreached(handle, plan, failures, wm), failures)
+            gone = {iri: m for iri, m in first_offered.items() if iri not in _offered(tm)}
+            return _finish(handle, status, _unreached(handle, plan, failures, wm, gone), failures)
         run = plan_task(base, plan.steps, wm, plan_record(handle, plan, wm, failures[-1] if failures else None))
         report = tm.run(run, trace=_attempt_trace(trace, attempt_no), **run_options)
         attempt.report = report
@@ -323,11 +355,29 @@ def _reached(handle: GoalHandle, attempt: int) -> str:
     return f"reached after {attempt} re-plan(s): {handle.text}"
 
 
-def _unreached(handle: GoalHandle, plan: PlanResult, failures: list[SkillResult], wm: WorldModel) -> str:
+def _offered(tm: TaskRunner) -> dict[str, str]:
+    """Skill IRI -> the skill managers that offer it now."""
+    offered: dict[str, str] = {}
+    for entry in tm.skills():
+        iri = entry.description.iri
+        offered[iri] = f"{offered[iri]}, {entry.manager}" if iri in offered else entry.manager
+    return offered
+
+
+def _unreached(
+    handle: GoalHandle,
+    plan: PlanResult,
+    failures: list[SkillResult],
+    wm: WorldModel,
+    gone: dict[str, str] | None = None,
+) -> str:
     why = plan.message or plan.status.value
     text = f"the goal cannot be reached from the current world ({why}): {handle.text}"
     if failures:
         text += "; after the failure(s): " + "; ".join(str(f) for f in failures)
+    if gone:
+        lost = ", ".join(f"{wm.ns.compact(iri)} (of the skill manager {m})" for iri, m in sorted(gone.items()))
+        text += f"; the goal may need skills that no skill manager offers any more: {lost}"
     if handle.excluded:
         text += f" (skills left out of planning: {len(handle.excluded)}; `skiros plan` lists them)"
     return text

@@ -14,6 +14,13 @@ the world model, built with unified-planning's model API (so it exports as PDDL)
   violation makes the task manager plan again. Pre-conditions the planner cannot express
   (a comparison of a number, say) are checked when the skill starts and listed in
   :attr:`PlanningProblem.runtime_only`.
+- **Reservations**: a parameter the skill reserves (``skiros:parameterReserved``) gets the
+  precondition ``not reserved_by_another_robot(?p)``, true in the initial state of every element
+  another robot has reserved (:mod:`skiros.skill.reservations`): a plan for one robot never uses
+  what another one has taken.
+- **Other robots' things**: a plan for a robot uses its own devices and kits and the world's
+  elements, never what is below another ``skiros:Robot`` in the spatial tree (its gripper, its
+  kit, the part in its gripper) unless the goal names it.
 - **Objects and initial state**: the elements of the needed classes (``instances_of``), the
   facts between them from ``relations_of`` (one indexed read per object, sub-properties,
   symmetric and inverse relations followed as the world model does), properties by
@@ -46,6 +53,7 @@ from skiros.skill.conditions import (
     TypeCondition,
 )
 from skiros.skill.description import ParameterSpec
+from skiros.skill.reservations import RESERVED_BY, reserver
 from skiros.task.planning.domain import PlanningSkill, PlanningSkills, effect_literals, is_boolean_test
 from skiros.task.planning.goal import (
     Resolved,
@@ -59,6 +67,7 @@ from skiros.world import WorldModel
 from skiros.world import namespaces as ns
 
 THING = ns.OWL_THING
+ROBOT = ns.SKIROS + "Robot"
 
 
 def pddl_name(text: str) -> str:
@@ -116,8 +125,11 @@ class PlanningProblem:
 
 
 class _Builder:
-    def __init__(self, wm: WorldModel, skills: PlanningSkills, env: Environment, name: str) -> None:
+    def __init__(
+        self, wm: WorldModel, skills: PlanningSkills, env: Environment, name: str, robot: str | None = None
+    ) -> None:
         self.wm, self.onto, self.skills, self.env = wm, wm.ontology, skills, env
+        self.robot = robot  # whose reservations do not count
         self.em = env.expression_manager
         self.problem = ClosedWorldProblem(name, environment=env)
         self.types: dict[str, upm.Type] = {}
@@ -145,6 +157,8 @@ class _Builder:
             desc = skill.entry.description
             for cond in (*desc.preconditions, *desc.postconditions):
                 self._collect_condition(cond)
+            if any(spec.reserved for spec in skill.parameters):
+                self.fluent("reserved", RESERVED_BY)
         if goal is not None:
             self._collect_goal(goal)
 
@@ -193,6 +207,13 @@ class _Builder:
                 cls = narrower
         return cls
 
+    def usable(self, element: str) -> bool:
+        """Whether a plan for the robot may use ``element``: not below another robot in the spatial tree."""
+        if self.robot is None:
+            return True
+        owner = next((a for a in self.wm.ancestors(element) if self.wm.is_a(a, ROBOT)), None)
+        return owner is None or owner == self.robot
+
     # -- types, fluents, objects -----------------------------------------------------------------
     def parent(self, cls: str) -> str | None:
         if cls == THING:
@@ -216,7 +237,8 @@ class _Builder:
         key = (kind, iri)
         found = self.fluents.get(key)
         if found is None:
-            name = self.unique(pddl_name(iri) if kind != "has" else "has_" + pddl_name(iri))
+            base = {"has": "has_" + pddl_name(iri), "reserved": "reserved_by_another_robot"}.get(kind, pddl_name(iri))
+            name = self.unique(base)
             thing = self.type(THING)
             bool_type = self.env.type_manager.BoolType()
             if kind == "relation":
@@ -239,7 +261,7 @@ class _Builder:
         are reserved before the types are named, so an element keeps its own name)."""
         elements = dict.fromkeys(self.constants)
         for cls in sorted(self.needed):
-            elements.update(dict.fromkeys(self.wm.instances_of(cls)))
+            elements.update(dict.fromkeys(e for e in self.wm.instances_of(cls) if self.usable(e)))
         for element in elements:
             self.object_names[element] = self.unique(pddl_name(self.wm.ns.compact(element)))
         for cls in sorted(self.needed):
@@ -275,6 +297,13 @@ class _Builder:
         self.facts = len(facts)
         for (kind, iri), fluent in self.fluents.items():
             if kind == "relation":
+                continue
+            if kind == "reserved":
+                for element, obj in objects.items():
+                    holder = reserver(self.wm, element)
+                    if holder is not None and holder != self.robot:
+                        problem.set_initial_value(em.FluentExp(fluent, (obj,)), True)
+                        self.facts += 1
                 continue
             for element, obj in objects.items():
                 value = self.wm.property(element, iri)
@@ -372,6 +401,10 @@ class _Builder:
                     runtime.setdefault(name, []).append(cond.describe())
                 if expr is not None and not expr.is_true():
                     action.add_precondition(expr)
+            reserved = self.fluents.get(("reserved", RESERVED_BY))
+            for spec in skill.parameters:
+                if spec.reserved and reserved is not None:
+                    action.add_precondition(self.em.Not(self.em.FluentExp(reserved, (params[spec.name],))))
             for cond in desc.postconditions:
                 self.effects(action, cond, params)
             holds[name] = desc.holdconditions
@@ -412,16 +445,18 @@ def build_problem(
     *,
     env: Environment | None = None,
     name: str = "skiros",
+    robot: str | None = None,
 ) -> PlanningProblem:
     """The planning problem of reaching ``goal`` (None: no goal, the domain alone) from the
-    current state of ``wm`` with ``skills``.
+    current state of ``wm`` with ``skills``, for ``robot`` (the elements other robots reserved
+    are not for it; without a robot every reservation counts).
 
     ``env``: unified-planning's environment, by default its shared one — its plan validator
     grounds actions in the shared environment whatever the problem's (unified-planning 1.3),
     so a private one breaks validation. The problem itself holds no state between calls."""
     env = env or get_environment()
     env.credits_stream = None  # engines would print their credits into `skiros plan`'s output
-    builder = _Builder(wm, skills, env, pddl_name(name))
+    builder = _Builder(wm, skills, env, pddl_name(name), robot)
     builder.collect(goal)
     builder.build_objects()
     runtime, holds = builder.actions()
