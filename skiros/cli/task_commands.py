@@ -26,7 +26,7 @@ from skiros.cli.trace_view import counts_text, plan_lines, render_trace, skill_l
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager
 from skiros.skill import SkillEntry, SkillManager
 from skiros.skill.conditions import Condition
-from skiros.task import BuiltTask, Task, TaskManager, TaskProgress, TaskReport, read_trace
+from skiros.task import BuiltTask, Task, TaskFileError, TaskManager, TaskProgress, TaskReport, read_trace
 from skiros.world import Ontology, OntologyCatalog, WorldModel
 
 EXIT_TASK_FAILED = 1
@@ -69,13 +69,38 @@ def run(
         str | None,
         typer.Option("--wm", help="Run on the world served at zenoh://HOST:PORT/WORLD, not the task's scene."),
     ] = None,
+    remote_skills: Annotated[
+        bool,
+        typer.Option(
+            "--remote-skills",
+            help="With --wm: run the skills on the skill managers of the task's robot served on that world "
+            "(skiros skills serve), not in this process.",
+        ),
+    ] = False,
+    discover_timeout: Annotated[
+        float, typer.Option(help="With --remote-skills: seconds to wait for the robot's skill managers.")
+    ] = 10.0,
 ) -> None:
     """Run a task file: check it, tick its tree until it ends, print a summary, write a trace.
 
     Exit code 0 when the task succeeds, 1 when it fails, 2 on bad input (nothing runs)."""
+    if remote_skills and wm_url is None:
+        raise TaskFileError("--remote-skills needs --wm zenoh://HOST:PORT/WORLD: the world the skill managers serve")
     wm = _connect(wm_url) if wm_url is not None else None
+    discovery = None
     try:
-        tm, task = TaskManager.from_task_file(task_file, seed=seed, trace=trace, wm=wm)
+        if remote_skills:
+            from skiros.remote.skill_discovery import remote_task_manager
+
+            tm, task, discovery = remote_task_manager(
+                task_file,
+                wm,  # type: ignore[arg-type]  # a RemoteWorldModel: --wm was given
+                timeout=discover_timeout,
+                seed=seed,
+                trace=trace,
+            )
+        else:
+            tm, task = TaskManager.from_task_file(task_file, seed=seed, trace=trace, wm=wm)
         if not monitor:
             report = run_task(tm, task)
         else:
@@ -88,6 +113,8 @@ def run(
             finally:
                 after_run(mon)
     finally:
+        if discovery is not None:
+            discovery.close()
         if wm is not None:
             wm.close()
     if not report.ok:
@@ -186,12 +213,16 @@ def print_report(report: TaskReport, wm: WorldModel) -> None:
 
 # -- skiros skills ------------------------------------------------------------------------------
 def skills(
+    ctx: typer.Context,
     scene: Annotated[
         str | None, typer.Option(help="Load this scene (a path or a shipped scene name) to check the skills against.")
     ] = None,
 ) -> None:
     """List every skill the plugins offer: parameters (name, type, usage, default) and the
-    pre-, hold- and post-conditions the framework checks around it."""
+    pre-, hold- and post-conditions the framework checks around it. (`skiros skills serve`
+    serves a skill manager to other processes.)"""
+    if ctx.invoked_subcommand is not None:
+        return
     pm = plugin_manager()
     if scene is not None:
         wm = load_world(scene, pm)
@@ -233,9 +264,8 @@ def print_skill(wm: WorldModel, entry: SkillEntry) -> None:
     d = entry.description
     short = wm.ns.compact
     head = f"[bold cyan]{escape(short(d.iri))}[/bold cyan]  {escape(d.label)}"
-    head += (
-        f"  [dim]{escape(entry.impl.__module__)}.{escape(entry.impl.__qualname__)} · subsystem {escape(entry.manager)}"
-    )
+    where = f"{entry.impl.__module__}.{entry.impl.__qualname__}" if entry.impl is not None else "in another process"
+    head += f"  [dim]{escape(where)} · subsystem {escape(entry.manager)}"
     head += "" if d.available_for_planning else " · not for planning"
     console.print(head + "[/dim]")
     if d.comment:

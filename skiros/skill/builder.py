@@ -39,9 +39,12 @@ class TreeError(SkillError):
 
 @dataclass(frozen=True)
 class SkillEntry:
-    """A loaded skill: implementation, description and the manager that runs it."""
+    """A loaded skill: implementation, description and the manager that runs it.
 
-    impl: type[Skill] | type[CompoundSkill]
+    ``impl`` is None for a skill whose implementation lives in another process: a proxy of a
+    skill manager offers it, and a task's tree starts it there (see :meth:`TreeBuilder.dispatched`)."""
+
+    impl: type[Skill] | type[CompoundSkill] | None
     description: SkillDescription
     manager: str = ""
 
@@ -169,6 +172,16 @@ class TreeBuilder:
                     f"skill {label} needs its required parameter '{name}' ({short(spec.type)})", node.source, name
                 )
         name = self._name(label)
+        step = self.dispatched(entry, name, given, dict(node.remap), scope)
+        if step is not None:
+            return step
+        if entry.impl is None:
+            raise TreeError(
+                f"skill {label} runs in the skill manager '{entry.manager}' of another process, "
+                "and this tree cannot start skills there",
+                node.source,
+                "skill",
+            )
         if issubclass(entry.impl, CompoundSkill):
             if desc.iri in self._expanding:
                 chain = " -> ".join(short(i) for i in [*self._expanding[self._expanding.index(desc.iri) :], desc.iri])
@@ -185,6 +198,14 @@ class TreeBuilder:
                 name, child, entry.impl, desc, self.ctx, given, dict(node.remap), scope, inner, self.recorder
             )
         return LeafSkillBehaviour(name, entry.impl, desc, self.ctx, given, dict(node.remap), scope, self.recorder)
+
+    def dispatched(
+        self, entry: SkillEntry, name: str, given: dict[str, Any], remap: dict[str, str], scope: Scope
+    ) -> py_trees.behaviour.Behaviour | None:
+        """The behaviour that starts a checked skill node on a skill manager of another process, or
+        None to run it here. A task's builder dispatches the skills of such managers; this one runs
+        everything in its own process."""
+        return None
 
     def _expand(self, impl: type[CompoundSkill], given: dict[str, Any], node: SkillNode, label: str) -> Node:
         try:

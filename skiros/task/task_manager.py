@@ -41,9 +41,11 @@ from skiros.skill.builder import SkillEntry, TreeError
 from skiros.skill.manager import SkillManager
 from skiros.skill.result import FailureKind, SkillResult, Status
 from skiros.skill.scope import Scope
+from skiros.task.dispatched_step import running_steps
 from skiros.task.run_control import RunControl
 from skiros.task.run_report import TaskProgress, TaskReport
 from skiros.task.simulators import build_simulation, offered_simulators
+from skiros.task.skill_managers import SkillManagerHandle
 from skiros.task.task_file import Task, load_task
 from skiros.task.task_tree import BuiltTask, TaskTreeBuilder, diagnose
 from skiros.task.trace import Listener, TraceRecorder
@@ -103,7 +105,7 @@ class TaskManager:
     def __init__(
         self,
         wm: WorldModel,
-        managers: Iterable[SkillManager] = (),
+        managers: Iterable[SkillManagerHandle] = (),
         *,
         seed: int | None = None,
         trace: str | Path | bool | None = None,
@@ -111,13 +113,14 @@ class TaskManager:
     ) -> None:
         self.wm = wm
         self.clock = clock
-        self.managers: list[SkillManager] = []
+        self.managers: list[SkillManagerHandle] = []
         self.seed = seed
         self.trace: str | Path | bool = True if trace is None else trace
         for manager in managers:
             self.add_manager(manager)
 
-    def add_manager(self, manager: SkillManager) -> None:
+    def add_manager(self, manager: SkillManagerHandle) -> None:
+        """Add a skill manager (of this process, or a proxy of one in another)."""
         if manager.wm is not self.wm:
             raise ValueError(f"skill manager '{manager.subsystem}' works on another world model")
         if any(m.subsystem == manager.subsystem for m in self.managers):
@@ -133,6 +136,8 @@ class TaskManager:
         *,
         pm: pluggy.PluginManager | None = None,
         wm: WorldModel | None = None,
+        managers: Callable[[WorldModel, str | None], Iterable[SkillManagerHandle]] | None = None,
+        clock: Clock | None = None,
     ) -> tuple[TaskManager, Task]:
         """Parse a task file, load its scene with the plugins' ontologies, and one skill manager
         (the file's ``subsystem``, default ``robot``) with every plugin skill.
@@ -140,6 +145,9 @@ class TaskManager:
         The file is checked before anything is loaded; the tree is checked by :meth:`build`
         (which :meth:`run` calls first). ``pm`` is a plugin manager (default: the entry points).
         ``wm``: a world to run on instead of loading the file's scene (e.g. a remote one).
+        ``managers(wm, robot)``: the skill managers of the task's robot to use instead of loading
+        the plugins' skills here (proxies of managers in other processes, which have their own
+        devices: no simulation is built here); ``clock``: what every run then ticks on.
         """
         task = load_task(path)
         pm = pm if pm is not None else plugin_manager()
@@ -150,6 +158,8 @@ class TaskManager:
         for reasoner in reasoners(pm):
             wm.add_reasoner(reasoner)
         robot = _check_robot(wm, task)
+        if managers is not None:
+            return cls(wm, managers(wm, robot), seed=seed, trace=trace, clock=clock), task
         if task.simulation is None:
             manager = SkillManager(wm, task.subsystem, robot=robot, clock=make_clock(task.clock), rate_hz=task.rate)
             manager.load_plugins(pm)
@@ -399,7 +409,7 @@ class TaskManager:
                     "scene": _display(task.scene),
                     "robot": task.robot,
                     "seed": seed,
-                    "clock": task.clock,
+                    "clock": task.clock if clock.simulated else "wall",
                     "rate": task.rate,
                     "skill_managers": [m.subsystem for m in self.managers],
                     "simulation": self.simulation_info(),
@@ -419,7 +429,13 @@ class TaskManager:
         try:
             while True:
                 if control is not None:
-                    control.wait_while_paused()
+                    if control.paused:  # skills of other processes pause over there too
+                        elsewhere = running_steps(root)
+                        for step in elsewhere:
+                            step.pause()
+                        control.wait_while_paused()
+                        for step in elsewhere:
+                            step.resume()
                     reason = control.take_preempt()
                     if reason is not None:
                         root.stop(PtStatus.INVALID)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import py_trees
 from py_trees.common import Status as PtStatus
@@ -19,11 +20,12 @@ from skiros.core.clock import Clock
 from skiros.skill.behaviour import Recorder, latest_failure
 from skiros.skill.builder import SkillEntry, TreeBuilder, TreeError
 from skiros.skill.decorators import RepeatUntil
-from skiros.skill.manager import SkillManager
 from skiros.skill.result import FailureKind, SkillResult, Status
 from skiros.skill.scope import Scope
 from skiros.skill.skill import SkillContext
 from skiros.skill.tree_spec import Node, SkillNode, Source
+from skiros.task.dispatched_step import DispatchedSkillBehaviour
+from skiros.task.skill_managers import DispatchingSkillManager, SkillManagerHandle
 from skiros.task.task_file import Task, TaskSource
 from skiros.world import WorldModel
 
@@ -47,14 +49,16 @@ class _LocatedTreeError(TreeError):
 
 
 class TaskTreeBuilder(TreeBuilder):
-    """The skill layer's builder with three additions for tasks: each skill runs with the
-    context of the manager that offers it (its primitives, its robot) on the task's clock;
-    ambiguous skills are resolved by the task; and errors point at the line of the key."""
+    """The skill layer's builder with four additions for tasks: each skill runs with the
+    context of the manager that offers it (its primitives, its robot) on the task's clock; a
+    skill of a manager in another process is a step that dispatches it there
+    (:class:`~skiros.task.dispatched_step.DispatchedSkillBehaviour`); ambiguous skills are
+    resolved by the task; and errors point at the line of the key."""
 
     def __init__(
         self,
         wm: WorldModel,
-        managers: Sequence[SkillManager],
+        managers: Sequence[SkillManagerHandle],
         resolve: Resolve,
         known: Callable[[], list[str]],
         task: Task,
@@ -66,6 +70,7 @@ class TaskTreeBuilder(TreeBuilder):
         skill name, for hints."""
         self.resolve, self.task = resolve, task
         self.contexts = {m.subsystem: SkillContext(wm, clock, m.ctx.primitives, m.robot) for m in managers}
+        self.dispatchers = {m.subsystem: m for m in managers if isinstance(m, DispatchingSkillManager)}
         default = SkillContext(wm, clock, None, managers[0].robot)
         super().__init__(
             self._lookup, default, recorder, known, context_for=lambda e: self.contexts.get(e.manager, default)
@@ -74,6 +79,14 @@ class TaskTreeBuilder(TreeBuilder):
 
     def _lookup(self, name: str) -> SkillEntry | None:
         return self.resolve(name, self.task, self._owners[-1] if self._owners else None)
+
+    def dispatched(
+        self, entry: SkillEntry, name: str, given: dict[str, Any], remap: dict[str, str], scope: Scope
+    ) -> py_trees.behaviour.Behaviour | None:
+        manager = self.dispatchers.get(entry.manager)
+        if manager is None:
+            return None
+        return DispatchedSkillBehaviour(name, manager, entry.description, self.ctx, given, remap, scope, self.recorder)
 
     def build(self, node: Node, scope: Scope) -> py_trees.behaviour.Behaviour:
         try:
