@@ -171,7 +171,9 @@ def _cli_commands(command: Any, prefix: str = "skiros") -> set[str]:
     subcommands = getattr(command, "commands", None)
     if not subcommands:
         return {prefix}
-    return {name for word, sub in subcommands.items() for name in _cli_commands(sub, f"{prefix} {word}")}
+    below = {name for word, sub in subcommands.items() for name in _cli_commands(sub, f"{prefix} {word}")}
+    # a group that does something without a sub-command (skiros skills) is a command too
+    return below | {prefix} if getattr(command, "invoke_without_command", False) else below
 
 
 def test_readme_lists_every_command() -> None:

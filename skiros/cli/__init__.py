@@ -19,13 +19,15 @@ import pluggy
 import typer
 from rich.markup import escape
 
+from skiros.cli import skills_commands
 from skiros.cli import wm as wm_commands
 from skiros.cli.common import EXIT_BAD_INPUT, EXIT_INTERNAL_ERROR, CliOptions, err_console
 from skiros.cli.demo import demo
+from skiros.cli.launch_commands import launch
 from skiros.cli.monitor import monitor
 from skiros.cli.plan_commands import pddl, plan
 from skiros.cli.plugin_commands import add_plugin_commands
-from skiros.cli.task_commands import run, skills, trace_app, tree
+from skiros.cli.task_commands import run, trace_app, tree
 from skiros.cli.validate import validate
 from skiros.core.errors import SkirosError
 from skiros.plugins import plugin_manager
@@ -66,12 +68,13 @@ def build_app(pm: pluggy.PluginManager | None = None, *, warn: Callable[[str], N
     app.add_typer(trace_app, name="trace")
     app.command("validate")(validate)
     app.command("run")(run)
-    app.command("skills")(skills)
+    app.add_typer(skills_commands.app, name="skills")
     app.command("tree")(tree)
     app.command("demo")(demo)
     app.command("plan")(plan)
     app.command("pddl")(pddl)
     app.command("monitor")(monitor)
+    app.command("launch")(launch)
     add_plugin_commands(app, pm if pm is not None else plugin_manager(on_error=_plugin_failed), warn)
     return app
 

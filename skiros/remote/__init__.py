@@ -18,6 +18,7 @@ from skiros.remote.errors import (
     RemoteError,
     RequestError,
     ServerUnavailableError,
+    SkillManagerError,
 )
 from skiros.remote.keys import WorldAddress, WorldKeys
 from skiros.remote.replica import RemoteWorldModel
@@ -35,6 +36,7 @@ __all__ = [
     "RequestError",
     "ServerLimits",
     "ServerUnavailableError",
+    "SkillManagerError",
     "WorldAddress",
     "WorldClient",
     "WorldKeys",

@@ -43,3 +43,8 @@ class HistoryGoneError(RemoteError):
 
 class ConfigurationError(RemoteError):
     """A server or client set up wrongly: a bad endpoint, a missing credentials file, an unknown user."""
+
+
+class SkillManagerError(RemoteError):
+    """A skill manager of another process that cannot be used: it does not answer, belongs to another
+    robot, or offers a skill whose description differs from this process's ontology."""

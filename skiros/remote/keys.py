@@ -12,9 +12,16 @@ later services (skill managers, device servers) get their own without touching t
     skiros/<world>/wm/snapshot        queryable: the whole world at the current version
     skiros/<world>/wm/ontology        queryable: the ontology, prefixes and namespace
 
-Reserved for the services to come: ``skiros/<world>/alive/skills/<robot>/<subsystem>`` and
-``skiros/<world>/skills/…`` (skill managers), ``skiros/<world>/alive/sim`` and
-``skiros/<world>/sim/…`` (device servers). ``docs/remote.md`` documents the payloads.
+Skill managers (``skiros skills serve``, :class:`SkillManagerKeys`)::
+
+    skiros/<world>/alive/skills/<robot>/<subsystem>       liveliness token of a skill manager
+    skiros/<world>/skills/<robot>/<subsystem>/describe    queryable: the manager and its skills
+    skiros/<world>/skills/<robot>/<subsystem>/start       queryable: start a skill (one call)
+    skiros/<world>/skills/<robot>/<subsystem>/control     queryable: pause, resume, preempt a call
+    skiros/<world>/skills/<robot>/<subsystem>/status      publications: every call's reports
+
+Reserved for device servers: ``skiros/<world>/alive/sim`` and ``skiros/<world>/sim/…``.
+``docs/remote.md`` and ``docs/fleet.md`` document the payloads.
 """
 
 from __future__ import annotations
@@ -32,13 +39,19 @@ _NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]{0,63}$")
 DEFAULT_PORT = 7447
 
 
-def check_world_name(name: str) -> str:
+def check_world_name(name: str, what: str = "world name") -> str:
     """``name`` if it can be one chunk of a key expression (letters, digits, ``_ . -``), else a RequestError."""
     if not _NAME.match(name):
         raise RequestError(
-            f"world name '{name}' must be 1-64 letters, digits, '_', '.' or '-' (it becomes a key-expression chunk)"
+            f"{what} '{name}' must be 1-64 letters, digits, '_', '.' or '-' (it becomes a key-expression chunk)"
         )
     return name
+
+
+def robot_key(robot: str) -> str:
+    """The key chunk of a robot: the local name of its IRI (``…#robot_a`` -> ``robot_a``)."""
+    local = robot.rsplit("#", 1)[-1].rsplit("/", 1)[-1].rsplit(":", 1)[-1]
+    return check_world_name(local, "robot name")
 
 
 @dataclass(frozen=True)
@@ -90,6 +103,62 @@ class WorldKeys:
     @property
     def ontology(self) -> str:
         return f"{self.wm}/ontology"
+
+    def skill_managers(self, robot: str = "*") -> str:
+        """The liveliness tokens of the skill managers of one robot (its key chunk), or of all."""
+        return f"{self.root}/alive/skills/{robot}/*"
+
+    def skill_manager(self, robot: str, subsystem: str) -> SkillManagerKeys:
+        return SkillManagerKeys(self.world, robot, subsystem)
+
+
+@dataclass(frozen=True)
+class SkillManagerKeys:
+    """The key expressions of one skill manager: ``robot`` and ``subsystem`` are key chunks."""
+
+    world: str
+    robot: str
+    subsystem: str
+
+    def __post_init__(self) -> None:
+        check_world_name(self.world)
+        check_world_name(self.robot, "robot name")
+        check_world_name(self.subsystem, "subsystem name")
+
+    @property
+    def alive(self) -> str:
+        return f"skiros/{self.world}/alive/skills/{self.robot}/{self.subsystem}"
+
+    @property
+    def root(self) -> str:
+        return f"skiros/{self.world}/skills/{self.robot}/{self.subsystem}"
+
+    @property
+    def describe(self) -> str:
+        return f"{self.root}/describe"
+
+    @property
+    def start(self) -> str:
+        return f"{self.root}/start"
+
+    @property
+    def control(self) -> str:
+        return f"{self.root}/control"
+
+    @property
+    def status(self) -> str:
+        return f"{self.root}/status"
+
+    @classmethod
+    def from_token(cls, key: str) -> SkillManagerKeys | None:
+        """The keys of the manager whose token is ``key`` (``skiros/<world>/alive/skills/<robot>/<subsystem>``)."""
+        parts = key.split("/")
+        if len(parts) != 6 or parts[0] != "skiros" or parts[2:4] != ["alive", "skills"]:
+            return None
+        try:
+            return cls(parts[1], parts[4], parts[5])
+        except RequestError:
+            return None
 
 
 #: address scheme -> Zenoh link protocol

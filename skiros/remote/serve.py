@@ -91,7 +91,7 @@ def serve(
     session = open_session(config, f"world '{world}' on {', '.join(listen)}")
     server = WorldServer(wm, session, world, limits=limits)
     stop = stop if stop is not None else threading.Event()
-    restore = _stop_on_sigterm(stop)
+    restore = stop_on_sigterm(stop)
     try:
         if any(r.ok is not None for r in session.liveliness().get(keys.alive, timeout=0.3)):
             raise ConfigurationError(f"another server already serves world '{world}' on this Zenoh network")
@@ -119,7 +119,7 @@ def _loopback(endpoint: str) -> bool:
     return host in ("127.0.0.1", "localhost", "::1") or host.startswith("127.")
 
 
-def _stop_on_sigterm(stop: threading.Event) -> Callable[[], None]:
+def stop_on_sigterm(stop: threading.Event) -> Callable[[], None]:
     """Make SIGTERM set ``stop`` (main thread only); returns what undoes it."""
     if threading.current_thread() is not threading.main_thread():
         return lambda: None

@@ -44,6 +44,7 @@ from skiros.remote.payloads import (
     pack_triples,
     unpack_triples,
 )
+from skiros.remote.session import undeclare
 from skiros.world import namespaces as ns
 from skiros.world.changes import ChangeSet
 from skiros.world.errors import WorldModelError
@@ -118,12 +119,7 @@ class WorldServer:
 
     def close(self) -> None:
         """Withdraw the token first (clients see the server go), then everything else."""
-        for entity in reversed(self._entities):
-            try:
-                entity.undeclare()
-            except zenoh.ZError:
-                pass
-        self._entities.clear()
+        undeclare(self._entities)
         if self._publisher is not None:
             self._publisher.undeclare()
             self._publisher = None

@@ -21,6 +21,7 @@ import os
 import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 import zenoh
 
@@ -182,3 +183,13 @@ def open_session(config: zenoh.Config, what: str) -> zenoh.Session:
         if "bind" in text.lower() or "address" in text.lower():
             raise ConfigurationError(f"cannot listen for {what}: {text} (port in use?)") from None
         raise ConfigurationError(f"cannot open a Zenoh session for {what}: {text}") from None
+
+
+def undeclare(entities: list[Any]) -> None:
+    """Undeclare Zenoh entities (queryables, tokens, subscribers), the last declared first, and forget them."""
+    for entity in reversed(entities):
+        try:
+            entity.undeclare()
+        except zenoh.ZError:  # its session is closed already
+            pass
+    entities.clear()

@@ -1,0 +1,173 @@
+"""``skiros skills serve``: one skill manager in its own process, serving its skills to task managers.
+
+The command line declares the options (:mod:`skiros.cli.skills_commands`); this module does the
+work, so tests and launch files can run a served manager in-process too:
+
+1. the world: a replica of the world served at ``--wm`` (default ``zenoh://127.0.0.1:7447/<world>``,
+   the world named after the scene of ``--task-or-scene``);
+2. the devices: none (world-model-only skills), or the simulation a task file's ``simulation:``
+   section describes, built here from the replica (its clock becomes the manager's), or — the seam
+   for ``skiros sim serve`` — proxies of a simulation served elsewhere (``--sim zenoh://…``,
+   :func:`open_devices`);
+3. the manager: every plugin skill for the subsystem, registered as the robot's;
+4. the :class:`~skiros.remote.skill_server.SkillServer` on a session of its own, whose Zenoh lease
+   (default 1 s) bounds how long a cut network goes unnoticed; then ``serving skills …`` once ready.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from skiros.core.clock import Clock, WallClock
+from skiros.device.simulation import Simulation
+from skiros.plugins import plugin_manager, reasoners
+from skiros.primitive.manager import PrimitiveManager
+from skiros.remote.errors import ConfigurationError
+from skiros.remote.keys import DEFAULT_PORT, WorldAddress, robot_key
+from skiros.remote.replica import RemoteWorldModel
+from skiros.remote.serve import default_world_name, stop_on_sigterm
+from skiros.remote.session import client_config, open_session
+from skiros.remote.skill_server import SkillServer
+from skiros.skill.manager import SkillManager
+from skiros.task.simulators import build_simulation, offered_simulators
+from skiros.task.task_file import Task, load_task
+
+#: the Zenoh lease of a served skill manager's session, in milliseconds: a manager whose link is
+#: silent this long (a cut network, a frozen process) is dropped, and its token with it
+DEFAULT_LEASE_MS = 1000
+TASK_SUFFIXES = (".yaml", ".yml")
+
+
+@dataclass
+class ServedManager:
+    """A skill manager ready to serve: its world, its simulation (if it has devices here), its server."""
+
+    manager: SkillManager
+    wm: RemoteWorldModel
+    server: SkillServer
+    simulation: Simulation | None = None
+
+    def close(self) -> None:
+        """Stop serving (token first, running calls preempted), then the simulation and the world."""
+        self.server.close()
+        self.server.session.close()
+        if self.simulation is not None:
+            self.simulation.close()
+        self.wm.close()
+
+
+def world_address(wm_url: str | None, task_or_scene: str | None) -> WorldAddress:
+    """``--wm``, or the default address of the world named after the scene of ``--task-or-scene``."""
+    if wm_url is not None:
+        return WorldAddress.parse(wm_url)
+    if task_or_scene is None:
+        raise ConfigurationError(
+            "say which world: --wm zenoh://HOST:PORT/WORLD (or --task-or-scene FILE, whose scene names the world)"
+        )
+    scene = str(load_task(task_or_scene).scene) if _is_task(task_or_scene) else task_or_scene
+    return WorldAddress("127.0.0.1", DEFAULT_PORT, default_world_name(scene))
+
+
+def _is_task(path: str) -> bool:
+    return Path(path).suffix.lower() in TASK_SUFFIXES
+
+
+def open_devices(
+    wm: RemoteWorldModel, task: Task | None, sim_url: str | None, pm: Any, seed: int | None
+) -> Simulation | None:
+    """The devices of a served manager: a simulation built here from a task's ``simulation:``
+    section, or (``sim_url``) the device proxies of a simulation served by ``skiros sim serve``."""
+    if sim_url is not None:
+        raise ConfigurationError(
+            f"--sim {sim_url}: device proxies of a simulation served elsewhere (skiros sim serve) are not in "
+            "this build yet; run the simulation in this process with --task-or-scene TASK (its simulation: section)"
+        )
+    if task is None or task.simulation is None:
+        return None
+    return build_simulation(wm, task, offered_simulators(pm), seed)
+
+
+def open_served_manager(
+    robot: str | None,
+    subsystem: str | None,
+    *,
+    wm_url: str | None = None,
+    task_or_scene: str | None = None,
+    sim_url: str | None = None,
+    rate: float | None = None,
+    lease_ms: int = DEFAULT_LEASE_MS,
+    timeout: float = 2.0,
+    seed: int | None = None,
+    pm: Any = None,
+    zenoh_config: str | os.PathLike[str] | None = None,
+) -> ServedManager:
+    """Connect, build the devices and the manager, and declare the server (not started yet)."""
+    task = load_task(task_or_scene) if task_or_scene is not None and _is_task(task_or_scene) else None
+    robot = robot or (task.robot if task is not None else None)
+    if robot is None:
+        raise ConfigurationError("a served skill manager belongs to a robot: give --robot (e.g. --robot :robot)")
+    subsystem = subsystem or (task.subsystem if task is not None else "robot")
+    if lease_ms < 100:
+        raise ConfigurationError(f"--lease must be at least 100 ms, got {lease_ms}")
+    address = world_address(wm_url, task_or_scene)
+    pm = pm if pm is not None else plugin_manager()
+    wm = RemoteWorldModel.connect(address, timeout=timeout, zenoh_config=zenoh_config)
+    simulation: Simulation | None = None
+    try:
+        for reasoner in reasoners(pm):
+            wm.add_reasoner(reasoner)
+        robot_iri = wm.iri(robot)
+        if not wm.exists(robot_iri):
+            raise ConfigurationError(f"--robot {robot}: no such element in the world '{address.world}'")
+        robot_key(robot_iri)
+        simulation = open_devices(wm, task, sim_url, pm, seed)
+        clock: Clock = simulation.clock if simulation is not None else WallClock()
+        primitives = None
+        if simulation is not None:
+            primitives = PrimitiveManager(simulation.devices)
+            primitives.load_plugins(pm)
+        hz = rate if rate is not None else (task.rate if task is not None else 50.0)
+        manager = SkillManager(wm, subsystem, robot=robot_iri, clock=clock, rate_hz=hz, primitives=primitives)
+        manager.load_plugins(pm)
+        config = client_config(address, extra=zenoh_config)
+        config.insert_json5("transport/link/tx/lease", str(int(lease_ms)))
+        session = open_session(config, f"the world '{address.world}' at {address.endpoint}")
+        return ServedManager(manager, wm, SkillServer(manager, session, address.world), simulation)
+    except BaseException:
+        if simulation is not None:
+            simulation.close()
+        wm.close()
+        raise
+
+
+def serve_skills(
+    served: ServedManager, *, say: Callable[[str], None] = print, stop: threading.Event | None = None
+) -> None:
+    """Serve until ``stop`` is set, SIGTERM or Ctrl-C; then close everything (running calls preempted)."""
+    stop = stop if stop is not None else threading.Event()
+    restore = stop_on_sigterm(stop)
+    manager = served.manager
+    try:
+        served.server.start()
+        names = manager.names()
+        robot = manager.wm.ns.compact(manager.robot or "")
+        devices = "simulated devices" if served.simulation is not None else "no devices"
+        say(
+            f"serving skills of {robot}/{manager.subsystem} on world '{served.server.keys.world}' "
+            f"({len(names)} skills, {devices}): {', '.join(names) or 'none'}"
+        )
+        while not stop.wait(0.5):
+            pass
+    except KeyboardInterrupt:
+        pass
+    finally:
+        restore()
+        served.close()
+
+
+__all__ = ["DEFAULT_LEASE_MS", "ServedManager", "open_devices", "open_served_manager", "serve_skills", "world_address"]
