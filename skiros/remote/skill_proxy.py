@@ -66,8 +66,8 @@ class RemoteSkillCall:
 
     @property
     def done(self) -> bool:
-        with self._lock:
-            return self._update.status is not Status.RUNNING
+        """It ended (as far as this process's tree is concerned: its end's world version is here)."""
+        return self.update().status is not Status.RUNNING
 
     def update(self) -> SkillUpdate:
         with self._lock:
@@ -256,6 +256,8 @@ class RemoteSkillManager:
             "epoch": wm.epoch,
             "after": wm.revision,
             "client": wm.client.tag,
+            "sent": time.time(),  # a start that arrives after its timeout is refused (same clock on both sides)
+            "timeout": self.timeout,
         }
 
         def on_reply(reply: zenoh.Reply) -> None:
@@ -274,8 +276,17 @@ class RemoteSkillManager:
                 log.exception("cannot read the reply to starting %s", call.id)
 
         def on_done() -> None:
-            if not call.answered():
-                self._end(call, f"no answer from {self.keys.robot}/{self.subsystem} within {self.timeout:g} s")
+            if call.answered():
+                return
+            # ended before its timeout without an answer: the queryable went away with its manager
+            gone = not self._available or time.monotonic() - call.dispatched_at < self.timeout * 0.9
+            where = f"{self.keys.robot}/{self.subsystem}"
+            self._end(
+                call,
+                f"{LOST}: {where} went away before it answered"
+                if gone
+                else f"no answer from {where} within {self.timeout:g} s",
+            )
 
         try:
             self.session.get(

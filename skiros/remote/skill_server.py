@@ -211,11 +211,18 @@ class SkillServer:
             request,
             "start",
             {"call": str, "skill": str, "params": dict},
-            {"epoch": str, "after": int, "client": str, "label": str},
+            {"epoch": str, "after": int, "client": str, "label": str, "sent": (int, float), "timeout": (int, float)},
         )
         manager, call_id = self.manager, f["call"]
         if not call_id:
             raise RequestError("start: the call id must not be empty")
+        sent, timeout = f.get("sent"), f.get("timeout")
+        if sent is not None and timeout is not None and time.time() - sent > timeout:
+            # a request that waited out its caller (this process was frozen, the network cut): the
+            # caller has given the step up, and running it now would act behind its back
+            raise RequestError(
+                f"start: the request is {time.time() - sent:.1f} s old and its caller gave up after {timeout:g} s; not started"
+            )
         entry = manager.lookup(f["skill"])
         if entry is None:
             raise RequestError(

@@ -6,6 +6,7 @@ Every wait is bounded in time; every server is stopped (killed if it does not st
 from __future__ import annotations
 
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -166,3 +167,79 @@ def start_worker() -> Iterator[Callable[..., subprocess.Popen[str]]]:
         if process.poll() is None:
             process.kill()
         process.wait(10)
+
+
+class SkillWorker:
+    """A served skill manager in a subprocess (``tests/remote/skill_worker.py``); :meth:`start` returns
+    once it printed its readiness line. :meth:`kill` (SIGKILL), :meth:`freeze` (SIGSTOP: a process that
+    stops answering, as behind a cut network) and :meth:`thaw` (SIGCONT) make it go and come back."""
+
+    def __init__(self, url: str, robot: str, subsystem: str, *args: str) -> None:
+        self.url, self.robot, self.subsystem, self.args = url, robot, subsystem, args
+        self.process: subprocess.Popen[str] | None = None
+        self.output: list[str] = []
+
+    def start(self) -> SkillWorker:
+        command = [sys.executable, "-m", "tests.remote.skill_worker", "--wm", self.url, "--robot", self.robot]
+        command += ["--subsystem", self.subsystem, *self.args]
+        self.output = []
+        self.process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        ready = threading.Event()
+
+        def read(process: subprocess.Popen[str]) -> None:
+            assert process.stdout is not None
+            for line in process.stdout:
+                self.output.append(line.rstrip("\n"))
+                if line.startswith("serving skills"):
+                    ready.set()
+
+        threading.Thread(target=read, args=(self.process,), daemon=True).start()
+        deadline = time.monotonic() + START_TIMEOUT
+        while not ready.wait(0.05):
+            if self.process.poll() is not None or time.monotonic() > deadline:
+                self.kill()
+                pytest.fail("the skill manager did not start:\n" + "\n".join(self.output))
+        return self
+
+    def kill(self) -> None:
+        if self.process is not None and self.process.poll() is None:
+            self.thaw()
+            self.process.kill()
+            self.process.wait(10)
+
+    def freeze(self) -> None:
+        assert self.process is not None
+        self.process.send_signal(signal.SIGSTOP)
+
+    def thaw(self) -> None:
+        if self.process is not None and self.process.poll() is None:
+            self.process.send_signal(signal.SIGCONT)
+
+    def stop(self) -> int | None:
+        """SIGTERM (after a thaw), then SIGKILL after 10 s; the exit code."""
+        if self.process is None:
+            return None
+        if self.process.poll() is None:
+            self.thaw()
+            self.process.terminate()
+            try:
+                self.process.wait(10)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait(10)
+        return self.process.returncode
+
+
+@pytest.fixture
+def skill_worker() -> Iterator[Callable[..., SkillWorker]]:
+    """Start served skill managers (``skill_worker(url, robot, subsystem, *args)``); all stopped at teardown."""
+    started: list[SkillWorker] = []
+
+    def start(url: str, robot: str, subsystem: str, *args: str) -> SkillWorker:
+        worker = SkillWorker(url, robot, subsystem, *args)
+        started.append(worker)
+        return worker.start()
+
+    yield start
+    for worker in started:
+        worker.stop()

@@ -30,7 +30,7 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any, Protocol
 
-from skiros.skill.builder import SkillEntry
+from skiros.skill.builder import SkillEntry, TreeError
 from skiros.skill.result import FailureKind, SkillResult
 from skiros.skill.result import Status as SkillStatus
 from skiros.skill.tree_spec import CompositeNode, Node, SkillNode, Source
@@ -295,7 +295,8 @@ def achieve(
     handle = GoalHandle(goal, describe(resolved, wm.ns.compact))
     skills = goal_skills(tm, options, task)
     handle.excluded = skills.excluded
-    first_offered = _offered(tm)
+    planned_with = {ps.iri for ps in skills.skills.values()}
+    first_offered = {iri: m for iri, m in _offered(tm).items() if iri in planned_with}  # to name the lost ones
     planner = Planner(options.planner, options.timeout)
     robot = plan_robot(wm, task)
     failures: list[SkillResult] = []
@@ -315,10 +316,24 @@ def achieve(
             on_plan(plan)
         if plan.status is not PlanStatus.SOLVED:
             status = GoalStatus.UNREACHABLE if plan.status is PlanStatus.UNSOLVABLE else GoalStatus.TIMEOUT
-            gone = {iri: m for iri, m in first_offered.items() if iri not in _offered(tm)}
+            now = _offered(tm)
+            gone = {iri: ", ".join(m) for iri, m in first_offered.items() if iri not in now}
             return _finish(handle, status, _unreached(handle, plan, failures, wm, gone), failures)
+        lost = _lost_step(plan, _offered(tm), wm)
+        if lost is not None:  # its skill manager went away while the plan was made: plan again without it
+            attempt.failure = lost
+            failures.append(lost)
+            continue
         run = plan_task(base, plan.steps, wm, plan_record(handle, plan, wm, failures[-1] if failures else None))
-        report = tm.run(run, trace=_attempt_trace(trace, attempt_no), **run_options)
+        try:
+            report = tm.run(run, trace=_attempt_trace(trace, attempt_no), **run_options)
+        except (TaskFileError, TreeError):
+            lost = _lost_step(plan, _offered(tm), wm)
+            if lost is None:
+                raise
+            attempt.failure = lost  # a manager went away just now, between the check above and the tree's
+            failures.append(lost)
+            continue
         attempt.report = report
         if report.ok and goal_holds(resolved, wm):
             return _finish(handle, GoalStatus.REACHED, _reached(handle, attempt_no), failures)
@@ -355,13 +370,27 @@ def _reached(handle: GoalHandle, attempt: int) -> str:
     return f"reached after {attempt} re-plan(s): {handle.text}"
 
 
-def _offered(tm: TaskRunner) -> dict[str, str]:
+def _offered(tm: TaskRunner) -> dict[str, list[str]]:
     """Skill IRI -> the skill managers that offer it now."""
-    offered: dict[str, str] = {}
+    offered: dict[str, list[str]] = {}
     for entry in tm.skills():
-        iri = entry.description.iri
-        offered[iri] = f"{offered[iri]}, {entry.manager}" if iri in offered else entry.manager
+        offered.setdefault(entry.description.iri, []).append(entry.manager)
     return offered
+
+
+def _lost_step(plan: PlanResult, offered: dict[str, list[str]], wm: WorldModel) -> SkillResult | None:
+    """The failure of a plan whose step's skill manager no longer offers the skill (it went away)."""
+    for number, step in enumerate(plan.steps, start=1):
+        if step.manager not in offered.get(step.skill.iri, []):
+            return SkillResult(
+                wm.ns.compact(step.skill.iri),
+                SkillStatus.FAILURE,
+                FailureKind.EXECUTION,
+                f"skill manager lost: '{step.manager}' no longer offers {wm.ns.compact(step.skill.iri)} "
+                f"(step {number} of the plan, {step.text})",
+                params=dict(step.params),
+            )
+    return None
 
 
 def _unreached(
