@@ -10,7 +10,7 @@ import pytest
 
 from skills.common import ONTOLOGY as COMMON
 from skills.common.wm_pick_place import WmPick, WmPlace
-from skiros.skill import FailureKind, SimClock, SkillManager, Status, sequence, skill
+from skiros.skill import FailureKind, SimClock, SkillManager, Status, skill
 from skiros.skill.description import SkillDescriptionError, load_description
 from skiros.skill.reservations import RESERVED_BY, reserver
 from skiros.task import TaskManager, load_task

@@ -13,7 +13,10 @@ Fast Downward runs with the translator's invariant synthesis off
 merge each part's "where is it" into one multi-valued variable, and a negated fact of such
 a variable (``the gripper holds no part``) becomes a disjunction over its other values,
 which grows exponentially with the parts (no plan for 32 parts within 20 s, here, with the
-default); with binary variables the same problem plans in a fraction of a second.
+default); with binary variables the same problem plans in a fraction of a second. Its
+translator writes ``output.sas`` into the call's own temporary folder, not the working
+directory, where two planners (two task managers started in one folder) would overwrite each
+other's and read each other's plans.
 
 A planner that is not installed raises :class:`PlannerMissing`, one that crashes or reports
 an internal error :class:`PlannerCrashed`; both name it. An unsolvable goal or a timeout is
@@ -28,6 +31,7 @@ import time
 import warnings
 from dataclasses import dataclass, field
 from enum import StrEnum
+from pathlib import Path
 from typing import Any
 
 from unified_planning.engines import CompilationKind, PlanGenerationResultStatus, ValidationResultStatus
@@ -138,7 +142,10 @@ class Planner:
         if name.startswith(FAST_DOWNWARD):
             params.setdefault("fast_downward_translate_options", FD_TRANSLATE_OPTIONS)
         try:
-            engine = factory.OneshotPlanner(name=name, params=params or None)
+            if name == FAST_DOWNWARD:
+                engine = _fast_downward_in_its_folder(params)
+            else:
+                engine = factory.OneshotPlanner(name=name, params=params or None)
         except Exception as exc:  # an engine that cannot even be built
             raise PlannerCrashed(name, f"cannot start: {type(exc).__name__}: {exc}") from exc
         with engine:
@@ -270,6 +277,20 @@ def _solve_in_child(engine: Any, problem: Any, sender: Any) -> None:
         sender.send(("error", f"{type(exc).__name__}: {exc}", None, []))
     finally:
         sender.close()
+
+
+def _fast_downward_in_its_folder(params: dict[str, Any]) -> Any:
+    """up-fast-downward's planner, its translator's ``output.sas`` next to the call's plan file (a
+    temporary folder of its own) instead of in the working directory."""
+    from up_fast_downward import FastDownwardPDDLPlanner  # type: ignore[import-untyped]
+
+    class InItsFolder(FastDownwardPDDLPlanner):
+        def _base_cmd(self, plan_filename: str) -> list[str]:
+            command: list[str] = super()._base_cmd(plan_filename)
+            sas = str(Path(plan_filename).with_name("output.sas"))
+            return [*command[:2], "--sas-file", sas, *command[2:]]
+
+    return InItsFolder(**params)
 
 
 def _compile_for_pyperplan(pp: PlanningProblem) -> tuple[Any, list[Any]]:
