@@ -209,3 +209,18 @@ def bench_remote(
         from benchmarks.remote import run_remote_bench
 
         run_remote_bench(size=size, samples=samples, commits=commits, tells=tells, json_out=json_out)
+
+
+@app.command("fleet")
+def bench_fleet(
+    json_out: JsonOption = None,
+    samples: Annotated[int, typer.Option(help="Dispatches timed.")] = 200,
+    ticks: Annotated[int, typer.Option(help="Ticks of the 100-node tree timed, each way.")] = 200,
+    kills: Annotated[int, typer.Option(help="Skill managers killed (and as many frozen) while a skill runs.")] = 5,
+    races: Annotated[int, typer.Option(help="Rounds of two robots racing for one part.")] = 5,
+) -> None:
+    """Skill managers in their own processes over Zenoh on loopback: dispatch, tick overhead, loss, double claims."""
+    with bad_input(OSError):
+        from benchmarks.fleet import run_fleet_bench
+
+        run_fleet_bench(samples=samples, ticks=ticks, kills=kills, races=races, json_out=json_out)
