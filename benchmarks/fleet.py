@@ -14,7 +14,7 @@ shared one (median and spread are printed):
   core, every period: ``fleet_remote_manager_tick_s`` is not measured apart;
 * ``fleet_lost_detect_s`` — a skill manager killed (SIGKILL) while one of its skills runs, until the
   task's step has failed as "skill manager lost". Median (goal ≤ 1 s). ``fleet_lost_frozen_s``: the
-  same for a manager frozen (SIGSTOP, as behind a cut network), noticed when its Zenoh lease (1 s)
+  same for a manager frozen (SIGSTOP, as behind a cut network), noticed when its Zenoh lease (0.8 s)
   runs out;
 * ``fleet_double_claims`` — over ``--races`` rounds two robots' task managers both plan to fetch
   the same part (both plan before either acts) and race for it: parts that entered both robots'
@@ -238,6 +238,8 @@ def _race(runners: list[tuple[TaskManager, str]], part: str, wm: WorldModel) -> 
         goal = {"relation": "skiros:contain", "subject": f":compartment_{robot}", "object": short}
         task = Task(f"fetch {short}", goal=None, robot=f":robot_{robot}", clock="wall")
         first: list[object] = []
+        assert isinstance(tm.wm, RemoteWorldModel)
+        tm.wm.sync()  # the new part, made on another replica
 
         def on_plan(plan: object) -> None:
             if not first:
@@ -343,7 +345,7 @@ def _report(
     for name, value, spread in rows:
         goal, ok = GOALS[name]
         t.add_row(name, value, spread, goal, verdict(ok(metrics[name])))
-    t.add_row("fleet_lost_frozen_s", format_seconds(metrics["fleet_lost_frozen_s"]), _spread(frozen), "(lease 1 s)", "")
+    t.add_row("fleet_lost_frozen_s", format_seconds(metrics["fleet_lost_frozen_s"]), _spread(frozen), "(lease 0.8 s)", "")
     t.add_row("fleet_throughput_ratio", "—", "needs the two-robot simulated hall (part 2)", "≥ 1.8", "")
     console.print(t)
 

@@ -42,7 +42,7 @@ def serve(
     rate: Annotated[float | None, typer.Option(help="Ticks per second (default: the task file's, else 50).")] = None,
     lease: Annotated[
         int, typer.Option(help="Zenoh lease in ms: a manager silent this long (a cut network) counts as lost.")
-    ] = 1000,
+    ] = 800,
     timeout: Annotated[float, typer.Option(help="Seconds every request to the world-model server may take.")] = 2.0,
     seed: Annotated[int | None, typer.Option(help="Seed of a simulation built here.")] = None,
 ) -> None:

@@ -11,7 +11,7 @@ work, so tests and launch files can run a served manager in-process too:
    :func:`open_devices`);
 3. the manager: every plugin skill for the subsystem, registered as the robot's;
 4. the :class:`~skiros.remote.skill_server.SkillServer` on a session of its own, whose Zenoh lease
-   (default 1 s) bounds how long a cut network goes unnoticed; then ``serving skills …`` once ready.
+   (default 0.8 s) bounds how long a cut network goes unnoticed; then ``serving skills …`` once ready.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from skiros.task.task_file import Task, load_task
 
 #: the Zenoh lease of a served skill manager's session, in milliseconds: a manager whose link is
 #: silent this long (a cut network, a frozen process) is dropped, and its token with it
-DEFAULT_LEASE_MS = 1000
+DEFAULT_LEASE_MS = 800
 TASK_SUFFIXES = (".yaml", ".yml")
 
 

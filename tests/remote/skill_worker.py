@@ -22,7 +22,7 @@ def main() -> None:
     parser.add_argument("--robot", required=True)
     parser.add_argument("--subsystem", required=True)
     parser.add_argument("--rate", type=float, default=50.0)
-    parser.add_argument("--lease", type=int, default=1000)
+    parser.add_argument("--lease", type=int, default=800)
     args = parser.parse_args()
     pm = plugin_manager(entry_points=False, plugins=[skills.plugin])
     served = open_served_manager(args.robot, args.subsystem, wm_url=args.wm, rate=args.rate, lease_ms=args.lease, pm=pm)
