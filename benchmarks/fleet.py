@@ -345,7 +345,9 @@ def _report(
     for name, value, spread in rows:
         goal, ok = GOALS[name]
         t.add_row(name, value, spread, goal, verdict(ok(metrics[name])))
-    t.add_row("fleet_lost_frozen_s", format_seconds(metrics["fleet_lost_frozen_s"]), _spread(frozen), "(lease 0.8 s)", "")
+    t.add_row(
+        "fleet_lost_frozen_s", format_seconds(metrics["fleet_lost_frozen_s"]), _spread(frozen), "(lease 0.8 s)", ""
+    )
     t.add_row("fleet_throughput_ratio", "—", "needs the two-robot simulated hall (part 2)", "≥ 1.8", "")
     console.print(t)
 
