@@ -35,6 +35,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from functools import partial
 from pathlib import Path
 
 from py_trees.common import Status as PtStatus
@@ -46,7 +47,7 @@ from skiros.core.clock import WallClock
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager
 from skiros.remote import RemoteWorldModel
 from skiros.remote.skill_discovery import SkillManagerDiscovery
-from skiros.remote.skill_proxy import LOST, RemoteSkillManager
+from skiros.remote.skill_proxy import LOST, RemoteSkillCall, RemoteSkillManager
 from skiros.skill import SkillManager, parallel, skill
 from skiros.task import Task, TaskManager
 from skiros.task.planning.executor import GoalHandle, GoalStatus, PlanningOptions, achieve
@@ -122,16 +123,28 @@ def _until(condition: Callable[[], bool], timeout: float, what: str, step: float
     return time.monotonic()
 
 
+def _reported(call: RemoteSkillCall) -> bool:
+    return call.first_report_at is not None
+
+
+def _started(call: RemoteSkillCall) -> bool:
+    return call.update().started
+
+
+def _done(call: RemoteSkillCall) -> bool:
+    return call.done
+
+
 # -- the measurements ---------------------------------------------------------------------------
 def bench_dispatch(manager: RemoteSkillManager, samples: int) -> list[float]:
     """Dispatch → first report back, per call (a 0 s wait: its first report is its end)."""
     times = []
     for _ in range(samples):
         call = manager.dispatch(WAIT, {"duration": 0.0})
-        _until(lambda c=call: c.first_report_at is not None, 10, "a first report")
+        _until(partial(_reported, call), 10, "a first report")
         assert call.first_report_at is not None
         times.append(call.first_report_at - call.dispatched_at)
-        _until(lambda c=call: c.done, 10, "the call to end")
+        _until(partial(_done, call), 10, "the call to end")
     return times
 
 
@@ -180,10 +193,10 @@ def bench_lost(url: str, wm: RemoteWorldModel, robot: str, kills: int, *, freeze
             discovery, manager = _manager(wm, robot, subsystem)
             try:
                 call = manager.dispatch(WAIT, {"duration": 600.0})
-                _until(lambda c=call: c.update().started, 10, "the wait to start")
+                _until(partial(_started, call), 10, "the wait to start")
                 killed = time.monotonic()
                 os.kill(process.pid, signal.SIGSTOP if freeze else signal.SIGKILL)
-                failed = _until(lambda c=call: c.done, 10, "the step to fail")
+                failed = _until(partial(_done, call), 10, "the step to fail")
                 result = call.update().result
                 if result is None or not result.message.startswith(LOST):
                     raise BenchError(f"the step ended otherwise: {result}")

@@ -108,9 +108,6 @@ class WorldKeys:
         """The liveliness tokens of the skill managers of one robot (its key chunk), or of all."""
         return f"{self.root}/alive/skills/{robot}/*"
 
-    def skill_manager(self, robot: str, subsystem: str) -> SkillManagerKeys:
-        return SkillManagerKeys(self.world, robot, subsystem)
-
 
 @dataclass(frozen=True)
 class SkillManagerKeys:

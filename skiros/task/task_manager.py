@@ -1,7 +1,9 @@
 """The task manager (sequence part): run a task's skill tree over the skills of all managers.
 
 A :class:`TaskManager` holds a world model and one or more skill managers
-(:class:`~skiros.skill.SkillManager`, one per subsystem). It merges their skills into one
+(:class:`~skiros.skill.SkillManager`, one per subsystem, or proxies of skill managers in other
+processes: anything of the :class:`~skiros.task.skill_managers.SkillManagerHandle` protocol, whose
+skills then run over there, see :mod:`skiros.task.dispatched_step`). It merges their skills into one
 lookup, builds a task's tree with one :class:`~skiros.skill.TreeBuilder` (every skill runs
 with the context of the manager that offers it, on the task's clock), checks everything
 before anything runs, ticks the tree until it ends, and writes a trace of the run.
