@@ -5,7 +5,7 @@
 one :class:`~skiros.remote.skill_proxy.RemoteSkillManager` per subsystem:
 
 * a token that appears is described (its skills checked against this process's ontology) and its
-  proxy handed to the listeners — a task manager adds it (:meth:`attach`);
+  proxy handed to the listeners — a task manager adds it (:meth:`SkillManagerDiscovery.attach`);
 * a token that goes — the process was killed or stopped, or the network to it is cut (Zenoh's
   lease: a link silent for the lease, 0.8 s for skill managers, is closed) — makes the proxy lost at
   once, in the callback: its running calls end as "skill manager lost" and it offers no skills,

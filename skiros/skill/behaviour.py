@@ -211,7 +211,7 @@ class SkillRunner:
         )
 
     def _start_reserving(self, reservation: Reservation) -> bool:
-        """:meth:`_start` for a skill that reserves elements: ground and reserve in one transaction
+        """``_start`` for a skill that reserves elements: ground and reserve in one transaction
         (on a served world, one tell that the server refuses if another robot reserved first)."""
         inputs, bad = self._inputs()
         if bad is not None:
