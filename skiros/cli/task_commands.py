@@ -80,13 +80,21 @@ def run(
     discover_timeout: Annotated[
         float, typer.Option(help="With --remote-skills: seconds to wait for the robot's skill managers.")
     ] = 10.0,
+    sim_url: Annotated[
+        str | None,
+        typer.Option("--sim", help="Run on the simulation served at zenoh://HOST:PORT/WORLD (skiros sim serve)."),
+    ] = None,
 ) -> None:
     """Run a task file: check it, tick its tree until it ends, print a summary, write a trace.
 
     Exit code 0 when the task succeeds, 1 when it fails, 2 on bad input (nothing runs)."""
     if remote_skills and wm_url is None:
         raise TaskFileError("--remote-skills needs --wm zenoh://HOST:PORT/WORLD: the world the skill managers serve")
+    if remote_skills and sim_url is not None:
+        raise TaskFileError("--remote-skills and --sim: the skill managers drive the devices, give them --sim")
     wm = _connect(wm_url) if wm_url is not None else None
+    simulator = _simulator(sim_url) if sim_url is not None else None
+    tm: TaskManager | None = None
     discovery = None
     try:
         if remote_skills:
@@ -100,7 +108,7 @@ def run(
                 trace=trace,
             )
         else:
-            tm, task = TaskManager.from_task_file(task_file, seed=seed, trace=trace, wm=wm)
+            tm, task = TaskManager.from_task_file(task_file, seed=seed, trace=trace, wm=wm, simulator=simulator)
         if not monitor:
             report = run_task(tm, task)
         else:
@@ -113,6 +121,8 @@ def run(
             finally:
                 after_run(mon)
     finally:
+        if tm is not None:
+            tm.close()
         if discovery is not None:
             discovery.close()
         if wm is not None:
@@ -126,6 +136,13 @@ def _connect(url: str) -> WorldModel:
     from skiros.remote import connect
 
     return connect(url)
+
+
+def _simulator(url: str) -> Callable[[WorldModel, Task], Any]:
+    """How a run connects to the simulation served at ``url`` (skiros.remote; requests time out, see docs/remote.md)."""
+    from skiros.remote.device_proxies import RemoteSimulation
+
+    return lambda wm, task: RemoteSimulation.for_task(url, wm, task)
 
 
 Watcher = tuple[Callable[[dict[str, Any]], None], Callable[[TaskProgress], None]]

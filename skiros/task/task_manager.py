@@ -34,6 +34,7 @@ import numpy as np
 from py_trees.common import Status as PtStatus
 
 from skiros.core.clock import Clock, SimClock, WallClock
+from skiros.device.manager import DeviceError
 from skiros.device.simulation import Simulation
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager, reasoners
 from skiros.primitive.feed import PrimitiveFeed
@@ -140,6 +141,7 @@ class TaskManager:
         wm: WorldModel | None = None,
         managers: Callable[[WorldModel, str | None], Iterable[SkillManagerHandle]] | None = None,
         clock: Clock | None = None,
+        simulator: Callable[[WorldModel, Task], Simulation] | None = None,
     ) -> tuple[TaskManager, Task]:
         """Parse a task file, load its scene with the plugins' ontologies, and one skill manager
         (the file's ``subsystem``, default ``robot``) with every plugin skill.
@@ -150,6 +152,8 @@ class TaskManager:
         ``managers(wm, robot)``: the skill managers of the task's robot to use instead of loading
         the plugins' skills here (proxies of managers in other processes, which have their own
         devices: no simulation is built here); ``clock``: what every run then ticks on.
+        ``simulator(wm, task)``: the simulation to run on instead of the one the file's
+        ``simulation:`` section builds (e.g. one served by another process).
         """
         task = load_task(path)
         pm = pm if pm is not None else plugin_manager()
@@ -161,12 +165,14 @@ class TaskManager:
             wm.add_reasoner(reasoner)
         robot = _check_robot(wm, task)
         if managers is not None:
+            if simulator is not None:
+                raise TaskFileError("a task whose skills run on skill managers elsewhere has no simulation here")
             return cls(wm, managers(wm, robot), seed=seed, trace=trace, clock=clock), task
-        if task.simulation is None:
+        if task.simulation is None and simulator is None:
             manager = SkillManager(wm, task.subsystem, robot=robot, clock=make_clock(task.clock), rate_hz=task.rate)
             manager.load_plugins(pm)
             return cls(wm, [manager], seed=seed, trace=trace), task
-        sim = build_simulation(wm, task, offered_simulators(pm), seed)
+        sim = simulator(wm, task) if simulator is not None else build_simulation(wm, task, offered_simulators(pm), seed)
         try:
             primitives = PrimitiveManager(sim.devices)
             primitives.load_plugins(pm)
@@ -465,7 +471,12 @@ class TaskManager:
                     status, failure = Status.FAILURE, _failed(task, stop, FailureKind.PREEMPTED)
                     break
                 # a simulated clock moves a whole period per tick; a wall clock waits out the rest of it
-                clock.wait(built.period if clock.simulated else built.period - (clock.now() - began))
+                try:
+                    clock.wait(built.period if clock.simulated else built.period - (clock.now() - began))
+                except DeviceError as exc:  # a simulation in another process that went away or hangs
+                    root.stop(PtStatus.INVALID)
+                    status, failure = Status.FAILURE, _failed(task, f"the clock stopped: {exc}")
+                    break
                 if on_tick is not None:
                     on_tick(progress)
         except KeyboardInterrupt:

@@ -188,7 +188,7 @@ class Ontology:
         triples: list[ox.Triple] = []
         prefixes: dict[str, str] = {}
         for f in files:
-            triples.extend(f.triples)
+            triples.extend(f.triples)  # type: ignore[arg-type]  # quads of the default graph, read as triples
             for prefix, namespace in f.prefixes.items():
                 if prefix:
                     prefixes.setdefault(prefix, namespace)
