@@ -330,9 +330,9 @@ def achieve(
         if goal_holds(resolved, wm):
             return _finish(handle, GoalStatus.REACHED, _reached(handle, attempt_no), failures)
         if attempt_no:  # a skill manager may have gone (its skills with it) or come back
-            now = goal_skills(tm, options, task, strict=False)
-            if _offers(now) != _offers(skills):
-                skills = now
+            offered_now = goal_skills(tm, options, task, strict=False)
+            if _offers(offered_now) != _offers(skills):
+                skills = offered_now
                 domain = PlanningDomain(skills, resolved, name=base.name, robot=robot)
         with _PLANNING:
             started = time.perf_counter()
@@ -345,8 +345,8 @@ def achieve(
             on_plan(plan)
         if plan.status is not PlanStatus.SOLVED:
             status = GoalStatus.UNREACHABLE if plan.status is PlanStatus.UNSOLVABLE else GoalStatus.TIMEOUT
-            now = _offered(tm)
-            gone = {iri: ", ".join(m) for iri, m in first_offered.items() if iri not in now}
+            offering = _offered(tm)
+            gone = {iri: ", ".join(m) for iri, m in first_offered.items() if iri not in offering}
             return _finish(handle, status, _unreached(handle, plan, failures, wm, gone), failures)
         lost = _lost_step(plan, _offered(tm), wm)
         if lost is not None:  # its skill manager went away while the plan was made: plan again without it
