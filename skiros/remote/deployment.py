@@ -117,8 +117,28 @@ def _wm_command(c: Component, d: Deployment) -> list[str]:
     return command
 
 
+#: the port a simulation listens on unless its component says
+DEFAULT_SIM_PORT = 7448
+
+
+def sim_address(c: Component, d: Deployment) -> WorldAddress:
+    """Where a ``sim`` component serves the devices: its ``port`` on the world's host, the world's name."""
+    return WorldAddress(d.world.host, int(c.get("port", DEFAULT_SIM_PORT)), d.world.world)
+
+
 def _sim_command(c: Component, d: Deployment) -> list[str]:
-    return ["sim", "serve", str(d.file(c.get("task"))), "--wm", str(d.world)]
+    listen = f"tcp/{d.world.host}:{sim_address(c, d).port}"
+    command = ["sim", "serve", str(d.file(c.get("task"))), "--wm", str(d.world), "--listen", listen]
+    if c.get("seed") is not None:
+        command += ["--seed", str(c.get("seed"))]
+    return command
+
+
+def _devices_of(c: Component, d: Deployment) -> str:
+    """A skill manager's ``sim:``: the name of a ``sim`` component of the deployment, or a zenoh:// address."""
+    value = str(c.get("sim"))
+    found = next((s for s in d.components if s.name == value and s.kind == "sim"), None)
+    return str(sim_address(found, d)) if found is not None else value
 
 
 def _skills_command(c: Component, d: Deployment) -> list[str]:
@@ -126,7 +146,7 @@ def _skills_command(c: Component, d: Deployment) -> list[str]:
     if c.get("task") is not None:
         command += ["--task-or-scene", str(d.file(c.get("task")))]
     if c.get("sim") is not None:
-        command += ["--sim", c.get("sim")]
+        command += ["--sim", _devices_of(c, d)]
     for key in ("rate", "lease", "seed"):
         if c.get(key) is not None:
             command += [f"--{key}", str(c.get(key))]
@@ -171,11 +191,12 @@ COMPONENT_KINDS: dict[str, ComponentKind] = {
         description="the world-model server (skiros wm serve), listening at the deployment's world address",
     ),
     "sim": ComponentKind(
-        {"task": _STRING},
+        {"task": _STRING, "port": _PORT, "seed": {"type": "integer", "minimum": 0}},
         _sim_command,
         rank=1,
         required=("task",),
         ready=r"^serving ",
+        ports=lambda c, d: [(d.world.host, sim_address(c, d).port)],
         tasks=("task",),
         description="the simulation of a task file's simulation: section, its devices served (skiros sim serve)",
     ),
@@ -335,6 +356,19 @@ def _check_files(d: Deployment, doc: YamlDocument) -> None:
             if not task_file.is_file():
                 raise error(c, key, f"no task file {task_file}")
             load_task(task_file)  # its own errors name its own lines
+        if c.kind == "skills" and c.get("sim") is not None:
+            value = str(c.get("sim"))
+            sims = [s.name for s in d.components if s.kind == "sim"]
+            if value.startswith("zenoh://"):
+                try:
+                    WorldAddress.parse(value)
+                except RequestError as exc:
+                    raise error(c, "sim", str(exc)) from None
+            elif value not in sims:
+                known = f"its sim components: {', '.join(sims)}" if sims else "it has no component of kind sim"
+                raise error(
+                    c, "sim", f"'{value}' is neither a zenoh:// address nor a sim component of the deployment ({known})"
+                )
     if not any(COMPONENT_KINDS[c.kind].task for c in d.components):
         return
     if not any(c.kind == "skills" for c in d.components):
@@ -390,4 +424,5 @@ __all__ = [
     "deployment_schema",
     "load_deployment",
     "port_in_use",
+    "sim_address",
 ]

@@ -6,9 +6,9 @@ work, so tests and launch files can run a served manager in-process too:
 1. the world: a replica of the world served at ``--wm`` (default ``zenoh://127.0.0.1:7447/<world>``,
    the world named after the scene of ``--task-or-scene``);
 2. the devices: none (world-model-only skills), or the simulation a task file's ``simulation:``
-   section describes, built here from the replica (its clock becomes the manager's), or — the seam
-   for ``skiros sim serve`` — proxies of a simulation served elsewhere (``--sim zenoh://…``,
-   :func:`open_devices`);
+   section describes, built here from the replica, or the proxies of a simulation served by
+   ``skiros sim serve`` (``--sim zenoh://HOST:PORT/WORLD``: the robot's devices, :func:`open_devices`);
+   the simulation's clock becomes the manager's (a served one is driven by this manager's ticks);
 3. the manager: every plugin skill for the subsystem, registered as the robot's;
 4. the :class:`~skiros.remote.skill_server.SkillServer` on a session of its own, whose Zenoh lease
    (default 0.8 s) bounds how long a cut network goes unnoticed; then ``serving skills …`` once ready.
@@ -51,6 +51,8 @@ class ServedManager:
     wm: RemoteWorldModel
     server: SkillServer
     simulation: Simulation | None = None
+    #: where the simulation is served (``--sim``), None when it runs here or there is none
+    sim_url: str | None = None
 
     def close(self) -> None:
         """Stop serving (token first, running calls preempted), then the simulation and the world."""
@@ -78,15 +80,24 @@ def _is_task(path: str) -> bool:
 
 
 def open_devices(
-    wm: RemoteWorldModel, task: Task | None, sim_url: str | None, pm: Any, seed: int | None
+    wm: RemoteWorldModel,
+    task: Task | None,
+    sim_url: str | None,
+    pm: Any,
+    seed: int | None,
+    robot: str | None = None,
+    timeout: float = 2.0,
 ) -> Simulation | None:
-    """The devices of a served manager: a simulation built here from a task's ``simulation:``
-    section, or (``sim_url``) the device proxies of a simulation served by ``skiros sim serve``."""
+    """The devices of a served manager: the device proxies of the simulation served at ``sim_url``
+    (``skiros sim serve``; ``robot``'s devices, this manager driving its clock), or a simulation
+    built here from a task's ``simulation:`` section, or none."""
     if sim_url is not None:
-        raise ConfigurationError(
-            f"--sim {sim_url}: device proxies of a simulation served elsewhere (skiros sim serve) are not in "
-            "this build yet; run the simulation in this process with --task-or-scene TASK (its simulation: section)"
-        )
+        from skiros.remote.device_proxies import RemoteSimulation, local_name
+
+        if task is not None and (robot is None or task.robot is None or wm.iri(task.robot) == robot):
+            return RemoteSimulation.for_task(sim_url, wm, task, timeout=timeout)
+        name = local_name(wm, robot) if robot is not None else None
+        return RemoteSimulation.connect(sim_url, robot=name, world=wm, timeout=timeout)
     if task is None or task.simulation is None:
         return None
     return build_simulation(wm, task, offered_simulators(pm), seed)
@@ -125,7 +136,7 @@ def open_served_manager(
         if not wm.exists(robot_iri):
             raise ConfigurationError(f"--robot {robot}: no such element in the world '{address.world}'")
         robot_key(robot_iri)
-        simulation = open_devices(wm, task, sim_url, pm, seed)
+        simulation = open_devices(wm, task, sim_url, pm, seed, robot_iri, timeout)
         clock: Clock = simulation.clock if simulation is not None else WallClock()
         primitives = None
         if simulation is not None:
@@ -137,7 +148,7 @@ def open_served_manager(
         config = client_config(address, extra=zenoh_config)
         config.insert_json5("transport/link/tx/lease", str(int(lease_ms)))
         session = open_session(config, f"the world '{address.world}' at {address.endpoint}")
-        return ServedManager(manager, wm, SkillServer(manager, session, address.world), simulation)
+        return ServedManager(manager, wm, SkillServer(manager, session, address.world), simulation, sim_url)
     except BaseException:
         if simulation is not None:
             simulation.close()
@@ -156,7 +167,9 @@ def serve_skills(
         served.server.start()
         names = manager.names()
         robot = manager.wm.ns.compact(manager.robot or "")
-        devices = "simulated devices" if served.simulation is not None else "no devices"
+        devices = "no devices"
+        if served.simulation is not None:
+            devices = f"the devices served at {served.sim_url}" if served.sim_url else "simulated devices"
         say(
             f"serving skills of {robot}/{manager.subsystem} on world '{served.server.keys.world}' "
             f"({len(names)} skills, {devices}): {', '.join(names) or 'none'}"

@@ -13,7 +13,9 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -288,3 +290,26 @@ def skill_worker() -> Iterator[Callable[..., SkillWorker]]:
     yield start
     for worker in started:
         worker.stop()
+
+
+@contextmanager
+def simulation_served_here(task: Path, wm_url: str, seed: int | None = None) -> Iterator[tuple[Any, str]]:
+    """A task's simulation following the world served at ``wm_url``, served from this process (a thread),
+    so a test can score from the simulator's ground truth; (the ServedSimulation, its zenoh:// address)."""
+    from skiros.remote.sim_serve import open_simulation, serve_simulation
+
+    sim = open_simulation(task, seed=seed, wm_url=wm_url, timeout=10.0)
+    port, stop, ready = free_port(), threading.Event(), threading.Event()
+    thread = threading.Thread(
+        target=serve_simulation,
+        args=(sim,),
+        kwargs={"listen": [f"tcp/127.0.0.1:{port}"], "stop": stop, "ready": lambda _: ready.set(), "say": print},
+        daemon=True,
+    )
+    thread.start()
+    assert ready.wait(60.0), "the simulation did not start serving"
+    try:
+        yield sim, f"zenoh://127.0.0.1:{port}/{sim.world}"
+    finally:
+        stop.set()
+        thread.join(30.0)

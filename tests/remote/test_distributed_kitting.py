@@ -12,16 +12,15 @@ import json
 import os
 import subprocess
 import sys
-import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
 
 from devices.sim.pallet_load import on_pallet, part_inside
-from skiros.remote.sim_serve import ServedSimulation, open_simulation, serve_simulation
+from skiros.remote.sim_serve import ServedSimulation
 from skiros.task.task_manager import TaskManager
-from tests.remote.conftest import REPO, ServerProcess, free_port
+from tests.remote.conftest import REPO, ServerProcess, simulation_served_here
 
 KITTING_LAB = REPO / "tasks" / "kitting_lab.yaml"
 COMPARTMENTS = [":compartment_a", ":compartment_b", ":compartment_c", ":compartment_d"]
@@ -31,19 +30,8 @@ RUN_TIMEOUT = 600.0
 @pytest.fixture
 def served_simulation(server: ServerProcess) -> Iterator[tuple[ServedSimulation, str]]:
     """The kitting lab's simulation, following the served world, served from this process (a thread)."""
-    sim = open_simulation(KITTING_LAB, seed=1, wm_url=server.url, timeout=10.0)
-    port, stop, ready = free_port(), threading.Event(), threading.Event()
-    thread = threading.Thread(
-        target=serve_simulation,
-        args=(sim,),
-        kwargs={"listen": [f"tcp/127.0.0.1:{port}"], "stop": stop, "ready": lambda _: ready.set(), "say": print},
-        daemon=True,
-    )
-    thread.start()
-    assert ready.wait(60.0), "the simulation did not start serving"
-    yield sim, f"zenoh://127.0.0.1:{port}/{sim.world}"
-    stop.set()
-    thread.join(30.0)
+    with simulation_served_here(KITTING_LAB, server.url, seed=1) as served:
+        yield served
 
 
 @pytest.fixture

@@ -38,7 +38,10 @@ def test_bad_skill_manager_options_are_clear_errors(cli: Callable, server: Serve
         (("--subsystem", "arm", "--wm", server.url), "a served skill manager belongs to a robot: give --robot"),
         (("--robot", ":nobody", "--wm", server.url), "--robot :nobody: no such element in the world 'lab'"),
         (("--robot", ":robot", "--wm", nobody), "cannot connect to the world 'lab'"),
-        (("--robot", ":robot", "--wm", server.url, "--sim", server.url), "device proxies of a simulation served"),
+        (
+            ("--robot", ":robot", "--wm", server.url, "--sim", server.url),
+            "no simulation answers for the simulation of world 'lab'",
+        ),
         (("--robot", ":robot", "--wm", server.url, "--lease", "10"), "--lease must be at least 100 ms"),
         (("--robot", ":robot", "--wm", "http://x"), "a world address starts with zenoh://"),
     ]

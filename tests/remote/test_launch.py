@@ -26,6 +26,7 @@ pytestmark = pytest.mark.timeout(240)
 
 REPO = Path(__file__).resolve().parents[2]
 WM_GOAL = REPO / "tasks" / "wm_goal.yaml"
+SIM_MOVE_GRASP = REPO / "tasks" / "sim_move_grasp.yaml"
 
 
 def deployment(tmp_path: Path, body: str, port: int | None = None) -> Path:
@@ -57,6 +58,13 @@ ARM = '  arm: {kind: skills, robot: ":robot", subsystem: arm}\n'
         (f"components:\n{WM}  order: {{kind: task, task: {WM_GOAL}}}\n", 3, "this deployment has none"),
         (f"components:\n{WM}{ARM}  order: {{kind: task, task: missing.yaml}}\n", 6, "no task file"),
         ("components: {}\n", 3, "components"),
+        (
+            f"components:\n{WM}  arm: {{kind: skills, robot: ':robot', subsystem: arm, sim: hall}}\n",
+            5,
+            "components.arm.sim: 'hall' is neither a zenoh:// address nor a sim component of the deployment "
+            "(it has no component of kind sim)",
+        ),
+        (f"components:\n{WM}  cell: {{kind: sim, task: {SIM_MOVE_GRASP}, port: 0}}\n", 5, "components.cell.port"),
     ],
 )
 def test_a_bad_deployment_file_is_refused_with_its_line(tmp_path: Path, body: str, line: int, message: str) -> None:
@@ -185,6 +193,28 @@ def test_a_deployment_runs_its_task_and_stops_everything(tmp_path: Path) -> None
     assert " wm | serving world 'lab'" in out.stdout and "order | ✓ success" in out.stdout  # prefixed output
     end = read_trace(trace)[-1]
     assert end["event"] == "task_end" and end["status"] == "success"
+
+
+@pytest.mark.slow
+def test_a_deployment_with_a_served_simulation_runs_its_task(tmp_path: Path) -> None:
+    """The world-model server, the simulation following it, the robot's skill manager on its devices, the
+    task: four processes from one file; the box ends on the dock table (as the served world says)."""
+    trace, sim_port = tmp_path / "order.jsonl", free_port()
+    path = deployment(
+        tmp_path,
+        "components:\n  wm: {kind: wm, scene: sim_cell.ttl}\n"
+        f"  cell: {{kind: sim, task: {SIM_MOVE_GRASP}, port: {sim_port}}}\n"
+        f'  robot: {{kind: skills, robot: ":robot", subsystem: robot, task: {SIM_MOVE_GRASP}, sim: cell}}\n'
+        f"  order: {{kind: task, task: {SIM_MOVE_GRASP}, trace: {trace}}}\n",
+    )
+    out = subprocess.run(
+        [sys.executable, "-m", "skiros", "launch", str(path)], cwd=tmp_path, capture_output=True, text=True, timeout=280
+    )
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert f"the devices served at zenoh://127.0.0.1:{sim_port}/lab" in out.stdout
+    assert "order | ✓ success: 12 skill runs succeeded" in out.stdout
+    placed = [e for e in read_trace(trace) if e["event"] == "skill_end" and e["skill"] == "common:OpenGripper"][-1]
+    assert [":dock_table", "skiros:contain", ":box"] in placed["changes"]["added"]
 
 
 @pytest.mark.slow
