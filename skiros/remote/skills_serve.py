@@ -27,6 +27,7 @@ from skiros.core.clock import Clock, WallClock
 from skiros.device.simulation import Simulation
 from skiros.plugins import plugin_manager, reasoners
 from skiros.primitive.manager import PrimitiveManager
+from skiros.remote.device_proxies import RemoteSimulation, local_name
 from skiros.remote.errors import ConfigurationError
 from skiros.remote.keys import DEFAULT_PORT, WorldAddress, robot_key
 from skiros.remote.replica import RemoteWorldModel
@@ -92,8 +93,6 @@ def open_devices(
     (``skiros sim serve``; ``robot``'s devices, this manager driving its clock), or a simulation
     built here from a task's ``simulation:`` section, or none."""
     if sim_url is not None:
-        from skiros.remote.device_proxies import RemoteSimulation, local_name
-
         if task is not None and (robot is None or task.robot is None or wm.iri(task.robot) == robot):
             return RemoteSimulation.for_task(sim_url, wm, task, timeout=timeout)
         name = local_name(wm, robot) if robot is not None else None
