@@ -53,10 +53,20 @@ from skiros.world.errors import WorldModelError
 
 log = logging.getLogger(__name__)
 
-#: how long a start waits for the first tick of its call before answering anyway
+#: how long a start waits for the first tick of its call before answering anyway (less when its
+#: caller's timeout is near, :func:`_first_tick_wait`)
 FIRST_TICK_TIMEOUT = 2.0
 #: ended calls kept to answer late control requests
 ENDED_KEPT = 200
+
+
+def _first_tick_wait(sent: float | None, timeout: float | None) -> float:
+    """How long a start waits for its call's first tick: :data:`FIRST_TICK_TIMEOUT`, but at most until
+    half its caller's timeout has passed since it was sent (a first tick that takes longer — a camera
+    capture on served devices — is reported on ``…/status``; the reply must reach the caller in time)."""
+    if sent is None or timeout is None:
+        return FIRST_TICK_TIMEOUT
+    return max(0.0, min(FIRST_TICK_TIMEOUT, sent + timeout / 2 - time.time()))
 
 
 @dataclass
@@ -244,7 +254,7 @@ class SkillServer:
             self._calls[call_id] = call
             self._by_root[id(run.root)] = call
         self._wake.set()
-        call.first_tick.wait(FIRST_TICK_TIMEOUT)
+        call.first_tick.wait(_first_tick_wait(sent, timeout))
         with self._lock:
             report = call.report or self._report(call)
         return dumps(encode_report(report))

@@ -26,14 +26,14 @@ SCENE = Path(__file__).resolve().parents[2] / "ontology" / "scenes" / "kitting_l
 
 
 @pytest.fixture
-def serve_manager(server: ServerProcess) -> Iterator[Callable[[WorldModel, str], SkillServer]]:
-    """``serve_manager(wm, subsystem)``: a manager of ``:robot`` on ``wm`` with the common skills, served on a
+def serve_manager(server: ServerProcess) -> Iterator[Callable[..., SkillServer]]:
+    """``serve_manager(wm, subsystem, skills=...)``: a manager of ``:robot`` on ``wm`` with the common skills, served on a
     session of its own connected to ``server``; closed at teardown."""
     started: list[SkillServer] = []
 
-    def start(wm: WorldModel, subsystem: str) -> SkillServer:
+    def start(wm: WorldModel, subsystem: str, skills: tuple[type, ...] = (Wait, WmPick, WmPlace)) -> SkillServer:
         manager = SkillManager(wm, subsystem, robot=":robot", clock=WallClock())
-        manager.load([Wait, WmPick, WmPlace])
+        manager.load(list(skills))
         session = open_session(client_config(WorldAddress.parse(server.url)), "the test's skill server")
         skill_server = SkillServer(manager, session, server.world)
         skill_server.start()
@@ -104,3 +104,25 @@ def test_a_manager_whose_description_of_a_skill_differs_is_refused_naming_it(
             discovery.wait(10)
     finally:
         discovery.close()
+
+
+class SlowFirstTick(Wait):
+    """A wait whose first tick takes 1.5 s (as a first camera capture on served devices may)."""
+
+    def on_start(self) -> None:
+        time.sleep(1.5)
+        super().on_start()
+
+
+def test_a_start_whose_first_tick_is_slow_is_answered_within_its_callers_timeout(
+    server: ServerProcess, client_factory, serve_manager
+) -> None:
+    keys: SkillManagerKeys = serve_manager(client_factory(server.url), "slow", (SlowFirstTick,)).keys
+    wait = "http://skiros.dev/ontology/skills/common.owl#Wait"
+    client = WorldClient(server.url, timeout=1.0)  # shorter than the first tick
+    try:
+        start = {"call": "slow-1", "skill": wait, "params": {"duration": 0.05}, "sent": time.time(), "timeout": 1.0}
+        reply = client.request(keys.start, start, what="start")  # answered, not timed out
+        assert reply["call"] == "slow-1" and reply["status"] == "running"
+    finally:
+        client.close()
