@@ -26,7 +26,7 @@ from skiros.cli.trace_view import counts_text, plan_lines, render_trace, skill_l
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager
 from skiros.skill import SkillEntry, SkillManager
 from skiros.skill.conditions import Condition
-from skiros.task import BuiltTask, Task, TaskManager, TaskProgress, TaskReport, read_trace
+from skiros.task import BuiltTask, Task, TaskFileError, TaskManager, TaskProgress, TaskReport, read_trace
 from skiros.world import Ontology, OntologyCatalog, WorldModel
 
 EXIT_TASK_FAILED = 1
@@ -69,6 +69,17 @@ def run(
         str | None,
         typer.Option("--wm", help="Run on the world served at zenoh://HOST:PORT/WORLD, not the task's scene."),
     ] = None,
+    remote_skills: Annotated[
+        bool,
+        typer.Option(
+            "--remote-skills",
+            help="With --wm: run the skills on the skill managers of the task's robot served on that world "
+            "(skiros skills serve), not in this process.",
+        ),
+    ] = False,
+    discover_timeout: Annotated[
+        float, typer.Option(help="With --remote-skills: seconds to wait for the robot's skill managers.")
+    ] = 10.0,
     sim_url: Annotated[
         str | None,
         typer.Option("--sim", help="Run on the simulation served at zenoh://HOST:PORT/WORLD (skiros sim serve)."),
@@ -84,12 +95,28 @@ def run(
     """Run a task file: check it, tick its tree until it ends, print a summary, write a trace.
 
     Exit code 0 when the task succeeds, 1 when it fails, 2 on bad input (nothing runs)."""
+    if remote_skills and wm_url is None:
+        raise TaskFileError("--remote-skills needs --wm zenoh://HOST:PORT/WORLD: the world the skill managers serve")
+    if remote_skills and sim_url is not None:
+        raise TaskFileError("--remote-skills and --sim: the skill managers drive the devices, give them --sim")
     wm = _connect(wm_url) if wm_url is not None else None
     simulator = _simulator(sim_url) if sim_url is not None else None
     tm: TaskManager | None = None
     announcer: Any = None
+    discovery = None
     try:
-        tm, task = TaskManager.from_task_file(task_file, seed=seed, trace=trace, wm=wm, simulator=simulator)
+        if remote_skills:
+            from skiros.remote.skill_discovery import remote_task_manager
+
+            tm, task, discovery = remote_task_manager(
+                task_file,
+                wm,  # type: ignore[arg-type]  # a RemoteWorldModel: --wm was given
+                timeout=discover_timeout,
+                seed=seed,
+                trace=trace,
+            )
+        else:
+            tm, task = TaskManager.from_task_file(task_file, seed=seed, trace=trace, wm=wm, simulator=simulator)
         watchers: list[Watcher] = []
         if wm is not None and announce:
             announcer = _announce(tm, wm, task.name)
@@ -110,6 +137,8 @@ def run(
             announcer.close()
         if tm is not None:
             tm.close()
+        if discovery is not None:
+            discovery.close()
         if wm is not None:
             wm.close()
     if not report.ok:
@@ -228,12 +257,16 @@ def print_report(report: TaskReport, wm: WorldModel) -> None:
 
 # -- skiros skills ------------------------------------------------------------------------------
 def skills(
+    ctx: typer.Context,
     scene: Annotated[
         str | None, typer.Option(help="Load this scene (a path or a shipped scene name) to check the skills against.")
     ] = None,
 ) -> None:
     """List every skill the plugins offer: parameters (name, type, usage, default) and the
-    pre-, hold- and post-conditions the framework checks around it."""
+    pre-, hold- and post-conditions the framework checks around it. (`skiros skills serve`
+    serves a skill manager to other processes.)"""
+    if ctx.invoked_subcommand is not None:
+        return
     pm = plugin_manager()
     if scene is not None:
         wm = load_world(scene, pm)
@@ -275,9 +308,8 @@ def print_skill(wm: WorldModel, entry: SkillEntry) -> None:
     d = entry.description
     short = wm.ns.compact
     head = f"[bold cyan]{escape(short(d.iri))}[/bold cyan]  {escape(d.label)}"
-    head += (
-        f"  [dim]{escape(entry.impl.__module__)}.{escape(entry.impl.__qualname__)} · subsystem {escape(entry.manager)}"
-    )
+    where = f"{entry.impl.__module__}.{entry.impl.__qualname__}" if entry.impl is not None else "in another process"
+    head += f"  [dim]{escape(where)} · subsystem {escape(entry.manager)}"
     head += "" if d.available_for_planning else " · not for planning"
     console.print(head + "[/dim]")
     if d.comment:
