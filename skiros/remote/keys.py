@@ -26,8 +26,15 @@ A simulation's device server (``skiros sim serve``, :class:`SimKeys`) has its ow
 A task manager's runs (:mod:`skiros.remote.run_channel`) are announced under
 ``skiros/<world>/alive/runs/<run>`` and ``skiros/<world>/runs/<run>/…``.
 
-Reserved for the services to come: ``skiros/<world>/alive/skills/<robot>/<subsystem>`` and
-``skiros/<world>/skills/…`` (skill managers). ``docs/remote.md`` documents the payloads.
+Skill managers (``skiros skills serve``, :class:`SkillManagerKeys`)::
+
+    skiros/<world>/alive/skills/<robot>/<subsystem>       liveliness token of a skill manager
+    skiros/<world>/skills/<robot>/<subsystem>/describe    queryable: the manager and its skills
+    skiros/<world>/skills/<robot>/<subsystem>/start       queryable: start a skill (one call)
+    skiros/<world>/skills/<robot>/<subsystem>/control     queryable: pause, resume, preempt a call
+    skiros/<world>/skills/<robot>/<subsystem>/status      publications: every call's reports
+
+``docs/remote.md`` and ``docs/fleet.md`` document the payloads.
 """
 
 from __future__ import annotations
@@ -45,13 +52,19 @@ _NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]{0,63}$")
 DEFAULT_PORT = 7447
 
 
-def check_world_name(name: str) -> str:
+def check_world_name(name: str, what: str = "world name") -> str:
     """``name`` if it can be one chunk of a key expression (letters, digits, ``_ . -``), else a RequestError."""
     if not _NAME.match(name):
         raise RequestError(
-            f"world name '{name}' must be 1-64 letters, digits, '_', '.' or '-' (it becomes a key-expression chunk)"
+            f"{what} '{name}' must be 1-64 letters, digits, '_', '.' or '-' (it becomes a key-expression chunk)"
         )
     return name
+
+
+def robot_key(robot: str) -> str:
+    """The key chunk of a robot: the local name of its IRI (``…#robot_a`` -> ``robot_a``)."""
+    local = robot.rsplit("#", 1)[-1].rsplit("/", 1)[-1].rsplit(":", 1)[-1]
+    return check_world_name(local, "robot name")
 
 
 @dataclass(frozen=True)
@@ -104,6 +117,10 @@ class WorldKeys:
     def ontology(self) -> str:
         return f"{self.wm}/ontology"
 
+    def skill_managers(self, robot: str = "*") -> str:
+        """The liveliness tokens of the skill managers of one robot (its key chunk), or of all."""
+        return f"{self.root}/alive/skills/{robot}/*"
+
     @property
     def protected(self) -> list[str]:
         """What only the server may publish on or declare (access control, :mod:`skiros.remote.session`)."""
@@ -125,6 +142,55 @@ class WorldKeys:
     def interface(self, name: str, kind: str, operation: str) -> str:
         """An interface's operation (``…/wm/<interface>/<tell|ask>/<operation>``, :mod:`skiros.remote.interface_services`)."""
         return f"{self.wm}/{name}/{kind}/{operation}"
+
+
+@dataclass(frozen=True)
+class SkillManagerKeys:
+    """The key expressions of one skill manager: ``robot`` and ``subsystem`` are key chunks."""
+
+    world: str
+    robot: str
+    subsystem: str
+
+    def __post_init__(self) -> None:
+        check_world_name(self.world)
+        check_world_name(self.robot, "robot name")
+        check_world_name(self.subsystem, "subsystem name")
+
+    @property
+    def alive(self) -> str:
+        return f"skiros/{self.world}/alive/skills/{self.robot}/{self.subsystem}"
+
+    @property
+    def root(self) -> str:
+        return f"skiros/{self.world}/skills/{self.robot}/{self.subsystem}"
+
+    @property
+    def describe(self) -> str:
+        return f"{self.root}/describe"
+
+    @property
+    def start(self) -> str:
+        return f"{self.root}/start"
+
+    @property
+    def control(self) -> str:
+        return f"{self.root}/control"
+
+    @property
+    def status(self) -> str:
+        return f"{self.root}/status"
+
+    @classmethod
+    def from_token(cls, key: str) -> SkillManagerKeys | None:
+        """The keys of the manager whose token is ``key`` (``skiros/<world>/alive/skills/<robot>/<subsystem>``)."""
+        parts = key.split("/")
+        if len(parts) != 6 or parts[0] != "skiros" or parts[2:4] != ["alive", "skills"]:
+            return None
+        try:
+            return cls(parts[1], parts[4], parts[5])
+        except RequestError:
+            return None
 
 
 @dataclass(frozen=True)
