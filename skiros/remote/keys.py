@@ -11,6 +11,8 @@ later services (skill managers, device servers) get their own without touching t
     skiros/<world>/wm/log             queryable: the recent commits from a sequence number on
     skiros/<world>/wm/snapshot        queryable: the whole world at the current version
     skiros/<world>/wm/ontology        queryable: the ontology, prefixes and namespace
+    skiros/<world>/wm/<iface>/tell/<op>   queryables of served interfaces (seed 003's generic, file,
+    skiros/<world>/wm/<iface>/ask/<op>    physical, perception, decision; service providers)
 
 A simulation's device server (``skiros sim serve``, :class:`SimKeys`) has its own subtree::
 
@@ -126,8 +128,20 @@ class WorldKeys:
 
     @property
     def commands(self) -> list[str]:
-        """What read-only users may not query: the tell, and the control of the runs announced in the world."""
-        return [self.tell, f"{self.root}/runs/*/control"]
+        """What read-only users may not query: the tell, the tells of served interfaces, and the
+        control of the runs announced in the world."""
+        return [self.tell, f"{self.wm}/*/tell/*", f"{self.root}/runs/*/control"]
+
+    def is_tell(self, key: str) -> bool:
+        """True for the tell and the tells of served interfaces (what changes the world)."""
+        if key == self.tell:
+            return True
+        parts = key.removeprefix(self.wm + "/").split("/")
+        return key.startswith(self.wm + "/") and len(parts) == 3 and parts[1] == "tell"
+
+    def interface(self, name: str, kind: str, operation: str) -> str:
+        """An interface's operation (``…/wm/<interface>/<tell|ask>/<operation>``, :mod:`skiros.remote.interface_services`)."""
+        return f"{self.wm}/{name}/{kind}/{operation}"
 
 
 @dataclass(frozen=True)
