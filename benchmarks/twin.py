@@ -1,0 +1,414 @@
+"""``skiros bench twin``: seed 004's experiment — simulate before you act — in simulation.
+
+Three tasks × N trials (24 by default), each a freshly drawn tabletop (seed = base seed + trial):
+the robot perceives the scene with its wrist camera, builds a twin in its own physics sandbox,
+grasps, re-estimates the object in its hand with the base camera, samples N = 9 placements,
+simulates them in the twin, labels each from a rendered image, ranks them with the Gaussian
+process and executes the best in the world. The baselines run on the same trials: *no-sim*
+(the interaction area's centroid plus the margin, default orientation) and *random* (one
+reachable sample, not simulated). Ground truth only scores: the world's outcome predicates
+(:mod:`devices.sim.tabletop_scoring`) for success, the twin's own final poses for the checker's
+precision/recall/F1 (Table 4.5), true object poses for alignment (Table 4.1).
+
+Tables printed: 4.3 (success per task), 4.5 (checker), 4.1 (alignment, ours vs direct), 4.4
+(failure stages, counts; a bar plot with ``--plot``). Metrics: ``twin_success_banana``,
+``twin_success_stack``, ``twin_success_cup``, ``twin_checker_f1_<task>``,
+``twin_success_<task>_nosim``, ``twin_success_<task>_random``, ``twin_align_success``,
+``twin_trial_s``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from benchmarks.common import (
+    BenchError,
+    Stat,
+    bench_console,
+    progress_printer,
+    pyplot,
+    save_figure,
+    table,
+    verdict,
+    write_metrics,
+)
+from devices.sim.sandbox import SimPhysicsSandbox
+from devices.sim.tabletop import TabletopWorld
+from devices.sim.tabletop_scoring import task_success
+from primitives.motion.kinematics import ur10_model
+from primitives.perception.mesh_alignment import Observation, align_direct
+from primitives.twin.arm_motion import TCP_OFFSET
+from primitives.twin.checker import Task
+from primitives.twin.reachability import ReachabilityMap
+from primitives.twin.tabletop import TwinObject, TwinPipeline, _yaw_of
+from skiros.device.manager import DeviceManager
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """One of the three tasks: the instruction, what is moved onto or into what."""
+
+    key: str
+    instruction: str
+    moved: tuple[str, str, str]  # noun, colour, world object name
+    target: tuple[str, str, str]
+    relation: str
+    upside_down: bool = False
+
+    @property
+    def checker_task(self) -> Task:
+        return Task(self.moved[1], self.target[1], self.relation, self.upside_down)
+
+
+TASKS = {
+    "banana": TaskSpec(
+        "banana", "put the banana into the basket", ("banana", "yellow", "banana"), ("basket", "red", "basket"), "in"
+    ),
+    "stack": TaskSpec(
+        "stack",
+        "stack the green cube onto the yellow cube",
+        ("cube", "green", "green_cube"),
+        ("cube", "yellow", "yellow_cube"),
+        "on",
+    ),
+    "cup": TaskSpec(
+        "cup",
+        "put the blue cup upside down on the wooden box",
+        ("cup", "blue", "blue_cup"),
+        ("box", "brown", "wooden_box"),
+        "on",
+        True,
+    ),
+}
+PAPER_SUCCESS = {"banana": 0.625, "stack": 0.167, "cup": 0.125}
+PAPER_F1 = {"banana": 0.984, "stack": 0.699, "cup": 0.600}
+GOAL_COUNT = {"banana": 20, "stack": 8, "cup": 7}
+STAGES = ("perception", "grasp", "alignment", "sampling", "checker", "execution", "success")
+#: rotational symmetries of the library's shapes, for the alignment error
+SYMMETRY = {"cube": "cube", "box": "box", "basket": "box", "cup": "axis", "banana": "banana"}
+
+
+@dataclass
+class TrialResult:
+    task: str
+    seed: int
+    stage: str  # the first stage that failed, or "success"
+    success: bool
+    nosim: bool | None = None
+    random: bool | None = None
+    checker: list[tuple[bool, bool]] = field(default_factory=list)  # (label, twin truth)
+    align: list[tuple[str, bool, float, bool, float]] = field(default_factory=list)
+    wall_s: float = 0.0
+    message: str = ""
+
+
+def rotation_error(noun: str, estimate: np.ndarray, truth: np.ndarray) -> float:
+    """Angle (rad) between two rotation matrices up to the shape's symmetries."""
+    kind = SYMMETRY[noun]
+    if kind == "axis":
+        return float(math.acos(np.clip(estimate[:, 2] @ truth[:, 2], -1.0, 1.0)))
+    rel = Rotation.from_matrix(estimate.T @ truth)
+    if kind == "cube":
+        group = Rotation.create_group("O")
+    elif kind == "box":
+        group = Rotation.from_euler("xyz", [(0, 0, 0), (math.pi, 0, 0), (0, math.pi, 0), (0, 0, math.pi)])
+    else:  # banana: its arc is symmetric under a half turn about its y
+        group = Rotation.from_euler("xyz", [(0, 0, 0), (0, math.pi, 0)])
+    return float(min((g * rel).magnitude() for g in group))
+
+
+def aligned(
+    noun: str, pose_est, pose_true, *, position: float = 0.02, angle: float = math.radians(20)
+) -> tuple[bool, float]:  # type: ignore[no-untyped-def]
+    pos = float(np.linalg.norm(np.asarray(pose_est.position) - np.asarray(pose_true.position)))
+    rot = rotation_error(noun, pose_est.as_matrix()[:3, :3], pose_true.as_matrix()[:3, :3])
+    return pos < position and rot < angle, pos
+
+
+class _Robot:
+    """A world, the robot's sandbox next to it, and the pipeline driving both."""
+
+    def __init__(self, seed: int, reach: ReachabilityMap) -> None:
+        self.world = TabletopWorld(seed)
+        self.sandbox = SimPhysicsSandbox()
+        devices = DeviceManager([*(self.world.devices.get(n) for n in self.world.devices.names()), self.sandbox])
+        self.pipeline = TwinPipeline(
+            devices, ur10_model("tool0"), self.world.run_until, self.world.wait, seed=seed, reachability=reach
+        )
+
+    def close(self) -> None:
+        self.sandbox.release()
+        self.world.close()
+
+
+def _prepare(robot: _Robot, spec: TaskSpec) -> tuple[TwinObject | None, TwinObject | None, str]:
+    pipe = robot.pipeline
+    try:
+        pipe.observe()
+    except RuntimeError as exc:
+        return None, None, str(exc)
+    moved = pipe.twin_object(spec.moved[0], spec.moved[1])
+    target = pipe.twin_object(spec.target[0], spec.target[1], exclude=moved.segment if moved else None)
+    return moved, target, "" if moved and target else "an object of the instruction was not found"
+
+
+def _grasp_and_hold(robot: _Robot, moved: TwinObject):  # type: ignore[no-untyped-def]
+    pipe = robot.pipeline
+    grasp, why = pipe.grasp(moved)
+    if grasp is None:
+        return None, why
+    # prior in-hand pose: the object where it was seen, the TCP where it closed (before lifting)
+    z_close = max(
+        pipe.table_height + 0.024,
+        min(float(np.percentile(moved.segment.points[:, 2], 97)) - 0.012, float(grasp.centre[2]) + 0.012),
+    )
+    from primitives.twin.arm_motion import down_pose
+
+    tcp_at_grasp = down_pose(float(grasp.centre[0]), float(grasp.centre[1]), z_close, grasp.yaw)
+    prior = tcp_at_grasp.inverse() * moved.pose
+    return pipe.reestimate_in_hand(moved, prior), ""
+
+
+def run_trial(spec: TaskSpec, seed: int, reach: ReachabilityMap, *, baselines: bool = True) -> TrialResult:
+    """One trial of one task: ours, then (on fresh copies of the same scene) no-sim and random."""
+    t0 = time.perf_counter()
+    result = TrialResult(spec.key, seed, "perception", False)
+    robot = _Robot(seed, reach)
+    try:
+        moved, target, why = _prepare(robot, spec)
+        if moved is None or target is None:
+            result.message = why
+            return result
+        for obj, name in ((moved, spec.moved), (target, spec.target)):
+            truth = robot.world.true_pose(name[2])
+            ok, err = aligned(obj.noun, obj.pose, truth)
+            frame = robot.pipeline.frame
+            obs = Observation(
+                obj.segment.mask, frame.rgb, frame.depth, frame.camera_pose, robot.pipeline.wrist.intrinsics
+            )
+            direct = align_direct(
+                robot.sandbox, robot.pipeline.library.generate(obj.noun, obj.colour), obs, _small(robot)
+            )
+            ok_d, err_d = aligned(obj.noun, direct.pose, truth)
+            result.align.append((obj.noun, ok, obj.alignment.rmse, ok_d, direct.rmse))
+        pipe = robot.pipeline
+        pipe.build_twin({"moved": moved, "target": target})
+        in_hand, why = _grasp_and_hold(robot, moved)
+        if in_hand is None:
+            result.stage, result.message = "grasp", why
+            return result
+        if not all(a[1] for a in result.align):
+            result.stage = "alignment"  # counted, but the trial goes on: the twin may still do
+        candidates = pipe.sample(moved, target, spec.relation, in_hand)
+        if not candidates:
+            result.stage = result.stage if result.stage == "alignment" else "sampling"
+            result.message = "no reachable candidate"
+            return result
+        ranked = pipe.rank(candidates, "moved", "target", target, spec.checker_task)
+        for r in ranked:
+            truth = task_success(
+                spec.key, r.observation.moved_pose, r.observation.target_pose, moved.mesh.size, target.mesh.size
+            )
+            result.checker.append((r.label, truth))
+        best = ranked[0]
+        ok, why = pipe.execute(best.candidate)
+        result.success = ok and _world_success(robot.world, spec)
+        result.stage = _stage(result, ok)
+        if baselines:
+            result.nosim = _baseline(spec, seed, reach, "nosim")
+            result.random = _baseline(spec, seed, reach, "random")
+        return result
+    finally:
+        robot.close()
+        result.wall_s = time.perf_counter() - t0
+
+
+def _stage(result: TrialResult, executed: bool) -> str:
+    """Table 4.4's stage of a trial that got to execution (the checker list is in ranked order)."""
+    if result.success:
+        return "success"
+    if result.stage == "alignment":
+        return "alignment"
+    if not any(truth for _, truth in result.checker):
+        return "sampling"
+    if not result.checker[0][1]:
+        return "checker"
+    return "execution"
+
+
+def _small(robot: _Robot):  # type: ignore[no-untyped-def]
+    from skiros.device.interfaces import CameraIntrinsics
+
+    return CameraIntrinsics(320, 240, 300.0, 300.0, 159.5, 119.5, 0.05, 4.0)
+
+
+def _world_success(world: TabletopWorld, spec: TaskSpec) -> bool:
+    moved = world.true_pose(spec.moved[2])
+    target = world.true_pose(spec.target[2])
+    return task_success(spec.key, moved, target, world.objects[spec.moved[2]].size, world.objects[spec.target[2]].size)
+
+
+def _baseline(spec: TaskSpec, seed: int, reach: ReachabilityMap, kind: str) -> bool:
+    robot = _Robot(seed, reach)
+    try:
+        moved, target, _ = _prepare(robot, spec)
+        if moved is None or target is None:
+            return False
+        in_hand, _ = _grasp_and_hold(robot, moved)
+        if in_hand is None:
+            return False
+        pipe = robot.pipeline
+        if kind == "nosim":
+            candidate = pipe.default_candidate(moved, target, spec.relation, in_hand)
+        else:
+            found = pipe.sample(moved, target, spec.relation, in_hand, n=1)
+            candidate = found[0] if found else None
+        if candidate is None:
+            return False
+        ok, _ = pipe.execute(candidate)
+        return ok and _world_success(robot.world, spec)
+    finally:
+        robot.close()
+
+
+def f1(pairs: list[tuple[bool, bool]]) -> tuple[float, float, float]:
+    """Precision, recall and F1 of labels against truths (NaN where undefined)."""
+    tp = sum(1 for label, truth in pairs if label and truth)
+    fp = sum(1 for label, truth in pairs if label and not truth)
+    fn = sum(1 for label, truth in pairs if not label and truth)
+    precision = tp / (tp + fp) if tp + fp else math.nan
+    recall = tp / (tp + fn) if tp + fn else math.nan
+    score = 2 * precision * recall / (precision + recall) if tp else (math.nan if tp + fp + fn == 0 else 0.0)
+    return precision, recall, score
+
+
+def run_twin_bench(
+    *,
+    trials: int = 24,
+    tasks: list[str] | None = None,
+    seed: int = 0,
+    json_out: Path | None = None,
+    plot: Path | None = None,
+    baselines: bool = True,
+) -> dict[str, float]:
+    """Run the experiment and print Tables 4.3, 4.5, 4.1 and 4.4; returns the metrics."""
+    tasks = tasks or list(TASKS)
+    unknown = [t for t in tasks if t not in TASKS]
+    if unknown:
+        raise BenchError(f"--tasks: unknown task {', '.join(unknown)} (tasks: {', '.join(TASKS)})")
+    if trials < 1:
+        raise BenchError(f"--trials must be at least 1, got {trials}")
+    console = bench_console(110)
+    progress = progress_printer(console)
+    progress("reachability map (Algorithm 1): stored under out/reachability")
+    reach = ReachabilityMap.cached(ur10_model("tool0"), "ur10", tcp=TCP_OFFSET)
+    results: dict[str, list[TrialResult]] = {t: [] for t in tasks}
+    for key in tasks:
+        for k in range(trials):
+            r = run_trial(TASKS[key], seed + k, reach, baselines=baselines)
+            results[key].append(r)
+            progress(
+                f"{key} trial {k + 1}/{trials}: {r.stage}{' ✓' if r.success else ''} (no-sim {r.nosim}, random {r.random}) {r.wall_s:.1f} s {r.message}"
+            )
+    metrics = _report(console, results, trials, baselines)
+    if plot is not None:
+        _plot(results, plot)
+        console.print(f"failure stages plotted to {plot}")
+    if json_out is not None:
+        write_metrics(metrics, json_out, console)
+    return metrics
+
+
+def _report(console, results: dict[str, list[TrialResult]], trials: int, baselines: bool) -> dict[str, float]:  # type: ignore[no-untyped-def]
+    metrics: dict[str, float] = {}
+    t43 = table(
+        "Table 4.3 — task success (simulation; the thesis: a real robot)",
+        ["task", "ours", "no-sim", "random", "thesis", "goal"],
+    )
+    for key, rs in results.items():
+        n = len(rs)
+        ours = sum(r.success for r in rs)
+        nosim = sum(bool(r.nosim) for r in rs)
+        rnd = sum(bool(r.random) for r in rs)
+        metrics[f"twin_success_{key}"] = ours / n
+        if baselines:
+            metrics[f"twin_success_{key}_nosim"] = nosim / n
+            metrics[f"twin_success_{key}_random"] = rnd / n
+        goal = GOAL_COUNT[key] * n / 24
+        t43.add_row(
+            TASKS[key].instruction,
+            f"{ours}/{n}",
+            f"{nosim}/{n}" if baselines else "—",
+            f"{rnd}/{n}" if baselines else "—",
+            f"{PAPER_SUCCESS[key]:.1%}",
+            verdict(ours >= goal and (not baselines or ours > nosim)),
+        )
+    console.print(t43)
+    t45 = table(
+        "Table 4.5 — checker vs the twin's outcome predicates",
+        ["task", "precision", "recall", "F1", "labels", "thesis F1"],
+    )
+    for key, rs in results.items():
+        pairs = [p for r in rs for p in r.checker]
+        pr, rc, score = f1(pairs)
+        metrics[f"twin_checker_f1_{key}"] = score
+        t45.add_row(key, f"{pr:.3f}", f"{rc:.3f}", f"{score:.3f}", str(len(pairs)), f"{PAPER_F1[key]:.3f}")
+    console.print(t45)
+    t41 = table(
+        "Table 4.1 — mesh alignment (pose within 2 cm and 20° up to symmetry)",
+        ["object", "samples", "ours", "RMSE", "direct", "RMSE"],
+    )
+    per: dict[str, list[tuple[str, bool, float, bool, float]]] = {}
+    for rs in results.values():
+        for r in rs:
+            for a in r.align:
+                per.setdefault(a[0], []).append(a)
+    all_ok = []
+    for noun, rows in sorted(per.items()):
+        ours = [a[1] for a in rows]
+        all_ok.extend(ours)
+        rm = [a[2] for a in rows if a[1] and math.isfinite(a[2])]
+        rd = [a[4] for a in rows if a[3] and math.isfinite(a[4])]
+        t41.add_row(
+            noun,
+            str(len(rows)),
+            f"{np.mean(ours):.1%}",
+            f"{np.mean(rm):.4f}" if rm else "—",
+            f"{np.mean([a[3] for a in rows]):.1%}",
+            f"{np.mean(rd):.4f}" if rd else "—",
+        )
+    metrics["twin_align_success"] = float(np.mean(all_ok)) if all_ok else math.nan
+    console.print(t41)
+    t44 = table("Table 4.4 — where trials ended (first failed stage)", ["task", *STAGES])
+    for key, rs in results.items():
+        t44.add_row(key, *(str(sum(r.stage == s for r in rs)) for s in STAGES))
+    console.print(t44)
+    walls = Stat.of(r.wall_s for rs in results.values() for r in rs)
+    metrics["twin_trial_s"] = walls.median
+    console.print(
+        f"wall time per trial (all methods; 2 shared cores, noisy): median {walls.median:.1f} s, p10 {walls.p10:.1f} s, p90 {walls.p90:.1f} s"
+    )
+    return metrics
+
+
+def _plot(results: dict[str, list[TrialResult]], path: Path) -> None:
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    width = 0.8 / max(1, len(results))
+    x = np.arange(len(STAGES))
+    for i, (key, rs) in enumerate(results.items()):
+        ax.bar(x + i * width, [sum(r.stage == s for r in rs) for s in STAGES], width, label=key)
+    ax.set_xticks(x + width * (len(results) - 1) / 2, STAGES)
+    ax.set_ylabel("trials")
+    ax.set_title("Where the trials ended (Table 4.4's stages)")
+    ax.legend()
+    save_figure(fig, path)
+
+
+__all__ = ["TASKS", "f1", "rotation_error", "run_trial", "run_twin_bench"]

@@ -1,0 +1,105 @@
+"""The result checker: did a simulated placement do what the instruction says? From the image.
+
+The thesis shows GPT-4o the twin rendered from a front viewpoint tilted −60° and asks whether
+the task is fulfilled. Without a downloadable vision-language model, this checker reads the same
+rendered RGB-D image with explicit image predicates: the objects are found by their colours in
+the rendering (as any viewer would), their visible surface back-projected with the rendered
+depth, and the relation tested on those points — *inside* (the moved object's points inside the
+container's outline and below its rim), *on* (above the support's top face, over it, resting),
+*upside down* (standing, and none of the cup's lighter inside visible). It never reads the
+twin's body poses: that ground truth only scores the checker (Table 4.5).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import Delaunay
+
+from primitives.perception.mesh_library import COLOURS, INSIDE_TINT
+from primitives.perception.rgbd_segmentation import chromaticity, world_cloud
+from skiros.device.physics_sandbox import SandboxImage
+from skiros.world.pose import Pose
+
+
+def checker_camera(target: np.ndarray, *, distance: float = 0.55, tilt: float = math.radians(60.0)) -> Pose:
+    """The checker's viewpoint: in front of ``target`` (from the robot's side, −x), looking at it
+    tilted 60° down."""
+    eye = np.asarray(target, dtype=float) + distance * np.array([-math.cos(tilt), 0.0, math.sin(tilt)])
+    z = (np.asarray(target) - eye) / np.linalg.norm(np.asarray(target) - eye)
+    x = np.cross(z, (0.0, 0.0, 1.0))
+    x /= np.linalg.norm(x)
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = x, np.cross(z, x), z, eye
+    return Pose.from_matrix(m)
+
+
+@dataclass(frozen=True)
+class Task:
+    """What the instruction asks: ``moved`` and ``target`` colours, the relation (in, on), and
+    whether the moved object must end upside down."""
+
+    moved_colour: str
+    target_colour: str
+    relation: str
+    upside_down: bool = False
+
+
+def _points(image: SandboxImage, colour: str | tuple[float, float, float], threshold: float = 0.06) -> np.ndarray:
+    ref = np.asarray(COLOURS[colour] if isinstance(colour, str) else colour, dtype=np.float32)
+    chroma = chromaticity(image.rgb)
+    close = np.linalg.norm(chroma - chromaticity(ref[None, None, :] * 255)[0, 0], axis=-1) < threshold
+    bright = image.rgb.astype(np.float32).sum(axis=-1)
+    close &= np.abs(bright - ref.sum() * 255) < 150  # the same colour at the same brightness, ± shading
+    cloud = world_cloud(image.depth, image.intrinsics, image.camera_pose)
+    pts = cloud[close]
+    return pts[np.isfinite(pts).all(axis=1)].astype(np.float64)
+
+
+def _inside_outline(points: np.ndarray, outline: np.ndarray) -> np.ndarray:
+    if len(outline) < 4:
+        return np.zeros(len(points), dtype=bool)
+    try:
+        hull = Delaunay(outline[:, :2])
+    except Exception:  # degenerate outline (a line): nothing is inside it
+        return np.zeros(len(points), dtype=bool)
+    return hull.find_simplex(points[:, :2]) >= 0
+
+
+def check(image: SandboxImage, task: Task) -> bool:
+    """True when the rendered outcome fulfils ``task`` (image predicates only)."""
+    moved = _points(image, task.moved_colour)
+    target = _points(image, task.target_colour)
+    if len(moved) < 15 or len(target) < 15:
+        return False
+    top = float(np.percentile(target[:, 2], 98))
+    if task.relation == "in":
+        inside = _inside_outline(moved, target).mean()
+        return bool(inside > 0.9 and float(np.percentile(moved[:, 2], 95)) < top + 0.015)
+    # on: above the support's top face, over it, resting on it
+    over = _inside_outline(moved, target[target[:, 2] > top - 0.01]).mean()
+    low = float(np.percentile(moved[:, 2], 3))
+    resting = top - 0.012 < low < top + 0.03
+    ok = bool(over > 0.6 and resting)
+    if ok and task.upside_down:
+        ok = _upside_down(image, moved, task.moved_colour)
+    return ok
+
+
+def _upside_down(image: SandboxImage, moved: np.ndarray, colour: str) -> bool:
+    """Standing (its top face is round, not a line) and its lighter inside hidden."""
+    z_top = moved[:, 2].max()
+    cap = moved[moved[:, 2] > z_top - 0.006]
+    if len(cap) < 5:
+        return False
+    ext = np.sort(cap[:, :2].max(axis=0) - cap[:, :2].min(axis=0))
+    standing = ext[0] > 0.55 * ext[1]
+    rgb = np.asarray(COLOURS[colour])
+    inside_colour = tuple(c + (1 - c) * INSIDE_TINT for c in rgb)
+    inside = _points(image, inside_colour, threshold=0.04)
+    return bool(standing and len(inside) < 0.03 * len(moved))
+
+
+__all__ = ["Task", "check", "checker_camera"]

@@ -1,0 +1,454 @@
+"""Seed 004's pipeline on a tabletop robot: perceive, build the twin, grasp, re-estimate the
+object in the hand, sample placements, simulate them in the twin, check, rank, execute.
+
+:class:`TwinPipeline` drives the robot only through its devices (arm, gripper, wrist and base
+cameras, and the physics sandbox the twin lives in) and advances its clock through the two
+callables it is given. Each stage returns what it found and a stage name on failure — the
+failure stages of Table 4.4 (grasp, alignment, sampling, checker, execution) — so a skill can
+report them and a benchmark can count them. It never reads the world's ground truth.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from primitives.motion.collision import Obstacle
+from primitives.motion.kinematics import RobotModel
+from primitives.perception.antipodal_grasps import Grasp, select_for_object, top_grasps
+from primitives.perception.materials import material_of
+from primitives.perception.mesh_alignment import Alignment, Observation, align
+from primitives.perception.mesh_library import COLOURS, Mesh, MeshLibrary
+from primitives.perception.rgbd_segmentation import Segment, pick, segment_frame
+from primitives.twin.arm_motion import TCP_OFFSET, ArmMotion, down_pose, pointing_pose
+from primitives.twin.checker import Task, check, checker_camera
+from primitives.twin.reachability import ReachabilityMap, farthest_point_rotations, perturb
+from primitives.twin.simulate_before_execute import Ranked, simulate_before_execute
+from primitives.twin.success_model import phi
+from skiros.device.interfaces import CameraIntrinsics, Gripper, Motion, MotionStatus, RGBDCamera
+from skiros.device.manager import DeviceManager
+from skiros.device.physics_sandbox import BodySpec, PhysicsSandbox, SandboxImage, ShapePart
+from skiros.world.pose import Pose
+
+#: Table 4.2
+SAMPLES = 9
+MARGIN_FACTOR = 0.6
+POSITION_TOLERANCE = 0.03
+ORIENTATION_TOLERANCE = 0.08
+#: planner runs per candidate, the shortest path kept (the thesis: 10)
+PLANNER_RUNS = 3
+#: simulated seconds a placement is left to settle, in the twin and in the world
+SETTLE = 1.5
+#: the observation pose of the wrist camera, and the presentation pose to the base camera
+OBSERVE_FROM, OBSERVE_AT = (0.45, 0.0, 1.0), (0.70, 0.0, 0.0)
+PRESENT_TCP = (0.60, 0.0, 0.40)
+REGION = (0.35, 1.05, -0.55, 0.55)
+CHECKER_INTRINSICS = CameraIntrinsics(320, 240, 300.0, 300.0, 159.5, 119.5, 0.05, 3.0)
+#: the nouns' typical largest size (m), to tell same-coloured segments apart
+TYPICAL_SIZE = {"banana": 0.2, "basket": 0.27, "cube": 0.05, "cup": 0.09, "box": 0.14}
+
+
+@dataclass
+class TwinObject:
+    """An object of the twin: noun, colour, the aligned mesh (scaled), its pose and segment."""
+
+    noun: str
+    colour: str
+    mesh: Mesh
+    pose: Pose
+    segment: Segment
+    alignment: Alignment
+
+    def spec(self, name: str, *, static: bool = False) -> BodySpec:
+        material = material_of(self.noun)
+        volume = sum(_volume(p) for p in self.mesh.parts)
+        mass = 0.0 if static else material.density * volume
+        return BodySpec(name, self.mesh.parts, self.pose, mass, material.friction, material.restitution)
+
+    @property
+    def top(self) -> float:
+        return float(self.pose.position[2] + _half_height(self.mesh, self.pose))
+
+
+def _volume(part: ShapePart) -> float:
+    d = part.dims
+    if part.kind == "box":
+        return 8 * d[0] * d[1] * d[2]
+    if part.kind == "sphere":
+        return 4 / 3 * math.pi * d[0] ** 3
+    return math.pi * d[0] ** 2 * d[1] + (4 / 3 * math.pi * d[0] ** 3 if part.kind == "capsule" else 0.0)
+
+
+def _half_height(mesh: Mesh, pose: Pose) -> float:
+    r = np.abs(pose.as_matrix()[2, :3])
+    return float(r @ np.asarray(mesh.size)) / 2
+
+
+@dataclass
+class Candidate:
+    """A placement: the object's pose, the TCP's, the joint configuration and the planned path."""
+
+    object_pose: Pose
+    tcp_pose: Pose
+    q: np.ndarray
+    path: np.ndarray
+    tcp_from_object: Pose
+
+
+@dataclass(frozen=True)
+class TwinOutcome:
+    """A simulated candidate: the checker's image, and the twin's final poses (for scoring)."""
+
+    image: SandboxImage
+    moved_pose: Pose
+    target_pose: Pose
+
+
+@dataclass
+class Trial:
+    """What one run found, stage by stage; ``failed`` names the stage that failed, if one did."""
+
+    failed: str = ""
+    message: str = ""
+    twin: dict[str, TwinObject] = field(default_factory=dict)
+    grasp: Grasp | None = None
+    in_hand: Pose | None = None
+    candidates: list[Candidate] = field(default_factory=list)
+    ranked: list[Ranked[Candidate, TwinOutcome]] = field(default_factory=list)
+    executed: Candidate | None = None
+
+    def fail(self, stage: str, message: str) -> Trial:
+        self.failed, self.message = stage, message
+        return self
+
+
+class TwinPipeline:
+    """The robot's side of seed 004 for one instruction (moved object, target, relation)."""
+
+    def __init__(
+        self,
+        devices: DeviceManager,
+        robot: RobotModel,
+        run: Callable[[Motion], Motion],
+        wait: Callable[[float], None],
+        *,
+        robot_name: str = "ur10",
+        seed: int = 0,
+        reachability: ReachabilityMap | None = None,
+    ) -> None:
+        self.devices = devices
+        arm = devices.of_kind("arm")[0]
+        self.gripper: Gripper = devices.of_kind("gripper")[0]  # type: ignore[assignment]
+        self.wrist: RGBDCamera = devices.get("wrist_camera")  # type: ignore[assignment]
+        self.base_camera: RGBDCamera = devices.get("base_camera")  # type: ignore[assignment]
+        self.sandbox: PhysicsSandbox = devices.of_kind("physics_sandbox")[0]  # type: ignore[assignment]
+        self.run, self.wait = run, wait
+        self.rng = np.random.default_rng(seed)
+        self.motion = ArmMotion(robot, arm, run, rng=np.random.default_rng(seed))  # type: ignore[arg-type]
+        self.library = MeshLibrary(np.random.default_rng(seed + 7))
+        self.reach = reachability or ReachabilityMap.cached(robot, robot_name, tcp=TCP_OFFSET)
+        self.table_height = 0.0
+        self.segments: list[Segment] = []
+
+    # -- perception and the twin ---------------------------------------------------------
+    def observe(self) -> list[Segment]:
+        """Look at the table from the observation pose and segment what is there."""
+        self.motion.set_obstacles([self._table_box()])
+        moved = self.motion.move_to_pose(pointing_pose(OBSERVE_FROM, OBSERVE_AT))
+        if not moved.ok:
+            raise RuntimeError(f"cannot reach the observation pose: {moved.message}")
+        frame = self.wrist.capture()
+        self.frame = frame
+        self.segments = segment_frame(frame.rgb, frame.depth, self.wrist.intrinsics, frame.camera_pose, region=REGION)
+        low = [float(np.percentile(s.points[:, 2], 1)) for s in self.segments]
+        self.table_height = float(np.median(low)) - 0.002 if low else 0.0
+        return self.segments
+
+    def twin_object(self, noun: str, colour: str, *, exclude: Segment | None = None) -> TwinObject | None:
+        """Find the noun's segment, draw its mesh, align it (coarse then fine)."""
+        segments = [s for s in self.segments if s is not exclude]
+        segment = pick(segments, colour, TYPICAL_SIZE.get(noun, 0.1))
+        if segment is None:
+            return None
+        mesh = self.library.generate(noun, colour)
+        obs = Observation(segment.mask, self.frame.rgb, self.frame.depth, self.frame.camera_pose, self.wrist.intrinsics)
+        result = align(self.sandbox, mesh, obs, self.table_height, seed=int(self.rng.integers(1 << 30)))
+        return TwinObject(noun, colour, mesh.scaled(result.scale), result.pose, segment, result)
+
+    def build_twin(self, objects: dict[str, TwinObject]) -> None:
+        """The twin scene: table, the aligned objects, and the other segments as static boxes."""
+        sb = self.sandbox
+        sb.clear()
+        sb.add_body(
+            BodySpec(
+                "table", (ShapePart("box", (0.8, 0.9, 0.03)),), Pose((0.75, 0.0, self.table_height - 0.03)), 0.0, 0.7
+            )
+        )
+        used = {id(o.segment) for o in objects.values()}
+        for i, s in enumerate(self.segments):
+            if id(s) in used:
+                continue
+            lo, hi = s.points.min(axis=0), s.points.max(axis=0)
+            hi[2] = max(hi[2], lo[2] + 0.01)
+            lo[2] = self.table_height
+            half = tuple(float(v) for v in (hi - lo) / 2)
+            sb.add_body(
+                BodySpec(
+                    f"other_{i}",
+                    (ShapePart("box", half, rgba=(*COLOURS[s.colour], 1.0)),),
+                    Pose(tuple(float(v) for v in (hi + lo) / 2)),
+                    0.0,
+                    0.6,
+                )
+            )  # type: ignore[arg-type]
+        for name, obj in objects.items():
+            sb.add_body(obj.spec(name))
+
+    def _table_box(self) -> Obstacle:
+        return Obstacle("table", (1.6, 1.8, 0.06), Pose((0.75, 0.0, self.table_height - 0.03)))
+
+    def obstacles(self, skip: tuple[Segment, ...] = ()) -> list[Obstacle]:
+        """The table and every segment but ``skip`` as boxes (the base frame is the world's)."""
+        out = [self._table_box()]
+        for i, s in enumerate(self.segments):
+            if any(s is k for k in skip):
+                continue
+            lo, hi = s.points.min(axis=0), s.points.max(axis=0)
+            lo[2] = self.table_height
+            out.append(
+                Obstacle(
+                    f"segment_{i}",
+                    tuple(float(v) for v in hi - lo + 0.01),
+                    Pose(tuple(float(v) for v in (hi + lo) / 2)),
+                )
+            )  # type: ignore[arg-type]
+        return out
+
+    # -- grasping ------------------------------------------------------------------------
+    def grasp(self, obj: TwinObject, attempts: int = 3) -> tuple[Grasp | None, str]:
+        """Antipodal candidates over the scene, Eq. 3.3 for the object, then pick it up."""
+        scene = [g for s in self.segments for g in top_grasps(s.points)]
+        mine = select_for_object(scene, obj.segment.points)
+        if not mine:
+            return None, "no grasp candidate on the object"
+        for g in mine[:attempts]:
+            top = float(np.percentile(obj.segment.points[:, 2], 97))
+            z = max(self.table_height + 0.024, min(top - 0.012, float(g.centre[2]) + 0.012))
+            pre = down_pose(float(g.centre[0]), float(g.centre[1]), z + 0.15, g.yaw)
+            self.motion.set_obstacles(self.obstacles(skip=(obj.segment,)))
+            self.run(self.gripper.open())
+            moved = self.motion.move_to_pose(pre)
+            if not moved.ok:
+                continue
+            self.motion.move_line((0.0, 0.0, z - pre.position[2]))
+            self.run(self.gripper.close(25.0))
+            self.motion.move_line((0.0, 0.0, 0.2))
+            self.wait(0.3)
+            if self.gripper.grasp_detected():  # the grasp checker: the fingers stopped on something
+                return g, ""
+            self.run(self.gripper.open())
+        return None, f"no grasp held within {attempts} attempts"
+
+    # -- the object in the hand ------------------------------------------------------------
+    def reestimate_in_hand(self, obj: TwinObject, prior_tcp_from_object: Pose) -> Pose:
+        """Show the object to the base camera and align its mesh again near the prior pose;
+        returns the object's pose in the TCP frame (the prior if the view does not suffice)."""
+        self.motion.set_obstacles([self._table_box()], held=[])
+        moved = self.motion.move_to_pose(down_pose(*PRESENT_TCP, yaw=_yaw_of(self.motion.tcp())))
+        if not moved.ok:
+            return prior_tcp_from_object
+        self.wait(0.3)
+        frame = self.base_camera.capture()
+        tcp = self.motion.tcp()
+        segs = segment_frame(
+            frame.rgb, frame.depth, self.base_camera.intrinsics, frame.camera_pose, table_height=-1.0, min_points=20
+        )
+        prior = tcp * prior_tcp_from_object
+        near = [
+            s for s in segs if s.colour == obj.colour and np.linalg.norm(s.centroid - np.asarray(prior.position)) < 0.12
+        ]
+        if not near:
+            return prior_tcp_from_object
+        seg = max(near, key=lambda s: len(s.points))
+        obs = Observation(seg.mask, frame.rgb, frame.depth, frame.camera_pose, self.base_camera.intrinsics)
+        # hypotheses around the prior: the object may have turned in the fingers
+        turns = [Pose((0, 0, 0), tuple(q)) for q in _small_turns()]  # type: ignore[arg-type]
+        candidates = [
+            Pose(prior.position, (tcp * Pose((0, 0, 0), t.orientation) * tcp.inverse() * prior).orientation)
+            for t in turns
+        ]
+        mesh = obj.mesh.scaled(1.0 / max(obj.mesh.size))
+        try:
+            result = align(self.sandbox, mesh, obs, -1.0, candidates=candidates, seed=int(self.rng.integers(1 << 30)))
+        except ValueError:
+            return prior_tcp_from_object
+        if not math.isfinite(result.rmse) or result.fitness < 0.3:
+            return prior_tcp_from_object
+        return tcp.inverse() * result.pose
+
+    # -- strategy sampling ---------------------------------------------------------------
+    def interaction_area(self, target: TwinObject, relation: str) -> tuple[np.ndarray, np.ndarray]:
+        """The centroid and xy half extents of where the moved object should go: inside the
+        container's rim, or the support's top face (from the target's points)."""
+        pts = target.segment.points
+        top = target.top
+        if relation == "in":
+            rim = pts[pts[:, 2] > top - 0.015]
+            lo, hi = rim[:, :2].min(axis=0), rim[:, :2].max(axis=0)
+            centre = np.array([*(lo + hi) / 2, top])
+            return centre, (hi - lo) / 2 * 0.6
+        face = pts[pts[:, 2] > top - 0.008]
+        lo, hi = face[:, :2].min(axis=0), face[:, :2].max(axis=0)
+        return np.array([*(lo + hi) / 2, top]), (hi - lo) / 2 * 0.3
+
+    def margin(self, moved: TwinObject) -> float:
+        """Table 4.2's dropping margin: 0.6 × the grasped object's largest dimension."""
+        return MARGIN_FACTOR * max(moved.mesh.size)
+
+    def sample(
+        self, moved: TwinObject, target: TwinObject, relation: str, tcp_from_object: Pose, n: int = SAMPLES
+    ) -> list[Candidate]:
+        """N reachable, planned candidates: positions over the interaction area, orientations from
+        the reachability map (farthest-point sampled, perturbed), IK within Table 4.2's tolerances
+        and RRTConnect (best of several runs)."""
+        centre, half = self.interaction_area(target, relation)
+        object_from_tcp = tcp_from_object.inverse()
+        held = [Obstacle("held", tuple(float(v) for v in np.asarray(moved.mesh.size)), (TCP_OFFSET * tcp_from_object))]  # type: ignore[arg-type]
+        self.motion.set_obstacles(self.obstacles(skip=(moved.segment,)), held=held)
+        out: list[Candidate] = []
+        target_position = centre + np.array([0.0, 0.0, self.margin(moved)])
+        pool = self.reach.rotations_near(target_position)
+        pool = pool[_not_upwards(pool)] if len(pool) else pool
+        if len(pool) == 0:
+            return out
+        rotations = perturb(farthest_point_rotations(pool, 4 * n, self.rng), math.radians(3.0), self.rng)
+        for q_tcp in rotations:
+            if len(out) >= n:
+                break
+            jitter = self.rng.uniform(-1.0, 1.0, 2) * half
+            p_obj = target_position + np.array([jitter[0], jitter[1], 0.0])
+            # the TCP's orientation from the map, the object's from the hand (Eq. 3.9)
+            tcp_rot = Pose((0.0, 0.0, 0.0), tuple(float(v) for v in q_tcp))  # type: ignore[arg-type]
+            obj_rot = tcp_rot * Pose((0, 0, 0), tcp_from_object.orientation)
+            obj_pose = Pose(tuple(float(v) for v in p_obj), obj_rot.orientation)  # type: ignore[arg-type]
+            tcp_pose = obj_pose * object_from_tcp
+            candidate = self._reach(obj_pose, tcp_pose, tcp_from_object, tolerant=True)
+            if candidate is not None:
+                out.append(candidate)
+        return out
+
+    def _reach(self, obj_pose: Pose, tcp_pose: Pose, tcp_from_object: Pose, *, tolerant: bool) -> Candidate | None:
+        ik = self.motion.ik(
+            tcp_pose,
+            position_tolerance=POSITION_TOLERANCE if tolerant else 1e-3,
+            rotation_tolerance=ORIENTATION_TOLERANCE if tolerant else math.radians(0.5),
+        )
+        if not ik.ok or ik.q is None:
+            return None
+        planned, path = self.motion.plan(ik.q, runs=PLANNER_RUNS)
+        if path is None:
+            return None
+        reached = self.motion.tcp(ik.q)  # where the arm really puts the TCP, within the tolerances
+        return Candidate(reached * tcp_from_object, reached, ik.q, path, tcp_from_object)
+
+    def default_candidate(
+        self, moved: TwinObject, target: TwinObject, relation: str, tcp_from_object: Pose
+    ) -> Candidate | None:
+        """The no-simulation baseline: the object's centre at the interaction area's centroid
+        plus the margin, the TCP pointing down at its current yaw (the default orientation)."""
+        centre, _ = self.interaction_area(target, relation)
+        p_obj = centre + np.array([0.0, 0.0, self.margin(moved)])
+        tcp_down = down_pose(0.0, 0.0, 0.0, _yaw_of(self.motion.tcp()))
+        offset = tcp_down.rotate_vector(tcp_from_object.position)  # TCP → object, in the world
+        tcp_pose = Pose(tuple(float(v) for v in p_obj - np.asarray(offset)), tcp_down.orientation)  # type: ignore[arg-type]
+        held = [Obstacle("held", tuple(float(v) for v in np.asarray(moved.mesh.size)), TCP_OFFSET * tcp_from_object)]  # type: ignore[arg-type]
+        self.motion.set_obstacles(self.obstacles(skip=(moved.segment,)), held=held)
+        return self._reach(tcp_pose * tcp_from_object, tcp_pose, tcp_from_object, tolerant=True)
+
+    def simulate(
+        self, candidate: Candidate, moved_name: str, target_name: str, checker_target: np.ndarray
+    ) -> TwinOutcome:
+        """One candidate in the twin: the open gripper at the reached TCP pose, the object in it,
+        released; after settling, the twin rendered from the checker's −60° viewpoint (and the
+        twin's own final poses, which only a benchmark may use to score the checker)."""
+        sb = self.sandbox
+        saved = sb.save()
+        try:
+            sb.set_pose(moved_name, candidate.object_pose)
+            for part in _gripper_parts(candidate.tcp_pose):
+                sb.add_body(part)
+            sb.simulate(SETTLE)
+            image = sb.render(checker_camera(checker_target), CHECKER_INTRINSICS)
+            return TwinOutcome(image, sb.body_pose(moved_name), sb.body_pose(target_name))
+        finally:
+            sb.restore(saved)
+
+    def rank(
+        self, candidates: list[Candidate], moved_name: str, target_name: str, target: TwinObject, task: Task
+    ) -> list[Ranked[Candidate, TwinOutcome]]:
+        """simulate_before_execute over the candidates: twin simulation, image checker, GP."""
+        look_at = np.asarray(target.pose.position) + np.array([0.0, 0.0, 0.05])
+        return simulate_before_execute(
+            candidates,
+            lambda c: self.simulate(c, moved_name, target_name, look_at),
+            lambda c, outcome: check(outcome.image, task),
+            features=lambda c: phi(np.asarray(c.tcp_pose.position), np.asarray(c.tcp_pose.orientation))[0],
+        )
+
+    # -- execution in the world ------------------------------------------------------------
+    def execute(self, candidate: Candidate) -> tuple[bool, str]:
+        """Move to the candidate's configuration, open the gripper, let it settle, retreat."""
+        moved = self.motion.move_to(candidate.q, runs=1)
+        if not moved.ok:
+            return False, moved.message
+        self.run(self.gripper.open())
+        self.wait(SETTLE)
+        self.motion.set_obstacles([], held=[])
+        self.motion.move_line((0.0, 0.0, 0.12))
+        self.wait(1.0)
+        return True, ""
+
+
+def _yaw_of(pose: Pose) -> float:
+    m = pose.as_matrix()
+    x = m[:3, 0]
+    return math.atan2(float(x[1]), float(x[0]))
+
+
+def _not_upwards(quats: np.ndarray) -> np.ndarray:
+    """Orientations whose tool z points no more than ~25° above the horizontal (a gripper
+    pointing at the sky would hold the object under itself)."""
+    from scipy.spatial.transform import Rotation
+
+    z = Rotation.from_quat(quats).as_matrix()[:, :, 2]
+    return z[:, 2] < 0.4
+
+
+def _small_turns() -> list[tuple[float, float, float, float]]:
+    out = [(0.0, 0.0, 0.0, 1.0)]
+    for axis in ((1, 0, 0), (0, 1, 0), (0, 0, 1)):
+        for a in (-0.35, 0.35, math.pi):
+            s = math.sin(a / 2)
+            out.append((axis[0] * s, axis[1] * s, axis[2] * s, math.cos(a / 2)))
+    return out
+
+
+def _gripper_parts(tcp: Pose) -> list[BodySpec]:
+    """The open parallel gripper as static boxes, in the TCP's frame (base and two fingers)."""
+    dark = (0.2, 0.2, 0.22, 1.0)
+    parts = (
+        ShapePart("box", (0.03, 0.1, 0.025), Pose((0.0, 0.0, -0.085)), dark),
+        ShapePart("box", (0.015, 0.006, 0.04), Pose((0.0, 0.091, -0.02)), dark),
+        ShapePart("box", (0.015, 0.006, 0.04), Pose((0.0, -0.091, -0.02)), dark),
+    )
+    return [BodySpec("__gripper__", parts, tcp, 0.0, 0.5)]
+
+
+def motion_ok(motion: Motion) -> bool:
+    return motion.status is MotionStatus.SUCCEEDED
+
+
+__all__ = ["SAMPLES", "Candidate", "Trial", "TwinObject", "TwinPipeline"]
