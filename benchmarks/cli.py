@@ -194,3 +194,28 @@ def bench_monitor(json_out: JsonOption = None) -> None:
         from benchmarks.monitor import run_monitor_bench
 
         run_monitor_bench(json_out)
+
+
+@app.command("twin")
+def bench_twin(
+    json_out: JsonOption = None,
+    trials: Annotated[int, typer.Option(help="Trials per task, each a freshly drawn tabletop.")] = 24,
+    tasks: Annotated[str, typer.Option(help="Comma-separated tasks: banana, stack, cup.")] = "banana,stack,cup",
+    seed: Annotated[int, typer.Option(help="Seed of the first trial (trial k uses seed + k).")] = 0,
+    plot: Annotated[Path | None, typer.Option("--plot", help="Write the failure stages as a bar plot (PNG).")] = None,
+    baselines: Annotated[
+        bool, typer.Option("--baselines/--no-baselines", help="Also run no-sim and random on the same trials.")
+    ] = True,
+) -> None:
+    """Seed 004: simulate before you act — Tables 4.3, 4.5, 4.1, 4.4 on the simulated tabletop."""
+    with bad_input():
+        from benchmarks.twin import run_twin_bench
+
+        run_twin_bench(
+            trials=trials,
+            tasks=[t.strip() for t in tasks.split(",") if t.strip()],
+            seed=seed,
+            json_out=json_out,
+            plot=plot,
+            baselines=baselines,
+        )

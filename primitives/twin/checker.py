@@ -6,7 +6,7 @@ rendered RGB-D image with explicit image predicates: the objects are found by th
 the rendering (as any viewer would), their visible surface back-projected with the rendered
 depth, and the relation tested on those points — *inside* (the moved object's points inside the
 container's outline and below its rim), *on* (above the support's top face, over it, resting),
-*upside down* (standing, and none of the cup's lighter inside visible). It never reads the
+*upside down* (standing, its top face a filled disc — a bottom — not the ring of a rim). It never reads the
 twin's body poses: that ground truth only scores the checker (Table 4.5).
 """
 
@@ -18,7 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import Delaunay
 
-from primitives.perception.mesh_library import COLOURS, INSIDE_TINT
+from primitives.perception.clusters import euclidean_clusters
+from primitives.perception.mesh_library import COLOURS
 from primitives.perception.rgbd_segmentation import chromaticity, world_cloud
 from skiros.device.physics_sandbox import SandboxImage
 from skiros.world.pose import Pose
@@ -58,6 +59,26 @@ def _points(image: SandboxImage, colour: str | tuple[float, float, float], thres
     return pts[np.isfinite(pts).all(axis=1)].astype(np.float64)
 
 
+def _nearest_cluster(points: np.ndarray, camera: Pose, near: np.ndarray | None) -> np.ndarray:
+    """The one object among same-coloured points: the cluster nearest ``near`` (xy), or the
+    cluster nearest the image's centre of view when ``near`` is None."""
+    if len(points) < 15:
+        return points
+    clusters = euclidean_clusters(points, tolerance=0.012, min_points=15)
+    if not clusters:
+        return points[:0]
+    if near is None:
+        axis = np.asarray(camera.as_matrix())[:3, 2]
+        origin = np.asarray(camera.position)
+
+        def off_axis(c: np.ndarray) -> float:
+            v = c - origin
+            return float(np.linalg.norm(v - (v @ axis) * axis))
+
+        return min(clusters, key=lambda c: off_axis(c.centroid)).points
+    return min(clusters, key=lambda c: float(np.linalg.norm(c.centroid[:2] - near[:2]))).points
+
+
 def _inside_outline(points: np.ndarray, outline: np.ndarray) -> np.ndarray:
     if len(outline) < 4:
         return np.zeros(len(points), dtype=bool)
@@ -70,9 +91,11 @@ def _inside_outline(points: np.ndarray, outline: np.ndarray) -> np.ndarray:
 
 def check(image: SandboxImage, task: Task) -> bool:
     """True when the rendered outcome fulfils ``task`` (image predicates only)."""
-    moved = _points(image, task.moved_colour)
-    target = _points(image, task.target_colour)
-    if len(moved) < 15 or len(target) < 15:
+    target = _nearest_cluster(_points(image, task.target_colour), image.camera_pose, None)
+    if len(target) < 15:
+        return False
+    moved = _nearest_cluster(_points(image, task.moved_colour), image.camera_pose, target.mean(axis=0))
+    if len(moved) < 15:
         return False
     top = float(np.percentile(target[:, 2], 98))
     if task.relation == "in":
@@ -89,17 +112,18 @@ def check(image: SandboxImage, task: Task) -> bool:
 
 
 def _upside_down(image: SandboxImage, moved: np.ndarray, colour: str) -> bool:
-    """Standing (its top face is round, not a line) and its lighter inside hidden."""
+    """Standing (its top face is round, not a line) and closed on top: the top face seen as a
+    filled disc (a bottom), not a ring (a rim around the opening)."""
     z_top = moved[:, 2].max()
     cap = moved[moved[:, 2] > z_top - 0.006]
-    if len(cap) < 5:
+    if len(cap) < 8:
         return False
-    ext = np.sort(cap[:, :2].max(axis=0) - cap[:, :2].min(axis=0))
-    standing = ext[0] > 0.55 * ext[1]
-    rgb = np.asarray(COLOURS[colour])
-    inside_colour = tuple(c + (1 - c) * INSIDE_TINT for c in rgb)
-    inside = _points(image, inside_colour, threshold=0.04)
-    return bool(standing and len(inside) < 0.03 * len(moved))
+    spread = np.sqrt(np.maximum(np.linalg.eigvalsh(np.cov((cap[:, :2] - cap[:, :2].mean(axis=0)).T)), 0.0))
+    standing = spread[0] > 0.55 * spread[1]  # round, not the line along a lying cup's side
+    centre = cap[:, :2].mean(axis=0)
+    radius = 2.0 * spread[1]
+    filled = float((np.linalg.norm(cap[:, :2] - centre, axis=1) < 0.5 * radius).mean())
+    return bool(standing and filled > 0.08)
 
 
 __all__ = ["Task", "check", "checker_camera"]

@@ -317,14 +317,15 @@ class TwinPipeline:
         centre, half = self.interaction_area(target, relation)
         object_from_tcp = tcp_from_object.inverse()
         held = [Obstacle("held", tuple(float(v) for v in np.asarray(moved.mesh.size)), (TCP_OFFSET * tcp_from_object))]  # type: ignore[arg-type]
-        self.motion.set_obstacles(self.obstacles(skip=(moved.segment,)), held=held)
+        # the target is no obstacle to the plan: touching it is for the twin to judge
+        self.motion.set_obstacles(self.obstacles(skip=(moved.segment, target.segment)), held=held)
         out: list[Candidate] = []
         target_position = centre + np.array([0.0, 0.0, self.margin(moved)])
         pool = self.reach.rotations_near(target_position)
         pool = pool[_not_upwards(pool)] if len(pool) else pool
         if len(pool) == 0:
             return out
-        rotations = perturb(farthest_point_rotations(pool, 4 * n, self.rng), math.radians(3.0), self.rng)
+        rotations = perturb(farthest_point_rotations(pool, 6 * n, self.rng), math.radians(3.0), self.rng)
         for q_tcp in rotations:
             if len(out) >= n:
                 break
@@ -365,7 +366,7 @@ class TwinPipeline:
         offset = tcp_down.rotate_vector(tcp_from_object.position)  # TCP → object, in the world
         tcp_pose = Pose(tuple(float(v) for v in p_obj - np.asarray(offset)), tcp_down.orientation)  # type: ignore[arg-type]
         held = [Obstacle("held", tuple(float(v) for v in np.asarray(moved.mesh.size)), TCP_OFFSET * tcp_from_object)]  # type: ignore[arg-type]
-        self.motion.set_obstacles(self.obstacles(skip=(moved.segment,)), held=held)
+        self.motion.set_obstacles(self.obstacles(skip=(moved.segment, target.segment)), held=held)
         return self._reach(tcp_pose * tcp_from_object, tcp_pose, tcp_from_object, tolerant=True)
 
     def simulate(
@@ -381,6 +382,7 @@ class TwinPipeline:
             for part in _gripper_parts(candidate.tcp_pose):
                 sb.add_body(part)
             sb.simulate(SETTLE)
+            sb.remove_body("__gripper__")  # the gripper retreats before the look, as in the world
             image = sb.render(checker_camera(checker_target), CHECKER_INTRINSICS)
             return TwinOutcome(image, sb.body_pose(moved_name), sb.body_pose(target_name))
         finally:
