@@ -46,7 +46,7 @@ from primitives.perception.mesh_alignment import Observation, align_direct
 from primitives.twin.arm_motion import TCP_OFFSET
 from primitives.twin.checker import Task
 from primitives.twin.reachability import ReachabilityMap
-from primitives.twin.tabletop import TwinObject, TwinPipeline, _yaw_of
+from primitives.twin.tabletop import TwinObject, TwinPipeline
 from skiros.device.manager import DeviceManager
 
 
@@ -187,7 +187,7 @@ def run_trial(spec: TaskSpec, seed: int, reach: ReachabilityMap, *, baselines: b
             return result
         for obj, name in ((moved, spec.moved), (target, spec.target)):
             truth = robot.world.true_pose(name[2])
-            ok, err = aligned(obj.noun, obj.pose, truth)
+            ok, _err = aligned(obj.noun, obj.pose, truth)
             frame = robot.pipeline.frame
             obs = Observation(
                 obj.segment.mask, frame.rgb, frame.depth, frame.camera_pose, robot.pipeline.wrist.intrinsics
@@ -195,7 +195,7 @@ def run_trial(spec: TaskSpec, seed: int, reach: ReachabilityMap, *, baselines: b
             direct = align_direct(
                 robot.sandbox, robot.pipeline.library.generate(obj.noun, obj.colour), obs, _small(robot)
             )
-            ok_d, err_d = aligned(obj.noun, direct.pose, truth)
+            ok_d, _err_d = aligned(obj.noun, direct.pose, truth)
             result.align.append((obj.noun, ok, obj.alignment.rmse, ok_d, direct.rmse))
         pipe = robot.pipeline
         pipe.build_twin({"moved": moved, "target": target})

@@ -22,28 +22,28 @@ import numpy as np
 from primitives.twin.success_model import SuccessModel
 
 A = TypeVar("A")
-O = TypeVar("O")
+Obs = TypeVar("Obs")
 
 
 @dataclass(frozen=True)
-class Ranked(Generic[A, O]):
+class Ranked(Generic[A, Obs]):
     """One candidate after simulation: its checker label, success probability and observation."""
 
     candidate: A
     index: int
     label: bool
     probability: float
-    observation: O
+    observation: Obs
 
 
 def simulate_before_execute(
     candidates: Sequence[A],
-    simulate: Callable[[A], O],
-    check: Callable[[A, O], bool],
+    simulate: Callable[[A], Obs],
+    check: Callable[[A, Obs], bool],
     *,
     features: Callable[[A], np.ndarray] | None = None,
     model: SuccessModel | None = None,
-) -> list[Ranked[A, O]]:
+) -> list[Ranked[A, Obs]]:
     """Simulate each candidate, label its outcome with ``check``, rank by success probability.
 
     With ``features`` the probabilities come from a Gaussian-process classifier fitted on the

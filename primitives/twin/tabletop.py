@@ -349,7 +349,7 @@ class TwinPipeline:
         )
         if not ik.ok or ik.q is None:
             return None
-        planned, path = self.motion.plan(ik.q, runs=PLANNER_RUNS)
+        _planned, path = self.motion.plan(ik.q, runs=PLANNER_RUNS)
         if path is None:
             return None
         reached = self.motion.tcp(ik.q)  # where the arm really puts the TCP, within the tolerances
