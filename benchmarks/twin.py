@@ -205,24 +205,23 @@ def run_trial(spec: TaskSpec, seed: int, reach: ReachabilityMap, *, baselines: b
             return result
         if not all(a[1] for a in result.align):
             result.stage = "alignment"  # counted, but the trial goes on: the twin may still do
-        candidates = pipe.sample(moved, target, spec.relation, in_hand)
+        held = robot.world.save_state()  # every method goes on from this moment of the trial
+        candidates = pipe.sample(moved, target, spec.relation, in_hand, upside_down=spec.upside_down)
         if not candidates:
             result.stage = result.stage if result.stage == "alignment" else "sampling"
             result.message = "no reachable candidate"
-            return result
-        ranked = pipe.rank(candidates, "moved", "target", target, spec.checker_task)
-        for r in ranked:
-            truth = task_success(
-                spec.key, r.observation.moved_pose, r.observation.target_pose, moved.mesh.size, target.mesh.size
-            )
-            result.checker.append((r.label, truth))
-        best = ranked[0]
-        ok, why = pipe.execute(best.candidate)
-        result.success = ok and _world_success(robot.world, spec)
-        result.stage = _stage(result, ok)
+        else:
+            ranked = pipe.rank(candidates, "moved", "target", target, spec.checker_task)
+            for r in ranked:
+                o = r.observation
+                truth = task_success(spec.key, o.moved_pose, o.target_pose, moved.mesh.size, target.mesh.size)
+                result.checker.append((r.label, truth))
+            ok, _ = pipe.execute(ranked[0].candidate)
+            result.success = ok and _world_success(robot.world, spec)
+            result.stage = _stage(result, ok)
         if baselines:
-            result.nosim = _baseline(spec, seed, reach, "nosim")
-            result.random = _baseline(spec, seed, reach, "random")
+            result.nosim = _baseline(robot, spec, moved, target, in_hand, held, "nosim")
+            result.random = _baseline(robot, spec, moved, target, in_hand, held, "random")
         return result
     finally:
         robot.close()
@@ -254,27 +253,23 @@ def _world_success(world: TabletopWorld, spec: TaskSpec) -> bool:
     return task_success(spec.key, moved, target, world.objects[spec.moved[2]].size, world.objects[spec.target[2]].size)
 
 
-def _baseline(spec: TaskSpec, seed: int, reach: ReachabilityMap, kind: str) -> bool:
-    robot = _Robot(seed, reach)
-    try:
-        moved, target, _ = _prepare(robot, spec)
-        if moved is None or target is None:
-            return False
-        in_hand, _ = _grasp_and_hold(robot, moved)
-        if in_hand is None:
-            return False
-        pipe = robot.pipeline
-        if kind == "nosim":
-            candidate = pipe.default_candidate(moved, target, spec.relation, in_hand)
-        else:
-            found = pipe.sample(moved, target, spec.relation, in_hand, n=1)
-            candidate = found[0] if found else None
-        if candidate is None:
-            return False
-        ok, _ = pipe.execute(candidate)
-        return ok and _world_success(robot.world, spec)
-    finally:
-        robot.close()
+def _baseline(
+    robot: _Robot, spec: TaskSpec, moved: TwinObject, target: TwinObject, in_hand, held: int, kind: str
+) -> bool:  # type: ignore[no-untyped-def]
+    """A baseline from the same moment of the trial (object in the hand, re-estimated): no-sim
+    places at the centroid plus the margin in the default orientation; random executes one
+    reachable sample without simulating it."""
+    robot.world.restore_state(held)
+    pipe = robot.pipeline
+    if kind == "nosim":
+        candidate = pipe.default_candidate(moved, target, spec.relation, in_hand)
+    else:
+        found = pipe.sample(moved, target, spec.relation, in_hand, n=1, upside_down=spec.upside_down)
+        candidate = found[0] if found else None
+    if candidate is None:
+        return False
+    ok, _ = pipe.execute(candidate)
+    return ok and _world_success(robot.world, spec)
 
 
 def f1(pairs: list[tuple[bool, bool]]) -> tuple[float, float, float]:

@@ -95,6 +95,7 @@ class TabletopWorld:
         self.steps = 0
         self.lock = threading.RLock()
         self._listeners: list[StepListener] = []
+        self._saved: dict[int, tuple] = {}
         self.wm = None  # no world model: SimArm names unknown bodies by id
         table = table_spec((0.76, 0.0, TABLE_TOP - 0.03), (0.6, 0.9, 0.03))  # the robot stands beside it
         self.table = create_compound(self.bc, table)
@@ -186,6 +187,29 @@ class TabletopWorld:
             if body in held:
                 return name
         return None
+
+    def save_state(self) -> int:
+        """Remember the whole world — physics, and the arm's and gripper's commands — so that an
+        experiment can run several methods from one moment of one trial (benchmarks only)."""
+        with self.lock:
+            handle = self.bc.saveState()
+            g, a = self.gripper, self.arm
+            self._saved[handle] = (self.steps, g._command, g._grasped, g._force, a._hold.copy())
+            return handle
+
+    def restore_state(self, handle: int) -> None:
+        """Return to a :meth:`save_state` (the arm holding still where it was, the gripper
+        driving its fingers as it did)."""
+        with self.lock:
+            self.bc.restoreState(handle)
+            steps, command, grasped, force, hold = self._saved[handle]
+            self.steps = steps
+            g, a = self.gripper, self.arm
+            g._command, g._grasped = command, grasped
+            g._drive(command.target if command is not None else g.open_position, force)
+            a._active = None
+            a._hold = hold.copy()
+            a._command(a._hold, np.zeros(len(a._hold)))
 
     def move_object(self, name: str, pose: Pose) -> None:
         """Put an object somewhere (test set-up only; a robot cannot do this)."""

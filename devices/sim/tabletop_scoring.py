@@ -21,13 +21,17 @@ def inside(obj: Pose, container: Pose, container_size: tuple[float, float, float
 
 def resting_on(obj: Pose, obj_half_height: float, support: Pose, support_size: tuple[float, float, float]) -> bool:
     """The object's centre over the support's top face, at its half height above it (± 1.5 cm),
-    and the support still upright."""
+    and the support resting on a face (whichever of its axes is vertical)."""
+    m = support.as_matrix()
+    k = int(np.abs(m[2, :3]).argmax())
+    if abs(m[2, k]) < 0.95:
+        return False
     local = np.asarray(support.inverse().transform_point(obj.position))
     half = np.asarray(support_size) / 2
-    upright = float(support.as_matrix()[2, 2]) > 0.95
-    over = abs(local[0]) < half[0] and abs(local[1]) < half[1]
-    height = abs(local[2] - half[2] - obj_half_height) < 0.015
-    return bool(upright and over and height)
+    sides = [i for i in range(3) if i != k]
+    over = all(abs(local[i]) < half[i] for i in sides)
+    height = abs(local[k] * np.sign(m[2, k]) - half[k] - obj_half_height) < 0.015
+    return bool(over and height)
 
 
 def upside_down(obj: Pose, *, cos_tolerance: float = 0.95) -> bool:

@@ -30,6 +30,8 @@ from skiros.world.pose import Pose
 PROBE = "__alignment_probe__"
 #: a window larger than this (pixels) is rendered at half resolution
 MAX_WINDOW_PIXELS = 12000
+#: voxel (m) of the direct baseline's clouds (a whole mesh has many more points)
+DIRECT_VOXEL = 0.006
 #: voxel (m) of the fine stage's clouds
 VOXEL = 0.004
 
@@ -157,43 +159,43 @@ def scale_from_boxes(observed: np.ndarray, rendered: np.ndarray) -> float:
     return float(np.mean(a / np.maximum(b, 1e-6)))
 
 
-def _fpfh(pcd: o3d.geometry.PointCloud) -> o3d.pipelines.registration.Feature:
-    pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=VOXEL * 3, max_nn=30))
+def _fpfh(pcd: o3d.geometry.PointCloud, voxel: float = VOXEL) -> o3d.pipelines.registration.Feature:
+    pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=voxel * 3, max_nn=30))
     return o3d.pipelines.registration.compute_fpfh_feature(
-        pcd, o3d.geometry.KDTreeSearchParamHybrid(radius=VOXEL * 6, max_nn=60)
+        pcd, o3d.geometry.KDTreeSearchParamHybrid(radius=voxel * 6, max_nn=60)
     )
 
 
 def register(
-    source: np.ndarray, target: np.ndarray, *, seed: int = 0, ransac: bool = True
+    source: np.ndarray, target: np.ndarray, *, seed: int = 0, ransac: bool = True, voxel: float = VOXEL
 ) -> tuple[np.ndarray, float, float]:
     """Open3D RANSAC on FPFH correspondences (when ``ransac``), then point-to-plane ICP; returns the
     4×4 transform taking ``source`` onto ``target``, the inlier RMSE (m) and the fitness."""
     reg = o3d.pipelines.registration
     o3d.utility.random.seed(seed)
-    src = to_open3d(source).voxel_down_sample(VOXEL)
-    dst = to_open3d(target).voxel_down_sample(VOXEL)
+    src = to_open3d(source).voxel_down_sample(voxel)
+    dst = to_open3d(target).voxel_down_sample(voxel)
     init = np.eye(4)
     if ransac and len(src.points) > 10 and len(dst.points) > 10:
-        fs, fd = _fpfh(src), _fpfh(dst)
+        fs, fd = _fpfh(src, voxel), _fpfh(dst, voxel)
         result = reg.registration_ransac_based_on_feature_matching(
             src,
             dst,
             fs,
             fd,
             True,
-            VOXEL * 2.5,
+            voxel * 2.5,
             reg.TransformationEstimationPointToPoint(False),
             3,
-            [reg.CorrespondenceCheckerBasedOnEdgeLength(0.9), reg.CorrespondenceCheckerBasedOnDistance(VOXEL * 2.5)],
+            [reg.CorrespondenceCheckerBasedOnEdgeLength(0.9), reg.CorrespondenceCheckerBasedOnDistance(voxel * 2.5)],
             reg.RANSACConvergenceCriteria(20000, 0.999),
         )
         init = result.transformation
-    dst.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=VOXEL * 3, max_nn=30))
+    dst.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=voxel * 3, max_nn=30))
     icp = reg.registration_icp(
         src,
         dst,
-        VOXEL * 2,
+        voxel * 2,
         init,
         reg.TransformationEstimationPointToPlane(),
         reg.ICPConvergenceCriteria(max_iteration=40),
@@ -324,7 +326,7 @@ def align_direct(
     surface = mesh_surface(sandbox, mesh, intrinsics)
     ratio = scale_from_boxes(observed, surface)
     source = surface * ratio + observed.mean(axis=0) - surface.mean(axis=0) * ratio
-    transform, rmse, fitness = register(source, observed, seed=seed)
+    transform, rmse, fitness = register(source, observed, seed=seed, voxel=DIRECT_VOXEL)
     offset = Pose(tuple(float(v) for v in observed.mean(axis=0) - surface.mean(axis=0) * ratio))  # type: ignore[arg-type]
     pose = Pose.from_matrix(transform @ offset.as_matrix())
     return Alignment(pose, ratio, rmse, fitness, 0.0, 0)

@@ -5,7 +5,7 @@ the task is fulfilled. Without a downloadable vision-language model, this checke
 rendered RGB-D image with explicit image predicates: the objects are found by their colours in
 the rendering (as any viewer would), their visible surface back-projected with the rendered
 depth, and the relation tested on those points — *inside* (the moved object's points inside the
-container's outline and below its rim), *on* (above the support's top face, over it, resting),
+container's outline and below its rim), *on* (its lowest visible points at the support's top, high above the table, and beside the support's centre),
 *upside down* (standing, its top face a filled disc — a bottom — not the ring of a rim). It never reads the
 twin's body poses: that ground truth only scores the checker (Table 4.5).
 """
@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import Delaunay
+from scipy.spatial import ConvexHull, QhullError
 
 from primitives.perception.clusters import euclidean_clusters
 from primitives.perception.mesh_library import COLOURS
@@ -80,13 +80,19 @@ def _nearest_cluster(points: np.ndarray, camera: Pose, near: np.ndarray | None) 
 
 
 def _inside_outline(points: np.ndarray, outline: np.ndarray) -> np.ndarray:
+    """Which points lie inside the convex outline (in the horizontal plane) of ``outline``."""
     if len(outline) < 4:
         return np.zeros(len(points), dtype=bool)
     try:
-        hull = Delaunay(outline[:, :2])
-    except Exception:  # degenerate outline (a line): nothing is inside it
+        hull = ConvexHull(outline[:, :2])
+    except QhullError:  # degenerate outline (a line): nothing is inside it
         return np.zeros(len(points), dtype=bool)
-    return hull.find_simplex(points[:, :2]) >= 0
+    eq = hull.equations  # a·x + b·y + c ≤ 0 inside
+    return bool_all((points[:, :2] @ eq[:, :2].T + eq[:, 2]) <= 1e-9)
+
+
+def bool_all(values: np.ndarray) -> np.ndarray:
+    return np.asarray(values).all(axis=1)
 
 
 def check(image: SandboxImage, task: Task) -> bool:
@@ -101,11 +107,15 @@ def check(image: SandboxImage, task: Task) -> bool:
     if task.relation == "in":
         inside = _inside_outline(moved, target).mean()
         return bool(inside > 0.9 and float(np.percentile(moved[:, 2], 95)) < top + 0.015)
-    # on: above the support's top face, over it, resting on it
-    over = _inside_outline(moved, target[target[:, 2] > top - 0.01]).mean()
+    # on: resting at the support's top (its lowest visible points there, high above the table)
+    # and next to it in the image's plane (its top face is what the moved object hides)
+    cloud = world_cloud(image.depth, image.intrinsics, image.camera_pose)
+    table = float(np.percentile(cloud[np.isfinite(cloud).all(axis=-1)][:, 2], 2))
     low = float(np.percentile(moved[:, 2], 3))
-    resting = top - 0.012 < low < top + 0.03
-    ok = bool(over > 0.6 and resting)
+    resting = top - 0.015 < low < top + 0.025 and low > table + 0.5 * (top - table)
+    reach = float(np.max(target[:, :2].max(axis=0) - target[:, :2].min(axis=0))) / 2 + 0.02
+    over = float(np.linalg.norm(moved[:, :2].mean(axis=0) - target[:, :2].mean(axis=0))) < reach
+    ok = bool(over and resting)
     if ok and task.upside_down:
         ok = _upside_down(image, moved, task.moved_colour)
     return ok

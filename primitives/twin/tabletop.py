@@ -38,6 +38,8 @@ SAMPLES = 9
 MARGIN_FACTOR = 0.6
 POSITION_TOLERANCE = 0.03
 ORIENTATION_TOLERANCE = 0.08
+#: how far (m) around the target the reachability map's voxels are pooled for orientations
+SEARCH_RANGE = 0.15
 #: planner runs per candidate, the shortest path kept (the thesis: 10)
 PLANNER_RUNS = 3
 #: simulated seconds a placement is left to settle, in the twin and in the world
@@ -309,7 +311,14 @@ class TwinPipeline:
         return MARGIN_FACTOR * max(moved.mesh.size)
 
     def sample(
-        self, moved: TwinObject, target: TwinObject, relation: str, tcp_from_object: Pose, n: int = SAMPLES
+        self,
+        moved: TwinObject,
+        target: TwinObject,
+        relation: str,
+        tcp_from_object: Pose,
+        n: int = SAMPLES,
+        *,
+        upside_down: bool = False,
     ) -> list[Candidate]:
         """N reachable, planned candidates: positions over the interaction area, orientations from
         the reachability map (farthest-point sampled, perturbed), IK within Table 4.2's tolerances
@@ -321,10 +330,11 @@ class TwinPipeline:
         self.motion.set_obstacles(self.obstacles(skip=(moved.segment, target.segment)), held=held)
         out: list[Candidate] = []
         target_position = centre + np.array([0.0, 0.0, self.margin(moved)])
-        pool = self.reach.rotations_near(target_position)
+        pool = self.reach.rotations_near(target_position, search_range=SEARCH_RANGE)
         pool = pool[_not_upwards(pool)] if len(pool) else pool
         if len(pool) == 0:
             return out
+        pool = _with_prior(pool, tcp_from_object, relation, upside_down)
         rotations = perturb(farthest_point_rotations(pool, 6 * n, self.rng), math.radians(3.0), self.rng)
         for q_tcp in rotations:
             if len(out) >= n:
@@ -427,6 +437,21 @@ def _not_upwards(quats: np.ndarray) -> np.ndarray:
 
     z = Rotation.from_quat(quats).as_matrix()[:, :, 2]
     return z[:, 2] < 0.4
+
+
+def _with_prior(pool: np.ndarray, tcp_from_object: Pose, relation: str, upside_down: bool) -> np.ndarray:
+    """The tool orientations whose object orientation the instruction allows — the orientation
+    counterpart of the interaction area (our addition; the thesis samples rotations freely):
+    *upside down* wants the object's +z within 45° of straight down, *on* a face of the object
+    within 25° of horizontal. When the prior leaves fewer than three, the pool is kept whole."""
+    from scipy.spatial.transform import Rotation
+
+    if relation != "on" and not upside_down:
+        return pool
+    hand = Rotation.from_quat(np.asarray(tcp_from_object.orientation))
+    obj = (Rotation.from_quat(pool) * hand).as_matrix()
+    keep = obj[:, 2, 2] < -0.7 if upside_down else np.abs(obj[:, 2, :]).max(axis=1) > 0.9
+    return pool[keep] if keep.sum() >= 3 else pool
 
 
 def _small_turns() -> list[tuple[float, float, float, float]]:
