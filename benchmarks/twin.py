@@ -44,9 +44,9 @@ from devices.sim.tabletop_scoring import task_success
 from primitives.motion.kinematics import ur10_model
 from primitives.perception.mesh_alignment import Observation, align_direct
 from primitives.twin.arm_motion import TCP_OFFSET
-from primitives.twin.checker import Task
 from primitives.twin.reachability import ReachabilityMap
-from primitives.twin.tabletop import TwinObject, TwinPipeline
+from primitives.twin.tabletop import PlacementGoal, Trial, TwinObject, TwinPipeline
+from skiros.device.interfaces import CameraIntrinsics
 from skiros.device.manager import DeviceManager
 
 
@@ -62,8 +62,8 @@ class TaskSpec:
     upside_down: bool = False
 
     @property
-    def checker_task(self) -> Task:
-        return Task(self.moved[1], self.target[1], self.relation, self.upside_down)
+    def goal(self) -> PlacementGoal:
+        return PlacementGoal(self.moved[:2], self.target[:2], self.relation, self.upside_down)
 
 
 TASKS = {
@@ -91,7 +91,9 @@ PAPER_F1 = {"banana": 0.984, "stack": 0.699, "cup": 0.600}
 GOAL_COUNT = {"banana": 20, "stack": 8, "cup": 7}
 STAGES = ("perception", "grasp", "alignment", "sampling", "checker", "execution", "success")
 #: rotational symmetries of the library's shapes, for the alignment error
-SYMMETRY = {"cube": "cube", "box": "box", "basket": "box", "cup": "axis", "banana": "banana"}
+#: the camera that renders a whole library mesh for the direct alignment
+SURFACE_INTRINSICS = CameraIntrinsics(320, 240, 300.0, 300.0, 159.5, 119.5, 0.05, 4.0)
+SYMMETRY = {"cube": "cube", "box": "square", "basket": "box", "cup": "axis", "banana": "banana"}
 
 
 @dataclass
@@ -116,8 +118,11 @@ def rotation_error(noun: str, estimate: np.ndarray, truth: np.ndarray) -> float:
     rel = Rotation.from_matrix(estimate.T @ truth)
     if kind == "cube":
         group = Rotation.create_group("O")
-    elif kind == "box":
+    elif kind == "box":  # a box of three different sides: the half turns
         group = Rotation.from_euler("xyz", [(0, 0, 0), (math.pi, 0, 0), (0, math.pi, 0), (0, 0, math.pi)])
+    elif kind == "square":  # the wooden box's top is square: quarter turns about z, and flips
+        turns = [(0, 0, k * math.pi / 2) for k in range(4)] + [(math.pi, 0, k * math.pi / 2) for k in range(4)]
+        group = Rotation.from_euler("xyz", turns)
     else:  # banana: its arc is symmetric under a half turn about its y
         group = Rotation.from_euler("xyz", [(0, 0, 0), (0, math.pi, 0)])
     return float(min((g * rel).magnitude() for g in group))
@@ -136,6 +141,8 @@ class _Robot:
 
     def __init__(self, seed: int, reach: ReachabilityMap) -> None:
         self.world = TabletopWorld(seed)
+        #: the objects' true poses when the robot looks (scoring only: the alignment's reference)
+        self.initial = {name: self.world.true_pose(name) for name in self.world.objects}
         self.sandbox = SimPhysicsSandbox()
         devices = DeviceManager([*(self.world.devices.get(n) for n in self.world.devices.names()), self.sandbox])
         self.pipeline = TwinPipeline(
@@ -147,88 +154,57 @@ class _Robot:
         self.world.close()
 
 
-def _prepare(robot: _Robot, spec: TaskSpec) -> tuple[TwinObject | None, TwinObject | None, str]:
-    pipe = robot.pipeline
-    try:
-        pipe.observe()
-    except RuntimeError as exc:
-        return None, None, str(exc)
-    moved = pipe.twin_object(spec.moved[0], spec.moved[1])
-    target = pipe.twin_object(spec.target[0], spec.target[1], exclude=moved.segment if moved else None)
-    return moved, target, "" if moved and target else "an object of the instruction was not found"
-
-
-def _grasp_and_hold(robot: _Robot, moved: TwinObject):  # type: ignore[no-untyped-def]
-    pipe = robot.pipeline
-    grasp, why = pipe.grasp(moved)
-    if grasp is None:
-        return None, why
-    # prior in-hand pose: the object where it was seen, the TCP where it closed (before lifting)
-    z_close = max(
-        pipe.table_height + 0.024,
-        min(float(np.percentile(moved.segment.points[:, 2], 97)) - 0.012, float(grasp.centre[2]) + 0.012),
-    )
-    from primitives.twin.arm_motion import down_pose
-
-    tcp_at_grasp = down_pose(float(grasp.centre[0]), float(grasp.centre[1]), z_close, grasp.yaw)
-    prior = tcp_at_grasp.inverse() * moved.pose
-    return pipe.reestimate_in_hand(moved, prior), ""
-
-
 def run_trial(spec: TaskSpec, seed: int, reach: ReachabilityMap, *, baselines: bool = True) -> TrialResult:
-    """One trial of one task: ours, then (on fresh copies of the same scene) no-sim and random."""
+    """One trial of one task: ours, then no-sim and random from the same moment of the trial
+    (the object in the hand, re-estimated)."""
     t0 = time.perf_counter()
     result = TrialResult(spec.key, seed, "perception", False)
     robot = _Robot(seed, reach)
     try:
-        moved, target, why = _prepare(robot, spec)
-        if moved is None or target is None:
-            result.message = why
-            return result
-        for obj, name in ((moved, spec.moved), (target, spec.target)):
-            truth = robot.world.true_pose(name[2])
-            ok, _err = aligned(obj.noun, obj.pose, truth)
-            frame = robot.pipeline.frame
-            obs = Observation(
-                obj.segment.mask, frame.rgb, frame.depth, frame.camera_pose, robot.pipeline.wrist.intrinsics
-            )
-            direct = align_direct(
-                robot.sandbox, robot.pipeline.library.generate(obj.noun, obj.colour), obs, _small(robot)
-            )
-            ok_d, _err_d = aligned(obj.noun, direct.pose, truth)
-            result.align.append((obj.noun, ok, obj.alignment.rmse, ok_d, direct.rmse))
         pipe = robot.pipeline
-        pipe.build_twin({"moved": moved, "target": target})
-        in_hand, why = _grasp_and_hold(robot, moved)
-        if in_hand is None:
-            result.stage, result.message = "grasp", why
+        trial = pipe.prepare(spec.goal)
+        for obj, name in ((trial.moved, spec.moved), (trial.target, spec.target)):
+            if obj is not None:
+                result.align.append(_alignment_row(robot, obj, name[2]))
+        if trial.failed:
+            result.stage, result.message = trial.failed, trial.message
             return result
+        assert trial.moved is not None and trial.target is not None and trial.in_hand is not None
         if not all(a[1] for a in result.align):
             result.stage = "alignment"  # counted, but the trial goes on: the twin may still do
         held = robot.world.save_state()  # every method goes on from this moment of the trial
-        candidates = pipe.sample(moved, target, spec.relation, in_hand, upside_down=spec.upside_down)
-        if not candidates:
+        pipe.place(trial)
+        for r in trial.ranked:
+            o = r.observation
+            truth = task_success(spec.key, o.moved_pose, o.target_pose, trial.moved.mesh.size, trial.target.mesh.size)
+            result.checker.append((r.label, truth))
+        if trial.failed == "sampling":
             result.stage = result.stage if result.stage == "alignment" else "sampling"
-            result.message = "no reachable candidate"
+            result.message = trial.message
         else:
-            ranked = pipe.rank(candidates, "moved", "target", target, spec.checker_task)
-            for r in ranked:
-                o = r.observation
-                truth = task_success(spec.key, o.moved_pose, o.target_pose, moved.mesh.size, target.mesh.size)
-                result.checker.append((r.label, truth))
-            ok, _ = pipe.execute(ranked[0].candidate)
-            result.success = ok and _world_success(robot.world, spec)
-            result.stage = _stage(result, ok)
+            result.success = not trial.failed and _world_success(robot.world, spec)
+            result.stage = _stage(result)
         if baselines:
-            result.nosim = _baseline(robot, spec, moved, target, in_hand, held, "nosim")
-            result.random = _baseline(robot, spec, moved, target, in_hand, held, "random")
+            result.nosim = _baseline(robot, spec, trial, held, "nosim")
+            result.random = _baseline(robot, spec, trial, held, "random")
         return result
     finally:
         robot.close()
         result.wall_s = time.perf_counter() - t0
 
 
-def _stage(result: TrialResult, executed: bool) -> str:
+def _alignment_row(robot: _Robot, obj: TwinObject, name: str) -> tuple[str, bool, float, bool, float]:
+    """Table 4.1's row of one object: ours and direct alignment against the true pose."""
+    truth = robot.initial[name]
+    ok, _ = aligned(obj.noun, obj.pose, truth)
+    frame = robot.pipeline.frame
+    obs = Observation(obj.segment.mask, frame.rgb, frame.depth, frame.camera_pose, robot.pipeline.wrist.intrinsics)
+    direct = align_direct(robot.sandbox, robot.pipeline.library.generate(obj.noun, obj.colour), obs, SURFACE_INTRINSICS)
+    ok_direct, _ = aligned(obj.noun, direct.pose, truth)
+    return (obj.noun, ok, obj.alignment.rmse, ok_direct, direct.rmse)
+
+
+def _stage(result: TrialResult) -> str:
     """Table 4.4's stage of a trial that got to execution (the checker list is in ranked order)."""
     if result.success:
         return "success"
@@ -241,26 +217,20 @@ def _stage(result: TrialResult, executed: bool) -> str:
     return "execution"
 
 
-def _small(robot: _Robot):  # type: ignore[no-untyped-def]
-    from skiros.device.interfaces import CameraIntrinsics
-
-    return CameraIntrinsics(320, 240, 300.0, 300.0, 159.5, 119.5, 0.05, 4.0)
-
-
 def _world_success(world: TabletopWorld, spec: TaskSpec) -> bool:
     moved = world.true_pose(spec.moved[2])
     target = world.true_pose(spec.target[2])
     return task_success(spec.key, moved, target, world.objects[spec.moved[2]].size, world.objects[spec.target[2]].size)
 
 
-def _baseline(
-    robot: _Robot, spec: TaskSpec, moved: TwinObject, target: TwinObject, in_hand, held: int, kind: str
-) -> bool:  # type: ignore[no-untyped-def]
+def _baseline(robot: _Robot, spec: TaskSpec, trial: Trial, held: int, kind: str) -> bool:
     """A baseline from the same moment of the trial (object in the hand, re-estimated): no-sim
     places at the centroid plus the margin in the default orientation; random executes one
     reachable sample without simulating it."""
     robot.world.restore_state(held)
     pipe = robot.pipeline
+    moved, target, in_hand = trial.moved, trial.target, trial.in_hand
+    assert moved is not None and target is not None and in_hand is not None
     if kind == "nosim":
         candidate = pipe.default_candidate(moved, target, spec.relation, in_hand)
     else:

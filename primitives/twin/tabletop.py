@@ -44,6 +44,9 @@ SEARCH_RANGE = 0.15
 PLANNER_RUNS = 3
 #: simulated seconds a placement is left to settle, in the twin and in the world
 SETTLE = 1.5
+#: the first opening on release (m beyond the grasp width), and the full opening (m)
+RELEASE_GAP = 0.02
+MAX_OPENING = 0.17
 #: the observation pose of the wrist camera, and the presentation pose to the base camera
 OBSERVE_FROM, OBSERVE_AT = (0.45, 0.0, 1.0), (0.70, 0.0, 0.0)
 PRESENT_TCP = (0.60, 0.0, 0.40)
@@ -109,13 +112,31 @@ class TwinOutcome:
     target_pose: Pose
 
 
+@dataclass(frozen=True)
+class PlacementGoal:
+    """What an instruction asks, for the pipeline: the moved and the target object (noun,
+    colour), the relation (``in`` or ``on``) and whether the moved object ends upside down."""
+
+    moved: tuple[str, str]
+    target: tuple[str, str]
+    relation: str
+    upside_down: bool = False
+
+    @property
+    def checker_task(self) -> Task:
+        return Task(self.moved[1], self.target[1], self.relation, self.upside_down)
+
+
 @dataclass
 class Trial:
-    """What one run found, stage by stage; ``failed`` names the stage that failed, if one did."""
+    """What one run found, stage by stage; ``failed`` names the stage that failed (perception,
+    grasp, sampling, execution), if one did. ``moved`` and ``target`` are the twin's objects."""
 
+    goal: PlacementGoal
     failed: str = ""
     message: str = ""
-    twin: dict[str, TwinObject] = field(default_factory=dict)
+    moved: TwinObject | None = None
+    target: TwinObject | None = None
     grasp: Grasp | None = None
     in_hand: Pose | None = None
     candidates: list[Candidate] = field(default_factory=list)
@@ -229,6 +250,51 @@ class TwinPipeline:
             )  # type: ignore[arg-type]
         return out
 
+    # -- the whole task, in two halves ------------------------------------------------------
+    def prepare(self, goal: PlacementGoal) -> Trial:
+        """Perceive, build the twin of the moved and the target object, grasp the moved one and
+        re-estimate it in the hand. The trial says where it stopped if it did."""
+        trial = Trial(goal)
+        try:
+            self.observe()
+        except RuntimeError as exc:
+            return trial.fail("perception", str(exc))
+        trial.moved = self.twin_object(*goal.moved)
+        if trial.moved is None:
+            return trial.fail("perception", f"no {goal.moved[1]} {goal.moved[0]} in view")
+        trial.target = self.twin_object(*goal.target, exclude=trial.moved.segment)
+        if trial.target is None:
+            return trial.fail("perception", f"no {goal.target[1]} {goal.target[0]} in view")
+        self.build_twin({"moved": trial.moved, "target": trial.target})
+        trial.grasp, why = self.grasp(trial.moved)
+        if trial.grasp is None:
+            return trial.fail("grasp", why)
+        # the prior in the hand: the object where it was seen, the TCP where the fingers closed
+        prior = self.grasp_pose(trial.grasp, trial.moved).inverse() * trial.moved.pose
+        trial.in_hand = self.reestimate_in_hand(trial.moved, prior)
+        return trial
+
+    def place(self, trial: Trial, *, n: int = SAMPLES) -> Trial:
+        """Sample N placements, simulate and check them in the twin, rank them, execute the best."""
+        goal, moved, target = trial.goal, trial.moved, trial.target
+        assert moved is not None and target is not None and trial.in_hand is not None, "place() after prepare()"
+        trial.candidates = self.sample(moved, target, goal.relation, trial.in_hand, n, upside_down=goal.upside_down)
+        if not trial.candidates:
+            return trial.fail("sampling", "no reachable, planned candidate")
+        trial.ranked = self.rank(trial.candidates, "moved", "target", target, goal.checker_task)
+        best = trial.ranked[0]
+        if not best.label:
+            trial.message = "no candidate passed the checker in the twin; executing the most probable"
+        trial.executed = best.candidate
+        ok, why = self.execute(best.candidate)
+        return trial if ok else trial.fail("execution", why)
+
+    def grasp_pose(self, grasp: Grasp, obj: TwinObject) -> Pose:
+        """The TCP pose where the fingers close on a grasp of ``obj``."""
+        top = float(np.percentile(obj.segment.points[:, 2], 97))
+        z = max(self.table_height + 0.024, min(top - 0.012, float(grasp.centre[2]) + 0.012))
+        return down_pose(float(grasp.centre[0]), float(grasp.centre[1]), z, grasp.yaw)
+
     # -- grasping ------------------------------------------------------------------------
     def grasp(self, obj: TwinObject, attempts: int = 3) -> tuple[Grasp | None, str]:
         """Antipodal candidates over the scene, Eq. 3.3 for the object, then pick it up."""
@@ -237,9 +303,9 @@ class TwinPipeline:
         if not mine:
             return None, "no grasp candidate on the object"
         for g in mine[:attempts]:
-            top = float(np.percentile(obj.segment.points[:, 2], 97))
-            z = max(self.table_height + 0.024, min(top - 0.012, float(g.centre[2]) + 0.012))
-            pre = down_pose(float(g.centre[0]), float(g.centre[1]), z + 0.15, g.yaw)
+            at = self.grasp_pose(g, obj)
+            z = at.position[2]
+            pre = Pose((at.position[0], at.position[1], z + 0.15), at.orientation)
             self.motion.set_obstacles(self.obstacles(skip=(obj.segment,)))
             self.run(self.gripper.open())
             moved = self.motion.move_to_pose(pre)
@@ -416,8 +482,10 @@ class TwinPipeline:
         moved = self.motion.move_to(candidate.q, runs=1)
         if not moved.ok:
             return False, moved.message
-        self.run(self.gripper.open())
+        # release gently: a little first, so that pads sticking to a light object cannot fling it
+        self.run(self.gripper.open(min(self.gripper.width() + RELEASE_GAP, MAX_OPENING)))
         self.wait(SETTLE)
+        self.run(self.gripper.open())
         self.motion.set_obstacles([], held=[])
         self.motion.move_line((0.0, 0.0, 0.12))
         self.wait(1.0)
@@ -478,4 +546,4 @@ def motion_ok(motion: Motion) -> bool:
     return motion.status is MotionStatus.SUCCEEDED
 
 
-__all__ = ["SAMPLES", "Candidate", "Trial", "TwinObject", "TwinPipeline"]
+__all__ = ["SAMPLES", "Candidate", "PlacementGoal", "Trial", "TwinObject", "TwinOutcome", "TwinPipeline"]
