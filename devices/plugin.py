@@ -73,10 +73,33 @@ def skiros_mesh_dirs() -> list[Path]:
     return [Path(__file__).resolve().parent / "sim" / "models"]
 
 
+#: the options of a ``simulation:`` section with the tabletop backend (seed 004)
+TABLETOP_OPTIONS: dict[str, Any] = {
+    "title": "tabletop simulation",
+    "type": "object",
+    "properties": {"robot": {"enum": ["ur10", "panda"]}},
+    "additionalProperties": False,
+}
+
+
+def build_tabletop(wm: WorldModel, *, seed: int, **options: Any) -> Simulation:
+    """Seed 004's tabletop (:class:`devices.sim.tabletop.TabletopSimulation`): six objects drawn
+    at random by ``seed`` — the scene's world model holds only the robot; it learns the rest
+    from its cameras — and the robot's physics sandbox for its twin."""
+    from devices.sim.tabletop import TabletopSimulation
+
+    return TabletopSimulation(seed, robot=str(options.get("robot", "ur10")))
+
+
 @hookimpl
 def skiros_simulators() -> dict[str, SimulatorFactory]:
     return {
         "pybullet": SimulatorFactory(
             build_pybullet, PYBULLET_OPTIONS, "PyBullet in DIRECT mode: the digital twin of the scene and the robot"
-        )
+        ),
+        "tabletop": SimulatorFactory(
+            build_tabletop,
+            TABLETOP_OPTIONS,
+            "seed 004's tabletop in PyBullet: objects drawn by the seed, true physics, and the robot's own sandbox",
+        ),
     }

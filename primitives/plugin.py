@@ -15,8 +15,16 @@ def skiros_primitives():
     from primitives.motion.library_motion import LibraryMotion
     from primitives.perception.services import PERCEPTION_PRIMITIVES as PART_PERCEPTION
     from primitives.perception.tomatoes import PERCEPTION_PRIMITIVES as TOMATO_PERCEPTION
+    from primitives.twin.primitive import TwinPlacement
 
-    return [*MOTION_PRIMITIVES, LibraryMotion, *CONTROL_PRIMITIVES, *PART_PERCEPTION, *TOMATO_PERCEPTION]
+    return [
+        *MOTION_PRIMITIVES,
+        LibraryMotion,
+        *CONTROL_PRIMITIVES,
+        *PART_PERCEPTION,
+        *TOMATO_PERCEPTION,
+        TwinPlacement,
+    ]
 
 
 @hookimpl

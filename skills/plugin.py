@@ -8,6 +8,8 @@ from skills.common.wm_pick_place import WmPick, WmPlace
 from skills.greenhouse import ONTOLOGY as GREENHOUSE_ONTOLOGY
 from skills.kitting import ONTOLOGY as KITTING_ONTOLOGY
 from skills.kitting import skills as kitting_skills
+from skills.tabletop import ONTOLOGY as TABLETOP_ONTOLOGY
+from skills.tabletop import skills as tabletop_skills
 from skiros.plugins import hookimpl
 
 #: the motion skills' descriptions (arm, gripper, base), next to common.owl
@@ -16,12 +18,12 @@ MOTION_ONTOLOGY = COMMON_ONTOLOGY.with_name("motion.owl")
 
 @hookimpl
 def skiros_ontology_dirs():
-    return [COMMON_ONTOLOGY.parent, GREENHOUSE_ONTOLOGY.parent, KITTING_ONTOLOGY.parent]
+    return [COMMON_ONTOLOGY.parent, GREENHOUSE_ONTOLOGY.parent, KITTING_ONTOLOGY.parent, TABLETOP_ONTOLOGY.parent]
 
 
 @hookimpl
 def skiros_ontology_files():
-    return [COMMON_ONTOLOGY, MOTION_ONTOLOGY, GREENHOUSE_ONTOLOGY, KITTING_ONTOLOGY]
+    return [COMMON_ONTOLOGY, MOTION_ONTOLOGY, GREENHOUSE_ONTOLOGY, KITTING_ONTOLOGY, TABLETOP_ONTOLOGY]
 
 
 @hookimpl
@@ -41,4 +43,5 @@ def skiros_skills():
         *GREENHOUSE_DETECTION,
         *GREENHOUSE_TASKING,
         *kitting_skills(),
+        *tabletop_skills(),
     ]

@@ -31,7 +31,7 @@ from devices.sim.quiet import quiet_output
 from devices.sim.robot import RobotBody, build_urdf, robot_spec
 from devices.sim.sandbox import body_origin_pose, create_compound
 from devices.sim.tabletop_objects import OBJECTS, TrueObject, make, random_layout, resting_pose, table_spec
-from devices.sim.world import PhysicsClock, StepListener, from_bullet, to_bullet
+from devices.sim.world import PhysicsClock, StepListener, from_bullet
 from skiros.device.interfaces import CameraIntrinsics, Motion
 from skiros.device.manager import DeviceManager
 from skiros.world.pose import Pose
@@ -233,6 +233,31 @@ class TabletopInfo:
     objects: tuple[str, ...]
 
 
+class TabletopSimulation:
+    """The tabletop world and the robot's physics sandbox as one :class:`skiros.device.simulation.Simulation`:
+    the world's clock drives the ticks; the devices are the robot's and the sandbox."""
+
+    def __init__(self, seed: int = 0, *, robot: str = "ur10") -> None:
+        from devices.sim.sandbox import SimPhysicsSandbox
+
+        self.world = TabletopWorld(seed, robot=robot)
+        self.sandbox = SimPhysicsSandbox()
+        self.devices = DeviceManager([*(self.world.devices.get(n) for n in self.world.devices.names()), self.sandbox])
+        self.clock = self.world.clock
+
+    def info(self) -> dict[str, object]:
+        return {
+            "backend": "tabletop",
+            "seed": self.world.seed,
+            "robot": self.world.robot.spec.name,
+            "objects": sorted(self.world.objects),
+        }
+
+    def close(self) -> None:
+        self.sandbox.release()
+        self.world.close()
+
+
 def build_tabletop(seed: int = 0, *, robot: str = "ur10", noise: DepthNoise | None = None) -> TabletopWorld:
     """The tabletop world of trial ``seed``: objects at random, the robot at home."""
     return TabletopWorld(seed, robot=robot, noise=noise)
@@ -247,4 +272,4 @@ def angle_between(a: np.ndarray, b: np.ndarray) -> float:
     return float(math.acos(float(np.clip(np.dot(a, b) / (np.linalg.norm(a) * np.linalg.norm(b)), -1.0, 1.0))))
 
 
-__all__ = ["OBJECT_REGION", "TABLE_TOP", "TabletopInfo", "TabletopWorld", "build_tabletop", "to_bullet"]
+__all__ = ["OBJECT_REGION", "TABLE_TOP", "TabletopInfo", "TabletopSimulation", "TabletopWorld", "build_tabletop"]

@@ -1,1 +1,14 @@
-"""Skills of seed 004's tabletop: instructions in words, and what they ask of the robot."""
+"""Skills of seed 004's tabletop: an instruction in words, placed by simulating before acting."""
+
+from pathlib import Path
+
+ONTOLOGY = Path(__file__).with_name("tabletop_skills.owl")
+
+
+def skills() -> tuple[type, ...]:
+    from skills.tabletop.place import PlaceBySimulation
+
+    return (PlaceBySimulation,)
+
+
+__all__ = ["ONTOLOGY", "skills"]
