@@ -13,8 +13,8 @@ from primitives.motion.kinematics import ur10_model
 from primitives.perception.antipodal_grasps import select_for_object, top_grasps
 from primitives.perception.mesh_library import COLOURS, MeshLibrary
 from primitives.twin.checker import Task, check, checker_camera
-from primitives.twin.tabletop import CHECKER_INTRINSICS, TwinPipeline
 from primitives.twin.reachability import ReachabilityMap
+from primitives.twin.tabletop import CHECKER_INTRINSICS, TwinPipeline
 from skiros.device.manager import DeviceManager
 from skiros.device.physics_sandbox import BodySpec, ShapePart
 from skiros.world.pose import Pose
