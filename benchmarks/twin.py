@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from rich.console import Console
 from scipy.spatial.transform import Rotation
 
 from benchmarks.common import (
@@ -48,6 +49,7 @@ from primitives.twin.reachability import ReachabilityMap
 from primitives.twin.tabletop import PlacementGoal, Trial, TwinObject, TwinPipeline
 from skiros.device.interfaces import CameraIntrinsics
 from skiros.device.manager import DeviceManager
+from skiros.world.pose import Pose
 
 
 @dataclass(frozen=True)
@@ -129,8 +131,8 @@ def rotation_error(noun: str, estimate: np.ndarray, truth: np.ndarray) -> float:
 
 
 def aligned(
-    noun: str, pose_est, pose_true, *, position: float = 0.02, angle: float = math.radians(20)
-) -> tuple[bool, float]:  # type: ignore[no-untyped-def]
+    noun: str, pose_est: Pose, pose_true: Pose, *, position: float = 0.02, angle: float = math.radians(20)
+) -> tuple[bool, float]:
     pos = float(np.linalg.norm(np.asarray(pose_est.position) - np.asarray(pose_true.position)))
     rot = rotation_error(noun, pose_est.as_matrix()[:3, :3], pose_true.as_matrix()[:3, :3])
     return pos < position and rot < angle, pos
@@ -290,7 +292,7 @@ def run_twin_bench(
     return metrics
 
 
-def _report(console, results: dict[str, list[TrialResult]], trials: int, baselines: bool) -> dict[str, float]:  # type: ignore[no-untyped-def]
+def _report(console: Console, results: dict[str, list[TrialResult]], trials: int, baselines: bool) -> dict[str, float]:
     metrics: dict[str, float] = {}
     t43 = table(
         "Table 4.3 — task success (simulation; the thesis: a real robot)",
@@ -334,10 +336,10 @@ def _report(console, results: dict[str, list[TrialResult]], trials: int, baselin
         for r in rs:
             for a in r.align:
                 per.setdefault(a[0], []).append(a)
-    all_ok = []
+    all_ok: list[bool] = []
     for noun, rows in sorted(per.items()):
-        ours = [a[1] for a in rows]
-        all_ok.extend(ours)
+        ours_ok = [a[1] for a in rows]
+        all_ok.extend(ours_ok)
         rm = [a[2] for a in rows if a[1] and math.isfinite(a[2])]
         rd = [a[4] for a in rows if a[3] and math.isfinite(a[4])]
         t41.add_row(

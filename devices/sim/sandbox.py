@@ -65,7 +65,7 @@ def create_compound(bc: BulletClient, spec: BodySpec) -> int:
         visualFrameOrientations=orientations,
         rgbaColors=colours,
     )
-    base_pos = spec.pose.transform_point(tuple(com))  # type: ignore[arg-type]
+    base_pos = spec.pose.transform_point((float(com[0]), float(com[1]), float(com[2])))
     body = bc.createMultiBody(spec.mass, col, vis, base_pos, spec.pose.orientation)
     bc.changeDynamics(
         body,

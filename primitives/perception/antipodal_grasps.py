@@ -81,7 +81,7 @@ def select_for_object(grasps: list[Grasp], object_points: np.ndarray, tau: float
     """Eq. 3.3: the grasps whose contact points are all within ``tau`` (m) of the object's cloud
     (d(g) of Eq. 3.4, in the horizontal plane where the contacts were found), best first."""
     tree = cKDTree(object_points[:, :2])
-    kept = [g for g in grasps if float(tree.query(g.contacts[:, :2])[0].max()) <= tau]
+    kept = [g for g in grasps if float(np.max(np.asarray(tree.query(g.contacts[:, :2])[0]))) <= tau]
     return sorted(kept, key=lambda g: -g.quality)
 
 

@@ -161,9 +161,9 @@ def scale_from_boxes(observed: np.ndarray, rendered: np.ndarray) -> float:
 
 def _fpfh(pcd: o3d.geometry.PointCloud, voxel: float = VOXEL) -> o3d.pipelines.registration.Feature:
     pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=voxel * 3, max_nn=30))
-    return o3d.pipelines.registration.compute_fpfh_feature(
-        pcd, o3d.geometry.KDTreeSearchParamHybrid(radius=voxel * 6, max_nn=60)
-    )
+    search = o3d.geometry.KDTreeSearchParamHybrid(radius=voxel * 6, max_nn=60)
+    # open3d's stub lists the optional ``indices`` as required
+    return o3d.pipelines.registration.compute_fpfh_feature(pcd, search)  # type: ignore[call-arg]
 
 
 def register(

@@ -58,8 +58,10 @@ class Mesh:
 
     def painted(self, rgb: tuple[float, float, float]) -> Mesh:
         """The mesh in ``rgb``; inner parts (named by a lighter alpha-1 tint) get the inside tint."""
-        inside = tuple(c + (1 - c) * INSIDE_TINT for c in rgb)
-        parts = tuple(replace(p, rgba=(*(inside if p.rgba[:3] == _INSIDE else rgb), 1.0)) for p in self.parts)
+        r, g, b = rgb
+        outside = (r, g, b, 1.0)
+        inside = (r + (1 - r) * INSIDE_TINT, g + (1 - g) * INSIDE_TINT, b + (1 - b) * INSIDE_TINT, 1.0)
+        parts = tuple(replace(p, rgba=inside if p.rgba[:3] == _INSIDE else outside) for p in self.parts)
         return Mesh(self.noun, parts, self.size, self.open_top)
 
 

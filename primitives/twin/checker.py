@@ -88,11 +88,7 @@ def _inside_outline(points: np.ndarray, outline: np.ndarray) -> np.ndarray:
     except QhullError:  # degenerate outline (a line): nothing is inside it
         return np.zeros(len(points), dtype=bool)
     eq = hull.equations  # a·x + b·y + c ≤ 0 inside
-    return bool_all((points[:, :2] @ eq[:, :2].T + eq[:, 2]) <= 1e-9)
-
-
-def bool_all(values: np.ndarray) -> np.ndarray:
-    return np.asarray(values).all(axis=1)
+    return np.asarray(np.all((points[:, :2] @ eq[:, :2].T + eq[:, 2]) <= 1e-9, axis=1))
 
 
 def check(image: SandboxImage, task: Task) -> bool:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -217,16 +218,16 @@ class TwinPipeline:
             lo, hi = s.points.min(axis=0), s.points.max(axis=0)
             hi[2] = max(hi[2], lo[2] + 0.01)
             lo[2] = self.table_height
-            half = tuple(float(v) for v in (hi - lo) / 2)
+            half = v3((hi - lo) / 2)
             sb.add_body(
                 BodySpec(
                     f"other_{i}",
                     (ShapePart("box", half, rgba=(*COLOURS[s.colour], 1.0)),),
-                    Pose(tuple(float(v) for v in (hi + lo) / 2)),
+                    Pose(v3((hi + lo) / 2)),
                     0.0,
                     0.6,
                 )
-            )  # type: ignore[arg-type]
+            )
         for name, obj in objects.items():
             sb.add_body(obj.spec(name))
 
@@ -244,10 +245,10 @@ class TwinPipeline:
             out.append(
                 Obstacle(
                     f"segment_{i}",
-                    tuple(float(v) for v in hi - lo + 0.01),
-                    Pose(tuple(float(v) for v in (hi + lo) / 2)),
+                    v3(hi - lo + 0.01),
+                    Pose(v3((hi + lo) / 2)),
                 )
-            )  # type: ignore[arg-type]
+            )
         return out
 
     # -- the whole task, in two halves ------------------------------------------------------
@@ -343,7 +344,7 @@ class TwinPipeline:
         seg = max(near, key=lambda s: len(s.points))
         obs = Observation(seg.mask, frame.rgb, frame.depth, frame.camera_pose, self.base_camera.intrinsics)
         # hypotheses around the prior: the object may have turned in the fingers
-        turns = [Pose((0, 0, 0), tuple(q)) for q in _small_turns()]  # type: ignore[arg-type]
+        turns = [Pose((0.0, 0.0, 0.0), q) for q in _small_turns()]
         candidates = [
             Pose(prior.position, (tcp * Pose((0, 0, 0), t.orientation) * tcp.inverse() * prior).orientation)
             for t in turns
@@ -391,7 +392,7 @@ class TwinPipeline:
         and RRTConnect (best of several runs)."""
         centre, half = self.interaction_area(target, relation)
         object_from_tcp = tcp_from_object.inverse()
-        held = [Obstacle("held", tuple(float(v) for v in np.asarray(moved.mesh.size)), (TCP_OFFSET * tcp_from_object))]  # type: ignore[arg-type]
+        held = [Obstacle("held", v3(np.asarray(moved.mesh.size)), (TCP_OFFSET * tcp_from_object))]
         # the target is no obstacle to the plan: touching it is for the twin to judge
         self.motion.set_obstacles(self.obstacles(skip=(moved.segment, target.segment)), held=held)
         out: list[Candidate] = []
@@ -408,9 +409,9 @@ class TwinPipeline:
             jitter = self.rng.uniform(-1.0, 1.0, 2) * half
             p_obj = target_position + np.array([jitter[0], jitter[1], 0.0])
             # the TCP's orientation from the map, the object's from the hand (Eq. 3.9)
-            tcp_rot = Pose((0.0, 0.0, 0.0), tuple(float(v) for v in q_tcp))  # type: ignore[arg-type]
+            tcp_rot = Pose((0.0, 0.0, 0.0), (float(q_tcp[0]), float(q_tcp[1]), float(q_tcp[2]), float(q_tcp[3])))
             obj_rot = tcp_rot * Pose((0, 0, 0), tcp_from_object.orientation)
-            obj_pose = Pose(tuple(float(v) for v in p_obj), obj_rot.orientation)  # type: ignore[arg-type]
+            obj_pose = Pose(v3(p_obj), obj_rot.orientation)
             tcp_pose = obj_pose * object_from_tcp
             candidate = self._reach(obj_pose, tcp_pose, tcp_from_object, tolerant=True)
             if candidate is not None:
@@ -440,8 +441,8 @@ class TwinPipeline:
         p_obj = centre + np.array([0.0, 0.0, self.margin(moved)])
         tcp_down = down_pose(0.0, 0.0, 0.0, _yaw_of(self.motion.tcp()))
         offset = tcp_down.rotate_vector(tcp_from_object.position)  # TCP → object, in the world
-        tcp_pose = Pose(tuple(float(v) for v in p_obj - np.asarray(offset)), tcp_down.orientation)  # type: ignore[arg-type]
-        held = [Obstacle("held", tuple(float(v) for v in np.asarray(moved.mesh.size)), TCP_OFFSET * tcp_from_object)]  # type: ignore[arg-type]
+        tcp_pose = Pose(v3(p_obj - np.asarray(offset)), tcp_down.orientation)
+        held = [Obstacle("held", v3(np.asarray(moved.mesh.size)), TCP_OFFSET * tcp_from_object)]
         self.motion.set_obstacles(self.obstacles(skip=(moved.segment, target.segment)), held=held)
         return self._reach(tcp_pose * tcp_from_object, tcp_pose, tcp_from_object, tolerant=True)
 
@@ -490,6 +491,12 @@ class TwinPipeline:
         self.motion.move_line((0.0, 0.0, 0.12))
         self.wait(1.0)
         return True, ""
+
+
+def v3(values: Any) -> tuple[float, float, float]:
+    """Three numbers as a 3-tuple of floats (a position, a size)."""
+    x, y, z = (float(v) for v in values)
+    return (x, y, z)
 
 
 def _yaw_of(pose: Pose) -> float:

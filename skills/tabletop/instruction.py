@@ -13,6 +13,7 @@ not read, instead of being guessed at.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from lark import Lark, Token, Transformer, UnexpectedInput
 
@@ -62,7 +63,7 @@ class Goal:
     upside_down: bool = False
 
 
-class _ToGoal(Transformer):  # type: ignore[type-arg]
+class _ToGoal(Transformer[Token, Goal]):
     def object(self, items: list[Token]) -> ObjectRef:
         colour = next((str(t).lower() for t in items if t.type == "COLOUR"), None)
         noun = next(str(t).lower() for t in items if t.type == "NOUN")
@@ -78,7 +79,7 @@ class _ToGoal(Transformer):  # type: ignore[type-arg]
     def verb(self, items: list[Token]) -> str:
         return str(items[0]).lower()
 
-    def start(self, items: list[object]) -> Goal:
+    def start(self, items: list[Any]) -> Goal:
         objects = [i for i in items if isinstance(i, ObjectRef)]
         relation = next(i for i in items if isinstance(i, str) and i in ("in", "on"))
         upside = any(i is True for i in items)
@@ -99,7 +100,7 @@ def parse_instruction(text: str) -> Goal:
             "(say e.g. 'put the banana into the basket', 'stack the green cube onto the yellow cube', "
             "'put the blue cup upside down on the wooden box')"
         ) from None
-    return _ToGoal().transform(tree)  # type: ignore[no-any-return]
+    return _ToGoal().transform(tree)
 
 
 __all__ = ["Goal", "InstructionError", "ObjectRef", "parse_instruction"]

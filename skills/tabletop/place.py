@@ -10,18 +10,23 @@ failure names its stage (Table 4.4): perception, grasp, sampling, execution.
 
 from __future__ import annotations
 
-from skills.tabletop.instruction import Goal, InstructionError, parse_instruction
+from typing import TYPE_CHECKING
+
+from skills.tabletop.instruction import Goal, InstructionError, ObjectRef, parse_instruction
 from skiros.skill import Outcome, Skill
+
+if TYPE_CHECKING:
+    from primitives.twin.tabletop import PlacementGoal
 
 #: the colour a noun's object has when the instruction names none
 USUAL_COLOUR = {"banana": "yellow", "basket": "red", "box": "brown", "cube": "green", "cup": "blue"}
 
 
-def placement_goal(goal: Goal):  # type: ignore[no-untyped-def]
+def placement_goal(goal: Goal) -> PlacementGoal:
     """The pipeline's goal of a parsed instruction (colours filled in from the nouns)."""
     from primitives.twin.tabletop import PlacementGoal
 
-    def ref(r):  # type: ignore[no-untyped-def]
+    def ref(r: ObjectRef) -> tuple[str, str]:
         return (r.noun, r.colour or USUAL_COLOUR[r.noun])
 
     return PlacementGoal(ref(goal.moved), ref(goal.target), goal.relation, goal.upside_down)
