@@ -16,7 +16,7 @@ from typing import Any
 from primitives.motion.kinematics import model_from_path, ur10_model
 from primitives.twin.arm_motion import TCP_OFFSET
 from primitives.twin.reachability import ReachabilityMap
-from primitives.twin.tabletop import TwinPipeline
+from primitives.twin.tabletop import PlacementGoal, TwinPipeline
 from skiros.device.interfaces import Motion
 from skiros.primitive.manager import Primitive, PrimitiveError
 
@@ -42,6 +42,15 @@ class TwinPlacement(Primitive):
         run, wait = self.waiters(clock, timeout)
         reach = ReachabilityMap.cached(robot, name, tcp=TCP_OFFSET)
         return TwinPipeline(self.devices, robot, run, wait, robot_name=name, seed=seed, reachability=reach)
+
+    @staticmethod
+    def goal(
+        moved: tuple[str, str], target: tuple[str, str], relation: str, upside_down: bool = False
+    ) -> PlacementGoal:
+        """The pipeline's goal: move ``moved`` (noun, colour) ``relation`` (in, on) ``target``."""
+        if relation not in ("in", "on"):
+            raise PrimitiveError(f"twin_placement: relation '{relation}' is not 'in' or 'on'")
+        return PlacementGoal(moved, target, relation, upside_down)
 
     @staticmethod
     def waiters(clock: Any, timeout: float) -> tuple[Callable[[Motion], Motion], Callable[[float], None]]:

@@ -10,26 +10,20 @@ failure names its stage (Table 4.4): perception, grasp, sampling, execution.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from skills.tabletop.instruction import Goal, InstructionError, ObjectRef, parse_instruction
 from skiros.skill import Outcome, Skill
-
-if TYPE_CHECKING:
-    from primitives.twin.tabletop import PlacementGoal
 
 #: the colour a noun's object has when the instruction names none
 USUAL_COLOUR = {"banana": "yellow", "basket": "red", "box": "brown", "cube": "green", "cup": "blue"}
 
 
-def placement_goal(goal: Goal) -> PlacementGoal:
-    """The pipeline's goal of a parsed instruction (colours filled in from the nouns)."""
-    from primitives.twin.tabletop import PlacementGoal
+def goal_objects(goal: Goal) -> tuple[tuple[str, str], tuple[str, str]]:
+    """The (noun, colour) of the moved and the target object, colours filled in from the nouns."""
 
     def ref(r: ObjectRef) -> tuple[str, str]:
         return (r.noun, r.colour or USUAL_COLOUR[r.noun])
 
-    return PlacementGoal(ref(goal.moved), ref(goal.target), goal.relation, goal.upside_down)
+    return ref(goal.moved), ref(goal.target)
 
 
 class PlaceBySimulation(Skill):
@@ -46,8 +40,10 @@ class PlaceBySimulation(Skill):
         return None
 
     def tick(self) -> Outcome:
-        pipeline = self.ctx.primitives.get("twin_placement").pipeline(self.clock)  # type: ignore[union-attr]
-        trial = pipeline.prepare(placement_goal(self.goal))
+        primitive = self.ctx.primitives.get("twin_placement")  # type: ignore[union-attr]
+        pipeline = primitive.pipeline(self.clock)
+        moved, target = goal_objects(self.goal)
+        trial = pipeline.prepare(primitive.goal(moved, target, self.goal.relation, self.goal.upside_down))
         if not trial.failed:
             trial = pipeline.place(trial, n=int(self.params.get("samples", 9)))
         if trial.failed:
