@@ -91,7 +91,7 @@ TASKS = {
 PAPER_SUCCESS = {"banana": 0.625, "stack": 0.167, "cup": 0.125}
 PAPER_F1 = {"banana": 0.984, "stack": 0.699, "cup": 0.600}
 GOAL_COUNT = {"banana": 20, "stack": 8, "cup": 7}
-STAGES = ("perception", "grasp", "alignment", "sampling", "checker", "execution", "success")
+STAGES = ("perception", "grasp", "alignment", "sampling", "checker", "execution", "success", "error")
 #: rotational symmetries of the library's shapes, for the alignment error
 #: the camera that renders a whole library mesh for the direct alignment
 SURFACE_INTRINSICS = CameraIntrinsics(320, 240, 300.0, 300.0, 159.5, 119.5, 0.05, 4.0)
@@ -278,7 +278,10 @@ def run_twin_bench(
     results: dict[str, list[TrialResult]] = {t: [] for t in tasks}
     for key in tasks:
         for k in range(trials):
-            r = run_trial(TASKS[key], seed + k, reach, baselines=baselines)
+            try:
+                r = run_trial(TASKS[key], seed + k, reach, baselines=baselines)
+            except Exception as exc:  # a bug in one trial is reported, counted, and the bench goes on
+                r = TrialResult(key, seed + k, "error", False, message=f"{type(exc).__name__}: {exc}")
             results[key].append(r)
             progress(
                 f"{key} trial {k + 1}/{trials}: {r.stage}{' ✓' if r.success else ''} (no-sim {r.nosim}, random {r.random}) {r.wall_s:.1f} s {r.message}"

@@ -361,17 +361,17 @@ class TwinPipeline:
     # -- strategy sampling ---------------------------------------------------------------
     def interaction_area(self, target: TwinObject, relation: str) -> tuple[np.ndarray, np.ndarray]:
         """The centroid and xy half extents of where the moved object should go: inside the
-        container's rim, or the support's top face (from the target's points)."""
+        container's rim, or the support's top face — from the target's observed points (their
+        top band), so a twin that came out too tall or too low does not move the area."""
         pts = target.segment.points
-        top = target.top
-        if relation == "in":
-            rim = pts[pts[:, 2] > top - 0.015]
-            lo, hi = rim[:, :2].min(axis=0), rim[:, :2].max(axis=0)
-            centre = np.array([*(lo + hi) / 2, top])
-            return centre, (hi - lo) / 2 * 0.6
-        face = pts[pts[:, 2] > top - 0.008]
-        lo, hi = face[:, :2].min(axis=0), face[:, :2].max(axis=0)
-        return np.array([*(lo + hi) / 2, top]), (hi - lo) / 2 * 0.3
+        top = float(np.percentile(pts[:, 2], 98))
+        band = 0.015 if relation == "in" else 0.008
+        area = pts[pts[:, 2] > top - band]
+        if len(area) < 3:
+            area = pts
+        lo, hi = area[:, :2].min(axis=0), area[:, :2].max(axis=0)
+        shrink = 0.6 if relation == "in" else 0.3
+        return np.array([*(lo + hi) / 2, top]), (hi - lo) / 2 * shrink
 
     def margin(self, moved: TwinObject) -> float:
         """Table 4.2's dropping margin: 0.6 × the grasped object's largest dimension."""
