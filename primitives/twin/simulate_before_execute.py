@@ -43,13 +43,15 @@ def simulate_before_execute(
     *,
     features: Callable[[A], np.ndarray] | None = None,
     model: SuccessModel | None = None,
+    score: Callable[[A, Obs], float] | None = None,
 ) -> list[Ranked[A, Obs]]:
     """Simulate each candidate, label its outcome with ``check``, rank by success probability.
 
     With ``features`` the probabilities come from a Gaussian-process classifier fitted on the
     labels (Eq. 3.10–3.12): candidates near successes rank above isolated successes, and ties
-    between labels break by the model. Without, the probability is the label. Ties keep the
-    candidates' order."""
+    between labels break by the model. Without, the probability is the label. ``score`` (say,
+    the share of several simulations of a candidate that succeeded) orders candidates of one
+    label before the probability does. Ties keep the candidates' order."""
     observations = [simulate(c) for c in candidates]
     labels = np.asarray([bool(check(c, o)) for c, o in zip(candidates, observations, strict=True)])
     if features is not None and len(candidates) > 0:
@@ -58,8 +60,10 @@ def simulate_before_execute(
     else:
         probabilities = labels.astype(float)
     ranked = [Ranked(c, i, bool(labels[i]), float(probabilities[i]), observations[i]) for i, c in enumerate(candidates)]
-    # successes first (the thesis prioritises what the checker accepted), then by probability
-    return sorted(ranked, key=lambda r: (not r.label, -r.probability, r.index))
+    scores = [score(r.candidate, r.observation) if score is not None else 0.0 for r in ranked]
+    # successes first (the thesis prioritises what the checker accepted), then by the optional
+    # robustness score (e.g. the share of perturbed simulations that succeeded), then by probability
+    return sorted(ranked, key=lambda r: (not r.label, -scores[r.index], -r.probability, r.index))
 
 
 __all__ = ["Ranked", "simulate_before_execute"]

@@ -43,6 +43,10 @@ ORIENTATION_TOLERANCE = 0.08
 SEARCH_RANGE = 0.15
 #: planner runs per candidate, the shortest path kept (the thesis: 10)
 PLANNER_RUNS = 3
+#: whether the rule-based placement is one of the N candidates (our addition to the thesis)
+INCLUDE_DEFAULT = True
+#: twins each candidate is simulated in: the nominal one and perturbed ones (sizes, friction, restitution)
+VARIANTS = 3
 #: simulated seconds a placement is left to settle, in the twin and in the world
 SETTLE = 1.5
 #: the first opening on release (m beyond the grasp width), and the full opening (m)
@@ -111,6 +115,8 @@ class TwinOutcome:
     image: SandboxImage
     moved_pose: Pose
     target_pose: Pose
+    #: the checker's renderings of the perturbed twins
+    variant_images: list[SandboxImage] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -279,10 +285,16 @@ class TwinPipeline:
         """Sample N placements, simulate and check them in the twin, rank them, execute the best."""
         goal, moved, target = trial.goal, trial.moved, trial.target
         assert moved is not None and target is not None and trial.in_hand is not None, "place() after prepare()"
-        trial.candidates = self.sample(moved, target, goal.relation, trial.in_hand, n, upside_down=goal.upside_down)
+        # the rule's placement (centroid + margin, default orientation) is one of the N candidates:
+        # the twin judges it like the sampled ones
+        default = self.default_candidate(moved, target, goal.relation, trial.in_hand) if INCLUDE_DEFAULT else None
+        sampled = self.sample(
+            moved, target, goal.relation, trial.in_hand, n - (default is not None), upside_down=goal.upside_down
+        )
+        trial.candidates = [*([default] if default is not None else []), *sampled]
         if not trial.candidates:
             return trial.fail("sampling", "no reachable, planned candidate")
-        trial.ranked = self.rank(trial.candidates, "moved", "target", target, goal.checker_task)
+        trial.ranked = self.rank(trial.candidates, "moved", "target", target, goal.checker_task, moved)
         best = trial.ranked[0]
         if not best.label:
             trial.message = "no candidate passed the checker in the twin; executing the most probable"
@@ -447,34 +459,88 @@ class TwinPipeline:
         return self._reach(tcp_pose * tcp_from_object, tcp_pose, tcp_from_object, tolerant=True)
 
     def simulate(
-        self, candidate: Candidate, moved_name: str, target_name: str, checker_target: np.ndarray
+        self,
+        candidate: Candidate,
+        moved_name: str,
+        target_name: str,
+        checker_target: np.ndarray,
+        variants: list[tuple[BodySpec, BodySpec]] = (),  # type: ignore[assignment]
     ) -> TwinOutcome:
         """One candidate in the twin: the open gripper at the reached TCP pose, the object in it,
         released; after settling, the twin rendered from the checker's −60° viewpoint (and the
-        twin's own final poses, which only a benchmark may use to score the checker)."""
+        twin's own final poses, which only a benchmark may use to score the checker). Then the
+        same in each perturbed twin of ``variants`` (the moved and the target body replaced):
+        their renderings sample the twin's uncertainty, E over p_W in Eq. 1.2."""
         sb = self.sandbox
         saved = sb.save()
+        camera = checker_camera(checker_target)
+        images = []
         try:
-            sb.set_pose(moved_name, candidate.object_pose)
-            for part in _gripper_parts(candidate.tcp_pose):
-                sb.add_body(part)
-            sb.simulate(SETTLE)
-            sb.remove_body("__gripper__")  # the gripper retreats before the look, as in the world
-            image = sb.render(checker_camera(checker_target), CHECKER_INTRINSICS)
-            return TwinOutcome(image, sb.body_pose(moved_name), sb.body_pose(target_name))
+            for k, variant in enumerate([None, *variants]):
+                if variant is not None:
+                    sb.restore(saved)
+                    sb.add_body(variant[0])
+                    sb.add_body(variant[1])
+                sb.set_pose(moved_name, candidate.object_pose)
+                for part in _gripper_parts(candidate.tcp_pose):
+                    sb.add_body(part)
+                sb.simulate(SETTLE)
+                sb.remove_body("__gripper__")  # the gripper retreats before the look, as in the world
+                images.append(sb.render(camera, CHECKER_INTRINSICS))
+                if k == 0:
+                    nominal = (sb.body_pose(moved_name), sb.body_pose(target_name))
+            return TwinOutcome(images[0], nominal[0], nominal[1], images[1:])
         finally:
             sb.restore(saved)
 
+    def variants(
+        self, moved: TwinObject, target: TwinObject, count: int = VARIANTS - 1
+    ) -> list[tuple[BodySpec, BodySpec]]:
+        """Perturbed twins of the moved and the target object: sizes ±10 %, friction ±20 %,
+        restitution ±0.1, the target shifted up to 4 mm — what the robot is unsure of."""
+        out = []
+        for _ in range(count):
+            pair = []
+            for name, obj in (("moved", moved), ("target", target)):
+                nominal = obj.spec(name)
+                scale = float(self.rng.uniform(0.9, 1.1))
+                parts = obj.mesh.scaled(scale).parts
+                pose = obj.pose
+                if name == "target":
+                    dx, dy = self.rng.uniform(-0.004, 0.004, 2)
+                    pose = Pose((pose.position[0] + dx, pose.position[1] + dy, pose.position[2]), pose.orientation)
+                pair.append(
+                    BodySpec(
+                        name,
+                        parts,
+                        pose,
+                        nominal.mass * scale**3,
+                        nominal.friction * float(self.rng.uniform(0.8, 1.2)),
+                        float(np.clip(nominal.restitution + self.rng.uniform(-0.1, 0.1), 0.0, 1.0)),
+                    )
+                )
+            out.append((pair[0], pair[1]))
+        return out
+
     def rank(
-        self, candidates: list[Candidate], moved_name: str, target_name: str, target: TwinObject, task: Task
+        self,
+        candidates: list[Candidate],
+        moved_name: str,
+        target_name: str,
+        target: TwinObject,
+        task: Task,
+        moved: TwinObject | None = None,
     ) -> list[Ranked[Candidate, TwinOutcome]]:
-        """simulate_before_execute over the candidates: twin simulation, image checker, GP."""
+        """simulate_before_execute over the candidates: twin simulation (nominal and perturbed
+        twins), image checker, GP; among the accepted, the ones accepted in more twins first."""
         look_at = np.asarray(target.pose.position) + np.array([0.0, 0.0, 0.05])
+        variants = self.variants(moved, target) if moved is not None else []
         return simulate_before_execute(
             candidates,
-            lambda c: self.simulate(c, moved_name, target_name, look_at),
+            lambda c: self.simulate(c, moved_name, target_name, look_at, variants),
             lambda c, outcome: check(outcome.image, task),
             features=lambda c: phi(np.asarray(c.tcp_pose.position), np.asarray(c.tcp_pose.orientation))[0],
+            score=lambda c, outcome: float(np.mean([check(i, task) for i in [outcome.image, *outcome.variant_images]])),
         )
 
     # -- execution in the world ------------------------------------------------------------
