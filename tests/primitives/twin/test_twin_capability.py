@@ -101,3 +101,15 @@ def test_farthest_point_rotations_spread_out():
     picked = farthest_point_rotations(bins, 5, np.random.default_rng(0))
     angles = [2 * math.acos(min(1.0, abs(float(a @ b)))) for i, a in enumerate(picked) for b in picked[i + 1 :]]
     assert min(angles) > math.radians(60)
+
+
+def test_a_robustness_score_orders_the_accepted_candidates():
+    # candidate → how many of three simulations succeeded; all three candidates pass the checker
+    runs = {"fragile": 1, "robust": 3, "middling": 2}
+    ranked = simulate_before_execute(
+        list(runs),
+        simulate=lambda c: runs[c],
+        check=lambda c, successes: successes >= 1,
+        score=lambda c, successes: successes / 3,
+    )
+    assert [r.candidate for r in ranked] == ["robust", "middling", "fragile"]
