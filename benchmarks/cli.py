@@ -128,7 +128,7 @@ def bench_truss(
 @app.command("planning")
 def bench_planning(
     json_out: JsonOption = None,
-    sizes: Annotated[str, typer.Option(help="Comma-separated part counts of the generated worlds.")] = "10,32,100",
+    sizes: Annotated[str, typer.Option(help="Comma-separated part counts of the generated worlds.")] = "10,32,100,1000",
     repeats: Annotated[int, typer.Option(help="Timed samples per size.")] = 5,
     baseline: Annotated[
         bool, typer.Option("--baseline/--no-baseline", help="Also time SkiROS2-style problem generation.")
@@ -218,4 +218,32 @@ def bench_twin(
             json_out=json_out,
             plot=plot,
             baselines=baselines,
+        )
+
+
+@app.command("remote")
+def bench_remote(
+    json_out: JsonOption = None,
+    size: Annotated[int, typer.Option(help="Elements of the served world.")] = 10_000,
+    samples: Annotated[int, typer.Option(help="Timed asks per kind (tells: half as many).")] = 2000,
+    commits: Annotated[int, typer.Option(help="Commits timed to the replicas.")] = 300,
+    tells: Annotated[int, typer.Option(help="Tells per writer process.")] = 1000,
+    kitting: Annotated[
+        bool, typer.Option(help="Also run the kitting lab in one process and in three (minutes).")
+    ] = True,
+    kitting_runs: Annotated[int, typer.Option(help="Kitting runs of each kind (after a warm-up run).", min=1)] = 3,
+) -> None:
+    """The world model and devices across processes over Zenoh on loopback: asks, tells, change latency,
+    throughput, consistency, and a distributed kitting run against an in-process one."""
+    with bad_input(OSError):
+        from benchmarks.remote import run_remote_bench
+
+        run_remote_bench(
+            size=size,
+            samples=samples,
+            commits=commits,
+            tells=tells,
+            kitting=kitting,
+            kitting_runs=kitting_runs,
+            json_out=json_out,
         )

@@ -31,6 +31,9 @@ SNIPPET_FOLDERS = ("ontology", "tasks", "examples")
 
 _FENCE = re.compile(r"^```(\S*)\s*$")
 _MARKER = re.compile(r"^<!--\s*(file|part of):\s*(\S+)\s*-->\s*$")
+#: a Python snippet that runs beside a world-model server (``<!-- beside: wm serve SCENE WORLD -->``) or a
+#: simulation (``<!-- beside: sim serve TASK_OR_SCENE WORLD -->``)
+_BESIDE = re.compile(r"^<!--\s*beside:\s*(wm|sim) serve\s+(\S+)\s+(\S+)\s*-->\s*$")
 _ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
 _LINK = re.compile(r"\]\(([^)\s]+)\)")
 
@@ -44,6 +47,7 @@ class Block:
     lang: str
     text: str
     marker: tuple[str, str] | None  # ("file" | "part of", path) from the line before the fence
+    beside: tuple[str, str, str] | None = None  # (wm | sim, scene, world) of the server a snippet talks to
 
     @property
     def id(self) -> str:
@@ -63,8 +67,10 @@ def code_blocks(doc: Path) -> list[Block]:
         end = next(j for j in range(i + 1, len(lines)) if lines[j].startswith("```"))
         previous = _MARKER.match(lines[i - 1]) if i > 0 else None
         marker = (previous.group(1), previous.group(2)) if previous else None
+        server = _BESIDE.match(lines[i - 1]) if i > 0 else None
+        beside = (server.group(1), server.group(2), server.group(3)) if server else None
         text = "\n".join(lines[i + 1 : end]) + "\n"
-        blocks.append(Block(doc, i + 1, opening.group(1), text, marker))
+        blocks.append(Block(doc, i + 1, opening.group(1), text, marker, beside))
         i = end + 1
     return blocks
 
@@ -95,7 +101,15 @@ def test_the_docs_have_snippets_and_the_readme_shows_only_checked_blocks() -> No
 def test_python_snippet_runs(block: Block, repo_like: Path, request: pytest.FixtureRequest) -> None:
     if "tut:" in block.text:  # the tutorial plugin, installed as its own package
         request.getfixturevalue("monkeypatch").syspath_prepend(str(request.getfixturevalue("tutorial_plugin_site")))
-    code = compile(block.text, block.id, "exec")
+    text = block.text
+    if block.beside is not None:  # the documented port (7447, 7448) becomes the free one the test's server took
+        from tests.remote.conftest import ServerProcess, SimProcess
+
+        kind, scene, world = block.beside
+        server = (ServerProcess if kind == "wm" else SimProcess)(scene, world=world).start()
+        request.addfinalizer(server.stop)
+        text = text.replace("127.0.0.1:7447" if kind == "wm" else "127.0.0.1:7448", f"127.0.0.1:{server.port}")
+    code = compile(text, block.id, "exec")
     exec(code, {"__name__": "__snippet__"})
 
 
