@@ -93,8 +93,11 @@ class ArmMotion:
                 position_tolerance=position_tolerance,
                 rotation_tolerance=rotation_tolerance,
             )
-            if ik.ok and (not collision_free or self.checker.is_valid(ik.q)):
-                return MoveResult(True, q=ik.q)
+            if not ik.ok:
+                continue
+            q = nearest_turn(ik.q, seed, self.robot.lower, self.robot.upper)
+            if not collision_free or self.checker.is_valid(q):
+                return MoveResult(True, q=q)
         reason = "in collision" if ik.ok else ik.message
         return MoveResult(False, "ik", f"no IK solution for the TCP at {_fmt(tcp_pose.position)}: {reason}")
 
@@ -167,6 +170,15 @@ class ArmMotion:
         return self.execute(result.trajectory)
 
 
+def nearest_turn(q: np.ndarray, seed: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """``q`` with each joint turned by whole turns (2π) to lie nearest ``seed`` within the
+    limits: the same tool pose, without a needless swing of a joint that may turn ±2π (an IK
+    solution from a random restart lands in any turn)."""
+    turns = np.round((np.asarray(seed, dtype=float) - q) / (2 * math.pi))
+    out = q + 2 * math.pi * turns
+    return np.where((out >= lower) & (out <= upper), out, q)
+
+
 def _fmt(v: Iterable[float]) -> str:
     return "(" + ", ".join(f"{x:.3f}" for x in v) + ")"
 
@@ -177,7 +189,7 @@ def down_pose(x: float, y: float, z: float, yaw: float = 0.0) -> Pose:
     return Pose((x, y, z), (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))) * flip
 
 
-__all__ = ["GRIPPER_BOX", "TCP_OFFSET", "ArmMotion", "MoveResult", "down_pose"]
+__all__ = ["GRIPPER_BOX", "TCP_OFFSET", "ArmMotion", "MoveResult", "down_pose", "nearest_turn", "pointing_pose"]
 
 
 def pointing_pose(position: tuple[float, float, float], target: tuple[float, float, float]) -> Pose:

@@ -143,12 +143,14 @@ class ReachabilityMap:
         return built
 
     # -- query ---------------------------------------------------------------------------
-    def rotations_near(self, position: np.ndarray, search_range: float = 0.08) -> np.ndarray:
+    def rotations_near(self, position: np.ndarray, search_range: float = 0.08, *, at_least: int = 1) -> np.ndarray:
         """Quaternions of the bins reached in the voxel of ``position``, else in every voxel
-        within ``search_range`` (m) of it (Algorithm 1's query)."""
+        within ``search_range`` (m) of it (Algorithm 1's query). With ``at_least`` > 1 the
+        range's voxels are pooled whenever the position's own voxel holds fewer bins than that:
+        one voxel of a large arm's map holds one or two samples, too few to choose from."""
         key = np.floor(np.asarray(position) / self.voxel).astype(np.int32)
         hit = np.flatnonzero((self.voxels == key).all(axis=1))
-        if len(hit) == 0:
+        if sum(len(self.voxel_bins[i]) for i in hit) < at_least:
             d = np.linalg.norm((self.voxels - key) * self.voxel, axis=1)
             hit = np.flatnonzero(d <= search_range)
         if len(hit) == 0:

@@ -43,6 +43,8 @@ ORIENTATION_TOLERANCE = 0.08
 SEARCH_RANGE = 0.15
 #: planner runs per candidate, the shortest path kept (the thesis: 10)
 PLANNER_RUNS = 3
+#: the longest joint-space path (rad) a placement may take from where the object was shown
+MAX_PATH_LENGTH = 6.0
 #: whether the rule-based placement is one of the N candidates (our addition to the thesis)
 INCLUDE_DEFAULT = True
 #: twins each candidate is simulated in: the nominal one and perturbed ones (sizes, friction, restitution)
@@ -409,7 +411,7 @@ class TwinPipeline:
         self.motion.set_obstacles(self.obstacles(skip=(moved.segment, target.segment)), held=held)
         out: list[Candidate] = []
         target_position = centre + np.array([0.0, 0.0, self.margin(moved)])
-        pool = self.reach.rotations_near(target_position, search_range=SEARCH_RANGE)
+        pool = self.reach.rotations_near(target_position, search_range=SEARCH_RANGE, at_least=6 * n)
         pool = pool[_not_upwards(pool)] if len(pool) else pool
         if len(pool) == 0:
             return out
@@ -438,9 +440,9 @@ class TwinPipeline:
         )
         if not ik.ok or ik.q is None:
             return None
-        _planned, path = self.motion.plan(ik.q, runs=PLANNER_RUNS)
-        if path is None:
-            return None
+        planned, path = self.motion.plan(ik.q, runs=PLANNER_RUNS)
+        if path is None or planned.path_length > MAX_PATH_LENGTH:
+            return None  # unplanned, or a swing of the whole arm to put the object down: not a placement
         reached = self.motion.tcp(ik.q)  # where the arm really puts the TCP, within the tolerances
         return Candidate(reached * tcp_from_object, reached, ik.q, path, tcp_from_object)
 
@@ -545,8 +547,14 @@ class TwinPipeline:
 
     # -- execution in the world ------------------------------------------------------------
     def execute(self, candidate: Candidate) -> tuple[bool, str]:
-        """Move to the candidate's configuration, open the gripper, let it settle, retreat."""
-        moved = self.motion.move_to(candidate.q, runs=1)
+        """Move to the candidate's configuration along its planned path (the shortest of the
+        planner's runs, from where the arm still is; re-planned if the arm has moved since), open
+        the gripper, let it settle, retreat."""
+        q = self.motion.q()
+        if len(candidate.path) and np.allclose(candidate.path[0], q, atol=0.01):
+            moved = self.motion.execute_path(np.vstack([q, candidate.path[1:]]))
+        else:
+            moved = self.motion.move_to(candidate.q, runs=PLANNER_RUNS)
         if not moved.ok:
             return False, moved.message
         # release gently: a little first, so that pads sticking to a light object cannot fling it

@@ -94,6 +94,11 @@ def test_reachability_map_is_stored_and_queried(tmp_path):
     assert len(near) > 0
     assert np.allclose(np.linalg.norm(near, axis=1), 1.0)
     assert loaded.rotations_near(np.array([10.0, 10.0, 10.0])).shape == (0, 4)
+    # a voxel of the map holds a sample or two; asking for more pools the voxels around it
+    occupied = (loaded.voxels[0] + 0.5) * loaded.voxel
+    own = loaded.rotations_near(occupied, search_range=0.3)
+    pooled = loaded.rotations_near(occupied, search_range=0.3, at_least=len(own) + 1)
+    assert len(own) == len(loaded.voxel_bins[0]) and len(pooled) > len(own)
 
 
 def test_farthest_point_rotations_spread_out():
