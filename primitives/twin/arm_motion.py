@@ -26,6 +26,18 @@ from skiros.world.pose import Pose
 TCP_OFFSET = Pose((0.0, 0.0, 0.11))
 #: the gripper body (base and open fingers) as a box on the flange, for the collision checks
 GRIPPER_BOX = Obstacle("gripper", (0.07, 0.21, 0.13), Pose((0.0, 0.0, 0.065)))
+#: the parallel gripper's palm (6 × 20 × 5 cm on the flange) and fingers (8 cm long, 1.2 cm thick)
+PALM_HEIGHT, FINGER_LENGTH, FINGER_THICKNESS = 0.05, 0.08, 0.012
+
+
+def gripper_boxes(opening: float) -> list[Obstacle]:
+    """The gripper as two boxes on the flange, padded 5 mm: the palm, and the fingers as far apart
+    as ``opening`` (m) — narrower than the palm when they hold something."""
+    fingers = (0.04, opening + 2 * FINGER_THICKNESS + 0.01, FINGER_LENGTH)
+    return [
+        Obstacle("gripper_palm", (0.07, 0.21, PALM_HEIGHT + 0.01), Pose((0.0, 0.0, PALM_HEIGHT / 2))),
+        Obstacle("gripper_fingers", fingers, Pose((0.0, 0.0, PALM_HEIGHT + FINGER_LENGTH / 2))),
+    ]
 
 
 @dataclass(frozen=True)
@@ -59,10 +71,14 @@ class ArmMotion:
         self.checker.attach([GRIPPER_BOX])
         self.limits = Limits.from_velocity(robot.velocity_limits, scale=speed, acceleration=2.0)
 
-    def set_obstacles(self, obstacles: Iterable[Obstacle], held: Iterable[Obstacle] = ()) -> None:
-        """The scene's boxes (base frame) and what the gripper holds (flange frame)."""
+    def set_obstacles(
+        self, obstacles: Iterable[Obstacle], held: Iterable[Obstacle] = (), *, opening: float | None = None
+    ) -> None:
+        """The scene's boxes (base frame) and what the gripper holds (flange frame); with
+        ``opening`` the gripper is its palm and fingers that far apart, else one box that holds
+        the open fingers."""
         self.checker.set_obstacles(obstacles)
-        self.checker.attach([GRIPPER_BOX, *held])
+        self.checker.attach([*(gripper_boxes(opening) if opening is not None else [GRIPPER_BOX]), *held])
 
     def q(self) -> np.ndarray:
         return np.asarray(self.arm.joint_positions(), dtype=float)
@@ -189,7 +205,16 @@ def down_pose(x: float, y: float, z: float, yaw: float = 0.0) -> Pose:
     return Pose((x, y, z), (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))) * flip
 
 
-__all__ = ["GRIPPER_BOX", "TCP_OFFSET", "ArmMotion", "MoveResult", "down_pose", "nearest_turn", "pointing_pose"]
+__all__ = [
+    "GRIPPER_BOX",
+    "TCP_OFFSET",
+    "ArmMotion",
+    "MoveResult",
+    "down_pose",
+    "gripper_boxes",
+    "nearest_turn",
+    "pointing_pose",
+]
 
 
 def pointing_pose(position: tuple[float, float, float], target: tuple[float, float, float]) -> Pose:

@@ -20,6 +20,7 @@ from scipy.spatial import ConvexHull, QhullError
 
 from primitives.perception.clusters import euclidean_clusters
 from primitives.perception.mesh_library import COLOURS
+from primitives.perception.planes import PlaneFitError, fit_plane_ransac
 from primitives.perception.rgbd_segmentation import chromaticity, world_cloud
 from skiros.device.physics_sandbox import SandboxImage
 from skiros.world.pose import Pose
@@ -118,17 +119,29 @@ def check(image: SandboxImage, task: Task) -> bool:
 
 
 def _upside_down(image: SandboxImage, moved: np.ndarray, colour: str) -> bool:
-    """Standing (its top face is round, not a line) and closed on top: the top face seen as a
-    filled disc (a bottom), not a ring (a rim around the opening)."""
-    z_top = moved[:, 2].max()
-    cap = moved[moved[:, 2] > z_top - 0.006]
+    """Standing (its top face is round, not a strip) and closed on top: the top face — the plane
+    fitted to the highest 3 cm of its points, so that a cup standing a little askew still shows
+    its whole face — seen as a filled disc (a bottom), not a ring (a rim around the opening)."""
+    upper = moved[moved[:, 2] > moved[:, 2].max() - 0.03]
+    if len(upper) < 8:
+        return False
+    try:
+        plane = fit_plane_ransac(upper, distance=0.004, iterations=200, max_samples=4000)
+    except PlaneFitError:
+        return False
+    if plane.tilt() > math.radians(35.0):
+        return False  # the highest face is a side: lying
+    cap = upper[plane.inliers]
     if len(cap) < 8:
         return False
-    spread = np.sqrt(np.maximum(np.linalg.eigvalsh(np.cov((cap[:, :2] - cap[:, :2].mean(axis=0)).T)), 0.0))
-    standing = spread[0] > 0.55 * spread[1]  # round, not the line along a lying cup's side
-    centre = cap[:, :2].mean(axis=0)
+    # the face's extent in its own plane
+    u = np.cross(plane.normal, (1.0, 0.0, 0.0) if abs(plane.normal[0]) < 0.9 else (0.0, 1.0, 0.0))
+    u /= np.linalg.norm(u)
+    flat = np.stack([(cap - cap.mean(axis=0)) @ u, (cap - cap.mean(axis=0)) @ np.cross(plane.normal, u)], axis=1)
+    spread = np.sqrt(np.maximum(np.linalg.eigvalsh(np.cov(flat.T)), 0.0))
+    standing = spread[0] > 0.55 * spread[1]  # round, not the strip along a lying cup's side
     radius = 2.0 * spread[1]
-    filled = float((np.linalg.norm(cap[:, :2] - centre, axis=1) < 0.5 * radius).mean())
+    filled = float((np.linalg.norm(flat, axis=1) < 0.5 * radius).mean())
     return bool(standing and filled > 0.08)
 
 

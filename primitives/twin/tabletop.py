@@ -408,7 +408,9 @@ class TwinPipeline:
         object_from_tcp = tcp_from_object.inverse()
         held = [Obstacle("held", v3(np.asarray(moved.mesh.size)), (TCP_OFFSET * tcp_from_object))]
         # the target is no obstacle to the plan: touching it is for the twin to judge
-        self.motion.set_obstacles(self.obstacles(skip=(moved.segment, target.segment)), held=held)
+        self.motion.set_obstacles(
+            self.obstacles(skip=(moved.segment, target.segment)), held=held, opening=self.gripper.width()
+        )
         out: list[Candidate] = []
         target_position = centre + np.array([0.0, 0.0, self.margin(moved)])
         pool = self.reach.rotations_near(target_position, search_range=SEARCH_RANGE, at_least=6 * n)
@@ -417,6 +419,10 @@ class TwinPipeline:
             return out
         pool = _with_prior(pool, tcp_from_object, relation, upside_down)
         rotations = perturb(farthest_point_rotations(pool, 6 * n, self.rng), math.radians(3.0), self.rng)
+        # last, should the map's orientations leave fewer than N: the TCP pointing down at four
+        # quarter turns of its yaw (reachable over the whole table, and the fingers turned away
+        # from a neighbour beside the target)
+        rotations = np.vstack([rotations, _down_turns(_yaw_of(self.motion.tcp()))])
         for q_tcp in rotations:
             if len(out) >= n:
                 break
@@ -457,7 +463,9 @@ class TwinPipeline:
         offset = tcp_down.rotate_vector(tcp_from_object.position)  # TCP → object, in the world
         tcp_pose = Pose(v3(p_obj - np.asarray(offset)), tcp_down.orientation)
         held = [Obstacle("held", v3(np.asarray(moved.mesh.size)), TCP_OFFSET * tcp_from_object)]
-        self.motion.set_obstacles(self.obstacles(skip=(moved.segment, target.segment)), held=held)
+        self.motion.set_obstacles(
+            self.obstacles(skip=(moved.segment, target.segment)), held=held, opening=self.gripper.width()
+        )
         return self._reach(tcp_pose * tcp_from_object, tcp_pose, tcp_from_object, tolerant=True)
 
     def simulate(
@@ -601,6 +609,11 @@ def _with_prior(pool: np.ndarray, tcp_from_object: Pose, relation: str, upside_d
     obj = (Rotation.from_quat(pool) * hand).as_matrix()
     keep = obj[:, 2, 2] < -0.7 if upside_down else np.abs(obj[:, 2, :]).max(axis=1) > 0.9
     return pool[keep] if keep.sum() >= 3 else pool
+
+
+def _down_turns(yaw: float) -> np.ndarray:
+    """TCP orientations (x, y, z, w) pointing straight down at ``yaw`` and its quarter turns."""
+    return np.asarray([down_pose(0.0, 0.0, 0.0, yaw + k * math.pi / 2).orientation for k in range(4)])
 
 
 def _small_turns() -> list[tuple[float, float, float, float]]:
