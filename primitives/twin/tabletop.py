@@ -44,7 +44,7 @@ SEARCH_RANGE = 0.15
 #: planner runs per candidate, the shortest path kept (the thesis: 10)
 PLANNER_RUNS = 3
 #: the longest joint-space path (rad) a placement may take from where the object was shown
-MAX_PATH_LENGTH = 6.0
+MAX_PATH_LENGTH = 12.0
 #: whether the rule-based placement is one of the N candidates (our addition to the thesis)
 INCLUDE_DEFAULT = True
 #: twins each candidate is simulated in: the nominal one and perturbed ones (sizes, friction, restitution)
