@@ -97,3 +97,25 @@ def test_the_checker_tells_a_cup_upside_down_from_upright(flip):
     finally:
         sb.release()
     assert math.isfinite(cup.size[2])
+
+
+@pytest.mark.parametrize(("tilt", "upside_down"), [(12.0, True), (90.0, False)])
+def test_the_checker_sees_an_askew_cup_upside_down_and_a_lying_one_not(tilt, upside_down):
+    sb = SimPhysicsSandbox()
+    try:
+        cup = MeshLibrary(np.random.default_rng(0)).generate("cup", "blue").scaled(0.09)
+        sb.add_body(BodySpec("table", (ShapePart("box", (0.5, 0.5, 0.01)),), Pose((0.6, 0.0, -0.01))))
+        sb.add_body(
+            BodySpec(
+                "box", (ShapePart("box", (0.07, 0.07, 0.035), rgba=(*COLOURS["brown"], 1.0)),), Pose((0.6, 0.0, 0.035))
+            )
+        )
+        t = math.radians(tilt)
+        # upside down (half a turn about x), then tilted about y; static, its lowest point on the box
+        turn = Pose((0, 0, 0), (0.0, math.sin(t / 2), 0.0, math.cos(t / 2))) * Pose((0, 0, 0), (1.0, 0.0, 0.0, 0.0))
+        z = 0.07 + cup.size[2] / 2 * math.cos(t) + cup.size[0] / 2 * math.sin(t)
+        sb.add_body(BodySpec("cup", cup.parts, Pose((0.6, 0.0, z), turn.orientation), 0.0))
+        image = sb.render(checker_camera(np.array([0.6, 0.0, 0.1])), CHECKER_INTRINSICS)
+        assert check(image, Task("blue", "brown", "on", upside_down=True)) is upside_down
+    finally:
+        sb.release()
