@@ -137,7 +137,7 @@ class _Body:
 
 
 class SimPhysicsSandbox(PhysicsSandbox):
-    """A :class:`PhysicsSandbox` in its own PyBullet client (DIRECT, 240 Hz, gravity −z)."""
+    """A :class:`~skiros.device.physics_sandbox.PhysicsSandbox` in its own PyBullet client (DIRECT, 240 Hz, gravity −z)."""
 
     def __init__(self, name: str = "twin_physics", *, time_step: float = 1.0 / 240.0, solver_iterations: int = 50):
         super().__init__(name)
