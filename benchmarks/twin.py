@@ -348,7 +348,7 @@ def _report(console: Console, results: dict[str, list[TrialResult]], trials: int
         t41.add_row(
             noun,
             str(len(rows)),
-            f"{np.mean(ours):.1%}",
+            f"{np.mean(ours_ok):.1%}",
             f"{np.mean(rm):.4f}" if rm else "—",
             f"{np.mean([a[3] for a in rows]):.1%}",
             f"{np.mean(rd):.4f}" if rd else "—",
