@@ -61,7 +61,20 @@ class NullRecorder:
         pass
 
 
-class SkillRunner:
+class FailureSource:
+    """A node whose failed runs can explain why a tree failed (:func:`latest_failure`): a skill
+    run, or a timeout that expired while no skill below it was running (between two attempts
+    of a retry)."""
+
+    #: the result of the last run that ended (None: never ended)
+    last_result: SkillResult | None = None
+    #: the sequence number of that end (0: never)
+    finished_seq: int = 0
+    #: for a compound skill that failed because of a child: the child's (deepest) result
+    cause: SkillResult | None = None
+
+
+class SkillRunner(FailureSource):
     """The parameter and condition handling shared by leaf and compound behaviours.
 
     Public attributes for monitors: ``skill_name``, ``description``, ``params`` (the
@@ -93,12 +106,11 @@ class SkillRunner:
         self.description, self.ctx, self.given, self.remap = description, ctx, given, remap
         self.scope, self.recorder = scope, recorder
         self.result, self.params, self.progress = None, {}, None
-        self.last_result: SkillResult | None = None
+        self.last_result = None
         #: sequence numbers of the current run's start and of the last end (0: never)
         self.started_seq = 0
         self.finished_seq = 0
-        #: for a compound skill that failed because of a child: the child's (deepest) result
-        self.cause: SkillResult | None = None
+        self.cause = None
         self._skill_name = ctx.wm.ns.compact(description.iri)
         self._started_with: dict[str, Any] = {}
         self._active = False  # started, and neither finished nor stopped yet
@@ -271,11 +283,15 @@ class SkillRunner:
         self._stop_reason = None
 
 
-def mark_stop(root: py_trees.behaviour.Behaviour, kind: FailureKind, message: str) -> None:
-    """Say why the running skills below ``root`` are about to be stopped (a timeout, not a preempt)."""
+def mark_stop(root: py_trees.behaviour.Behaviour, kind: FailureKind, message: str) -> int:
+    """Say why the running skills below ``root`` are about to be stopped (a timeout, not a
+    preempt); the number of skills marked."""
+    marked = 0
     for node in root.iterate():
         if isinstance(node, SkillRunner) and node._active:
             node._stop_reason = (kind, message)
+            marked += 1
+    return marked
 
 
 def latest_failure(
@@ -289,10 +305,10 @@ def latest_failure(
     first with ``prefer_preempted`` (the whole tree was preempted). A compound skill that
     failed because of a child is explained by that child's result.
     """
-    best: SkillRunner | None = None
-    preempted: SkillRunner | None = None
+    best: FailureSource | None = None
+    preempted: FailureSource | None = None
     for node in root.iterate():
-        if not isinstance(node, SkillRunner):
+        if not isinstance(node, FailureSource):
             continue
         result = node.last_result
         if result is None or result.status is not Status.FAILURE or node.finished_seq <= since:
@@ -436,6 +452,20 @@ class LeafSkillBehaviour(SkillRunner, py_trees.behaviour.Behaviour):
         self._job = None  # a RUNNING outcome: the next tick starts the worker again
         return job.outcome
 
+    def _join(self, job: _Job | None, instance: Skill) -> None:
+        """Wait for a blocking tick still running (it sees ``preempt_requested``), at most the
+        skill's ``stop_timeout``: ``on_end`` or ``on_preempt`` never run beside its ``tick``, and a
+        tree ticked again never has two workers of one skill."""
+        if job is None or not job.thread.is_alive():
+            return
+        job.thread.join(instance.stop_timeout)
+        if job.thread.is_alive():
+            self.ctx.log.error(
+                "the blocking tick of %s did not return within %g s of being stopped; it runs on, its outcome unused",
+                self._skill_name,
+                instance.stop_timeout,
+            )
+
     def terminate(self, new_status: PtStatus) -> None:
         instance = self.instance
         if instance is None:
@@ -445,6 +475,7 @@ class LeafSkillBehaviour(SkillRunner, py_trees.behaviour.Behaviour):
         if new_status is _INVALID:
             instance.preempt_requested = True
             self._stopped()
+            self._join(job, instance)
             try:
                 instance.on_preempt()
             except Exception as exc:
@@ -452,6 +483,7 @@ class LeafSkillBehaviour(SkillRunner, py_trees.behaviour.Behaviour):
             return
         if job is not None and job.thread.is_alive():
             instance.preempt_requested = True  # it failed (a hold-condition) while its tick still runs
+            self._join(job, instance)
         try:
             instance.on_end(self.result or SkillResult(self._skill_name, Status.SUCCESS))
         except Exception as exc:

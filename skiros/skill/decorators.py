@@ -12,18 +12,20 @@ from collections.abc import Iterator
 import py_trees
 from py_trees.common import Status as PtStatus
 
-from skiros.skill.behaviour import Recorder, mark_stop
-from skiros.skill.result import FailureKind
+from skiros.skill.behaviour import FailureSource, Recorder, mark_stop, next_seq
+from skiros.skill.result import FailureKind, SkillResult, Status
 from skiros.skill.skill import SkillContext
 
 _RUNNING, _SUCCESS, _FAILURE, _INVALID = PtStatus.RUNNING, PtStatus.SUCCESS, PtStatus.FAILURE, PtStatus.INVALID
 
 
-class ClockTimeout(py_trees.decorators.Decorator):
+class ClockTimeout(FailureSource, py_trees.decorators.Decorator):
     """Fails when the child runs ``seconds`` or longer by the manager's clock.
 
     The running skills below get ``on_preempt`` and a TIMEOUT result (not PREEMPTED:
-    the task manager can tell a timeout from a stop from outside).
+    the task manager can tell a timeout from a stop from outside). When none runs (the
+    deadline passed between two attempts of a retry) the timeout's own TIMEOUT result
+    explains the failure, not the attempt that failed before it.
     """
 
     def __init__(
@@ -56,7 +58,9 @@ class ClockTimeout(py_trees.decorators.Decorator):
         if self._expired():
             self.timed_out = True
             self.feedback_message = f"timed out after {self.seconds:g} s"
-            mark_stop(self.decorated, FailureKind.TIMEOUT, self.feedback_message)
+            if not mark_stop(self.decorated, FailureKind.TIMEOUT, self.feedback_message):
+                self.finished_seq = next_seq()
+                self.last_result = SkillResult(self.name, Status.FAILURE, FailureKind.TIMEOUT, self.feedback_message)
             self.decorated.stop(_INVALID)
             return _FAILURE
         return self.decorated.status

@@ -17,7 +17,8 @@ results; the implementation only does the work::
 
 A leaf skill whose ``tick`` blocks (a slow computation, a synchronous driver call) sets
 ``blocking = True``: each ``tick`` then runs in a worker thread and the tree sees RUNNING
-until it returns, so neither its own tree nor any other tree stalls.
+until it returns, so neither its own tree nor any other tree stalls. A stopped skill's
+worker is waited for (``stop_timeout``) before ``on_preempt`` or ``on_end`` runs.
 """
 
 from __future__ import annotations
@@ -82,6 +83,10 @@ class Skill(SkillBase):
 
     #: set when the skill is stopped from outside (or fails) while a blocking ``tick`` runs
     preempt_requested: bool = False
+
+    #: seconds (wall time) a stopped skill's blocking ``tick`` is waited for before ``on_end`` or
+    #: ``on_preempt`` runs; a ``tick`` that blocks should return soon after ``preempt_requested``
+    stop_timeout: ClassVar[float] = 5.0
 
     def on_start(self) -> Outcome | None:
         """Called once when the skill starts, after grounding and pre-conditions."""
