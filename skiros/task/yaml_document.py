@@ -34,7 +34,12 @@ class YamlDocument:
 
     def __init__(self, text: str, path: str) -> None:
         self.path = path
-        loader = yaml.SafeLoader(text)
+        try:
+            loader = yaml.SafeLoader(text)  # checks the characters already
+        except yaml.reader.ReaderError as exc:
+            line = text.count("\n", 0, exc.position) + 1
+            character = f"#x{exc.character:04x}" if isinstance(exc.character, int) else repr(exc.character)
+            raise TaskFileError(f"YAML error: unacceptable character {character}: {exc.reason}", path, line) from None
         try:
             root = loader.get_single_node()
             if root is None:
