@@ -4,7 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-all bench lint docs setup
+.PHONY: demo test test-all bench lint docs setup fuzz
 
 setup: $(STAMP)
 
@@ -37,3 +37,11 @@ test-all: lint docs
 
 bench: $(STAMP)
 	$(VENV)/bin/skiros bench wm
+
+# atheris fuzz targets (fuzz/, one per input format), FUZZ_SECONDS each (FUZZ_RUNS: stop a target
+# after that many inputs); prints inputs tried and failures per target; new inputs go to fuzz/corpus
+FUZZ_SECONDS ?= 60
+FUZZ_RUNS ?=
+fuzz: $(STAMP)
+	$(PY) -m pip show atheris >/dev/null 2>&1 || $(PY) -m pip install -q atheris
+	$(PY) -m fuzz --seconds $(FUZZ_SECONDS) $(if $(FUZZ_RUNS),--runs $(FUZZ_RUNS))

@@ -1,0 +1,4 @@
+all:
+- forall: '$p: skiros:Part'
+  then:
+  - :kit skiros:contain $p
