@@ -83,8 +83,11 @@ def replay(target: Target) -> list[str]:
 
 def fuzz(target: Target, argv: list[str] | None = None) -> None:
     """Fuzz ``target`` with atheris (libFuzzer's options and corpus directories in ``argv``)."""
+    import logging
+
     import atheris
 
+    logging.disable(logging.CRITICAL)  # servers log every refusal; a fuzzing process checks answers, not logs
     args = list(sys.argv if argv is None else argv)
     if not any(not a.startswith("-") for a in args[1:]):
         target.corpus.mkdir(parents=True, exist_ok=True)

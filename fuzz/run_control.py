@@ -5,7 +5,6 @@
 
 from __future__ import annotations
 
-import logging
 from types import SimpleNamespace
 
 from fuzz.harness import Check, FakeQuery, Target, fuzz
@@ -16,7 +15,6 @@ def setup() -> Check:
     from skiros.remote.run_channel import RunKeys, RunPublisher
     from skiros.task.run_control import RunControl
 
-    logging.getLogger("skiros").setLevel(logging.CRITICAL)
     keys = RunKeys("lab", "kitting-1")
     posted: list[object] = []
     announcer = SimpleNamespace(

@@ -7,7 +7,6 @@ changes the world: the next input gets a fresh one.
 
 from __future__ import annotations
 
-import logging
 from collections.abc import Callable
 
 from fuzz.harness import Check, FakeQuery, Target, fuzz
@@ -19,7 +18,6 @@ def setup() -> Check:
     from skiros.world import WorldModel
     from skiros.world.scene_io import scene_path
 
-    logging.getLogger("skiros.remote").setLevel(logging.CRITICAL)  # every refusal is logged; the answer is checked
     scene = str(scene_path("kitting_lab.ttl"))
     keys = WorldKeys("lab")
     routes = [f"{keys.asks}/{kind}" for kind in ASK_KINDS] + [keys.tell, keys.log, keys.snapshot, keys.ontology]

@@ -202,6 +202,7 @@ def test_a_server_session_binds_loopback_only(keys: WorldKeys | SimKeys) -> None
 
 
 def test_a_client_session_listens_nowhere() -> None:
+    """Replicas, device proxies, served skill managers and run announcers open client sessions (client_config)."""
     from skiros.remote.keys import WorldAddress
 
     port = free_port()
