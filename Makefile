@@ -43,5 +43,4 @@ bench: $(STAMP)
 FUZZ_SECONDS ?= 60
 FUZZ_RUNS ?=
 fuzz: $(STAMP)
-	$(PY) -m pip show atheris >/dev/null 2>&1 || $(PY) -m pip install -q atheris
 	$(PY) -m fuzz --seconds $(FUZZ_SECONDS) $(if $(FUZZ_RUNS),--runs $(FUZZ_RUNS))
