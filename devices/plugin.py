@@ -1,5 +1,8 @@
 """Entry point of the ``devices`` plugin library: the PyBullet simulator backend.
 
+It also offers the ``town`` backend: a generated town of seed 001 and a Husky-class robot
+(:func:`devices.sim.town_sim.build_town_sim`, options :data:`TOWN_OPTIONS`).
+
 No ``skiros_devices`` hook is implemented: a simulation is more than devices — its
 :class:`devices.sim.PhysicsClock` must drive the skill manager's ticks, which a device list
 cannot hand over. The ``skiros_simulators`` hook offers the ``pybullet`` backend instead: a
@@ -58,6 +61,31 @@ PYBULLET_OPTIONS: dict[str, Any] = {
 }
 
 
+#: the options of a ``simulation:`` section with the ``town`` backend (JSON schema 2020-12)
+TOWN_OPTIONS: dict[str, Any] = {
+    "title": "town simulation",
+    "type": "object",
+    "properties": {
+        "split": {"enum": ["train", "test"]},
+        "town": {"type": "integer", "minimum": 0, "maximum": 9999},
+        "start": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+        "ladar_channels": {"type": "integer", "minimum": 2, "maximum": 64},
+        "ladar_azimuths": {"type": "integer", "minimum": 36, "maximum": 2880},
+        "camera_width": {"type": "integer", "minimum": 32, "maximum": 1280},
+        "camera_height": {"type": "integer", "minimum": 24, "maximum": 960},
+        "base_speed": {"type": "number", "exclusiveMinimum": 0, "maximum": 3},
+    },
+    "additionalProperties": False,
+}
+
+
+def build_town(wm: WorldModel, *, seed: int, **options: Any) -> Simulation:
+    """The town simulation of ``wm``'s robot (:func:`devices.sim.town_sim.build_town_sim`)."""
+    from devices.sim.town_sim import build_town_sim
+
+    return build_town_sim(wm, seed=seed, **options)
+
+
 def build_pybullet(wm: WorldModel, *, seed: int, **options: Any) -> Simulation:
     """The PyBullet simulation of ``wm``: ``robot`` (default: the arm element's model) and the
     other options go to :func:`devices.sim.build_sim`."""
@@ -78,5 +106,10 @@ def skiros_simulators() -> dict[str, SimulatorFactory]:
     return {
         "pybullet": SimulatorFactory(
             build_pybullet, PYBULLET_OPTIONS, "PyBullet in DIRECT mode: the digital twin of the scene and the robot"
-        )
+        ),
+        "town": SimulatorFactory(
+            build_town,
+            TOWN_OPTIONS,
+            "PyBullet in DIRECT mode: a generated town (seed 001) and a Husky-class base with a LADAR, a laser and a camera",
+        ),
     }

@@ -1,4 +1,5 @@
-"""Device interfaces: what primitives may ask of an arm, a gripper, an RGB-D camera, a base.
+"""Device interfaces: what primitives may ask of an arm, a gripper, an RGB-D camera, a range
+scanner, a base.
 
 A simulated device (``devices/sim``) and a real driver implement the same interface, so
 nothing above the device layer changes between them. Commands do not block: they start
@@ -149,6 +150,48 @@ class RGBDCamera(Device, ABC):
 
     @abstractmethod
     def capture(self) -> RGBDFrame: ...
+
+
+@dataclass
+class RangeScan:
+    """One sweep of a range sensor (a 3D LADAR, a 2D laser): ``ranges`` (N,) metres along each
+    ray with NaN where nothing returned within ``max_range`` (or the return dropped out),
+    ``directions`` (N, 3) unit vectors in the sensor frame (x forward, z up), the sensor's pose in
+    the world when it swept, and the time stamp."""
+
+    ranges: np.ndarray
+    directions: np.ndarray
+    sensor_pose: Pose
+    stamp: float
+    max_range: float
+    info: dict[str, object] = field(default_factory=dict)
+
+    def points(self) -> np.ndarray:
+        """The returns as world points (M, 3) (NaN rays left out)."""
+        ok = np.isfinite(self.ranges)
+        local = self.directions[ok] * self.ranges[ok, None]
+        m = self.sensor_pose.as_matrix()
+        return local @ m[:3, :3].T + m[:3, 3]
+
+    def ray_ends(self) -> np.ndarray:
+        """Where every ray ended in the world (N, 3): its return, or ``max_range`` out for no return
+        (what the sensor saw to be free)."""
+        r = np.where(np.isfinite(self.ranges), self.ranges, self.max_range)
+        m = self.sensor_pose.as_matrix()
+        return (self.directions * r[:, None]) @ m[:3, :3].T + m[:3, 3]
+
+
+class RangeScanner(Device, ABC):
+    """A range sensor that sweeps rays (a scanning LADAR, a planar laser) and measures where they hit."""
+
+    kind = "range_scanner"
+
+    @property
+    @abstractmethod
+    def max_range(self) -> float: ...
+
+    @abstractmethod
+    def scan(self) -> RangeScan: ...
 
 
 class MobileBase(Device, ABC):
