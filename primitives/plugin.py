@@ -14,9 +14,21 @@ def skiros_primitives():
     from primitives.motion import MOTION_PRIMITIVES
     from primitives.motion.library_motion import LibraryMotion
     from primitives.perception.services import PERCEPTION_PRIMITIVES as PART_PERCEPTION
+    from primitives.navigation.service import NAVIGATION_PRIMITIVES
+    from primitives.perception.building_templates import BUILDING_PRIMITIVES
     from primitives.perception.tomatoes import PERCEPTION_PRIMITIVES as TOMATO_PERCEPTION
+    from primitives.perception.town_perception import PERCEPTION_PRIMITIVES as TOWN_PERCEPTION
 
-    return [*MOTION_PRIMITIVES, LibraryMotion, *CONTROL_PRIMITIVES, *PART_PERCEPTION, *TOMATO_PERCEPTION]
+    return [
+        *MOTION_PRIMITIVES,
+        LibraryMotion,
+        *CONTROL_PRIMITIVES,
+        *PART_PERCEPTION,
+        *TOMATO_PERCEPTION,
+        *TOWN_PERCEPTION,
+        *NAVIGATION_PRIMITIVES,
+        *BUILDING_PRIMITIVES,
+    ]
 
 
 @hookimpl

@@ -1,0 +1,112 @@
+"""A 2D occupancy grid from range scans: hits where rays returned from above the ground, passes where
+they went through (seen free), for cost maps and for "is that place in view".
+
+The town's ground is flat, so a return lower than ``ground_height`` is ground (the ray's end is
+free, traversable) and a higher one an obstacle. Rays are rasterized by sampling every half cell
+along them (numpy, vectorized); each sample counts half a pass.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class GridFrame:
+    """A square grid: the world position of cell (0, 0)'s corner, the cell size (m), rows × cols.
+    Row index grows with y, column index with x."""
+
+    x0: float
+    y0: float
+    resolution: float
+    rows: int
+    cols: int
+
+    @classmethod
+    def around(cls, x: float, y: float, half_size: float = 80.0, resolution: float = 0.5) -> GridFrame:
+        n = int(math.ceil(2 * half_size / resolution))
+        return cls(x - half_size, y - half_size, resolution, n, n)
+
+    def cells(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(rows, cols) of world points (N, 2) (not clipped)."""
+        xy = np.atleast_2d(xy)
+        return (
+            np.floor((xy[:, 1] - self.y0) / self.resolution).astype(int),
+            np.floor((xy[:, 0] - self.x0) / self.resolution).astype(int),
+        )
+
+    def inside(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        return (rows >= 0) & (rows < self.rows) & (cols >= 0) & (cols < self.cols)
+
+    def centres(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        return np.stack(
+            [self.x0 + (np.asarray(cols) + 0.5) * self.resolution, self.y0 + (np.asarray(rows) + 0.5) * self.resolution],
+            axis=-1,
+        )
+
+    def mesh(self) -> np.ndarray:
+        """(rows, cols, 2) world centres of every cell."""
+        r, c = np.mgrid[0 : self.rows, 0 : self.cols]
+        return self.centres(r, c)
+
+
+@dataclass
+class OccupancyGrid:
+    """Evidence per cell: ``hits`` (obstacle returns) and ``passes`` (rays through it)."""
+
+    frame: GridFrame
+    ground_height: float = 0.2
+    hits: np.ndarray = field(init=False)
+    passes: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.hits = np.zeros((self.frame.rows, self.frame.cols), dtype=np.float32)
+        self.passes = np.zeros((self.frame.rows, self.frame.cols), dtype=np.float32)
+
+    def integrate(self, origin: np.ndarray, ends: np.ndarray, returned: np.ndarray, free_range: float = 30.0) -> None:
+        """One scan: rays from ``origin`` (3,) to ``ends`` (N, 3); ``returned`` marks real returns
+        (else the ray reached its maximum range). Free space is counted up to ``free_range``."""
+        f = self.frame
+        origin = np.asarray(origin, dtype=float)
+        ends = np.asarray(ends, dtype=float)
+        obstacle = returned & (ends[:, 2] > self.ground_height)
+        rays = ends[:, :2] - origin[:2]
+        length = np.linalg.norm(rays, axis=1)
+        reach = np.minimum(length, free_range)
+        step = f.resolution / 2
+        n = int(math.ceil(free_range / step))
+        t = (np.arange(n) + 0.5) * step
+        frac = t[None, :] / np.maximum(length[:, None], 1e-9)
+        keep = t[None, :] < (reach[:, None] - np.where(obstacle, f.resolution, 0.0)[:, None])
+        pts = origin[None, None, :2] + frac[..., None] * rays[:, None, :]
+        rows, cols = f.cells(pts[keep])
+        ok = f.inside(rows, cols)
+        self.passes += np.bincount(rows[ok] * f.cols + cols[ok], minlength=f.rows * f.cols).reshape(f.rows, f.cols) * 0.5
+        hr, hc = f.cells(ends[obstacle, :2])
+        ok = f.inside(hr, hc)
+        np.add.at(self.hits, (hr[ok], hc[ok]), 1.0)
+
+    def occupied(self) -> np.ndarray:
+        """Cells with obstacle returns that most rays do not pass through."""
+        return (self.hits >= 1) & (self.hits * 2.0 >= self.passes * 0.3)
+
+    def free(self) -> np.ndarray:
+        return (self.passes >= 2) & ~self.occupied()
+
+    def seen(self) -> np.ndarray:
+        return (self.passes + self.hits) > 0
+
+    def free_share(self, xy: np.ndarray) -> float:
+        """The share of points (N, 2) that lie in cells seen free."""
+        if len(xy) == 0:
+            return 0.0
+        rows, cols = self.frame.cells(xy)
+        ok = self.frame.inside(rows, cols)
+        free = self.free()
+        return float(np.mean(np.where(ok, free[np.clip(rows, 0, self.frame.rows - 1), np.clip(cols, 0, self.frame.cols - 1)], False)))
+
+
+__all__ = ["GridFrame", "OccupancyGrid"]

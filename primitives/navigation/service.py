@@ -1,0 +1,147 @@
+"""The ``navigation_map`` primitive: the robot's grid map, cost maps, paths, and driving the base.
+
+The grid (an :class:`~primitives.navigation.occupancy.OccupancyGrid` centred where the robot first
+integrates a scan) is robot state, as a scrolling map of seed 001's attention level is: the
+primitive keeps it and a skill feeds it with every observation; the world model holds the semantic
+objects, walls and predictions (grids do not belong in a graph). Cost maps are computed on demand
+from the grid, predicted building outlines and a preference layer the skill gives, and planned on
+with :mod:`~primitives.navigation.paths`. "In view" answers whether a place is within range,
+inside the camera's field of view and not hidden behind anything the grid knows.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from primitives.control import DevicePrimitive
+from primitives.navigation.costmap import CostWeights, combine
+from primitives.navigation.occupancy import GridFrame, OccupancyGrid
+from primitives.navigation.paths import CostField, cost_field, smooth
+from skiros.device.interfaces import MobileBase, Motion, RangeScan
+from skiros.device.manager import DeviceManager
+from skiros.primitive.errors import PrimitiveError
+from skiros.world.pose import Pose
+
+
+class NavigationMap(DevicePrimitive):
+    """Grid map, cost maps and paths; drives the base along a path."""
+
+    name = "navigation_map"
+    kind = "base"
+    interface = MobileBase
+
+    def __init__(self, devices: DeviceManager) -> None:
+        super().__init__(devices)
+        self.grid: OccupancyGrid | None = None
+        self.half_size = 80.0
+        self.resolution = 0.5
+        self.robot_radius = 0.55
+
+    # -- the map ------------------------------------------------------------------------
+    def reset(self) -> None:
+        self.grid = None
+
+    def _grid(self, x: float, y: float) -> OccupancyGrid:
+        if self.grid is None:
+            self.grid = OccupancyGrid(GridFrame.around(x, y, self.half_size, self.resolution))
+        return self.grid
+
+    def integrate(self, *scans: RangeScan | None) -> None:
+        """Add range scans to the grid (rays pass through free space, returns above ground occupy)."""
+        for scan in scans:
+            if scan is None:
+                continue
+            origin = np.asarray(scan.sensor_pose.position)
+            grid = self._grid(float(origin[0]), float(origin[1]))
+            grid.integrate(origin, scan.ray_ends(), np.isfinite(scan.ranges), free_range=min(30.0, scan.max_range))
+
+    @property
+    def frame(self) -> GridFrame:
+        if self.grid is None:
+            raise PrimitiveError("navigation_map: no scan integrated yet")
+        return self.grid.frame
+
+    def free_share(self, xy: np.ndarray) -> float:
+        return self.grid.free_share(np.asarray(xy)) if self.grid is not None else 0.0
+
+    def in_view(
+        self,
+        xy: tuple[float, float],
+        sensor_pose: Pose,
+        *,
+        max_range: float,
+        half_fov: float,
+        clearance: float = 1.0,
+    ) -> bool:
+        """Is ``xy`` within ``max_range`` of the sensor, within ±``half_fov`` of its heading (the
+        optical axis projected on the ground), and not behind an occupied cell of the grid (the last
+        ``clearance`` metres before it excepted: the object itself occupies them)?"""
+        if self.grid is None:
+            return False
+        m = sensor_pose.as_matrix()
+        origin = m[:2, 3]
+        axis = m[:2, 2] if abs(m[2, 2]) < 0.9 else m[:2, 0]  # an optical frame looks along z
+        d = np.asarray(xy, dtype=float) - origin
+        dist = float(np.linalg.norm(d))
+        if dist > max_range or dist < 0.5:
+            return False
+        heading = math.atan2(axis[1], axis[0])
+        bearing = math.atan2(d[1], d[0])
+        if abs((bearing - heading + math.pi) % (2 * math.pi) - math.pi) > half_fov:
+            return False
+        n = max(2, int((dist - clearance) / (self.resolution / 2)))
+        t = np.linspace(0.0, max(dist - clearance, 0.0) / dist, n)[1:]
+        line = origin[None, :] + t[:, None] * d[None, :]
+        rows, cols = self.grid.frame.cells(line)
+        ok = self.grid.frame.inside(rows, cols)
+        return not bool(self.grid.occupied()[rows[ok], cols[ok]].any())
+
+    # -- cost maps and paths --------------------------------------------------------------
+    def cost_map(
+        self,
+        *,
+        predicted_outlines: Sequence[np.ndarray] = (),
+        preference: np.ndarray | None = None,
+        weights: CostWeights = CostWeights(),
+        keep_free: Sequence[tuple[float, float]] = (),
+    ) -> np.ndarray:
+        if self.grid is None:
+            raise PrimitiveError("navigation_map: no scan integrated yet")
+        g = self.grid
+        return combine(
+            g.frame,
+            g.occupied(),
+            g.seen(),
+            predicted_outlines=predicted_outlines,
+            preference=preference,
+            weights=weights,
+            robot_radius=self.robot_radius,
+            keep_free=keep_free,
+        )
+
+    def cost_field(self, cost: np.ndarray, start: tuple[float, float]) -> CostField:
+        return cost_field(self.frame, cost, start)
+
+    def path(self, field: CostField, cost: np.ndarray, goal: tuple[float, float]) -> list[tuple[float, float]]:
+        """The smoothed minimum-cost path from the field's start to ``goal`` ([] when unreachable)."""
+        raw = field.path_to(goal)
+        return smooth(raw, self.frame, cost) if raw else []
+
+    # -- the base ---------------------------------------------------------------------------
+    def pose(self, base: str | None = None) -> Pose:
+        return self.device(base).pose()
+
+    def follow(self, path: Sequence[tuple[float, float]], base: str | None = None) -> Motion:
+        """Drive the base through the path's points."""
+        return self.device(base).follow_path([Pose((float(x), float(y), 0.0)) for x, y in path])
+
+    def stop(self, base: str | None = None) -> None:
+        self.device(base).stop()
+
+
+NAVIGATION_PRIMITIVES = (NavigationMap,)
+
+__all__ = ["NAVIGATION_PRIMITIVES", "NavigationMap"]
