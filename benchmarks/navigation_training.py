@@ -40,10 +40,10 @@ def relations_path(folder: Path = MODEL_DIR) -> Path:
 def street_poses(town: object, count: int, rng: np.random.Generator) -> list[tuple[float, float, float]]:
     """Robot poses (x, y, yaw) at least 1.5 m from any obstacle, headings random."""
     out: list[tuple[float, float, float]] = []
-    h = getattr(town, "half_size")
+    h = town.half_size
     while len(out) < count:
         x, y = rng.uniform(-h, h, 2)
-        if getattr(town, "obstacle_distance")(np.array([[x, y]]))[0] > 1.5:
+        if town.obstacle_distance(np.array([[x, y]]))[0] > 1.5:
             out.append((float(x), float(y), float(rng.uniform(-math.pi, math.pi))))
     return out
 
@@ -90,7 +90,9 @@ def train_models(
     classifier = train_scene_classifier(images, seed=seed)
     classifier.save(classifier_path(folder))
     if progress is not None:
-        progress(f"scene classifier: pixel accuracy {classifier.accuracy:.2f} on held-out images ({time.perf_counter() - t0:.0f} s)")
+        progress(
+            f"scene classifier: pixel accuracy {classifier.accuracy:.2f} on held-out images ({time.perf_counter() - t0:.0f} s)"
+        )
     relations = train_relations(relation_examples, seed=seed)
     relations.save(relations_path(folder))
     if progress is not None:

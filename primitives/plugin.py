@@ -13,9 +13,9 @@ def skiros_primitives():
     from primitives.control import CONTROL_PRIMITIVES
     from primitives.motion import MOTION_PRIMITIVES
     from primitives.motion.library_motion import LibraryMotion
-    from primitives.perception.services import PERCEPTION_PRIMITIVES as PART_PERCEPTION
     from primitives.navigation.service import NAVIGATION_PRIMITIVES
     from primitives.perception.building_templates import BUILDING_PRIMITIVES
+    from primitives.perception.services import PERCEPTION_PRIMITIVES as PART_PERCEPTION
     from primitives.perception.tomatoes import PERCEPTION_PRIMITIVES as TOMATO_PERCEPTION
     from primitives.perception.town_perception import PERCEPTION_PRIMITIVES as TOWN_PERCEPTION
 

@@ -7,6 +7,7 @@ from skills.common.basic import ClearRelation, Log, SetRelation, Wait
 from skills.common.wm_pick_place import WmPick, WmPlace
 from skills.greenhouse import ONTOLOGY as GREENHOUSE_ONTOLOGY
 from skills.kitting import ONTOLOGY as KITTING_ONTOLOGY
+from skills.navigation import ONTOLOGY as NAVIGATION_ONTOLOGY
 from skills.kitting import skills as kitting_skills
 from skiros.plugins import hookimpl
 
@@ -16,12 +17,12 @@ MOTION_ONTOLOGY = COMMON_ONTOLOGY.with_name("motion.owl")
 
 @hookimpl
 def skiros_ontology_dirs():
-    return [COMMON_ONTOLOGY.parent, GREENHOUSE_ONTOLOGY.parent, KITTING_ONTOLOGY.parent]
+    return [COMMON_ONTOLOGY.parent, GREENHOUSE_ONTOLOGY.parent, KITTING_ONTOLOGY.parent, NAVIGATION_ONTOLOGY.parent]
 
 
 @hookimpl
 def skiros_ontology_files():
-    return [COMMON_ONTOLOGY, MOTION_ONTOLOGY, GREENHOUSE_ONTOLOGY, KITTING_ONTOLOGY]
+    return [COMMON_ONTOLOGY, MOTION_ONTOLOGY, GREENHOUSE_ONTOLOGY, KITTING_ONTOLOGY, NAVIGATION_ONTOLOGY]
 
 
 @hookimpl
@@ -29,6 +30,7 @@ def skiros_skills():
     from skills.common.motion import SKILLS as MOTION_SKILLS
     from skills.greenhouse.detection import SKILLS as GREENHOUSE_DETECTION
     from skills.greenhouse.tasking import SKILLS as GREENHOUSE_TASKING
+    from skills.navigation.skills import SKILLS as NAVIGATION_SKILLS
 
     return [
         Wait,
@@ -41,4 +43,5 @@ def skiros_skills():
         *GREENHOUSE_DETECTION,
         *GREENHOUSE_TASKING,
         *kitting_skills(),
+        *NAVIGATION_SKILLS,
     ]

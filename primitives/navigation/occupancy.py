@@ -27,7 +27,7 @@ class GridFrame:
 
     @classmethod
     def around(cls, x: float, y: float, half_size: float = 80.0, resolution: float = 0.5) -> GridFrame:
-        n = int(math.ceil(2 * half_size / resolution))
+        n = math.ceil(2 * half_size / resolution)
         return cls(x - half_size, y - half_size, resolution, n, n)
 
     def cells(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -43,7 +43,10 @@ class GridFrame:
 
     def centres(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         return np.stack(
-            [self.x0 + (np.asarray(cols) + 0.5) * self.resolution, self.y0 + (np.asarray(rows) + 0.5) * self.resolution],
+            [
+                self.x0 + (np.asarray(cols) + 0.5) * self.resolution,
+                self.y0 + (np.asarray(rows) + 0.5) * self.resolution,
+            ],
             axis=-1,
         )
 
@@ -77,14 +80,16 @@ class OccupancyGrid:
         length = np.linalg.norm(rays, axis=1)
         reach = np.minimum(length, free_range)
         step = f.resolution / 2
-        n = int(math.ceil(free_range / step))
+        n = math.ceil(free_range / step)
         t = (np.arange(n) + 0.5) * step
         frac = t[None, :] / np.maximum(length[:, None], 1e-9)
         keep = t[None, :] < (reach[:, None] - np.where(obstacle, f.resolution, 0.0)[:, None])
         pts = origin[None, None, :2] + frac[..., None] * rays[:, None, :]
         rows, cols = f.cells(pts[keep])
         ok = f.inside(rows, cols)
-        self.passes += np.bincount(rows[ok] * f.cols + cols[ok], minlength=f.rows * f.cols).reshape(f.rows, f.cols) * 0.5
+        self.passes += (
+            np.bincount(rows[ok] * f.cols + cols[ok], minlength=f.rows * f.cols).reshape(f.rows, f.cols) * 0.5
+        )
         hr, hc = f.cells(ends[obstacle, :2])
         ok = f.inside(hr, hc)
         np.add.at(self.hits, (hr[ok], hc[ok]), 1.0)
@@ -106,7 +111,11 @@ class OccupancyGrid:
         rows, cols = self.frame.cells(xy)
         ok = self.frame.inside(rows, cols)
         free = self.free()
-        return float(np.mean(np.where(ok, free[np.clip(rows, 0, self.frame.rows - 1), np.clip(cols, 0, self.frame.cols - 1)], False)))
+        return float(
+            np.mean(
+                np.where(ok, free[np.clip(rows, 0, self.frame.rows - 1), np.clip(cols, 0, self.frame.cols - 1)], False)
+            )
+        )
 
 
 __all__ = ["GridFrame", "OccupancyGrid"]

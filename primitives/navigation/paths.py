@@ -7,6 +7,7 @@ line-of-sight smoothing over cells whose cost does not rise (a Theta*-like post-
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,7 +51,9 @@ def cost_field(frame: GridFrame, cost: np.ndarray, start_xy: tuple[float, float]
     return CostField(frame, cumulative, mcp, start)
 
 
-def smooth(path: list[tuple[float, float]], frame: GridFrame, cost: np.ndarray, slack: float = 1.15) -> list[tuple[float, float]]:
+def smooth(
+    path: list[tuple[float, float]], frame: GridFrame, cost: np.ndarray, slack: float = 1.15
+) -> list[tuple[float, float]]:
     """Drop waypoints a straight line can skip: the line must cross no cell costlier than
     ``slack`` × the costliest cell of the skipped stretch."""
     if len(path) < 3:
@@ -76,7 +79,7 @@ def smooth(path: list[tuple[float, float]], frame: GridFrame, cost: np.ndarray, 
 
 
 def path_length(path: list[tuple[float, float]]) -> float:
-    return float(sum(np.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(path, path[1:], strict=False)))
+    return float(sum(np.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(path)))
 
 
 __all__ = ["CostField", "cost_field", "path_length", "smooth"]

@@ -105,7 +105,7 @@ class NavigationMap(DevicePrimitive):
         *,
         predicted_outlines: Sequence[np.ndarray] = (),
         preference: np.ndarray | None = None,
-        weights: CostWeights = CostWeights(),
+        weights: CostWeights | None = None,
         keep_free: Sequence[tuple[float, float]] = (),
     ) -> np.ndarray:
         if self.grid is None:
@@ -117,10 +117,14 @@ class NavigationMap(DevicePrimitive):
             g.seen(),
             predicted_outlines=predicted_outlines,
             preference=preference,
-            weights=weights,
+            weights=weights or CostWeights(),
             robot_radius=self.robot_radius,
             keep_free=keep_free,
         )
+
+    def weights(self, **changes: float) -> CostWeights:
+        """The layers' weights, some changed (``cover=1.5`` for "covertly")."""
+        return CostWeights(**{**CostWeights().__dict__, **changes})
 
     def cost_field(self, cost: np.ndarray, start: tuple[float, float]) -> CostField:
         return cost_field(self.frame, cost, start)

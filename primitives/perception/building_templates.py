@@ -175,7 +175,7 @@ def match_building(
             plo, phi = p.min(axis=0), p.max(axis=0)
             y_shift = (lo[1] - plo[1]) if away > 0 else (hi[1] - phi[1])
             for x_shift in (lo[0] - plo[0], hi[0] - phi[0]):
-                placed = p + (x_shift, y_shift)
+                placed = p + np.array((x_shift, y_shift))
                 _, dist = closest_on_outline(local, placed)
                 starts.append((float(np.mean(dist**2)) + free_weight * free(placed) + AREA_WEIGHT * area, name, placed))
     starts.sort(key=lambda item: item[0])
@@ -232,4 +232,14 @@ class BuildingTemplates(Primitive):
 
 BUILDING_PRIMITIVES = (BuildingTemplates,)
 
-__all__ = ["BUILDING_PRIMITIVES", "TEMPLATES", "BuildingTemplates", "TemplateFit", "closest_on_outline", "coverage", "fit_error", "match_building", "register"]
+__all__ = [
+    "BUILDING_PRIMITIVES",
+    "TEMPLATES",
+    "BuildingTemplates",
+    "TemplateFit",
+    "closest_on_outline",
+    "coverage",
+    "fit_error",
+    "match_building",
+    "register",
+]

@@ -155,7 +155,7 @@ def train_scene_classifier(
 
     if len(images) < 2:
         raise ValueError("training the scene classifier needs at least two images")
-    n_test = max(1, int(round(len(images) * held_out)))
+    n_test = max(1, round(len(images) * held_out))
     train, test = images[:-n_test], images[-n_test:]
     xs, ys, ws = [], [], []
     for rgb, labels in train:

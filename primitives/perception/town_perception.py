@@ -143,14 +143,17 @@ class TownPerception(DevicePrimitive):
         walls = [w for k, xy in enumerate(structure) for w in fit_walls(xy, max_walls=4, seed=self._frames * 100 + k)]
         t4 = time.perf_counter()
         seconds = {"sense": t1 - t0, "classify": t2 - t1, "clusters": t3 - t2, "walls": t4 - t3, "total": t4 - t0}
-        return Observation(
-            frame.stamp, scan, low_scan, objects, walls, frame.camera_pose, cam.intrinsics, seconds
-        )
+        return Observation(frame.stamp, scan, low_scan, objects, walls, frame.camera_pose, cam.intrinsics, seconds)
 
 
 def _observation(c: PointCluster, posterior: np.ndarray) -> ObjectObservation:
     return ObjectObservation(
-        c.centre, c.extent, c.height, len(c.points), tuple(float(v) for v in c.label_counts), tuple(map(float, posterior))
+        c.centre,
+        c.extent,
+        c.height,
+        len(c.points),
+        tuple(float(v) for v in c.label_counts),
+        tuple(map(float, posterior)),
     )
 
 

@@ -65,9 +65,7 @@ def fit_walls(
     for _ in range(max_walls):
         if len(rest) < min_points:
             break
-        model, inliers = ransac(
-            rest, LineModelND, min_samples=2, residual_threshold=threshold, max_trials=60, rng=rng
-        )
+        model, inliers = ransac(rest, LineModelND, min_samples=2, residual_threshold=threshold, max_trials=60, rng=rng)
         if model is None or inliers is None or inliers.sum() < min_points:
             break
         origin, direction = model.origin, model.direction
@@ -93,7 +91,10 @@ def _collinear(w: Wall, v: Wall, angle: float, offset: float) -> bool:
     cos = abs(float(w.direction @ v.direction))
     if cos < math.cos(angle):
         return False
-    return float(w.distance(np.array([v.a, v.b])).max()) <= offset or float(v.distance(np.array([w.a, w.b])).max()) <= offset
+    return (
+        float(w.distance(np.array([v.a, v.b])).max()) <= offset
+        or float(v.distance(np.array([w.a, w.b])).max()) <= offset
+    )
 
 
 def _join(w: Wall, v: Wall) -> Wall:
@@ -119,7 +120,12 @@ def _overlap_or_near(w: Wall, v: Wall, gap: float) -> bool:
 
 
 def merge_walls(
-    known: Sequence[Wall], new: Sequence[Wall], *, angle: float = math.radians(12), offset: float = 0.5, gap: float = 1.5
+    known: Sequence[Wall],
+    new: Sequence[Wall],
+    *,
+    angle: float = math.radians(12),
+    offset: float = 0.5,
+    gap: float = 1.5,
 ) -> list[Wall]:
     """``known`` with ``new`` folded in: collinear walls that overlap or nearly meet become one."""
     walls = list(known)

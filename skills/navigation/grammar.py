@@ -147,7 +147,13 @@ def _stay(r: Relation) -> str:
     return f"stay to the {r.relation.split('_')[0]} of {_phrase(r.landmark)}"
 
 
-_WORDS = {"left_of": "to the left of", "right_of": "to the right of", "behind": "behind", "in_front_of": "in front of", "near": "near"}
+_WORDS = {
+    "left_of": "to the left of",
+    "right_of": "to the right of",
+    "behind": "behind",
+    "in_front_of": "in front of",
+    "near": "near",
+}
 
 
 def _phrase(o: ObjectRef) -> str:
@@ -223,7 +229,9 @@ class _ToCommand(Transformer):  # type: ignore[type-arg]
 
     def side_constraint(self, items: list[Any]) -> Relation:
         if items[0] not in ("left", "right"):
-            raise ValueError(f"an action constraint keeps to the left or the right of a landmark, not to its {items[0]}")
+            raise ValueError(
+                f"an action constraint keeps to the left or the right of a landmark, not to its {items[0]}"
+            )
         return Relation(f"{items[0]}_of", items[1])
 
     def around_constraint(self, items: list[Any]) -> Relation:
@@ -322,7 +330,11 @@ def parse_command(text: str) -> Command:
         token = getattr(exc, "token", None)
         at_end = token is not None and getattr(token, "type", "") == "$END"
         if isinstance(exc, UnexpectedEOF) or at_end or pos is None or pos < 0 or pos >= len(source):
-            raise CommandError(f"the command ends too early: '{source}' (after the last word something is missing)", source, len(source)) from None
+            raise CommandError(
+                f"the command ends too early: '{source}' (after the last word something is missing)",
+                source,
+                len(source),
+            ) from None
         word = source[pos:].split(" ", 1)[0]
         expected = ""
         if isinstance(exc, UnexpectedToken):
@@ -330,7 +342,9 @@ def parse_command(text: str) -> Command:
             expected = f" (expected {', '.join(names)})"
         elif isinstance(exc, UnexpectedCharacters):
             expected = " (a word the command language does not know)"
-        raise CommandError(f"column {column}: unexpected word '{word}'{expected} in '{source}'", source, column) from None
+        raise CommandError(
+            f"column {column}: unexpected word '{word}'{expected} in '{source}'", source, column
+        ) from None
     try:
         return _ToCommand().transform(tree)
     except Exception as exc:  # lark wraps errors raised in the transformer
@@ -346,4 +360,14 @@ def _readable(terminal: str) -> str:
     return f"'{value}'" if pattern.type == "str" else terminal.lower()
 
 
-__all__ = ["OBJECTS", "REGIONS", "RELATIONS", "Command", "CommandError", "Goal", "ObjectRef", "Relation", "parse_command"]
+__all__ = [
+    "OBJECTS",
+    "REGIONS",
+    "RELATIONS",
+    "Command",
+    "CommandError",
+    "Goal",
+    "ObjectRef",
+    "Relation",
+    "parse_command",
+]

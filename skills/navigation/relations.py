@@ -76,7 +76,12 @@ class RelationModels:
     accuracy: dict[str, float] = field(default_factory=dict)
 
     def probability(
-        self, relation: str, points: np.ndarray, landmark: Footprint, viewpoint: tuple[float, float], heading: float | None = None
+        self,
+        relation: str,
+        points: np.ndarray,
+        landmark: Footprint,
+        viewpoint: tuple[float, float],
+        heading: float | None = None,
     ) -> np.ndarray:
         """p(relation holds) for each point (N, 2)."""
         if relation not in self.models:

@@ -1,0 +1,159 @@
+"""Symbol grounding with spatial constraints, and prediction from linguistic context (seed 001 §7.2, §6.2).
+
+A symbol's candidates start from their label probability ``p_o(L)`` (perception's distribution);
+each goal-constraint multiplies in ``Σ_o' p(ψ_γ = o') p(r_γ | φ(x, y, o, o'))`` with the landmark's
+own distribution grounded first (innermost constraints first: constraints propagate from the
+landmarks that only their labels constrain) and the learned relation
+(:mod:`skills.navigation.relations`); ``and`` multiplies, ``or`` takes ``1 − Π(1 − p)``. The best
+score is the confidence: how well the answer satisfies label and constraints. When it is low the
+world model is inconsistent with the command, and :func:`predict_location` proposes where an
+object of the goal's label would best satisfy the constraints (§6.2), for the skill to hypothesize.
+The joint grounding of goal and action-constraint landmark re-weights pairs by the cost of their
+paths (:func:`joint`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from skills.navigation.grammar import ObjectRef
+from skills.navigation.relations import RelationModels
+from skills.navigation.town_model import Candidate
+
+
+@dataclass(frozen=True)
+class Viewpoint:
+    """The robot's pose when the command was given (relations are seen from there)."""
+
+    x: float
+    y: float
+    yaw: float
+
+    @property
+    def xy(self) -> tuple[float, float]:
+        return self.x, self.y
+
+
+def relation_probability(
+    models: RelationModels, relation: str, points: np.ndarray, landmark: Candidate, view: Viewpoint
+) -> np.ndarray:
+    heading = view.yaw if landmark.kind == "robot" else None
+    return models.probability(relation, points, landmark.footprint, view.xy, heading)
+
+
+def ground(
+    ref: ObjectRef, pool: Sequence[Candidate], models: RelationModels, view: Viewpoint, *, floor: float = 0.05
+) -> dict[str, float]:
+    """Score (unnormalized: label probability × constraint satisfaction) of each candidate for ``ref``."""
+    scores = {c.id: c.p(ref.label) for c in pool if c.p(ref.label) >= floor}
+    if not ref.constraints or not scores:
+        return scores
+    by_id = {c.id: c for c in pool}
+    parts: list[dict[str, float]] = []
+    for rel in ref.constraints:
+        land = ground(rel.landmark, pool, models, view, floor=floor)
+        top = sorted(land.items(), key=lambda kv: -kv[1])[:5]
+        total = sum(s for _, s in top) or 1.0
+        part: dict[str, float] = {}
+        for cid in scores:
+            c = by_id[cid]
+            acc = 0.0
+            for lid, s in top:
+                if lid == cid:
+                    continue
+                acc += (s / total) * float(
+                    relation_probability(models, rel.relation, c.centre[None], by_id[lid], view)[0]
+                )
+            part[cid] = acc * max((s for _, s in top), default=0.0)
+        parts.append(part)
+    out = {}
+    for cid, prior in scores.items():
+        values = [p[cid] for p in parts]
+        sat = float(np.prod(values)) if ref.op == "and" else 1.0 - float(np.prod([1.0 - v for v in values]))
+        out[cid] = prior * sat
+    return out
+
+
+def best(scores: dict[str, float]) -> tuple[str | None, float]:
+    if not scores:
+        return None, 0.0
+    cid = max(scores, key=lambda k: scores[k])
+    return cid, scores[cid]
+
+
+def predict_location(
+    ref: ObjectRef,
+    pool: Sequence[Candidate],
+    models: RelationModels,
+    view: Viewpoint,
+    cells: np.ndarray,
+    allowed: np.ndarray,
+    *,
+    closeness: float = 0.04,
+) -> tuple[np.ndarray | None, float]:
+    """Where an object for ``ref`` best satisfies its constraints: the allowed cell (rows of
+    ``cells`` (N, 2)) maximizing the constraints' probability minus ``closeness`` × the distance
+    to the landmarks (the nearest place that fits, as a person would point). (None, 0) when
+    ``ref`` has no constraint or no landmark."""
+    if not ref.constraints or not allowed.any():
+        return None, 0.0
+    by_id = {c.id: c for c in pool}
+    pts = cells[allowed]
+    total = np.ones(len(pts)) if ref.op == "and" else np.zeros(len(pts))
+    near = np.zeros(len(pts))
+    for rel in ref.constraints:
+        lid, score = best(ground(rel.landmark, pool, models, view))
+        if lid is None:
+            return None, 0.0
+        p = relation_probability(models, rel.relation, pts, by_id[lid], view) * min(1.0, score)
+        total = total * p if ref.op == "and" else 1.0 - (1.0 - total) * (1.0 - p)
+        near += by_id[lid].footprint.distance(pts)
+    value = total - closeness * near
+    k = int(np.argmax(value))
+    return pts[k], float(total[k])
+
+
+@dataclass(frozen=True)
+class JointGrounding:
+    goal: str | None
+    landmark: str | None
+    confidence: float
+    path_cost: float
+
+
+def joint(
+    goal_scores: dict[str, float],
+    landmark_scores: dict[str, float] | None,
+    path_cost: Callable[[str, str | None], float],
+    *,
+    temperature: float = 25.0,
+    goals: int = 4,
+    landmarks: int = 3,
+) -> JointGrounding:
+    """P(ψ_g, ψ_a) ∝ p(ψ_g) p(ψ_a) exp(−cost(ψ_g, ψ_a) / T) over the top candidates; the best pair,
+    with the goal's own score as the confidence."""
+    top_g = sorted(goal_scores.items(), key=lambda kv: -kv[1])[:goals]
+    top_a: list[tuple[str | None, float]] = (
+        [(k, v) for k, v in sorted(landmark_scores.items(), key=lambda kv: -kv[1])[:landmarks]]
+        if landmark_scores
+        else [(None, 1.0)]
+    )
+    best_pair = JointGrounding(None, None, 0.0, math.inf)
+    best_value = -math.inf
+    for g, sg in top_g:
+        for a, sa in top_a:
+            cost = path_cost(g, a)
+            if not math.isfinite(cost):
+                continue
+            value = math.log(max(sg, 1e-9)) + math.log(max(sa, 1e-9)) - cost / temperature
+            if value > best_value:
+                best_value = value
+                best_pair = JointGrounding(g, a, sg, cost)
+    return best_pair
+
+
+__all__ = ["JointGrounding", "Viewpoint", "best", "ground", "joint", "predict_location", "relation_probability"]

@@ -1,0 +1,698 @@
+"""The navigation skills of seed 001 and their compound, ``nav:NavigateByCommand``.
+
+    ParseCommand                    the TBS command → a nav:Command element (its structure, the start pose)
+    repeat until the goal is reached (a check answered no ends it):
+        NotAtGoal                   fails (answered no) once the robot stands in the goal region of a real object
+        PerceiveTown                LADAR + laser + camera → detections (labels fused), walls; the grid map
+        PredictBuildings            wall outlines → buildings completed from templates (§6.1), confirmed or dropped
+        GroundCommand               grounding (§7.2); a predicted goal object when confidence is low (§6.2);
+                                    predictions confirmed by a detection or dropped when seen empty
+        PlanPath                    weighted cost map (obstacles, predictions, the constraint's preference, cover)
+        DriveAlongPath              a stretch of the path, then back to perceiving (continuous re-planning)
+    AtGoal                          the robot is in the goal region
+
+Every decision reads the world model; the grid map lives in the ``navigation_map`` primitive.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from skills.navigation import town_model as tm
+from skills.navigation.grammar import Command, CommandError, ObjectRef, parse_command
+from skills.navigation.grounding import Viewpoint, best, ground, joint, predict_location, relation_probability
+from skills.navigation.relations import RelationModels
+from skills.navigation.town_model import NAV, Candidate, P
+from skiros.skill import CompoundSkill, Outcome, Skill, repeat_until, sequence, skill
+from skiros.skill.tree_spec import Node
+from skiros.world import namespaces as ns
+from skiros.world.pose import Pose
+
+NS = "http://skiros.dev/ontology/skills/navigation.owl#"
+DEFAULT_MODELS = "out/navigation"
+#: goal-object confidence under which the command is taken to be inconsistent with the world model
+CONFIDENCE = 0.5
+#: detections of this posterior or more ground a symbol as a real object
+REAL = 0.5
+
+
+def _primitives(s: Skill | CompoundSkill, *names: str) -> list[Any]:
+    if s.ctx.primitives is None:
+        raise LookupError(f"{type(s).__name__} needs the robot's primitives ({', '.join(names)})")
+    return [s.ctx.primitives.get(n) for n in names]
+
+
+def _models(folder: str) -> RelationModels:
+    return RelationModels.load(Path(folder) / "relations.json")
+
+
+class ParseCommand(Skill):
+    description = NS + "ParseCommand"
+
+    def tick(self) -> Outcome:
+        try:
+            command = parse_command(str(self.params["command"]))
+            (nav_map,) = _primitives(self, "navigation_map")
+        except (CommandError, LookupError) as exc:
+            return self.failure(str(exc))
+        pose = nav_map.pose()
+        x, y, yaw = pose.position[0], pose.position[1], pose.rpy()[2]
+        wm = self.wm
+        with wm.transaction() as tx:
+            for old in wm.instances_of(tm.COMMAND):
+                if wm.property(old, P["commandState"]) not in ("reached", "failed"):
+                    tx.set_property(old, P["commandState"], "failed")
+            c = tx.add_element(tm.COMMAND, label=command.describe())
+            tx.set_property(c, P["text"], str(self.params["command"]))
+            tx.set_property(c, P["structure"], command.to_json())
+            tx.set_property(c, P["startPose"], f"{x:.3f} {y:.3f} {yaw:.4f}")
+            tx.set_property(c, P["commandState"], "given")
+            tx.set_property(c, P["replans"], 0)
+        return self.success(command.describe())
+
+
+class _CommandSkill(Skill):
+    """A skill working on the active command."""
+
+    def command(self) -> tuple[str, Command]:
+        c = tm.active_command(self.wm)
+        if c is None:
+            raise LookupError("no active command (run nav:ParseCommand first)")
+        return c, Command.from_json(str(self.wm.property(c, P["structure"])))
+
+    def robot_xy(self) -> tuple[float, float]:
+        p = self.wm.pose_of(self.params["robot"]).position
+        return float(p[0]), float(p[1])
+
+
+class NotAtGoal(_CommandSkill):
+    description = NS + "NotAtGoal"
+
+    def tick(self) -> Outcome:
+        try:
+            c, _ = self.command()
+        except LookupError as exc:
+            return self.failure(str(exc))
+        reached, why = at_goal(self.wm, c, self.robot_xy())
+        return self.failure(f"at the goal: {why}") if reached else self.success(why)
+
+
+class AtGoal(_CommandSkill):
+    description = NS + "AtGoal"
+
+    def tick(self) -> Outcome:
+        wm = self.wm
+        found = [c for c in wm.instances_of(tm.COMMAND)]
+        if not found:
+            return self.failure("no command")
+        c = found[-1]
+        reached, why = at_goal(wm, c, self.robot_xy())
+        with wm.transaction() as tx:
+            tx.set_property(c, P["commandState"], "reached" if reached else "failed")
+        return self.success(why) if reached else self.failure(f"not at the goal: {why}")
+
+
+def at_goal(wm: Any, command: str, robot: tuple[float, float]) -> tuple[bool, str]:
+    """Whether the robot stands in the command's goal region, grounded on a real object."""
+    regions = [g for g in wm.related_to(P["forCommand"], command) if wm.is_a(g, tm.GOAL_REGION)]
+    if not regions:
+        return False, "no goal region yet"
+    g = regions[0]
+    gx, gy = tm.xy(wm, g)
+    radius = float(wm.property(g, P["radius"]) or 1.0)
+    goal = wm.related(command, P["goalObject"])
+    if goal and tm.state_of(wm, goal[0]) == "open" and not wm.is_a(goal[0], tm.BUILDING):
+        return False, f"the goal {wm.ns.compact(goal[0])} is still a prediction"
+    d = math.dist(robot, (gx, gy))
+    if d <= radius:
+        return True, f"{d:.1f} m from the goal point"
+    return False, f"{d:.1f} m to the goal"
+
+
+class PerceiveTown(_CommandSkill):
+    description = NS + "PerceiveTown"
+
+    def tick(self) -> Outcome:
+        try:
+            perception, nav_map = _primitives(self, "town_perception", "navigation_map")
+            perception.model_path = Path(str(self.params.get("models") or DEFAULT_MODELS)) / "scene_classifier.pkl"
+            obs = perception.perceive()
+        except LookupError as exc:
+            return self.failure(str(exc))
+        nav_map.integrate(obs.ladar, obs.laser)
+        wm, robot = self.wm, self.params["robot"]
+        scene = tm.scene_of(wm, robot)
+        labels = perception.classifier.labels
+        classes = ("wall", "traffic_barrel", "car", "gas_pump", "fire_hydrant")
+        likelihood = perception.classifier.confusion[[labels.index(k) for k in classes]]
+        existing = [(d, tm.xy(wm, d)) for d in wm.instances_of(tm.DETECTION)]
+        pose = nav_map.pose()
+        new, updated = 0, 0
+        with wm.transaction() as tx:
+            tx.set_pose(
+                robot,
+                Pose.from_xyz_rpy(pose.position[0], pose.position[1], 0.0, 0.0, 0.0, pose.rpy()[2]),
+                frame=wm.root,
+            )
+            for o in obs.objects:
+                top = classes[int(np.argmax(o.posterior))]
+                gate = 2.5 if top == "car" else 1.2
+                match = min(existing, key=lambda e: math.dist(e[1], o.centre), default=None)
+                counts = np.asarray(o.label_counts)
+                if match is not None and math.dist(match[1], o.centre) <= gate:
+                    d = match[0]
+                    old = tm.parse_labels(wm.property(d, P["labelCounts"]))
+                    counts = counts + np.array([old.get(k, 0.0) for k in labels])
+                    n = int(wm.property(d, P["detections"]) or 1) + 1
+                    w = 1.0 / n
+                    x = (1 - w) * match[1][0] + w * o.centre[0]
+                    y = (1 - w) * match[1][1] + w * o.centre[1]
+                    updated += 1
+                else:
+                    d = tx.add_element(tm.DETECTION, parent=scene)
+                    n, (x, y) = 1, o.centre
+                    new += 1
+                post = _naive_bayes(counts, likelihood, perception.params.evidence_weight, n)
+                tx.set_pose(d, Pose((x, y, 0.0)), frame=wm.root)
+                tx.set_property(d, P["labelCounts"], tm.labels_text(dict(zip(labels, counts, strict=True))))
+                tx.set_property(d, P["labelDistribution"], tm.labels_text(dict(zip(classes, post, strict=True))))
+                tx.set_property(d, P["detections"], n)
+                tx.set_property(d, ns.SKIROS + "timestamp", float(obs.stamp))
+        self._merge_walls(obs.walls)
+        return self.success(
+            f"{len(obs.objects)} objects ({new} new), {len(obs.walls)} wall pieces, {obs.seconds['total'] * 1000:.0f} ms"
+        )
+
+    def _merge_walls(self, pieces: list[Any]) -> None:
+        if not pieces:
+            return
+        (templates,) = _primitives(self, "building_templates")
+        wm = self.wm
+        known = tm.walls(wm)
+        merged = templates.merge([templates.wall(a, b, n) for _, a, b, n in known], pieces)
+        scene = tm.scene_of(wm, self.params["robot"])
+        with wm.transaction() as tx:
+            for w, *_ in known:
+                tx.remove_element(w)
+            for w in merged:
+                e = tx.add_element(tm.WALL, parent=scene)
+                mid = ((w.a[0] + w.b[0]) / 2, (w.a[1] + w.b[1]) / 2)
+                tx.set_pose(e, Pose((mid[0], mid[1], 0.0)), frame=wm.root)
+                tx.set_property(e, P["outline"], tm.points_text(np.array([w.a, w.b])))
+                tx.set_property(e, P["detections"], int(w.support))
+
+
+def _naive_bayes(counts: np.ndarray, likelihood: np.ndarray, weight: float, frames: int) -> np.ndarray:
+    """p(class | labels) ∝ Π p(l | class)^(weight / frames^½) from a uniform prior."""
+    log = (weight / math.sqrt(max(frames, 1))) * (np.log(likelihood) @ counts)
+    log -= log.max()
+    post = np.exp(log)
+    return post / post.sum()
+
+
+class PredictBuildings(_CommandSkill):
+    description = NS + "PredictBuildings"
+
+    def tick(self) -> Outcome:
+        try:
+            templates, nav_map = _primitives(self, "building_templates", "navigation_map")
+            command, _ = self.command()
+        except LookupError as exc:
+            return self.failure(str(exc))
+        wm = self.wm
+        known = tm.walls(wm)
+        walls = [templates.wall(a, b, n) for _, a, b, n in known]
+        robot = self.robot_xy()
+        buildings = [b for b in wm.instances_of(tm.BUILDING) if tm.state_of(wm, b) in ("open", "accepted")]
+        outlines = {b: tm.parse_points(wm.property(b, P["outline"])) for b in buildings}
+        made, confirmed, dropped = 0, 0, 0
+        for group, _corners in templates.groups(walls):
+            ws = [walls[i] for i in group]
+            if sum(w.length for w in ws) < 2.5:
+                continue
+            pairs = [(w.a, w.b) for w in ws]
+            mine = [b for b, o in outlines.items() if templates.coverage(pairs, o) > 0 and _touches(ws, o)]
+            if mine:
+                b = mine[0]
+                error = templates.error(pairs, outlines[b])
+                free = nav_map.free_share(_sample(outlines[b]))
+                if error > 0.6 or free > 0.2:
+                    self._drop(command, b, f"walls off its outline (error {error:.2f} m², {free:.0%} seen free)")
+                    dropped += 1
+                elif tm.state_of(wm, b) == "open":
+                    cov = templates.coverage(pairs, outlines[b])
+                    if cov >= float(wm.property(b, ns.SKIROS + "confidence") or 1.0) + 0.2:
+                        h = tm.hypothesis_of(wm, b)
+                        wm.hypotheses.resolve(h)
+                        _outcome(wm, command, f"confirmed {wm.ns.compact(b)} (building, {cov:.0%} of its outline seen)")
+                        confirmed += 1
+                    continue
+                else:
+                    continue
+            fit = templates.match(pairs, robot, nav_map.free_share)
+            if fit is None or fit.error > 0.5:
+                continue
+            cov = templates.coverage(pairs, fit.outline)
+            scene = tm.scene_of(wm, self.params["robot"])
+            with wm.transaction() as tx:
+                b = tx.add_element(tm.BUILDING, parent=scene, label=f"building ({fit.template})")
+                cx, cy = fit.centre
+                tx.set_pose(b, Pose((cx, cy, 0.0)), frame=wm.root)
+                tx.set_property(b, P["outline"], tm.points_text(fit.outline))
+                tx.set_property(b, P["labelDistribution"], "building 1")
+                tx.set_property(b, P["origin"], "building template")
+                tx.set_property(b, P["template"], fit.template)
+                tx.set_property(b, P["fitError"], round(float(fit.error), 4))
+                tx.set_property(b, ns.SKIROS + "confidence", round(cov, 3))
+                tx.relate(b, P["forCommand"], command)
+                wm.hypotheses.create(
+                    {}, about=[b], confidence=round(cov, 3), label=f"{fit.template} from {len(ws)} walls"
+                )
+            outlines[b] = fit.outline
+            made += 1
+        return self.success(f"{made} buildings predicted, {confirmed} confirmed, {dropped} dropped")
+
+    def _drop(self, command: str, b: str, why: str) -> None:
+        wm = self.wm
+        h = tm.hypothesis_of(wm, b)
+        was_open = tm.state_of(wm, b) == "open"
+        if was_open:
+            _outcome(wm, command, f"dropped {wm.ns.compact(b)} (building: {why})")
+        with wm.transaction() as tx:
+            if h is not None:
+                wm.hypotheses.reject(h)
+            tx.remove_element(b)
+
+
+def _touches(walls: list[Any], outline: np.ndarray) -> bool:
+    pts = np.concatenate([w.sample(0.5) for w in walls])
+    from skills.navigation.semantics import Footprint
+
+    return float(np.median(Footprint(outline).distance(pts))) < 1.0 or bool(
+        (np.min(np.linalg.norm(pts[:, None] - outline[None], axis=-1), axis=1) < 3.0).any()
+    )
+
+
+def _sample(outline: np.ndarray, step: float = 0.5) -> np.ndarray:
+    out = []
+    for a, b in zip(outline, np.roll(outline, -1, axis=0), strict=True):
+        n = max(1, int(math.dist(a, b) / step))
+        out.append(a + (np.arange(n)[:, None] / n) * (b - a))
+    return np.concatenate(out)
+
+
+def _outcome(wm: Any, command: str, text: str) -> None:
+    """Append a prediction's outcome to the command's record ('confirmed …' / 'dropped …', in order)."""
+    old = wm.property(command, P["predictionOutcome"])
+    with wm.transaction() as tx:
+        tx.set_property(command, P["predictionOutcome"], f"{old} | {text}" if old else text)
+
+
+class GroundCommand(_CommandSkill):
+    description = NS + "GroundCommand"
+
+    def tick(self) -> Outcome:
+        try:
+            (nav_map,) = _primitives(self, "navigation_map")
+            command, parsed = self.command()
+            models = _models(str(self.params.get("models") or DEFAULT_MODELS))
+        except (LookupError, FileNotFoundError, ValueError) as exc:
+            return self.failure(str(exc))
+        wm = self.wm
+        start = tm.command_start(wm, command)
+        view = Viewpoint(*start)
+        mode = str(self.params.get("strategy") or "predict")
+        note = self._update_predictions(command, parsed, models, view, nav_map)
+        pool = tm.candidates(wm, start)
+        target = parsed.goal.target
+        if mode == "labels":
+            target = ObjectRef(target.label, target.definite)
+        scores = ground(target, pool, models, view)
+        _, confidence = best(scores)
+        predicted = ""
+        if parsed.goal.region is None and confidence < CONFIDENCE and mode != "explore":
+            spot = self._predict(command, target, pool, models, view, nav_map)
+            if spot:
+                predicted = f"; predicted {spot}"
+                pool = tm.candidates(wm, start)
+                scores = ground(target, pool, models, view)
+                _, confidence = best(scores)
+        by_id = {c.id: c for c in pool}
+        landmark_scores = None
+        action = parsed.action_constraints[0] if parsed.action_constraints else None
+        if action is not None:
+            landmark_scores = ground(action.landmark, pool, models, view)
+        cost = nav_map.cost_map(keep_free=[self.robot_xy()])
+        field = nav_map.cost_field(cost, self.robot_xy())
+
+        def path_cost(g: str, a: str | None) -> float:
+            point = goal_point(by_id[g], parsed.goal.region, models, view, nav_map.frame, field.cumulative)
+            return float(field.cost_at(np.array([point]))[0]) if point is not None else math.inf
+
+        pair = joint(scores, landmark_scores, path_cost) if scores else None
+        if pair is None or pair.goal is None:
+            return self._explore(command, view, f"no candidate for {target.label}{note}")
+        g = by_id[pair.goal]
+        point = goal_point(g, parsed.goal.region, models, view, nav_map.frame, field.cumulative)
+        if point is None:
+            return self._explore(
+                command, view, f"no reachable goal at {wm.ns.compact(g.id) if g.kind != 'robot' else 'robot'}{note}"
+            )
+        radius = 1.0 if parsed.goal.region is None else 1.5
+        self._write(command, g, pair.landmark, point, radius, pair.confidence, parsed)
+        what = wm.ns.compact(g.id) if g.kind != "robot" else "robot"
+        state = "a prediction" if g.predicted else g.kind
+        return self.success(f"goal {what} ({state}, confidence {pair.confidence:.2f}){predicted}{note}")
+
+    def _explore(self, command: str, view: Viewpoint, why: str) -> Outcome:
+        """No grounding: head on along the start heading to see more (exploration)."""
+        x, y = self.robot_xy()
+        point = (x + 8.0 * math.cos(view.yaw), y + 8.0 * math.sin(view.yaw))
+        self._write(command, None, None, point, 1.0, 0.0, None)
+        return self.success(f"exploring: {why}")
+
+    def _write(
+        self,
+        command: str,
+        goal: Candidate | None,
+        landmark: str | None,
+        point: tuple[float, float],
+        radius: float,
+        conf: float,
+        parsed: Command | None,
+    ) -> None:
+        wm = self.wm
+        scene = tm.scene_of(wm, self.params["robot"])
+        regions = [g for g in wm.related_to(P["forCommand"], command) if wm.is_a(g, tm.GOAL_REGION)]
+        with wm.transaction() as tx:
+            region = regions[0] if regions else tx.add_element(tm.GOAL_REGION, parent=scene, label="goal region")
+            tx.set_pose(region, Pose((float(point[0]), float(point[1]), 0.0)), frame=wm.root)
+            tx.set_property(region, P["radius"], float(radius))
+            if not regions:
+                tx.relate(region, P["forCommand"], command)
+            for prop in ("goalObject", "constraintLandmark"):
+                for old in wm.related(command, P[prop]):
+                    tx.unrelate(command, P[prop], old)
+            if goal is not None and goal.kind != "robot":
+                tx.relate(command, P["goalObject"], goal.id)
+            if landmark is not None and landmark != "robot":
+                tx.relate(command, P["constraintLandmark"], landmark)
+            data = {
+                "goal": goal.id if goal else None,
+                "landmark": landmark,
+                "confidence": round(conf, 3),
+                "point": [round(point[0], 2), round(point[1], 2)],
+            }
+            tx.set_property(command, P["grounding"], json.dumps(data))
+            tx.set_property(command, P["commandState"], "grounded" if goal is not None else "exploring")
+
+    def _predict(
+        self,
+        command: str,
+        target: ObjectRef,
+        pool: list[Candidate],
+        models: RelationModels,
+        view: Viewpoint,
+        nav_map: Any,
+    ) -> str:
+        wm = self.wm
+        if any(
+            tm.state_of(wm, o) == "open"
+            for o in wm.related_to(P["forCommand"], command)
+            if not wm.is_a(o, tm.BUILDING) and wm.is_a(o, tm.TOWN_OBJECT)
+        ):
+            return ""
+        frame = nav_map.frame
+        grid = nav_map.grid
+        cells = frame.mesh().reshape(-1, 2)
+        free = grid.passes.reshape(-1) >= 4
+        occupied = grid.occupied().reshape(-1)
+        allowed = ~free & ~occupied
+        for gone in _dropped_points(wm, command):
+            allowed &= np.linalg.norm(cells - gone, axis=1) > 4.0
+        spot, p = predict_location(target, pool, models, view, cells, allowed)
+        if spot is None or p < 0.3:
+            return ""
+        scene = tm.scene_of(wm, self.params["robot"])
+        with wm.transaction() as tx:
+            o = tx.add_element(
+                tm.CLASS_OF.get(target.label, tm.TOWN_OBJECT),
+                parent=scene,
+                label=f"predicted {target.label.replace('_', ' ')}",
+            )
+            tx.set_pose(o, Pose((float(spot[0]), float(spot[1]), 0.0)), frame=wm.root)
+            tx.set_property(o, P["labelDistribution"], f"{target.label} 0.9")
+            tx.set_property(o, P["origin"], "command")
+            tx.relate(o, P["forCommand"], command)
+            wm.hypotheses.create(
+                {}, about=[o], confidence=round(p, 3), label=f"a {target.label} where the command says"
+            )
+        return f"{wm.ns.compact(o)} at ({spot[0]:.1f}, {spot[1]:.1f})"
+
+    def _update_predictions(
+        self, command: str, parsed: Command, models: RelationModels, view: Viewpoint, nav_map: Any
+    ) -> str:
+        """Confirm a command prediction when a real object grounds the goal; drop it when its place is in view and empty."""
+        wm = self.wm
+        notes = []
+        preds = [
+            o
+            for o in wm.related_to(P["forCommand"], command)
+            if wm.is_a(o, tm.TOWN_OBJECT) and not wm.is_a(o, tm.BUILDING) and tm.state_of(wm, o) == "open"
+        ]
+        if not preds:
+            return ""
+        target = parsed.goal.target
+        pool = [c for c in tm.candidates(wm, tm.command_start(wm, command)) if c.kind != "prediction"]
+        real = {k: v for k, v in ground(target, pool, models, view).items() if v >= CONFIDENCE and k != "robot"}
+        cam = wm.instances_of(NAV + "RGBCamera")
+        for o in preds:
+            h = tm.hypothesis_of(wm, o)
+            if real:
+                d = max(real, key=lambda k: real[k])
+                with wm.transaction() as tx:
+                    a = tx.add_element(ns.ASSOCIATION)
+                    tx.relate(a, ns.ASSOCIATED_MEASUREMENT, d)
+                    tx.relate(a, ns.ASSOCIATED_OBJECT, o)
+                    tx.relate(a, ns.UNDER_HYPOTHESIS, h)
+                wm.hypotheses.resolve(h, update_poses=True)
+                with wm.transaction() as tx:
+                    tx.set_property(o, P["labelDistribution"], wm.property(d, P["labelDistribution"]))
+                _outcome(wm, command, f"confirmed {wm.ns.compact(o)} by {wm.ns.compact(d)}")
+                notes.append(f"confirmed {wm.ns.compact(o)}")
+                continue
+            sensor = wm.pose_of(cam[0]) if cam else nav_map.pose()
+            if nav_map.in_view(tm.xy(wm, o), sensor, max_range=12.0, half_fov=math.radians(40)):
+                seen = int(wm.property(o, P["detections"]) or 0) + 1
+                with wm.transaction() as tx:
+                    tx.set_property(o, P["detections"], seen)
+                if seen >= 2:
+                    x, y = tm.xy(wm, o)
+                    _outcome(wm, command, f"dropped {wm.ns.compact(o)} at {x:.1f} {y:.1f} (in view, nothing there)")
+                    with wm.transaction() as tx:
+                        wm.hypotheses.reject(h)
+                        tx.remove_element(o)
+                    notes.append(f"dropped {wm.ns.compact(o)}")
+        return ("; " + ", ".join(notes)) if notes else ""
+
+
+def _dropped_points(wm: Any, command: str) -> list[np.ndarray]:
+    text = str(wm.property(command, P["predictionOutcome"]) or "")
+    out = []
+    for part in text.split(" | "):
+        if part.startswith("dropped") and " at " in part and "building" not in part:
+            try:
+                x, y = (float(v) for v in part.split(" at ")[1].split(" (")[0].split())
+                out.append(np.array([x, y]))
+            except ValueError:
+                continue
+    return out
+
+
+def goal_point(
+    goal: Candidate, region: str | None, models: RelationModels, view: Viewpoint, frame: Any, cumulative: np.ndarray
+) -> tuple[float, float] | None:
+    """The cheapest reachable cell of the goal region: near the object, or in its region (back, left …)."""
+    cells = frame.mesh()
+    flat = cells.reshape(-1, 2)
+    gap = goal.footprint.distance(flat)
+    if region is None:
+        ring = (gap >= 0.9) & (gap <= 2.0)
+    else:
+        rel = {"back": "behind", "front": "in_front_of", "left": "left_of", "right": "right_of"}[region]
+        p = relation_probability(models, rel, flat, goal, view)
+        ring = (gap >= 1.5) & (gap <= 5.0) & (p > 0.6)
+    costs = cumulative.reshape(-1)
+    ok = ring & np.isfinite(costs)
+    if not ok.any():
+        return None
+    k = int(np.flatnonzero(ok)[np.argmin(costs[ok])])
+    return float(flat[k, 0]), float(flat[k, 1])
+
+
+class PlanPath(_CommandSkill):
+    description = NS + "PlanPath"
+
+    def tick(self) -> Outcome:
+        try:
+            (nav_map,) = _primitives(self, "navigation_map")
+            command, parsed = self.command()
+            models = _models(str(self.params.get("models") or DEFAULT_MODELS))
+        except (LookupError, FileNotFoundError, ValueError) as exc:
+            return self.failure(str(exc))
+        wm = self.wm
+        regions = [g for g in wm.related_to(P["forCommand"], command) if wm.is_a(g, tm.GOAL_REGION)]
+        if not regions:
+            return self.failure("no goal region: ground the command first")
+        goal = tm.xy(wm, regions[0])
+        start = tm.command_start(wm, command)
+        view = Viewpoint(*start)
+        frame = nav_map.frame
+        preference = None
+        landmark = wm.related(command, P["constraintLandmark"])
+        action = parsed.action_constraints[0] if parsed.action_constraints else None
+        pool = {c.id: c for c in tm.candidates(wm, start)}
+        if action is not None:
+            lid = landmark[0] if landmark else ("robot" if action.landmark.label == "robot" else None)
+            if lid in pool:
+                preference = constraint_preference(action.relation, pool[lid], models, view, frame)
+        outlines = [
+            tm.parse_points(wm.property(b, P["outline"]))
+            for b in wm.instances_of(tm.BUILDING)
+            if tm.state_of(wm, b) == "open"  # confirmed ones are in the grid already
+        ]
+        robot = self.robot_xy()
+        cover = 1.5 if parsed.mode == "covertly" else 0.0
+        cost = nav_map.cost_map(
+            predicted_outlines=outlines,
+            preference=preference,
+            weights=nav_map.weights(cover=cover),
+            keep_free=[robot, goal],
+        )
+        field = nav_map.cost_field(cost, robot)
+        path = nav_map.path(field, cost, goal)
+        if not path:
+            return self.failure(f"no path to the goal ({goal[0]:.1f}, {goal[1]:.1f})")
+        total = float(field.cost_at(np.array([goal]))[0])
+        plans = [p for p in wm.related_to(P["forCommand"], command) if wm.is_a(p, tm.PATH_PLAN)]
+        with wm.transaction() as tx:
+            plan = plans[0] if plans else tx.add_element(tm.PATH_PLAN, label="path plan")
+            if not plans:
+                tx.relate(plan, P["forCommand"], command)
+            tx.set_property(plan, P["points"], tm.points_text(np.array(path)))
+            tx.set_property(plan, P["cost"], round(total, 2))
+            tx.set_property(command, P["replans"], int(wm.property(command, P["replans"]) or 0) + 1)
+        length = sum(math.dist(a, b) for a, b in itertools.pairwise(path))
+        return self.success(f"{len(path)} waypoints, {length:.1f} m, cost {total:.1f}")
+
+
+class DriveAlongPath(_CommandSkill):
+    """Drive the current plan for ``stretch`` seconds (or to its end), then succeed: the loop
+    perceives and re-plans before the next stretch."""
+
+    description = NS + "DriveAlongPath"
+
+    def on_start(self) -> Outcome | None:
+        try:
+            (self.nav_map,) = _primitives(self, "navigation_map")
+            command, _ = self.command()
+        except LookupError as exc:
+            return self.failure(str(exc))
+        wm = self.wm
+        plans = [p for p in wm.related_to(P["forCommand"], command) if wm.is_a(p, tm.PATH_PLAN)]
+        if not plans:
+            return self.failure("no path plan")
+        path = [tuple(p) for p in tm.parse_points(wm.property(plans[0], P["points"]))]
+        self.motion = self.nav_map.follow(path[1:] or path)
+        self.until = self.clock.now() + float(self.params.get("stretch") or 2.0)
+        return None
+
+    def tick(self) -> Outcome:
+        m = self.motion
+        status = str(m.status)
+        if status == "failed":
+            return self.failure(f"drive: {m.message}")
+        if status == "succeeded" or self.clock.now() >= self.until:
+            self.nav_map.stop()
+            pose = self.nav_map.pose()
+            with self.wm.transaction() as tx:
+                tx.set_pose(
+                    self.params["robot"],
+                    Pose.from_xyz_rpy(pose.position[0], pose.position[1], 0.0, 0.0, 0.0, pose.rpy()[2]),
+                    frame=self.wm.root,
+                )
+            return self.success(f"at ({pose.position[0]:.1f}, {pose.position[1]:.1f})")
+        return self.running(progress=m.progress)
+
+    def on_preempt(self) -> None:
+        if hasattr(self, "nav_map"):
+            self.nav_map.stop()
+
+
+class NavigateByCommand(CompoundSkill):
+    """Parse, then perceive → predict → ground → plan → drive until the goal is reached."""
+
+    description = NS + "NavigateByCommand"
+
+    def expand(self) -> Node:
+        keys = {"robot": "robot"}
+        models = {"robot": "robot", "models": "models"}
+        ground = {"robot": "robot", "models": "models", "strategy": "strategy"}
+        return sequence(
+            skill(NS + "ParseCommand", remap={"command": "command"}, label="parse"),
+            repeat_until(
+                sequence(
+                    skill(NS + "NotAtGoal", remap=keys, label="not there yet"),
+                    skill(NS + "PerceiveTown", remap=models, label="perceive"),
+                    skill(NS + "PredictBuildings", remap=keys, label="complete buildings"),
+                    skill(NS + "GroundCommand", remap=ground, label="ground"),
+                    skill(NS + "PlanPath", remap=models, label="plan"),
+                    skill(NS + "DriveAlongPath", remap={"robot": "robot", "stretch": "stretch"}, label="drive"),
+                ),
+                until="failure",
+                max_repeats=int(self.params.get("max_cycles") or 80),
+                label="until the goal is reached",
+            ),
+            skill(NS + "AtGoal", remap=keys, label="at the goal"),
+        )
+
+
+SKILLS = (
+    ParseCommand,
+    NotAtGoal,
+    PerceiveTown,
+    PredictBuildings,
+    GroundCommand,
+    PlanPath,
+    DriveAlongPath,
+    AtGoal,
+    NavigateByCommand,
+)
+
+
+def constraint_preference(
+    relation: str, landmark: Candidate, models: RelationModels, view: Viewpoint, frame: Any
+) -> np.ndarray:
+    """The preference layer of an action constraint: 1 where the path should not go (the other
+    side of the landmark, or away from it for "around"), 0 where it should, near the landmark only."""
+    cells = frame.mesh().reshape(-1, 2)
+    gap = landmark.footprint.distance(cells)
+    near = gap <= 15.0
+    out = np.zeros(len(cells))
+    if relation == "around":
+        p = relation_probability(models, "around", cells[near], landmark, view)
+        out[near] = 1.0 - p
+        out[gap > 15.0] = 1.0
+    else:
+        other = {"left_of": "right_of", "right_of": "left_of"}[relation]
+        out[near] = relation_probability(models, other, cells[near], landmark, view)
+    return out.reshape(frame.rows, frame.cols)
+
+
+__all__ = ["NS", "SKILLS", "NavigateByCommand", "at_goal", "constraint_preference", "goal_point"]
