@@ -7,7 +7,7 @@ description: >
   learned models come from out/navigation (skiros train-nav).
 scene: town_husky.ttl
 robot: ":robot"
-simulation: {backend: town, split: test, town: 3, start: [-41.0, -23.0, 0.0]}
+simulation: {backend: town, split: test, town: 3, start: [23.7, 2.9, 1.78]}
 rate: 10
 
 sequence:

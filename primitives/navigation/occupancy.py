@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.ndimage import binary_dilation
 
 
 @dataclass(frozen=True)
@@ -105,12 +106,12 @@ class OccupancyGrid:
         return (self.passes + self.hits) > 0
 
     def free_share(self, xy: np.ndarray) -> float:
-        """The share of points (N, 2) that lie in cells seen free."""
+        """The share of points (N, 2) that lie in cells seen free, away (one cell) from any return."""
         if len(xy) == 0:
             return 0.0
         rows, cols = self.frame.cells(xy)
         ok = self.frame.inside(rows, cols)
-        free = self.free()
+        free = (self.passes >= 2) & ~binary_dilation(self.occupied(), iterations=2)
         return float(
             np.mean(
                 np.where(ok, free[np.clip(rows, 0, self.frame.rows - 1), np.clip(cols, 0, self.frame.cols - 1)], False)

@@ -367,7 +367,7 @@ class GroundCommand(_CommandSkill):
         radius = 1.0 if parsed.goal.region is None else 1.5
         self._write(command, g, pair.landmark, point, radius, pair.confidence, parsed)
         what = wm.ns.compact(g.id) if g.kind != "robot" else "robot"
-        state = "a prediction" if g.predicted else g.kind
+        state = "a prediction" if g.predicted else ("confirmed" if g.kind == "prediction" else g.kind)
         return self.success(f"goal {what} ({state}, confidence {pair.confidence:.2f}){predicted}{note}")
 
     def _explore(self, command: str, view: Viewpoint, why: str) -> Outcome:
