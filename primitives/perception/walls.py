@@ -91,10 +91,9 @@ def _collinear(w: Wall, v: Wall, angle: float, offset: float) -> bool:
     cos = abs(float(w.direction @ v.direction))
     if cos < math.cos(angle):
         return False
-    return (
-        float(w.distance(np.array([v.a, v.b])).max()) <= offset
-        or float(v.distance(np.array([w.a, w.b])).max()) <= offset
-    )
+    normal = np.array([-w.direction[1], w.direction[0]])
+    off = np.abs((np.array([v.a, v.b]) - np.asarray(w.a)) @ normal)  # distance to w's line, not its segment
+    return float(off.max()) <= offset
 
 
 def _join(w: Wall, v: Wall) -> Wall:
