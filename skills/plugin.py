@@ -7,8 +7,8 @@ from skills.common.basic import ClearRelation, Log, SetRelation, Wait
 from skills.common.wm_pick_place import WmPick, WmPlace
 from skills.greenhouse import ONTOLOGY as GREENHOUSE_ONTOLOGY
 from skills.kitting import ONTOLOGY as KITTING_ONTOLOGY
-from skills.navigation import ONTOLOGY as NAVIGATION_ONTOLOGY
 from skills.kitting import skills as kitting_skills
+from skills.navigation import ONTOLOGY as NAVIGATION_ONTOLOGY
 from skiros.plugins import hookimpl
 
 #: the motion skills' descriptions (arm, gripper, base), next to common.owl
