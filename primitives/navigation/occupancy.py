@@ -51,6 +51,14 @@ class GridFrame:
             axis=-1,
         )
 
+    def window(self, lo: np.ndarray, hi: np.ndarray) -> tuple[slice, slice]:
+        """The rows and columns of the cells between two world corners (clipped to the grid)."""
+        r0, c0 = self.cells(np.asarray(lo, dtype=float)[None])
+        r1, c1 = self.cells(np.asarray(hi, dtype=float)[None])
+        rows = slice(int(np.clip(r0[0], 0, self.rows)), int(np.clip(r1[0] + 1, 0, self.rows)))
+        cols = slice(int(np.clip(c0[0], 0, self.cols)), int(np.clip(c1[0] + 1, 0, self.cols)))
+        return rows, cols
+
     def mesh(self) -> np.ndarray:
         """(rows, cols, 2) world centres of every cell."""
         r, c = np.mgrid[0 : self.rows, 0 : self.cols]
@@ -63,17 +71,23 @@ class OccupancyGrid:
 
     frame: GridFrame
     ground_height: float = 0.2
+    #: rays count as passing through a cell only where they are lower than this (m)
+    free_height: float = 1.8
     hits: np.ndarray = field(init=False)
     passes: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
         self.hits = np.zeros((self.frame.rows, self.frame.cols), dtype=np.float32)
         self.passes = np.zeros((self.frame.rows, self.frame.cols), dtype=np.float32)
+        #: incremented by every scan (caches of derived masks compare it)
+        self.revision = 0
+        self._clear: tuple[int, np.ndarray] | None = None
 
     def integrate(self, origin: np.ndarray, ends: np.ndarray, returned: np.ndarray, free_range: float = 30.0) -> None:
         """One scan: rays from ``origin`` (3,) to ``ends`` (N, 3); ``returned`` marks real returns
         (else the ray reached its maximum range). Free space is counted up to ``free_range``."""
         f = self.frame
+        self.revision += 1
         origin = np.asarray(origin, dtype=float)
         ends = np.asarray(ends, dtype=float)
         obstacle = returned & (ends[:, 2] > self.ground_height)
@@ -85,6 +99,9 @@ class OccupancyGrid:
         t = (np.arange(n) + 0.5) * step
         frac = t[None, :] / np.maximum(length[:, None], 1e-9)
         keep = t[None, :] < (reach[:, None] - np.where(obstacle, f.resolution, 0.0)[:, None])
+        # a ray that rises above ``free_height`` says nothing of what stands below it (it may pass over a roof)
+        z = origin[2] + frac * (ends[:, 2:3] - origin[2])
+        keep &= z <= self.free_height
         pts = origin[None, None, :2] + frac[..., None] * rays[:, None, :]
         rows, cols = f.cells(pts[keep])
         ok = f.inside(rows, cols)
@@ -111,7 +128,9 @@ class OccupancyGrid:
             return 0.0
         rows, cols = self.frame.cells(xy)
         ok = self.frame.inside(rows, cols)
-        free = (self.passes >= 2) & ~binary_dilation(self.occupied(), iterations=2)
+        if self._clear is None or self._clear[0] != self.revision:
+            self._clear = (self.revision, (self.passes >= 2) & ~binary_dilation(self.occupied(), iterations=2))
+        free = self._clear[1]
         return float(
             np.mean(
                 np.where(ok, free[np.clip(rows, 0, self.frame.rows - 1), np.clip(cols, 0, self.frame.cols - 1)], False)

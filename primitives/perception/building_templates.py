@@ -204,13 +204,31 @@ class BuildingTemplates(Primitive):
 
     name = "building_templates"
 
+    def __init__(self, devices: object) -> None:
+        super().__init__(devices)  # type: ignore[arg-type]
+        self._fits: dict[tuple[object, ...], TemplateFit | None] = {}
+
     def match(
         self,
         walls: Sequence[tuple[tuple[float, float], tuple[float, float]]],
         robot_xy: tuple[float, float],
         free_share: Callable[[np.ndarray], float] | None = None,
+        *,
+        revision: int | None = None,
     ) -> TemplateFit | None:
-        return match_building([Wall(a, b) for a, b in walls], robot_xy, free_share)
+        """The best fit; the same walls seen from about the same place with the same map
+        ``revision`` (None: the free space does not change) are matched once."""
+        key = (
+            tuple(round(v, 1) for a, b in walls for v in (*a, *b)),
+            round(robot_xy[0] / 3),
+            round(robot_xy[1] / 3),
+            revision,
+        )
+        if key not in self._fits:
+            if len(self._fits) > 256:
+                self._fits.clear()
+            self._fits[key] = match_building([Wall(a, b) for a, b in walls], robot_xy, free_share)
+        return self._fits[key]
 
     def error(self, walls: Sequence[tuple[tuple[float, float], tuple[float, float]]], outline: np.ndarray) -> float:
         return fit_error([Wall(a, b) for a, b in walls], np.asarray(outline))

@@ -94,21 +94,31 @@ def predict_location(
     allowed: np.ndarray,
     *,
     closeness: float = 0.04,
+    reach: float = 22.0,
 ) -> tuple[np.ndarray | None, float]:
     """Where an object for ``ref`` best satisfies its constraints: the allowed cell (rows of
     ``cells`` (N, 2)) maximizing the constraints' probability minus ``closeness`` × the distance
-    to the landmarks (the nearest place that fits, as a person would point). (None, 0) when
+    to the landmarks (the nearest place that fits, as a person would point), within ``reach`` of
+    them. (None, 0) when
     ``ref`` has no constraint or no landmark."""
     if not ref.constraints or not allowed.any():
         return None, 0.0
     by_id = {c.id: c for c in pool}
-    pts = cells[allowed]
-    total = np.ones(len(pts)) if ref.op == "and" else np.zeros(len(pts))
-    near = np.zeros(len(pts))
+    landmarks = []
     for rel in ref.constraints:
         lid, score = best(ground(rel.landmark, pool, models, view))
         if lid is None:
             return None, 0.0
+        landmarks.append((rel, by_id[lid], score))
+    centres = np.array([c.centre for _, c, _ in landmarks])
+    close = np.linalg.norm(cells[:, None, :] - centres[None], axis=-1).min(axis=1) <= reach
+    pts = cells[allowed & close]
+    if len(pts) == 0:
+        return None, 0.0
+    total = np.ones(len(pts)) if ref.op == "and" else np.zeros(len(pts))
+    near = np.zeros(len(pts))
+    for rel, landmark, score in landmarks:
+        lid = landmark.id
         p = relation_probability(models, rel.relation, pts, by_id[lid], view) * min(1.0, score)
         total = total * p if ref.op == "and" else 1.0 - (1.0 - total) * (1.0 - p)
         near += by_id[lid].footprint.distance(pts)

@@ -225,6 +225,8 @@ class PredictBuildings(_CommandSkill):
             command, _ = self.command()
         except LookupError as exc:
             return self.failure(str(exc))
+        if str(self.params.get("strategy") or "predict") == "explore":
+            return self.success("no predictions (explore until landmarks are seen)")
         wm = self.wm
         known = tm.walls(wm)
         walls = [templates.wall(a, b, n) for _, a, b, n in known]
@@ -242,7 +244,7 @@ class PredictBuildings(_CommandSkill):
                 b = mine[0]
                 error = templates.error(pairs, outlines[b])
                 free = nav_map.free_share(_sample(outlines[b]))
-                if error > 0.6 or free > 0.2:
+                if error > 0.6 or free > 0.25:
                     self._drop(command, b, f"walls off its outline (error {error:.2f} m², {free:.0%} seen free)")
                     dropped += 1
                 elif tm.state_of(wm, b) == "open":
@@ -256,8 +258,8 @@ class PredictBuildings(_CommandSkill):
                 else:
                     continue
             fit = templates.match(pairs, robot, nav_map.free_share)
-            if fit is None or fit.error > 0.5:
-                continue
+            if fit is None or fit.error > 0.5 or fit.free_share > 0.15:
+                continue  # no template fits what was seen (nor what was seen free)
             cov = templates.coverage(pairs, fit.outline)
             scene = tm.scene_of(wm, self.params["robot"])
             with wm.transaction() as tx:
@@ -519,21 +521,24 @@ def goal_point(
     goal: Candidate, region: str | None, models: RelationModels, view: Viewpoint, frame: Any, cumulative: np.ndarray
 ) -> tuple[float, float] | None:
     """The cheapest reachable cell of the goal region: near the object, or in its region (back, left …)."""
-    cells = frame.mesh()
-    flat = cells.reshape(-1, 2)
-    gap = goal.footprint.distance(flat)
+    reach = 2.0 if region is None else 5.0
+    rows, cols = frame.window(goal.footprint.outline.min(axis=0) - reach, goal.footprint.outline.max(axis=0) + reach)
+    cells = frame.mesh()[rows, cols].reshape(-1, 2)
+    if len(cells) == 0:
+        return None
+    gap = goal.footprint.distance(cells)
     if region is None:
         ring = (gap >= 0.9) & (gap <= 2.0)
     else:
         rel = {"back": "behind", "front": "in_front_of", "left": "left_of", "right": "right_of"}[region]
-        p = relation_probability(models, rel, flat, goal, view)
-        ring = (gap >= 1.5) & (gap <= 5.0) & (p > 0.6)
-    costs = cumulative.reshape(-1)
+        ring = (gap >= 1.5) & (gap <= 5.0)
+        ring[ring] &= relation_probability(models, rel, cells[ring], goal, view) > 0.6
+    costs = cumulative[rows, cols].reshape(-1)
     ok = ring & np.isfinite(costs)
     if not ok.any():
         return None
     k = int(np.flatnonzero(ok)[np.argmin(costs[ok])])
-    return float(flat[k, 0]), float(flat[k, 1])
+    return float(cells[k, 0]), float(cells[k, 1])
 
 
 class PlanPath(_CommandSkill):
@@ -558,14 +563,14 @@ class PlanPath(_CommandSkill):
         landmark = wm.related(command, P["constraintLandmark"])
         action = parsed.action_constraints[0] if parsed.action_constraints else None
         pool = {c.id: c for c in tm.candidates(wm, start)}
-        if action is not None:
+        if action is not None and str(self.params.get("strategy") or "predict") != "labels":
             lid = landmark[0] if landmark else ("robot" if action.landmark.label == "robot" else None)
             if lid in pool:
                 preference = constraint_preference(action.relation, pool[lid], models, view, frame)
         outlines = [
             tm.parse_points(wm.property(b, P["outline"]))
             for b in wm.instances_of(tm.BUILDING)
-            if tm.state_of(wm, b) == "open"  # confirmed ones are in the grid already
+            if tm.state_of(wm, b) in ("open", "accepted")
         ]
         robot = self.robot_xy()
         cover = 1.5 if parsed.mode == "covertly" else 0.0
@@ -610,7 +615,7 @@ class DriveAlongPath(_CommandSkill):
             return self.failure("no path plan")
         path = [tuple(p) for p in tm.parse_points(wm.property(plans[0], P["points"]))]
         self.motion = self.nav_map.follow(path[1:] or path)
-        self.until = self.clock.now() + float(self.params.get("stretch") or 2.0)
+        self.until = self.clock.now() + float(self.params.get("stretch") or 3.0)
         return None
 
     def tick(self) -> Outcome:
@@ -644,15 +649,20 @@ class NavigateByCommand(CompoundSkill):
         keys = {"robot": "robot"}
         models = {"robot": "robot", "models": "models"}
         ground = {"robot": "robot", "models": "models", "strategy": "strategy"}
+        plan = {"robot": "robot", "models": "models", "strategy": "strategy"}
         return sequence(
             skill(NS + "ParseCommand", remap={"command": "command"}, label="parse"),
             repeat_until(
                 sequence(
                     skill(NS + "NotAtGoal", remap=keys, label="not there yet"),
                     skill(NS + "PerceiveTown", remap=models, label="perceive"),
-                    skill(NS + "PredictBuildings", remap=keys, label="complete buildings"),
+                    skill(
+                        NS + "PredictBuildings",
+                        remap={"robot": "robot", "strategy": "strategy"},
+                        label="complete buildings",
+                    ),
                     skill(NS + "GroundCommand", remap=ground, label="ground"),
-                    skill(NS + "PlanPath", remap=models, label="plan"),
+                    skill(NS + "PlanPath", remap=plan, label="plan"),
                     skill(NS + "DriveAlongPath", remap={"robot": "robot", "stretch": "stretch"}, label="drive"),
                 ),
                 until="failure",
