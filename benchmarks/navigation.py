@@ -167,7 +167,7 @@ def scenario(index: int, command_text: str, seed: int, tries: int = 4000) -> Sce
     command = parse_command(command_text)
     rng = np.random.default_rng(seed * 7919 + index)
     anchor = _anchor(command.goal.target)
-    for attempt in range(tries):
+    for _ in range(tries):
         k = int(rng.integers(0, 40))
         town = generate_town("test", k)
         truth = truth_of(town)
@@ -264,7 +264,30 @@ def _oracle(wm: WorldModel, town: Town) -> None:
             wm.hypotheses.resolve(h)
 
 
-def run_one(setup: _Setup, sc: Scenario, variant: str, *, max_cycles: int = 45, timeout: float = 200.0) -> RunResult:
+class _Log:
+    """A recorder printing every skill's end (``--verbose``)."""
+
+    def __init__(self, say: Callable[[str], None]) -> None:
+        self.say = say
+
+    def skill_started(self, node: Any, params: dict[str, Any]) -> None:
+        pass
+
+    def skill_finished(self, node: Any, result: Any) -> None:
+        self.say(
+            f"    {getattr(node, 'name', '?')}: {result.status.value if hasattr(result.status, 'value') else result.status} {result.message}"
+        )
+
+
+def run_one(
+    setup: _Setup,
+    sc: Scenario,
+    variant: str,
+    *,
+    max_cycles: int = 45,
+    timeout: float = 200.0,
+    log: Callable[[str], None] | None = None,
+) -> RunResult:
     wm = setup.world()
     t0 = time.perf_counter()
     sim = build_town_sim(wm, split="test", town=sc.town, start=list(sc.start), seed=sc.index)
@@ -274,7 +297,15 @@ def run_one(setup: _Setup, sc: Scenario, variant: str, *, max_cycles: int = 45, 
         primitives = PrimitiveManager(sim.devices)
         primitives.load_plugins(setup.pm)
         robot = wm.instances_of("skiros:Robot")[0]
-        manager = SkillManager(wm, "robot", robot=robot, clock=sim.clock, rate_hz=10, primitives=primitives)
+        manager = SkillManager(
+            wm,
+            "robot",
+            robot=robot,
+            clock=sim.clock,
+            rate_hz=10,
+            primitives=primitives,
+            recorder=_Log(log) if log else None,
+        )
         manager.load_plugins(setup.pm)
         strategy = {"ours": "predict", "noprediction": "explore", "labels": "labels", "oracle": "predict"}[variant]
         run = manager.run(

@@ -81,13 +81,14 @@ class SimDiffDriveBase(MobileBase):
         return self.follow_path([pose])
 
     def follow_path(self, poses: list[Pose]) -> Motion:
-        """Drive through the positions of ``poses``; the last one's heading is taken at the end."""
+        """Drive through the positions of ``poses``; at the end turn on the spot to the last one's heading."""
         if self._drive is not None and not self._drive.motion.done:
             self._drive.motion.status = MotionStatus.STOPPED
             self._drive.motion.message = "preempted by a new path"
         if not poses:
             return Motion(MotionStatus.SUCCEEDED, "empty path", progress=1.0)
         points = [(float(q.position[0]), float(q.position[1])) for q in poses]
+        final_yaw = float(poses[-1].rpy()[2])
         if not all(math.isfinite(v) for xy in points for v in xy):
             return Motion(MotionStatus.FAILED, "path with a non-finite pose")
         prev = (self.state.x, self.state.y)
@@ -96,7 +97,7 @@ class SimDiffDriveBase(MobileBase):
             length += math.dist(prev, xy)
             prev = xy
         motion = Motion()
-        self._drive = _Drive(motion, points, None, 0, length)
+        self._drive = _Drive(motion, points, final_yaw, 0, length)
         return motion
 
     def stop(self) -> None:
@@ -116,6 +117,11 @@ class SimDiffDriveBase(MobileBase):
         ):
             drive.index += 1
         if drive.index >= len(drive.waypoints):
+            error = _wrap(drive.final_yaw - s.yaw) if drive.final_yaw is not None else 0.0
+            if abs(error) > 0.05:  # turn on the spot to the last pose's heading
+                s.yaw = _wrap(s.yaw + max(-self.max_turn_rate * dt, min(self.max_turn_rate * dt, error)))
+                s.trail.append((self.time, s.x, s.y, s.yaw))
+                return
             drive.motion.status = MotionStatus.SUCCEEDED
             drive.motion.message = "arrived"
             drive.motion.progress = 1.0

@@ -11,6 +11,7 @@ inside the camera's field of view and not hidden behind anything the grid knows.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 
@@ -138,9 +139,21 @@ class NavigationMap(DevicePrimitive):
     def pose(self, base: str | None = None) -> Pose:
         return self.device(base).pose()
 
-    def follow(self, path: Sequence[tuple[float, float]], base: str | None = None) -> Motion:
-        """Drive the base through the path's points."""
-        return self.device(base).follow_path([Pose((float(x), float(y), 0.0)) for x, y in path])
+    def follow(
+        self, path: Sequence[tuple[float, float]], base: str | None = None, *, face: tuple[float, float] | None = None
+    ) -> Motion:
+        """Drive the base through the path's points, each pose heading along the path; at the end
+        it turns to ``face`` (a point to look at) when given."""
+        here = self.pose(base).position
+        points = [(float(here[0]), float(here[1])), *((float(x), float(y)) for x, y in path)]
+        poses = []
+        for (x0, y0), (x1, y1) in itertools.pairwise(points):
+            yaw = math.atan2(y1 - y0, x1 - x0) if math.hypot(x1 - x0, y1 - y0) > 1e-6 else 0.0
+            poses.append(Pose.from_xyz_rpy(x1, y1, 0.0, 0.0, 0.0, yaw))
+        if face is not None:
+            x, y = points[-1]
+            poses.append(Pose.from_xyz_rpy(x, y, 0.0, 0.0, 0.0, math.atan2(face[1] - y, face[0] - x)))
+        return self.device(base).follow_path(poses)
 
     def stop(self, base: str | None = None) -> None:
         self.device(base).stop()

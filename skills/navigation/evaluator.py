@@ -19,6 +19,7 @@ Benchmarks call it; no skill imports it.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -152,7 +153,7 @@ def judge(
 
 
 def path_length(path: Sequence[tuple[float, float]]) -> float:
-    return float(sum(math.dist(a, b) for a, b in zip(path, path[1:], strict=False)))
+    return float(sum(math.dist(a, b) for a, b in itertools.pairwise(path)))
 
 
 __all__ = [

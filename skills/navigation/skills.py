@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.ndimage import binary_dilation
 
 from skills.navigation import town_model as tm
 from skills.navigation.grammar import Command, CommandError, ObjectRef, parse_command
@@ -127,6 +128,8 @@ def at_goal(wm: Any, command: str, robot: tuple[float, float]) -> tuple[bool, st
     gx, gy = tm.xy(wm, g)
     radius = float(wm.property(g, P["radius"]) or 1.0)
     goal = wm.related(command, P["goalObject"])
+    if not goal and wm.property(command, P["commandState"]) != "grounded":
+        return False, "exploring"
     if goal and tm.state_of(wm, goal[0]) == "open" and not wm.is_a(goal[0], tm.BUILDING):
         return False, f"the goal {wm.ns.compact(goal[0])} is still a prediction"
     d = math.dist(robot, (gx, gy))
@@ -337,9 +340,16 @@ class GroundCommand(_CommandSkill):
             target = ObjectRef(target.label, target.definite)
         scores = ground(target, pool, models, view)
         _, confidence = best(scores)
+        outlines = [
+            tm.parse_points(wm.property(b, P["outline"]))
+            for b in wm.instances_of(tm.BUILDING)
+            if tm.state_of(wm, b) in ("open", "accepted")
+        ]
+        cost = nav_map.cost_map(predicted_outlines=outlines, keep_free=[self.robot_xy()])
+        field = nav_map.cost_field(cost, self.robot_xy())
         predicted = ""
         if parsed.goal.region is None and confidence < CONFIDENCE and mode != "explore":
-            spot = self._predict(command, target, pool, models, view, nav_map)
+            spot = self._predict(command, target, pool, models, view, nav_map, field.cumulative)
             if spot:
                 predicted = f"; predicted {spot}"
                 pool = tm.candidates(wm, start)
@@ -350,34 +360,65 @@ class GroundCommand(_CommandSkill):
         action = parsed.action_constraints[0] if parsed.action_constraints else None
         if action is not None:
             landmark_scores = ground(action.landmark, pool, models, view)
-        cost = nav_map.cost_map(keep_free=[self.robot_xy()])
-        field = nav_map.cost_field(cost, self.robot_xy())
 
         def path_cost(g: str, a: str | None) -> float:
             point = goal_point(by_id[g], parsed.goal.region, models, view, nav_map.frame, field.cumulative)
             return float(field.cost_at(np.array([point]))[0]) if point is not None else math.inf
 
-        pair = joint(scores, landmark_scores, path_cost) if scores else None
+        good = {k: v for k, v in scores.items() if v >= CONFIDENCE}
+        pair = joint(good, landmark_scores, path_cost) if good else None
         if pair is None or pair.goal is None:
-            return self._explore(command, view, f"no candidate for {target.label}{note}")
+            why = f"no {target.label.replace('_', ' ')} grounds the goal (best {confidence:.2f})"
+            return self._explore(command, parsed, pool, models, view, nav_map, field, f"{why}{note}")
         g = by_id[pair.goal]
         point = goal_point(g, parsed.goal.region, models, view, nav_map.frame, field.cumulative)
         if point is None:
-            return self._explore(
-                command, view, f"no reachable goal at {wm.ns.compact(g.id) if g.kind != 'robot' else 'robot'}{note}"
-            )
+            why = f"no reachable goal at {wm.ns.compact(g.id) if g.kind != 'robot' else 'the robot'}"
+            return self._explore(command, parsed, pool, models, view, nav_map, field, f"{why}{note}")
         radius = 1.0 if parsed.goal.region is None else 1.5
         self._write(command, g, pair.landmark, point, radius, pair.confidence, parsed)
         what = wm.ns.compact(g.id) if g.kind != "robot" else "robot"
         state = "a prediction" if g.predicted else ("confirmed" if g.kind == "prediction" else g.kind)
         return self.success(f"goal {what} ({state}, confidence {pair.confidence:.2f}){predicted}{note}")
 
-    def _explore(self, command: str, view: Viewpoint, why: str) -> Outcome:
-        """No grounding: head on along the start heading to see more (exploration)."""
-        x, y = self.robot_xy()
-        point = (x + 8.0 * math.cos(view.yaw), y + 8.0 * math.sin(view.yaw))
+    def _explore(
+        self,
+        command: str,
+        parsed: Command,
+        pool: list[Candidate],
+        models: RelationModels,
+        view: Viewpoint,
+        nav_map: Any,
+        field: Any,
+        why: str,
+    ) -> Outcome:
+        """No grounding: go to the frontier of the seen space (free cells beside unseen ones) that is
+        cheapest to reach and nearest the command's innermost landmark, to see more there."""
+        anchor = _innermost(parsed.goal.target)
+        lid, score = best(ground(anchor, pool, models, view)) if anchor is not parsed.goal.target else (None, 0.0)
+        by_id = {c.id: c for c in pool}
+        if lid is not None and score >= 0.2:
+            focus = by_id[lid].centre
+        else:
+            focus = np.array([view.x + 15.0 * math.cos(view.yaw), view.y + 15.0 * math.sin(view.yaw)])
+        grid = nav_map.grid
+        frame = nav_map.frame
+        frontier = grid.free() & binary_dilation(~grid.seen())
+        frontier &= np.isfinite(field.cumulative)
+        cells = frame.mesh()
+        robot = np.asarray(self.robot_xy())
+        away = np.linalg.norm(cells - robot, axis=-1) > 3.0
+        frontier &= away
+        if not frontier.any():
+            point = (float(focus[0]), float(focus[1]))
+        else:
+            rows, cols = np.nonzero(frontier)
+            pts = cells[rows, cols]
+            value = field.cumulative[rows, cols] + 1.0 * np.linalg.norm(pts - focus, axis=1)
+            k = int(np.argmin(value))
+            point = (float(pts[k, 0]), float(pts[k, 1]))
         self._write(command, None, None, point, 1.0, 0.0, None)
-        return self.success(f"exploring: {why}")
+        return self.success(f"exploring toward ({point[0]:.1f}, {point[1]:.1f}): {why}")
 
     def _write(
         self,
@@ -422,6 +463,7 @@ class GroundCommand(_CommandSkill):
         models: RelationModels,
         view: Viewpoint,
         nav_map: Any,
+        reachable: np.ndarray,
     ) -> str:
         wm = self.wm
         if any(
@@ -434,8 +476,8 @@ class GroundCommand(_CommandSkill):
         grid = nav_map.grid
         cells = frame.mesh().reshape(-1, 2)
         free = grid.passes.reshape(-1) >= 4
-        occupied = grid.occupied().reshape(-1)
-        allowed = ~free & ~occupied
+        # not seen free, not in or at an obstacle (nor a predicted building), and reachable
+        allowed = ~free & np.isfinite(reachable.reshape(-1))
         for gone in _dropped_points(wm, command):
             allowed &= np.linalg.norm(cells - gone, axis=1) > 4.0
         spot, p = predict_location(target, pool, models, view, cells, allowed)
@@ -502,6 +544,13 @@ class GroundCommand(_CommandSkill):
                         tx.remove_element(o)
                     notes.append(f"dropped {wm.ns.compact(o)}")
         return ("; " + ", ".join(notes)) if notes else ""
+
+
+def _innermost(ref: ObjectRef) -> ObjectRef:
+    """The innermost landmark of a symbol (only its label constrains it), or the symbol itself."""
+    for rel in ref.constraints:
+        return _innermost(rel.landmark)
+    return ref
 
 
 def _dropped_points(wm: Any, command: str) -> list[np.ndarray]:
@@ -614,7 +663,9 @@ class DriveAlongPath(_CommandSkill):
         if not plans:
             return self.failure("no path plan")
         path = [tuple(p) for p in tm.parse_points(wm.property(plans[0], P["points"]))]
-        self.motion = self.nav_map.follow(path[1:] or path)
+        goal = wm.related(command, P["goalObject"])
+        face = tm.xy(wm, goal[0]) if goal else None  # look at the goal object on arrival (a prediction is checked so)
+        self.motion = self.nav_map.follow(path[1:] or path, face=face)
         self.until = self.clock.now() + float(self.params.get("stretch") or 3.0)
         return None
 
