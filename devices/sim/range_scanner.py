@@ -48,7 +48,7 @@ class ScanPattern:
         return d.reshape(-1, 3)
 
     @classmethod
-    def ladar_3d(cls, channels: int = 16, azimuth_count: int = 480, max_range: float = 50.0) -> ScanPattern:
+    def ladar_3d(cls, channels: int = 16, azimuth_count: int = 360, max_range: float = 50.0) -> ScanPattern:
         """A scanning 3D LADAR of seed 001: ±10° vertical in ``channels`` rings, 360°, 50 m."""
         elevations = tuple(float(v) for v in np.radians(np.linspace(-10.0, 10.0, channels)))
         return cls(elevations, -math.pi, math.pi, azimuth_count, max_range, min_range=0.5)

@@ -83,9 +83,21 @@ class OccupancyGrid:
         self.revision = 0
         self._clear: tuple[int, np.ndarray] | None = None
 
-    def integrate(self, origin: np.ndarray, ends: np.ndarray, returned: np.ndarray, free_range: float = 30.0) -> None:
+    def add_hits(self, points: np.ndarray) -> None:
+        """Obstacle returns (N, 3) (those above the ground) into the grid."""
+        pts = np.asarray(points, dtype=float)
+        pts = pts[pts[:, 2] > self.ground_height]
+        rows, cols = self.frame.cells(pts[:, :2])
+        ok = self.frame.inside(rows, cols)
+        np.add.at(self.hits, (rows[ok], cols[ok]), 1.0)
+        self.revision += 1
+
+    def integrate(
+        self, origin: np.ndarray, ends: np.ndarray, returned: np.ndarray, free_range: float = 30.0, *, hits: bool = True
+    ) -> None:
         """One scan: rays from ``origin`` (3,) to ``ends`` (N, 3); ``returned`` marks real returns
-        (else the ray reached its maximum range). Free space is counted up to ``free_range``."""
+        (else the ray reached its maximum range). Free space is counted up to ``free_range``; the
+        returns above the ground are hits unless ``hits`` is False (:meth:`add_hits` took them)."""
         f = self.frame
         self.revision += 1
         origin = np.asarray(origin, dtype=float)
@@ -108,9 +120,10 @@ class OccupancyGrid:
         self.passes += (
             np.bincount(rows[ok] * f.cols + cols[ok], minlength=f.rows * f.cols).reshape(f.rows, f.cols) * 0.5
         )
-        hr, hc = f.cells(ends[obstacle, :2])
-        ok = f.inside(hr, hc)
-        np.add.at(self.hits, (hr[ok], hc[ok]), 1.0)
+        if hits:
+            hr, hc = f.cells(ends[obstacle, :2])
+            ok = f.inside(hr, hc)
+            np.add.at(self.hits, (hr[ok], hc[ok]), 1.0)
 
     def occupied(self) -> np.ndarray:
         """Cells with obstacle returns that most rays do not pass through."""

@@ -57,7 +57,11 @@ class NavigationMap(DevicePrimitive):
                 continue
             origin = np.asarray(scan.sensor_pose.position)
             grid = self._grid(float(origin[0]), float(origin[1]))
-            grid.integrate(origin, scan.ray_ends(), np.isfinite(scan.ranges), free_range=min(30.0, scan.max_range))
+            ends, returned = scan.ray_ends(), np.isfinite(scan.ranges)
+            grid.add_hits(ends[returned])
+            # free space from every second ray that does not climb (a rising ray soon passes over what it could hit)
+            low = np.flatnonzero(scan.directions[:, 2] <= 0.06)[::2] if len(ends) > 1000 else np.arange(len(ends))
+            grid.integrate(origin, ends[low], returned[low], free_range=min(30.0, scan.max_range), hits=False)
 
     @property
     def frame(self) -> GridFrame:

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy.ndimage import find_objects
 from skimage.color import rgb2gray, rgb2hsv
 from skimage.feature import local_binary_pattern
 from skimage.segmentation import felzenszwalb
@@ -64,20 +65,15 @@ def superpixel_features(rgb: np.ndarray, segments: np.ndarray) -> np.ndarray:
     sq = np.stack([np.bincount(flat, chans[:, k] ** 2, n) for k in range(6)], axis=1) / safe[:, None]
     stds = np.sqrt(np.maximum(sq - means**2, 0.0))
     lbp = local_binary_pattern((rgb2gray(rgb) * 255).astype(np.uint8), LBP_POINTS, 1, "uniform").astype(int).ravel()
-    hist = np.zeros((n, LBP_BINS))
-    np.add.at(hist, (flat, lbp), 1.0)
-    hist /= safe[:, None]
+    hist = np.bincount(flat * LBP_BINS + lbp, minlength=n * LBP_BINS).reshape(n, LBP_BINS) / safe[:, None]
     rows, cols = np.divmod(np.arange(h * w), w)
     r_mean = np.bincount(flat, rows, n) / safe / h
     c_mean = np.bincount(flat, cols, n) / safe / w
-    r_min = np.full(n, h, dtype=float)
-    r_max = np.zeros(n)
-    c_min = np.full(n, w, dtype=float)
-    c_max = np.zeros(n)
-    np.minimum.at(r_min, flat, rows)
-    np.maximum.at(r_max, flat, rows)
-    np.minimum.at(c_min, flat, cols)
-    np.maximum.at(c_max, flat, cols)
+    boxes = find_objects(segments + 1, max_label=n)
+    r_min = np.array([b[0].start if b else 0 for b in boxes], dtype=float)
+    r_max = np.array([b[0].stop - 1 if b else 0 for b in boxes], dtype=float)
+    c_min = np.array([b[1].start if b else 0 for b in boxes], dtype=float)
+    c_max = np.array([b[1].stop - 1 if b else 0 for b in boxes], dtype=float)
     shape = np.stack([r_mean, c_mean, (r_max - r_min + 1) / h, (c_max - c_min + 1) / w, count / (h * w)], axis=1)
     return np.concatenate([means, stds, hist, shape], axis=1)
 

@@ -14,12 +14,12 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
-from skills.navigation.semantics import Footprint, Frame, landmark_frame
+from skills.navigation.semantics import EGOCENTRIC, Footprint, Frame, landmark_frame
 
 LEARNED = ("left_of", "right_of", "behind", "in_front_of", "near", "around")
 FEATURES = (
@@ -87,6 +87,8 @@ class RelationModels:
         if relation not in self.models:
             raise KeyError(f"no learned model for the relation {relation!r} (models: {', '.join(self.models)})")
         frame = landmark_frame(landmark, viewpoint, heading)
+        if frame.egocentric:  # the models learned the relations seen from outside; the robot's front is ahead
+            relation = EGOCENTRIC.get(relation, relation)
         return self.models[relation].probability(features(np.atleast_2d(points), landmark, frame))
 
     def save(self, path: str | Path) -> Path:
@@ -150,7 +152,7 @@ def labelled_examples(relation: str, count: int, seed: int = 0) -> tuple[np.ndar
     xs, ys = [], []
     for _ in range(count):
         landmark, viewpoint, heading = random_layout(rng)
-        frame = landmark_frame(landmark, viewpoint, heading)
+        frame = replace(landmark_frame(landmark, viewpoint, heading), egocentric=False)  # learned as seen from outside
         p = frame.centre + rng.normal(0.0, 9.0, 2)
         xs.append(features(p[None], landmark, frame)[0])
         ys.append(bool(holds(relation, p[None], landmark, frame)[0]))

@@ -6,7 +6,7 @@ Relations are seen from a viewpoint (seed 001 §7.2: the robot's position when t
 given): the axis ``u`` runs from the viewpoint to the landmark, ``v`` is ``u`` turned left. A
 landmark has a footprint (a polygon; a small object a square of its size); its extent along ``u``
 and ``v`` is ``[a_min, a_max] × [s_min, s_max]`` about its centre. For the robot as a landmark the
-axis is its heading. With ``(along, side)`` a point's coordinates about the landmark's centre:
+axis is its heading, and its front is ahead of it (:data:`EGOCENTRIC` swaps front and back). With ``(along, side)`` a point's coordinates about the landmark's centre:
 
 * ``behind``: past the far face (``along ≥ a_max − 0.5``), within the landmark's width widened by
   how far past it is, and at most :data:`REACH` beyond;
@@ -71,6 +71,8 @@ class Frame:
     a_max: float
     s_min: float
     s_max: float
+    #: the landmark is the robot itself: its front is ahead of it (along its heading), not toward the viewer
+    egocentric: bool = False
 
     def coords(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         d = np.atleast_2d(points) - self.centre
@@ -90,11 +92,17 @@ def landmark_frame(landmark: Footprint, viewpoint: tuple[float, float], heading:
     v = np.array([-u[1], u[0]])
     rel = landmark.outline - c
     a, s = rel @ u, rel @ v
-    return Frame(c, u, v, float(a.min()), float(a.max()), float(s.min()), float(s.max()))
+    return Frame(c, u, v, float(a.min()), float(a.max()), float(s.min()), float(s.max()), heading is not None)
+
+
+#: in front of / behind an object seen from the robot mean nearer / farther; of the robot itself, ahead / back
+EGOCENTRIC = {"behind": "in_front_of", "in_front_of": "behind"}
 
 
 def holds(relation: str, points: np.ndarray, landmark: Footprint, frame: Frame) -> np.ndarray:
     """Whether ``relation`` holds for each point (N, 2) with respect to the landmark."""
+    if frame.egocentric:
+        relation = EGOCENTRIC.get(relation, relation)
     along, side = frame.coords(points)
     if relation == "near":
         return landmark.distance(points) <= NEAR
@@ -137,6 +145,7 @@ AT_OBJECT = 2.5
 __all__ = [
     "AROUND",
     "AT_OBJECT",
+    "EGOCENTRIC",
     "NEAR",
     "REACH",
     "REGION_DEPTH",

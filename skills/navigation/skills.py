@@ -200,10 +200,15 @@ class PerceiveTown(_CommandSkill):
         known = tm.walls(wm)
         merged = templates.merge([templates.wall(a, b, n) for _, a, b, n in known], pieces)
         scene = tm.scene_of(wm, self.params["robot"])
+        old = {(tuple(np.round(a, 3)), tuple(np.round(b, 3))): e for e, a, b, _ in known}
+        new = {(tuple(np.round(w.a, 3)), tuple(np.round(w.b, 3))): w for w in merged}
         with wm.transaction() as tx:
-            for w, *_ in known:
-                tx.remove_element(w)
-            for w in merged:
+            for key, e in old.items():
+                if key not in new:
+                    tx.remove_element(e)
+            for key, w in new.items():
+                if key in old:
+                    continue
                 e = tx.add_element(tm.WALL, parent=scene)
                 mid = ((w.a[0] + w.b[0]) / 2, (w.a[1] + w.b[1]) / 2)
                 tx.set_pose(e, Pose((mid[0], mid[1], 0.0)), frame=wm.root)
@@ -237,10 +242,16 @@ class PredictBuildings(_CommandSkill):
         buildings = [b for b in wm.instances_of(tm.BUILDING) if tm.state_of(wm, b) in ("open", "accepted")]
         outlines = {b: tm.parse_points(wm.property(b, P["outline"])) for b in buildings}
         made, confirmed, dropped = 0, 0, 0
-        for group, _corners in templates.groups(walls):
+        groups = []
+        for group, corners in templates.groups(walls):
             ws = [walls[i] for i in group]
-            if sum(w.length for w in ws) < 2.5:
-                continue
+            length = sum(w.length for w in ws)
+            gap = min(float(w.distance(np.array([robot]))[0]) for w in ws)
+            if length >= 2.5 and gap <= 35.0:
+                # the most informative clusters first (seed 001 §6.1: size, corners, distance)
+                groups.append((length + 3.0 * corners - 0.3 * gap, ws))
+        groups.sort(key=lambda item: -item[0])
+        for _, ws in groups[:4]:
             pairs = [(w.a, w.b) for w in ws]
             mine = [b for b, o in outlines.items() if templates.coverage(pairs, o) > 0 and _touches(ws, o)]
             if mine:
