@@ -160,6 +160,8 @@ class Scenario:
     command: str
     town: int
     start: tuple[float, float, float]
+    #: the object the command's innermost landmark label means (the one in view at the start)
+    meant: tuple[tuple[str, str], ...] = ()
 
 
 def scenario(index: int, command_text: str, seed: int, tries: int = 4000) -> Scenario:
@@ -171,6 +173,7 @@ def scenario(index: int, command_text: str, seed: int, tries: int = 4000) -> Sce
         k = int(rng.integers(0, 40))
         town = generate_town("test", k)
         truth = truth_of(town)
+        meant: dict[str, str] = {}
         if anchor.label == "robot":
             x, y = rng.uniform(-town.half_size + 3, town.half_size - 3, 2)
             start = (float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
@@ -187,11 +190,12 @@ def scenario(index: int, command_text: str, seed: int, tries: int = 4000) -> Sce
             start = (float(x), float(y), phi + float(rng.normal(0.0, 0.15)))
             if _blocked(town, np.array([x, y]), c, ignore=lm.id):
                 continue
+            meant = {anchor.label: lm.id}
         if abs(start[0]) > town.half_size + 3 or abs(start[1]) > town.half_size + 3:
             continue
         if town.obstacle_distance(np.array([start[:2]]))[0] < 1.5:
             continue
-        goals = resolve(command.goal.target, truth, start)
+        goals = resolve(command.goal.target, truth, start, meant)
         goals = [g for g in goals if np.linalg.norm(g.footprint.centre - start[:2]) <= 35.0]
         if not goals:
             continue
@@ -212,7 +216,7 @@ def scenario(index: int, command_text: str, seed: int, tries: int = 4000) -> Sce
             visible = False if command.goal.region in ("back",) else _in_view(start, point, 10.0)
         if visible:
             continue
-        return Scenario(index, command_text, k, start)
+        return Scenario(index, command_text, k, start, tuple(sorted(meant.items())))
     raise BenchError(f"no scenario found for '{command_text}' in {tries} tries")
 
 
@@ -287,7 +291,9 @@ def run_one(
     max_cycles: int = 45,
     timeout: float = 200.0,
     log: Callable[[str], None] | None = None,
+    inspect: Callable[[WorldModel, Any], None] | None = None,
 ) -> RunResult:
+    """One run of a scenario with a variant; ``inspect(wm, sim)`` sees the end state (tests, plots)."""
     wm = setup.world()
     t0 = time.perf_counter()
     sim = build_town_sim(wm, split="test", town=sc.town, start=list(sc.start), seed=sc.index)
@@ -319,7 +325,7 @@ def run_one(
             timeout=timeout,
         )
         trail = [(x, y) for _, x, y, _ in sim.base.trail]
-        judged = judge(parse_command(sc.command), truth_of(sim.town), sc.start, trail)
+        judged = judge(parse_command(sc.command), truth_of(sim.town), sc.start, trail, dict(sc.meant))
         failure = run.failure()
         message = str(failure.message) if failure is not None else ""
         kind = _kind(judged.success, judged.kind, failure)
@@ -333,6 +339,8 @@ def run_one(
         ]
         if variant == "oracle":
             detections -= len(sim.town.objects)
+        if inspect is not None:
+            inspect(wm, sim)
         return RunResult(
             sc,
             variant,

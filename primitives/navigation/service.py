@@ -16,9 +16,10 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from scipy.ndimage import binary_dilation
 
 from primitives.control import DevicePrimitive
-from primitives.navigation.costmap import CostWeights, combine
+from primitives.navigation.costmap import CostWeights, combine, polygon_mask
 from primitives.navigation.occupancy import GridFrame, OccupancyGrid
 from primitives.navigation.paths import CostField, cost_field, smooth
 from skiros.device.interfaces import MobileBase, Motion, RangeScan
@@ -68,6 +69,30 @@ class NavigationMap(DevicePrimitive):
         if self.grid is None:
             raise PrimitiveError("navigation_map: no scan integrated yet")
         return self.grid.frame
+
+    def occupied_near(self, xy: tuple[float, float], radius: float) -> bool:
+        """Is any cell within ``radius`` of ``xy`` occupied (something returned there)?"""
+        if self.grid is None:
+            return False
+        f = self.grid.frame
+        rows, cols = f.window(np.asarray(xy) - radius, np.asarray(xy) + radius)
+        cells = f.mesh()[rows, cols]
+        near = np.linalg.norm(cells - np.asarray(xy), axis=-1) <= radius
+        return bool((self.grid.occupied()[rows, cols] & near).any())
+
+    def open_cells(self, margin: float = 1.0) -> np.ndarray:
+        """Cells at least ``margin`` from every occupied cell (rows, cols mask)."""
+        if self.grid is None:
+            raise PrimitiveError("navigation_map: no scan integrated yet")
+        k = max(1, round(margin / self.grid.frame.resolution))
+        return ~binary_dilation(self.grid.occupied(), iterations=k)
+
+    def inside(self, outlines: Sequence[np.ndarray]) -> np.ndarray:
+        """Cells inside any of the outlines (rows, cols mask)."""
+        mask = np.zeros((self.frame.rows, self.frame.cols), dtype=bool)
+        for outline in outlines:
+            mask |= polygon_mask(self.frame, np.asarray(outline))
+        return mask
 
     def free_share(self, xy: np.ndarray) -> float:
         return self.grid.free_share(np.asarray(xy)) if self.grid is not None else 0.0

@@ -3,7 +3,7 @@
 Seed 001's cognitive model keeps geometric patterns of buildings in declarative memory, picks the
 most informative cluster of walls (size, corners, distance), and registers each pattern to the
 wall points with a variant of ICP, keeping the alignment of least mean squared distance. Here the
-patterns are :data:`TEMPLATES` (box footprints 6–12 m a side, L-shapes with a notch at a corner),
+patterns are :data:`TEMPLATES` (box footprints 4–12 m a side, L-shapes 8–12 m with a notch at a corner),
 each tried in four turns about the dominant wall direction and with its bounding box anchored to
 each end of the seen walls on the side away from the robot (the robot sees the outside); each
 start is refined by 2D point-to-line ICP (closest points on the template's edges, Kabsch).
@@ -37,7 +37,7 @@ def _ell(w: float, d: float, cut: float) -> np.ndarray:
 
 def _templates() -> dict[str, np.ndarray]:
     out = {}
-    sides = (6.0, 8.0, 10.0, 12.0)
+    sides = (4.0, 6.0, 8.0, 10.0, 12.0)
     for i, w in enumerate(sides):
         for d in sides[i:]:
             out[f"box {w:g}x{d:g}"] = _box(w, d)

@@ -9,7 +9,10 @@ constraints by :mod:`skills.navigation.semantics`, landmarks resolved first) and
   goal object, or — for a region goal ("the back of the building …") — in that region of a valid
   landmark (its relation holds and it is at most :data:`~skills.navigation.semantics.REGION_DEPTH`
   from the footprint);
-* **action constraint**: for the landmark the commander means (the valid one nearest the start),
+``meant`` fixes what a landmark label refers to when the commander means one object ("the car" in
+view when the command was given); without it any object of the label will do.
+
+* **action constraint**: for the landmark the commander means (else the valid one nearest the start),
   no point of the path within :data:`BESIDE` of it lies on the forbidden side ("stay to the left of
   the car": nowhere right of the car), and "around" passes within
   :data:`~skills.navigation.semantics.AROUND`.
@@ -60,16 +63,26 @@ def _robot(start: tuple[float, float, float]) -> TruthObject:
     return TruthObject("robot", "robot", Footprint.square(start[0], start[1], 0.8))
 
 
-def resolve(ref: ObjectRef, truth: Sequence[TruthObject], start: tuple[float, float, float]) -> list[TruthObject]:
-    """The true objects ``ref`` can mean (label and constraints)."""
+def resolve(
+    ref: ObjectRef,
+    truth: Sequence[TruthObject],
+    start: tuple[float, float, float],
+    meant: dict[str, str] | None = None,
+    *,
+    landmark: bool = False,
+) -> list[TruthObject]:
+    """The true objects ``ref`` can mean (label and constraints). ``meant`` names the object the
+    commander means by a landmark label ("the car": the one in view), when known."""
     pool = [_robot(start)] if ref.label == "robot" else [o for o in truth if o.label == ref.label]
+    if landmark and meant and ref.label in meant and not ref.constraints:
+        pool = [o for o in pool if o.id == meant[ref.label]]
     if not ref.constraints:
         return pool
     out = []
     for o in pool:
         results = []
         for rel in ref.constraints:
-            landmarks = [lm for lm in resolve(rel.landmark, truth, start) if lm.id != o.id]
+            landmarks = [lm for lm in resolve(rel.landmark, truth, start, meant, landmark=True) if lm.id != o.id]
             results.append(any(_holds(rel.relation, o.footprint.centre, lm, start) for lm in landmarks))
         if (all(results) if ref.op == "and" else any(results)) and results:
             out.append(o)
@@ -83,10 +96,14 @@ def _holds(relation: str, point: np.ndarray, landmark: TruthObject, start: tuple
 
 
 def goal_reached(
-    command: Command, truth: Sequence[TruthObject], start: tuple[float, float, float], final: tuple[float, float]
+    command: Command,
+    truth: Sequence[TruthObject],
+    start: tuple[float, float, float],
+    final: tuple[float, float],
+    meant: dict[str, str] | None = None,
 ) -> tuple[bool, tuple[str, ...]]:
     """Whether ``final`` is in the commanded goal, and the ids of the objects that make it so."""
-    valid = resolve(command.goal.target, truth, start)
+    valid = resolve(command.goal.target, truth, start, meant)
     point = np.array([final])
     hits = []
     for o in valid:
@@ -101,10 +118,15 @@ def goal_reached(
 
 
 def constraint_respected(
-    command: Command, truth: Sequence[TruthObject], start: tuple[float, float, float], path: np.ndarray
+    command: Command,
+    truth: Sequence[TruthObject],
+    start: tuple[float, float, float],
+    path: np.ndarray,
+    meant: dict[str, str] | None = None,
 ) -> tuple[bool, str]:
+    """Whether the path keeps every action constraint (see the module's docstring)."""
     for rel in command.action_constraints:
-        landmarks = resolve(rel.landmark, truth, start)
+        landmarks = resolve(rel.landmark, truth, start, meant, landmark=True)
         if not landmarks:
             return False, f"no {rel.landmark.label} for '{rel.relation}' in the town"
         lm = min(landmarks, key=lambda o: float(o.footprint.distance(np.array([start[:2]]))[0]))
@@ -130,13 +152,15 @@ def judge(
     truth: Sequence[TruthObject],
     start: tuple[float, float, float],
     path: Sequence[tuple[float, float]],
+    meant: dict[str, str] | None = None,
 ) -> Judgement:
+    """Success, or the kind of failure, of a run that drove ``path`` from ``start``."""
     pts = np.asarray(path, dtype=float).reshape(-1, 2)
     if len(pts) == 0:
         pts = np.array([start[:2]])
     final = (float(pts[-1, 0]), float(pts[-1, 1]))
-    reached, goals = goal_reached(command, truth, start, final)
-    kept, why = constraint_respected(command, truth, start, pts)
+    reached, goals = goal_reached(command, truth, start, final, meant)
+    kept, why = constraint_respected(command, truth, start, pts, meant)
     if reached and kept:
         return Judgement(True, "success", f"at {', '.join(goals)}; {why}", goals)
     if not reached:

@@ -130,7 +130,7 @@ def at_goal(wm: Any, command: str, robot: tuple[float, float]) -> tuple[bool, st
     goal = wm.related(command, P["goalObject"])
     if not goal and wm.property(command, P["commandState"]) != "grounded":
         return False, "exploring"
-    if goal and tm.state_of(wm, goal[0]) == "open" and not wm.is_a(goal[0], tm.BUILDING):
+    if goal and tm.state_of(wm, goal[0]) == "open" and wm.property(goal[0], P["origin"]) == "command":
         return False, f"the goal {wm.ns.compact(goal[0])} is still a prediction"
     d = math.dist(robot, (gx, gy))
     if d <= radius:
@@ -239,7 +239,11 @@ class PredictBuildings(_CommandSkill):
         known = tm.walls(wm)
         walls = [templates.wall(a, b, n) for _, a, b, n in known]
         robot = self.robot_xy()
-        buildings = [b for b in wm.instances_of(tm.BUILDING) if tm.state_of(wm, b) in ("open", "accepted")]
+        buildings = [
+            b
+            for b in wm.instances_of(tm.BUILDING)
+            if tm.state_of(wm, b) in ("open", "accepted") and wm.property(b, P["origin"]) != "command"
+        ]
         outlines = {b: tm.parse_points(wm.property(b, P["outline"])) for b in buildings}
         made, confirmed, dropped = 0, 0, 0
         groups = []
@@ -386,7 +390,7 @@ class GroundCommand(_CommandSkill):
         if point is None:
             why = f"no reachable goal at {wm.ns.compact(g.id) if g.kind != 'robot' else 'the robot'}"
             return self._explore(command, parsed, pool, models, view, nav_map, field, f"{why}{note}")
-        radius = 1.0 if parsed.goal.region is None else 1.5
+        radius = 1.0
         self._write(command, g, pair.landmark, point, radius, pair.confidence, parsed)
         what = wm.ns.compact(g.id) if g.kind != "robot" else "robot"
         state = "a prediction" if g.predicted else ("confirmed" if g.kind == "prediction" else g.kind)
@@ -487,10 +491,17 @@ class GroundCommand(_CommandSkill):
         grid = nav_map.grid
         cells = frame.mesh().reshape(-1, 2)
         free = grid.passes.reshape(-1) >= 4
-        # not seen free, not in or at an obstacle (nor a predicted building), and reachable
+        outlines = [
+            tm.parse_points(wm.property(b, P["outline"]))
+            for b in wm.instances_of(tm.BUILDING)
+            if tm.state_of(wm, b) in ("open", "accepted")
+        ]
+        # not seen free, in the open (a metre from anything seen, outside predicted buildings), and reachable
         allowed = ~free & np.isfinite(reachable.reshape(-1))
+        margin = 4.5 if target.label == "building" else 1.0  # room for the object's footprint
+        allowed &= nav_map.open_cells(margin).reshape(-1) & ~nav_map.inside(outlines).reshape(-1)
         for gone in _dropped_points(wm, command):
-            allowed &= np.linalg.norm(cells - gone, axis=1) > 4.0
+            allowed &= np.linalg.norm(cells - gone, axis=1) > (9.0 if target.label == "building" else 4.0)
         spot, p = predict_location(target, pool, models, view, cells, allowed)
         if spot is None or p < 0.3:
             return ""
@@ -504,6 +515,9 @@ class GroundCommand(_CommandSkill):
             tx.set_pose(o, Pose((float(spot[0]), float(spot[1]), 0.0)), frame=wm.root)
             tx.set_property(o, P["labelDistribution"], f"{target.label} 0.9")
             tx.set_property(o, P["origin"], "command")
+            if target.label == "building":  # a typical footprint, so that it can be planned around and checked
+                square = np.array([[4.0, 4.0], [-4.0, 4.0], [-4.0, -4.0], [4.0, -4.0]]) + spot
+                tx.set_property(o, P["outline"], tm.points_text(square))
             tx.relate(o, P["forCommand"], command)
             wm.hypotheses.create(
                 {}, about=[o], confidence=round(p, 3), label=f"a {target.label} where the command says"
@@ -519,7 +533,7 @@ class GroundCommand(_CommandSkill):
         preds = [
             o
             for o in wm.related_to(P["forCommand"], command)
-            if wm.is_a(o, tm.TOWN_OBJECT) and not wm.is_a(o, tm.BUILDING) and tm.state_of(wm, o) == "open"
+            if wm.is_a(o, tm.TOWN_OBJECT) and wm.property(o, P["origin"]) == "command" and tm.state_of(wm, o) == "open"
         ]
         if not preds:
             return ""
@@ -543,7 +557,27 @@ class GroundCommand(_CommandSkill):
                 notes.append(f"confirmed {wm.ns.compact(o)}")
                 continue
             sensor = wm.pose_of(cam[0]) if cam else nav_map.pose()
-            if nav_map.in_view(tm.xy(wm, o), sensor, max_range=12.0, half_fov=math.radians(40)):
+            spot = tm.xy(wm, o)
+            if wm.is_a(o, tm.BUILDING):  # a building where the command says: dropped once its place is seen free
+                outline = tm.parse_points(wm.property(o, P["outline"]))
+                if nav_map.free_share(_sample(outline, 1.0)) > 0.4:
+                    x, y = spot
+                    _outcome(wm, command, f"dropped {wm.ns.compact(o)} at {x:.1f} {y:.1f} (its place seen free)")
+                    with wm.transaction() as tx:
+                        wm.hypotheses.reject(h)
+                        tx.remove_element(o)
+                    notes.append(f"dropped {wm.ns.compact(o)}")
+                continue
+            close = math.dist(spot, self.robot_xy()) <= 3.0 and not nav_map.occupied_near(spot, 1.0)
+            if close:  # beside it: the laser would return from anything standing there
+                x, y = spot
+                _outcome(wm, command, f"dropped {wm.ns.compact(o)} at {x:.1f} {y:.1f} (beside it, nothing there)")
+                with wm.transaction() as tx:
+                    wm.hypotheses.reject(h)
+                    tx.remove_element(o)
+                notes.append(f"dropped {wm.ns.compact(o)}")
+                continue
+            if nav_map.in_view(spot, sensor, max_range=12.0, half_fov=math.radians(40)):
                 seen = int(wm.property(o, P["detections"]) or 0) + 1
                 with wm.transaction() as tx:
                     tx.set_property(o, P["detections"], seen)
@@ -568,7 +602,7 @@ def _dropped_points(wm: Any, command: str) -> list[np.ndarray]:
     text = str(wm.property(command, P["predictionOutcome"]) or "")
     out = []
     for part in text.split(" | "):
-        if part.startswith("dropped") and " at " in part and "building" not in part:
+        if part.startswith("dropped") and " at " in part and "(building:" not in part:
             try:
                 x, y = (float(v) for v in part.split(" at ")[1].split(" (")[0].split())
                 out.append(np.array([x, y]))
@@ -587,17 +621,21 @@ def goal_point(
     if len(cells) == 0:
         return None
     gap = goal.footprint.distance(cells)
+    costs = cumulative[rows, cols].reshape(-1)
     if region is None:
         ring = (gap >= 0.9) & (gap <= 2.0)
-    else:
+        value = costs
+    else:  # the region's core: where the relation surely holds, cheapest first
         rel = {"back": "behind", "front": "in_front_of", "left": "left_of", "right": "right_of"}[region]
-        ring = (gap >= 1.5) & (gap <= 5.0)
-        ring[ring] &= relation_probability(models, rel, cells[ring], goal, view) > 0.6
-    costs = cumulative[rows, cols].reshape(-1)
+        ring = (gap >= 1.5) & (gap <= 4.5)
+        p = np.zeros(len(cells))
+        p[ring] = relation_probability(models, rel, cells[ring], goal, view)
+        ring &= p >= 0.9
+        value = costs + 60.0 * (1.0 - p)
     ok = ring & np.isfinite(costs)
     if not ok.any():
         return None
-    k = int(np.flatnonzero(ok)[np.argmin(costs[ok])])
+    k = int(np.flatnonzero(ok)[np.argmin(value[ok])])
     return float(cells[k, 0]), float(cells[k, 1])
 
 
@@ -642,10 +680,13 @@ class PlanPath(_CommandSkill):
         )
         field = nav_map.cost_field(cost, robot)
         path = nav_map.path(field, cost, goal)
-        if not path:
-            return self.failure(f"no path to the goal ({goal[0]:.1f}, {goal[1]:.1f})")
-        total = float(field.cost_at(np.array([goal]))[0])
         plans = [p for p in wm.related_to(P["forCommand"], command) if wm.is_a(p, tm.PATH_PLAN)]
+        if not path:  # the map may open up: no plan this cycle, the robot waits and looks again
+            with wm.transaction() as tx:
+                for plan in plans:
+                    tx.set_property(plan, P["points"], "")
+            return self.success(f"no path to the goal ({goal[0]:.1f}, {goal[1]:.1f}) yet: waiting")
+        total = float(field.cost_at(np.array([goal]))[0])
         with wm.transaction() as tx:
             plan = plans[0] if plans else tx.add_element(tm.PATH_PLAN, label="path plan")
             if not plans:
@@ -674,6 +715,10 @@ class DriveAlongPath(_CommandSkill):
         if not plans:
             return self.failure("no path plan")
         path = [tuple(p) for p in tm.parse_points(wm.property(plans[0], P["points"]))]
+        if not path:
+            self.motion = None
+            self.until = self.clock.now() + float(self.params.get("stretch") or 3.0)
+            return None
         goal = wm.related(command, P["goalObject"])
         face = tm.xy(wm, goal[0]) if goal else None  # look at the goal object on arrival (a prediction is checked so)
         self.motion = self.nav_map.follow(path[1:] or path, face=face)
@@ -682,6 +727,8 @@ class DriveAlongPath(_CommandSkill):
 
     def tick(self) -> Outcome:
         m = self.motion
+        if m is None:  # no plan: wait a stretch, looking
+            return self.success("no plan: waited") if self.clock.now() >= self.until else self.running("waiting")
         status = str(m.status)
         if status == "failed":
             return self.failure(f"drive: {m.message}")

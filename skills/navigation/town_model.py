@@ -86,6 +86,8 @@ class Candidate:
     footprint: Footprint
     kind: str  # detection, building, prediction, robot
     predicted: bool = False
+    #: why a believed object exists: "building template", "command", "oracle" (detections: "")
+    origin: str = ""
 
     @property
     def centre(self) -> np.ndarray:
@@ -137,8 +139,9 @@ def candidates(wm: WorldModel, robot_start: tuple[float, float, float] | None = 
             x, y = xy(wm, o)
             top = max(labels, key=lambda k: labels[k]) if labels else "car"
             outline = Footprint.square(x, y, SIZES.get(top, 1.0)).outline
-        kind = "building" if wm.is_a(o, BUILDING) else "prediction"
-        out.append(Candidate(o, labels, Footprint(outline), kind, predicted=state == "open"))
+        origin = str(wm.property(o, P["origin"]) or "")
+        kind = "building" if wm.is_a(o, BUILDING) and origin != "command" else "prediction"
+        out.append(Candidate(o, labels, Footprint(outline), kind, predicted=state == "open", origin=origin))
     if robot_start is not None:
         x, y, _ = robot_start
         out.append(Candidate("robot", {"robot": 1.0}, Footprint.square(x, y, 0.8), "robot"))
