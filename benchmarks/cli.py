@@ -194,3 +194,50 @@ def bench_monitor(json_out: JsonOption = None) -> None:
         from benchmarks.monitor import run_monitor_bench
 
         run_monitor_bench(json_out)
+
+
+@app.command("navigation")
+def bench_navigation(
+    runs: Annotated[
+        int, typer.Option(help="Runs (scenarios), each command of Table 3's expansion at least once.")
+    ] = 46,
+    seed: Annotated[int, typer.Option(help="Seed of the scenarios (test towns and start poses).")] = 0,
+    variants: Annotated[
+        str, typer.Option(help="Comma-separated variants: ours, noprediction, labels, oracle.")
+    ] = "ours,noprediction,labels,oracle",
+    models: Annotated[
+        Path, typer.Option(help="Folder of the learned models (trained there first when missing).")
+    ] = Path("out/navigation"),
+    json_out: JsonOption = None,
+    verbose: Annotated[bool, typer.Option("--verbose", help="Print every skill's end.")] = False,
+) -> None:
+    """Seed 001's Tables 1 and 2: navigation from spoken-style commands in held-out simulated towns, with baselines."""
+    with bad_input():
+        from benchmarks.navigation import run_navigation_bench
+
+        run_navigation_bench(
+            runs=runs,
+            seed=seed,
+            variants=[v.strip() for v in variants.split(",") if v.strip()],
+            json_out=json_out,
+            models=models,
+            verbose=verbose,
+        )
+
+
+def train_nav(
+    models: Annotated[Path, typer.Option(help="Folder to write the models to.")] = Path("out/navigation"),
+    towns: Annotated[int, typer.Option(help="Training towns rendered.", min=1, max=500)] = 6,
+    images: Annotated[int, typer.Option(help="Camera images per training town.", min=2, max=200)] = 10,
+    examples: Annotated[int, typer.Option(help="Labelled examples per spatial relation.", min=100)] = 3000,
+    seed: Annotated[int, typer.Option(help="Seed of the poses and examples.")] = 0,
+) -> None:
+    """Train the navigation models (scene classifier, spatial relations) on training towns only."""
+    with bad_input(OSError):
+        from benchmarks.navigation_training import train_models
+
+        console = err_console
+        train_models(
+            models, towns=towns, per_town=images, relation_examples=examples, seed=seed, progress=console.print
+        )
+        console.print(f"models written to {models}")

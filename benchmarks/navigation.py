@@ -208,10 +208,12 @@ def scenario(index: int, command_text: str, seed: int, tries: int = 4000) -> Sce
             continue
         nearest = min(goals, key=lambda g: float(np.linalg.norm(g.footprint.centre - start[:2])))
         point = nearest.footprint.centre
-        if command.goal.region is None:
-            visible = _in_view(start, point, SEEN_RANGE if nearest.label != "building" else 50.0) and not _blocked(
+        if command.goal.region is None and nearest.label != "building":
+            visible = _in_view(start, point, SEEN_RANGE) and not _blocked(
                 town, np.array(start[:2]), point, ignore=nearest.id
             )
+        elif command.goal.region is None:  # a building is never seen whole from one place: only its near walls
+            visible = False
         else:
             visible = False if command.goal.region in ("back",) else _in_view(start, point, 10.0)
         if visible:
@@ -504,7 +506,9 @@ def run_navigation_bench(
     models: Path = MODEL_DIR,
     console: Console | None = None,
     progress: Callable[[str], None] | None = None,
+    verbose: bool = False,
 ) -> dict[str, float]:
+    """Run the bench (see the module's docstring); returns the metrics."""
     console = console or bench_console(min_width=110)
     if runs < 1:
         raise BenchError(f"--runs must be ≥ 1, got {runs}")
@@ -521,7 +525,7 @@ def run_navigation_bench(
     wall0 = time.perf_counter()
     for sc in scenarios:
         for variant in variants:
-            r = run_one(setup, sc, variant)
+            r = run_one(setup, sc, variant, log=say if verbose else None)
             stats[variant].results.append(r)
             mark = "✓" if r.success else f"✗ {r.kind}"
             say(

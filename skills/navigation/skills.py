@@ -39,8 +39,9 @@ NS = "http://skiros.dev/ontology/skills/navigation.owl#"
 DEFAULT_MODELS = "out/navigation"
 #: goal-object confidence under which the command is taken to be inconsistent with the world model
 CONFIDENCE = 0.5
-#: detections of this posterior or more ground a symbol as a real object
-REAL = 0.5
+#: predictions from the command dropped before the best real answer above LAST_RESORT is taken
+MAX_DROPS = 3
+LAST_RESORT = 0.25
 
 
 def _primitives(s: Skill | CompoundSkill, *names: str) -> list[Any]:
@@ -363,7 +364,8 @@ class GroundCommand(_CommandSkill):
         cost = nav_map.cost_map(predicted_outlines=outlines, keep_free=[self.robot_xy()])
         field = nav_map.cost_field(cost, self.robot_xy())
         predicted = ""
-        if parsed.goal.region is None and confidence < CONFIDENCE and mode != "explore":
+        tries = len(_dropped_points(wm, command))
+        if parsed.goal.region is None and confidence < CONFIDENCE and mode != "explore" and tries < MAX_DROPS:
             spot = self._predict(command, target, pool, models, view, nav_map, field.cumulative)
             if spot:
                 predicted = f"; predicted {spot}"
@@ -380,7 +382,9 @@ class GroundCommand(_CommandSkill):
             point = goal_point(by_id[g], parsed.goal.region, models, view, nav_map.frame, field.cumulative)
             return float(field.cost_at(np.array([point]))[0]) if point is not None else math.inf
 
-        good = {k: v for k, v in scores.items() if v >= CONFIDENCE}
+        # after MAX_DROPS predictions came to nothing, the best real answer will do, if it is fair
+        floor = CONFIDENCE if tries < MAX_DROPS or mode == "explore" else LAST_RESORT
+        good = {k: v for k, v in scores.items() if v >= floor}
         pair = joint(good, landmark_scores, path_cost) if good else None
         if pair is None or pair.goal is None:
             why = f"no {target.label.replace('_', ' ')} grounds the goal (best {confidence:.2f})"
@@ -543,6 +547,14 @@ class GroundCommand(_CommandSkill):
         cam = wm.instances_of(NAV + "RGBCamera")
         for o in preds:
             h = tm.hypothesis_of(wm, o)
+            if real and wm.is_a(o, tm.BUILDING):  # confirmed by a building completed from walls: it stands in
+                d = max(real, key=lambda k: real[k])
+                _outcome(wm, command, f"confirmed {wm.ns.compact(o)} by {wm.ns.compact(d)}")
+                with wm.transaction() as tx:
+                    wm.hypotheses.resolve(h)
+                    tx.remove_element(o)
+                notes.append(f"confirmed {wm.ns.compact(o)}")
+                continue
             if real:
                 d = max(real, key=lambda k: real[k])
                 with wm.transaction() as tx:
