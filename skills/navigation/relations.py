@@ -2,9 +2,10 @@
 
 For a candidate point ``p`` (an object's centre, a grid cell) and a landmark seen from the robot's
 position, :func:`features` are the distances past each face of the landmark in the viewpoint frame
-(along the robot→landmark axis and across it), their positive and negative parts, the gap between
-``p`` and the landmark's footprint, and the cosine and sine of the angle between the
-robot→landmark axis and the landmark→``p`` axis. ``p(relation | φ) = σ(wᵀφ + b)`` with ``w`` learned
+(along the robot→landmark axis and across it) and their positive parts, the gap between ``p`` and
+the landmark's footprint and its square root, the cosine and sine of the angle between the
+robot→landmark axis and the landmark→``p`` axis, and how far ``p`` is off each face's extent per
+metre past that face. ``p(relation | φ) = σ(wᵀφ + b)`` with ``w`` learned
 by L1-regularized maximum likelihood (scikit-learn's ``LogisticRegression(l1_ratio=1)``: sparse
 weights, as the paper's) from labelled examples (:func:`train_relations`, labels from
 :mod:`skills.navigation.semantics` on random layouts). At run time only the weights are used.
@@ -35,6 +36,10 @@ FEATURES = (
     "sqrt_gap",
     "cos",
     "sin",
+    "across_back",
+    "across_front",
+    "across_left",
+    "across_right",
 )
 
 
@@ -49,8 +54,29 @@ def features(points: np.ndarray, landmark: Footprint, frame: Frame) -> np.ndarra
     cos = (d @ frame.u) / norm
     sin = (d @ frame.v) / norm
     relu = np.maximum
+    # how far off the middle of a face, per metre past it: a cone's edge is a threshold of these
+    off_side = np.maximum(np.maximum(frame.s_min - side, side - frame.s_max), 0.0)
+    off_along = np.maximum(np.maximum(frame.a_min - along, along - frame.a_max), 0.0)
     return np.stack(
-        [pb, pf, pl, pr, relu(pb, 0), relu(pf, 0), relu(pl, 0), relu(pr, 0), gap, np.sqrt(gap), cos, sin], axis=1
+        [
+            pb,
+            pf,
+            pl,
+            pr,
+            relu(pb, 0),
+            relu(pf, 0),
+            relu(pl, 0),
+            relu(pr, 0),
+            gap,
+            np.sqrt(gap),
+            cos,
+            sin,
+            off_side / (1.0 + relu(pb, 0)),
+            off_side / (1.0 + relu(pf, 0)),
+            off_along / (1.0 + relu(pl, 0)),
+            off_along / (1.0 + relu(pr, 0)),
+        ],
+        axis=1,
     )
 
 

@@ -8,8 +8,8 @@ landmark has a footprint (a polygon; a small object a square of its size); its e
 and ``v`` is ``[a_min, a_max] × [s_min, s_max]`` about its centre. For the robot as a landmark the
 axis is its heading, and its front is ahead of it (:data:`EGOCENTRIC` swaps front and back). With ``(along, side)`` a point's coordinates about the landmark's centre:
 
-* ``behind``: past the far face (``along ≥ a_max − 0.5``), within the landmark's width widened by
-  how far past it is, and at most :data:`REACH` beyond;
+* ``behind``: past the far face (``along ≥ a_max − 0.5``), within the landmark's width (± 0.5 m)
+  widened by :data:`CONE` × how far past it is, and at most :data:`REACH` beyond;
 * ``in_front_of``: the same before the near face; ``left_of`` / ``right_of`` the same beside it;
 * ``near``: the gap between the footprints at most :data:`NEAR`;
 * ``around`` (an action constraint): the path comes within :data:`AROUND` of the footprint.
@@ -30,6 +30,8 @@ REACH = 15.0
 NEAR = 5.0
 #: a path is "around" a landmark when it passes within this (m)
 AROUND = 4.0
+#: how fast the band of "behind / left of …" widens with the distance past the landmark (0.5: a 27° cone)
+CONE = 0.5
 
 
 @dataclass(frozen=True)
@@ -110,12 +112,12 @@ def holds(relation: str, points: np.ndarray, landmark: Footprint, frame: Frame) 
         return landmark.distance(points) <= AROUND
     if relation in ("behind", "in_front_of"):
         past = along - frame.a_max if relation == "behind" else frame.a_min - along
-        width = np.maximum(past, 0.0) + 0.5
+        width = CONE * np.maximum(past, 0.0) + 0.5
         inside = (side >= frame.s_min - width) & (side <= frame.s_max + width)
         return (past >= -0.5) & (past <= REACH) & inside
     if relation in ("left_of", "right_of"):
         past = side - frame.s_max if relation == "left_of" else frame.s_min - side
-        width = np.maximum(past, 0.0) + 0.5
+        width = CONE * np.maximum(past, 0.0) + 0.5
         inside = (along >= frame.a_min - width) & (along <= frame.a_max + width)
         return (past >= -0.5) & (past <= REACH) & inside
     raise ValueError(f"unknown relation {relation!r}")
@@ -145,6 +147,7 @@ AT_OBJECT = 2.5
 __all__ = [
     "AROUND",
     "AT_OBJECT",
+    "CONE",
     "EGOCENTRIC",
     "NEAR",
     "REACH",
