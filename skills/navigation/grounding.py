@@ -1,8 +1,9 @@
 """Symbol grounding with spatial constraints, and prediction from linguistic context (seed 001 §7.2, §6.2).
 
 A symbol's candidates start from their label probability ``p_o(L)`` (perception's distribution);
-each goal-constraint multiplies in ``Σ_o' p(ψ_γ = o') p(r_γ | φ(x, y, o, o'))`` with the landmark's
-own distribution grounded first (innermost constraints first: constraints propagate from the
+each goal-constraint multiplies in how well its best landmark satisfies it,
+``max_o' p(ψ_γ = o') p(r_γ | φ(x, y, o, o'))`` (the paper sums over landmarks; the maximum keeps a
+score a probability), with the landmark's own distribution grounded first (innermost constraints first: constraints propagate from the
 landmarks that only their labels constrain) and the learned relation
 (:mod:`skills.navigation.relations`); ``and`` multiplies, ``or`` takes ``1 − Π(1 − p)``. The best
 score is the confidence: how well the answer satisfies label and constraints. When it is low the
@@ -48,7 +49,13 @@ def relation_probability(
 def ground(
     ref: ObjectRef, pool: Sequence[Candidate], models: RelationModels, view: Viewpoint, *, floor: float = 0.05
 ) -> dict[str, float]:
-    """Score (unnormalized: label probability × constraint satisfaction) of each candidate for ``ref``."""
+    """Score (label probability × constraint satisfaction) of each candidate for ``ref``.
+
+    A constraint is satisfied as well as by its best landmark: ``max_o' p(ψ_γ = o') p(r_γ | φ)``,
+    where a definite landmark without constraints of its own ("the car") is weighed by its
+    salience, ``exp(−d / SALIENCE)`` of its distance from where the command was given (normalized
+    to the most salient): the commander means the one in view.
+    """
     scores = {c.id: c.p(ref.label) for c in pool if c.p(ref.label) >= floor}
     if not ref.constraints or not scores:
         return scores
@@ -56,19 +63,20 @@ def ground(
     parts: list[dict[str, float]] = []
     for rel in ref.constraints:
         land = ground(rel.landmark, pool, models, view, floor=floor)
+        if rel.landmark.definite and not rel.landmark.constraints:
+            land = salient(land, by_id, view)
         top = sorted(land.items(), key=lambda kv: -kv[1])[:5]
-        total = sum(s for _, s in top) or 1.0
         part: dict[str, float] = {}
         for cid in scores:
             c = by_id[cid]
-            acc = 0.0
-            for lid, s in top:
-                if lid == cid:
-                    continue
-                acc += (s / total) * float(
-                    relation_probability(models, rel.relation, c.centre[None], by_id[lid], view)[0]
-                )
-            part[cid] = acc * max((s for _, s in top), default=0.0)
+            part[cid] = max(
+                (
+                    s * float(relation_probability(models, rel.relation, c.centre[None], by_id[lid], view)[0])
+                    for lid, s in top
+                    if lid != cid
+                ),
+                default=0.0,
+            )
         parts.append(part)
     out = {}
     for cid, prior in scores.items():
@@ -76,6 +84,23 @@ def ground(
         sat = float(np.prod(values)) if ref.op == "and" else 1.0 - float(np.prod([1.0 - v for v in values]))
         out[cid] = prior * sat
     return out
+
+
+#: metres over which a definite landmark's salience falls by e (the nearer to the start, the likelier meant)
+SALIENCE = 25.0
+
+
+def salient(scores: dict[str, float], by_id: dict[str, Candidate], view: Viewpoint) -> dict[str, float]:
+    """Scores weighed by salience (distance from the viewpoint), the most salient kept at its score."""
+    if not scores:
+        return scores
+    here = np.array([view.xy])
+    weighted = {
+        k: v * math.exp(-float(by_id[k].footprint.distance(here)[0]) / SALIENCE) if by_id[k].kind != "robot" else v
+        for k, v in scores.items()
+    }
+    top = max(weighted.values())
+    return {k: v * max(scores.values()) / top for k, v in weighted.items()} if top > 0 else weighted
 
 
 def best(scores: dict[str, float]) -> tuple[str | None, float]:
@@ -106,7 +131,10 @@ def predict_location(
     by_id = {c.id: c for c in pool}
     landmarks = []
     for rel in ref.constraints:
-        lid, score = best(ground(rel.landmark, pool, models, view))
+        land = ground(rel.landmark, pool, models, view)
+        if rel.landmark.definite and not rel.landmark.constraints:
+            land = salient(land, by_id, view)
+        lid, score = best(land)
         if lid is None:
             return None, 0.0
         landmarks.append((rel, by_id[lid], score))
@@ -166,4 +194,14 @@ def joint(
     return best_pair
 
 
-__all__ = ["JointGrounding", "Viewpoint", "best", "ground", "joint", "predict_location", "relation_probability"]
+__all__ = [
+    "SALIENCE",
+    "JointGrounding",
+    "Viewpoint",
+    "best",
+    "ground",
+    "joint",
+    "predict_location",
+    "relation_probability",
+    "salient",
+]

@@ -27,7 +27,15 @@ from scipy.ndimage import binary_dilation
 
 from skills.navigation import town_model as tm
 from skills.navigation.grammar import Command, CommandError, ObjectRef, parse_command
-from skills.navigation.grounding import Viewpoint, best, ground, joint, predict_location, relation_probability
+from skills.navigation.grounding import (
+    Viewpoint,
+    best,
+    ground,
+    joint,
+    predict_location,
+    relation_probability,
+    salient,
+)
 from skills.navigation.relations import RelationModels
 from skills.navigation.town_model import NAV, Candidate, P
 from skiros.skill import CompoundSkill, Outcome, Skill, repeat_until, sequence, skill
@@ -377,6 +385,8 @@ class GroundCommand(_CommandSkill):
         action = parsed.action_constraints[0] if parsed.action_constraints else None
         if action is not None:
             landmark_scores = ground(action.landmark, pool, models, view)
+            if action.landmark.definite and not action.landmark.constraints:
+                landmark_scores = salient(landmark_scores, {c.id: c for c in pool}, view)
 
         def path_cost(g: str, a: str | None) -> float:
             point = goal_point(by_id[g], parsed.goal.region, models, view, nav_map.frame, field.cumulative)
