@@ -1,0 +1,64 @@
+"""NavigateByCommand end to end in a held-out town, judged by the independent evaluator.
+
+The quick test runs one short command; the task file and a command with an action constraint and a
+prediction are slow (``-m slow``)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from benchmarks.navigation import TEMPLATES, Scenario, _Setup, run_one, scenario
+from skills.navigation import town_model as tm
+
+ROOT = Path(__file__).resolve().parents[3]
+
+
+def test_a_barrel_behind_the_car(nav_models) -> None:
+    # test town 3: a car 14 m ahead of the robot, a barrel 7 m behind it and out of the camera's reach
+    sc = Scenario(
+        0, "Navigate quickly to a traffic barrel that is behind the car.", 3, (23.7, 2.9, 1.78), (("car", "car_3"),)
+    )
+    seen = {}
+
+    def inspect(wm, sim) -> None:
+        commands = wm.instances_of(tm.COMMAND)
+        seen["state"] = wm.property(commands[-1], tm.P["commandState"])
+        seen["hypotheses"] = wm.hypotheses.all()
+
+    result = run_one(_Setup(Path(nav_models)), sc, "ours", inspect=inspect)
+    assert result.success, result.message
+    assert seen["state"] == "reached"
+    assert result.distance > 10.0 and result.detections > 0
+    assert seen["hypotheses"] and result.predictions >= 1  # buildings from walls, the barrel from the command
+
+
+@pytest.mark.slow
+def test_stay_right_of_the_car_with_a_predicted_barrel(nav_models) -> None:
+    index = TEMPLATES.index(
+        "Stay to the right of the car; navigate quickly to a traffic barrel that is behind the car."
+    )
+    result = run_one(_Setup(Path(nav_models)), scenario(index, TEMPLATES[index], seed=0), "ours")
+    assert result.success, result.message
+    assert result.predictions >= 1
+
+
+@pytest.mark.slow
+def test_the_task_file_runs(tmp_path) -> None:
+    from benchmarks.navigation_training import train_models
+
+    models = ROOT / "out" / "navigation"
+    if not (models / "scene_classifier.pkl").is_file():
+        train_models(models)
+    done = subprocess.run(
+        [sys.executable, "-m", "skiros", "run", "tasks/navigate_command.yaml", "--trace", str(tmp_path / "t.jsonl")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    assert "navskills:NavigateByCommand" in done.stdout and "success" in done.stdout
