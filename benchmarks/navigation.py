@@ -54,17 +54,9 @@ from skiros.world.ontology import OntologyCatalog
 from skiros.world.pose import Pose
 from skiros.world.world_model import WorldModel
 
-#: seed 001, Table 1 and Table 2
-PAPER = {
-    "unique": 30,
-    "runs": 46,
-    "successes": 35,
-    "incomplete": 11,
-    "distance": (21.0, 14.3),
-    "over_30m": 11,
-    "detections": (8.3, 3.4),
-    "predictions": (3.2, 3.3),
-}
+#: seed 001, Table 1 (counts) and the figures given as mean ± std (Tables 1 and 2)
+PAPER = {"unique": 30, "runs": 46, "successes": 35, "incomplete": 11, "over_30m": 11}
+PAPER_MEAN_STD = {"distance": (21.0, 14.3), "detections": (8.3, 3.4), "predictions": (3.2, 3.3)}
 VARIANTS = ("ours", "noprediction", "labels", "oracle")
 #: the camera's half field of view (rad) and the range within which small objects count as seen at the start (m)
 HALF_FOV = math.radians(45.0)
@@ -446,7 +438,7 @@ def _print(console: Console, metrics: dict[str, float], stats: dict[str, Variant
     t1.add_row(
         "distance per run (m)",
         f"{metrics['nav_distance_mean_m']:.1f} ± {metrics['nav_distance_std_m']:.1f}",
-        "{:.1f} ± {:.1f}".format(*PAPER["distance"]),
+        "{:.1f} ± {:.1f}".format(*PAPER_MEAN_STD["distance"]),
     )
     t1.add_row("runs over 30 m", f"{metrics['nav_runs_over_30m']:.0f}", str(PAPER["over_30m"]))
     console.print(t1)
@@ -454,12 +446,12 @@ def _print(console: Console, metrics: dict[str, float], stats: dict[str, Variant
     t2.add_row(
         "detections",
         f"{metrics['nav_detections_mean']:.1f} ± {metrics['nav_detections_std']:.1f}",
-        "{:.1f} ± {:.1f}".format(*PAPER["detections"]),
+        "{:.1f} ± {:.1f}".format(*PAPER_MEAN_STD["detections"]),
     )
     t2.add_row(
         "predictions",
         f"{metrics['nav_predictions_mean']:.1f} ± {metrics['nav_predictions_std']:.1f}",
-        "{:.1f} ± {:.1f}".format(*PAPER["predictions"]),
+        "{:.1f} ± {:.1f}".format(*PAPER_MEAN_STD["predictions"]),
     )
     t2.add_row(
         "predictions confirmed / dropped",
@@ -541,4 +533,14 @@ def run_navigation_bench(
     return metrics
 
 
-__all__ = ["PAPER", "TEMPLATES", "VARIANTS", "Scenario", "run_navigation_bench", "run_one", "scenario", "truth_of"]
+__all__ = [
+    "PAPER",
+    "PAPER_MEAN_STD",
+    "TEMPLATES",
+    "VARIANTS",
+    "Scenario",
+    "run_navigation_bench",
+    "run_one",
+    "scenario",
+    "truth_of",
+]

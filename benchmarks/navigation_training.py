@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from devices.sim.town import Town
 from devices.sim.town_sim import build_town_sim
 from primitives.perception.scene_classifier import LABELS, SKY, SceneClassifier, train_scene_classifier
 from skills.navigation.relations import RelationModels, train_relations
@@ -37,7 +38,7 @@ def relations_path(folder: Path = MODEL_DIR) -> Path:
     return Path(folder) / "relations.json"
 
 
-def street_poses(town: object, count: int, rng: np.random.Generator) -> list[tuple[float, float, float]]:
+def street_poses(town: Town, count: int, rng: np.random.Generator) -> list[tuple[float, float, float]]:
     """Robot poses (x, y, yaw) at least 1.5 m from any obstacle, headings random."""
     out: list[tuple[float, float, float]] = []
     h = town.half_size
@@ -49,14 +50,14 @@ def street_poses(town: object, count: int, rng: np.random.Generator) -> list[tup
 
 
 def render_training_images(
-    towns: int = 6, per_town: int = 10, seed: int = 0, progress: Callable[[str], None] | None = None, **camera: int
+    towns: int = 6, per_town: int = 10, seed: int = 0, progress: Callable[[str], None] | None = None
 ) -> list[tuple[np.ndarray, np.ndarray]]:
     """(RGB, label image) pairs from training towns 0..towns-1."""
     rng = np.random.default_rng(seed)
     images = []
     for index in range(towns):
         wm = WorldModel.from_scene(str(SCENE))
-        sim = build_town_sim(wm, split="train", town=index, seed=seed, **camera)
+        sim = build_town_sim(wm, split="train", town=index, seed=seed)
         try:
             cam = sim.devices.get("camera")
             lut = {body: LABELS.index(label) for body, label in sim.world.labels.items()}

@@ -16,6 +16,7 @@ from __future__ import annotations
 import hashlib
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pybullet as p
@@ -23,6 +24,9 @@ from pybullet_utils.bullet_client import BulletClient
 
 from devices.sim.quiet import quiet_output
 from devices.sim.town import Building, GroundPatch, Town, TownObject
+
+#: one collision/visual shape of a body: (pybullet geometry, its keyword arguments, offset from the body origin)
+_Shape = tuple[int, dict[str, Any], tuple[float, float, float]]
 
 TEXTURE_SIZE = 64
 #: façade, ground, car and hydrant colours per variant (RGB 0-255)
@@ -116,7 +120,7 @@ class TownWorld:
 
     def _body(
         self,
-        shapes: list[tuple[int, dict[str, object], tuple[float, float, float]]],
+        shapes: list[_Shape],
         position: tuple[float, float, float],
         yaw: float,
         colors: list[tuple[float, float, float, float]],
@@ -183,7 +187,7 @@ class TownWorld:
         sx, sy, sz = o.size
         if o.kind == "car":
             body_h, cabin_h = 0.8, sz - 0.8 - 0.25
-            shapes = [
+            shapes: list[_Shape] = [
                 (p.GEOM_BOX, {"halfExtents": (sx / 2, sy / 2, body_h / 2)}, (0.0, 0.0, 0.25 + body_h / 2)),
                 (
                     p.GEOM_BOX,
@@ -232,7 +236,7 @@ class TownWorld:
             self.bc._client = -1
 
 
-def _collision_args(kind: int, visual: dict[str, object]) -> dict[str, object]:
+def _collision_args(kind: int, visual: dict[str, Any]) -> dict[str, Any]:
     if kind == p.GEOM_CYLINDER:
         return {"radius": visual["radius"], "height": visual["length"]}
     return dict(visual)

@@ -35,10 +35,10 @@ def polygon_mask(frame: GridFrame, polygon: np.ndarray) -> np.ndarray:
     """Cells whose centre lies inside a polygon (K, 2) (its bounding box only is tested)."""
     mask = np.zeros((frame.rows, frame.cols), dtype=bool)
     lo, hi = polygon.min(axis=0), polygon.max(axis=0)
-    r0, c0 = frame.cells(lo[None])
-    r1, c1 = frame.cells(hi[None])
-    r0, c0 = max(int(r0[0]), 0), max(int(c0[0]), 0)
-    r1, c1 = min(int(r1[0]) + 1, frame.rows - 1), min(int(c1[0]) + 1, frame.cols - 1)
+    rows_lo, cols_lo = frame.cells(lo[None])
+    rows_hi, cols_hi = frame.cells(hi[None])
+    r0, c0 = max(int(rows_lo[0]), 0), max(int(cols_lo[0]), 0)
+    r1, c1 = min(int(rows_hi[0]) + 1, frame.rows - 1), min(int(cols_hi[0]) + 1, frame.cols - 1)
     if r1 < r0 or c1 < c0:
         return mask
     rr, cc = np.mgrid[r0 : r1 + 1, c0 : c1 + 1]

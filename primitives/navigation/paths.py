@@ -38,7 +38,7 @@ class CostField:
         if not self.frame.inside(rows, cols)[0] or not np.isfinite(self.cumulative[cell]):
             return []
         cells = self.mcp.traceback(cell)
-        return [tuple(map(float, c)) for c in self.frame.centres(*np.array(cells).T)]
+        return [(float(c[0]), float(c[1])) for c in self.frame.centres(*np.array(cells).T)]
 
 
 def cost_field(frame: GridFrame, cost: np.ndarray, start_xy: tuple[float, float]) -> CostField:

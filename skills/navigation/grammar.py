@@ -177,7 +177,7 @@ def _command(d: dict[str, Any]) -> Command:
     return Command(d["action"], goal, d["mode"], tuple(_relation(r) for r in d["action_constraints"]))
 
 
-class _ToCommand(Transformer):  # type: ignore[type-arg]
+class _ToCommand(Transformer):
     # -- free form --
     def building(self, _: list[Any]) -> str:
         return "building"

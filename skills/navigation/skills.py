@@ -278,7 +278,8 @@ class PredictBuildings(_CommandSkill):
                     cov = templates.coverage(pairs, outlines[b])
                     if cov >= float(wm.property(b, ns.SKIROS + "confidence") or 1.0) + 0.2:
                         h = tm.hypothesis_of(wm, b)
-                        wm.hypotheses.resolve(h)
+                        if h is not None:
+                            wm.hypotheses.resolve(h)
                         _outcome(wm, command, f"confirmed {wm.ns.compact(b)} (building, {cov:.0%} of its outline seen)")
                         confirmed += 1
                     continue
@@ -557,6 +558,8 @@ class GroundCommand(_CommandSkill):
         cam = wm.instances_of(NAV + "RGBCamera")
         for o in preds:
             h = tm.hypothesis_of(wm, o)
+            if h is None:
+                continue
             if real and wm.is_a(o, tm.BUILDING):  # confirmed by a building completed from walls: it stands in
                 d = max(real, key=lambda k: real[k])
                 _outcome(wm, command, f"confirmed {wm.ns.compact(o)} by {wm.ns.compact(d)}")

@@ -98,7 +98,7 @@ class Candidate:
 
 
 def scene_of(wm: WorldModel, robot: str) -> str:
-    return wm.parent_of(robot) or wm.root
+    return str(wm.parent_of(robot) or wm.root)
 
 
 def xy(wm: WorldModel, element: str) -> tuple[float, float]:
@@ -169,8 +169,10 @@ def walls(wm: WorldModel) -> list[tuple[str, tuple[float, float], tuple[float, f
     for w in wm.instances_of(WALL):
         pts = parse_points(wm.property(w, P["outline"]))
         if len(pts) == 2:
-            out.append((w, tuple(pts[0]), tuple(pts[1]), int(wm.property(w, P["detections"]) or 0)))
-    return out  # type: ignore[return-value]
+            a = (float(pts[0, 0]), float(pts[0, 1]))
+            b = (float(pts[1, 0]), float(pts[1, 1]))
+            out.append((w, a, b, int(wm.property(w, P["detections"]) or 0)))
+    return out
 
 
 def heading_of(wm: WorldModel, element: str) -> float:
