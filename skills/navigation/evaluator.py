@@ -38,6 +38,7 @@ from skills.navigation.semantics import (
     Footprint,
     holds,
     landmark_frame,
+    relation_point,
 )
 
 #: path points this close (m) to an action constraint's landmark must respect its side
@@ -83,7 +84,12 @@ def resolve(
         results = []
         for rel in ref.constraints:
             landmarks = [lm for lm in resolve(rel.landmark, truth, start, meant, landmark=True) if lm.id != o.id]
-            results.append(any(_holds(rel.relation, o.footprint.centre, lm, start) for lm in landmarks))
+            results.append(
+                any(
+                    _holds(rel.relation, relation_point(rel.relation, o.footprint, lm.footprint), lm, start)
+                    for lm in landmarks
+                )
+            )
         if (all(results) if ref.op == "and" else any(results)) and results:
             out.append(o)
     return out

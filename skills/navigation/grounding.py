@@ -23,6 +23,7 @@ import numpy as np
 
 from skills.navigation.grammar import ObjectRef
 from skills.navigation.relations import RelationModels
+from skills.navigation.semantics import GAP_RELATIONS, relation_point
 from skills.navigation.town_model import Candidate
 
 
@@ -71,7 +72,16 @@ def ground(
             c = by_id[cid]
             part[cid] = max(
                 (
-                    s * float(relation_probability(models, rel.relation, c.centre[None], by_id[lid], view)[0])
+                    s
+                    * float(
+                        relation_probability(
+                            models,
+                            rel.relation,
+                            relation_point(rel.relation, c.footprint, by_id[lid].footprint)[None],
+                            by_id[lid],
+                            view,
+                        )[0]
+                    )
                     for lid, s in top
                     if lid != cid
                 ),
@@ -120,12 +130,14 @@ def predict_location(
     *,
     closeness: float = 0.04,
     reach: float = 22.0,
+    extent: float = 0.0,
 ) -> tuple[np.ndarray | None, float]:
     """Where an object for ``ref`` best satisfies its constraints: the allowed cell (rows of
     ``cells`` (N, 2)) maximizing the constraints' probability minus ``closeness`` × the distance
     to the landmarks (the nearest place that fits, as a person would point), within ``reach`` of
-    them. (None, 0) when
-    ``ref`` has no constraint or no landmark."""
+    them. ``extent`` is the object's half size: a gap relation is judged that much nearer the
+    landmark than the cell (the object's own near side). (None, 0) when ``ref`` has no constraint
+    or no landmark."""
     if not ref.constraints or not allowed.any():
         return None, 0.0
     by_id = {c.id: c for c in pool}
@@ -147,12 +159,20 @@ def predict_location(
     near = np.zeros(len(pts))
     for rel, landmark, score in landmarks:
         lid = landmark.id
-        p = relation_probability(models, rel.relation, pts, by_id[lid], view) * min(1.0, score)
+        at = _toward(pts, landmark.centre, extent) if rel.relation in GAP_RELATIONS else pts
+        p = relation_probability(models, rel.relation, at, by_id[lid], view) * min(1.0, score)
         total = total * p if ref.op == "and" else 1.0 - (1.0 - total) * (1.0 - p)
         near += by_id[lid].footprint.distance(pts)
     value = total - closeness * near
     k = int(np.argmax(value))
     return pts[k], float(total[k])
+
+
+def _toward(points: np.ndarray, target: np.ndarray, step: float) -> np.ndarray:
+    """Points moved ``step`` m toward ``target`` (not past it)."""
+    d = target[None] - points
+    n = np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-9)
+    return points + d / n * np.minimum(n, step)
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,7 @@
 """The reference meaning of the spatial relations (geometry written by hand), kept apart from the
 learned models: it labels the training examples of :mod:`skills.navigation.relations` and it is
-what :mod:`skills.navigation.evaluator` scores runs with. No skill imports it.
+what :mod:`skills.navigation.evaluator` scores runs with. No skill uses :func:`holds`; the
+learned side shares only the geometry (footprints, frames, where a relation is measured).
 
 Relations are seen from a viewpoint (seed 001 §7.2: the robot's position when the command was
 given): the axis ``u`` runs from the viewpoint to the landmark, ``v`` is ``u`` turned left. A
@@ -11,7 +12,8 @@ axis is its heading, and its front is ahead of it (:data:`EGOCENTRIC` swaps fron
 * ``behind``: past the far face (``along ≥ a_max − 0.5``), within the landmark's width (± 0.5 m)
   widened by :data:`CONE` × how far past it is, and at most :data:`REACH` beyond;
 * ``in_front_of``: the same before the near face; ``left_of`` / ``right_of`` the same beside it;
-* ``near``: the gap between the footprints at most :data:`NEAR`;
+* ``near``: the gap between the footprints at most :data:`NEAR` (judged at the object's point nearest
+  the landmark, :func:`relation_point`);
 * ``around`` (an action constraint): the path comes within :data:`AROUND` of the footprint.
 
 Scale 1:1: the thresholds are metres of the town.
@@ -60,6 +62,16 @@ class Footprint:
         t = np.clip((rel * d[None]).sum(-1) / np.maximum((d * d).sum(-1), 1e-12)[None], 0, 1)
         dist = np.linalg.norm(rel - t[..., None] * d[None], axis=-1).min(axis=1)
         return np.where(PolygonPath(self.outline).contains_points(pts), 0.0, dist)
+
+    def nearest_to(self, other: Footprint, step: float = 0.25) -> np.ndarray:
+        """The point of this outline nearest to ``other`` (sampled every ``step`` m along the edges):
+        where the gap between the two footprints is measured."""
+        a, b = self.outline, np.roll(self.outline, -1, axis=0)
+        counts = np.maximum(np.ceil(np.linalg.norm(b - a, axis=1) / step).astype(int), 1)
+        samples = np.concatenate(
+            [a[i] + np.linspace(0.0, 1.0, n, endpoint=False)[:, None] * (b[i] - a[i]) for i, n in enumerate(counts)]
+        )
+        return samples[int(np.argmin(other.distance(samples)))]
 
 
 @dataclass(frozen=True)
@@ -137,6 +149,17 @@ def region_point(region: str, landmark: Footprint, frame: Frame, offset: float =
     raise ValueError(f"unknown region {region!r}")
 
 
+#: relations of the gap between two footprints: an object is near a landmark when its nearest point is
+GAP_RELATIONS = ("near", "around")
+
+
+def relation_point(relation: str, obj: Footprint, landmark: Footprint) -> np.ndarray:
+    """The point of ``obj`` a relation to ``landmark`` is judged at: for a gap relation its point
+    nearest the landmark ("the building near the car": the wall by the car, not the building's
+    middle), else its centre."""
+    return obj.nearest_to(landmark) if relation in GAP_RELATIONS else obj.centre
+
+
 REGION_RELATION = {"back": "behind", "front": "in_front_of", "left": "left_of", "right": "right_of"}
 #: a pose is in a region of a landmark when the region's relation holds and it is this close (m)
 REGION_DEPTH = 6.0
@@ -149,6 +172,7 @@ __all__ = [
     "AT_OBJECT",
     "CONE",
     "EGOCENTRIC",
+    "GAP_RELATIONS",
     "NEAR",
     "REACH",
     "REGION_DEPTH",
@@ -158,4 +182,5 @@ __all__ = [
     "holds",
     "landmark_frame",
     "region_point",
+    "relation_point",
 ]

@@ -517,7 +517,9 @@ class GroundCommand(_CommandSkill):
         allowed &= nav_map.open_cells(margin).reshape(-1) & ~nav_map.inside(outlines).reshape(-1)
         for gone in _dropped_points(wm, command):
             allowed &= np.linalg.norm(cells - gone, axis=1) > (9.0 if target.label == "building" else 4.0)
-        spot, p = predict_location(target, pool, models, view, cells, allowed)
+        spot, p = predict_location(
+            target, pool, models, view, cells, allowed, extent=4.0 if target.label == "building" else 0.0
+        )
         if spot is None or p < 0.3:
             return ""
         scene = tm.scene_of(wm, self.params["robot"])
