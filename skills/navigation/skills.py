@@ -647,12 +647,19 @@ def goal_point(
     cells = frame.mesh()[rows, cols].reshape(-1, 2)
     if len(cells) == 0:
         return None
-    gap = goal.footprint.distance(cells)
     costs = cumulative[rows, cols].reshape(-1)
-    if region is None:
+    if region is None and goal.p("building") < 0.5:
+        # a detected object's position is the middle of the points seen, on its near side: stand
+        # 1-2 m from that, not from a footprint of its typical size around it (a car's is 4.3 m)
+        gap = np.linalg.norm(cells - goal.centre, axis=1)
+        ring = (gap >= 1.0) & (gap <= 2.0)
+        value = costs
+    elif region is None:
+        gap = goal.footprint.distance(cells)
         ring = (gap >= 0.9) & (gap <= 2.0)
         value = costs
     else:  # the region's core: where the relation surely holds, cheapest first
+        gap = goal.footprint.distance(cells)
         rel = {"back": "behind", "front": "in_front_of", "left": "left_of", "right": "right_of"}[region]
         ring = (gap >= 1.5) & (gap <= 4.5)
         p = np.zeros(len(cells))
