@@ -65,24 +65,55 @@ def run(
     pace: Annotated[
         float | None, typer.Option("--pace", help="With --monitor: robot seconds per wall second (1: real time).")
     ] = None,
+    wm_url: Annotated[
+        str | None,
+        typer.Option("--wm", help="Run on the world served at zenoh://HOST:PORT/WORLD, not the task's scene."),
+    ] = None,
+    sim_url: Annotated[
+        str | None,
+        typer.Option("--sim", help="Run on the simulation served at zenoh://HOST:PORT/WORLD (skiros sim serve)."),
+    ] = None,
 ) -> None:
     """Run a task file: check it, tick its tree until it ends, print a summary, write a trace.
 
     Exit code 0 when the task succeeds, 1 when it fails, 2 on bad input (nothing runs)."""
-    tm, task = TaskManager.from_task_file(task_file, seed=seed, trace=trace)
-    if not monitor:
-        report = run_task(tm, task)
-    else:
-        from skiros.cli.monitor import after_run, run_monitor
+    wm = _connect(wm_url) if wm_url is not None else None
+    simulator = _simulator(sim_url) if sim_url is not None else None
+    tm: TaskManager | None = None
+    try:
+        tm, task = TaskManager.from_task_file(task_file, seed=seed, trace=trace, wm=wm, simulator=simulator)
+        if not monitor:
+            report = run_task(tm, task)
+        else:
+            from skiros.cli.monitor import after_run, run_monitor
 
-        tm.build(task) if task.tree is not None else None  # bad input before the page opens
-        mon, live = run_monitor(tm, task, monitor_port, pace)
-        try:
-            report = run_task(tm, task, watchers=[(live.on_event, live.on_tick)])
-        finally:
-            after_run(mon)
+            tm.build(task) if task.tree is not None else None  # bad input before the page opens
+            mon, live = run_monitor(tm, task, monitor_port, pace)
+            try:
+                report = run_task(tm, task, watchers=[(live.on_event, live.on_tick)])
+            finally:
+                after_run(mon)
+    finally:
+        if tm is not None:
+            tm.close()
+        if wm is not None:
+            wm.close()
     if not report.ok:
         raise typer.Exit(EXIT_TASK_FAILED)
+
+
+def _connect(url: str) -> WorldModel:
+    """A replica of the world served at ``url`` (skiros.remote; requests time out, see docs/remote.md)."""
+    from skiros.remote import connect
+
+    return connect(url)
+
+
+def _simulator(url: str) -> Callable[[WorldModel, Task], Any]:
+    """How a run connects to the simulation served at ``url`` (skiros.remote; requests time out, see docs/remote.md)."""
+    from skiros.remote.device_proxies import RemoteSimulation
+
+    return lambda wm, task: RemoteSimulation.for_task(url, wm, task)
 
 
 Watcher = tuple[Callable[[dict[str, Any]], None], Callable[[TaskProgress], None]]
