@@ -7,7 +7,7 @@ concrete or grass patch with one box- or L-shaped building (6–12 m a side, 3�
 to ±12°), one lot a gas station (pumps, a kiosk); cars parked along the streets, traffic barrels,
 fire hydrants at lot corners. Everything is a plain description (numpy only, no PyBullet): the
 PyBullet bodies are :mod:`devices.sim.town_bodies`, the robot never reads this (ground truth is
-for :mod:`devices.sim.town_scoring`).
+for the independent evaluator of ``skills.navigation``).
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ the cosine of the heading error) while steering proportionally, within ``max_tur
 is passed when the base is within ``waypoint_tolerance``. Each integration step the footprint (a
 disc of ``radius``) is checked against the town's obstacles (ground truth of the simulator): on
 contact the motion fails naming the obstacle, and the base stays where it touched. The pose is
-what the base reports (perfect localization, as a GPS/INS would give outdoors); :attr:`trail` is
+what the base reports (perfect localization, as a GPS/INS would give outdoors); :attr:`SimDiffDriveBase.trail` is
 the driven path, for scoring.
 """
 

@@ -45,7 +45,7 @@ class PerceptionParams:
 @dataclass(frozen=True)
 class ObjectObservation:
     """A cluster that may be an object: centre (m, world), horizontal extent, top height, labelled
-    points per label (:data:`LABELS`) and the naive-Bayes posterior over :data:`OBJECT_CLASSES`."""
+    points per label (:data:`~primitives.perception.scene_classifier.LABELS`) and the naive-Bayes posterior over :data:`OBJECT_CLASSES`."""
 
     centre: tuple[float, float]
     extent: float
