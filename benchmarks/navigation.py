@@ -228,6 +228,8 @@ class RunResult:
     predictions: int
     confirmed: int
     dropped: int
+    #: building predictions given another outline for the same walls (neither confirmed nor dropped)
+    revised: int = 0
 
 
 class _Setup:
@@ -327,6 +329,7 @@ def run_one(
         outcomes = str(wm.property(commands[-1], P["predictionOutcome"]) or "") if commands else ""
         confirmed = sum(part.startswith("confirmed") for part in outcomes.split(" | ") if part)
         dropped = sum(part.startswith("dropped") for part in outcomes.split(" | ") if part)
+        revised = sum(part.startswith("revised") for part in outcomes.split(" | ") if part)
         detections = len(wm.instances_of(DETECTION)) + len(wm.instances_of(NAV + "WallDetection"))
         predicted = [
             o for o in wm.instances_of(TOWN_OBJECT) if wm.property(o, P["origin"]) in ("building template", "command")
@@ -348,6 +351,7 @@ def run_one(
             len(predicted) + dropped,
             confirmed,
             dropped,
+            revised,
         )
     finally:
         sim.close()
@@ -406,6 +410,7 @@ def metrics_of(stats: dict[str, VariantStats], unique: int) -> dict[str, float]:
     dropped = sum(r.dropped for r in ours)
     out["nav_predictions_confirmed"] = float(confirmed)
     out["nav_predictions_dropped"] = float(dropped)
+    out["nav_predictions_revised"] = float(sum(r.revised for r in ours))
     out["nav_prediction_confirmed_rate"] = confirmed / (confirmed + dropped) if confirmed + dropped else math.nan
     out["nav_incomplete"] = float(stats["ours"].kinds().get("incomplete", 0))
     for kind, n in stats["ours"].kinds().items():
@@ -454,8 +459,9 @@ def _print(console: Console, metrics: dict[str, float], stats: dict[str, Variant
         "{:.1f} ± {:.1f}".format(*PAPER_MEAN_STD["predictions"]),
     )
     t2.add_row(
-        "predictions confirmed / dropped",
-        f"{metrics['nav_predictions_confirmed']:.0f} / {metrics['nav_predictions_dropped']:.0f}",
+        "predictions confirmed / dropped (revised)",
+        f"{metrics['nav_predictions_confirmed']:.0f} / {metrics['nav_predictions_dropped']:.0f}"
+        f" ({metrics['nav_predictions_revised']:.0f})",
         "—",
     )
     console.print(t2)
@@ -522,7 +528,8 @@ def run_navigation_bench(
             mark = "✓" if r.success else f"✗ {r.kind}"
             say(
                 f"{sc.index + 1}/{runs} {variant}: {mark} — {sc.command} (town {sc.town}) {r.distance:.1f} m, "
-                f"robot {r.robot_s:.0f} s, compute {r.compute_s:.1f} s; {r.message}"
+                f"robot {r.robot_s:.0f} s, compute {r.compute_s:.1f} s, {r.detections} detections, {r.predictions} "
+                f"predictions ({r.confirmed} confirmed, {r.dropped} dropped, {r.revised} revised); {r.message}"
             )
     unique = len({sc.command for sc in scenarios})
     metrics = metrics_of(stats, unique)

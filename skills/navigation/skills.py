@@ -254,7 +254,7 @@ class PredictBuildings(_CommandSkill):
             if tm.state_of(wm, b) in ("open", "accepted") and wm.property(b, P["origin"]) != "command"
         ]
         outlines = {b: tm.parse_points(wm.property(b, P["outline"])) for b in buildings}
-        made, confirmed, dropped = 0, 0, 0
+        made, confirmed, dropped, revised = 0, 0, 0, 0
         groups = []
         for group, corners in templates.groups(walls):
             ws = [walls[i] for i in group]
@@ -272,8 +272,18 @@ class PredictBuildings(_CommandSkill):
                 error = templates.error(pairs, outlines[b])
                 free = nav_map.free_share(_sample(outlines[b]))
                 if error > 0.6 or free > 0.25:
-                    self._drop(command, b, f"walls off its outline (error {error:.2f} m², {free:.0%} seen free)")
-                    dropped += 1
+                    why = f"walls off its outline (error {error:.2f} m², {free:.0%} seen free)"
+                    fit = templates.match(pairs, robot, nav_map.free_share)
+                    if (
+                        fit is not None and fit.error <= 0.5 and fit.free_share <= 0.2
+                    ):  # within what a kept one may show
+                        # the walls still make a building, of another shape: the same hypothesis, revised
+                        self._revise(command, b, fit, why)
+                        outlines[b] = fit.outline
+                        revised += 1
+                    else:  # no template explains the walls any more: the prediction cannot stand
+                        self._drop(command, b, why)
+                        dropped += 1
                 elif tm.state_of(wm, b) == "open":
                     cov = templates.coverage(pairs, outlines[b])
                     if cov >= float(wm.property(b, ns.SKIROS + "confidence") or 1.0) + 0.2:
@@ -306,7 +316,19 @@ class PredictBuildings(_CommandSkill):
                 )
             outlines[b] = fit.outline
             made += 1
-        return self.success(f"{made} buildings predicted, {confirmed} confirmed, {dropped} dropped")
+        return self.success(f"{made} buildings predicted, {confirmed} confirmed, {revised} revised, {dropped} dropped")
+
+    def _revise(self, command: str, b: str, fit: Any, why: str) -> None:
+        """A new outline for a predicted (open) building whose walls another template fits better."""
+        wm = self.wm
+        with wm.transaction() as tx:
+            cx, cy = fit.centre
+            tx.set_pose(b, Pose((cx, cy, 0.0)), frame=wm.root)
+            tx.set_property(b, P["outline"], tm.points_text(fit.outline))
+            tx.set_property(b, P["template"], fit.template)
+            tx.set_property(b, P["fitError"], round(float(fit.error), 4))
+        if tm.state_of(wm, b) == "open":
+            _outcome(wm, command, f"revised {wm.ns.compact(b)} (building: {why}; now {fit.template})")
 
     def _drop(self, command: str, b: str, why: str) -> None:
         wm = self.wm
@@ -338,7 +360,7 @@ def _sample(outline: np.ndarray, step: float = 0.5) -> np.ndarray:
 
 
 def _outcome(wm: Any, command: str, text: str) -> None:
-    """Append a prediction's outcome to the command's record ('confirmed …' / 'dropped …', in order)."""
+    """Append a prediction's outcome to the command's record ('confirmed …' / 'revised …' / 'dropped …', in order)."""
     old = wm.property(command, P["predictionOutcome"])
     with wm.transaction() as tx:
         tx.set_property(command, P["predictionOutcome"], f"{old} | {text}" if old else text)
@@ -654,9 +676,9 @@ def goal_point(
         gap = np.linalg.norm(cells - goal.centre, axis=1)
         ring = (gap >= 1.0) & (gap <= 2.0)
         value = costs
-    elif region is None:
+    elif region is None:  # a building: close to its outline, which is partly a template's guess
         gap = goal.footprint.distance(cells)
-        ring = (gap >= 0.9) & (gap <= 2.0)
+        ring = (gap >= 0.9) & (gap <= 1.5)
         value = costs
     else:  # the region's core: where the relation surely holds, cheapest first
         gap = goal.footprint.distance(cells)
