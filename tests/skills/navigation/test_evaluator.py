@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 from skills.navigation.evaluator import TruthObject, judge, resolve
 from skills.navigation.grammar import parse_command
 from skills.navigation.semantics import Footprint
@@ -58,3 +60,13 @@ def test_the_meant_landmark() -> None:
     command = parse_command("Navigate to a traffic barrel that is behind the car.")
     assert [o.id for o in resolve(command.goal.target, truth, START, {"car": "car_2"})] == []
     assert [o.id for o in resolve(command.goal.target, truth, START, {"car": "car_1"})] == ["barrel_1"]
+
+
+def test_near_is_the_gap_between_footprints() -> None:
+    # a 10 m square building whose west wall stands 1.5 m east of the car: its middle is 7.5 m away
+    building = TruthObject("building_1", "building", Footprint.square(17.5, 0.0, 10.0))
+    far = TruthObject("building_2", "building", Footprint.square(10.0, 30.0, 10.0))
+    command = parse_command("Navigate to the building that is near the car.")
+    assert [o.id for o in resolve(command.goal.target, [CAR, building, far], START)] == ["building_1"]
+    point = building.footprint.nearest_to(CAR.footprint)  # on the west wall, 1.5 m from the car
+    assert point[0] == pytest.approx(12.5) and CAR.footprint.distance(point[None])[0] == pytest.approx(1.5)

@@ -58,3 +58,11 @@ def test_joint_grounding_prefers_the_cheaper_landmark() -> None:
     costs = {("barrel", "car_far"): 80.0, ("barrel", "car_near"): 20.0}
     pair = joint(goals, landmarks, lambda g, a: costs[(g, a)])
     assert pair.landmark == "car_near" and pair.goal == "barrel"
+
+
+def test_the_building_near_the_car_by_its_wall(models) -> None:
+    near = Candidate("near", {"building": 1.0}, Footprint.square(17.5, 0.0, 10.0), "building")
+    far = Candidate("far", {"building": 1.0}, Footprint.square(10.0, -25.0, 10.0), "building")
+    target = parse_command("Navigate to the building that is near the car.").goal.target
+    scores = ground(target, [_car(10.0, 0.0), near, far], models, VIEW)
+    assert best(scores)[0] == "near" and scores["near"] > 0.5 > scores["far"]
