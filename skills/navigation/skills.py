@@ -66,20 +66,26 @@ class ParseCommand(Skill):
     description = NS + "ParseCommand"
 
     def tick(self) -> Outcome:
+        wm = self.wm
+        order = self.params.get("order")
+        text = wm.property(order, P["text"]) if order else self.params.get("command")
+        if not text:
+            where = f"the order {wm.ns.compact(order)} has no nav:text" if order else "no command text or order"
+            return self.failure(where)
         try:
-            command = parse_command(str(self.params["command"]))
+            command = parse_command(str(text))
             (nav_map,) = _primitives(self, "navigation_map")
         except (CommandError, LookupError) as exc:
             return self.failure(str(exc))
         pose = nav_map.pose()
         x, y, yaw = pose.position[0], pose.position[1], pose.rpy()[2]
-        wm = self.wm
         with wm.transaction() as tx:
             for old in wm.instances_of(tm.COMMAND):
-                if wm.property(old, P["commandState"]) not in ("reached", "failed"):
+                if old != order and wm.property(old, P["commandState"]) not in ("reached", "failed"):
                     tx.set_property(old, P["commandState"], "failed")
-            c = tx.add_element(tm.COMMAND, label=command.describe())
-            tx.set_property(c, P["text"], str(self.params["command"]))
+            c = order or tx.add_element(tm.COMMAND, label=command.describe())
+            tx.set_property(c, P["text"], str(text))
+            tx.set_property(c, P["commandReached"], False)
             tx.set_property(c, P["structure"], command.to_json())
             tx.set_property(c, P["startPose"], f"{x:.3f} {y:.3f} {yaw:.4f}")
             tx.set_property(c, P["commandState"], "given")
@@ -121,10 +127,11 @@ class AtGoal(_CommandSkill):
         found = [c for c in wm.instances_of(tm.COMMAND)]
         if not found:
             return self.failure("no command")
-        c = found[-1]
+        c = tm.active_command(wm) or found[-1]
         reached, why = at_goal(wm, c, self.robot_xy())
         with wm.transaction() as tx:
             tx.set_property(c, P["commandState"], "reached" if reached else "failed")
+            tx.set_property(c, P["commandReached"], reached)
         return self.success(why) if reached else self.failure(f"not at the goal: {why}")
 
 
@@ -811,31 +818,46 @@ class NavigateByCommand(CompoundSkill):
     description = NS + "NavigateByCommand"
 
     def expand(self) -> Node:
-        keys = {"robot": "robot"}
-        models = {"robot": "robot", "models": "models"}
-        ground = {"robot": "robot", "models": "models", "strategy": "strategy"}
-        plan = {"robot": "robot", "models": "models", "strategy": "strategy"}
-        return sequence(
-            skill(NS + "ParseCommand", remap={"command": "command"}, label="parse"),
-            repeat_until(
-                sequence(
-                    skill(NS + "NotAtGoal", remap=keys, label="not there yet"),
-                    skill(NS + "PerceiveTown", remap=models, label="perceive"),
-                    skill(
-                        NS + "PredictBuildings",
-                        remap={"robot": "robot", "strategy": "strategy"},
-                        label="complete buildings",
-                    ),
-                    skill(NS + "GroundCommand", remap=ground, label="ground"),
-                    skill(NS + "PlanPath", remap=plan, label="plan"),
-                    skill(NS + "DriveAlongPath", remap={"robot": "robot", "stretch": "stretch"}, label="drive"),
+        return navigation_tree({"command": "command"}, int(self.params.get("max_cycles") or 80))
+
+
+class FollowCommand(CompoundSkill):
+    """NavigateByCommand for a command element of the world (its ``nav:text``), so that a goal
+    ``nav:commandReached`` of it can be planned."""
+
+    description = NS + "FollowCommand"
+
+    def expand(self) -> Node:
+        return navigation_tree({"order": "command"}, int(self.params.get("max_cycles") or 80))
+
+
+def navigation_tree(parse: dict[str, str], max_cycles: int) -> Node:
+    """The navigation loop of seed 001 (§3), the command taken by ``ParseCommand`` with ``parse``'s remap."""
+    keys = {"robot": "robot"}
+    models = {"robot": "robot", "models": "models"}
+    ground = {"robot": "robot", "models": "models", "strategy": "strategy"}
+    plan = {"robot": "robot", "models": "models", "strategy": "strategy"}
+    return sequence(
+        skill(NS + "ParseCommand", remap=parse, label="parse"),
+        repeat_until(
+            sequence(
+                skill(NS + "NotAtGoal", remap=keys, label="not there yet"),
+                skill(NS + "PerceiveTown", remap=models, label="perceive"),
+                skill(
+                    NS + "PredictBuildings",
+                    remap={"robot": "robot", "strategy": "strategy"},
+                    label="complete buildings",
                 ),
-                until="failure",
-                max_repeats=int(self.params.get("max_cycles") or 80),
-                label="until the goal is reached",
+                skill(NS + "GroundCommand", remap=ground, label="ground"),
+                skill(NS + "PlanPath", remap=plan, label="plan"),
+                skill(NS + "DriveAlongPath", remap={"robot": "robot", "stretch": "stretch"}, label="drive"),
             ),
-            skill(NS + "AtGoal", remap=keys, label="at the goal"),
-        )
+            until="failure",
+            max_repeats=max_cycles,
+            label="until the goal is reached",
+        ),
+        skill(NS + "AtGoal", remap=keys, label="at the goal"),
+    )
 
 
 SKILLS = (
@@ -848,6 +870,7 @@ SKILLS = (
     DriveAlongPath,
     AtGoal,
     NavigateByCommand,
+    FollowCommand,
 )
 
 

@@ -45,6 +45,7 @@ P = {
         "structure",
         "grounding",
         "commandState",
+        "commandReached",
         "startPose",
         "radius",
         "points",

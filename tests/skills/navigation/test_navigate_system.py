@@ -1,7 +1,7 @@
 """NavigateByCommand end to end in a held-out town, judged by the independent evaluator.
 
-The quick test runs one short command; the task file and a command with an action constraint and a
-prediction are slow (``-m slow``)."""
+The quick tests run one short command and plan the order of tasks/navigate_goal.yaml; the task
+files and a command with an action constraint and a prediction are slow (``-m slow``)."""
 
 from __future__ import annotations
 
@@ -46,19 +46,31 @@ def test_stay_right_of_the_car_with_a_predicted_barrel(nav_models) -> None:
     assert result.predictions >= 1
 
 
-@pytest.mark.slow
-def test_the_task_file_runs(tmp_path) -> None:
-    from benchmarks.navigation_training import train_models
+def _skiros(*args: str, models: bool = True) -> str:
+    """``skiros ARGS`` in the repository (the default models trained first when missing); its output."""
+    if models and not (ROOT / "out" / "navigation" / "scene_classifier.pkl").is_file():
+        from benchmarks.navigation_training import train_models
 
-    models = ROOT / "out" / "navigation"
-    if not (models / "scene_classifier.pkl").is_file():
-        train_models(models)
+        train_models(ROOT / "out" / "navigation")
     done = subprocess.run(
-        [sys.executable, "-m", "skiros", "run", "tasks/navigate_command.yaml", "--trace", str(tmp_path / "t.jsonl")],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=600,
+        [sys.executable, "-m", "skiros", *args], cwd=ROOT, capture_output=True, text=True, timeout=600
     )
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
-    assert "navskills:NavigateByCommand" in done.stdout and "success" in done.stdout
+    return done.stdout
+
+
+@pytest.mark.slow
+def test_the_task_file_runs(tmp_path) -> None:
+    out = _skiros("run", "tasks/navigate_command.yaml", "--trace", str(tmp_path / "t.jsonl"))
+    assert "navskills:NavigateByCommand" in out and "success" in out
+
+
+def test_the_order_as_a_goal_is_planned() -> None:
+    out = _skiros("plan", "tasks/navigate_goal.yaml", models=False)
+    assert "navskills:FollowCommand" in out and "command=:order" in out
+
+
+@pytest.mark.slow
+def test_the_order_as_a_goal_is_reached() -> None:
+    out = _skiros("run", "tasks/navigate_goal.yaml")
+    assert ":order.nav:commandReached = true" in out
