@@ -66,3 +66,8 @@ class DeviceRequestError(DeviceLinkError):
 
 class DeviceAccessError(DeviceLinkError):
     """The device server's access control refused a request: a read-only user may read, not drive."""
+
+
+class SkillManagerError(RemoteError):
+    """A skill manager of another process that cannot be used: it does not answer, belongs to another
+    robot, or offers a skill whose description differs from this process's ontology."""
