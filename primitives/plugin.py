@@ -13,8 +13,11 @@ def skiros_primitives():
     from primitives.control import CONTROL_PRIMITIVES
     from primitives.motion import MOTION_PRIMITIVES
     from primitives.motion.library_motion import LibraryMotion
+    from primitives.navigation.service import NAVIGATION_PRIMITIVES
+    from primitives.perception.building_templates import BUILDING_PRIMITIVES
     from primitives.perception.services import PERCEPTION_PRIMITIVES as PART_PERCEPTION
     from primitives.perception.tomatoes import PERCEPTION_PRIMITIVES as TOMATO_PERCEPTION
+    from primitives.perception.town_perception import PERCEPTION_PRIMITIVES as TOWN_PERCEPTION
     from primitives.twin.primitive import TwinPlacement
 
     return [
@@ -24,6 +27,9 @@ def skiros_primitives():
         *PART_PERCEPTION,
         *TOMATO_PERCEPTION,
         TwinPlacement,
+        *TOWN_PERCEPTION,
+        *NAVIGATION_PRIMITIVES,
+        *BUILDING_PRIMITIVES,
     ]
 
 
