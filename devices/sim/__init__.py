@@ -143,8 +143,10 @@ def build_sim(
     :mod:`devices.sim.gripper`). ``camera_noise`` is handed to every camera: a
     ``devices.sim.noise.DepthNoise`` (default: the Kinect v1 model, as a real sensor would see),
     or None / ``DepthNoise.none()`` for exact depth in tests. A missing URDF or mesh raises
-    :class:`MissingModelFileError` naming it. ``plant`` (e.g. ``{"situation": "2.1"}``) adds the
-    mock tomato plant of :func:`devices.sim.plant.add_mock_plant` (seeded by ``seed``).
+    :class:`MissingModelFileError` naming it. ``plant`` (e.g. ``{"situation": "2.1", "realism":
+    "realistic", "spacing": 0.2}``) adds the mock tomato plant of
+    :func:`devices.sim.plant.add_mock_plant` (seeded by ``seed``; a bad option or a plant the scene
+    contradicts is a :class:`SimModelError`).
     ``pallet_load`` (``[{"template": "kit:alternator_model", "count": 3, "right": True,
     "pallet": ":pallet"}, ...]``) puts parts the world model does not know on a pallet
     (:func:`devices.sim.pallet_load.load_pallet`, seeded by ``seed``); ``operator`` adds the
@@ -204,10 +206,27 @@ def build_sim(
 
         sim.faults = inject(sim, list(faults))
     if plant is not None:
-        from devices.sim.plant import add_mock_plant
-
-        sim.plant = add_mock_plant(world, seed=seed, **dict(plant))
+        sim.plant = _plant(world, seed, plant, camera_devices)
     return sim
+
+
+def _plant(world: SimWorld, seed: int, options: dict[str, Any], cameras: dict[str, Device]) -> Any:
+    """The mock tomato plant of ``options`` (a ``plant:`` mapping); at the realistic level the
+    cameras also report believed poses (:class:`~devices.sim.pose_noise.PoseNoise`)."""
+    from devices.sim.plant import add_mock_plant
+    from devices.sim.pose_noise import PoseNoise
+
+    if not isinstance(options, dict):
+        raise SimModelError(f"plant: a mapping of options (e.g. {{situation: '2.1'}}), got {options!r}")
+    try:
+        plant = add_mock_plant(world, seed=seed, **options)
+    except (TypeError, ValueError) as exc:
+        raise SimModelError(str(exc)) from None
+    if plant.spec.realism == "realistic":
+        for cam in cameras.values():
+            if isinstance(cam, SimRGBDCamera):
+                cam.set_pose_noise(PoseNoise())
+    return plant
 
 
 def _load_pallets(wm: Any, world: SimWorld, spec: list[dict[str, Any]]) -> list[Any]:

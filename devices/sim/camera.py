@@ -24,6 +24,7 @@ import numpy as np
 import pybullet as p
 
 from devices.sim.noise import DepthNoise
+from devices.sim.pose_noise import PoseNoise
 from skiros.device.interfaces import CameraIntrinsics, RGBDCamera, RGBDFrame
 from skiros.world.pose import Pose
 
@@ -127,6 +128,12 @@ class SimRGBDCamera(RGBDCamera):
     ``seed`` seeds the noise generator: the n-th capture of two cameras with one seed in one
     scene is identical. ``clock()`` gives the frame stamp (simulated seconds); without it the
     stamp is ``world.time`` if the world has one (attribute or method), else 0.
+
+    A world with a ``lighting`` attribute (a :class:`~devices.sim.lighting.SceneLighting`) is
+    rendered under that light, its patches, exposure and sensor noise. ``pose_noise`` (a
+    :class:`~devices.sim.pose_noise.PoseNoise`, or :meth:`set_pose_noise` later) makes each frame's
+    ``camera_pose`` the robot's belief instead of the truth. Both draw from their own generator
+    (seeded by ``seed``), so the depth noise of a capture does not depend on them.
     """
 
     def __init__(
@@ -139,6 +146,7 @@ class SimRGBDCamera(RGBDCamera):
         seed: int = 0,
         *,
         clock: Callable[[], float] | None = None,
+        pose_noise: PoseNoise | None = None,
     ) -> None:
         super().__init__(name)
         if not hasattr(world, "client"):
@@ -148,8 +156,18 @@ class SimRGBDCamera(RGBDCamera):
         self._intrinsics = intrinsics
         self.noise = noise if noise is not None else DepthNoise.none()
         self._rng = np.random.default_rng(seed)
+        self._scene_rng = np.random.default_rng([seed, 1])
         self._clock = clock
         self._projection = _gl(projection_matrix(intrinsics, TINY_RENDERER_PIXEL_OFFSET))
+        self.pose_noise: PoseNoise | None = None
+        self._calibration = Pose()
+        if pose_noise is not None:
+            self.set_pose_noise(pose_noise)
+
+    def set_pose_noise(self, noise: PoseNoise | None) -> None:
+        """Report believed poses with ``noise`` (a fresh calibration error is drawn), or the truth (None)."""
+        self.pose_noise = noise
+        self._calibration = noise.calibration_error(self._scene_rng) if noise is not None else Pose()
 
     @property
     def intrinsics(self) -> CameraIntrinsics:
@@ -171,6 +189,7 @@ class SimRGBDCamera(RGBDCamera):
         segmentation (H, W) int32 (-1 = background), from ``pose`` (default: the mount)."""
         k = self._intrinsics
         pose = self._mount() if pose is None else pose
+        lighting = getattr(self._world, "lighting", None)
         _, _, rgba, zbuf, seg = p.getCameraImage(
             k.width,
             k.height,
@@ -178,6 +197,7 @@ class SimRGBDCamera(RGBDCamera):
             projectionMatrix=self._projection,
             renderer=p.ER_TINY_RENDERER,
             physicsClientId=self._world.client,
+            **(lighting.render_options() if lighting is not None else {}),
         )
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(k.height, k.width, 4)[..., :3].copy()
         depth = zbuffer_to_depth(np.asarray(zbuf, dtype=np.float32).reshape(k.height, k.width), k.near, k.far)
@@ -188,14 +208,18 @@ class SimRGBDCamera(RGBDCamera):
         t0 = time.perf_counter()
         pose = self._mount()
         rgb, depth, segmentation = self.render(pose)
+        lighting = getattr(self._world, "lighting", None)
+        if lighting is not None:
+            rgb = lighting.apply(rgb, depth, pose, self._intrinsics, self._scene_rng)
         t1 = time.perf_counter()
         noisy = self.noise.apply(depth, self._intrinsics, self._rng)
         t2 = time.perf_counter()
+        believed = pose if self.pose_noise is None else self.pose_noise.belief(pose, self._calibration, self._scene_rng)
         return RGBDFrame(
             rgb=rgb,
             depth=noisy,
             segmentation=segmentation,
-            camera_pose=pose,
+            camera_pose=believed,
             stamp=self._stamp(),
             info={"camera": self.name, "render_s": t1 - t0, "noise_s": t2 - t1, "renderer": "tiny"},
         )

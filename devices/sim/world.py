@@ -29,6 +29,7 @@ import numpy as np
 import pybullet as p
 from pybullet_utils.bullet_client import BulletClient
 
+from devices.sim.lighting import SceneLighting
 from devices.sim.quiet import quiet_output
 from devices.sim.robot import MODELS_DIR, MissingModelFileError, SimModelError
 from skiros.core.clock import SimClock
@@ -121,6 +122,9 @@ class SimWorld:
         self.skip: set[str] = set()
         #: bodies the world model does not know (a pallet load, :mod:`devices.sim.pallet_load`), by name
         self.unmodeled: dict[str, int] = {}
+        #: how the cameras light the scene (:class:`devices.sim.lighting.SceneLighting`); None: the
+        #: renderer's even default light and a noiseless image
+        self.lighting: SceneLighting | None = None
         self._dirty = False
         self._subscription = None
         with self.lock:
