@@ -91,8 +91,8 @@ from primitives.perception.tomatoes import (
     TrussCluster,
     cluster_trusses,
     detect_tomatoes,
+    fruit_mask,
     fuse_tomatoes,
-    red_mask,
 )
 
 __all__ = [
@@ -133,6 +133,7 @@ __all__ = [
     "euclidean_clusters",
     "fit_plane",
     "fit_plane_ransac",
+    "fruit_mask",
     "fuse_tomatoes",
     "horizontal_planes",
     "initial_poses",
@@ -145,7 +146,6 @@ __all__ = [
     "plane_height",
     "points_above",
     "project_points",
-    "red_mask",
     "refine_plane",
     "register",
     "resolve_part",
