@@ -9,6 +9,9 @@ distinct model trusses:
   the interval of the two trusses' relative connection (chained through the model's connections
   when the two are not directly connected) — the association uses the relations between objects;
 * with one detection, when its height lies in the truss's absolute interval;
+* a detection can only be a truss it lies within reach of: a truss hangs off its own stem, so its
+  horizontal distance from the stem's axis lies in an interval too (:class:`Reach`) — a truss of
+  the neighbour plant hangs off another stem, and a feasible mapping never takes it;
 * with more detections than a feasible mapping can explain, detections are dropped as outliers
   (one, then two, …) until some feasible mapping is found.
 
@@ -65,15 +68,28 @@ class Interval:
 
 
 @dataclass(frozen=True)
+class Reach:
+    """How far from a vertical axis (at ``axis``, plant frame) something hangs: a truss from its stem."""
+
+    axis: tuple[float, float]
+    distance: Interval
+
+    def contains(self, xy: Sequence[float], margin: float = 0.0) -> bool:
+        return self.distance.contains(float(np.hypot(xy[0] - self.axis[0], xy[1] - self.axis[1])), margin)
+
+
+@dataclass(frozen=True)
 class PlantModel:
     """Model trusses with their absolute height intervals and the relative connections between them.
 
-    ``relative[(a, b)]`` is the interval of ``z(b) − z(a)`` for directly connected ``a``, ``b``.
+    ``relative[(a, b)]`` is the interval of ``z(b) − z(a)`` for directly connected ``a``, ``b``;
+    ``reach[t]``, where the model has one, is how far truss ``t`` hangs from its stem.
     """
 
     trusses: tuple[str, ...]
     absolute: Mapping[str, Interval]
     relative: Mapping[tuple[str, str], Interval] = field(default_factory=dict)
+    reach: Mapping[str, Reach] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         missing = [t for t in self.trusses if t not in self.absolute]
@@ -103,6 +119,10 @@ class PlantModel:
         return None
 
 
+#: horizontal positions (plant frame) of the detections, or None: no lateral gating
+Positions = Sequence[Sequence[float]] | None
+
+
 def _pair_ok(model: PlantModel, za: float, ta: str, zb: float, tb: str, margin: float) -> bool:
     rel = model.relation(ta, tb)
     if rel is None:  # not connected: fall back to each one's absolute interval
@@ -110,10 +130,30 @@ def _pair_ok(model: PlantModel, za: float, ta: str, zb: float, tb: str, margin: 
     return rel.contains(zb - za, margin)
 
 
-def feasible(heights: Sequence[float], hypothesis: Mapping[int, str], model: PlantModel, margin: float = 0.01) -> bool:
-    """Whether a mapping is consistent with the model (relative with ≥ 2 detections, else absolute)."""
+def reachable(model: PlantModel, xy: Positions, i: int, truss: str, margin: float = 0.01) -> bool:
+    """Whether detection ``i`` lies within reach of ``truss``'s stem (True without positions or reach)."""
+    reach = model.reach.get(truss)
+    return xy is None or reach is None or reach.contains(xy[i], margin)
+
+
+def within_reach(model: PlantModel, xy: Positions, n: int, margin: float = 0.01) -> list[bool]:
+    """Per detection, whether some model truss could hang there (the others are another plant's)."""
+    return [any(reachable(model, xy, i, t, margin) for t in model.trusses) for i in range(n)]
+
+
+def feasible(
+    heights: Sequence[float],
+    hypothesis: Mapping[int, str],
+    model: PlantModel,
+    margin: float = 0.01,
+    xy: Positions = None,
+) -> bool:
+    """Whether a mapping is consistent with the model (relative with ≥ 2 detections, else absolute;
+    each detection within reach of its truss)."""
     items = sorted(hypothesis.items())
     if len({t for _, t in items}) != len(items):
+        return False
+    if not all(reachable(model, xy, i, t, margin) for i, t in items):
         return False
     if len(items) == 1:
         i, t = items[0]
@@ -121,12 +161,18 @@ def feasible(heights: Sequence[float], hypothesis: Mapping[int, str], model: Pla
     return all(_pair_ok(model, heights[i], ti, heights[j], tj, margin) for (i, ti), (j, tj) in combinations(items, 2))
 
 
-def _assignments(heights: Sequence[float], kept: Sequence[int], model: PlantModel, margin: float) -> list[Hypothesis]:
+def _assignments(
+    heights: Sequence[float], kept: Sequence[int], model: PlantModel, margin: float, xy: Positions
+) -> list[Hypothesis]:
     """Every feasible injective mapping of the ``kept`` detections (depth first, pairwise pruning)."""
     out: list[Hypothesis] = []
     if len(kept) == 1:
         i = kept[0]
-        return [{i: t} for t in model.trusses if model.absolute[t].contains(heights[i], margin)]
+        return [
+            {i: t}
+            for t in model.trusses
+            if model.absolute[t].contains(heights[i], margin) and reachable(model, xy, i, t, margin)
+        ]
 
     def extend(k: int, current: Hypothesis) -> None:
         if k == len(kept):
@@ -135,7 +181,7 @@ def _assignments(heights: Sequence[float], kept: Sequence[int], model: PlantMode
         i = kept[k]
         used = set(current.values())
         for t in model.trusses:
-            if t in used:
+            if t in used or not reachable(model, xy, i, t, margin):
                 continue
             if all(_pair_ok(model, heights[j], tj, heights[i], t, margin) for j, tj in current.items()):
                 current[i] = t
@@ -146,34 +192,46 @@ def _assignments(heights: Sequence[float], kept: Sequence[int], model: PlantMode
     return out
 
 
-def enumerate_hypotheses(heights: Sequence[float], model: PlantModel, margin: float = 0.01) -> list[Hypothesis]:
+def enumerate_hypotheses(
+    heights: Sequence[float], model: PlantModel, margin: float = 0.01, xy: Positions = None
+) -> list[Hypothesis]:
     """Every feasible hypothesis over ``heights`` (plant frame), dropping the fewest outliers.
 
-    No detections → one empty hypothesis (everything is missing). If no subset of the detections
-    fits at all, one empty hypothesis too: every detection is an outlier.
+    ``xy``: the detections' horizontal positions (plant frame), to gate them by the trusses'
+    reach; a detection within reach of no truss is never part of a hypothesis. No detections → one
+    empty hypothesis (everything is missing). If no subset of the detections fits at all, one empty
+    hypothesis too: every detection is an outlier.
     """
-    n = len(heights)
+    candidates = [i for i, ok in enumerate(within_reach(model, xy, len(heights), margin)) if ok]
+    n = len(candidates)
     if n == 0:
         return [{}]
     for kept_n in range(min(n, len(model.trusses)), 0, -1):
         found: list[Hypothesis] = []
-        for kept in combinations(range(n), kept_n):
-            found.extend(_assignments(heights, kept, model, margin))
+        for kept in combinations(candidates, kept_n):
+            found.extend(_assignments(heights, kept, model, margin, xy))
         if found:
             return found
     return [{}]
 
 
-def gnn_hypothesis(heights: Sequence[float], model: PlantModel, margin: float = 0.01) -> Hypothesis:
+def gnn_hypothesis(
+    heights: Sequence[float], model: PlantModel, margin: float = 0.01, xy: Positions = None
+) -> Hypothesis:
     """The global-nearest-neighbour assignment: minimal total |height − predicted height|, pairs
-    outside the truss's absolute interval forbidden (``linear_sum_assignment``)."""
+    outside the truss's absolute interval or reach forbidden (``linear_sum_assignment``)."""
     if not heights or not model.trusses:
         return {}
     big = 1e6
     cost = np.array(
         [
-            [abs(z - model.absolute[t].mean) if model.absolute[t].contains(z, margin) else big for t in model.trusses]
-            for z in heights
+            [
+                abs(z - model.absolute[t].mean)
+                if model.absolute[t].contains(z, margin) and reachable(model, xy, i, t, margin)
+                else big
+                for t in model.trusses
+            ]
+            for i, z in enumerate(heights)
         ]
     )
     rows, cols = linear_sum_assignment(cost)

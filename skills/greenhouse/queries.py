@@ -3,7 +3,9 @@
 Every answer comes from the graph: the plant's trusses are the ``gh:Truss`` elements physically
 connected to its stem; their intervals come from the ``gh:GeometricConnection`` help elements
 expressed in the plant frame, chained from the plant frame (absolute) and between objects
-(relative), as the paper's traversals do. Nothing here knows how many trusses a plant has.
+(relative), as the paper's traversals do; how far each truss hangs from its stem comes from the
+connections with a ``gh:radialDistance``. Nothing here knows how many trusses a plant has, nor how
+far a truss hangs: a plant type is its scene.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from collections import deque
 from dataclasses import dataclass
 from typing import Any
 
-from skills.greenhouse.association import Hypothesis, Interval, PlantModel, predict_height
+from skills.greenhouse.association import Hypothesis, Interval, PlantModel, Reach, predict_height
 from skiros.world import namespaces as ns
 from skiros.world.pose import Pose
 
@@ -28,6 +30,7 @@ PHYSICAL = GH + "physicalConnection"
 LEVEL_OF = GH + "leafRemovalLevelOf"
 FROM, TO, IN = GH + "connectionFrom", GH + "connectionTo", GH + "expressedIn"
 VECTOR_Z, TOL_Z = GH + "vectorZ", GH + "toleranceZ"
+RADIAL, TOL_RADIAL = GH + "radialDistance", GH + "toleranceRadial"
 VIEW_COUNT, RADIUS, TOMATO_COUNT = GH + "viewCount", GH + "tomatoRadius", GH + "tomatoCount"
 SEARCHED_FOR, CONCLUSION, VIEWPOINTS = GH + "searchedFor", GH + "conclusion", GH + "viewpointsTaken"
 OF_PLANT = GH + "ofPlant"
@@ -66,18 +69,44 @@ def level_of(wm: Any, plant: str) -> str:
     return levels[0]
 
 
+def _connections_in(wm: Any, plant: str) -> list[str]:
+    return [c for c in wm.related_to(IN, wm.iri(plant)) if wm.is_a(c, CONNECTION)]
+
+
+def _ends(wm: Any, c: str) -> tuple[str, str]:
+    a, b = wm.related(c, FROM), wm.related(c, TO)
+    if not a or not b:
+        raise PlantQueryError(f"{_name(wm, c)}: a geometric connection needs connectionFrom and connectionTo")
+    return a[0], b[0]
+
+
 def connections(wm: Any, plant: str) -> list[tuple[str, str, Interval]]:
-    """(from, to, z interval) of every geometric connection expressed in the plant frame."""
-    plant = wm.iri(plant)
+    """(from, to, z interval) of every geometric connection expressed in the plant frame that has
+    a z component (the ones with only a radial distance are :func:`reaches`)."""
     out = []
-    for c in wm.related_to(IN, plant):
-        if not wm.is_a(c, CONNECTION):
-            continue
-        a, b = wm.related(c, FROM), wm.related(c, TO)
+    for c in _connections_in(wm, plant):
         z, tol = wm.property(c, VECTOR_Z), wm.property(c, TOL_Z)
-        if not a or not b or z is None:
-            raise PlantQueryError(f"{_name(wm, c)}: a geometric connection needs connectionFrom, connectionTo, vectorZ")
-        out.append((a[0], b[0], Interval(float(z), float(tol or 0.0))))
+        if z is None:
+            if wm.property(c, RADIAL) is None:
+                raise PlantQueryError(f"{_name(wm, c)}: a geometric connection needs a vectorZ or a radialDistance")
+            continue
+        a, b = _ends(wm, c)
+        out.append((a, b, Interval(float(z), float(tol or 0.0))))
+    return out
+
+
+def reaches(wm: Any, plant: str) -> dict[str, Reach]:
+    """How far each element hangs from a vertical axis through another (plant frame): the connections
+    with a ``gh:radialDistance`` (± ``gh:toleranceRadial``), by their head; the axis is their tail's."""
+    plant = wm.iri(plant)
+    out: dict[str, Reach] = {}
+    for c in _connections_in(wm, plant):
+        r = wm.property(c, RADIAL)
+        if r is None:
+            continue
+        a, b = _ends(wm, c)
+        x, y, _ = wm.pose_of(a, plant).position if a != plant else (0.0, 0.0, 0.0)
+        out[b] = Reach((float(x), float(y)), Interval(float(r), float(wm.property(c, TOL_RADIAL) or 0.0)))
     return out
 
 
@@ -111,8 +140,9 @@ def plant_model(wm: Any, plant: str) -> PlantModel:
     if missing:
         raise PlantQueryError(f"{_name(wm, plant)}: no geometric connection places {', '.join(missing)}")
     relative = {(a, b): iv for a, b, iv in connections(wm, plant) if a in trusses and b in trusses}
+    reach = {t: r for t, r in reaches(wm, plant).items() if t in trusses}
     trusses.sort(key=lambda t: absolute[t].mean)
-    return PlantModel(tuple(trusses), {t: absolute[t] for t in trusses}, relative)
+    return PlantModel(tuple(trusses), {t: absolute[t] for t in trusses}, relative, reach)
 
 
 def scan_range(wm: Any, plant: str) -> tuple[float, float]:
@@ -156,6 +186,12 @@ def tomato_measurements(wm: Any, plant: str) -> list[str]:
 def measurement_heights(wm: Any, plant: str, measurements: list[str]) -> list[float]:
     plant = wm.iri(plant)
     return [in_plant(wm, plant, wm.pose_of(m).position)[2] for m in measurements]
+
+
+def measurement_positions(wm: Any, plant: str, measurements: list[str]) -> list[tuple[float, float]]:
+    """The measurements' horizontal positions in the plant frame (what the trusses' reach gates)."""
+    plant = wm.iri(plant)
+    return [in_plant(wm, plant, wm.pose_of(m).position)[:2] for m in measurements]
 
 
 def open_hypotheses(wm: Any, plant: str) -> list[str]:

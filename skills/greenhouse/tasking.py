@@ -4,7 +4,10 @@
 stores the hypotheses of :mod:`skills.greenhouse.association` in the world model (alternatives
 linked, in the core's hypothesis elements); the previous open hypotheses and unanchored truss
 measurements are replaced, since a new association sees all measurements at once (smoothing, not
-filtering). :class:`ConcludeTrusses` resolves a single complete hypothesis. :class:`LocalizeTrusses`
+filtering); a truss measurement beyond every model truss's reach (a neighbour plant's) takes part in
+no hypothesis. :class:`ConcludeTrusses` resolves a single complete hypothesis, and says so when the
+plant contradicts its model (a truss within reach of the stem that no hypothesis explains: the
+scene's plant type is not this plant's). :class:`LocalizeTrusses`
 is Algorithm 1/2 as a behaviour tree whose every decision is a world-model query: scan (A),
 associate, then as long as some open hypothesis misses a truss nobody searched for, look for it
 (B) and associate again; conclude.
@@ -15,15 +18,16 @@ from __future__ import annotations
 import math
 
 from skills.greenhouse import queries as q
-from skills.greenhouse.association import enumerate_hypotheses, gnn_hypothesis
+from skills.greenhouse.association import enumerate_hypotheses, gnn_hypothesis, within_reach
 from skiros.skill import CompoundSkill, Outcome, Skill, repeat_until, sequence, skill
 from skiros.skill.tree_spec import Node
 from skiros.world.pose import Pose
 
 SK = "http://skiros.dev/ontology/skills/greenhouse.owl#"
-#: tomatoes farther than this from the stem axis are not this plant's concern (m)
+#: tomatoes farther than this from the stem axis are outside the scan's region of interest (m): about
+#: the half-width the camera sees at the scan's standoff; the trusses' reach decides which are this plant's
 PLANT_RADIUS = 0.4
-RESOLVED, UNDETERMINED = "resolved", "undetermined"
+RESOLVED, UNDETERMINED, CONTRADICTED = "resolved", "undetermined", "contradicted"
 
 
 class AssociateTrusses(Skill):
@@ -62,11 +66,27 @@ class AssociateTrusses(Skill):
                 tx.set_property(m, q.TOMATO_COUNT, len(c.members))
                 measurements.append(m)
         heights = q.measurement_heights(wm, plant, measurements)
-        hyps = [gnn_hypothesis(heights, model)] if mode == "gnn" else enumerate_hypotheses(heights, model)
+        xy = q.measurement_positions(wm, plant, measurements)
+        hyps = [gnn_hypothesis(heights, model, xy=xy)] if mode == "gnn" else enumerate_hypotheses(heights, model, xy=xy)
         created = wm.hypotheses.create_alternatives(
             [{measurements[i]: t for i, t in h.items()} for h in hyps], about=model.trusses
         )
-        return self.success(f"{len(measurements)} trusses measured, {len(created)} hypotheses ({mode})")
+        others = len(measurements) - sum(within_reach(model, xy, len(measurements)))
+        note = f" ({others} beyond the reach of this plant's stem)" if others and model.reach else ""
+        return self.success(f"{len(measurements)} trusses measured{note}, {len(created)} hypotheses ({mode})")
+
+
+def unexplained(wm: object, plant: str, open_: list[str]) -> list[str]:
+    """The plant's unanchored truss measurements that hang within reach of its stem and that no open
+    hypothesis associates: trusses of this plant its model cannot explain. None without a reach in
+    the model (then a measurement nobody explains may be another plant's, seed 000's situation 3)."""
+    model = q.plant_model(wm, plant)
+    if not model.reach:
+        return []
+    current = [m for m in q.truss_measurements(wm, plant) if not wm.related(m, q.MEASUREMENT_OF)]  # type: ignore[attr-defined]
+    inside = within_reach(model, q.measurement_positions(wm, plant, current), len(current))
+    explained = {m for h in open_ for m, _ in wm.hypotheses.associations(h)}  # type: ignore[attr-defined]
+    return [m for m, ok in zip(current, inside, strict=True) if ok and m not in explained]
 
 
 class ConcludeTrusses(Skill):
@@ -75,6 +95,23 @@ class ConcludeTrusses(Skill):
     def tick(self) -> Outcome:
         wm, plant = self.wm, self.params["plant"]
         open_ = q.open_hypotheses(wm, plant)
+        try:
+            extra = unexplained(wm, plant, open_)
+        except LookupError as exc:
+            return self.failure(str(exc))
+        if extra:
+            with wm.transaction() as tx:
+                tx.set_property(plant, q.CONCLUSION, CONTRADICTED)
+            frame = q.plant_frame(wm, plant).inverse()
+            where = ", ".join(
+                f"{wm.ns.compact(m)} at z = {frame.transform_point(wm.pose_of(m).position)[2]:.2f} m" for m in extra
+            )
+            n = len(q.plant_model(wm, plant).trusses)
+            return self.failure(
+                f"{CONTRADICTED}: {wm.ns.compact(plant)} does not fit its model — {where} hang(s) within reach of "
+                f"its stem but no hypothesis of the {n}-truss model explains it: the scene's plant type is not this "
+                f"plant's (check the scene, or the simulated plant's trusses and spacing)"
+            )
         if len(open_) == 1 and not wm.hypotheses.missing_under(open_[0]):
             h = open_[0]
             pairs = ", ".join(f"{wm.ns.compact(t)} ← {wm.ns.compact(m)}" for m, t in wm.hypotheses.associations(h))
@@ -115,4 +152,13 @@ class LocalizeTrusses(CompoundSkill):
 
 SKILLS = (AssociateTrusses, ConcludeTrusses, LocalizeTrusses)
 
-__all__ = ["RESOLVED", "SKILLS", "UNDETERMINED", "AssociateTrusses", "ConcludeTrusses", "LocalizeTrusses"]
+__all__ = [
+    "CONTRADICTED",
+    "RESOLVED",
+    "SKILLS",
+    "UNDETERMINED",
+    "AssociateTrusses",
+    "ConcludeTrusses",
+    "LocalizeTrusses",
+    "unexplained",
+]
