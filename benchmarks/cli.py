@@ -109,11 +109,50 @@ def bench_truss(
     json_out: JsonOption = None,
     plot: Annotated[Path | None, typer.Option("--plot", help="Write Fig. 9 (conclusions) as a PNG here.")] = None,
     gnn: Annotated[bool, typer.Option("--gnn/--no-gnn", help="Also run the global-nearest-neighbour baseline.")] = True,
+    scene: Annotated[
+        str, typer.Option(help="Prior-knowledge scene (a file, or a shipped scene): its plant type is drawn.")
+    ] = "greenhouse_3truss.ttl",
+    realism: Annotated[
+        str, typer.Option(help="Comma-separated levels of the mock plant: clean (the paper's mock-up), realistic.")
+    ] = "clean,realistic",
+    trusses: Annotated[
+        int | None, typer.Option(help="Trusses of the drawn plant (must be the scene's count).", min=1)
+    ] = None,
+    spacing: Annotated[float | None, typer.Option(help="Mean inter-truss distance of the drawn plant (m).")] = None,
+    leaves: Annotated[int | None, typer.Option(help="Leaves above the leaf-removal level.", min=0)] = None,
+    partial_leaves: Annotated[
+        int | None, typer.Option(help="Trusses a leaf half hides (realistic level; default 2).", min=0)
+    ] = None,
+    neighbour_distance: Annotated[
+        float | None, typer.Option(help="In-row distance to the neighbour plants' stems (m; default 0.30).")
+    ] = None,
+    peduncle: Annotated[
+        float | None, typer.Option(help="From the stem's axis to a truss's first tomato (m; default 0.035).")
+    ] = None,
+    tomatoes: Annotated[str | None, typer.Option(help="Tomatoes per truss, LOW,HIGH (default 5,7).")] = None,
 ) -> None:
-    """Seed 000's Table I and Fig. 9: truss localization with MHT (and GNN) on the simulated mock plant."""
+    """Seed 000's Table I and Fig. 9: truss localization with MHT (and GNN) on the simulated mock plant,
+    clean and realistic."""
     with bad_input():
         from benchmarks.truss import run_truss_bench
 
+        plant: dict[str, object] = {
+            k: v
+            for k, v in (
+                ("trusses", trusses),
+                ("spacing", spacing),
+                ("leaves", leaves),
+                ("partial_leaves", partial_leaves),
+                ("neighbour_distance", neighbour_distance),
+                ("peduncle", peduncle),
+            )
+            if v is not None
+        }
+        if tomatoes is not None:
+            counts = parse_ints(tomatoes, "--tomatoes")
+            if len(counts) != 2:
+                raise BenchError(f"--tomatoes: give LOW,HIGH (e.g. 5,7), got {tomatoes!r}")
+            plant["tomatoes"] = counts
         run_truss_bench(
             tests=tests,
             situations=[s.strip() for s in situations.split(",") if s.strip()],
@@ -121,6 +160,9 @@ def bench_truss(
             json_out=json_out,
             plot=plot,
             gnn=gnn,
+            scene=scene,
+            realism=[r.strip() for r in realism.split(",") if r.strip()],
+            plant=plant,
         )
 
 

@@ -1,9 +1,13 @@
 """``skiros bench truss``: seed 000's Table I and Fig. 9 on the simulated mock plant, MHT beside GNN.
 
-Per situation and test a fresh world model is loaded from the prior-knowledge scene, a mock plant
-is drawn (``devices.sim.plant``, seeded by ``--seed`` and the test number) and the task's query
-machine (``ghskills:LocalizeTrusses``) runs on the simulated clock, once with the multi-hypothesis
-association (``mode mht``) and once with the global-nearest-neighbour baseline (``mode gnn``).
+Per realism level (``clean``: the paper's mock-up; ``realistic``: ripening and green tomatoes,
+red-ish things that are not tomatoes, partial leaves, uneven light, camera-pose error), situation
+and test a fresh world model is loaded from the prior-knowledge scene, a mock plant of the scene's
+type is drawn (``devices.sim.plant``, seeded by ``--seed`` and the test number; the plant options
+change its layout) and the task's query machine (``ghskills:LocalizeTrusses``) runs on the
+simulated clock, once with the multi-hypothesis association (``mode mht``) and once with the
+global-nearest-neighbour baseline (``mode gnn``). The clean level's metrics keep their names; the
+realistic level's carry the suffix ``_realistic``.
 Scoring reads the plant's ground truth (never seen by the skills): a truss measurement within
 6 cm of a real truss (one-to-one, the neighbour plant's included) is correct; precision and recall
 are pooled over the tests, after skill A (the first association) and after A&B (the end).
@@ -23,8 +27,8 @@ from pathlib import Path
 
 from rich.console import Console
 
-from benchmarks.common import BenchError, bench_console, median, pyplot, save_figure, table, write_metrics
-from devices.sim import build_sim
+from benchmarks.common import BenchError, bench_console, median, pyplot, save_figure, table, verdict, write_metrics
+from devices.sim import SimModelError, build_sim
 from skills.greenhouse.queries import GH
 from skills.greenhouse.tasking import SK
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager
@@ -35,6 +39,10 @@ from skiros.world.ontology import OntologyCatalog
 from skiros.world.world_model import WorldModel
 
 SITUATIONS = ("1", "2.1", "2.2", "2.3", "3.1", "3.2", "3.3")
+#: the mock's realism levels the bench runs (``devices.sim.plant_spec.REALISM``)
+REALISM = ("clean", "realistic")
+#: the goal of [PERF] item 5: precision and recall after A&B in every situation of both plants (%)
+GOAL = 97.0
 #: seed 000, Table I (percent; None where the paper prints nothing)
 PAPER = {
     "tests": dict(zip(SITUATIONS, (60, 20, 20, 20, 20, 20, 20), strict=True)),
@@ -66,6 +74,7 @@ class TestResult:
     situation: str
     seed: int
     mode: str
+    realism: str
     matched_a: int
     detections_a: int
     matched_ab: int
@@ -101,6 +110,8 @@ def _right(wm: WorldModel, measurement: str, truss: str, truth_by_order: dict[in
 
 
 def _conclusion(wm: WorldModel, plant: str, truth_by_order: dict[int, Sequence[float]]) -> str:
+    if wm.property(plant, GH + "conclusion") == "contradicted":  # the plant is of the scene's type: wrong
+        return "false"
     if wm.property(plant, GH + "conclusion") == "resolved":
         anchored = [
             (m, t) for m in wm.instances_of(GH + "TrussMeasurement") for t in wm.related(m, "skiros:measurementOf")
@@ -128,13 +139,31 @@ class _Setup:
         return WorldModel.from_scene(str(path), ontologies=self.ontologies, catalog=OntologyCatalog(self.dirs))
 
 
-def run_one(setup: _Setup, scene: str, situation: str, seed: int, mode: str, robot: str = "ur10") -> TestResult:
-    """One scan of one drawn plant; the metrics of :class:`TestResult`."""
+def run_one(
+    setup: _Setup,
+    scene: str,
+    situation: str,
+    seed: int,
+    mode: str,
+    robot: str = "ur10",
+    *,
+    realism: str = "clean",
+    plant_options: dict[str, object] | None = None,
+) -> TestResult:
+    """One scan of one drawn plant; the metrics of :class:`TestResult`. A plant the scene
+    contradicts (``plant_options``), or a scene without a plant, is a :class:`BenchError`."""
     wm = setup.world(scene)
-    plant = wm.instances_of(GH + "Plant")[0]
-    robot_el = wm.instances_of("skiros:Robot")[0]
+    plants, robots = wm.instances_of(GH + "Plant"), wm.instances_of("skiros:Robot")
+    if not plants or not robots:
+        raise BenchError(f"--scene {scene}: needs a gh:Plant and a skiros:Robot")
+    plant, robot_el = plants[0], robots[0]
     wall0 = time.perf_counter()
-    sim = build_sim(wm, robot, seed=seed, plant={"situation": situation})
+    try:
+        sim = build_sim(
+            wm, robot, seed=seed, plant={"situation": situation, "realism": realism, **(plant_options or {})}
+        )
+    except SimModelError as exc:
+        raise BenchError(f"--scene {scene}: {exc}") from None
     try:
         primitives = PrimitiveManager(sim.devices)
         primitives.load_plugins(setup.pm)
@@ -161,6 +190,7 @@ def run_one(setup: _Setup, scene: str, situation: str, seed: int, mode: str, rob
             situation,
             seed,
             mode,
+            realism,
             _match(after_a, truths),
             len(after_a),
             _match(final, truths),
@@ -194,24 +224,29 @@ class SituationStats:
         return fn(values) if len(values) > 1 or fn is statistics.mean else 0.0
 
 
-def _metrics(stats: dict[tuple[str, str], SituationStats]) -> dict[str, float]:
+def suffix(realism: str) -> str:
+    """The metric-name suffix of a realism level: none for the clean plant (the names of before), ``_realistic``."""
+    return "" if realism == "clean" else f"_{realism}"
+
+
+def _metrics(stats: dict[tuple[str, str, str], SituationStats]) -> dict[str, float]:
     out: dict[str, float] = {}
-    for (situation, mode), s in stats.items():
-        pre = "" if mode == "mht" else "gnn_"
-        out[f"{pre}precision_A_{situation}"] = s.ratio("matched_a", "detections_a")
-        out[f"{pre}recall_A_{situation}"] = s.ratio("matched_a", "truths")
-        out[f"{pre}precision_AB_{situation}"] = s.ratio("matched_ab", "detections_ab")
-        out[f"{pre}recall_AB_{situation}"] = s.ratio("matched_ab", "truths")
+    for (realism, situation, mode), s in stats.items():
+        pre, sit = ("" if mode == "mht" else "gnn_"), situation + suffix(realism)
+        out[f"{pre}precision_A_{sit}"] = s.ratio("matched_a", "detections_a")
+        out[f"{pre}recall_A_{sit}"] = s.ratio("matched_a", "truths")
+        out[f"{pre}precision_AB_{sit}"] = s.ratio("matched_ab", "detections_ab")
+        out[f"{pre}recall_AB_{sit}"] = s.ratio("matched_ab", "truths")
         if pre:  # the baseline's headline rows (after A&B) under the issue's short names
-            out[f"gnn_recall_{situation}"] = out[f"gnn_recall_AB_{situation}"]
-            out[f"gnn_precision_{situation}"] = out[f"gnn_precision_AB_{situation}"]
-        out[f"{pre}viewpoints_mean_{situation}"] = s.stat("viewpoints", statistics.mean)
-        out[f"{pre}viewpoints_std_{situation}"] = s.stat("viewpoints", statistics.stdev)
+            out[f"gnn_recall_{sit}"] = out[f"gnn_recall_AB_{sit}"]
+            out[f"gnn_precision_{sit}"] = out[f"gnn_precision_AB_{sit}"]
+        out[f"{pre}viewpoints_mean_{sit}"] = s.stat("viewpoints", statistics.mean)
+        out[f"{pre}viewpoints_std_{sit}"] = s.stat("viewpoints", statistics.stdev)
         for c in ("true", "undetermined", "false"):
-            out[f"{pre}{c}_{situation}"] = s.share(c)
-        out[f"{pre}robot_s_median_{situation}"] = median(r.robot_s for r in s.results)
-        out[f"{pre}compute_s_median_{situation}"] = median(r.compute_s for r in s.results)
-        out[f"{pre}tests_{situation}"] = float(len(s.results))
+            out[f"{pre}{c}_{sit}"] = s.share(c)
+        out[f"{pre}robot_s_median_{sit}"] = median(r.robot_s for r in s.results)
+        out[f"{pre}compute_s_median_{sit}"] = median(r.compute_s for r in s.results)
+        out[f"{pre}tests_{sit}"] = float(len(s.results))
     return out
 
 
@@ -221,9 +256,15 @@ def _fmt(v: float | None, digits: int = 0) -> str:
     return f"{v:.{digits}f}"
 
 
-def _print_tables(console: Console, metrics: dict[str, float], situations: Sequence[str], gnn: bool) -> None:
-    t = table("Table I — precision, recall (%) and viewpoints: ours (MHT) | GNN | paper", ["", *situations])
-    t.add_row("tests", *(_fmt(metrics[f"tests_{s}"]) + f" | {PAPER['tests'][s]}" for s in situations))
+def _print_tables(
+    console: Console, metrics: dict[str, float], situations: Sequence[str], gnn: bool, realism: str = "clean"
+) -> None:
+    x = suffix(realism)
+    t = table(
+        f"Table I, {realism} plant — precision, recall (%) and viewpoints: ours (MHT) | GNN | paper",
+        ["", *situations],
+    )
+    t.add_row("tests", *(_fmt(metrics[f"tests_{s}{x}"]) + f" | {PAPER['tests'][s]}" for s in situations))
     for key, label in (
         ("precision_A", "precision A"),
         ("precision_AB", "precision A&B"),
@@ -232,14 +273,14 @@ def _print_tables(console: Console, metrics: dict[str, float], situations: Seque
     ):
         row = []
         for s in situations:
-            ours = _fmt(metrics[f"{key}_{s}"])
-            g = f" | {_fmt(metrics[f'gnn_{key}_{s}'])}" if gnn else ""
+            ours = _fmt(metrics[f"{key}_{s}{x}"])
+            g = f" | {_fmt(metrics[f'gnn_{key}_{s}{x}'])}" if gnn else ""
             row.append(f"{ours}{g} | {PAPER[key][s]}")
         t.add_row(label, *row)
     t.add_row(
         "gain recall",
         *(
-            f"{_fmt(metrics[f'recall_AB_{s}'] - metrics[f'recall_A_{s}'])} | "
+            f"{_fmt(metrics[f'recall_AB_{s}{x}'] - metrics[f'recall_A_{s}{x}'])} | "
             f"{PAPER['recall_AB'][s] - PAPER['recall_A'][s]}"
             for s in situations
         ),
@@ -247,24 +288,50 @@ def _print_tables(console: Console, metrics: dict[str, float], situations: Seque
     for key, label, digits in (("viewpoints_mean", "viewpoints μ", 1), ("viewpoints_std", "viewpoints σ", 1)):
         row = []
         for s in situations:
-            g = f" | {_fmt(metrics[f'gnn_{key}_{s}'], digits)}" if gnn else ""
-            row.append(f"{_fmt(metrics[f'{key}_{s}'], digits)}{g} | {_fmt(PAPER[key][s], digits)}")
+            g = f" | {_fmt(metrics[f'gnn_{key}_{s}{x}'], digits)}" if gnn else ""
+            row.append(f"{_fmt(metrics[f'{key}_{s}{x}'], digits)}{g} | {_fmt(PAPER[key][s], digits)}")
         t.add_row(label, *row)
-    t.add_row("robot s (median)", *(_fmt(metrics[f"robot_s_median_{s}"], 1) for s in situations))
-    t.add_row("compute s (median)", *(_fmt(metrics[f"compute_s_median_{s}"], 2) for s in situations))
+    t.add_row("robot s (median)", *(_fmt(metrics[f"robot_s_median_{s}{x}"], 1) for s in situations))
+    t.add_row("compute s (median)", *(_fmt(metrics[f"compute_s_median_{s}{x}"], 2) for s in situations))
     console.print(t)
     fig = table(
-        "Fig. 9 — conclusions (%): True / Undetermined / False",
+        f"Fig. 9, {realism} plant — conclusions (%): True / Undetermined / False",
         ["situation", "ours (MHT)", *(["GNN"] if gnn else []), ("paper (Fig. 9, as its text reads)", "left")],
     )
     for s in situations:
-        ours = " / ".join(_fmt(metrics[f"{c}_{s}"]) for c in ("true", "undetermined", "false"))
+        ours = " / ".join(_fmt(metrics[f"{c}_{s}{x}"]) for c in ("true", "undetermined", "false"))
         cells = [s, ours]
         if gnn:
-            cells.append(" / ".join(_fmt(metrics[f"gnn_{c}_{s}"]) for c in ("true", "undetermined", "false")))
+            cells.append(" / ".join(_fmt(metrics[f"gnn_{c}_{s}{x}"]) for c in ("true", "undetermined", "false")))
         cells.append(PAPER_FIG9[s])
         fig.add_row(*cells)
     console.print(fig)
+
+
+def _print_goal(console: Console, metrics: dict[str, float], situations: Sequence[str], levels: Sequence[str]) -> None:
+    """The goal: ≥ 97 % precision and recall after A&B everywhere, viewpoints no more than the paper's."""
+    missed = [
+        f"{key} {s} {realism} {metrics[f'{key}_{s}{suffix(realism)}']:.0f} %"
+        for realism in levels
+        for s in situations
+        for key in ("precision_AB", "recall_AB")
+        if not metrics[f"{key}_{s}{suffix(realism)}"] >= GOAL
+    ]
+    more_views = [
+        f"{s} {realism} {metrics[f'viewpoints_mean_{s}{suffix(realism)}']:.1f} > {PAPER['viewpoints_mean'][s]}"
+        for realism in levels
+        for s in situations
+        if PAPER["viewpoints_mean"][s] is not None
+        and metrics[f"viewpoints_mean_{s}{suffix(realism)}"] > PAPER["viewpoints_mean"][s]  # type: ignore[operator]
+    ]
+    console.print(
+        f"goal: precision and recall after A&B ≥ {GOAL:.0f} % in every situation of the {' and '.join(levels)} "
+        f"plant: {verdict(not missed)}" + (f" (missed: {'; '.join(missed)})" if missed else "")
+    )
+    console.print(
+        f"viewpoints no more than the paper's (mean, where it prints one): {verdict(not more_views)}"
+        + (f" (more: {'; '.join(more_views)})" if more_views else "")
+    )
 
 
 def run_truss_bench(
@@ -276,65 +343,85 @@ def run_truss_bench(
     plot: Path | None = None,
     gnn: bool = True,
     scene: str = "greenhouse_3truss.ttl",
+    realism: Sequence[str] = REALISM,
+    plant: dict[str, object] | None = None,
     console: Console | None = None,
 ) -> dict[str, float]:
-    """Run the bench; ``tests`` per situation (default: the paper's counts). Returns the metrics."""
+    """Run the bench; ``tests`` per situation (default: the paper's counts) at each level of
+    ``realism``, on the plant type of ``scene`` with the layout options ``plant`` (those of a task
+    file's ``simulation.plant``: ``trusses``, ``spacing``, ``leaves``, …). Returns the metrics."""
     console = console or bench_console(min_width=132)  # the tables need ~130 columns
     unknown = [s for s in situations if s not in SITUATIONS]
     if unknown:
         raise BenchError(f"unknown situations {', '.join(unknown)} (situations: {', '.join(SITUATIONS)})")
     if not situations:
         raise BenchError(f"--situations names none (situations: {', '.join(SITUATIONS)})")
+    bad = [r for r in realism if r not in REALISM]
+    if bad or not realism:
+        raise BenchError(f"--realism: {', '.join(bad) or 'none given'} (levels: {', '.join(REALISM)})")
     if tests is not None and tests < 1:
         raise BenchError(f"--tests must be ≥ 1, got {tests}")
+    taken = sorted({"situation", "realism"} & set(plant or {}))
+    if taken:
+        raise BenchError(f"plant options {', '.join(taken)}: use --situations and --realism")
     setup = _Setup()
     modes = ("mht", "gnn") if gnn else ("mht",)
-    stats: dict[tuple[str, str], SituationStats] = {}
+    stats: dict[tuple[str, str, str], SituationStats] = {}
     wall0 = time.perf_counter()
-    for s in situations:
-        n = tests if tests is not None else PAPER["tests"][s]
-        for i in range(n):
-            for mode in modes:
-                r = run_one(setup, scene, s, seed * 10_000 + i, mode)
-                stats.setdefault((s, mode), SituationStats()).results.append(r)
-                console.print(
-                    f"[dim]{s} test {i + 1}/{n} {mode}: {r.matched_ab}/{r.detections_ab} right of {r.truths} trusses, "
-                    f"{r.viewpoints} views, {r.conclusion}, robot {r.robot_s:.1f} s, compute {r.compute_s:.2f} s[/dim]"
-                )
+    for level in realism:
+        for s in situations:
+            n = tests if tests is not None else PAPER["tests"][s]
+            for i in range(n):
+                for mode in modes:
+                    r = run_one(setup, scene, s, seed * 10_000 + i, mode, realism=level, plant_options=plant)
+                    stats.setdefault((level, s, mode), SituationStats()).results.append(r)
+                    console.print(
+                        f"[dim]{level} {s} test {i + 1}/{n} {mode}: {r.matched_ab}/{r.detections_ab} right of "
+                        f"{r.truths} trusses, {r.viewpoints} views, {r.conclusion}, robot {r.robot_s:.1f} s, "
+                        f"compute {r.compute_s:.2f} s[/dim]"
+                    )
     metrics = _metrics(stats)
     metrics["compute_s_total"] = time.perf_counter() - wall0
-    _print_tables(console, metrics, situations, gnn)
+    for level in realism:
+        _print_tables(console, metrics, situations, gnn, level)
+    _print_goal(console, metrics, situations, realism)
     if json_out is not None:
         write_metrics(metrics, json_out, console)
     if plot is not None:
-        _plot(metrics, situations, gnn, plot)
+        _plot(metrics, situations, gnn, plot, realism)
     return metrics
 
 
-def _plot(metrics: dict[str, float], situations: Sequence[str], gnn: bool, path: Path) -> None:
-    """Fig. 9 as stacked bars (True / Undetermined / False) per situation (matplotlib, Agg)."""
+def _plot(
+    metrics: dict[str, float], situations: Sequence[str], gnn: bool, path: Path, realism: Sequence[str] = ("clean",)
+) -> None:
+    """Fig. 9 as stacked bars (True / Undetermined / False) per situation, one panel per realism level
+    (matplotlib, Agg)."""
     plt = pyplot()
     modes = ("", "gnn_") if gnn else ("",)
-    fig, ax = plt.subplots(figsize=(8, 3.5))
+    fig, axes = plt.subplots(len(realism), 1, figsize=(8, 3.5 * len(realism)), squeeze=False)
     width = 0.8 / len(modes)
     colors = {"true": "tab:green", "undetermined": "tab:orange", "false": "tab:red"}
-    for k, pre in enumerate(modes):
-        xs = [i + k * width for i in range(len(situations))]
-        bottom = [0.0] * len(situations)
-        for c in ("true", "undetermined", "false"):
-            vals = [metrics[f"{pre}{c}_{s}"] for s in situations]
-            ax.bar(
-                xs,
-                vals,
-                width,
-                bottom=bottom,
-                color=colors[c],
-                label=f"{c} ({'GNN' if pre else 'MHT'})",
-                alpha=1.0 if not pre else 0.55,
-            )
-            bottom = [b + v for b, v in zip(bottom, vals, strict=True)]
-    ax.set_xticks([i + width * (len(modes) - 1) / 2 for i in range(len(situations))], list(situations))
-    ax.set_ylabel("% of tests")
-    ax.set_title("Conclusions per situation (Fig. 9)")
-    ax.legend(fontsize=7, ncol=2)
+    for ax, level in zip(axes[:, 0], realism, strict=True):
+        x = suffix(level)
+        for k, pre in enumerate(modes):
+            xs = [i + k * width for i in range(len(situations))]
+            bottom = [0.0] * len(situations)
+            for c in ("true", "undetermined", "false"):
+                vals = [metrics[f"{pre}{c}_{s}{x}"] for s in situations]
+                ax.bar(
+                    xs,
+                    vals,
+                    width,
+                    bottom=bottom,
+                    color=colors[c],
+                    label=f"{c} ({'GNN' if pre else 'MHT'})",
+                    alpha=1.0 if not pre else 0.55,
+                )
+                bottom = [b + v for b, v in zip(bottom, vals, strict=True)]
+        ax.set_xticks([i + width * (len(modes) - 1) / 2 for i in range(len(situations))], list(situations))
+        ax.set_ylabel("% of tests")
+        ax.set_title(f"Conclusions per situation (Fig. 9), {level} plant")
+        ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
     save_figure(fig, path)
