@@ -22,6 +22,28 @@ from typing import Any
 from skiros.device.simulation import Simulation, SimulatorFactory
 from skiros.plugins import hookimpl
 
+_BAND = {"type": "array", "items": {"type": "number", "minimum": 0}, "minItems": 2, "maxItems": 2}
+#: the mock tomato plant of ``simulation.plant`` (:func:`devices.sim.plant.add_mock_plant`; the names
+#: are its ``PLANT_OPTIONS``, the values are checked again, with the scene, when the plant is built)
+PLANT_OPTIONS: dict[str, Any] = {
+    "title": "mock tomato plant",
+    "type": "object",
+    "properties": {
+        "situation": {"type": ["string", "number"]},
+        "realism": {"enum": ["clean", "realistic"]},
+        "plant": {"type": "string", "minLength": 1},
+        "trusses": {"type": "integer", "minimum": 1},
+        "spacing": {"type": "number", "exclusiveMinimum": 0},
+        "first_height": {"oneOf": [{"type": "number", "minimum": 0}, _BAND]},
+        "tomatoes": {"type": "array", "items": {"type": "integer", "minimum": 1}, "minItems": 2, "maxItems": 2},
+        "peduncle": {"type": "number", "minimum": 0},
+        "neighbour_distance": {"type": "number", "exclusiveMinimum": 0},
+        "leaves": {"type": "integer", "minimum": 0},
+        "partial_leaves": {"type": "integer", "minimum": 0},
+    },
+    "additionalProperties": False,
+}
+
 #: the options of a ``simulation:`` section with the pybullet backend (JSON schema 2020-12)
 PYBULLET_OPTIONS: dict[str, Any] = {
     "title": "pybullet simulation",
@@ -30,7 +52,7 @@ PYBULLET_OPTIONS: dict[str, Any] = {
         "robot": {"type": "string", "minLength": 1},
         "grasp_mode": {"enum": ["friction", "weld"]},
         "cameras": {"type": "boolean"},
-        "plant": {"type": "object", "additionalProperties": {"type": ["string", "number"]}},
+        "plant": PLANT_OPTIONS,
         "pallet_load": {
             "type": "array",
             "minItems": 1,
