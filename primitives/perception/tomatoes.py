@@ -28,7 +28,9 @@ neighbour's reddish stem) are not:
    track (``scipy.spatial.cKDTree``, one-to-one) updates the track's running mean; others start
    tracks.
 7. **Trusses** (:func:`cluster_trusses`): DBSCAN (open3d, via :func:`euclidean_clusters`) over the
-   track centres; a cluster of at least ``min_tomatoes`` tracks is a truss.
+   track centres; a cluster of at least ``min_tomatoes`` tracks is a truss, one of more tracks than
+   a truss can have (the plant type's count, from the caller) is trusses that touch, split by Ward's
+   hierarchical clustering.
 
 :func:`tomato_candidates` returns every candidate with the test that refused it (for tuning and
 tests); :func:`detect_tomatoes` the tomatoes. Written by hand: the peak suppression, the outline and
@@ -45,6 +47,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import ndimage
+from scipy.cluster.hierarchy import fcluster, linkage
 from scipy.spatial import cKDTree
 
 from primitives.perception.clusters import euclidean_clusters
@@ -514,15 +517,34 @@ def fuse_tomatoes(
 
 
 def cluster_trusses(
-    centres: Sequence[Sequence[float]], *, eps: float = 0.06, min_tomatoes: int = 2
+    centres: Sequence[Sequence[float]], *, eps: float = 0.06, min_tomatoes: int = 2, max_tomatoes: int | None = None
 ) -> list[TrussCluster]:
-    """Trusses from tomato centres: DBSCAN clusters of at least ``min_tomatoes`` (lowest first)."""
+    """Trusses from tomato centres: DBSCAN clusters of at least ``min_tomatoes`` (lowest first).
+
+    ``max_tomatoes``: the most tomatoes one truss can have; a cluster of more is trusses that touch
+    (two plants' trusses hanging into each other), split by Ward's hierarchical clustering
+    (``scipy.cluster.hierarchy``) into as few parts as hold at most that many each."""
     pts = np.asarray(centres, dtype=np.float64).reshape(-1, 3)
     if len(pts) == 0:
         return []
-    clusters = euclidean_clusters(pts, tolerance=eps, min_points=min_tomatoes)
-    out = [TrussCluster(tuple(float(c) for c in cl.centroid), tuple(int(i) for i in cl.indices)) for cl in clusters]  # type: ignore[arg-type]
+    groups = [np.asarray(cl.indices) for cl in euclidean_clusters(pts, tolerance=eps, min_points=min_tomatoes)]
+    if max_tomatoes is not None:
+        groups = [part for g in groups for part in _split(pts, g, max_tomatoes)]
+    out = [
+        TrussCluster(tuple(float(c) for c in pts[g].mean(axis=0)), tuple(int(i) for i in g))  # type: ignore[arg-type]
+        for g in groups
+        if len(g) >= min_tomatoes
+    ]
     return sorted(out, key=lambda c: c.centre[2])
+
+
+def _split(pts: np.ndarray, members: np.ndarray, most: int) -> list[np.ndarray]:
+    """``members`` as one truss, or cut into ⌈n / most⌉ by Ward linkage when they are too many for one."""
+    parts = math.ceil(len(members) / max(1, most))
+    if parts <= 1:
+        return [members]
+    labels = fcluster(linkage(pts[members], method="ward"), t=parts, criterion="maxclust")
+    return [members[labels == k] for k in np.unique(labels)]
 
 
 class TomatoPerception(Primitive):
@@ -555,8 +577,10 @@ class TomatoPerception(Primitive):
     def fuse(self, tracks: Sequence[TomatoTrack], view: TomatoView) -> list[TomatoTrack]:
         return fuse_tomatoes(tracks, view.tomatoes, self.params.merge_radius)
 
-    def cluster(self, centres: Sequence[Sequence[float]]) -> list[TrussCluster]:
-        return cluster_trusses(centres, eps=self.params.truss_eps, min_tomatoes=self.params.min_tomatoes)
+    def cluster(self, centres: Sequence[Sequence[float]], max_tomatoes: int | None = None) -> list[TrussCluster]:
+        return cluster_trusses(
+            centres, eps=self.params.truss_eps, min_tomatoes=self.params.min_tomatoes, max_tomatoes=max_tomatoes
+        )
 
 
 PERCEPTION_PRIMITIVES: tuple[type[Primitive], ...] = (TomatoPerception,)

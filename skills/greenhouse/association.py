@@ -8,7 +8,9 @@ distinct model trusses:
 * with two or more detections, a mapping is feasible when every pair's height difference lies in
   the interval of the two trusses' relative connection (chained through the model's connections
   when the two are not directly connected) — the association uses the relations between objects;
-* with one detection, when its height lies in the truss's absolute interval;
+* and, with any number of detections, when each height lies in its truss's absolute interval (the
+  chain of connections from the plant frame): seed 000 uses the absolute heights only for a single
+  detection, but they hold for every truss, and a mapping that contradicts them is not feasible;
 * a detection can only be a truss it lies within reach of: a truss hangs off its own stem, so its
   horizontal distance from the stem's axis lies in an interval too (:class:`Reach`) — a truss of
   the neighbour plant hangs off another stem, and a feasible mapping never takes it;
@@ -83,13 +85,15 @@ class PlantModel:
     """Model trusses with their absolute height intervals and the relative connections between them.
 
     ``relative[(a, b)]`` is the interval of ``z(b) − z(a)`` for directly connected ``a``, ``b``;
-    ``reach[t]``, where the model has one, is how far truss ``t`` hangs from its stem.
+    ``reach[t]``, where the model has one, is how far truss ``t`` hangs from its stem;
+    ``max_tomatoes``, where it has one, the most tomatoes a truss carries.
     """
 
     trusses: tuple[str, ...]
     absolute: Mapping[str, Interval]
     relative: Mapping[tuple[str, str], Interval] = field(default_factory=dict)
     reach: Mapping[str, Reach] = field(default_factory=dict)
+    max_tomatoes: int | None = None
 
     def __post_init__(self) -> None:
         missing = [t for t in self.trusses if t not in self.absolute]
@@ -136,6 +140,11 @@ def reachable(model: PlantModel, xy: Positions, i: int, truss: str, margin: floa
     return xy is None or reach is None or reach.contains(xy[i], margin)
 
 
+def can_be(model: PlantModel, heights: Sequence[float], xy: Positions, i: int, truss: str, margin: float) -> bool:
+    """Whether detection ``i`` alone can be ``truss``: in its absolute height interval and within reach."""
+    return model.absolute[truss].contains(heights[i], margin) and reachable(model, xy, i, truss, margin)
+
+
 def within_reach(model: PlantModel, xy: Positions, n: int, margin: float = 0.01) -> list[bool]:
     """Per detection, whether some model truss could hang there (the others are another plant's)."""
     return [any(reachable(model, xy, i, t, margin) for t in model.trusses) for i in range(n)]
@@ -148,16 +157,13 @@ def feasible(
     margin: float = 0.01,
     xy: Positions = None,
 ) -> bool:
-    """Whether a mapping is consistent with the model (relative with ≥ 2 detections, else absolute;
-    each detection within reach of its truss)."""
+    """Whether a mapping is consistent with the model (each detection in its truss's absolute interval
+    and within reach, every pair in the interval of their relative connection)."""
     items = sorted(hypothesis.items())
     if len({t for _, t in items}) != len(items):
         return False
-    if not all(reachable(model, xy, i, t, margin) for i, t in items):
+    if not all(can_be(model, heights, xy, i, t, margin) for i, t in items):
         return False
-    if len(items) == 1:
-        i, t = items[0]
-        return model.absolute[t].contains(heights[i], margin)
     return all(_pair_ok(model, heights[i], ti, heights[j], tj, margin) for (i, ti), (j, tj) in combinations(items, 2))
 
 
@@ -166,13 +172,6 @@ def _assignments(
 ) -> list[Hypothesis]:
     """Every feasible injective mapping of the ``kept`` detections (depth first, pairwise pruning)."""
     out: list[Hypothesis] = []
-    if len(kept) == 1:
-        i = kept[0]
-        return [
-            {i: t}
-            for t in model.trusses
-            if model.absolute[t].contains(heights[i], margin) and reachable(model, xy, i, t, margin)
-        ]
 
     def extend(k: int, current: Hypothesis) -> None:
         if k == len(kept):
@@ -181,7 +180,7 @@ def _assignments(
         i = kept[k]
         used = set(current.values())
         for t in model.trusses:
-            if t in used or not reachable(model, xy, i, t, margin):
+            if t in used or not can_be(model, heights, xy, i, t, margin):
                 continue
             if all(_pair_ok(model, heights[j], tj, heights[i], t, margin) for j, tj in current.items()):
                 current[i] = t
@@ -202,7 +201,9 @@ def enumerate_hypotheses(
     empty hypothesis (everything is missing). If no subset of the detections fits at all, one empty
     hypothesis too: every detection is an outlier.
     """
-    candidates = [i for i, ok in enumerate(within_reach(model, xy, len(heights), margin)) if ok]
+    candidates = [
+        i for i in range(len(heights)) if any(can_be(model, heights, xy, i, t, margin) for t in model.trusses)
+    ]
     n = len(candidates)
     if n == 0:
         return [{}]
@@ -226,9 +227,7 @@ def gnn_hypothesis(
     cost = np.array(
         [
             [
-                abs(z - model.absolute[t].mean)
-                if model.absolute[t].contains(z, margin) and reachable(model, xy, i, t, margin)
-                else big
+                abs(z - model.absolute[t].mean) if can_be(model, heights, xy, i, t, margin) else big
                 for t in model.trusses
             ]
             for i, z in enumerate(heights)

@@ -32,6 +32,7 @@ FROM, TO, IN = GH + "connectionFrom", GH + "connectionTo", GH + "expressedIn"
 VECTOR_Z, TOL_Z = GH + "vectorZ", GH + "toleranceZ"
 RADIAL, TOL_RADIAL = GH + "radialDistance", GH + "toleranceRadial"
 VIEW_COUNT, RADIUS, TOMATO_COUNT = GH + "viewCount", GH + "tomatoRadius", GH + "tomatoCount"
+MAX_TOMATOES = GH + "maxTomatoCount"
 SEARCHED_FOR, CONCLUSION, VIEWPOINTS = GH + "searchedFor", GH + "conclusion", GH + "viewpointsTaken"
 OF_PLANT = GH + "ofPlant"
 MEASURED_BY = ns.SKIROS + "measuredBy"
@@ -141,8 +142,9 @@ def plant_model(wm: Any, plant: str) -> PlantModel:
         raise PlantQueryError(f"{_name(wm, plant)}: no geometric connection places {', '.join(missing)}")
     relative = {(a, b): iv for a, b, iv in connections(wm, plant) if a in trusses and b in trusses}
     reach = {t: r for t, r in reaches(wm, plant).items() if t in trusses}
+    counts = [int(c) for c in (wm.property(t, MAX_TOMATOES) for t in trusses) if c is not None]
     trusses.sort(key=lambda t: absolute[t].mean)
-    return PlantModel(tuple(trusses), {t: absolute[t] for t in trusses}, relative, reach)
+    return PlantModel(tuple(trusses), {t: absolute[t] for t in trusses}, relative, reach, max(counts, default=None))
 
 
 def scan_range(wm: Any, plant: str) -> tuple[float, float]:

@@ -1,24 +1,28 @@
 """The association step, the conclusion and the task as a query machine (seed 000, §IV-D, §IV-F).
 
-:class:`AssociateTrusses` clusters the plant's tomato measurements into truss measurements and
-stores the hypotheses of :mod:`skills.greenhouse.association` in the world model (alternatives
-linked, in the core's hypothesis elements); the previous open hypotheses and unanchored truss
-measurements are replaced, since a new association sees all measurements at once (smoothing, not
-filtering); a truss measurement beyond every model truss's reach (a neighbour plant's) takes part in
-no hypothesis. :class:`ConcludeTrusses` resolves a single complete hypothesis, and says so when the
-plant contradicts its model (a truss within reach of the stem that no hypothesis explains: the
-scene's plant type is not this plant's). :class:`LocalizeTrusses`
-is Algorithm 1/2 as a behaviour tree whose every decision is a world-model query: scan (A),
-associate, then as long as some open hypothesis misses a truss nobody searched for, look for it
-(B) and associate again; conclude.
+:class:`AssociateTrusses` clusters the plant's tomato measurements into truss measurements (a
+cluster of more tomatoes than a truss carries split, the pieces of one truss joined:
+:mod:`skills.greenhouse.structure`) and stores the hypotheses of :mod:`skills.greenhouse.association`
+in the world model (alternatives linked, in the core's hypothesis elements); the previous open
+hypotheses and unanchored truss measurements are replaced, since a new association sees all
+measurements at once (smoothing, not filtering). A truss measurement beyond every model truss's
+reach (a neighbour plant's) takes part in no hypothesis. :class:`ConcludeTrusses` resolves a single
+complete hypothesis, and says so when the plant contradicts its model (a truss within reach of the
+stem that no hypothesis explains: the scene's plant type is not this plant's).
+:class:`LocalizeTrusses` is Algorithm 1/2 as a behaviour tree whose every decision is a world-model
+query: scan (A), associate, then as long as some open hypothesis misses a truss nobody searched
+for, look for it (B) and associate again; conclude.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from skills.greenhouse import queries as q
 from skills.greenhouse.association import enumerate_hypotheses, gnn_hypothesis, within_reach
+from skills.greenhouse.structure import ChainLimits, join_fragments
 from skiros.skill import CompoundSkill, Outcome, Skill, repeat_until, sequence, skill
 from skiros.skill.tree_spec import Node
 from skiros.world.pose import Pose
@@ -27,6 +31,9 @@ SK = "http://skiros.dev/ontology/skills/greenhouse.owl#"
 #: tomatoes farther than this from the stem axis are outside the scan's region of interest (m): about
 #: the half-width the camera sees at the scan's standoff; the trusses' reach decides which are this plant's
 PLANT_RADIUS = 0.4
+#: tomato tracks a truss may show beyond its plant type's count: a tomato seen twice (two tracks a
+#: little apart) is not yet a second truss
+DUPLICATE_TRACKS = 2
 RESOLVED, UNDETERMINED, CONTRADICTED = "resolved", "undetermined", "contradicted"
 
 
@@ -46,12 +53,19 @@ class AssociateTrusses(Skill):
         except LookupError as exc:
             return self.failure(str(exc))
         frame = q.plant_frame(wm, plant)
-        tomatoes = []
+        tomatoes, local = [], []
         for m in q.tomato_measurements(wm, plant):
-            x, y, _ = frame.inverse().transform_point(wm.pose_of(m).position)
+            position = wm.pose_of(m).position
+            x, y, z = frame.inverse().transform_point(position)
             if math.hypot(x, y) <= PLANT_RADIUS:
-                tomatoes.append(wm.pose_of(m).position)
-        clusters = perception.cluster(tomatoes)
+                tomatoes.append(position)
+                local.append((x, y, z))
+        most = model.max_tomatoes + DUPLICATE_TRACKS if model.max_tomatoes is not None else None
+        groups = [list(c.members) for c in perception.cluster(tomatoes, most)]
+        if model.reach and most is not None:  # the pieces of one truss, hidden in its middle, are one truss
+            axis = next(iter(model.reach.values())).axis
+            groups = join_fragments(local, groups, axis, ChainLimits(tomatoes=most))
+        clusters = [(np.mean([tomatoes[i] for i in g], axis=0), len(g)) for g in groups]
         robot_frame = wm.parent_of(q.tomato_measurements(wm, plant)[0]) if tomatoes else wm.root
         with wm.transaction() as tx:
             for h in q.open_hypotheses(wm, plant):
@@ -60,10 +74,10 @@ class AssociateTrusses(Skill):
                 if not wm.related(m, q.MEASUREMENT_OF):
                     tx.remove_element(m)
             measurements = []
-            for c in clusters:
+            for centre, count in sorted(clusters, key=lambda c: float(c[0][2])):
                 m = tx.add_element(q.TRUSS_MEASUREMENT, parent=robot_frame, relations=[(q.OF_PLANT, plant)])
-                tx.set_pose(m, Pose(tuple(c.centre)), frame=wm.root)
-                tx.set_property(m, q.TOMATO_COUNT, len(c.members))
+                tx.set_pose(m, Pose(tuple(float(c) for c in centre)), frame=wm.root)  # type: ignore[arg-type]
+                tx.set_property(m, q.TOMATO_COUNT, count)
                 measurements.append(m)
         heights = q.measurement_heights(wm, plant, measurements)
         xy = q.measurement_positions(wm, plant, measurements)
@@ -107,10 +121,11 @@ class ConcludeTrusses(Skill):
                 f"{wm.ns.compact(m)} at z = {frame.transform_point(wm.pose_of(m).position)[2]:.2f} m" for m in extra
             )
             n = len(q.plant_model(wm, plant).trusses)
+            verb, pronoun = ("hangs", "it") if len(extra) == 1 else ("hang", "them")
             return self.failure(
-                f"{CONTRADICTED}: {wm.ns.compact(plant)} does not fit its model — {where} hang(s) within reach of "
-                f"its stem but no hypothesis of the {n}-truss model explains it: the scene's plant type is not this "
-                f"plant's (check the scene, or the simulated plant's trusses and spacing)"
+                f"{CONTRADICTED}: {wm.ns.compact(plant)} does not fit its model — {where} {verb} within reach of "
+                f"its stem but no hypothesis of the {n}-truss model explains {pronoun}: the scene's plant type is not "
+                f"this plant's (check the scene, or the simulated plant's trusses and spacing)"
             )
         if len(open_) == 1 and not wm.hypotheses.missing_under(open_[0]):
             h = open_[0]

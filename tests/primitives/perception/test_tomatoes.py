@@ -178,6 +178,15 @@ def test_clusters_are_trusses_lowest_first() -> None:
     assert cluster_trusses([]) == []
 
 
+def test_a_cluster_of_more_tomatoes_than_a_truss_has_is_two_trusses_that_touch() -> None:
+    # two rows of six tomatoes each, the rows' ends 5 cm apart: one DBSCAN cluster of 12
+    left = [(-0.05 - 0.042 * i, 0.0, 0.5) for i in range(6)]
+    right = [(0.0 + 0.042 * i, 0.02, 0.52) for i in range(6)]
+    assert [len(t.members) for t in cluster_trusses(left + right)] == [12]
+    split = cluster_trusses(left + right, max_tomatoes=9)
+    assert sorted(sorted(t.members) for t in split) == [list(range(6)), list(range(6, 12))]
+
+
 def test_mismatched_images_and_bad_parameters_are_refused() -> None:
     with pytest.raises(ValueError, match="must match the intrinsics"):
         detect_tomatoes(

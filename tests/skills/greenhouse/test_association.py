@@ -7,10 +7,12 @@ import pytest
 from skills.greenhouse.association import (
     Interval,
     PlantModel,
+    Reach,
     enumerate_hypotheses,
     feasible,
     gnn_hypothesis,
     predict_height,
+    within_reach,
 )
 
 
@@ -35,10 +37,17 @@ def test_all_three_seen_is_one_hypothesis() -> None:
 
 
 def test_two_close_trusses_fit_either_neighbouring_pair() -> None:
-    # situation 2.1: the lowest truss is hidden; two trusses 0.15 apart fit T1-T2 and T2-T3 (0.18 ± 0.09),
+    # situation 2.1 or a hidden top truss: two trusses 0.15 apart fit T1-T2 and T2-T3 (0.18 ± 0.09),
     # not T1-T3 (0.36 ± 0.18, with the 1 cm margin from 0.17)
-    hyps = enumerate_hypotheses([0.65, 0.80], three_truss())
+    hyps = enumerate_hypotheses([0.55, 0.70], three_truss())
     assert as_sets(hyps) == {frozenset({(0, "T1"), (1, "T2")}), frozenset({(0, "T2"), (1, "T3")})}
+
+
+def test_the_absolute_heights_hold_for_every_detection() -> None:
+    # 0.65 and 0.80 are 0.15 apart like T1-T2, but 0.65 lies above T1's absolute interval (0.475 ± 0.1):
+    # only T2-T3 is left, where seed 000 (absolute heights for a single detection only) keeps both
+    assert as_sets(enumerate_hypotheses([0.65, 0.80], three_truss())) == {frozenset({(0, "T2"), (1, "T3")})}
+    assert not feasible([0.65, 0.80], {0: "T1", 1: "T2"}, three_truss())
 
 
 def test_two_trusses_far_apart_are_the_outer_ones() -> None:
@@ -113,6 +122,26 @@ def test_gnn_picks_one_nearest_assignment() -> None:
     assert gnn_hypothesis([0.65, 0.83], m) == {0: "T2", 1: "T3"}
     assert gnn_hypothesis([0.45, 0.47, 0.65, 0.83], m) == {1: "T1", 2: "T2", 3: "T3"}
     assert gnn_hypothesis([], m) == {}
+
+
+def with_reach(model: PlantModel, axis: tuple[float, float], distance: Interval) -> PlantModel:
+    """The model with every truss hanging ``distance`` from a stem at ``axis`` (plant frame)."""
+    return PlantModel(model.trusses, model.absolute, model.relative, {t: Reach(axis, distance) for t in model.trusses})
+
+
+def test_a_truss_beyond_the_stems_reach_is_in_no_hypothesis() -> None:
+    # situation 3.1: the neighbour's truss 2 cm above T1, but 0.22 m from our stem (reach 0.11 ± 0.05):
+    # without the reach it makes two hypotheses, with it one, and GNN cannot take it either
+    heights = [0.45, 0.47, 0.65, 0.83]
+    xy = [(-0.1, 0.02), (-0.05, 0.21), (-0.09, -0.06), (-0.1, 0.05)]
+    model = with_reach(three_truss(), (0.0, 0.0), Interval(0.11, 0.05))
+    assert within_reach(model, xy, 4) == [True, False, True, True]
+    assert as_sets(enumerate_hypotheses(heights, model, xy=xy)) == {frozenset({(0, "T1"), (2, "T2"), (3, "T3")})}
+    assert not feasible(heights, {1: "T1", 2: "T2", 3: "T3"}, model, xy=xy)
+    assert gnn_hypothesis([0.47, 0.65, 0.83], model, xy=xy[1:]) == {1: "T2", 2: "T3"}
+    # the same reach gates another plant layout alike: trusses hanging 0.15 m off a stem at (0.3, 0)
+    far = with_reach(three_truss(), (0.3, 0.0), Interval(0.15, 0.04))
+    assert within_reach(far, [(0.3, 0.15), (0.0, 0.0)], 2) == [True, False]
 
 
 def test_bad_models_are_refused() -> None:

@@ -19,6 +19,11 @@ def test_the_plant_model_comes_from_the_connections(greenhouse) -> None:
     assert model.relation(t1, t3).mean == pytest.approx(0.36)
     low, high = q.scan_range(wm, ":plant")  # lowest truss to the highest leaf-removal level
     assert low == pytest.approx(0.375) and high == pytest.approx(0.835 + 0.15 + 0.28 + 0.06)
+    assert model.max_tomatoes == 7  # the grower prunes trusses to 7 tomatoes
+    # every truss hangs within reach of the stem (on the plant frame's axis): 0.11 ± 0.05 m
+    assert {t: (r.axis, r.distance) for t, r in model.reach.items()} == {
+        t: ((0.0, 0.0), Interval(0.11, 0.05)) for t in model.trusses
+    }
 
 
 def test_the_four_truss_plant_is_only_another_scene(greenhouse) -> None:
@@ -50,7 +55,7 @@ def test_hypotheses_in_the_graph_answer_what_is_missing_and_where(greenhouse) ->
     wm = greenhouse()
     model = q.plant_model(wm, ":plant")
     t1, t2, t3 = model.trusses
-    d = _measure(wm, [0.65, 0.80])  # situation 2.1: two trusses 15 cm apart
+    d = _measure(wm, [0.55, 0.70])  # two trusses 15 cm apart: T1-T2 or T2-T3
     hyps = enumerate_hypotheses(q.measurement_heights(wm, ":plant", d), model)
     h1, h2 = wm.hypotheses.create_alternatives([{d[i]: t for i, t in h.items()} for h in hyps], about=model.trusses)
     assert q.open_hypotheses(wm, ":plant") == [h1, h2]
@@ -58,16 +63,16 @@ def test_hypotheses_in_the_graph_answer_what_is_missing_and_where(greenhouse) ->
     missing = {wm.hypotheses.missing_under(h)[0] for h in (h1, h2)}
     assert missing == {t1, t3}
     preds = {p.truss: p for p in q.predictions(wm, ":plant")}
-    assert preds[t3].height.mean == pytest.approx(0.98)  # above the upper detection under {T1, T2}
-    assert preds[t1].height.mean == pytest.approx(0.47)  # below the lower one under {T2, T3}
-    # the test closest to its prior goes first: T1 at 0.47 (prior 0.475 ± 0.1) before T3 at 0.98
-    # (prior 0.835 ± 0.28); a searched region covers a prediction: then the other one, then none
+    assert preds[t3].height.mean == pytest.approx(0.88)  # above the upper detection under {T1, T2}
+    assert preds[t1].height.mean == pytest.approx(0.37)  # below the lower one under {T2, T3}
+    # the test closest to its prior goes first: T3 at 0.88 (prior 0.835 ± 0.28) before T1 at 0.37
+    # (prior 0.475 ± 0.1); a searched region covers a prediction: then the other one, then none
     first = q.next_search(wm, ":plant")
-    assert first is not None and first.truss == t1 and first.hypothesis == h2
+    assert first is not None and first.truss == t3 and first.hypothesis == h1
     with wm.transaction() as tx:
         tx.add_element(q.SEARCHED, parent=":plant", pose=Pose((0, 0, first.height.mean)))
     second = q.next_search(wm, ":plant")
-    assert second is not None and second.truss == t3 and second.hypothesis == h1
+    assert second is not None and second.truss == t1 and second.hypothesis == h2
     with wm.transaction() as tx:
         tx.add_element(q.SEARCHED, parent=":plant", pose=Pose((0, 0, second.height.mean)))
     assert q.next_search(wm, ":plant") is None

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from skiros.task import TaskManager
+from skiros.task.yaml_document import TaskFileError
 from tests.conftest import REPO
 
 GH = "http://skiros.dev/ontology/greenhouse.owl#"
@@ -73,5 +74,55 @@ def test_a_four_truss_plant_needs_only_its_scene(tmp_path: Path, seed: int) -> N
         }
         assert set(anchored) == {1, 2, 3, 4}
         assert all(math.dist(p, truth[o]) < 0.06 for o, p in anchored.items())
+    finally:
+        tm.close()
+
+
+def _task(tmp_path: Path, plant: str, scene: str = "greenhouse_3truss.ttl") -> Path:
+    task = (REPO / "tasks" / "truss_scan.yaml").read_text()
+    assert 'plant: {situation: "2.1", realism: clean}' in task
+    path = tmp_path / "truss_scan.yaml"
+    path.write_text(
+        task.replace("scene: greenhouse_3truss.ttl", f"scene: {REPO / 'ontology/scenes' / scene}").replace(
+            'plant: {situation: "2.1", realism: clean}', f"plant: {plant}"
+        )
+    )
+    return path
+
+
+def test_a_plant_its_scene_does_not_describe_says_so(tmp_path: Path) -> None:
+    """A truss count the scene contradicts is refused at the task file's line; trusses 40 cm apart on a
+    plant type whose trusses are 18 ± 9 cm apart end the scan "contradicted", a failure, not undetermined."""
+    with pytest.raises(TaskFileError, match="has 4 trusses but the scene's plant expects 3") as info:
+        TaskManager.from_task_file(_task(tmp_path, '{situation: "1", trusses: 4}'), seed=0, trace=False)
+    assert info.value.line is not None
+    with pytest.raises(TaskFileError, match=r"simulation\.plant\.colour"):
+        TaskManager.from_task_file(_task(tmp_path, '{situation: "1", colour: red}'), seed=0, trace=False)
+    tm, parsed = TaskManager.from_task_file(_task(tmp_path, '{situation: "1", spacing: 0.4}'), seed=0, trace=False)
+    try:
+        report = tm.run(parsed, trace=False, timeout=300.0)
+        assert not report.ok and "contradicted" in str(report.failure)
+        assert tm.wm.property(":plant", GH + "conclusion") == "contradicted"
+    finally:
+        tm.close()
+
+
+@pytest.mark.slow
+def test_the_realistic_plant_is_scanned_by_the_same_task(tmp_path: Path) -> None:
+    """Ripening trusses, red clips and labels, partial leaves, uneven light and camera-pose error:
+    the same task file and skills still anchor every truss to a measurement on it."""
+    tm, parsed = TaskManager.from_task_file(
+        _task(tmp_path, '{situation: "2.1", realism: realistic}'), seed=3, trace=False
+    )
+    try:
+        report = tm.run(parsed, trace=False, timeout=300.0)
+        assert report.ok, report.failure
+        truth = {t.index: t.centre for t in tm.simulation.plant.truth()}
+        anchored = {
+            int(tm.wm.property(t, GH + "trussOrder")): tm.wm.pose_of(m).position
+            for m in tm.wm.instances_of(GH + "TrussMeasurement")
+            for t in tm.wm.related(m, "skiros:measurementOf")
+        }
+        assert set(anchored) == {1, 2, 3} and all(math.dist(p, truth[o]) < 0.06 for o, p in anchored.items())
     finally:
         tm.close()
