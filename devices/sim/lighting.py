@@ -123,22 +123,23 @@ class SceneLighting:
         }
 
     def gain(self, depth: np.ndarray, pose: Pose, k: CameraIntrinsics) -> np.ndarray:
-        """(H, W) brightness factor of the patches at the surface each pixel sees (1 where nothing is hit)."""
+        """(H, W) brightness factor of the patches at the surface each pixel sees (1 where nothing is hit;
+        a patch is computed out to 3 σ of its centre, where its effect falls below 2 %)."""
         h, w = depth.shape
         out = np.ones((h, w), np.float32)
         if not self.patches:
             return out
-        hit = np.isfinite(depth)
-        vs, us = np.nonzero(hit)
-        z = depth[vs, us].astype(np.float64)
-        cam = np.stack(((us - k.cx) / k.fx * z, (vs - k.cy) / k.fy * z, z), axis=1)
+        z = np.asarray(depth, np.float32)
+        x = ((np.arange(w, dtype=np.float32) - k.cx) / k.fx)[None, :] * z
+        y = ((np.arange(h, dtype=np.float32) - k.cy) / k.fy)[:, None] * z
         m = pose.as_matrix()
-        world = cam @ m[:3, :3].T + m[:3, 3]
-        factor = np.ones(len(z))
+        world = [m[i, 0] * x + m[i, 1] * y + m[i, 2] * z + m[i, 3] for i in range(3)]  # elementwise: no BLAS
         for patch in self.patches:
-            d2 = np.sum((world - np.asarray(patch.centre)) ** 2, axis=1)
-            factor *= 1.0 + patch.gain * np.exp(-d2 / (2.0 * patch.radius**2))
-        out[vs, us] = factor
+            cx, cy, cz = patch.centre
+            with np.errstate(invalid="ignore"):
+                d2 = (world[0] - cx) ** 2 + (world[1] - cy) ** 2 + (world[2] - cz) ** 2
+                near = d2 < 9.0 * patch.radius**2  # NaN (nothing hit) is never near
+            out[near] *= 1.0 + patch.gain * np.exp(-d2[near] / (2.0 * patch.radius**2))
         return out
 
     def apply(
@@ -149,12 +150,13 @@ class SceneLighting:
         img = rgb.astype(np.float32) * self.gain(depth, pose, k)[..., None]
         hit = np.isfinite(depth)
         if self.exposure_target > 0 and hit.any():
-            img *= self.exposure_target / max(float(np.median(img[hit].max(axis=1))), 1.0)
+            brightest = np.maximum(np.maximum(img[..., 0], img[..., 1]), img[..., 2])[hit][::7]  # a sample: the median
+            img *= self.exposure_target / max(float(np.median(brightest)), 1.0)
         if self.exposure_sd > 0:
             img *= float(np.exp(rng.normal(0.0, self.exposure_sd)))
         if self.noise_floor > 0 or self.noise_shot > 0:
             sigma = self.noise_floor + self.noise_shot * np.sqrt(np.clip(img, 0.0, None))
-            img += rng.standard_normal(img.shape).astype(np.float32) * sigma
+            img += rng.standard_normal(img.shape, dtype=np.float32) * sigma
         return np.clip(np.rint(img), 0, 255).astype(np.uint8)
 
 
