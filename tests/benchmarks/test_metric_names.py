@@ -74,7 +74,7 @@ MOTION = {
     "point_cloud_p90_s",
 }
 
-#: ``skiros bench truss --tests 1 --situations 1,2.1`` (with the GNN baseline)
+#: the names of each situation of ``skiros bench truss`` (with the GNN baseline)
 TRUSS_PER_SITUATION = [
     *(f"{k}_{ab}" for k in ("precision", "recall") for ab in ("A", "AB")),
     "viewpoints_mean",
@@ -86,9 +86,10 @@ TRUSS_PER_SITUATION = [
     "compute_s_median",
     "tests",
 ]
+#: ``skiros bench truss --tests 1 --situations 2.1`` (both levels: the realistic plant's names end in ``_realistic``)
 TRUSS = (
-    {f"{pre}{m}_{s}" for pre in ("", "gnn_") for m in TRUSS_PER_SITUATION for s in ("1", "2.1")}
-    | {f"gnn_{m}_{s}" for m in ("precision", "recall") for s in ("1", "2.1")}
+    {f"{pre}{m}_2.1{x}" for pre in ("", "gnn_") for m in TRUSS_PER_SITUATION for x in ("", "_realistic")}
+    | {f"gnn_{m}_2.1{x}" for m in ("precision", "recall") for x in ("", "_realistic")}
     | {"compute_s_total"}
 )
 
@@ -191,9 +192,9 @@ def test_bench_motion(run, tmp_path: Path) -> None:
 
 
 def test_bench_truss(run, tmp_path: Path) -> None:
-    metrics = bench(run, tmp_path / "truss.json", "truss", "--tests", "1", "--situations", "1,2.1")
+    metrics = bench(run, tmp_path / "truss.json", "truss", "--tests", "1", "--situations", "2.1")
     assert set(metrics) == TRUSS
-    assert metrics["tests_1"] == metrics["gnn_tests_2.1"] == 1
+    assert metrics["tests_2.1"] == metrics["gnn_tests_2.1_realistic"] == 1
 
 
 @pytest.mark.slow
