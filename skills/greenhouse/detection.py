@@ -159,7 +159,7 @@ class ScanPlant(_ViewSkill):
 
     def viewpoints(self) -> list[Pose]:
         low, high = q.scan_range(self.wm, self.plant)
-        standoff, step = float(self.params.get("standoff") or 0.65), float(self.params.get("step") or 0.22)
+        standoff, step = float(self.params.get("standoff") or 0.65), float(self.params.get("step") or 0.25)
         if standoff <= 0 or step <= 0:
             raise LookupError(f"ScanPlant: standoff ({standoff}) and step ({step}) must be positive")
         # the first and last views look a little inside the range: the image covers ± ~0.3 m

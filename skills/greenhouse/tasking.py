@@ -22,7 +22,7 @@ import numpy as np
 
 from skills.greenhouse import queries as q
 from skills.greenhouse.association import enumerate_hypotheses, gnn_hypothesis, within_reach
-from skills.greenhouse.structure import ChainLimits, join_fragments
+from skills.greenhouse.structure import ChainLimits, join_fragments, split_chains
 from skiros.skill import CompoundSkill, Outcome, Skill, repeat_until, sequence, skill
 from skiros.skill.tree_spec import Node
 from skiros.world.pose import Pose
@@ -62,9 +62,10 @@ class AssociateTrusses(Skill):
                 local.append((x, y, z))
         most = model.max_tomatoes + DUPLICATE_TRACKS if model.max_tomatoes is not None else None
         groups = [list(c.members) for c in perception.cluster(tomatoes, most)]
-        if model.reach and most is not None:  # the pieces of one truss, hidden in its middle, are one truss
+        if model.reach and most is not None:  # a truss is one chain of tomatoes off its stem
             axis = next(iter(model.reach.values())).axis
-            groups = join_fragments(local, groups, axis, ChainLimits(tomatoes=most))
+            limits = ChainLimits(tomatoes=most)
+            groups = join_fragments(local, split_chains(local, groups, axis, limits), axis, limits)
         clusters = [(np.mean([tomatoes[i] for i in g], axis=0), len(g)) for g in groups]
         robot_frame = wm.parent_of(q.tomato_measurements(wm, plant)[0]) if tomatoes else wm.root
         with wm.transaction() as tx:

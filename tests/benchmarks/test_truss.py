@@ -37,7 +37,7 @@ def test_one_occluded_plant_with_both_associations_on_both_plants(tmp_path: Path
         assert metrics[f"precision_AB_2.1{x}"] == 100.0
         shares = sum(metrics[f"{c}_2.1{x}"] for c in ("true", "undetermined", "false"))
         assert shares == pytest.approx(100.0)
-        assert metrics[f"viewpoints_mean_2.1{x}"] > 5
+        assert metrics[f"viewpoints_mean_2.1{x}"] > 4  # more than skill A's 4 views
 
 
 def test_bad_options_are_refused() -> None:

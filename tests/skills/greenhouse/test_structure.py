@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from skills.greenhouse.structure import ChainLimits, join_fragments
+from skills.greenhouse.structure import ChainLimits, join_fragments, split_chains
 
 
 def chain(azimuth: float, z: float, radii: list[float], axis: tuple[float, float] = (0.0, 0.0)) -> list[tuple]:
@@ -29,3 +29,15 @@ def test_trusses_at_other_heights_sides_or_counts_stay_apart() -> None:
     full = chain(2.8, 0.45, [0.06, 0.08, 0.1, 0.12, 0.14]) + chain(2.85, 0.46, [0.07, 0.09, 0.11, 0.13, 0.15])
     groups = [[0, 1, 2, 3, 4], [5, 6, 7, 8, 9]]
     assert join_fragments(full, groups, (0.0, 0.0), limits) == groups
+
+
+def test_a_neighbours_truss_hanging_into_ours_is_cut_off_and_one_truss_stays_whole() -> None:
+    limits = ChainLimits(tomatoes=9)
+    ours = chain(2.6, 0.75, [0.06, 0.08, 0.1])  # hangs towards the robot's left
+    theirs = chain(-math.pi / 2 - 0.3, 0.77, [0.07, 0.09, 0.11], axis=(0.0, 0.3))  # off a stem 0.3 m away
+    both = ours + theirs
+    assert sorted(map(sorted, split_chains(both, [list(range(6))], (0.0, 0.0), limits))) == [[0, 1, 2], [3, 4, 5]]
+    # one truss spreads over one direction only: split and joined again, it is one truss
+    one = chain(2.8, 0.45, [0.06, 0.08, 0.1, 0.12, 0.14, 0.16])
+    groups = split_chains(one, [list(range(6))], (0.0, 0.0), limits)
+    assert [sorted(g) for g in join_fragments(one, groups, (0.0, 0.0), limits)] == [list(range(6))]

@@ -44,7 +44,7 @@ def test_skill_b_finds_the_truss_hidden_behind_a_leaf(tmp_path: Path) -> None:
             wm.ns.compact(t) for s in wm.instances_of(GH + "SearchedRegion") for t in wm.related(s, GH + "searchedFor")
         }
         assert ":truss_1" in searched_for
-        assert wm.property(":plant", GH + "viewpointsTaken") > 5
+        assert wm.property(":plant", GH + "viewpointsTaken") > 4  # skill A takes 4
     finally:
         tm.close()
 
