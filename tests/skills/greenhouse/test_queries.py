@@ -80,3 +80,26 @@ def test_hypotheses_in_the_graph_answer_what_is_missing_and_where(greenhouse) ->
     wm.hypotheses.resolve(h2)
     assert q.open_hypotheses(wm, ":plant") == [] and not wm.exists(h1)
     assert wm.related(d[0], q.MEASUREMENT_OF) == [t2] and wm.related(d[1], q.MEASUREMENT_OF) == [t3]
+
+
+@pytest.mark.parametrize(
+    ("scene", "layout"),
+    [
+        ("greenhouse_3truss.ttl", {}),
+        ("greenhouse_4truss.ttl", {}),
+        ("greenhouse_3truss_long.ttl", {"peduncle": 0.07, "tomatoes": [6, 8], "neighbour_distance": 0.45}),
+    ],
+)
+def test_each_scenes_reach_holds_its_plants_trusses_and_not_the_neighbours(greenhouse, scene, layout) -> None:
+    """The lateral regularity is the plant type's (its scene), not the mock's: on each layout the drawn
+    trusses' centres lie within the scene's reach of the stem, the neighbour plant's truss beyond it."""
+    from devices.sim.plant import plant_type_for, sample_plant
+
+    wm = greenhouse(scene)
+    model = q.plant_model(wm, ":plant")
+    reach = next(iter(model.reach.values()))
+    plant_type = plant_type_for(len(model.trusses), "3.1", **layout)
+    for seed in range(30):
+        spec = sample_plant("3.1", seed, plant_type)
+        assert all(reach.contains(t.centre) for t in spec.trusses)
+        assert not reach.contains(spec.extra.centre, 0.01)  # the association's margin
