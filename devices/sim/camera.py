@@ -6,7 +6,10 @@ CPU renderer (``ER_TINY_RENDERER``; deterministic and headless, ≈ 90 ms at 640
 matrix built from the mount pose and an OpenGL projection matrix built from the pinhole
 intrinsics. The z-buffer becomes metric depth along the optical axis with
 ``far·near / (far − (far − near)·d)``; pixels that hit nothing (``d = 1``) are NaN, and
-:class:`~devices.sim.noise.DepthNoise` then adds the noise of a real sensor.
+:class:`~devices.sim.noise.DepthNoise` then adds the noise of a real sensor. A world with a
+:class:`~devices.sim.lighting.SceneLighting` is rendered in its light (a sun with shadows, patches,
+exposure, sensor noise), and a camera with a :class:`~devices.sim.pose_noise.PoseNoise` reports the
+pose the robot believes it captured from, not the truth.
 
 Pixel convention (OpenCV): pixel ``(u, v)`` has its centre at integer coordinates, u right and
 v down, so a point ``(x, y, z)`` of the optical frame projects to ``u = fx·x/z + cx``,

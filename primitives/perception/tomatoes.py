@@ -65,7 +65,7 @@ class TomatoParams:
     hue_range: tuple[float, float] = (-30.0, 100.0)
     min_saturation: float = 0.3
     min_value: float = 0.07
-    #: smallest tomato disc radius in the image (px) and the metric radius range (m)
+    #: smallest inscribed radius of a candidate in the image (px) and the metric radius range (m)
     min_radius_px: float = 4.0
     radius_range: tuple[float, float] = (0.008, 0.05)
     #: detections farther than this from the camera are ignored (m)
@@ -73,9 +73,8 @@ class TomatoParams:
     #: neighbouring pixels whose depths differ by more than this share of the depth are an edge
     depth_edge: float = 0.02
     #: a candidate's silhouette (its piece's border where nothing nearer touches it) must be a circle:
-    #: fitted to ``circle_rms`` px (or 6 % of its radius), at most
-    #: ``max_radius_ratio`` × the piece's inscribed radius (a tomato partly hidden shows a crescent),
-    #: covering ``min_arc`` degrees of it
+    #: fitted to ``circle_rms`` px (or 6 % of its radius), covering ``min_arc`` degrees of it, at most
+    #: ``max_radius_ratio`` × the candidate's inscribed radius (a tomato partly hidden shows a crescent)
     circle_rms: float = 1.2
     min_arc: float = 150.0
     max_radius_ratio: float = 4.0
@@ -100,9 +99,9 @@ class TomatoParams:
         if not -180.0 <= lo < hi <= 180.0:
             raise ValueError(f"TomatoParams.hue_range: need −180 ≤ low < high ≤ 180 degrees, got {self.hue_range}")
         if self.circle_rms <= 0 or not 0 < self.min_arc <= 360 or self.max_radius_ratio < 1:
-            raise ValueError(
-                f"TomatoParams: circle_rms > 0, 0 < min_arc ≤ 360, max_radius_ratio ≥ 1, sphere_gain > 0: {self}"
-            )
+            raise ValueError(f"TomatoParams: circle_rms > 0, 0 < min_arc ≤ 360 and max_radius_ratio ≥ 1 needed: {self}")
+        if not 0 <= self.bulge_range[0] < self.bulge_range[1] or not 0 <= self.max_outside <= 1 or self.max_contact < 0:
+            raise ValueError(f"TomatoParams: 0 ≤ bulge low < high, 0 ≤ max_outside ≤ 1, max_contact ≥ 0 needed: {self}")
         if self.min_tomatoes < 1:
             raise ValueError(f"TomatoParams.min_tomatoes must be ≥ 1, got {self.min_tomatoes}")
 
