@@ -4,7 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-all bench lint setup
+.PHONY: demo test test-all bench lint docs setup
 
 setup: $(STAMP)
 
@@ -17,14 +17,22 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/skiros run tasks/kitting_lab.yaml
 
+# mypy: skiros/ (strict on skiros.world and skiros.skill) and the plugin libraries, as
+# configured in pyproject.toml; its incremental cache in .mypy_cache/ makes a re-run fast
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/lint-imports
+	$(VENV)/bin/mypy
 
-test: lint
+# the API reference of skiros and the plugin libraries, from the docstrings (pdoc), into out/api;
+# a pdoc warning or a cross-reference that does not resolve fails it (tools/api_docs.py)
+docs: $(STAMP)
+	$(PY) tools/api_docs.py out/api
+
+test: lint docs
 	$(PY) -m pytest
 
-test-all: lint
+test-all: lint docs
 	$(PY) -m pytest -m ""
 
 bench: $(STAMP)

@@ -26,10 +26,11 @@ JsonOption = Annotated[Path | None, typer.Option("--json", help="Write {'metrics
 
 @contextmanager
 def bad_input(*errors: type[Exception]) -> Iterator[None]:
-    """Turn a :class:`BenchError` (and ``errors``) into ``error: …`` on stderr and exit code 2."""
+    """Turn a :class:`~benchmarks.common.BenchError` (and ``errors``) into ``error: …`` on stderr and exit code 2."""
+    caught: tuple[type[Exception], ...] = (BenchError, *errors)
     try:
         yield
-    except (BenchError, *errors) as exc:
+    except caught as exc:
         err_console.print(f"[red]error:[/red] {escape(str(exc))}")
         raise typer.Exit(EXIT_BAD_INPUT) from exc
 
@@ -169,7 +170,7 @@ def bench_truss(
 @app.command("planning")
 def bench_planning(
     json_out: JsonOption = None,
-    sizes: Annotated[str, typer.Option(help="Comma-separated part counts of the generated worlds.")] = "10,32,100",
+    sizes: Annotated[str, typer.Option(help="Comma-separated part counts of the generated worlds.")] = "10,32,100,1000",
     repeats: Annotated[int, typer.Option(help="Timed samples per size.")] = 5,
     baseline: Annotated[
         bool, typer.Option("--baseline/--no-baseline", help="Also time SkiROS2-style problem generation.")
@@ -224,5 +225,42 @@ def bench_detection(
             repeats=repeats,
             camera=camera,
             peer=peer,
+            json_out=json_out,
+        )
+
+
+@app.command("monitor")
+def bench_monitor(json_out: JsonOption = None) -> None:
+    """The web monitor: status → page latency, tick overhead with a page, 1000-node render, replay seek."""
+    with bad_input(OSError):
+        from benchmarks.monitor import run_monitor_bench
+
+        run_monitor_bench(json_out)
+
+
+@app.command("remote")
+def bench_remote(
+    json_out: JsonOption = None,
+    size: Annotated[int, typer.Option(help="Elements of the served world.")] = 10_000,
+    samples: Annotated[int, typer.Option(help="Timed asks per kind (tells: half as many).")] = 2000,
+    commits: Annotated[int, typer.Option(help="Commits timed to the replicas.")] = 300,
+    tells: Annotated[int, typer.Option(help="Tells per writer process.")] = 1000,
+    kitting: Annotated[
+        bool, typer.Option(help="Also run the kitting lab in one process and in three (minutes).")
+    ] = True,
+    kitting_runs: Annotated[int, typer.Option(help="Kitting runs of each kind (after a warm-up run).", min=1)] = 3,
+) -> None:
+    """The world model and devices across processes over Zenoh on loopback: asks, tells, change latency,
+    throughput, consistency, and a distributed kitting run against an in-process one."""
+    with bad_input(OSError):
+        from benchmarks.remote import run_remote_bench
+
+        run_remote_bench(
+            size=size,
+            samples=samples,
+            commits=commits,
+            tells=tells,
+            kitting=kitting,
+            kitting_runs=kitting_runs,
             json_out=json_out,
         )

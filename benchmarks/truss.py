@@ -24,6 +24,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from rich.console import Console
 
@@ -44,7 +45,7 @@ REALISM = ("clean", "realistic")
 #: the goal of [PERF] item 5: precision and recall after A&B in every situation of both plants (%)
 GOAL = 97.0
 #: seed 000, Table I (percent; None where the paper prints nothing)
-PAPER = {
+PAPER: dict[str, dict[str, Any]] = {
     "tests": dict(zip(SITUATIONS, (60, 20, 20, 20, 20, 20, 20), strict=True)),
     "precision_A": dict(zip(SITUATIONS, (97, 98, 100, 91, 90, 90, 98), strict=True)),
     "precision_AB": dict(zip(SITUATIONS, (97, 98, 98, 86, 90, 90, 99), strict=True)),
@@ -151,7 +152,7 @@ def run_one(
     plant_options: dict[str, object] | None = None,
 ) -> TestResult:
     """One scan of one drawn plant; the metrics of :class:`TestResult`. A plant the scene
-    contradicts (``plant_options``), or a scene without a plant, is a :class:`BenchError`."""
+    contradicts (``plant_options``), or a scene without a plant, is a :class:`~benchmarks.common.BenchError`."""
     wm = setup.world(scene)
     plants, robots = wm.instances_of(GH + "Plant"), wm.instances_of("skiros:Robot")
     if not plants or not robots:
@@ -322,7 +323,7 @@ def _print_goal(console: Console, metrics: dict[str, float], situations: Sequenc
         for realism in levels
         for s in situations
         if PAPER["viewpoints_mean"][s] is not None
-        and metrics[f"viewpoints_mean_{s}{suffix(realism)}"] > PAPER["viewpoints_mean"][s]  # type: ignore[operator]
+        and metrics[f"viewpoints_mean_{s}{suffix(realism)}"] > PAPER["viewpoints_mean"][s]
     ]
     console.print(
         f"goal: precision and recall after A&B ≥ {GOAL:.0f} % in every situation of the {' and '.join(levels)} "

@@ -17,10 +17,14 @@ the plugins stays cheap for commands that simulate nothing.
 
 from __future__ import annotations
 
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from skiros.device.simulation import Simulation, SimulatorFactory
 from skiros.plugins import hookimpl
+
+if TYPE_CHECKING:
+    from skiros.world import WorldModel
 
 _BAND = {"type": "array", "items": {"type": "number", "minimum": 0}, "minItems": 2, "maxItems": 2}
 #: the mock tomato plant of ``simulation.plant`` (:func:`devices.sim.plant.add_mock_plant`; the names
@@ -69,20 +73,26 @@ PYBULLET_OPTIONS: dict[str, Any] = {
                 "additionalProperties": False,
             },
         },
-        "operator": {"enum": ["auto", "console"]},
+        "operator": {"enum": ["auto", "console", "web"]},
         "faults": {"type": "array", "items": {"enum": ["slip_once"]}},
     },
     "additionalProperties": False,
 }
 
 
-def build_pybullet(wm: Any, *, seed: int, **options: Any) -> Simulation:
+def build_pybullet(wm: WorldModel, *, seed: int, **options: Any) -> Simulation:
     """The PyBullet simulation of ``wm``: ``robot`` (default: the arm element's model) and the
     other options go to :func:`devices.sim.build_sim`."""
     from devices.sim import build_sim
 
     robot = options.pop("robot", None)
     return build_sim(wm, robot, seed=seed, **options)
+
+
+@hookimpl
+def skiros_mesh_dirs() -> list[Path]:
+    """The stand-in part meshes (``skiros:meshUri "parts/alternator.obj"``), without importing pybullet."""
+    return [Path(__file__).resolve().parent / "sim" / "models"]
 
 
 @hookimpl

@@ -12,7 +12,7 @@ the mobile base and one RGB-D camera per ``skiros:RGBDCamera`` element (when
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -38,6 +38,7 @@ from devices.sim.robot import (
 from devices.sim.world import PhysicsClock, SimWorld, from_bullet, to_bullet
 from skiros.device.interfaces import CameraIntrinsics, Motion
 from skiros.device.manager import Device, DeviceManager
+from skiros.world import WorldModel
 from skiros.world import namespaces as ns
 from skiros.world.pose import Pose
 
@@ -64,7 +65,7 @@ class SimRobot:
     arm: SimArm
     gripper: SimGripper
     base: SimMobileBase | None
-    cameras: dict[str, Device] = field(default_factory=dict)
+    cameras: dict[str, SimRGBDCamera] = field(default_factory=dict)
     spec: RobotSpec | None = None
     #: the mock tomato plant (:mod:`devices.sim.plant`) when ``build_sim(plant=...)`` asked for one
     plant: Any = None
@@ -102,7 +103,7 @@ class SimRobot:
         self.world.close()
 
 
-def _first(wm: Any, cls: str, inside: str | None = None) -> str | None:
+def _first(wm: WorldModel, cls: str, inside: str | None = None) -> str | None:
     found = wm.instances_of(cls)
     if inside is not None:
         nested = [e for e in found if wm.is_inside(e, inside)]
@@ -110,7 +111,7 @@ def _first(wm: Any, cls: str, inside: str | None = None) -> str | None:
     return found[0] if found else None
 
 
-def _local(wm: Any, iri: str) -> str:
+def _local(wm: WorldModel, iri: str) -> str:
     return wm.ns.compact(iri).split(":", 1)[-1]
 
 
@@ -118,7 +119,7 @@ KINECT_V1 = DepthNoise.kinect_v1()
 
 
 def build_sim(
-    wm: Any,
+    wm: WorldModel,
     robot: str | None = "ur10",
     *,
     seed: int = 0,
@@ -152,7 +153,8 @@ def build_sim(
     (:func:`devices.sim.pallet_load.load_pallet`, seeded by ``seed``); ``operator`` adds the
     operator device: ``"auto"`` (:class:`~devices.sim.kitting_operator.SimKittingOperator`,
     removes reported wrong parts and full kits, says continue) or ``"console"`` (asks on the
-    terminal). ``faults`` (e.g. ``["slip_once"]``) injects :mod:`devices.sim.faults`.
+    terminal) or ``"web"`` (a :class:`~skiros.device.prompt_operator.PromptOperator`: the monitor's page
+    answers; on ``continue`` the simulated person acts as with ``auto``). ``faults`` (e.g. ``["slip_once"]``) injects :mod:`devices.sim.faults`.
     """
     arm_el = _first(wm, ARM)
     if arm_el is None:
@@ -190,7 +192,7 @@ def build_sim(
         )
         devices.append(base)
 
-    camera_devices: dict[str, Device] = {}
+    camera_devices: dict[str, SimRGBDCamera] = {}
     if cameras:
         camera_devices = _cameras(wm, world, body, gripper_el, carrier, base, camera_intrinsics, camera_noise)
         devices.extend(camera_devices.values())
@@ -210,7 +212,7 @@ def build_sim(
     return sim
 
 
-def _plant(world: SimWorld, seed: int, options: dict[str, Any], cameras: dict[str, Device]) -> Any:
+def _plant(world: SimWorld, seed: int, options: dict[str, Any], cameras: Mapping[str, Device]) -> Any:
     """The mock tomato plant of ``options`` (a ``plant:`` mapping); at the realistic level the
     cameras also report believed poses (:class:`~devices.sim.pose_noise.PoseNoise`)."""
     from devices.sim.plant import add_mock_plant
@@ -229,7 +231,7 @@ def _plant(world: SimWorld, seed: int, options: dict[str, Any], cameras: dict[st
     return plant
 
 
-def _load_pallets(wm: Any, world: SimWorld, spec: list[dict[str, Any]]) -> list[Any]:
+def _load_pallets(wm: WorldModel, world: SimWorld, spec: list[dict[str, Any]]) -> list[Any]:
     """Load each ``pallet_load`` entry's parts onto its pallet (default: the scene's only one)."""
     from devices.sim.pallet_load import LoadItem, load_pallet
 
@@ -251,16 +253,20 @@ def _load_pallets(wm: Any, world: SimWorld, spec: list[dict[str, Any]]) -> list[
 def _operator(mode: str, world: SimWorld, parts: list[Any]) -> Device:
     from devices.operators import ConsoleOperator
     from devices.sim.kitting_operator import SimKittingOperator
+    from skiros.device.prompt_operator import PromptOperator
 
     if mode == "auto":
         return SimKittingOperator(world, parts)
     if mode == "console":
         return ConsoleOperator()
-    raise SimModelError(f"unknown operator '{mode}' (use auto or console)")
+    if mode == "web":  # you answer on the monitor's page; the simulated person acts on a continue
+        person = SimKittingOperator(world, parts)
+        return PromptOperator(on_answer=lambda report, answer: person.act(report) if answer == "continue" else None)
+    raise SimModelError(f"unknown operator '{mode}' (use auto, console or web)")
 
 
 def _cameras(
-    wm: Any,
+    wm: WorldModel,
     world: SimWorld,
     body: RobotBody,
     gripper_el: str | None,
@@ -268,9 +274,9 @@ def _cameras(
     base: SimMobileBase | None,
     intrinsics: CameraIntrinsics,
     noise: DepthNoise | None,
-) -> dict[str, Device]:
+) -> dict[str, SimRGBDCamera]:
     """One SimRGBDCamera per skiros:RGBDCamera element."""
-    out: dict[str, Device] = {}
+    out: dict[str, SimRGBDCamera] = {}
     for i, cam in enumerate(wm.instances_of(RGBD_CAMERA)):
         mount = _mount(wm, world, body, cam, gripper_el, carrier, base)
         name = _local(wm, cam)
@@ -282,7 +288,7 @@ def _cameras(
 
 
 def _mount(
-    wm: Any,
+    wm: WorldModel,
     world: SimWorld,
     body: RobotBody,
     cam: str,

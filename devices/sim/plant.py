@@ -1,4 +1,4 @@
-"""The mock tomato plant of seed 000 (§V-A, Fig. 7 and 8), built in a :class:`SimWorld`.
+"""The mock tomato plant of seed 000 (§V-A, Fig. 7 and 8), built in a :class:`~devices.sim.world.SimWorld`.
 
 A vertical pole stands for the stem; trusses are clusters of red spheres (two rows of 5-7
 tomatoes hanging off the stem at a random azimuth); leaves are thin green plates; an occluding
@@ -22,7 +22,7 @@ import tempfile
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pybullet as p
@@ -45,6 +45,9 @@ from devices.sim.plant_spec import (
 )
 from devices.sim.world import SimWorld, to_bullet
 from skiros.world.pose import Pose
+
+if TYPE_CHECKING:
+    from skiros.world import WorldModel
 
 
 def _gap(rng: np.random.Generator, t: PlantType) -> float:
@@ -79,7 +82,8 @@ def _truss(
         along = col * pitch + (0.5 * pitch if row else 0.0)
         offset = u * along + v * rng.uniform(-0.006, 0.006) + np.array([0.0, 0.0, (0.5 - row) * 1.9 * radius])
         offset += rng.normal(0.0, 0.002, 3)
-        centres.append(tuple(float(c) for c in base + offset))
+        x, y, z = base + offset
+        centres.append((float(x), float(y), float(z)))
     return TrussSpec(index, float(azimuth), tuple(centres), radius)
 
 
@@ -193,7 +197,8 @@ def _write_tga(path: Path, rgb: np.ndarray) -> None:
 
 
 class MockPlant:
-    """The bodies of a :class:`PlantSpec` in a :class:`SimWorld`, at the plant frame ``frame``.
+    """The bodies of a :class:`~devices.sim.plant_spec.PlantSpec` in a :class:`~devices.sim.world.SimWorld`,
+    at the plant frame ``frame``.
 
     At the realistic level the world's ``lighting`` becomes the plant's (a scene has one light).
     """
@@ -261,11 +266,11 @@ class MockPlant:
     def truth(self) -> list[TrueTruss]:
         """Every real truss in the scene (the plant's, then the neighbour's), world frame."""
         out = [
-            TrueTruss(t.index, self.frame.transform_point(t.centre), t.index in self.spec.occluded)  # type: ignore[arg-type]
+            TrueTruss(t.index, self.frame.transform_point(t.centre), t.index in self.spec.occluded)
             for t in self.spec.trusses
         ]
         if self.spec.extra is not None:
-            out.append(TrueTruss(0, self.frame.transform_point(self.spec.extra.centre), False))  # type: ignore[arg-type]
+            out.append(TrueTruss(0, self.frame.transform_point(self.spec.extra.centre), False))
         return out
 
     def remove(self) -> None:
@@ -295,7 +300,7 @@ PLANT_OPTIONS = (
 )
 
 
-def scene_trusses(wm: Any, plant: str) -> list[str]:
+def scene_trusses(wm: WorldModel, plant: str) -> list[str]:
     """The ``gh:Truss`` elements the world model places in ``plant`` (its prior: the trusses it expects)."""
     return [e for e in wm.instances_of(TRUSS) if wm.is_inside(e, plant)]
 

@@ -178,7 +178,9 @@ def make_realistic(spec: PlantSpec, rng: np.random.Generator, facing: float, par
 
     hidden = set(spec.occluded)
     candidates = [tr for tr in trusses if tr.index not in hidden]
-    chosen = rng.permutation(len(candidates))[: min(partial_leaves, len(candidates))] if candidates else []
+    chosen: list[int] = (
+        [int(i) for i in rng.permutation(len(candidates))[: min(partial_leaves, len(candidates))]] if candidates else []
+    )
     partial = [_partial_leaf(rng, candidates[int(i)], facing) for i in sorted(chosen)]
 
     # the next row: leaves 0.9-1.3 m behind the stem, across the camera's view

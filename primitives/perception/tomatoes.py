@@ -27,10 +27,10 @@ neighbour's reddish stem) are not:
 6. **Filtering over viewpoints** (:func:`fuse_tomatoes`): a detection within ``merge_radius`` of a
    track (``scipy.spatial.cKDTree``, one-to-one) updates the track's running mean; others start
    tracks.
-7. **Trusses** (:func:`cluster_trusses`): DBSCAN (open3d, via :func:`euclidean_clusters`) over the
-   track centres; a cluster of at least ``min_tomatoes`` tracks is a truss, one of more tracks than
-   a truss can have (the plant type's count, from the caller) is trusses that touch, split by Ward's
-   hierarchical clustering.
+7. **Trusses** (:func:`cluster_trusses`): DBSCAN (open3d, via
+   :func:`~primitives.perception.clusters.euclidean_clusters`) over the track centres; a cluster of
+   at least ``min_tomatoes`` tracks is a truss, one of more tracks than a truss can have (the plant
+   type's count, from the caller) is trusses that touch, split by Ward's hierarchical clustering.
 
 :func:`tomato_candidates` returns every candidate with the test that refused it (for tuning and
 tests); :func:`detect_tomatoes` the tomatoes. Written by hand: the peak suppression, the outline and
@@ -600,5 +600,6 @@ __all__ = [
     "fruit_mask",
     "fuse_tomatoes",
     "hue_saturation_value",
+    "sphere_bulge",
     "tomato_candidates",
 ]

@@ -25,6 +25,7 @@ from skills.greenhouse.association import enumerate_hypotheses, gnn_hypothesis, 
 from skills.greenhouse.structure import ChainLimits, join_fragments, split_chains
 from skiros.skill import CompoundSkill, Outcome, Skill, repeat_until, sequence, skill
 from skiros.skill.tree_spec import Node
+from skiros.world import WorldModel
 from skiros.world.pose import Pose
 
 SK = "http://skiros.dev/ontology/skills/greenhouse.owl#"
@@ -91,16 +92,16 @@ class AssociateTrusses(Skill):
         return self.success(f"{len(measurements)} trusses measured{note}, {len(created)} hypotheses ({mode})")
 
 
-def unexplained(wm: object, plant: str, open_: list[str]) -> list[str]:
+def unexplained(wm: WorldModel, plant: str, open_: list[str]) -> list[str]:
     """The plant's unanchored truss measurements that hang within reach of its stem and that no open
     hypothesis associates: trusses of this plant its model cannot explain. None without a reach in
     the model (then a measurement nobody explains may be another plant's, seed 000's situation 3)."""
     model = q.plant_model(wm, plant)
     if not model.reach:
         return []
-    current = [m for m in q.truss_measurements(wm, plant) if not wm.related(m, q.MEASUREMENT_OF)]  # type: ignore[attr-defined]
+    current = [m for m in q.truss_measurements(wm, plant) if not wm.related(m, q.MEASUREMENT_OF)]
     inside = within_reach(model, q.measurement_positions(wm, plant, current), len(current))
-    explained = {m for h in open_ for m, _ in wm.hypotheses.associations(h)}  # type: ignore[attr-defined]
+    explained = {m for h in open_ for m, _ in wm.hypotheses.associations(h)}
     return [m for m, ok in zip(current, inside, strict=True) if ok and m not in explained]
 
 

@@ -1,4 +1,6 @@
-"""``skiros demo``: a tour of the world model on the kitting lab scene (the main demo for now)."""
+"""``skiros demo``: a tour of the world model on the kitting lab scene — queries, the spatial tree,
+a pick and a drive, hypotheses, a change the sanity checks refuse, save and reload. (The robot
+demo, ``make demo``, runs a task: ``skiros run tasks/kitting_lab.yaml``.)"""
 
 from __future__ import annotations
 
@@ -36,7 +38,7 @@ def demo(
     with wm.transaction() as tx:
         tx.reparent(":alternator_1", ":gripper")
     console.print(
-        f"alternator_1 now under {short(wm.parent_of(':alternator_1'))}, world pose kept: "
+        f"alternator_1 now under {short(wm.parent_of(':alternator_1') or 'nothing')}, world pose kept: "
         f"{wm.pose_of(':alternator_1').distance_to(before)[0]:.1e} m moved"
     )
     with wm.transaction() as tx:

@@ -22,7 +22,7 @@ from typing import Any, Protocol
 import py_trees
 from py_trees.common import Status as PtStatus
 
-from skiros.skill.conditions import first_failure
+from skiros.skill.conditions import Condition, first_failure
 from skiros.skill.description import ParameterUsage, SkillDescription
 from skiros.skill.grounding import ground
 from skiros.skill.result import FailureKind, Outcome, SkillResult, Status
@@ -77,6 +77,9 @@ class SkillRunner:
     result: SkillResult | None
     params: dict[str, Any]
     progress: float | None
+    # from the py_trees behaviour class that each skill behaviour also derives from
+    name: str
+    parent: py_trees.behaviour.Behaviour | None
 
     def _setup(
         self,
@@ -242,7 +245,7 @@ class SkillRunner:
         self,
         kind: FailureKind,
         message: str,
-        condition: Any = None,
+        condition: Condition | None = None,
         elements: tuple[str, ...] = (),
         params: dict[str, Any] | None = None,
     ) -> None:
@@ -399,7 +402,7 @@ class LeafSkillBehaviour(SkillRunner, py_trees.behaviour.Behaviour):
                 return _RUNNING
         else:
             try:
-                outcome = self.instance.tick()  # type: ignore[union-attr]
+                outcome = self.instance.tick()  # type: ignore[union-attr]  # set by initialise, before any update
             except Exception as exc:
                 outcome = exc
         if not isinstance(outcome, Outcome):

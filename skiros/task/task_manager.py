@@ -32,14 +32,17 @@ import numpy as np
 from py_trees.common import Status as PtStatus
 
 from skiros.core.clock import Clock, SimClock, WallClock
+from skiros.device.manager import DeviceError
 from skiros.device.simulation import Simulation
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager, reasoners
+from skiros.primitive.feed import PrimitiveFeed
 from skiros.primitive.manager import PrimitiveManager
 from skiros.skill.behaviour import NullRecorder, Recorder, next_seq
 from skiros.skill.builder import SkillEntry, TreeError
 from skiros.skill.manager import SkillManager
 from skiros.skill.result import FailureKind, SkillResult, Status
 from skiros.skill.scope import Scope
+from skiros.task.run_control import RunControl
 from skiros.task.run_report import TaskProgress, TaskReport
 from skiros.task.simulators import build_simulation, offered_simulators
 from skiros.task.task_file import Task, load_task
@@ -50,8 +53,10 @@ from skiros.world import OntologyCatalog, WorldModel
 from skiros.world import namespaces as ns
 
 if TYPE_CHECKING:  # the planning modules load unified-planning: imported where a goal is planned
+    import pluggy
+
     from skiros.task.planning.executor import GoalHandle, Observer, PlanningOptions
-    from skiros.task.planning.goal import Goal
+    from skiros.task.planning.goal import Goal, GoalData
     from skiros.task.planning.pddl import PlanningProblem
     from skiros.task.planning.planner import PlanResult
 
@@ -93,6 +98,8 @@ class TaskManager:
 
     #: the simulated robot of a ``simulation:`` task (its clock, devices, info), else None
     simulation: Simulation | None = None
+    #: pause, resume and preempt requests the tick loop reads between ticks (None: none)
+    control: RunControl | None = None
 
     def __init__(
         self,
@@ -120,27 +127,38 @@ class TaskManager:
 
     @classmethod
     def from_task_file(
-        cls, path: str | Path, seed: int | None = None, trace: str | Path | bool | None = None, *, pm: Any = None
+        cls,
+        path: str | Path,
+        seed: int | None = None,
+        trace: str | Path | bool | None = None,
+        *,
+        pm: pluggy.PluginManager | None = None,
+        wm: WorldModel | None = None,
+        simulator: Callable[[WorldModel, Task], Simulation] | None = None,
     ) -> tuple[TaskManager, Task]:
         """Parse a task file, load its scene with the plugins' ontologies, and one skill manager
         (the file's ``subsystem``, default ``robot``) with every plugin skill.
 
         The file is checked before anything is loaded; the tree is checked by :meth:`build`
         (which :meth:`run` calls first). ``pm`` is a plugin manager (default: the entry points).
+        ``wm``: a world to run on instead of loading the file's scene (e.g. a remote one).
+        ``simulator(wm, task)``: the simulation to run on instead of the one the file's
+        ``simulation:`` section builds (e.g. one served by another process).
         """
         task = load_task(path)
         pm = pm if pm is not None else plugin_manager()
-        wm = WorldModel.from_scene(
-            str(task.scene), ontologies=ontology_files(pm), catalog=OntologyCatalog(ontology_dirs(pm))
-        )
+        if wm is None:
+            wm = WorldModel.from_scene(
+                str(task.scene), ontologies=ontology_files(pm), catalog=OntologyCatalog(ontology_dirs(pm))
+            )
         for reasoner in reasoners(pm):
             wm.add_reasoner(reasoner)
         robot = _check_robot(wm, task)
-        if task.simulation is None:
+        if task.simulation is None and simulator is None:
             manager = SkillManager(wm, task.subsystem, robot=robot, clock=make_clock(task.clock), rate_hz=task.rate)
             manager.load_plugins(pm)
             return cls(wm, [manager], seed=seed, trace=trace), task
-        sim = build_simulation(wm, task, offered_simulators(pm), seed)
+        sim = simulator(wm, task) if simulator is not None else build_simulation(wm, task, offered_simulators(pm), seed)
         try:
             primitives = PrimitiveManager(sim.devices)
             primitives.load_plugins(pm)
@@ -154,6 +172,15 @@ class TaskManager:
         tm = cls(wm, [manager], seed=seed, trace=trace, clock=sim.clock)
         tm.simulation = sim
         return tm, task
+
+    def _feeds(self) -> list[PrimitiveFeed]:
+        """The primitive feeds of the skill managers (operator dialogs go into the trace)."""
+        found: dict[int, PrimitiveFeed] = {}
+        for manager in self.managers:
+            feed = getattr(manager.ctx.primitives, "feed", None)
+            if isinstance(feed, PrimitiveFeed):
+                found.setdefault(id(feed), feed)
+        return list(found.values())
 
     def simulation_info(self) -> dict[str, Any] | None:
         """What is simulated (the backend's :meth:`~skiros.device.simulation.Simulation.info`), for
@@ -183,7 +210,7 @@ class TaskManager:
         return [e for e in self.skills() if e.description.iri == iri]
 
     def resolve(self, name: str, task: Task | None = None, prefer: str | None = None) -> SkillEntry | None:
-        """The one skill ``name`` refers to: None if unknown; a :class:`TreeError` if several
+        """The one skill ``name`` refers to: None if unknown; a :class:`~skiros.skill.builder.TreeError` if several
         managers offer it and neither the task's ``managers:`` nor ``prefer`` picks one."""
         found = self.entries(name)
         if len(found) <= 1:
@@ -210,6 +237,7 @@ class TaskManager:
             raise TaskFileError("the task manager has no skill managers: nothing can run", str(task.path or ""))
         if task.tree is None:
             task = self._planned(task)
+        assert task.tree is not None  # a goal's tree is its plan
         self._check_managers(task)
         clock = clock or make_clock(task.clock)
         scope = Scope(dict(task.params), name="task")
@@ -244,25 +272,25 @@ class TaskManager:
 
     # -- goals ----------------------------------------------------------------------------
     def plan(
-        self, task_or_goal: Task | Goal | Any, options: PlanningOptions | None = None
+        self, task_or_goal: Task | Goal | GoalData, options: PlanningOptions | None = None
     ) -> tuple[PlanningProblem, PlanResult]:
         """Plan for a goal-state task (or a goal) from the current world without running anything:
         the planning problem (``.write_pddl(dir)`` exports it) and the validated plan."""
         from skiros.task.planning.executor import PlanningOptions, as_goal, plan_goal
 
         task = task_or_goal if isinstance(task_or_goal, Task) else None
-        if task is None:
+        if not isinstance(task_or_goal, Task):
             goal = as_goal(task_or_goal)
-        elif task.goal is None:
-            raise TaskFileError("the task has no goal: to plan for", _path(task))
+        elif task_or_goal.goal is None:
+            raise TaskFileError("the task has no goal: to plan for", _path(task_or_goal))
         else:
-            goal = task.goal
+            goal = task_or_goal.goal
         _resolved, problem, result = plan_goal(self, goal, options or PlanningOptions.of(task), task)
         return problem, result
 
     def achieve(
         self,
-        goal: Goal | Any,
+        goal: Goal | GoalData,
         *,
         task: Task | None = None,
         options: PlanningOptions | None = None,
@@ -301,6 +329,8 @@ class TaskManager:
         """A goal-state task's run: :meth:`achieve`, summed up as one report."""
         from skiros.task.planning.executor import GoalStatus
 
+        if task.goal is None:
+            raise TaskFileError("the task has neither a tree nor a goal: nothing to run", _path(task))
         wall0 = time.perf_counter()
         handle = self.achieve(task.goal, task=task, **options)
         reports = handle.reports
@@ -346,7 +376,8 @@ class TaskManager:
         and is written to the trace. ``trace`` overrides the manager's default. ``on_tick``
         is called after every tick, ``on_event`` with every trace event. ``max_ticks`` and
         ``timeout`` (seconds of the task's clock) stop the tree: the run fails as PREEMPTED.
-        Ctrl-C stops it the same way. A bad task raises before anything runs or is written.
+        Ctrl-C stops it the same way, and so does a preempt of :attr:`control` (which also
+        pauses and resumes the loop). A bad task raises before anything runs or is written.
         A goal-state task runs :meth:`achieve` (plan, run, re-plan) and is summed up as one
         report whose ``goal`` is the request's handle.
         """
@@ -383,16 +414,27 @@ class TaskManager:
         except OSError as exc:
             where = f": {exc.filename}" if exc.filename and str(exc.filename) != str(path) else ""
             raise TaskFileError(f"cannot write the trace: {exc.strerror or exc}{where}", str(path)) from None
+        recorder.record_tree(built.root)
+        feeds = [f.subscribe(recorder.observed) for f in self._feeds()]
         progress = TaskProgress(built, recorder)
         root, start, wall0, since = built.root, clock.now(), time.perf_counter(), next_seq()
         status, failure, ticks = Status.RUNNING, None, 0
+        control = self.control
         try:
             while True:
+                if control is not None:
+                    control.wait_while_paused()
+                    reason = control.take_preempt()
+                    if reason is not None:
+                        root.stop(PtStatus.INVALID)
+                        status, failure = Status.FAILURE, _failed(task, reason, FailureKind.PREEMPTED)
+                        break
                 began = clock.now()
                 recorder.tick = ticks
                 root.tick_once()
                 ticks += 1
                 progress.ticks = ticks
+                recorder.record_statuses()
                 if root.status == PtStatus.SUCCESS:
                     status = Status.SUCCESS
                     break
@@ -409,7 +451,12 @@ class TaskManager:
                     status, failure = Status.FAILURE, _failed(task, stop, FailureKind.PREEMPTED)
                     break
                 # a simulated clock moves a whole period per tick; a wall clock waits out the rest of it
-                clock.wait(built.period if clock.simulated else built.period - (clock.now() - began))
+                try:
+                    clock.wait(built.period if clock.simulated else built.period - (clock.now() - began))
+                except DeviceError as exc:  # a simulation in another process that went away or hangs
+                    root.stop(PtStatus.INVALID)
+                    status, failure = Status.FAILURE, _failed(task, f"the clock stopped: {exc}")
+                    break
                 if on_tick is not None:
                     on_tick(progress)
         except KeyboardInterrupt:
@@ -418,6 +465,10 @@ class TaskManager:
         except BaseException as exc:
             recorder.close(Status.FAILURE, _failed(task, f"the run crashed: {type(exc).__name__}: {exc}"), ticks)
             raise
+        finally:
+            for subscription in feeds:
+                subscription.cancel()
+        recorder.record_statuses()
         sim_seconds, wall_seconds = clock.now() - start, time.perf_counter() - wall0
         snapshot = built.scope.snapshot()
         params = {k: snapshot[k] for k in task.params if k in snapshot} | snapshot

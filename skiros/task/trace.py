@@ -12,6 +12,9 @@ and a world-model subscriber at once. It writes::
      "message": "...", "condition": null, "elements": [], "handled_by": null, "answered": false,
      "progress": 1.0, "changes": {"added": [[s, p, o], ...], "removed": [...]}, "summary": ["..."], ...}
     {"event": "wm_change", ...}          # a commit while no skill was running
+    {"event": "tree", "nodes": [{"id": 0, "parent": null, "name": ..., "kind": "sequence", ...}, ...]}
+    {"event": "status", "nodes": {"0": "running", "3": "success"}, "tick": 4, ...}
+    {"event": "operator", "kind": "wrong_part", "message": ..., "answer": null, ...}
     {"event": "task_end", "status": "success", "failure": null, "ticks": 27,
      "sim_seconds": 0.54, "wall_seconds": 0.01, "summary": {"skills": {...}, ...}}
 
@@ -22,6 +25,12 @@ decides on the failure (:func:`~skiros.skill.failure_handling.failure_handler`),
 as a selector's guard. ``summary.skills`` counts answered checks apart from failures. A run of
 a goal's plan has ``plan`` in its ``task_start`` (the goal, the attempt, the steps, the failure
 it re-plans after). Rendering is the CLI's (:mod:`skiros.cli.trace_view`).
+
+Version 2 added what a monitor needs to show (and replay) the tree: the ``tree`` event (the
+expanded tree once, before the first tick: :func:`~skiros.task.tree_structure.describe_tree`),
+``status`` events (after a tick, the nodes whose status changed: ``idle``, ``running``,
+``success``, ``failure``), ``tree_node`` (the node's id) in skill events, and ``operator``
+events (a question to the operator, ``answer`` null, and its answer).
 
 Times are seconds since the task started: ``sim_time`` on the task's clock (simulated, or
 the wall clock for ``clock: wall``), ``wall_time`` on the computer's monotonic clock. IRIs
@@ -36,7 +45,7 @@ import datetime as dt
 import json
 import threading
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
@@ -44,15 +53,17 @@ from typing import IO, Any
 import py_trees
 
 from skiros.core.clock import Clock
+from skiros.primitive.feed import OperatorExchange, Record
 from skiros.skill.behaviour import SkillRunner
 from skiros.skill.failure_handling import failure_handler
 from skiros.skill.result import FailureKind, SkillResult, Status
 from skiros.task.errors import TaskError
+from skiros.task.tree_structure import StatusTracker, describe_tree
 from skiros.world import ChangeSet, WorldModel
 from skiros.world import namespaces as ns
 
 TRACE_FORMAT = "skiros-trace"
-TRACE_VERSION = 1
+TRACE_VERSION = 2
 Listener = Callable[[dict[str, Any]], None]
 
 
@@ -64,15 +75,15 @@ class TraceError(TaskError):
         super().__init__(f"{path}:{line}: {message}" if line else f"{path}: {message}")
 
 
-def _jsonable(value: Any, compact: Callable[[str], str]) -> Any:
+def jsonable(value: Any, compact: Callable[[str], str]) -> Any:
     if isinstance(value, str):
         return compact(value) if "://" in value or value.startswith("urn:") else value
     if value is None or isinstance(value, (bool, int, float)):
         return value
     if isinstance(value, dict):
-        return {str(k): _jsonable(v, compact) for k, v in value.items()}
+        return {str(k): jsonable(v, compact) for k, v in value.items()}
     if isinstance(value, (list, tuple, set, frozenset)):
-        return [_jsonable(v, compact) for v in value]
+        return [jsonable(v, compact) for v in value]
     return str(value)
 
 
@@ -133,6 +144,8 @@ class TraceRecorder:
         self._sim0 = clock.now()
         self._wall0 = time.perf_counter()
         self._active = False
+        self._tracker: StatusTracker | None = None
+        self._node_ids: dict[int, int] = {}
 
     # -- times ------------------------------------------------------------------------
     def sim_time(self) -> float:
@@ -158,7 +171,7 @@ class TraceRecorder:
                 "event": "task_start",
                 "format": TRACE_FORMAT,
                 "version": TRACE_VERSION,
-                **_jsonable(header, self.compact),
+                **jsonable(header, self.compact),
                 "started_at": started,
                 "sim_time": 0.0,
                 "wall_time": 0.0,
@@ -179,7 +192,7 @@ class TraceRecorder:
                 "ticks": ticks,
                 "sim_seconds": self.sim_time(),
                 "wall_seconds": self.wall_time(),
-                "summary": {"skills": dict(self.counts), **(_jsonable(extra or {}, self.compact))},
+                "summary": {"skills": dict(self.counts), **(jsonable(extra or {}, self.compact))},
                 "sim_time": self.sim_time(),
                 "wall_time": self.wall_time(),
             }
@@ -191,6 +204,57 @@ class TraceRecorder:
         if self._file is not None:
             self._file.close()
             self._file = None
+
+    def record_tree(self, root: py_trees.behaviour.Behaviour) -> None:
+        """Write the ``tree`` event (the tree's nodes) and follow their statuses from now on."""
+        if not self._active:
+            return
+        records, nodes = describe_tree(root, self.compact, lambda v: jsonable(v, self.compact))
+        self._tracker = StatusTracker(nodes)
+        self._node_ids = {id(n): i for i, n in enumerate(nodes)}
+        self._emit(
+            {
+                "event": "tree",
+                "nodes": records,
+                "tick": self.tick,
+                "sim_time": self.sim_time(),
+                "wall_time": self.wall_time(),
+            }
+        )
+
+    def record_statuses(self) -> None:
+        """Write a ``status`` event with the nodes whose status changed since the last one (none: nothing)."""
+        if not self._active or self._tracker is None:
+            return
+        changed = self._tracker.changes()
+        if changed:
+            self._emit(
+                {
+                    "event": "status",
+                    "nodes": {str(k): v for k, v in changed.items()},
+                    "tick": self.tick,
+                    "sim_time": self.sim_time(),
+                    "wall_time": self.wall_time(),
+                }
+            )
+
+    def observed(self, record: Record) -> None:
+        """A primitive feed's record: operator questions and answers become ``operator`` events."""
+        if not self._active or not isinstance(record, OperatorExchange):
+            return
+        self._emit(
+            {
+                "event": "operator",
+                "kind": record.kind,
+                "message": record.message,
+                "element": self.compact(record.element) if record.element else None,
+                "position": list(record.position) if record.position else None,
+                "answer": record.answer,
+                "tick": self.tick,
+                "sim_time": self.sim_time(),
+                "wall_time": self.wall_time(),
+            }
+        )
 
     def _emit(self, event: dict[str, Any]) -> None:
         if self._file is not None:
@@ -223,11 +287,12 @@ class TraceRecorder:
                 {
                     "event": "skill_start",
                     "id": run.id,
+                    "tree_node": self._node_ids.get(id(node)),
                     "parent": run.parent,
                     "depth": run.depth,
                     "skill": node.skill_name,
                     "node": node.name,
-                    "params": _jsonable(params, self.compact),
+                    "params": jsonable(params, self.compact),
                     "tick": self.tick,
                     "sim_time": run.sim_start,
                     "wall_time": run.wall_start,
@@ -276,6 +341,7 @@ class TraceRecorder:
                 {
                     "event": "skill_end",
                     "id": run.id,
+                    "tree_node": self._node_ids.get(id(node)),
                     "parent": run.parent,
                     "depth": run.depth,
                     "skill": node.skill_name,
@@ -289,7 +355,7 @@ class TraceRecorder:
                     "handled_by": {"kind": handler.kind.value, "node": handler.node} if handler else None,
                     "answered": answered,
                     "progress": result.progress,
-                    "params": _jsonable(result.params, self.compact),
+                    "params": jsonable(result.params, self.compact),
                     "changes": {"added": run.added, "removed": run.removed},
                     "summary": summarize_changes(self.wm, run.added, run.removed),
                     "tick": self.tick,
@@ -300,7 +366,7 @@ class TraceRecorder:
                 }
             )
 
-    def _enclosing(self, node: py_trees.behaviour.Behaviour) -> _Run | None:
+    def _enclosing(self, node: py_trees.behaviour.Behaviour | SkillRunner) -> _Run | None:
         """The running skill whose subtree holds ``node`` (its nearest skill ancestor)."""
         parent = node.parent
         while parent is not None:
@@ -335,17 +401,21 @@ class TraceRecorder:
             )
 
     def _triple(self, triple: tuple[str, str, object]) -> list[Any]:
-        s, p, o = triple
-        obj = self.compact(o) if isinstance(o, str) and (p == ns.RDF_TYPE or self._is_object(p)) else _jsonable(o, str)
-        return [self.compact(s), self.compact(p), obj]
+        return compact_triple(self.wm, triple)
 
-    def _is_object(self, predicate: str) -> bool:
-        info = self.wm.ontology.property(predicate)
-        return info is not None and info.kind == "object"
+
+def compact_triple(wm: WorldModel, triple: tuple[str, str, object]) -> list[Any]:
+    """A world-model triple as the trace writes it: IRIs compacted (objects of object properties
+    and types too), literal values as JSON values."""
+    s, p, o = triple
+    compact = wm.ns.compact
+    info = wm.ontology.property(p) if isinstance(o, str) and p != ns.RDF_TYPE else None
+    is_iri = isinstance(o, str) and (p == ns.RDF_TYPE or (info is not None and info.kind == "object"))
+    return [compact(s), compact(p), compact(str(o)) if is_iri else jsonable(o, str)]
 
 
 # -- summaries ---------------------------------------------------------------------------------
-def summarize_changes(wm: WorldModel, added: Iterable[list[Any]], removed: Iterable[list[Any]]) -> list[str]:
+def summarize_changes(wm: WorldModel, added: Iterable[Sequence[Any]], removed: Iterable[Sequence[Any]]) -> list[str]:
     """Readable lines for compacted change triples: moves in the spatial tree, new and removed
     elements, property changes, relations set and cleared; pose updates folded into one line."""
     compact = wm.ns.compact
@@ -407,7 +477,7 @@ def read_trace(path: str | Path) -> list[dict[str, Any]]:
         raise TraceError("no such trace file", str(file)) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise TraceError(f"cannot read the trace: {exc}", str(file)) from None
-    events = []
+    events: list[dict[str, Any]] = []
     for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip():
             continue

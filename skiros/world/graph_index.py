@@ -21,8 +21,10 @@ from typing import Any
 
 from skiros.world import namespaces as ns
 from skiros.world.pose import IDENTITY, Pose
+from skiros.world.rdf_io import Value
 
 _POSE_INDEX = {p: i for i, p in enumerate(ns.POSE_PROPERTIES)}
+_RDF_TYPE = ns.RDF_TYPE
 
 
 class GraphIndex:
@@ -41,29 +43,49 @@ class GraphIndex:
         self.triple_count = 0
 
     # -- writes -----------------------------------------------------------------------
+    # The object ``o`` of rdf:type and of an object predicate is an IRI (a str): the ignores of
+    # arg-type, index and call-overload in add and remove below rest on that.
     def add(self, s: str, p: str, o: object) -> bool:
         """Add a triple; False if it was already there."""
-        if p == ns.RDF_TYPE:
-            types = self.types.setdefault(s, [])
-            if o in types:
+        if p == _RDF_TYPE:
+            types = self.types.get(s)
+            if types is None:
+                types = self.types[s] = []
+            elif o in types:
                 return False
             types.append(o)  # type: ignore[arg-type]
-            self.members.setdefault(o, {})[s] = None  # type: ignore[arg-type]
+            members = self.members.get(o)  # type: ignore[call-overload]  # o: a class IRI
+            if members is None:
+                members = self.members[o] = {}  # type: ignore[index]
+            members[s] = None
             self.triple_count += 1
             return True
+        by_p = self.out.get(s)
+        if by_p is None:
+            by_p = self.out[s] = {}
         if p in self._object_predicates:
-            targets = self.out.setdefault(s, {}).setdefault(p, {})
-            if o in targets:
+            targets = by_p.get(p)
+            if targets is None:
+                targets = by_p[p] = {}
+            elif o in targets:
                 return False
             targets[o] = None
             self.triple_count += 1
-            self.inn.setdefault(o, {}).setdefault(p, {})[s] = None  # type: ignore[arg-type]
+            incoming = self.inn.get(o)  # type: ignore[call-overload]  # o: an element IRI
+            if incoming is None:
+                incoming = self.inn[o] = {}  # type: ignore[index]
+            subjects = incoming.get(p)
+            if subjects is None:
+                subjects = incoming[p] = {}
+            subjects[s] = None
             if p in self._tree_predicates:
                 self.parents.setdefault(o, []).append((s, p))  # type: ignore[arg-type]
                 self.children.setdefault(s, {})[o] = p  # type: ignore[index]
             return True
-        values = self.out.setdefault(s, {}).setdefault(p, [])
-        if o in values and _same(values, o):
+        values = by_p.get(p)
+        if values is None:
+            values = by_p[p] = []
+        elif o in values and _same(values, o):
             return False
         values.append(o)
         self.triple_count += 1
@@ -77,14 +99,14 @@ class GraphIndex:
             types = self.types.get(s)
             if not types or o not in types:
                 return False
-            types.remove(o)  # type: ignore[arg-type]
+            types.remove(o)
             if not types:
                 del self.types[s]
-            members = self.members.get(o)  # type: ignore[arg-type]
+            members = self.members.get(o)
             if members is not None:
                 members.pop(s, None)
                 if not members:
-                    del self.members[o]  # type: ignore[arg-type]
+                    del self.members[o]
             self.triple_count -= 1
             return True
         by_p = self.out.get(s)
@@ -129,18 +151,40 @@ class GraphIndex:
             self._pose_cache.pop(s, None)
         return True
 
+    def replace_value(self, s: str, p: str, value: object) -> list[object]:
+        """Make ``value`` the only value of the data property ``p`` of ``s`` and return the values
+        it replaced (a pose write: seven of these, where a remove and an add would be fourteen)."""
+        by_p = self.out.get(s)
+        if by_p is None:
+            by_p = self.out[s] = {}
+        old = by_p.get(p) or []
+        by_p[p] = [value]
+        self.triple_count += 1 - len(old)
+        if p in _POSE_INDEX:
+            self._pose_cache.pop(s, None)
+        return old
+
     # -- reads ------------------------------------------------------------------------
     def exists(self, element: str) -> bool:
         return element in self.types
 
-    def values(self, s: str, p: str) -> Collection:
+    def values(self, s: str, p: str) -> Collection[Value]:
         """Objects (an ordered dict of IRIs) or values (a list) of ``s p ?``; empty if none."""
         by_p = self.out.get(s)
         if not by_p:
             return ()
-        return by_p.get(p, ())
+        found: Collection[Value] = by_p.get(p, ())
+        return found
 
-    def first(self, s: str, p: str) -> Any:
+    def objects(self, s: str, p: str) -> Collection[str]:
+        """``values`` of an object predicate ``p``: the IRIs ``s`` relates to, in insertion order."""
+        by_p = self.out.get(s)
+        if not by_p:
+            return ()
+        found: Collection[str] = by_p.get(p, ())
+        return found
+
+    def first(self, s: str, p: str) -> Value | None:
         """The first object or value of ``s p ?``, or None."""
         for v in self.values(s, p):
             return v
@@ -190,12 +234,12 @@ class GraphIndex:
                     yield s, p, o
 
 
-def _same(values: list, o: object) -> bool:
+def _same(values: list[Value], o: object) -> bool:
     """Membership that keeps 1, 1.0 and True apart (Python equates them)."""
     return any(v == o and type(v) is type(o) for v in values)
 
 
-def _remove_same(values: list, o: object) -> None:
+def _remove_same(values: list[Value], o: object) -> None:
     for i, v in enumerate(values):
         if v == o and type(v) is type(o):
             del values[i]

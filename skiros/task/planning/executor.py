@@ -6,7 +6,7 @@
 1. check the goal against the world model (:func:`~skiros.task.planning.goal.resolve_goal`);
    when it already holds, nothing runs;
 2. write the planning problem from the skills of every skill manager and the world model
-   *as it is now* (:mod:`~skiros.task.planning.pddl`), and plan (:class:`Planner`; the plan
+   *as it is now* (:mod:`~skiros.task.planning.pddl`), and plan (:class:`~skiros.task.planning.planner.Planner`; the plan
    is validated);
 3. turn the plan into a sequence of skill steps with grounded parameters, each run by the
    skill manager that offers the skill, and run it with the task manager (pre-conditions
@@ -32,11 +32,12 @@ from typing import Any, Protocol
 from skiros.skill.builder import SkillEntry
 from skiros.skill.result import FailureKind, SkillResult
 from skiros.skill.result import Status as SkillStatus
-from skiros.skill.tree_spec import CompositeNode, SkillNode, Source
+from skiros.skill.tree_spec import CompositeNode, Node, SkillNode, Source
 from skiros.task.planning.domain import PlanningSkills, planning_skills
-from skiros.task.planning.goal import Goal, Resolved, describe, goal_holds, parse_goal, resolve_goal
-from skiros.task.planning.pddl import PlanningProblem, build_problem
+from skiros.task.planning.goal import Goal, GoalData, Resolved, describe, goal_holds, parse_goal, resolve_goal
+from skiros.task.planning.pddl import PlanningDomain, PlanningProblem, build_problem
 from skiros.task.planning.planner import DEFAULT_TIMEOUT, Planner, PlanResult, PlanStatus, PlanStep
+from skiros.task.planning.search import DEFAULT_SEARCH, search_named
 from skiros.task.run_report import TaskProgress, TaskReport
 from skiros.task.task_file import Task
 from skiros.task.trace import Listener, failure_record
@@ -136,22 +137,41 @@ class GoalHandle:
 @dataclass
 class PlanningOptions:
     """How to plan: ``planner`` (auto, fast-downward, pyperplan), ``timeout`` (s, per planner
-    call), ``max_replans``, ``skills`` (IRIs or prefixed names the plan may use; None: all)."""
+    call, validation included), ``max_replans``, ``skills`` (IRIs or prefixed names the plan
+    may use; None: all), ``search`` (Fast Downward's: ``first``, ``anytime``, ``optimal`` or a
+    search configuration, see :mod:`~skiros.task.planning.search`), ``optimal`` (the same as
+    ``search: optimal``)."""
 
     planner: str = "auto"
     timeout: float = DEFAULT_TIMEOUT
     max_replans: int = DEFAULT_MAX_REPLANS
     skills: list[str] | None = None
+    search: str = DEFAULT_SEARCH
+    optimal: bool = False
+
+    def __post_init__(self) -> None:
+        if self.optimal:
+            if self.search not in (DEFAULT_SEARCH, "optimal"):
+                raise ValueError(f"optimal: true asks for the optimal search, but search: is {self.search}")
+            self.search = "optimal"
+        search_named(self.search)  # ValueError for an unknown one
 
     @classmethod
     def of(cls, task: Task | None, **overrides: Any) -> PlanningOptions:
         options = dict(task.planning) if task is not None else {}
         options.update({k: v for k, v in overrides.items() if v is not None})
-        return cls(**options)
+        try:
+            return cls(**options)
+        except ValueError as exc:
+            if task is None:
+                raise
+            key = "planning.search" if "search" in options else "planning.optimal"
+            line, where = task.locate(key)
+            raise TaskFileError(f"{where}: {exc}", str(task.path) if task.path else None, line, where) from None
 
 
-def as_goal(goal: Goal | Any) -> Goal:
-    """A :class:`Goal`, or goal data (the ``goal:`` structure) parsed into one."""
+def as_goal(goal: Goal | GoalData) -> Goal:
+    """A :class:`~skiros.task.planning.goal.Goal`, or goal data (the ``goal:`` structure) parsed into one."""
     return goal if isinstance(goal, Goal) else parse_goal(goal)
 
 
@@ -188,12 +208,17 @@ def plan_goal(
     """Check the goal, write the problem from the current world, and plan (no execution)."""
     resolved = resolve_goal(goal, tm.wm)
     pp = build_problem(tm.wm, goal_skills(tm, options, task), resolved, name=task.name if task else "goal")
-    return resolved, pp, Planner(options.planner, options.timeout).solve(pp)
+    return resolved, pp, planner_of(options).solve(pp)
+
+
+def planner_of(options: PlanningOptions) -> Planner:
+    """The planner the options ask for."""
+    return Planner(options.planner, options.timeout, search=options.search)
 
 
 def plan_tree(steps: list[PlanStep], wm: WorldModel, name: str = "plan") -> CompositeNode:
     """The behaviour tree of a plan: a sequence of its skills with their grounded parameters."""
-    children = [
+    children: list[Node] = [
         SkillNode(
             wm.ns.compact(step.skill.iri),
             dict(step.params),
@@ -248,7 +273,7 @@ def plan_record(
 
 def achieve(
     tm: TaskRunner,
-    goal: Goal | Any,
+    goal: Goal | GoalData,
     *,
     task: Task | None = None,
     options: PlanningOptions | None = None,
@@ -259,8 +284,8 @@ def achieve(
 ) -> GoalHandle:
     """Reach ``goal`` (see the module doc). ``task`` gives the run's settings (clock, rate,
     managers) — a goal alone runs as a task named "goal" on a simulated clock; ``trace``: as
-    :meth:`TaskManager.run`, a path gets ``-2``, ``-3``... for the re-planned runs;
-    ``run_options`` go to every :meth:`TaskManager.run` (``on_event``, ``max_ticks``...)."""
+    :meth:`skiros.task.task_manager.TaskManager.run`, a path gets ``-2``, ``-3``... for the re-planned runs;
+    ``run_options`` go to every :meth:`skiros.task.task_manager.TaskManager.run` (``on_event``, ``max_ticks``...)."""
     goal = as_goal(goal)
     options = options or PlanningOptions.of(task)
     base = task or Task("goal", goal=goal)
@@ -269,13 +294,14 @@ def achieve(
     handle = GoalHandle(goal, describe(resolved, wm.ns.compact))
     skills = goal_skills(tm, options, task)
     handle.excluded = skills.excluded
-    planner = Planner(options.planner, options.timeout)
+    planner = planner_of(options)
+    domain = PlanningDomain(skills, resolved, name=base.name)  # kept for the re-plans
     failures: list[SkillResult] = []
     for attempt_no in range(options.max_replans + 1):
         if goal_holds(resolved, wm):
             return _finish(handle, GoalStatus.REACHED, _reached(handle, attempt_no), failures)
         started = time.perf_counter()
-        pp = build_problem(wm, skills, resolved, name=base.name)
+        pp = domain.problem(wm)
         problem_seconds = time.perf_counter() - started
         plan = planner.solve(pp)
         attempt = Attempt(plan, problem_seconds=problem_seconds)
