@@ -205,10 +205,11 @@ class LookAroundTruss(_ViewSkill):
         ]
 
     def stop_early(self) -> bool:
-        """Found: new tomatoes enough for a truss within the prediction's interval."""
+        """Found: new tomatoes within the prediction's interval that make a truss (as the association
+        clusters them: two tomatoes far apart, a truss's ends seen past a leaf, are not one yet)."""
         frame = q.plant_frame(self.wm, self.plant).inverse()
         near = [c for c in self.new_tomatoes if self.prediction.height.contains(frame.transform_point(c)[2], 0.03)]
-        return len(near) >= self.perception.params.min_tomatoes
+        return bool(self.perception.cluster(near))
 
     def finish(self) -> Outcome:
         outcome = super().finish()

@@ -14,14 +14,15 @@ from tests.conftest import REPO
 GH = "http://skiros.dev/ontology/greenhouse.owl#"
 
 
-def test_skill_b_finds_the_truss_hidden_behind_a_leaf(tmp_path: Path) -> None:
+@pytest.mark.parametrize("seed", [0, 18])  # 18: B's first view shows two tomatoes of the truss, its ends past the leaf
+def test_skill_b_finds_the_truss_hidden_behind_a_leaf(tmp_path: Path, seed: int) -> None:
     task = (REPO / "tasks" / "truss_scan.yaml").read_text()
     assert 'situation: "2.1"' in task  # the lowest truss behind a leaf
     path = tmp_path / "truss_scan.yaml"
     path.write_text(
         task.replace("scene: greenhouse_3truss.ttl", f"scene: {REPO / 'ontology/scenes/greenhouse_3truss.ttl'}")
     )
-    tm, parsed = TaskManager.from_task_file(path, seed=0, trace=False)
+    tm, parsed = TaskManager.from_task_file(path, seed=seed, trace=False)
     try:
         report = tm.run(parsed, trace=False, timeout=300.0)
         assert report.ok, report.failure
