@@ -206,10 +206,19 @@ class LookAroundTruss(_ViewSkill):
 
     def stop_early(self) -> bool:
         """Found: new tomatoes within the prediction's interval that make a truss (as the association
-        clusters them: two tomatoes far apart, a truss's ends seen past a leaf, are not one yet)."""
+        clusters them: two tomatoes far apart, a truss's ends seen past a leaf, are not one yet) at a
+        height nearer the prediction than every truss already measured (the interval is wide: more
+        of a measured truss, seen past the leaf, is not the missing one)."""
         frame = q.plant_frame(self.wm, self.plant).inverse()
         near = [c for c in self.new_tomatoes if self.prediction.height.contains(frame.transform_point(c)[2], 0.03)]
-        return bool(self.perception.cluster(near))
+        measured = q.truss_measurements(self.wm, self.plant)
+        known = q.measurement_heights(self.wm, self.plant, measured)
+        mean = self.prediction.height.mean
+        for truss in self.perception.cluster(near):
+            z = frame.transform_point(truss.centre)[2]
+            if all(abs(z - mean) < abs(z - k) for k in known):
+                return True
+        return False
 
     def finish(self) -> Outcome:
         outcome = super().finish()

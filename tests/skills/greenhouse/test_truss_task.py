@@ -109,11 +109,17 @@ def test_a_plant_its_scene_does_not_describe_says_so(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_the_realistic_plant_is_scanned_by_the_same_task(tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    ("situation", "seed"),
+    # 2.3 seed 10: B's first view for the middle truss shows more of the lowest one, half hidden
+    # after A, inside the predicted interval; B must look on rather than take it for the missing truss
+    [("2.1", 3), ("2.3", 10)],
+)
+def test_the_realistic_plant_is_scanned_by_the_same_task(tmp_path: Path, situation: str, seed: int) -> None:
     """Ripening trusses, red clips and labels, partial leaves, uneven light and camera-pose error:
     the same task file and skills still anchor every truss to a measurement on it."""
     tm, parsed = TaskManager.from_task_file(
-        _task(tmp_path, '{situation: "2.1", realism: realistic}'), seed=3, trace=False
+        _task(tmp_path, f'{{situation: "{situation}", realism: realistic}}'), seed=seed, trace=False
     )
     try:
         report = tm.run(parsed, trace=False, timeout=300.0)
