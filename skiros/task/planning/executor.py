@@ -22,6 +22,7 @@
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -29,7 +30,7 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any, Protocol
 
-from skiros.skill.builder import SkillEntry
+from skiros.skill.builder import SkillEntry, TreeError
 from skiros.skill.result import FailureKind, SkillResult
 from skiros.skill.result import Status as SkillStatus
 from skiros.skill.tree_spec import CompositeNode, Node, SkillNode, Source
@@ -45,6 +46,11 @@ from skiros.task.yaml_document import TaskFileError
 from skiros.world import WorldModel
 
 DEFAULT_MAX_REPLANS = 3
+
+#: unified-planning's environment belongs to the process (its validator grounds actions in the shared
+#: one, see :func:`~skiros.task.planning.pddl.build_problem`), and two problems built or solved in it at
+#: once break each other: two task managers of one process (two robots) plan one at a time
+_PLANNING = threading.Lock()
 
 
 class TaskRunner(Protocol):
@@ -175,9 +181,12 @@ def as_goal(goal: Goal | GoalData) -> Goal:
     return goal if isinstance(goal, Goal) else parse_goal(goal)
 
 
-def goal_skills(tm: TaskRunner, options: PlanningOptions, task: Task | None = None) -> PlanningSkills:
+def goal_skills(
+    tm: TaskRunner, options: PlanningOptions, task: Task | None = None, *, strict: bool = True
+) -> PlanningSkills:
     """The planning actions of every skill manager of ``tm``; the task's ``managers:`` choose
-    who runs a skill several managers offer."""
+    who runs a skill several managers offer. A planning skill no manager offers is an error, or
+    with ``strict=False`` (a re-plan after a skill manager went away) left out."""
     wm = tm.wm
     only = None
     if options.skills is not None:
@@ -188,7 +197,7 @@ def goal_skills(tm: TaskRunner, options: PlanningOptions, task: Task | None = No
                 iri = wm.iri(name)
             except KeyError as exc:
                 raise _skills_error(task, f"{name}: {exc.args[0] if exc.args else exc}") from None
-            if iri not in offered:
+            if iri not in offered and strict:
                 raise _skills_error(task, f"no skill manager offers the skill {name}")
             only.append(iri)
     owners = {wm.iri(k): v for k, v in (task.managers if task is not None else {}).items()}
@@ -207,13 +216,30 @@ def plan_goal(
 ) -> tuple[Resolved, PlanningProblem, PlanResult]:
     """Check the goal, write the problem from the current world, and plan (no execution)."""
     resolved = resolve_goal(goal, tm.wm)
-    pp = build_problem(tm.wm, goal_skills(tm, options, task), resolved, name=task.name if task else "goal")
-    return resolved, pp, planner_of(options).solve(pp)
+    with _PLANNING:
+        pp = build_problem(
+            tm.wm,
+            goal_skills(tm, options, task),
+            resolved,
+            name=task.name if task else "goal",
+            robot=plan_robot(tm.wm, task),
+        )
+        return resolved, pp, planner_of(options).solve(pp)
 
 
 def planner_of(options: PlanningOptions) -> Planner:
     """The planner the options ask for."""
     return Planner(options.planner, options.timeout, search=options.search)
+
+
+def plan_robot(wm: WorldModel, task: Task | None) -> str | None:
+    """The robot a plan is for (its own reservations do not keep it from an element)."""
+    if task is None or task.robot is None:
+        return None
+    try:
+        return wm.iri(task.robot)
+    except KeyError:
+        return None
 
 
 def plan_tree(steps: list[PlanStep], wm: WorldModel, name: str = "plan") -> CompositeNode:
@@ -294,25 +320,49 @@ def achieve(
     handle = GoalHandle(goal, describe(resolved, wm.ns.compact))
     skills = goal_skills(tm, options, task)
     handle.excluded = skills.excluded
+    planned_with = {ps.iri for ps in skills.skills.values()}
+    first_offered = {iri: m for iri, m in _offered(tm).items() if iri in planned_with}  # to name the lost ones
     planner = planner_of(options)
-    domain = PlanningDomain(skills, resolved, name=base.name)  # kept for the re-plans
+    robot = plan_robot(wm, task)
+    domain = PlanningDomain(skills, resolved, name=base.name, robot=robot)  # kept for the re-plans
     failures: list[SkillResult] = []
     for attempt_no in range(options.max_replans + 1):
         if goal_holds(resolved, wm):
             return _finish(handle, GoalStatus.REACHED, _reached(handle, attempt_no), failures)
-        started = time.perf_counter()
-        pp = domain.problem(wm)
-        problem_seconds = time.perf_counter() - started
-        plan = planner.solve(pp)
+        if attempt_no:  # a skill manager may have gone (its skills with it) or come back
+            offered_now = goal_skills(tm, options, task, strict=False)
+            if _offers(offered_now) != _offers(skills):
+                skills = offered_now
+                domain = PlanningDomain(skills, resolved, name=base.name, robot=robot)
+        with _PLANNING:
+            started = time.perf_counter()
+            pp = domain.problem(wm)
+            problem_seconds = time.perf_counter() - started
+            plan = planner.solve(pp)
         attempt = Attempt(plan, problem_seconds=problem_seconds)
         handle.attempts.append(attempt)
         if on_plan is not None:
             on_plan(plan)
         if plan.status is not PlanStatus.SOLVED:
             status = GoalStatus.UNREACHABLE if plan.status is PlanStatus.UNSOLVABLE else GoalStatus.TIMEOUT
-            return _finish(handle, status, _unreached(handle, plan, failures, wm), failures)
+            offering = _offered(tm)
+            gone = {iri: ", ".join(m) for iri, m in first_offered.items() if iri not in offering}
+            return _finish(handle, status, _unreached(handle, plan, failures, wm, gone), failures)
+        lost = _lost_step(plan, _offered(tm), wm)
+        if lost is not None:  # its skill manager went away while the plan was made: plan again without it
+            attempt.failure = lost
+            failures.append(lost)
+            continue
         run = plan_task(base, plan.steps, wm, plan_record(handle, plan, wm, failures[-1] if failures else None))
-        report = tm.run(run, trace=_attempt_trace(trace, attempt_no), **run_options)
+        try:
+            report = tm.run(run, trace=_attempt_trace(trace, attempt_no), **run_options)
+        except (TaskFileError, TreeError):
+            lost = _lost_step(plan, _offered(tm), wm)
+            if lost is None:
+                raise
+            attempt.failure = lost  # a manager went away just now, between the check above and the tree's
+            failures.append(lost)
+            continue
         attempt.report = report
         if report.ok and goal_holds(resolved, wm):
             return _finish(handle, GoalStatus.REACHED, _reached(handle, attempt_no), failures)
@@ -349,11 +399,48 @@ def _reached(handle: GoalHandle, attempt: int) -> str:
     return f"reached after {attempt} re-plan(s): {handle.text}"
 
 
-def _unreached(handle: GoalHandle, plan: PlanResult, failures: list[SkillResult], wm: WorldModel) -> str:
+def _offers(skills: PlanningSkills) -> dict[str, tuple[str, str]]:
+    """Planning action -> (skill IRI, the skill manager that runs it): what a domain was built from."""
+    return {name: (ps.iri, ps.manager) for name, ps in skills.skills.items()}
+
+
+def _offered(tm: TaskRunner) -> dict[str, list[str]]:
+    """Skill IRI -> the skill managers that offer it now."""
+    offered: dict[str, list[str]] = {}
+    for entry in tm.skills():
+        offered.setdefault(entry.description.iri, []).append(entry.manager)
+    return offered
+
+
+def _lost_step(plan: PlanResult, offered: dict[str, list[str]], wm: WorldModel) -> SkillResult | None:
+    """The failure of a plan whose step's skill manager no longer offers the skill (it went away)."""
+    for number, step in enumerate(plan.steps, start=1):
+        if step.manager not in offered.get(step.skill.iri, []):
+            return SkillResult(
+                wm.ns.compact(step.skill.iri),
+                SkillStatus.FAILURE,
+                FailureKind.EXECUTION,
+                f"skill manager lost: '{step.manager}' no longer offers {wm.ns.compact(step.skill.iri)} "
+                f"(step {number} of the plan, {step.text})",
+                params=dict(step.params),
+            )
+    return None
+
+
+def _unreached(
+    handle: GoalHandle,
+    plan: PlanResult,
+    failures: list[SkillResult],
+    wm: WorldModel,
+    gone: dict[str, str] | None = None,
+) -> str:
     why = plan.message or plan.status.value
     text = f"the goal cannot be reached from the current world ({why}): {handle.text}"
     if failures:
         text += "; after the failure(s): " + "; ".join(str(f) for f in failures)
+    if gone:
+        lost = ", ".join(f"{wm.ns.compact(iri)} (of the skill manager {m})" for iri, m in sorted(gone.items()))
+        text += f"; the goal may need skills that no skill manager offers any more: {lost}"
     if handle.excluded:
         text += f" (skills left out of planning: {len(handle.excluded)}; `skiros plan` lists them)"
     return text
