@@ -160,7 +160,7 @@ class ScanPlant(_ViewSkill):
 
     def viewpoints(self) -> list[Pose]:
         low, high = q.scan_range(self.wm, self.plant)
-        standoff, step = float(self.params.get("standoff") or 0.65), float(self.params.get("step") or 0.22)
+        standoff, step = float(self.params.get("standoff") or 0.65), float(self.params.get("step") or 0.25)
         if standoff <= 0 or step <= 0:
             raise LookupError(f"ScanPlant: standoff ({standoff}) and step ({step}) must be positive")
         # the first and last views look a little inside the range: the image covers ± ~0.3 m
@@ -205,10 +205,20 @@ class LookAroundTruss(_ViewSkill):
         ]
 
     def stop_early(self) -> bool:
-        """Found: new tomatoes enough for a truss within the prediction's interval."""
+        """Found: new tomatoes within the prediction's interval that make a truss (as the association
+        clusters them: two tomatoes far apart, a truss's ends seen past a leaf, are not one yet) at a
+        height nearer the prediction than every truss already measured (the interval is wide: more
+        of a measured truss, seen past the leaf, is not the missing one)."""
         frame = q.plant_frame(self.wm, self.plant).inverse()
         near = [c for c in self.new_tomatoes if self.prediction.height.contains(frame.transform_point(c)[2], 0.03)]
-        return len(near) >= self.perception.params.min_tomatoes
+        measured = q.truss_measurements(self.wm, self.plant)
+        known = q.measurement_heights(self.wm, self.plant, measured)
+        mean = self.prediction.height.mean
+        for truss in self.perception.cluster(near):
+            z = frame.transform_point(truss.centre)[2]
+            if all(abs(z - mean) < abs(z - k) for k in known):
+                return True
+        return False
 
     def finish(self) -> Outcome:
         outcome = super().finish()
