@@ -1,13 +1,14 @@
 """The kitting skill library (seed 002): detect, localize and verify, pick, place, report, cycle.
 
-Descriptions in ``kitting.owl`` next to this file; implementations in :mod:`.perception`,
+Descriptions in ``kitting_skills.owl`` next to this file (the domain vocabulary is
+``ontology/kitting.owl``); implementations in :mod:`.perception`,
 :mod:`.manipulation` and :mod:`.supervision`; the plannable skills of kitting orders as goals in
 :mod:`.order`.
 """
 
 from pathlib import Path
 
-ONTOLOGY = Path(__file__).with_name("kitting.owl")
+ONTOLOGY = Path(__file__).with_name("kitting_skills.owl")
 
 
 def skills() -> tuple:
