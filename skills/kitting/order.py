@@ -19,7 +19,9 @@ turn that into plans:
   a wrong part at the candidate is reported to the operator (who takes it away) and the part
   element is ``ks:rejected`` (its pre-condition keeps plans off it); a part the gripper lost
   is back on the pallet, and a part a grasp missed may have moved: both are unlocalized
-  again (:class:`RecordLostPart`). Either way its post-condition
+  again; a part the detection left no candidate for (the pallet empty, or every candidate
+  another localized part or a wrong one) is ``ks:missing`` — its pre-condition keeps plans off
+  it too (:class:`RecordLostPart`). Either way its post-condition
   ("the gripper holds the part") fails and the task manager plans again;
 - ``ks:PlacePart`` (:mod:`.manipulation`) is plannable as it is: the planner grounds its
   ``compartment``.
@@ -30,7 +32,15 @@ from __future__ import annotations
 from typing import Any
 
 from skills.common.motion import GRASP_DETECTED
-from skills.kitting.perception import FROM_PERCEPTION, KS, UNLOCALIZED, pallet_top
+from skills.kitting.perception import (
+    CANDIDATE_COUNT,
+    FROM_PERCEPTION,
+    KS,
+    MISSING,
+    UNLOCALIZED,
+    pallet_top,
+    unexplained_candidates,
+)
 from skiros.skill import CompoundSkill, Outcome, Skill
 from skiros.skill.tree_spec import Node, selector, sequence, skill
 from skiros.world import namespaces as ns
@@ -65,11 +75,15 @@ class RecordLostPart(Skill):
     - Localized on the pallet: the fingers may have pushed it (a missed grasp): unlocalized
       again, so the next fetch measures it before it grasps.
 
+    - Unlocalized on the pallet, and the pallet's detection left no candidate that could be it
+      (none at all, or each one another localized part's or a verified wrong part's): it is not
+      there — ``ks:missing``, so plans stop counting on it (and the trace says so).
+
     Unlocalized means without a size too: no obstacle at a stale place (a localization
     measures pose and size again).
 
     Succeeds when it recorded something; fails otherwise, so a fetch that failed for another
-    reason (an empty pallet, a wrong part not reported) still fails."""
+    reason (a view pose out of reach, a wrong part not reported) still fails."""
 
     description = KS + "RecordLostPart"
 
@@ -91,6 +105,14 @@ class RecordLostPart(Skill):
             with wm.transaction() as tx:
                 self._unlocalize(tx, part)
             return self.success(f"the fetch of {name} failed where it lay: to be localized again")
+        unlocalized = wm.parent_of(part) == pallet and wm.property(part, UNLOCALIZED) is True
+        detected = wm.property(pallet, CANDIDATE_COUNT) is not None
+        if unlocalized and detected and not unexplained_candidates(wm, pallet, part):
+            with wm.transaction() as tx:
+                tx.set_property(part, MISSING, True)
+            return self.success(
+                f"{name} is not on {wm.ns.compact(pallet)}: its detection left no candidate for it (marked missing)"
+            )
         return self.failure(f"the fetch of {name} failed (the trace says which step and why)")
 
     @staticmethod

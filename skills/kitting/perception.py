@@ -17,7 +17,9 @@ and write what they measured into the world model — the skills, not the primit
   candidate is verified against that part's template and the localization measures *that*
   element (its pose, size, ``ks:unlocalized false``) instead of creating one; a rejection
   also marks it ``ks:rejected`` (it is not where it was announced). Candidates where another
-  localized part lies are skipped (a part the robot missed is not a new one).
+  localized part lies, and candidates verified wrong already, are skipped (a part the robot
+  missed is not a new one). A rejected candidate is marked ``ks:wrongPart``: the report to the
+  operator names that one, whichever rank it has.
 
 Parts announced by the logistics system (``ks:fromLogistics true``) are knowledge a detection
 does not replace: :class:`DetectParts` leaves them alone.
@@ -40,6 +42,7 @@ KIT = "http://skiros.dev/ontology/kitting.owl#"
 CANDIDATE_COUNT, SUPPORT_HEIGHT, CANDIDATE_RANK = KS + "candidateCount", KS + "supportHeight", KS + "candidateRank"
 WRONG_PART_FOUND, REPORTED_EMPTY = KS + "wrongPartFound", KS + "reportedEmpty"
 FROM_LOGISTICS, UNLOCALIZED, REJECTED = KS + "fromLogistics", KS + "unlocalized", KS + "rejected"
+MISSING, WRONG_PART = KS + "missing", KS + "wrongPart"
 ORDER_TEMPLATE, ORDER_COMPARTMENT = KIT + "orderPartTemplate", KIT + "orderCompartment"
 MEASUREMENT, PART = ns.SKIROS + "Measurement", ns.SKIROS + "Part"
 FROM_PERCEPTION, CONFIDENCE = ns.SKIROS + "fromPerception", ns.SKIROS + "confidence"
@@ -75,6 +78,31 @@ def candidates(wm: Any, pallet: str) -> list[str]:
         c for c in wm.children_of(pallet) if wm.is_a(c, MEASUREMENT) and wm.property(c, CANDIDATE_RANK) is not None
     ]
     return sorted(found, key=lambda c: int(wm.property(c, CANDIDATE_RANK)))
+
+
+def unexplained_candidates(wm: Any, pallet: str, expected: str | None = None) -> list[str]:
+    """The pallet's candidates, first-ranked first, without those where a part the robot already
+    localized on the pallet lies (one it missed, say) — other than ``expected``: an expected part
+    must not be bound to another part's body — and without those it verified as wrong parts."""
+    known = [
+        np.asarray(wm.pose_of(c).position[:2])
+        for c in wm.children_of(pallet)
+        if c != expected
+        and wm.is_a(c, PART)
+        and wm.property(c, FROM_PERCEPTION) is True
+        and wm.property(c, UNLOCALIZED) is not True
+    ]
+    return [
+        cand
+        for cand in candidates(wm, pallet)
+        if wm.property(cand, WRONG_PART) is not True
+        and all(np.linalg.norm(np.asarray(wm.pose_of(cand).position[:2]) - k) > EXPLAINED_RADIUS for k in known)
+    ]
+
+
+def rejected_candidate(wm: Any, pallet: str) -> str | None:
+    """The candidate whose localization verified a wrong part (``ks:wrongPart``), if any."""
+    return next((c for c in candidates(wm, pallet) if wm.property(c, WRONG_PART) is True), None)
 
 
 class DetectParts(Skill):
@@ -167,7 +195,10 @@ class LocalizePart(StepSkill):
             raise StepFailed(f"no candidate on {wm.ns.compact(self.pallet)} (run DetectParts first)")
         self.candidate = found[0]
         if self.expected:
-            self.candidate = self._first_unexplained(found)
+            unexplained = unexplained_candidates(wm, self.pallet, self.expected)
+            if not unexplained:
+                raise StepFailed(f"every candidate on {wm.ns.compact(self.pallet)} is a part already localized")
+            self.candidate = unexplained[0]
             self.template = str(wm.property(self.expected, ns.FROM_TEMPLATE) or "")
             if not self.template:
                 raise StepFailed(f"{wm.ns.compact(self.expected)} has no skiros:fromTemplate: nothing to verify")
@@ -181,24 +212,6 @@ class LocalizePart(StepSkill):
             Step("move the wrist camera above the candidate", self.move_to_view),
             Step("localize", self.localize, False),
         ]
-
-    def _first_unexplained(self, found: list[str]) -> str:
-        """The first candidate that is not a part the robot already localized on the pallet (one
-        it missed, say): an expected part must not be bound to another part's body."""
-        wm = self.wm
-        known = [
-            np.asarray(wm.pose_of(c).position[:2])
-            for c in wm.children_of(self.pallet)
-            if c != self.expected
-            and wm.is_a(c, PART)
-            and wm.property(c, FROM_PERCEPTION) is True
-            and wm.property(c, UNLOCALIZED) is not True
-        ]
-        for cand in found:
-            xy = np.asarray(wm.pose_of(cand).position[:2])
-            if all(np.linalg.norm(xy - k) > EXPLAINED_RADIUS for k in known):
-                return cand
-        raise StepFailed(f"every candidate on {wm.ns.compact(self.pallet)} is a part already localized")
 
     def move_to_view(self) -> Any:
         wm = self.wm
@@ -234,6 +247,7 @@ class LocalizePart(StepSkill):
             with wm.transaction() as tx:
                 tx.set_property(self.pallet, WRONG_PART_FOUND, True)
                 tx.set_property(self.candidate, CONFIDENCE, round(float(run.confidence), 4))
+                tx.set_property(self.candidate, WRONG_PART, True)  # the one to report, wherever it ranks
                 if self.expected:
                     tx.set_property(self.expected, REJECTED, True)
             raise StepFailed(

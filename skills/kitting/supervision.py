@@ -24,7 +24,7 @@ from skills.kitting.perception import (
     ORDER_COMPARTMENT,
     REPORTED_EMPTY,
     WRONG_PART_FOUND,
-    candidates,
+    rejected_candidate,
 )
 from skiros.skill import CompoundSkill, Outcome, Skill
 from skiros.skill.tree_spec import Node, no_fail, repeat_until, selector, sequence, skill
@@ -71,8 +71,7 @@ class ReportToOperator(Skill):
         if kind == "empty_pallet":
             message = f"{wm.ns.compact(pallet)} is empty"
         elif kind == "wrong_part":
-            found = candidates(wm, pallet)
-            element = found[0] if found else None
+            element = rejected_candidate(wm, pallet)  # the one the localization rejected, whatever its rank
             confidence = wm.property(element, CONFIDENCE) if element else None
             if element is not None:
                 position = tuple(float(v) for v in wm.pose_of(element).position)

@@ -167,3 +167,48 @@ def test_the_order_is_kitted_after_a_slipped_grasp_without_wrong_parts(tmp_path:
         assert handle.result.replans == 1 and not tm.simulation.operator.removed
     finally:
         tm.close()
+
+
+TWO_ALTERNATORS = [
+    {
+        "some": {"a1": "kit:Alternator"},
+        "all": [{"relation": "skiros:contain", "subject": ":compartment_a", "object": "$a1"}],
+    },
+    {
+        "some": {"a2": "kit:Alternator"},
+        "all": [{"relation": "skiros:contain", "subject": ":compartment_b", "object": "$a2"}],
+    },
+]
+
+
+def test_an_announced_part_that_is_not_there_is_marked_missing_and_the_goal_reported_unreachable(
+    tmp_path: Path, monkeypatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    # two alternators announced on pallet 1, one really there: the second fetch finds the pallet empty
+    path = _task_file(
+        tmp_path, load=[{"pallet": ":pallet_1", "template": "kit:alternator_model", "count": 1}], goal=TWO_ALTERNATORS
+    )
+    tm, task = TaskManager.from_task_file(path, seed=WRONG_FIRST_SEED, trace=tmp_path / "trace.jsonl")
+    try:
+        report = tm.run(task)
+        handle = report.goal
+        # not "gave up" after every re-plan: the planner stops counting on the missing part
+        assert handle.status is GoalStatus.UNREACHABLE, handle.result.message
+        assert handle.result.replans == 1
+        wm = tm.wm
+        kitted = [
+            p for c in (":compartment_a", ":compartment_b") for p in wm.children_of(c) if wm.is_a(p, "skiros:Part")
+        ]
+        missing = [p for p in (":alternator_1a", ":alternator_1b") if wm.property(p, KS + "missing") is True]
+        assert len(kitted) == 1 and len(missing) == 1 and wm.iri(missing[0]) not in kitted
+        assert wm.parent_of(missing[0]) == wm.iri(":pallet_1")  # still where the logistics system said
+        events = [
+            json.loads(line) for f in sorted(tmp_path.glob("trace*.jsonl")) for line in f.read_text().splitlines()
+        ]
+        assert any(
+            e["event"] == "skill_end" and e["skill"] == "ks:RecordLostPart" and "marked missing" in e["message"]
+            for e in events
+        )
+    finally:
+        tm.close()
