@@ -15,7 +15,8 @@ it. Compute (wall) time and robot (simulated) time are kept apart:
   translation error below 10 % of its diameter, or a wrong part rejected; translation and
   rotation errors of the right parts; the ICP peers from the same initial guesses on the same
   segments (:func:`primitives.perception.icp_peers.run_localization_bench`);
-* grasping a found part — robot time of ``ks:PickPart``; success: the skill succeeded;
+* grasping a found part — robot time of ``ks:PickPart``; success: the skill succeeded; an
+  attempt is a PickPart that started (one whose pre-condition failed never tried to grasp);
 * overall cycle incl. release — robot time of the ``ks:KittingCycle`` runs that kitted a part;
 * wrong-part detections, false rejects of right parts, empty-pallet reports;
 * planning per library move vs OMPL RRTConnect + toppra from scratch for the same start and
@@ -218,37 +219,43 @@ def run_one(
             rec.wall_s = time.perf_counter() - t0
         rec.cleared = bool(report.ok)
         rec.robot_s = float(sim.clock.now()) if hasattr(sim.clock, "now") else math.nan
-        events = read_trace(report.trace)
-        for e in events:
-            if e.get("event") != "skill_end":
-                continue
-            skill, ok = e.get("skill"), e.get("status") == "success"
-            if not ok and skill in (
-                KS + "LocalizePart",
-                KS + "PickPart",
-                KS + "PlacePart",
-                KS + "ReturnHome",
-                KS + "DetectParts",
-            ):
-                rec.failures.append((str(skill), str(e.get("message", ""))))
-            if skill == KS + "PickPart":
-                rec.grasp_ok.append(ok)
-                if ok:
-                    rec.grasp_s.append(float(e.get("sim_duration", math.nan)))
-            elif skill == KS + "PlacePart" and ok:
-                rec.kitted += 1
-            elif skill == KS + "ReportToOperator" and ok and (e.get("params") or {}).get("kind") == "empty_pallet":
-                rec.empty_reported = True
-            elif skill == KS + "KittingCycle":
-                children = [x for x in events if x.get("event") == "skill_end" and x.get("parent") == e.get("id")]
-                placed = any(x.get("skill") == KS + "PlacePart" and x.get("status") == "success" for x in children)
-                picked = any(x.get("skill") == KS + "PickPart" and x.get("started", True) for x in children)
-                if placed:
-                    rec.cycle_s.append(float(e.get("sim_duration", math.nan)))
-                if picked or placed:  # a cycle that tried to kit a part (not a wrong part, not the empty pallet)
-                    rec.cycle_ok.append(placed)
+        count_skill_ends(read_trace(report.trace), rec)
         tm.close()
     return rec
+
+
+def count_skill_ends(events: list[dict[str, Any]], rec: RunRecord) -> None:
+    """Count a run's trace into ``rec``: the failed steps, the grasp attempts (a ``ks:PickPart``
+    that started — its pre-conditions held; one that did not never tried to grasp), the kitted
+    parts, the empty-pallet report and the cycles that tried to kit a part."""
+    for e in events:
+        if e.get("event") != "skill_end":
+            continue
+        skill, ok = e.get("skill"), e.get("status") == "success"
+        if not ok and skill in (
+            KS + "LocalizePart",
+            KS + "PickPart",
+            KS + "PlacePart",
+            KS + "ReturnHome",
+            KS + "DetectParts",
+        ):
+            rec.failures.append((str(skill), str(e.get("message", ""))))
+        if skill == KS + "PickPart" and e.get("started", True):  # a grasp attempt: its pre-conditions held
+            rec.grasp_ok.append(ok)
+            if ok:
+                rec.grasp_s.append(float(e.get("sim_duration", math.nan)))
+        elif skill == KS + "PlacePart" and ok:
+            rec.kitted += 1
+        elif skill == KS + "ReportToOperator" and ok and (e.get("params") or {}).get("kind") == "empty_pallet":
+            rec.empty_reported = True
+        elif skill == KS + "KittingCycle":
+            children = [x for x in events if x.get("event") == "skill_end" and x.get("parent") == e.get("id")]
+            placed = any(x.get("skill") == KS + "PlacePart" and x.get("status") == "success" for x in children)
+            picked = any(x.get("skill") == KS + "PickPart" and x.get("started", True) for x in children)
+            if placed:
+                rec.cycle_s.append(float(e.get("sim_duration", math.nan)))
+            if picked or placed:  # a cycle that tried to kit a part (not a wrong part, not the empty pallet)
+                rec.cycle_ok.append(placed)
 
 
 def run_kitting_bench(
