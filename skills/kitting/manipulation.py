@@ -47,6 +47,9 @@ CARRY_TRACKING = 0.1
 ESCAPE = 0.25
 #: seconds the fingers settle on a part before the grasp is sensed
 SETTLE = 0.3
+#: grasps whose tilts from straight down differ by less than this (rad) are tried in the order
+#: the template lists them (a part resting a little askew must not reorder them)
+TILT_STEP = math.radians(10.0)
 #: how much wider than the held part the fingers open to release it (m)
 RELEASE_OPENING = 0.012
 #: the part's bottom this far above the compartment floor when released (m)
@@ -139,8 +142,8 @@ class PickPart(_ArmSkill):
         for iri, grasp, width, force in grasps_of(wm, self.part):
             for turn in (0.0, math.pi):
                 tcp = part_pose * grasp * Pose.from_xyz_rpy(0.0, 0.0, 0.0, yaw=turn)
-                options.append((_tilt(tcp), iri, tcp, width, force))
-        options.sort(key=lambda o: o[0])
+                options.append((round(_tilt(tcp) / TILT_STEP), iri, tcp, width, force))
+        options.sort(key=lambda o: o[0])  # stable: grasps that tilt alike stay in their listed order
         q0 = self.library.current(None)
         rng = np.random.default_rng(0)
         reasons: list[str] = []
@@ -168,6 +171,7 @@ class PickPart(_ArmSkill):
                 reasons.append(f"{wm.ns.compact(iri)}: the pre-grasp is {checker.explain(q_pre)}")
             else:
                 self.grasp, self.pre, self.width, self.force = iri, pre, width, force
+                self.skipped = reasons
                 break
         else:
             raise StepFailed("no predefined grasp is reachable and collision-free: " + "; ".join(reasons[:4]))
@@ -213,7 +217,8 @@ class PickPart(_ArmSkill):
         detected, width = self.sense(self.gripper)  # still held after the lift?
         if not detected:
             return self.failure(f"the part slipped during the lift (width {1000 * width:.0f} mm)")
-        return self.success(f"grasped {self.wm.ns.compact(self.part)} with {self.wm.ns.compact(self.grasp)}")
+        skipped = f" ({'; '.join(self.skipped)})" if self.skipped else ""
+        return self.success(f"grasped {self.wm.ns.compact(self.part)} with {self.wm.ns.compact(self.grasp)}{skipped}")
 
 
 class PlacePart(_ArmSkill):
