@@ -1,23 +1,30 @@
 """Faults the simulation can inject, to show that a task recovers from them.
 
-``slip_once``: the first time the gripper holds a loaded part (:mod:`devices.sim.pallet_load`)
-and has lifted it 5 cm, the fingers open — the part drops back, as a grasp that slips does.
-Everything after that is physics; the robot learns of it only through its gripper's sensing.
-A task asks for faults in its ``simulation:`` section (``faults: [slip_once]``).
+- ``slip_once``: the first time the gripper holds a loaded part (:mod:`devices.sim.pallet_load`)
+  and has lifted it 5 cm, the fingers open — the part drops back, as a grasp that slips does.
+- ``stop_carry_once``: the first time the gripper has carried a loaded part 30 cm (horizontally)
+  from where it closed on it, the arm stops, as a protective stop does: the move fails with the
+  part in the fingers.
+
+Everything after that is physics; the robot learns of it only through its sensing (the gripper's,
+the arm's motion status). A task asks for faults in its ``simulation:`` section
+(``faults: [slip_once]``).
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
-FAULTS = ("slip_once",)
+FAULTS = ("slip_once", "stop_carry_once")
 
 
-class SlipOnce:
-    """A step listener that opens the gripper once, 5 cm into the first lift of a loaded part."""
+class _OnceWhileHolding:
+    """A step listener that fires once, while the gripper holds a loaded part, when the part has
+    moved far enough from where the gripper closed on it (``moved`` says)."""
 
-    def __init__(self, sim: Any, rise: float = 0.05) -> None:
-        self.sim, self.rise, self.z0, self.fired = sim, rise, None, False
+    def __init__(self, sim: Any) -> None:
+        self.sim, self.start, self.fired = sim, None, False
 
     def before_step(self, t: float) -> None:
         pass
@@ -27,14 +34,52 @@ class SlipOnce:
             return
         held = self.sim.gripper.held_bodies() & {p.body for p in self.sim.pallet_parts if not p.removed}
         if not held:
-            self.z0 = None
+            self.start = None
             return
-        z = self.sim.world.body_pose(min(held)).position[2]
-        if self.z0 is None:
-            self.z0 = z
-        elif z > self.z0 + self.rise:
-            self.sim.gripper.open()
+        position = self.sim.world.body_pose(min(held)).position
+        if self.start is None:
+            self.start = position
+        elif self.moved(self.start, position):
+            self.fire()
             self.fired = True
+
+    def moved(self, start: Any, position: Any) -> bool:
+        raise NotImplementedError
+
+    def fire(self) -> None:
+        raise NotImplementedError
+
+
+class SlipOnce(_OnceWhileHolding):
+    """Opens the gripper once, ``rise`` metres into the first lift of a loaded part."""
+
+    def __init__(self, sim: Any, rise: float = 0.05) -> None:
+        super().__init__(sim)
+        self.rise = rise
+
+    def moved(self, start: Any, position: Any) -> bool:
+        return position[2] > start[2] + self.rise
+
+    def fire(self) -> None:
+        self.sim.gripper.open()
+
+
+class StopCarryOnce(_OnceWhileHolding):
+    """Stops the arm once, when a held loaded part has been carried ``distance`` metres
+    (horizontally) from where the gripper closed on it."""
+
+    def __init__(self, sim: Any, distance: float = 0.3) -> None:
+        super().__init__(sim)
+        self.distance = distance
+
+    def moved(self, start: Any, position: Any) -> bool:
+        return math.dist(position[:2], start[:2]) > self.distance
+
+    def fire(self) -> None:
+        self.sim.arm.stop()
+
+
+LISTENERS = {"slip_once": SlipOnce, "stop_carry_once": StopCarryOnce}
 
 
 def inject(sim: Any, faults: list[str]) -> list[Any]:
@@ -45,10 +90,10 @@ def inject(sim: Any, faults: list[str]) -> list[Any]:
     for name in faults:
         if name not in FAULTS:
             raise SimModelError(f"unknown fault '{name}' (faults: {', '.join(FAULTS)})")
-        listener = SlipOnce(sim)
+        listener = LISTENERS[name](sim)
         sim.world.add_listener(listener)
         listeners.append(listener)
     return listeners
 
 
-__all__ = ["FAULTS", "SlipOnce", "inject"]
+__all__ = ["FAULTS", "SlipOnce", "StopCarryOnce", "inject"]

@@ -218,6 +218,29 @@ class CollisionChecker:
         self._broad_model_data = model.createData()
         self._broadphase = pin.TreeBroadPhaseManager_DynamicAABBTreeCollisionManager(model, geom, self._broad_data)
 
+    def locked_links_box(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The box (lowest and highest corner, in the tool frame) around the geometry of the links
+        on the model's locked joints — a gripper's fingers, as closed as the planning model holds
+        them — or None when the model locks no joint or the tool is not on their joint. Skills size
+        what the real fingers span at an opening from it (the planning model cannot open them)."""
+        model, robot = self.robot.model, self.robot
+        locked = set(robot.locked_joints)
+        tool = model.frames[robot.tool_id]
+        corners = []
+        for g in self._robot_geoms.geometryObjects:
+            frame = model.frames[g.parentFrame]
+            if model.frames[frame.parentFrame].name not in locked or g.parentJoint != tool.parentJoint:
+                continue
+            g.geometry.computeLocalAABB()
+            lo, hi = np.asarray(g.geometry.aabb_local.min_), np.asarray(g.geometry.aabb_local.max_)
+            placement = tool.placement.inverse() * g.placement
+            for corner in itertools.product(*zip(lo, hi, strict=True)):
+                corners.append(placement.rotation @ np.asarray(corner) + placement.translation)
+        if not corners:
+            return None
+        points = np.asarray(corners)
+        return points.min(axis=0), points.max(axis=0)
+
     @property
     def pair_names(self) -> list[tuple[str, str]]:
         """The checked pairs, by geometry name."""

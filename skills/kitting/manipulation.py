@@ -14,18 +14,24 @@ retreats are Cartesian lines (``cartesian_move``); the gripper through ``gripper
 - :class:`PlacePart` — above the first compartment of the kitting order without a part,
   lowered until the part is 4 cm over the floor, released, retreated; the part is then in
   the compartment (aligned with its long side).
+- :class:`PutBackPart` — a held part the kit could not take goes back where it was picked (the
+  pick spot :class:`PickPart` recorded on the pallet: free, the part came from there): above it,
+  lowered until the part is 1 cm over the pallet, released, retreated. Picked afresh in the
+  next cycle, it sits in the fingers as the pick planned — a part that shifted in the fingers
+  (a carry move that stopped) is what makes a placement fail again and again.
 - :class:`ReturnHome` — the library's ``home`` configuration.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Any
 
 import numpy as np
 
 from skills.common.motion import FINGER_WIDTH, GRASP_DETECTED, tcp_offset
-from skills.kitting.perception import KIT, KS, ORDER_COMPARTMENT, size_of
+from skills.kitting.perception import FROM_PERCEPTION, KIT, KS, MEASUREMENT, MEASUREMENT_OF, ORDER_COMPARTMENT, size_of
 from skills.kitting.steps import Pause, Step, StepFailed, StepSkill
 from skiros.skill import Outcome
 from skiros.world import namespaces as ns
@@ -54,7 +60,16 @@ TILT_STEP = math.radians(10.0)
 RELEASE_OPENING = 0.012
 #: the part's bottom this far above the compartment floor when released (m)
 RELEASE_CLEARANCE = 0.04
-__all__ = ["SKILLS", "PickPart", "PlacePart", "ReturnHome", "grasps_of"]
+#: what a compartment's walls take from its outline (m): the world model gives outlines only,
+#: the lab kit's dividers are 5 mm thick
+WALL_ALLOWANCE = 0.005
+#: fingers that do not fit between a compartment's walls at the release opening release the
+#: part with their tips this far above the rim (m)
+RIM_CLEARANCE = 0.01
+#: the part's bottom this far above the pallet when put back (m)
+PUT_BACK_CLEARANCE = 0.01
+PICK_SPOT = "pick spot"
+__all__ = ["SKILLS", "PickPart", "PlacePart", "PutBackPart", "ReturnHome", "grasps_of", "pick_spot"]
 
 
 def grasps_of(wm: Any, part: str) -> list[tuple[str, Pose, float, float]]:
@@ -78,6 +93,11 @@ def grasps_of(wm: Any, part: str) -> list[tuple[str, Pose, float, float]]:
     if not out:
         raise StepFailed(f"the template {wm.ns.compact(str(template))} of {wm.ns.compact(part)} has no skiros:Grasp")
     return out
+
+
+def pick_spot(wm: Any, part: str) -> str | None:
+    """The measurement of where ``part`` lay when it was picked (a child of its pallet), if any."""
+    return next((m for m in wm.related_to(MEASUREMENT_OF, part) if wm.label(m) == PICK_SPOT), None)
 
 
 def _tilt(pose: Pose) -> float:
@@ -199,7 +219,16 @@ class PickPart(_ArmSkill):
                 f"the gripper closed on nothing with {self.wm.ns.compact(self.grasp)} (width {1000 * width:.0f} mm)"
             )
             return self.gripper.open(self.gripper_name(), None)
-        with self.wm.transaction() as tx:
+        wm, pallet = self.wm, self.wm.parent_of(self.part)
+        with wm.transaction() as tx:
+            if pallet is not None:  # where it lay: a free spot to put it back if the kit cannot take it
+                tx.add_element(
+                    MEASUREMENT,
+                    label=PICK_SPOT,
+                    parent=pallet,
+                    pose=wm.pose_of(self.part, pallet),
+                    relations=[(MEASUREMENT_OF, self.part)],
+                )
             tx.reparent(self.part, self.params["gripper"], relation=ns.CONTAIN)
         return None
 
@@ -221,7 +250,66 @@ class PickPart(_ArmSkill):
         return self.success(f"grasped {self.wm.ns.compact(self.part)} with {self.wm.ns.compact(self.grasp)}{skipped}")
 
 
-class PlacePart(_ArmSkill):
+class _Release(_ArmSkill):
+    """Shared: carry the held part above where it goes, lower it, open just past it, release it
+    into ``self.container`` (the world model), retreat (a retreat that stops is noted: the part
+    is down already)."""
+
+    def release_steps(self, above: Pose, drop: float, fall: float, where: str, done: str) -> list[Step]:
+        """``above``: the tool's target (world frame) ``drop`` metres straight above the release;
+        ``fall``: how far the part falls once released (where the world model puts it);
+        ``where`` names it in the steps, ``done`` says what happened in the success message."""
+        self.above = self.in_arm_frame(above)
+        self.fall, self.where, self.done = fall, where, done
+        container, part = self.container, self.part
+        return [
+            Step(f"move above {where}", self.to_above),
+            Step("lower the part", lambda: self.line(self.cartesian, drop, (0.0, 0.0, -1.0), [container], "lower")),
+            Step("open the gripper", self.open_a_little, False),
+            Step("release", self.release, False),
+            Step(
+                "retreat",
+                lambda: self.line(self.cartesian, drop, (0.0, 0.0, 1.0), [container, part], "retreat"),
+                optional=True,
+            ),
+        ]
+
+    def tool_above(self, part_target: Pose, drop: float) -> Pose:
+        """The tool pose (world) ``drop`` above the one that puts the held part at ``part_target``."""
+        part_in_tool = self.wm.pose_of(self.params["gripper"]).inverse() * self.wm.pose_of(self.part)
+        tool = part_target * part_in_tool.inverse()
+        return Pose((tool.position[0], tool.position[1], tool.position[2] + drop), tuple(tool.orientation))  # type: ignore[arg-type]
+
+    def to_above(self) -> Any:
+        self.library.set_scene(self.wm, self.params["arm"])
+        plan = self.library.plan(self.above, slowdown=CARRY_SLOWDOWN)
+        return self.execute(self.library, plan, f"above {self.where}", tracking_tolerance=CARRY_TRACKING)
+
+    def open_a_little(self) -> Any:
+        """Open just past the part: the compartment's walls leave the fingers little room."""
+        _, width = self.gripper.sensing(self.gripper_name())
+        return self.gripper.open(self.gripper_name(), width + RELEASE_OPENING)
+
+    def release(self) -> None:
+        """The part is in the container, where it comes to rest: ``fall`` below the fingers (the
+        fingers, opened, around its upper half — no longer inside its box)."""
+        self.sense(self.gripper)
+        wm = self.wm
+        spot = pick_spot(wm, self.part)
+        held = wm.pose_of(self.part)
+        landed = Pose((held.position[0], held.position[1], held.position[2] - self.fall), tuple(held.orientation))  # type: ignore[arg-type]
+        with wm.transaction() as tx:
+            tx.reparent(self.part, self.container, relation=ns.CONTAIN)
+            tx.set_pose(self.part, landed, frame=wm.root)
+            if spot is not None:
+                tx.remove_element(spot)
+
+    def finish(self) -> Outcome:
+        note = f" ({'; '.join(self.notes)})" if self.notes else ""
+        return self.success(f"{self.done}{note}")
+
+
+class PlacePart(_Release):
     description = KS + "PlacePart"
 
     def prepare(self) -> list[Step]:
@@ -230,38 +318,53 @@ class PlacePart(_ArmSkill):
         self.library, self.cartesian, self.gripper = self.primitives()
         compartment = self.params.get("compartment") or self._free_compartment()
         self.params["compartment"] = compartment
-        self.compartment = compartment
-        # where the part should end: centred, its x along the compartment's, bottom 1 cm over the floor
+        self.container = compartment
+        # where the part should end: centred, its x along the compartment's, its bottom
+        # RELEASE_CLEARANCE over the floor; of the two turns the one the tool tilts least for
         box = size_of(wm, compartment)
         part_size = size_of(wm, self.part)
         c_pose = wm.pose_of(compartment)
-        tool_now = wm.pose_of(self.params["gripper"])
-        part_in_tool = tool_now.inverse() * wm.pose_of(self.part)
         floor = -box[2] / 2 + part_size[2] / 2 + RELEASE_CLEARANCE
-        best = None
-        for turn in (0.0, math.pi):
-            target_part = c_pose * Pose.from_xyz_rpy(0.0, 0.0, floor, yaw=turn)
-            tool = target_part * part_in_tool.inverse()
-            above = Pose((tool.position[0], tool.position[1], tool.position[2] + PLACE_DROP), tuple(tool.orientation))  # type: ignore[arg-type]
-            score = _tilt(tool)
-            if best is None or score < best[0]:
-                best = (score, above)
-        assert best is not None
-        self.above = self.in_arm_frame(best[1])
-        return [
-            Step("move above the compartment", self.to_above),
-            Step(
-                "lower the part",
-                lambda: self.line(self.cartesian, PLACE_DROP, (0.0, 0.0, -1.0), [compartment], "lower the part"),
-            ),
-            Step("open the gripper", self.open_a_little, False),
-            Step("release", self.release, False),
-            Step(  # the part is in the compartment already: a retreat that stops is noted, not a failure
-                "retreat",
-                lambda: self.line(self.cartesian, PLACE_DROP, (0.0, 0.0, 1.0), [compartment, self.part], "retreat"),
-                optional=True,
-            ),
+        aboves = [
+            self.tool_above(c_pose * Pose.from_xyz_rpy(0.0, 0.0, floor, yaw=turn), PLACE_DROP)
+            for turn in (0.0, math.pi)
         ]
+        above = min(aboves, key=_tilt)
+        rise = self._rise_over_rim(above, c_pose, box)
+        above = Pose((above.position[0], above.position[1], above.position[2] + rise), tuple(above.orientation))  # type: ignore[arg-type]
+        name, where = wm.ns.compact(self.part), wm.ns.compact(compartment)
+        done = f"placed {name} into {where}" + (
+            f" (released {100 * rise:.0f} cm higher: the fingers span the walls)" if rise else ""
+        )
+        return self.release_steps(above, PLACE_DROP, RELEASE_CLEARANCE + rise, "the compartment", done)
+
+    def _rise_over_rim(self, above: Pose, c_pose: Pose, box: tuple[float, float, float]) -> float:
+        """How much higher (m) to release so the fingers, opened to release the part, stay clear
+        of the compartment's walls: 0 when they fit between them, else enough to lift their tips
+        RIM_CLEARANCE over the rim (the top grasp of an alternator spans a 14 cm compartment)."""
+        fingers = self.cartesian.checker.locked_links_box()
+        if fingers is None:
+            return 0.0
+        lo, hi = (np.array(v, dtype=float) for v in fingers)
+        _, width = self.gripper.sensing(self.gripper_name())
+        half_span = (width + RELEASE_OPENING) / 2 + max(hi[1], -lo[1])  # parallel fingers close along the tool's y
+        lo[1], hi[1] = -half_span, half_span
+        release = Pose(
+            (above.position[0], above.position[1], above.position[2] - PLACE_DROP),
+            tuple(above.orientation),  # type: ignore[arg-type]
+        )
+        local = np.array(
+            [
+                (c_pose.inverse() * release).transform_point(tuple(c))
+                for c in itertools.product(*zip(lo, hi, strict=True))
+            ]
+        )
+        inside = (np.abs(local[:, 0]) <= box[0] / 2 - WALL_ALLOWANCE) & (
+            np.abs(local[:, 1]) <= box[1] / 2 - WALL_ALLOWANCE
+        )
+        if inside.all():
+            return 0.0
+        return max(0.0, box[2] / 2 + RIM_CLEARANCE - float(local[:, 2].min()))
 
     def _free_compartment(self) -> str:
         wm, order = self.wm, self.params["order"]
@@ -273,37 +376,44 @@ class PlacePart(_ArmSkill):
                 return c
         raise StepFailed(f"the kit is full: every compartment of {wm.ns.compact(order)} holds a part")
 
-    def to_above(self) -> Any:
-        self.library.set_scene(self.wm, self.params["arm"])
-        plan = self.library.plan(self.above, slowdown=CARRY_SLOWDOWN)
-        return self.execute(self.library, plan, "above the compartment", tracking_tolerance=CARRY_TRACKING)
 
-    def open_a_little(self) -> Any:
-        """Open just past the part: the compartment's walls leave the fingers little room."""
-        _, width = self.gripper.sensing(self.gripper_name())
-        return self.gripper.open(self.gripper_name(), width + RELEASE_OPENING)
+class PutBackPart(_Release):
+    description = KS + "PutBackPart"
+
+    def prepare(self) -> list[Step]:
+        wm = self.wm
+        self.part = self.params["part"]
+        self.library, self.cartesian, self.gripper = self.primitives()
+        spot = pick_spot(wm, self.part)
+        if spot is None:
+            raise StepFailed(f"where {wm.ns.compact(self.part)} was picked is not known: no pick spot")
+        self.container = wm.parent_of(spot)
+        above = self.tool_above(wm.pose_of(spot) * Pose((0.0, 0.0, PUT_BACK_CLEARANCE)), LIFT)
+        name, where = wm.ns.compact(self.part), wm.ns.compact(self.container)
+        return self.release_steps(above, LIFT, PUT_BACK_CLEARANCE, "the pick spot", f"put {name} back on {where}")
 
     def release(self) -> None:
-        self.sense(self.gripper)
-        with self.wm.transaction() as tx:
-            tx.reparent(self.part, self.compartment, relation=ns.CONTAIN)
-
-    def finish(self) -> Outcome:
-        note = f" ({'; '.join(self.notes)})" if self.notes else ""
-        return self.success(f"placed {self.wm.ns.compact(self.part)} into {self.wm.ns.compact(self.compartment)}{note}")
+        super().release()
+        with self.wm.transaction() as tx:  # on the pallet as a perceived part: the next detection replaces it
+            tx.set_property(self.part, FROM_PERCEPTION, True)
 
 
 class ReturnHome(_ArmSkill):
     description = KS + "ReturnHome"
 
     def prepare(self) -> list[Step]:
-        self.library, self.cartesian, _ = self.primitives()
+        self.library, self.cartesian, self.gripper = self.primitives()
         steps = [Step("return home", self.home)]
         self.library.set_scene(self.wm, self.params["arm"])
         stuck = not self.library.checker.is_valid(self.library.current(None))
         if stuck or self.params.get("escape") in (True, "true"):
-            # after a failed step, or within the clearance of something: straight up first
+            # after a failed step, or within the clearance of something: straight up first — with
+            # empty fingers opened first, so nothing they touch (a part leaning on one) holds them
             steps.insert(0, Step("escape upwards", self.escape, optional=True))
+            if not self.holding():
+                steps.insert(
+                    0, Step("open the gripper", lambda: self.gripper.open(self.gripper_name(), None), False, True)
+                )
         return steps
 
     def escape(self) -> Any:
@@ -319,4 +429,4 @@ class ReturnHome(_ArmSkill):
         return self.execute(library, plan, "the home pose", tracking_tolerance=CARRY_TRACKING if holding else 0.05)
 
 
-SKILLS = (PickPart, PlacePart, ReturnHome)
+SKILLS = (PickPart, PlacePart, PutBackPart, ReturnHome)

@@ -9,7 +9,8 @@
   one fails them, which is what the selectors of the cycle branch on.
 - :class:`KittingCycle` — seed 002's pipeline: detect → localize and verify → pick → place →
   home; an empty pallet, a wrong part or a failed step is reported instead (the cycle fails
-  only when the operator says abort).
+  only when the operator says abort). A part still in the gripper after a failed step is put
+  back where it was picked (and picked afresh by the next cycle) before anything else.
 - :class:`ClearPallet` — cycles until the pallet was reported empty, then checks it was.
 """
 
@@ -134,7 +135,7 @@ class HoldingPart(Skill):
         wm = self.wm
         held = [p for p in wm.children_of(self.params["gripper"]) if wm.is_a(p, ns.SKIROS + "Part")]
         self.params["part"] = held[0]
-        return self.success(f"holding {wm.ns.compact(held[0])}: placing it first")
+        return self.success(f"holding {wm.ns.compact(held[0])}: putting it back first")
 
 
 class KitFull(Skill):
@@ -203,10 +204,18 @@ class KittingCycle(CompoundSkill):
         return sequence(
             no_fail(sequence(skill(KS + "KitFull", remap={"order": "order"}), report("kit_full")), label="kit full?"),
             selector(
-                sequence(  # a placement failed in an earlier cycle: the part is still in the gripper
+                sequence(  # a step failed with the part in the gripper: where it sits in the fingers
+                    # is not known any more — put it back where it was picked, pick it afresh next
+                    # cycle; never look at the pallet (or fall through to a detection) holding it
                     skill(KS + "HoldingPart", remap={"part": "part"}),
-                    skill(KS + "PlacePart", remap={"part": "part", "order": "order"}, label="place the held part"),
-                    skill(KS + "ReturnHome", label="home"),
+                    selector(
+                        sequence(
+                            skill(KS + "PutBackPart", remap={"part": "part"}, label="put the held part back"),
+                            skill(KS + "ReturnHome", label="home"),
+                        ),
+                        sequence(report("failure"), skill(KS + "ReturnHome", escape=True)),
+                        memory=True,
+                    ),
                     label="held part",
                 ),
                 sequence(

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import yaml
 
+from devices.sim.faults import inject
 from devices.sim.pallet_load import on_pallet, part_inside
 from skiros.task.task_manager import TaskManager
 from tests.conftest import REPO
@@ -48,5 +49,48 @@ def test_a_pallet_of_three_parts_one_wrong_is_cleared_into_the_kit_and_reported(
         assert wm.property(":pallet", "ks:reportedEmpty") is True
         png = (tmp_path / "out" / "kitting_box.png").read_bytes()
         assert png[:8] == b"\x89PNG\r\n\x1a\n" and int.from_bytes(png[16:20], "big") == 640  # the kit camera's image
+    finally:
+        tm.close()
+
+
+def test_a_part_held_after_a_failed_step_is_put_back_and_kitted_without_looking_at_the_pallet(
+    tmp_path: Path, monkeypatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    task = yaml.safe_load((REPO / "tasks" / "kitting_lab.yaml").read_text())
+    task["scene"] = str(REPO / "ontology" / "scenes" / "kitting_experiment.ttl")
+    task["simulation"]["pallet_load"] = [{"template": "kit:alternator_model", "count": 2}]
+    task["sequence"] = task["sequence"][:1]  # clear the pallet, no snapshot
+    path = tmp_path / "kitting.yaml"
+    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    tm, parsed = TaskManager.from_task_file(path, seed=4, trace=tmp_path / "trace.jsonl")
+    try:
+        stop = inject(tm.simulation, ["stop_carry_once"])[0]  # the first carry to the kit stops halfway
+        report = tm.run(parsed)
+        events = [json.loads(line) for line in (tmp_path / "trace.jsonl").read_text().splitlines()]
+        ends = [e for e in events if e["event"] == "skill_end"]
+        assert stop.fired
+        assert report.ok, [(e["skill"], e["message"]) for e in ends if e["status"] != "success"][-5:]
+        sim, wm = tm.simulation, tm.wm
+        assert all(any(part_inside(sim.world, p, c) for c in COMPARTMENTS) for p in sim.pallet_parts)
+        kitted = [p for c in COMPARTMENTS for p in wm.children_of(c) if wm.is_a(p, "skiros:Part")]
+        assert len(kitted) == 2 and wm.property(":pallet", "ks:reportedEmpty") is True
+        # the stopped carry left the part in the fingers: it went back on the pallet, once, and
+        # was picked again; no placement of it was tried again from where the fingers held it
+        failed = [e for e in ends if e["status"] != "success" and e["skill"] in ("ks:PickPart", "ks:PlacePart")]
+        assert len(failed) == 1 and "stopped" in failed[0]["message"]
+        assert [e["status"] for e in ends if e["skill"] == "ks:PutBackPart"] == ["success"]
+        assert [e["status"] for e in ends if e["skill"] == "ks:PickPart" and e["started"]] == ["success"] * 3
+        # and no detection or localization ran while the gripper held a part
+        holding, looked = False, []
+        for e in events:
+            if e["event"] == "skill_start" and e["skill"] in ("ks:DetectParts", "ks:LocalizePart") and holding:
+                looked.append(e["skill"])
+            elif e["event"] == "skill_end" and e["status"] == "success":
+                if e["skill"] == "ks:PickPart":
+                    holding = True
+                elif e["skill"] in ("ks:PlacePart", "ks:PutBackPart"):
+                    holding = False
+        assert not looked
     finally:
         tm.close()

@@ -9,8 +9,11 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from devices.sim.pallet_load import true_part_pose
+from devices.sim.pallet_load import part_inside, true_part_pose
+from skiros.skill import sequence, skill
+from skiros.task import Task
 from skiros.task.task_manager import TaskManager
+from skiros.world.pose import Pose
 from tests.conftest import REPO
 
 TASK = {
@@ -63,5 +66,45 @@ def test_the_robot_finds_localizes_and_picks_a_part_it_did_not_know(tmp_path: Pa
         est, true = wm.pose_of(held[0]), true_part_pose(sim.world, lifted[0])
         assert np.linalg.norm(np.subtract(est.position, true.position)) < 0.02
         assert math.degrees(est.distance_to(true)[1]) < 10.0
+    finally:
+        tm.close()
+
+
+def test_a_part_whose_side_is_blocked_is_picked_from_the_top_and_released_over_the_rim(
+    tmp_path: Path, monkeypatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    task = {**TASK, "sequence": TASK["sequence"][:2]}  # detect, localize
+    task["simulation"] = {**TASK["simulation"], "pallet_load": [{"template": "kit:alternator_model", "count": 1}]}
+    path = tmp_path / "localize.yaml"
+    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    tm, parsed = TaskManager.from_task_file(path, seed=2, trace=tmp_path / "trace.jsonl")
+    try:
+        assert tm.run(parsed).ok
+        wm, sim = tm.wm, tm.simulation
+        part = next(p for p in wm.children_of(":pallet") if wm.is_a(p, "skiros:Part"))
+        # a post where the side grasp's fingers would go (past the pulley end): only the top grasp is left
+        post = wm.pose_of(part) * Pose((0.095, 0.0, 0.02))
+        with wm.transaction() as tx:
+            tx.add_element(
+                "skiros:Table",
+                id=":post",
+                pose=Pose(tuple(post.position)),
+                properties={"skiros:sizeX": 0.02, "skiros:sizeY": 0.05, "skiros:sizeZ": 0.16},
+            )
+        sim.world.sync_from_world_model()
+        steps = sequence(skill("ks:PickPart", part=part), skill("ks:PlacePart", part=part, order=":order"))
+        report = tm.run(Task("pick and place", tree=steps), trace=tmp_path / "pick.jsonl")
+        ends = {
+            e["skill"]: e
+            for e in map(json.loads, (tmp_path / "pick.jsonl").read_text().splitlines())
+            if e["event"] == "skill_end"
+        }
+        assert report.ok, {k: v["message"] for k, v in ends.items()}
+        assert "alternator_grasp_top" in ends["ks:PickPart"]["message"]
+        assert "alternator_grasp_side: the grasp is in collision" in ends["ks:PickPart"]["message"]
+        # its fingers span the compartment's 14 cm: released higher, and the part lies in the compartment
+        assert "released" in ends["ks:PlacePart"]["message"] and "higher" in ends["ks:PlacePart"]["message"]
+        assert part_inside(sim.world, sim.pallet_parts[0], ":compartment_a")
     finally:
         tm.close()
