@@ -236,6 +236,7 @@ def count_skill_ends(events: list[dict[str, Any]], rec: RunRecord) -> None:
             KS + "LocalizePart",
             KS + "PickPart",
             KS + "PlacePart",
+            KS + "PutBackPart",
             KS + "ReturnHome",
             KS + "DetectParts",
         ):

@@ -28,7 +28,7 @@ from skills.kitting.perception import (
     rejected_candidate,
 )
 from skiros.skill import CompoundSkill, Outcome, Skill
-from skiros.skill.tree_spec import Node, no_fail, repeat_until, selector, sequence, skill
+from skiros.skill.tree_spec import Node, no_fail, repeat_until, retry, selector, sequence, skill
 from skiros.world import namespaces as ns
 
 KINDS = ("empty_pallet", "wrong_part", "kit_full", "failure")
@@ -201,6 +201,11 @@ class KittingCycle(CompoundSkill):
         def report(kind: str) -> Any:
             return skill(KS + "ReportToOperator", remap=both, kind=kind, label=f"report {kind.replace('_', ' ')}")
 
+        def home_after_failure() -> Any:
+            # straight up first; a way home that stops on something the world model misplaced
+            # (a part the failed step pushed) is tried once more, from higher up
+            return retry(skill(KS + "ReturnHome", escape=True), attempts=2, label="home after a failure")
+
         return sequence(
             no_fail(sequence(skill(KS + "KitFull", remap={"order": "order"}), report("kit_full")), label="kit full?"),
             selector(
@@ -213,7 +218,7 @@ class KittingCycle(CompoundSkill):
                             skill(KS + "PutBackPart", remap={"part": "part"}, label="put the held part back"),
                             skill(KS + "ReturnHome", label="home"),
                         ),
-                        sequence(report("failure"), skill(KS + "ReturnHome", escape=True)),
+                        sequence(report("failure"), home_after_failure()),
                         memory=True,
                     ),
                     label="held part",
@@ -242,7 +247,7 @@ class KittingCycle(CompoundSkill):
                     skill(KS + "ReturnHome"),
                     label="wrong part",
                 ),
-                sequence(report("failure"), skill(KS + "ReturnHome", escape=True), label="failed step"),
+                sequence(report("failure"), home_after_failure(), label="failed step"),
                 memory=True,
                 label="outcome",
             ),
