@@ -20,7 +20,11 @@ from skiros.device.interfaces import OperatorReport
 from skiros.world import namespaces as ns
 
 KIT = "http://skiros.dev/ontology/kitting.owl#"
-COMPARTMENT = KIT + "KitCompartment"
+COMPARTMENT, KITTING_BOX = KIT + "KitCompartment", KIT + "KittingBox"
+
+
+#: how far (m) a part may stick out of the kit's outline and still be in the kit
+KIT_TOLERANCE = 0.02
 
 
 class SimKittingOperator(ScriptedOperator):
@@ -54,13 +58,15 @@ class SimKittingOperator(ScriptedOperator):
             self._extra(report)
 
     def empty_kit(self) -> int:
-        """Take every kitted part away: loaded parts inside a compartment leave the simulation,
-        parts the world model has in a compartment leave the world model. Returns how many."""
+        """Take every kitted part away: loaded parts in the kit — in a compartment, or anywhere in
+        a kitting box (one that came to rest askew on a divider too) — leave the simulation, parts
+        the world model has in a compartment leave the world model. Returns how many."""
         wm = self.world.wm
         compartments = sorted(wm.instances_of(COMPARTMENT))
+        kit = [*compartments, *sorted(wm.instances_of(KITTING_BOX))]
         taken = 0
         for part in self.parts:
-            if not part.removed and any(part_inside(self.world, part, c) for c in compartments):
+            if not part.removed and any(part_inside(self.world, part, c, tolerance=KIT_TOLERANCE) for c in kit):
                 remove_part(self.world, part)
                 self.removed.append(("kit_full", part))
                 taken += 1

@@ -286,9 +286,13 @@ class _Release(_ArmSkill):
         return self.execute(self.library, plan, f"above {self.where}", tracking_tolerance=CARRY_TRACKING)
 
     def open_a_little(self) -> Any:
-        """Open just past the part: the compartment's walls leave the fingers little room."""
+        """Open just past the part: the compartment's walls leave the fingers little room (as
+        wide as the gripper opens when the fingers hold the part that wide already)."""
         _, width = self.gripper.sensing(self.gripper_name())
-        return self.gripper.open(self.gripper_name(), width + RELEASE_OPENING)
+        motion = self.gripper.open(self.gripper_name(), width + RELEASE_OPENING)
+        if motion.done and str(motion.status) == "failed":  # a width the gripper cannot open to
+            motion = self.gripper.open(self.gripper_name(), None)
+        return motion
 
     def release(self) -> None:
         """The part is in the container, where it comes to rest: ``fall`` below the fingers (the

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import yaml
 
-from devices.sim.pallet_load import on_pallet, true_part_pose
+from devices.sim.pallet_load import on_pallet, part_inside, true_part_pose
 from skiros.skill import skill
 from skiros.task import Task, TaskManager
 from skiros.world.pose import Pose
@@ -70,5 +70,22 @@ def test_the_wrong_part_reported_is_the_rejected_candidate_not_the_first(tmp_pat
         assert [(kind, p.name) for kind, p in sim.operator.removed] == [("wrong_part", wrong.name)]
         assert on_pallet(sim.world, sim.pallet_parts, ":pallet") == [right]
         assert not wm.exists(rejected) and wm.property(pallet, KS + "wrongPartFound") is False
+    finally:
+        tm.close()
+
+
+def test_emptying_the_kit_takes_a_part_resting_askew_on_a_divider_too(tmp_path: Path) -> None:
+    tm = _lab(tmp_path)
+    try:
+        wm, sim = tm.wm, tm.simulation
+        part = next(p for p in sim.pallet_parts if p.right)
+        # dropped across the divider of compartments A and C, tilted: in the kit, in no compartment
+        a, c = (wm.pose_of(x).position for x in (":compartment_a", ":compartment_c"))
+        on_divider = Pose(((a[0] + c[0]) / 2, (a[1] + c[1]) / 2, a[2] + 0.1)) * Pose.from_xyz_rpy(0, 0, 0, roll=0.4)
+        sim.world.bc.resetBasePositionAndOrientation(part.body, on_divider.position, on_divider.orientation)
+        sim.clock.advance(1.0)
+        assert not any(part_inside(sim.world, part, x) for x in (":compartment_a", ":compartment_c"))
+        assert sim.operator.empty_kit() == 1
+        assert part.removed and [(kind, p.name) for kind, p in sim.operator.removed] == [("kit_full", part.name)]
     finally:
         tm.close()
