@@ -294,14 +294,17 @@ class _Release(_ArmSkill):
             motion = self.gripper.open(self.gripper_name(), None)
         return motion
 
-    def release(self) -> None:
-        """The part is in the container, where it comes to rest: ``fall`` below the fingers (the
+    def landing(self) -> Pose:
+        """Where the released part comes to rest (world frame): ``fall`` below the fingers (the
         fingers, opened, around its upper half — no longer inside its box)."""
+        held = self.wm.pose_of(self.part)
+        return Pose((held.position[0], held.position[1], held.position[2] - self.fall), tuple(held.orientation))  # type: ignore[arg-type]
+
+    def release(self) -> None:
+        """The part is in the container, where it lands; its pick spot is gone."""
         self.sense(self.gripper)
         wm = self.wm
-        spot = pick_spot(wm, self.part)
-        held = wm.pose_of(self.part)
-        landed = Pose((held.position[0], held.position[1], held.position[2] - self.fall), tuple(held.orientation))  # type: ignore[arg-type]
+        spot, landed = pick_spot(wm, self.part), self.landing()
         with wm.transaction() as tx:
             tx.reparent(self.part, self.container, relation=ns.CONTAIN)
             tx.set_pose(self.part, landed, frame=wm.root)
@@ -391,10 +394,16 @@ class PutBackPart(_Release):
         spot = pick_spot(wm, self.part)
         if spot is None:
             raise StepFailed(f"where {wm.ns.compact(self.part)} was picked is not known: no pick spot")
-        self.container = wm.parent_of(spot)
-        above = self.tool_above(wm.pose_of(spot) * Pose((0.0, 0.0, PUT_BACK_CLEARANCE)), LIFT)
+        self.container, self.spot = wm.parent_of(spot), wm.pose_of(spot)
         name, where = wm.ns.compact(self.part), wm.ns.compact(self.container)
+        if not self.sense(self.gripper)[0]:  # it slipped out of the fingers: it fell back where it was picked
+            self.done = f"{name} had slipped out of the fingers: back on {where}, to be detected again"
+            return [Step("record where it fell", self.release, False)]
+        above = self.tool_above(self.spot * Pose((0.0, 0.0, PUT_BACK_CLEARANCE)), LIFT)
         return self.release_steps(above, LIFT, PUT_BACK_CLEARANCE, "the pick spot", f"put {name} back on {where}")
+
+    def landing(self) -> Pose:
+        return self.spot  # lowered to just over it and released
 
     def release(self) -> None:
         super().release()

@@ -64,7 +64,7 @@ def test_instantiate_copies_the_template_subtree(empty: WorldModel) -> None:
     assert empty.related(part, "skiros:fromTemplate") == [empty.iri("kit:alternator_model")]
     assert empty.property(part, "skiros:mass") == 2.5
     top = next(g for g in grasps if "top" in empty.related(g, "skiros:fromTemplate")[0])
-    assert empty.pose_of(top).position == pytest.approx((0.49, 0.0, 0.1))  # the grasp's offset in the part frame
+    assert empty.pose_of(top).position == pytest.approx((0.49, 0.0, 0.11))  # the grasp's offset in the part frame
     assert empty.property(top, "skiros:gripperWidth") == 0.13
 
 

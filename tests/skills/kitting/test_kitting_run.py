@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
 import yaml
 
 from devices.sim.faults import inject
@@ -53,44 +54,61 @@ def test_a_pallet_of_three_parts_one_wrong_is_cleared_into_the_kit_and_reported(
         tm.close()
 
 
+def _held_while_looking(events: list[dict]) -> list[str]:
+    """The detections and localizations that started while the world model had a part in the
+    gripper (followed through the trace's world-model changes)."""
+    held: set[str] = set()
+    looked = []
+    for e in events:
+        if e["event"] == "skill_start" and e["skill"] in ("ks:DetectParts", "ks:LocalizePart") and held:
+            looked.append(f"{e['skill']} holding {sorted(held)}")
+        for s, p, o in (e.get("changes") or {}).get("added", []):
+            if s == ":gripper" and p == "skiros:contain":
+                held.add(o)
+        for s, p, o in (e.get("changes") or {}).get("removed", []):
+            if s == ":gripper" and p == "skiros:contain":
+                held.discard(o)
+    return looked
+
+
+@pytest.mark.parametrize(
+    ("fault", "recovery"),
+    [
+        ("slip_once", "had slipped out of the fingers"),  # the grasp slips during the lift
+        ("stop_carry_once", "put :Alternator-1 back on :pallet"),  # the carry to the kit stops halfway
+    ],
+)
 def test_a_part_held_after_a_failed_step_is_put_back_and_kitted_without_looking_at_the_pallet(
-    tmp_path: Path, monkeypatch
+    tmp_path: Path, monkeypatch, fault: str, recovery: str
 ) -> None:
     monkeypatch.chdir(tmp_path)
     task = yaml.safe_load((REPO / "tasks" / "kitting_lab.yaml").read_text())
     task["scene"] = str(REPO / "ontology" / "scenes" / "kitting_experiment.ttl")
     task["simulation"]["pallet_load"] = [{"template": "kit:alternator_model", "count": 2}]
     task["sequence"] = task["sequence"][:1]  # clear the pallet, no snapshot
+    task["sequence"][0]["params"]["max_cycles"] = 8
     path = tmp_path / "kitting.yaml"
     path.write_text(yaml.safe_dump(task, sort_keys=False))
     tm, parsed = TaskManager.from_task_file(path, seed=4, trace=tmp_path / "trace.jsonl")
     try:
-        stop = inject(tm.simulation, ["stop_carry_once"])[0]  # the first carry to the kit stops halfway
+        injected = inject(tm.simulation, [fault])[0]
         report = tm.run(parsed)
         events = [json.loads(line) for line in (tmp_path / "trace.jsonl").read_text().splitlines()]
         ends = [e for e in events if e["event"] == "skill_end"]
-        assert stop.fired
+        assert injected.fired
         assert report.ok, [(e["skill"], e["message"]) for e in ends if e["status"] != "success"][-5:]
         sim, wm = tm.simulation, tm.wm
         assert all(any(part_inside(sim.world, p, c) for c in COMPARTMENTS) for p in sim.pallet_parts)
         kitted = [p for c in COMPARTMENTS for p in wm.children_of(c) if wm.is_a(p, "skiros:Part")]
         assert len(kitted) == 2 and wm.property(":pallet", "ks:reportedEmpty") is True
-        # the stopped carry left the part in the fingers: it went back on the pallet, once, and
-        # was picked again; no placement of it was tried again from where the fingers held it
+        # the part the failed step left in the fingers (by the world model) went back on the
+        # pallet, once, and was picked afresh; no placement of it was tried from where it was held
         failed = [e for e in ends if e["status"] != "success" and e["skill"] in ("ks:PickPart", "ks:PlacePart")]
-        assert len(failed) == 1 and "stopped" in failed[0]["message"]
-        assert [e["status"] for e in ends if e["skill"] == "ks:PutBackPart"] == ["success"]
-        assert [e["status"] for e in ends if e["skill"] == "ks:PickPart" and e["started"]] == ["success"] * 3
-        # and no detection or localization ran while the gripper held a part
-        holding, looked = False, []
-        for e in events:
-            if e["event"] == "skill_start" and e["skill"] in ("ks:DetectParts", "ks:LocalizePart") and holding:
-                looked.append(e["skill"])
-            elif e["event"] == "skill_end" and e["status"] == "success":
-                if e["skill"] == "ks:PickPart":
-                    holding = True
-                elif e["skill"] in ("ks:PlacePart", "ks:PutBackPart"):
-                    holding = False
-        assert not looked
+        assert len(failed) == 1
+        assert [recovery in e["message"] for e in ends if e["skill"] == "ks:PutBackPart"] == [True]
+        places = [e["status"] for e in ends if e["skill"] == "ks:PlacePart"]
+        assert places.count("success") == 2 and len(places) == 2 + (fault == "stop_carry_once")
+        # and nothing looked at the pallet while the gripper held a part (it is in the wrist camera's view)
+        assert not _held_while_looking(events)
     finally:
         tm.close()
