@@ -12,8 +12,9 @@ retreats are Cartesian lines (``cartesian_move``); the gripper through ``gripper
   move to the pre-grasp, approach, close, lift. The part goes into the gripper in the world
   model only when the gripper senses the grasp; the post-conditions check exactly that.
 - :class:`PlacePart` — above the first compartment of the kitting order without a part,
-  lowered until the part is 4 cm over the floor, released, retreated; the part is then in
-  the compartment (aligned with its long side).
+  lowered until the part is 4 cm over the floor (or, when the opened fingers would not fit
+  between the compartment's walls, until their tips are 1 cm over its rim), released,
+  retreated; the part is then in the compartment (aligned with its long side), where it lands.
 - :class:`PutBackPart` — a held part the kit could not take goes back where it was picked (the
   pick spot :class:`PickPart` recorded on the pallet: free, the part came from there): above it,
   lowered until the part is 1 cm over the pallet, released, retreated. Picked afresh in the
@@ -255,6 +256,9 @@ class _Release(_ArmSkill):
     into ``self.container`` (the world model), retreat (a retreat that stops is noted: the part
     is down already)."""
 
+    #: properties the released part gets in the world model
+    released: tuple[tuple[str, Any], ...] = ()
+
     def release_steps(self, above: Pose, drop: float, fall: float, where: str, done: str) -> list[Step]:
         """``above``: the tool's target (world frame) ``drop`` metres straight above the release;
         ``fall``: how far the part falls once released (where the world model puts it);
@@ -308,6 +312,8 @@ class _Release(_ArmSkill):
         with wm.transaction() as tx:
             tx.reparent(self.part, self.container, relation=ns.CONTAIN)
             tx.set_pose(self.part, landed, frame=wm.root)
+            for prop, value in self.released:
+                tx.set_property(self.part, prop, value)
             if spot is not None:
                 tx.remove_element(spot)
 
@@ -386,6 +392,8 @@ class PlacePart(_Release):
 
 class PutBackPart(_Release):
     description = KS + "PutBackPart"
+    #: on the pallet as a perceived part: the next detection replaces it
+    released = ((FROM_PERCEPTION, True),)
 
     def prepare(self) -> list[Step]:
         wm = self.wm
@@ -404,11 +412,6 @@ class PutBackPart(_Release):
 
     def landing(self) -> Pose:
         return self.spot  # lowered to just over it and released
-
-    def release(self) -> None:
-        super().release()
-        with self.wm.transaction() as tx:  # on the pallet as a perceived part: the next detection replaces it
-            tx.set_property(self.part, FROM_PERCEPTION, True)
 
 
 class ReturnHome(_ArmSkill):
