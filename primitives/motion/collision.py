@@ -241,6 +241,18 @@ class CollisionChecker:
         points = np.asarray(corners)
         return points.min(axis=0), points.max(axis=0)
 
+    def box_contacts(self, size: tuple[float, float, float], pose: Pose) -> list[str]:
+        """The obstacles (by name) that a free box of ``size`` centred at ``pose`` (arm base
+        frame) touches — for what the planning model does not carry, such as opened fingers."""
+        box, placement = coal.Box(*size), _transform(pose_to_se3(pose))
+        hits = []
+        for ob in self.obstacles:
+            result = coal.CollisionResult()
+            grown = coal.Box(*(np.asarray(ob.size) + 2 * self.padding))
+            if coal.collide(box, placement, grown, _transform(pose_to_se3(ob.pose)), coal.CollisionRequest(), result):
+                hits.append(ob.name)
+        return hits
+
     @property
     def pair_names(self) -> list[tuple[str, str]]:
         """The checked pairs, by geometry name."""
@@ -304,6 +316,10 @@ class CollisionChecker:
             if not self.is_valid(q):
                 return PathCheck(False, len(dense), k, q, tuple(self.contacts(q)))
         return PathCheck(True, len(dense))
+
+
+def _transform(m: pin.SE3) -> coal.Transform3s:
+    return coal.Transform3s(np.asarray(m.rotation), np.asarray(m.translation))
 
 
 def densify(waypoints: np.ndarray, max_step: float = DENSE_STEP) -> np.ndarray:

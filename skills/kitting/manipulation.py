@@ -174,7 +174,7 @@ class PickPart(_ArmSkill):
             ik_grasp = robot.ik(self.tool_for(tcp, robot), q0, seeds=4, rng=rng)
             ik_pre = robot.ik(self.tool_for(pre, robot), ik_grasp.q if ik_grasp.ok else q0, seeds=4, rng=rng)
             if ik_grasp.ok and ik_pre.ok:
-                solved.append((iri, pre, width, force, ik_grasp.q, ik_pre.q))
+                solved.append((iri, tcp, pre, width, force, ik_grasp.q, ik_pre.q))
             else:
                 reasons.append(f"{wm.ns.compact(iri)}: out of reach")
         # the fingers close around the part and may touch what it rests on: the grasp is
@@ -182,14 +182,16 @@ class PickPart(_ArmSkill):
         # (without the library's clearance: a grasp is close to its neighbours by design)
         checker = self.cartesian.checker
         self.cartesian.set_scene(wm, self.params["arm"], ignore=[self.part, *([pallet] if pallet else [])])
-        free_grasp = [checker.is_valid(s[4]) for s in solved]
-        why_grasp = [checker.explain(s[4]) for s in solved]
+        free_grasp = [checker.is_valid(s[5]) for s in solved]
+        why_grasp = [checker.explain(s[5]) for s in solved]
         self.cartesian.set_scene(wm, self.params["arm"], ignore=[self.part])
-        for ok_grasp, why, (iri, pre, width, force, _, q_pre) in zip(free_grasp, why_grasp, solved, strict=True):
+        for ok_grasp, why, (iri, tcp, pre, width, force, _, q_pre) in zip(free_grasp, why_grasp, solved, strict=True):
             if not ok_grasp:
                 reasons.append(f"{wm.ns.compact(iri)}: the grasp is {why}")
             elif not checker.is_valid(q_pre):
                 reasons.append(f"{wm.ns.compact(iri)}: the pre-grasp is {checker.explain(q_pre)}")
+            elif touched := self._opened_fingers_touch(tcp, width, robot):
+                reasons.append(f"{wm.ns.compact(iri)}: the opened fingers would touch {', '.join(touched)}")
             else:
                 self.grasp, self.pre, self.width, self.force = iri, pre, width, force
                 self.skipped = reasons
@@ -197,7 +199,7 @@ class PickPart(_ArmSkill):
         else:
             raise StepFailed("no predefined grasp is reachable and collision-free: " + "; ".join(reasons[:4]))
         return [
-            Step("open the gripper", lambda: self.gripper.open(self.gripper_name(), None), False),
+            Step("open the gripper", lambda: self.gripper.open(self.gripper_name(), self.width), False),
             Step("move to the pre-grasp", self.to_pregrasp),
             Step("approach", lambda: self.line(self.cartesian, APPROACH, None, [self.part], "the grasp")),
             Step("close the gripper", lambda: self.gripper.close(self.gripper_name(), self.force), False),
@@ -205,6 +207,20 @@ class PickPart(_ArmSkill):
             Step("take the part", self.take, False),
             Step("lift", self.lift),
         ]
+
+    def _opened_fingers_touch(self, tcp: Pose, width: float, robot: Any) -> list[str]:
+        """What the fingers, opened to ``width``, touch on their way from the pre-grasp down to
+        the grasp at ``tcp`` (world): the planning model holds them closed, so a neighbour they
+        would push aside is checked here (the scene is the pre-grasp's: without the part)."""
+        fingers = self.cartesian.checker.locked_links_box()
+        if fingers is None:
+            return []
+        lo, hi = (np.array(v, dtype=float) for v in fingers)
+        half_span = width / 2 + max(hi[1], -lo[1])  # parallel fingers close along the tool's y
+        lo[1], hi[1], lo[2] = -half_span, half_span, lo[2] - APPROACH  # swept along the approach
+        tool = self.tool_for(tcp, robot)  # arm base frame
+        centre = tool * Pose(tuple(float(v) for v in (lo + hi) / 2))  # type: ignore[arg-type]
+        return self.cartesian.checker.box_contacts(tuple(float(v) for v in hi - lo), centre)  # type: ignore[arg-type]
 
     def to_pregrasp(self) -> Any:
         self.library.set_scene(self.wm, self.params["arm"], ignore=[self.part])
@@ -219,7 +235,7 @@ class PickPart(_ArmSkill):
             self.missed = (
                 f"the gripper closed on nothing with {self.wm.ns.compact(self.grasp)} (width {1000 * width:.0f} mm)"
             )
-            return self.gripper.open(self.gripper_name(), None)
+            return self.gripper.open(self.gripper_name(), self.width)
         wm, pallet = self.wm, self.wm.parent_of(self.part)
         with wm.transaction() as tx:
             if pallet is not None:  # where it lay: a free spot to put it back if the kit cannot take it

@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 
 from devices.sim.pallet_load import part_inside, true_part_pose
@@ -70,8 +71,17 @@ def test_the_robot_finds_localizes_and_picks_a_part_it_did_not_know(tmp_path: Pa
         tm.close()
 
 
+@pytest.mark.parametrize(
+    ("post", "why"),
+    [
+        # a tall post past the pulley end, in the way of the whole gripper
+        ((0.095, 0.02, 0.16), "the grasp is in collision"),
+        # a low one, clear of the (closed) planning model, in the way of the opened fingers only
+        ((0.09, -0.015, 0.09), "the opened fingers would touch :post"),
+    ],
+)
 def test_a_part_whose_side_is_blocked_is_picked_from_the_top_and_released_over_the_rim(
-    tmp_path: Path, monkeypatch
+    tmp_path: Path, monkeypatch, post: tuple[float, float, float], why: str
 ) -> None:
     monkeypatch.chdir(tmp_path)
     task = {**TASK, "sequence": TASK["sequence"][:2]}  # detect, localize
@@ -84,13 +94,14 @@ def test_a_part_whose_side_is_blocked_is_picked_from_the_top_and_released_over_t
         wm, sim = tm.wm, tm.simulation
         part = next(p for p in wm.children_of(":pallet") if wm.is_a(p, "skiros:Part"))
         # a post where the side grasp's fingers would go (past the pulley end): only the top grasp is left
-        post = wm.pose_of(part) * Pose((0.095, 0.0, 0.02))
+        x, z, height = post
+        at = wm.pose_of(part) * Pose((x, 0.0, z))
         with wm.transaction() as tx:
             tx.add_element(
                 "skiros:Table",
                 id=":post",
-                pose=Pose(tuple(post.position)),
-                properties={"skiros:sizeX": 0.02, "skiros:sizeY": 0.05, "skiros:sizeZ": 0.16},
+                pose=Pose(tuple(at.position)),
+                properties={"skiros:sizeX": 0.01, "skiros:sizeY": 0.05, "skiros:sizeZ": height},
             )
         sim.world.sync_from_world_model()
         steps = sequence(skill("ks:PickPart", part=part), skill("ks:PlacePart", part=part, order=":order"))
@@ -102,7 +113,7 @@ def test_a_part_whose_side_is_blocked_is_picked_from_the_top_and_released_over_t
         }
         assert report.ok, {k: v["message"] for k, v in ends.items()}
         assert "alternator_grasp_top" in ends["ks:PickPart"]["message"]
-        assert "alternator_grasp_side: the grasp is in collision" in ends["ks:PickPart"]["message"]
+        assert f"alternator_grasp_side: {why}" in ends["ks:PickPart"]["message"]
         # its fingers span the compartment's 14 cm: released higher, and the part lies in the compartment
         assert "released" in ends["ks:PlacePart"]["message"] and "higher" in ends["ks:PlacePart"]["message"]
         assert part_inside(sim.world, sim.pallet_parts[0], ":compartment_a")
