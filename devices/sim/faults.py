@@ -8,7 +8,8 @@
 
 Everything after that is physics; the robot learns of it only through its sensing (the gripper's,
 the arm's motion status). A task asks for faults in its ``simulation:`` section
-(``faults: [slip_once]``).
+(``faults: [slip_once]``; the task-file schema lists the names it accepts); tests call
+:func:`inject`.
 """
 
 from __future__ import annotations
