@@ -4,8 +4,8 @@ Seed 002's robot stops and waits whenever it finds a wrong part or an empty pall
 operator removes the wrong part and says continue". :class:`SimKittingOperator` is that
 person in the simulation, for unattended runs and benchmarks: on ``wrong_part`` it lifts the
 loaded part nearest the reported position off the pallet; on ``kit_full`` it takes the kitted
-parts away (out of the simulation and out of the world model — the kit leaves on its
-trolley); then it says ``continue``. It acts on ground truth, as a person looking at the
+parts out of the simulation (the kit leaves on its trolley); then it says ``continue``. It never
+writes the world model: the robot's report skill drops what the operator took away. It acts on ground truth, as a person looking at the
 pallet would; skills never see it, only its answers.
 """
 
@@ -17,7 +17,6 @@ from devices.operators import ScriptedOperator
 from devices.sim.pallet_load import TruthPart, nearest_part, part_inside, remove_part
 from devices.sim.world import SimWorld
 from skiros.device.interfaces import OperatorReport
-from skiros.world import namespaces as ns
 
 KIT = "http://skiros.dev/ontology/kitting.owl#"
 COMPARTMENT, KITTING_BOX = KIT + "KitCompartment", KIT + "KittingBox"
@@ -40,13 +39,14 @@ class SimKittingOperator(ScriptedOperator):
         answers: Sequence[str] = (),
         on_report: Callable[[OperatorReport], None] | None = None,
     ) -> None:
-        super().__init__(name, answers, on_report=self._act)
+        super().__init__(name, answers, on_report=self.act)
         self.world = world
         self.parts = list(parts)
         self.removed: list[tuple[str, TruthPart]] = []
         self._extra = on_report
 
-    def _act(self, report: OperatorReport) -> None:
+    def act(self, report: OperatorReport) -> None:
+        """What the person does about ``report``: take a wrong part off the pallet, empty a full kit."""
         if report.kind == "wrong_part" and report.position is not None:
             part = nearest_part(self.world, self.parts, report.position)
             if part is not None:
@@ -59,22 +59,17 @@ class SimKittingOperator(ScriptedOperator):
 
     def empty_kit(self) -> int:
         """Take every kitted part away: loaded parts in the kit — in a compartment, or anywhere in
-        a kitting box (one that came to rest askew on a divider too) — leave the simulation, parts
-        the world model has in a compartment leave the world model. Returns how many."""
+        a kitting box (one that came to rest askew on a divider too) — leave the simulation.
+        Returns how many. (The world model learns it from the robot's report: the simulation never
+        writes it — ``ks:ReportToOperator`` drops the kitted parts when the operator says continue.)"""
         wm = self.world.wm
-        compartments = sorted(wm.instances_of(COMPARTMENT))
-        kit = [*compartments, *sorted(wm.instances_of(KITTING_BOX))]
+        kit = [*sorted(wm.instances_of(COMPARTMENT)), *sorted(wm.instances_of(KITTING_BOX))]
         taken = 0
         for part in self.parts:
             if not part.removed and any(part_inside(self.world, part, c, tolerance=KIT_TOLERANCE) for c in kit):
                 remove_part(self.world, part)
                 self.removed.append(("kit_full", part))
                 taken += 1
-        kitted = [p for c in compartments for p in wm.children_of(c) if wm.is_a(p, ns.SKIROS + "Part")]
-        if kitted:
-            with wm.transaction() as tx:
-                for p in kitted:
-                    tx.remove_element(p, recursive=True)
         return taken
 
 

@@ -1,7 +1,7 @@
 """Rendered views of a single part: training views on a sphere cap and a part-on-a-table scene.
 
 :func:`render_training_views` builds a small PyBullet (DIRECT) world that holds only the part's
-mesh at the origin (its part frame), and captures RGB-D frames with :class:`SimRGBDCamera` from
+mesh at the origin (its part frame), and captures RGB-D frames with :class:`~devices.sim.camera.SimRGBDCamera` from
 viewpoints on a sphere cap around it, looking at the origin. The frames' camera poses are in the
 part frame, so the clouds fuse into a model without any registration (the paper's training
 phase, where view poses are known or optimized).
@@ -14,6 +14,7 @@ model. Ground truth (the part's pose) is what the caller put there; perception n
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,6 +22,7 @@ import pybullet as p
 
 from devices.sim.camera import SimRGBDCamera, look_at
 from devices.sim.noise import DepthNoise
+from devices.sim.quiet import quiet_output
 from devices.sim.robot import MODELS_DIR
 from skiros.device.interfaces import CameraIntrinsics, RGBDFrame
 from skiros.world.pose import Pose
@@ -71,7 +73,8 @@ class _Client:
     """A DIRECT pybullet client (the ``world`` a SimRGBDCamera needs)."""
 
     def __init__(self) -> None:
-        self.client = p.connect(p.DIRECT)
+        with quiet_output():
+            self.client = p.connect(p.DIRECT)
 
     def close(self) -> None:
         if self.client >= 0:
@@ -104,7 +107,7 @@ def render_training_views(
         _mesh_body(world.client, Path(mesh), Pose(), PART_RGBA)
         frames = []
         for i, pose in enumerate(sphere_cap_viewpoints(views, radius=radius, min_elevation_deg=min_elevation_deg)):
-            camera = SimRGBDCamera(world, f"train_{i}", lambda pose=pose: pose, intrinsics, noise, seed + i)
+            camera = SimRGBDCamera(world, f"train_{i}", _fixed(pose), intrinsics, noise, seed + i)
             frames.append(camera.capture())
         return frames
     finally:
@@ -164,3 +167,8 @@ __all__ = [
     "resolve_mesh_uri",
     "sphere_cap_viewpoints",
 ]
+
+
+def _fixed(pose: Pose) -> Callable[[], Pose]:
+    """A camera mount that stays at ``pose``."""
+    return lambda: pose

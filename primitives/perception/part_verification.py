@@ -24,7 +24,7 @@ the log-likelihoods,
 1 when every surfel is explained perfectly and nothing is occluded, 0 when nothing is
 explained. :data:`DEFAULT_THRESHOLD` separates right from wrong parts (measured on the kitting
 parts under the Kinect v1 noise model: see tests/primitives/perception/test_part_verification.py
-and ``run_localization_bench``).
+and ``benchmarks.localization``).
 """
 
 from __future__ import annotations
@@ -98,7 +98,7 @@ def _scene_terms(
     q = (scene.mean - t) @ rot
     k = min(s.neighbours, max(1, len(model)))
     dist, idx = model.tree.query(q, k=k, distance_upper_bound=s.radius_factor * res)
-    dist, idx = dist.reshape(n, k), idx.reshape(n, k)
+    dist, idx = np.asarray(dist).reshape(n, k), np.asarray(idx).reshape(n, k)
     valid = np.isfinite(dist)
     idx_safe = np.where(valid, idx, 0)
     valid &= model.bins[idx_safe] == view_bins(view @ rot)[:, None]

@@ -110,6 +110,12 @@ def _tilt(pose: Pose) -> float:
 class _ArmSkill(StepSkill):
     """Shared: the primitives, the TCP offset, tool targets from TCP targets."""
 
+    #: the part the skill handles and the primitives it moves with (set by ``prepare``)
+    part: str
+    library: Any
+    cartesian: Any
+    gripper: Any
+
     def primitives(self) -> tuple[Any, Any, Any]:
         library, cartesian = self.prim("library_motion"), self.prim("cartesian_move")
         library.prepare(self.wm, self.params["arm"])
@@ -220,7 +226,7 @@ class PickPart(_ArmSkill):
         lo[1], hi[1], lo[2] = -half_span, half_span, lo[2] - APPROACH  # swept along the approach
         tool = self.tool_for(tcp, robot)  # arm base frame
         centre = tool * Pose(tuple(float(v) for v in (lo + hi) / 2))  # type: ignore[arg-type]
-        return self.cartesian.checker.box_contacts(tuple(float(v) for v in hi - lo), centre)  # type: ignore[arg-type]
+        return self.cartesian.checker.box_contacts(tuple(float(v) for v in hi - lo), centre)
 
     def to_pregrasp(self) -> Any:
         self.library.set_scene(self.wm, self.params["arm"], ignore=[self.part])
@@ -274,6 +280,8 @@ class _Release(_ArmSkill):
 
     #: properties the released part gets in the world model
     released: tuple[tuple[str, Any], ...] = ()
+    #: where the part is released into (set by ``prepare``)
+    container: str
 
     def release_steps(self, above: Pose, drop: float, fall: float, where: str, done: str) -> list[Step]:
         """``above``: the tool's target (world frame) ``drop`` metres straight above the release;
@@ -418,7 +426,10 @@ class PutBackPart(_Release):
         spot = pick_spot(wm, self.part)
         if spot is None:
             raise StepFailed(f"where {wm.ns.compact(self.part)} was picked is not known: no pick spot")
-        self.container, self.spot = wm.parent_of(spot), wm.pose_of(spot)
+        container = wm.parent_of(spot)
+        if container is None:
+            raise StepFailed(f"the pick spot of {wm.ns.compact(self.part)} is on nothing")
+        self.container, self.spot = container, wm.pose_of(spot)
         name, where = wm.ns.compact(self.part), wm.ns.compact(self.container)
         if not self.sense(self.gripper)[0]:  # it slipped out of the fingers: it fell back where it was picked
             self.done = f"{name} had slipped out of the fingers: back on {where}, to be detected again"

@@ -1,4 +1,6 @@
-"""``skiros demo``: a tour of the world model on the kitting lab scene (the main demo for now)."""
+"""``skiros demo``: a tour of the world model on the kitting lab scene — queries, the spatial tree,
+a pick and a drive, hypotheses, a change the sanity checks refuse, save and reload. (The robot
+demo, ``make demo``, runs a task: ``skiros run tasks/kitting_lab.yaml``.)"""
 
 from __future__ import annotations
 
@@ -8,7 +10,7 @@ from typing import Annotated
 import typer
 from rich.markup import escape
 
-from skiros.cli.common import console, format_pose, load_world
+from skiros.cli.common import EXIT_BAD_INPUT, console, err_console, format_pose, load_world
 from skiros.cli.wm import frame_tree
 from skiros.world import CycleError, Pose, WorldModel
 
@@ -36,7 +38,7 @@ def demo(
     with wm.transaction() as tx:
         tx.reparent(":alternator_1", ":gripper")
     console.print(
-        f"alternator_1 now under {short(wm.parent_of(':alternator_1'))}, world pose kept: "
+        f"alternator_1 now under {short(wm.parent_of(':alternator_1') or 'nothing')}, world pose kept: "
         f"{wm.pose_of(':alternator_1').distance_to(before)[0]:.1e} m moved"
     )
     with wm.transaction() as tx:
@@ -80,7 +82,13 @@ def demo(
     console.print(f"elements before {size}, after {len(wm)}: nothing half-written")
 
     console.rule("[bold]6. save and reload")
-    wm.save(str(out))
+    try:
+        wm.save(str(out))
+    except OSError as exc:
+        err_console.print(
+            f"[red]error:[/red] {escape(str(out))}: cannot write the scene: {escape(exc.strerror or str(exc))}"
+        )
+        raise typer.Exit(EXIT_BAD_INPUT) from None
     again = WorldModel.from_scene(str(out))
     same = set(map(str, again.world_triples())) == set(map(str, wm.world_triples()))
     console.print(f"saved {out} ({len(wm)} elements); reloaded graph identical: {same}")

@@ -53,10 +53,10 @@ def plan(
     finally:
         tm.close()
     wm = tm.wm
-    pddl = problem.problem
+    model = problem.model
     console.print(
-        f"[bold]plan for {escape(repr(task.name))}[/bold] [dim]· {len(pddl.all_objects)} objects · "
-        f"{len(pddl.actions)} actions · {problem.facts} initial facts · {result.planner} "
+        f"[bold]plan for {escape(repr(task.name))}[/bold] [dim]· {len(model.objects)} objects · "
+        f"{len(model.schemas)} actions · {problem.facts} initial facts · {result.planner} "
         f"{result.seconds * 1000:.0f} ms[/dim]"
     )
     if why or not result.ok:
@@ -65,6 +65,10 @@ def plan(
         for action, conditions in sorted(problem.runtime_only.items()):
             for text in conditions:
                 console.print(f"  [dim]{escape(action)}: checked only when it starts: {escape(text)}[/dim]")
+        for note in result.notes:
+            console.print(f"  [dim]no plan in a smaller problem: {escape(note)}[/dim]")
+        if result.restriction:
+            console.print(f"  [dim]planned in the sub-problem {escape(result.restriction)}[/dim]")
     if not result.ok:
         console.print(f"[red]no plan[/red] ({result.status.value}): {escape(result.message)}")
         raise typer.Exit(EXIT_NO_PLAN)
@@ -78,7 +82,7 @@ def plan(
         params = ", ".join(f"{k}={wm.ns.compact(v)}" for k, v in step.params.items())
         table.add_row(str(i), escape(wm.ns.compact(step.skill.iri)), escape(params), escape(step.manager))
     console.print(table)
-    console.print(f"[green]{len(result.steps)} step(s)[/green], validated by unified-planning's plan validator")
+    console.print(f"[green]{len(result.steps)} step(s)[/green], validated (simulated over the whole problem)")
 
 
 def pddl(
@@ -97,7 +101,14 @@ def pddl(
             raise typer.Exit(EXIT_BAD_INPUT)
         options = PlanningOptions.of(task)
         problem = build_problem(tm.wm, goal_skills(tm, options, task), resolve_goal(task.goal, tm.wm), name=task.name)
-        domain_path, problem_path = problem.write_pddl(out)
+        try:
+            domain_path, problem_path = problem.write_pddl(out)
+        except OSError as exc:
+            where = exc.filename or out
+            err_console.print(
+                f"[red]error:[/red] {escape(str(where))}: cannot write the PDDL: {escape(exc.strerror or str(exc))}"
+            )
+            raise typer.Exit(EXIT_BAD_INPUT) from None
     finally:
         tm.close()
     console.print(f"wrote {escape(str(domain_path))} and {escape(str(problem_path))}")

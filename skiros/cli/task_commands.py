@@ -1,7 +1,7 @@
 """``skiros run``, ``skiros skills``, ``skiros tree`` and ``skiros trace show``: tasks from the shell.
 
 Bad input (a task file, scene or skill description that is wrong) raises a
-``WorldModelError`` before anything runs; ``skiros.cli.main`` prints it as
+``SkirosError`` before anything runs; ``skiros.cli.main`` prints it as
 ``error: FILE:LINE: message`` and exits with code 2. A task that runs and fails exits with 1.
 """
 
@@ -10,21 +10,23 @@ from __future__ import annotations
 import dataclasses
 import re
 import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Annotated, Any
 
+import pluggy
 import py_trees
 import typer
 from rich.markup import escape
 from rich.padding import Padding
 from rich.table import Table
-from rich.text import Text
 
 from skiros.cli.common import console, load_world
+from skiros.cli.trace_view import counts_text, plan_lines, render_trace, skill_line, task_header
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager
 from skiros.skill import SkillEntry, SkillManager
 from skiros.skill.conditions import Condition
-from skiros.task import BuiltTask, Task, TaskManager, TaskProgress, TaskReport, read_trace, render_trace
+from skiros.task import BuiltTask, Task, TaskManager, TaskProgress, TaskReport, read_trace
 from skiros.world import Ontology, OntologyCatalog, WorldModel
 
 EXIT_TASK_FAILED = 1
@@ -56,36 +58,94 @@ def run(
     trace: Annotated[
         Path | None, typer.Option("--trace", help="Where to write the trace (default: out/traces/<task>-<time>.jsonl).")
     ] = None,
+    monitor: Annotated[
+        bool, typer.Option("--monitor", help="Show the run on the web monitor (prints its URL).")
+    ] = False,
+    monitor_port: Annotated[int, typer.Option("--monitor-port", help="The monitor's port (0: any free one).")] = 8765,
+    pace: Annotated[
+        float | None, typer.Option("--pace", help="With --monitor: robot seconds per wall second (1: real time).")
+    ] = None,
+    wm_url: Annotated[
+        str | None,
+        typer.Option("--wm", help="Run on the world served at zenoh://HOST:PORT/WORLD, not the task's scene."),
+    ] = None,
+    sim_url: Annotated[
+        str | None,
+        typer.Option("--sim", help="Run on the simulation served at zenoh://HOST:PORT/WORLD (skiros sim serve)."),
+    ] = None,
 ) -> None:
     """Run a task file: check it, tick its tree until it ends, print a summary, write a trace.
 
     Exit code 0 when the task succeeds, 1 when it fails, 2 on bad input (nothing runs)."""
-    tm, task = TaskManager.from_task_file(task_file, seed=seed, trace=trace)
-    report = run_task(tm, task)
+    wm = _connect(wm_url) if wm_url is not None else None
+    simulator = _simulator(sim_url) if sim_url is not None else None
+    tm: TaskManager | None = None
+    try:
+        tm, task = TaskManager.from_task_file(task_file, seed=seed, trace=trace, wm=wm, simulator=simulator)
+        if not monitor:
+            report = run_task(tm, task)
+        else:
+            from skiros.cli.monitor import after_run, run_monitor
+
+            tm.build(task) if task.tree is not None else None  # bad input before the page opens
+            mon, live = run_monitor(tm, task, monitor_port, pace)
+            try:
+                report = run_task(tm, task, watchers=[(live.on_event, live.on_tick)])
+            finally:
+                after_run(mon)
+    finally:
+        if tm is not None:
+            tm.close()
+        if wm is not None:
+            wm.close()
     if not report.ok:
         raise typer.Exit(EXIT_TASK_FAILED)
 
 
-def run_task(tm: TaskManager, task: Task) -> TaskReport:
-    """Run with a live status line and a line per finished skill; print the summary."""
+def _connect(url: str) -> WorldModel:
+    """A replica of the world served at ``url`` (skiros.remote; requests time out, see docs/remote.md)."""
+    from skiros.remote import connect
+
+    return connect(url)
+
+
+def _simulator(url: str) -> Callable[[WorldModel, Task], Any]:
+    """How a run connects to the simulation served at ``url`` (skiros.remote; requests time out, see docs/remote.md)."""
+    from skiros.remote.device_proxies import RemoteSimulation
+
+    return lambda wm, task: RemoteSimulation.for_task(url, wm, task)
+
+
+Watcher = tuple[Callable[[dict[str, Any]], None], Callable[[TaskProgress], None]]
+
+
+def run_task(tm: TaskManager, task: Task, watchers: Sequence[Watcher] = ()) -> TaskReport:
+    """Run with a live status line and a line per finished skill; print the summary.
+
+    A goal-state task prints its plan before running it, and each re-plan with the failure it
+    answers; the task's header is printed once. ``watchers`` get every trace event and tick too
+    (the monitor)."""
     wm = tm.wm
     last_update = [0.0]
+    headed = [False]
     with console.status("checking the task…") as status:
 
         def on_event(event: dict[str, Any]) -> None:
+            for watch_event, _ in watchers:
+                watch_event(event)
             if event["event"] == "task_start":  # the task passed every check; it runs now
-                console.print(
-                    f"[bold]task {escape(repr(task.name))}[/bold] [dim]{escape(short_path(task.path))} · scene "
-                    f"{escape(short_path(task.scene))}"
-                    + (f" · robot {escape(task.robot)}" if task.robot else "")
-                    + (f" · seed {event['seed']}" if event.get("seed") is not None else "")
-                    + f" · {task.clock} clock at {task.rate:g} Hz[/dim]"
-                )
+                if not headed[0]:
+                    console.print(task_header(event))
+                    headed[0] = True
+                for line in plan_lines(event["plan"]) if event.get("plan") else ():
+                    console.print(line)
                 status.update("running…")
             elif event["event"] == "skill_end":
-                console.print(_skill_line(event))
+                console.print(skill_line(event))
 
         def on_tick(progress: TaskProgress) -> None:
+            for _, watch_tick in watchers:
+                watch_tick(progress)
             now = time.perf_counter()
             if now - last_update[0] < 0.05:
                 return
@@ -95,21 +155,6 @@ def run_task(tm: TaskManager, task: Task) -> TaskReport:
         report = tm.run(task, on_tick=on_tick, on_event=on_event)
     print_report(report, wm)
     return report
-
-
-def _skill_line(event: dict[str, Any]) -> Text:
-    mark, style = ("✓", "green") if event["status"] == "success" else ("✗", "red")
-    line = Text("  " + "  " * int(event.get("depth", 0)))
-    line.append(f"{mark} ", style=style)
-    line.append(event["skill"], style="bold")
-    if event.get("node") and event["node"] != event["skill"]:
-        line.append(f" ({event['node']})", style="dim")
-    if event.get("failure"):
-        line.append(f" [{event['failure']}]", style=style)
-    if event.get("message"):
-        line.append(f"  {event['message']}")
-    line.append(f"  {event.get('sim_duration', 0.0):.3f} s", style="dim")
-    return line
 
 
 def _status_text(progress: TaskProgress) -> str:
@@ -129,12 +174,7 @@ def _status_text(progress: TaskProgress) -> str:
 
 def print_report(report: TaskReport, wm: WorldModel) -> None:
     """The result summary of a run."""
-    skills = report.skills
-    counts = f"{skills.get('succeeded', 0)} skill runs succeeded"
-    if skills.get("failed"):
-        counts += f", {skills['failed']} failed"
-    if skills.get("preempted"):
-        counts += f", {skills['preempted']} preempted"
+    counts = counts_text(report.skills)
     timing = f"{report.ticks} ticks, {report.sim_seconds:.3f} s on the task clock, {report.wall_seconds:.3f} s wall"
     if report.ok:
         console.print(f"[bold green]✓ success[/bold green]: {counts}; {timing}")
@@ -149,6 +189,9 @@ def print_report(report: TaskReport, wm: WorldModel) -> None:
                 console.print(f"  condition: {escape(failure.condition.describe())}{escape(iri)}")
             if failure.elements:
                 console.print(f"  elements: {escape(', '.join(wm.ns.compact(e) for e in failure.elements))}")
+    goal = report.goal.result if report.goal is not None else None
+    if goal is not None and report.ok:
+        console.print(f"  [dim]goal:[/dim] {escape(goal.message)}")
     if report.params:
         values = "  ".join(f"{k}={_value(wm, v)}" for k, v in report.params.items())
         console.print(f"  [dim]variables:[/dim] {escape(values)}")
@@ -178,7 +221,7 @@ def skills(
     console.print(f"[dim]{len(entries)} skills[/dim]")
 
 
-def load_all_skills(wm: WorldModel, pm: Any) -> list[SkillEntry]:
+def load_all_skills(wm: WorldModel, pm: pluggy.PluginManager) -> list[SkillEntry]:
     """Every plugin skill, loaded (and so checked against its description) by a manager of its
     own subsystem; skills for any subsystem are listed once, under ``any``."""
     impls = [impl for found in pm.hook.skiros_skills() for impl in (found or ())]
@@ -194,7 +237,7 @@ def load_all_skills(wm: WorldModel, pm: Any) -> list[SkillEntry]:
 def _formal(condition: Condition, wm: WorldModel) -> str:
     """The condition without its label, IRIs compacted (``not gripper skiros:contain some skiros:Part``)."""
     try:
-        bare = dataclasses.replace(condition, label="")  # type: ignore[type-var]
+        bare = dataclasses.replace(condition, label="")  # type: ignore[type-var]  # a dataclass, else TypeError below
     except TypeError:
         return ""
     text = bare.describe()

@@ -9,22 +9,27 @@ one instance of each, bound to the robot's devices, when it is first asked for.
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 from skiros.device.manager import DeviceManager
+from skiros.primitive.errors import PrimitiveError
+from skiros.primitive.feed import PrimitiveFeed
+
+if TYPE_CHECKING:
+    import pluggy
 
 
 class Primitive:
-    """Base class of primitives; ``name`` is how skills ask for it (``ctx.primitives.get(name)``)."""
+    """Base class of primitives; ``name`` is how skills ask for it (``ctx.primitives.get(name)``).
+
+    ``feed`` is where a primitive publishes what it saw and asked (camera images, operator
+    dialogs) for monitors: set by the manager that made it, None for one made by hand."""
 
     name: ClassVar[str] = ""
+    feed: PrimitiveFeed | None = None
 
     def __init__(self, devices: DeviceManager) -> None:
         self.devices = devices
-
-
-class PrimitiveError(LookupError):
-    """A primitive that is not there, or two with one name."""
 
 
 class PrimitiveManager:
@@ -32,6 +37,8 @@ class PrimitiveManager:
 
     def __init__(self, devices: DeviceManager | None = None, primitives: Iterable[type[Primitive]] = ()) -> None:
         self.devices = devices or DeviceManager()
+        #: what this robot's primitives saw and asked (see :mod:`skiros.primitive.feed`)
+        self.feed = PrimitiveFeed()
         self._classes: dict[str, type[Primitive]] = {}
         self._instances: dict[str, Primitive] = {}
         self.load(primitives)
@@ -46,7 +53,7 @@ class PrimitiveManager:
                 )
             self._classes[cls.name] = cls
 
-    def load_plugins(self, pm: Any) -> None:
+    def load_plugins(self, pm: pluggy.PluginManager) -> None:
         """Add the primitives every plugin offers (``skiros_primitives`` hook)."""
         self.load(cls for classes in pm.hook.skiros_primitives() for cls in (classes or ()))
 
@@ -59,6 +66,7 @@ class PrimitiveManager:
                     f"no primitive '{name}' (primitives: {', '.join(sorted(self._classes)) or 'none'})"
                 )
             instance = self._instances[name] = cls(self.devices)
+            instance.feed = self.feed
         return instance
 
     def names(self) -> list[str]:

@@ -16,24 +16,19 @@ from typing import Any
 import py_trees
 from py_trees.common import ParallelPolicy
 
-from skiros.skill.behaviour import (
-    ClockTimeout,
-    CompoundSkillBehaviour,
-    LeafSkillBehaviour,
-    NullRecorder,
-    Recorder,
-    RepeatUntil,
-)
+from skiros.skill.behaviour import CompoundSkillBehaviour, LeafSkillBehaviour, NullRecorder, Recorder
+from skiros.skill.decorators import ClockTimeout, RepeatUntil
 from skiros.skill.description import ParameterSpec, ParameterUsage, SkillDescription
+from skiros.skill.errors import SkillError
 from skiros.skill.scope import Scope
 from skiros.skill.skill import CompoundSkill, Skill, SkillContext
 from skiros.skill.tree_spec import COMPOSITES, CompositeNode, Node, SkillNode, Source
+from skiros.world import Ontology, UnknownNameError
 from skiros.world import namespaces as ns
-from skiros.world.errors import WorldModelError
 from skiros.world.rdf_io import coerce
 
 
-class TreeError(WorldModelError):
+class TreeError(SkillError):
     """A tree that cannot run, with the place it was written."""
 
     def __init__(self, message: str, source: Source | None = None, key: str | None = None):
@@ -74,7 +69,7 @@ class TreeBuilder:
         self._expanding: list[str] = []  # compound skills being expanded, outermost first
 
     def build(self, node: Node, scope: Scope) -> py_trees.behaviour.Behaviour:
-        """The behaviour tree of ``node``, its remaps pointing into ``scope``; raises :class:`TreeError`."""
+        """The behaviour tree of ``node``, its remaps pointing into ``scope``; raises :class:`~skiros.skill.builder.TreeError`."""
         if isinstance(node, SkillNode):
             return self._skill(node, scope)
         if isinstance(node, CompositeNode):
@@ -237,7 +232,7 @@ class TreeBuilder:
                 )
             try:
                 iri = wm.iri(value)
-            except KeyError as exc:
+            except UnknownNameError as exc:
                 raise TreeError(f"parameter '{spec.name}' of {label}: {exc.args[0]}", node.source, spec.name) from None
             if not wm.exists(iri):
                 raise TreeError(
@@ -282,7 +277,7 @@ _NUMBERS = frozenset(
 )
 
 
-def _compatible(onto: Any, a: str, b: str) -> bool:
+def _compatible(onto: Ontology, a: str, b: str) -> bool:
     """Whether values of parameter types ``a`` and ``b`` can share a scope key."""
     a_element, b_element = not a.startswith(ns.XSD), not b.startswith(ns.XSD)
     if a_element != b_element:

@@ -9,11 +9,28 @@ and a world-model subscriber at once. It writes::
     {"event": "skill_start", "id": 1, "parent": null, "depth": 0, "skill": "common:WmPick",
      "node": "common:WmPick", "params": {...}, "tick": 0, "sim_time": 0.0, "wall_time": 0.0001}
     {"event": "skill_end", "id": 1, ..., "started": true, "status": "success", "failure": null,
-     "message": "...", "condition": null, "elements": [], "progress": 1.0,
-     "changes": {"added": [[s, p, o], ...], "removed": [...]}, "summary": ["..."], ...}
+     "message": "...", "condition": null, "elements": [], "handled_by": null, "answered": false,
+     "progress": 1.0, "changes": {"added": [[s, p, o], ...], "removed": [...]}, "summary": ["..."], ...}
     {"event": "wm_change", ...}          # a commit while no skill was running
+    {"event": "tree", "nodes": [{"id": 0, "parent": null, "name": ..., "kind": "sequence", ...}, ...]}
+    {"event": "status", "nodes": {"0": "running", "3": "success"}, "tick": 4, ...}
+    {"event": "operator", "kind": "wrong_part", "message": ..., "answer": null, ...}
     {"event": "task_end", "status": "success", "failure": null, "ticks": 27,
-     "sim_seconds": 0.54, "wall_seconds": 0.01, "summary": {...}}
+     "sim_seconds": 0.54, "wall_seconds": 0.01, "summary": {"skills": {...}, ...}}
+
+A failed skill's ``handled_by`` names the selector, ``repeat_until`` or ``no_fail`` that
+decides on the failure (:func:`~skiros.skill.failure_handling.failure_handler`), and
+``answered`` is true for a *check answered no*: a handled failure of a skill that did nothing
+(it did not start, or it ended in the tick it started without changing the world model), such
+as a selector's guard. ``summary.skills`` counts answered checks apart from failures. A run of
+a goal's plan has ``plan`` in its ``task_start`` (the goal, the attempt, the steps, the failure
+it re-plans after). Rendering is the CLI's (:mod:`skiros.cli.trace_view`).
+
+Version 2 added what a monitor needs to show (and replay) the tree: the ``tree`` event (the
+expanded tree once, before the first tick: :func:`~skiros.task.tree_structure.describe_tree`),
+``status`` events (after a tick, the nodes whose status changed: ``idle``, ``running``,
+``success``, ``failure``), ``tree_node`` (the node's id) in skill events, and ``operator``
+events (a question to the operator, ``answer`` null, and its answer).
 
 Times are seconds since the task started: ``sim_time`` on the task's clock (simulated, or
 the wall clock for ``clock: wall``), ``wall_time`` on the computer's monotonic clock. IRIs
@@ -28,29 +45,29 @@ import datetime as dt
 import json
 import threading
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
 import py_trees
-from rich.console import Group, RenderableType
-from rich.markup import escape
-from rich.text import Text
 
+from skiros.core.clock import Clock
+from skiros.primitive.feed import OperatorExchange, Record
 from skiros.skill.behaviour import SkillRunner
-from skiros.skill.clock import Clock
+from skiros.skill.failure_handling import failure_handler
 from skiros.skill.result import FailureKind, SkillResult, Status
+from skiros.task.errors import TaskError
+from skiros.task.tree_structure import StatusTracker, describe_tree
 from skiros.world import ChangeSet, WorldModel
 from skiros.world import namespaces as ns
-from skiros.world.errors import WorldModelError
 
 TRACE_FORMAT = "skiros-trace"
-TRACE_VERSION = 1
+TRACE_VERSION = 2
 Listener = Callable[[dict[str, Any]], None]
 
 
-class TraceError(WorldModelError):
+class TraceError(TaskError):
     """A trace file that cannot be read: ``path`` and ``line`` say where."""
 
     def __init__(self, message: str, path: str, line: int | None = None):
@@ -58,15 +75,15 @@ class TraceError(WorldModelError):
         super().__init__(f"{path}:{line}: {message}" if line else f"{path}: {message}")
 
 
-def _jsonable(value: Any, compact: Callable[[str], str]) -> Any:
+def jsonable(value: Any, compact: Callable[[str], str]) -> Any:
     if isinstance(value, str):
         return compact(value) if "://" in value or value.startswith("urn:") else value
     if value is None or isinstance(value, (bool, int, float)):
         return value
     if isinstance(value, dict):
-        return {str(k): _jsonable(v, compact) for k, v in value.items()}
+        return {str(k): jsonable(v, compact) for k, v in value.items()}
     if isinstance(value, (list, tuple, set, frozenset)):
-        return [_jsonable(v, compact) for v in value]
+        return [jsonable(v, compact) for v in value]
     return str(value)
 
 
@@ -97,6 +114,7 @@ class _Run:
     order: int
     sim_start: float
     wall_start: float
+    tick: int
     added: list[Any] = field(default_factory=list)
     removed: list[Any] = field(default_factory=list)
 
@@ -114,7 +132,8 @@ class TraceRecorder:
         self.compact = wm.ns.compact
         self.path: Path | None = None
         self.tick = 0
-        self.counts = {"started": 0, "succeeded": 0, "failed": 0, "preempted": 0}
+        #: skill runs: started, succeeded, answered (checks answered no), failed (the others), preempted
+        self.counts = {"started": 0, "succeeded": 0, "answered": 0, "failed": 0, "preempted": 0}
         self.last_failure: SkillResult | None = None
         self._file: IO[str] | None = None
         self._runs: dict[int, _Run] = {}
@@ -125,6 +144,8 @@ class TraceRecorder:
         self._sim0 = clock.now()
         self._wall0 = time.perf_counter()
         self._active = False
+        self._tracker: StatusTracker | None = None
+        self._node_ids: dict[int, int] = {}
 
     # -- times ------------------------------------------------------------------------
     def sim_time(self) -> float:
@@ -150,7 +171,7 @@ class TraceRecorder:
                 "event": "task_start",
                 "format": TRACE_FORMAT,
                 "version": TRACE_VERSION,
-                **_jsonable(header, self.compact),
+                **jsonable(header, self.compact),
                 "started_at": started,
                 "sim_time": 0.0,
                 "wall_time": 0.0,
@@ -171,7 +192,7 @@ class TraceRecorder:
                 "ticks": ticks,
                 "sim_seconds": self.sim_time(),
                 "wall_seconds": self.wall_time(),
-                "summary": {"skills": dict(self.counts), **(_jsonable(extra or {}, self.compact))},
+                "summary": {"skills": dict(self.counts), **(jsonable(extra or {}, self.compact))},
                 "sim_time": self.sim_time(),
                 "wall_time": self.wall_time(),
             }
@@ -183,6 +204,57 @@ class TraceRecorder:
         if self._file is not None:
             self._file.close()
             self._file = None
+
+    def record_tree(self, root: py_trees.behaviour.Behaviour) -> None:
+        """Write the ``tree`` event (the tree's nodes) and follow their statuses from now on."""
+        if not self._active:
+            return
+        records, nodes = describe_tree(root, self.compact, lambda v: jsonable(v, self.compact))
+        self._tracker = StatusTracker(nodes)
+        self._node_ids = {id(n): i for i, n in enumerate(nodes)}
+        self._emit(
+            {
+                "event": "tree",
+                "nodes": records,
+                "tick": self.tick,
+                "sim_time": self.sim_time(),
+                "wall_time": self.wall_time(),
+            }
+        )
+
+    def record_statuses(self) -> None:
+        """Write a ``status`` event with the nodes whose status changed since the last one (none: nothing)."""
+        if not self._active or self._tracker is None:
+            return
+        changed = self._tracker.changes()
+        if changed:
+            self._emit(
+                {
+                    "event": "status",
+                    "nodes": {str(k): v for k, v in changed.items()},
+                    "tick": self.tick,
+                    "sim_time": self.sim_time(),
+                    "wall_time": self.wall_time(),
+                }
+            )
+
+    def observed(self, record: Record) -> None:
+        """A primitive feed's record: operator questions and answers become ``operator`` events."""
+        if not self._active or not isinstance(record, OperatorExchange):
+            return
+        self._emit(
+            {
+                "event": "operator",
+                "kind": record.kind,
+                "message": record.message,
+                "element": self.compact(record.element) if record.element else None,
+                "position": list(record.position) if record.position else None,
+                "answer": record.answer,
+                "tick": self.tick,
+                "sim_time": self.sim_time(),
+                "wall_time": self.wall_time(),
+            }
+        )
 
     def _emit(self, event: dict[str, Any]) -> None:
         if self._file is not None:
@@ -207,6 +279,7 @@ class TraceRecorder:
                 self._order,
                 self.sim_time(),
                 self.wall_time(),
+                self.tick,
             )
             self._runs[id(node)] = run
             self.counts["started"] += 1
@@ -214,11 +287,12 @@ class TraceRecorder:
                 {
                     "event": "skill_start",
                     "id": run.id,
+                    "tree_node": self._node_ids.get(id(node)),
                     "parent": run.parent,
                     "depth": run.depth,
                     "skill": node.skill_name,
                     "node": node.name,
-                    "params": _jsonable(params, self.compact),
+                    "params": jsonable(params, self.compact),
                     "tick": self.tick,
                     "sim_time": run.sim_start,
                     "wall_time": run.wall_start,
@@ -242,11 +316,22 @@ class TraceRecorder:
                     0,
                     self.sim_time(),
                     self.wall_time(),
+                    self.tick,
                 )
+            handler = None
+            if result.status is Status.FAILURE and result.kind is not FailureKind.PREEMPTED:
+                handler = failure_handler(node)
+            # a check answered no: a handled failure that did nothing (did not start, or ended in
+            # the tick it started without changing the world model)
+            answered = handler is not None and (
+                not started or (run.tick == self.tick and not run.added and not run.removed)
+            )
             if result.status is Status.SUCCESS:
                 self.counts["succeeded"] += 1
             elif result.kind is FailureKind.PREEMPTED:
                 self.counts["preempted"] += 1
+            elif answered:
+                self.counts["answered"] += 1
             else:
                 self.counts["failed"] += 1
                 self.last_failure = result
@@ -256,6 +341,7 @@ class TraceRecorder:
                 {
                     "event": "skill_end",
                     "id": run.id,
+                    "tree_node": self._node_ids.get(id(node)),
                     "parent": run.parent,
                     "depth": run.depth,
                     "skill": node.skill_name,
@@ -266,8 +352,10 @@ class TraceRecorder:
                     "message": result.message,
                     "condition": failure["condition"] if failure else None,
                     "elements": failure["elements"] if failure else [],
+                    "handled_by": {"kind": handler.kind.value, "node": handler.node} if handler else None,
+                    "answered": answered,
                     "progress": result.progress,
-                    "params": _jsonable(result.params, self.compact),
+                    "params": jsonable(result.params, self.compact),
                     "changes": {"added": run.added, "removed": run.removed},
                     "summary": summarize_changes(self.wm, run.added, run.removed),
                     "tick": self.tick,
@@ -278,7 +366,7 @@ class TraceRecorder:
                 }
             )
 
-    def _enclosing(self, node: py_trees.behaviour.Behaviour) -> _Run | None:
+    def _enclosing(self, node: py_trees.behaviour.Behaviour | SkillRunner) -> _Run | None:
         """The running skill whose subtree holds ``node`` (its nearest skill ancestor)."""
         parent = node.parent
         while parent is not None:
@@ -313,17 +401,21 @@ class TraceRecorder:
             )
 
     def _triple(self, triple: tuple[str, str, object]) -> list[Any]:
-        s, p, o = triple
-        obj = self.compact(o) if isinstance(o, str) and (p == ns.RDF_TYPE or self._is_object(p)) else _jsonable(o, str)
-        return [self.compact(s), self.compact(p), obj]
+        return compact_triple(self.wm, triple)
 
-    def _is_object(self, predicate: str) -> bool:
-        info = self.wm.ontology.property(predicate)
-        return info is not None and info.kind == "object"
+
+def compact_triple(wm: WorldModel, triple: tuple[str, str, object]) -> list[Any]:
+    """A world-model triple as the trace writes it: IRIs compacted (objects of object properties
+    and types too), literal values as JSON values."""
+    s, p, o = triple
+    compact = wm.ns.compact
+    info = wm.ontology.property(p) if isinstance(o, str) and p != ns.RDF_TYPE else None
+    is_iri = isinstance(o, str) and (p == ns.RDF_TYPE or (info is not None and info.kind == "object"))
+    return [compact(s), compact(p), compact(str(o)) if is_iri else jsonable(o, str)]
 
 
 # -- summaries ---------------------------------------------------------------------------------
-def summarize_changes(wm: WorldModel, added: Iterable[list[Any]], removed: Iterable[list[Any]]) -> list[str]:
+def summarize_changes(wm: WorldModel, added: Iterable[Sequence[Any]], removed: Iterable[Sequence[Any]]) -> list[str]:
     """Readable lines for compacted change triples: moves in the spatial tree, new and removed
     elements, property changes, relations set and cleared; pose updates folded into one line."""
     compact = wm.ns.compact
@@ -364,17 +456,18 @@ def summarize_changes(wm: WorldModel, added: Iterable[list[Any]], removed: Itera
         if (s, p) in before and (s, p) in after:
             lines.append(f"{s} {p}: {before[s, p]!r} → {after[s, p]!r}")
         elif (s, p) in after:
-            lines.append(f"+ {s} {p} {_show(after[s, p])}")
+            lines.append(f"+ {s} {p} {show_value(after[s, p])}")
         else:
-            lines.append(f"- {s} {p} {_show(before[s, p])}")
+            lines.append(f"- {s} {p} {show_value(before[s, p])}")
     return lines
 
 
-def _show(value: Any) -> str:
+def show_value(value: Any) -> str:
+    """A compacted IRI as it is (``:pallet``), anything else as its repr."""
     return value if isinstance(value, str) and ":" in value and " " not in value else repr(value)
 
 
-# -- reading and rendering ---------------------------------------------------------------------
+# -- reading ---------------------------------------------------------------------
 def read_trace(path: str | Path) -> list[dict[str, Any]]:
     """The events of a trace file; raises :class:`TraceError` naming the line of a bad one."""
     file = Path(path)
@@ -384,7 +477,7 @@ def read_trace(path: str | Path) -> list[dict[str, Any]]:
         raise TraceError("no such trace file", str(file)) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise TraceError(f"cannot read the trace: {exc}", str(file)) from None
-    events = []
+    events: list[dict[str, Any]] = []
     for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip():
             continue
@@ -394,107 +487,66 @@ def read_trace(path: str | Path) -> list[dict[str, Any]]:
             raise TraceError(f"not a JSON object: {exc.msg} (column {exc.colno})", str(file), number) from None
         if not isinstance(event, dict) or not isinstance(event.get("event"), str):
             raise TraceError('each line must be a JSON object with an "event" key', str(file), number)
+        if not events and (event["event"] != "task_start" or event.get("format") != TRACE_FORMAT):
+            raise TraceError(
+                f"not a skiros trace: the first event must be a {TRACE_FORMAT} task_start", str(file), number
+            )
+        _check_fields(event, str(file), number)
         events.append(event)
     if not events:
         raise TraceError("the trace is empty", str(file))
-    if events[0]["event"] != "task_start" or events[0].get("format") != TRACE_FORMAT:
-        raise TraceError(f"not a skiros trace: the first event must be a {TRACE_FORMAT} task_start", str(file), 1)
     return events
 
 
-_MARKS = {"success": ("✓", "green"), "failure": ("✗", "red"), "running": ("…", "yellow")}
+#: JSON types of the event fields that readers rely on (bool is not a number here)
+_JSON_TYPES: dict[str, tuple[type, ...]] = {
+    "number": (int, float),
+    "string": (str,),
+    "id": (int, str),
+    "object": (dict,),
+    "list": (list,),
+    "whole number": (int,),
+}
+#: per event kind: field -> (JSON type, required)
+_FIELDS: dict[str, dict[str, tuple[str, bool]]] = {
+    "task_start": {"rate": ("number", False), "params": ("object", False)},
+    "skill_start": {
+        "id": ("id", True),
+        "skill": ("string", True),
+        "sim_time": ("number", True),
+        "params": ("object", True),
+        "depth": ("whole number", False),
+    },
+    "skill_end": {
+        "id": ("id", True),
+        "skill": ("string", True),
+        "status": ("string", True),
+        "sim_time": ("number", True),
+        "sim_duration": ("number", False),
+        "depth": ("whole number", False),
+        "condition": ("object", False),
+        "elements": ("list", False),
+        "summary": ("list", False),
+    },
+    "wm_change": {"sim_time": ("number", True), "summary": ("list", False)},
+    "task_end": {
+        "status": ("string", True),
+        "failure": ("object", False),
+        "summary": ("object", False),
+        "sim_seconds": ("number", False),
+        "wall_seconds": ("number", False),
+    },
+}
 
 
-def _params_text(params: dict[str, Any]) -> str:
-    return "  ".join(f"{k}={_show(v)}" for k, v in params.items())
-
-
-def render_trace(events: list[dict[str, Any]], *, max_changes: int = 6, params: bool = True) -> RenderableType:
-    """A timeline of a trace: one line per skill run (indented by nesting) with its start,
-    duration, outcome and the world-model changes it made; failures with their condition."""
-    head = events[0]
-    lines: list[RenderableType] = []
-    title = Text.from_markup(f"[bold]task {escape(repr(head.get('task', '?')))}[/bold]")
-    facts = [
-        f"file {head['file']}" if head.get("file") else None,
-        f"scene {head['scene']}" if head.get("scene") else None,
-        f"robot {head['robot']}" if head.get("robot") else None,
-        f"seed {head['seed']}" if head.get("seed") is not None else "no seed",
-        f"{head.get('clock', 'simulated')} clock at {head.get('rate', 0):g} Hz",
-        f"started {head['started_at']}" if head.get("started_at") else None,
-    ]
-    title.append("  " + " · ".join(f for f in facts if f), style="dim")
-    lines.append(title)
-    if head.get("params"):
-        lines.append(Text("  variables: " + _params_text(head["params"]), style="dim"))
-    lines.append(Text(f"  {'sim t':>9}  {'took':>8}", style="dim"))
-    starts = {e["id"]: e for e in events if e["event"] == "skill_start"}
-    ended = {e["id"] for e in events if e["event"] == "skill_end"}
-    pad = " " * 23
-
-    def detail(indent: str, text: str, style: str = "dim") -> None:
-        lines.append(Text(f"{pad}{indent}  {text}", style=style))
-
-    for event in events[1:]:
-        kind = event["event"]
-        indent = "  " * int(event.get("depth", 0))
-        if kind == "skill_start" and event["id"] not in ended:
-            line = Text(f"  {event['sim_time']:>8.3f}s  {'':>8}  {indent}")
-            line.append("… ", style="yellow")
-            line.append(event["skill"], style="bold")
-            line.append("  never ended (the run stopped)", style="yellow")
-            lines.append(line)
-        elif kind == "skill_end":
-            start = starts.get(event["id"])
-            t0 = start["sim_time"] if start else event["sim_time"]
-            mark, style = _MARKS.get(event["status"], ("?", "white"))
-            line = Text(f"  {t0:>8.3f}s  {event.get('sim_duration', 0.0):>7.3f}s  {indent}")
-            line.append(f"{mark} ", style=style)
-            line.append(event["skill"], style="bold")
-            if event.get("node") and event["node"] != event["skill"]:
-                line.append(f" ({event['node']})", style="dim")
-            if event.get("failure"):
-                line.append(f"  [{event['failure']}]", style=style)
-            if not event.get("started", True):
-                line.append("  did not start", style=style)
-            if event.get("message"):
-                line.append(f"  {event['message']}", style=None if event["status"] == "success" else style)
-            lines.append(line)
-            shown = start["params"] if start else event.get("params", {})
-            if params and shown:
-                detail(indent, _params_text(shown))
-            if event.get("condition"):
-                cond = event["condition"]
-                iri = f" ({cond['iri']})" if cond.get("iri") else ""
-                detail(indent, f"condition: {cond.get('description')}{iri}", "red")
-            if event.get("elements"):
-                detail(indent, "elements: " + ", ".join(event["elements"]), "red")
-            summary = event.get("summary") or []
-            for change in summary[:max_changes]:
-                detail(indent, f"wm {change}", "cyan")
-            if len(summary) > max_changes:
-                detail(indent, f"wm … and {len(summary) - max_changes} more changes", "cyan")
-        elif kind == "wm_change":
-            line = Text(f"  {event['sim_time']:>8.3f}s  {'':>8}  ", style="cyan")
-            line.append("world model changed outside any skill: " + "; ".join(event.get("summary") or []))
-            lines.append(line)
-        elif kind == "task_end":
-            mark, style = _MARKS.get(event["status"], ("?", "white"))
-            counts = (event.get("summary") or {}).get("skills", {})
-            end = Text(f"{mark} task {event['status']}", style=f"bold {style}")
-            end.append(
-                f"  {event.get('ticks', '?')} ticks, {event.get('sim_seconds', 0):.3f} s "
-                f"{'simulated' if head.get('clock', 'simulated') == 'simulated' else 'on the clock'}, "
-                f"{event.get('wall_seconds', 0):.3f} s wall; skills: {counts.get('succeeded', 0)} succeeded, "
-                f"{counts.get('failed', 0)} failed, {counts.get('preempted', 0)} preempted",
-                style="dim",
-            )
-            lines.append(end)
-            failure = event.get("failure")
-            if failure:
-                lines.append(
-                    Text(f"  {failure['skill']} [{failure.get('kind')}] {failure.get('message', '')}", style=style)
-                )
-    if events[-1]["event"] != "task_end":
-        lines.append(Text("… the trace has no task_end: the run was killed or is still going", style="yellow"))
-    return Group(*lines)
+def _check_fields(event: dict[str, Any], path: str, line: int) -> None:
+    """Raise :class:`TraceError` for a missing field, or one of the wrong JSON type."""
+    kind = event["event"]
+    for name, (json_type, required) in _FIELDS.get(kind, {}).items():
+        value = event.get(name)
+        if value is None:
+            if required:
+                raise TraceError(f'a {kind} event has no "{name}" field', path, line)
+        elif isinstance(value, bool) or not isinstance(value, _JSON_TYPES[json_type]):
+            article = "an" if json_type[0] in "aeiou" else "a"
+            raise TraceError(f'"{name}" of a {kind} event must be {article} {json_type}, not {value!r}', path, line)

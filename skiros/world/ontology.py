@@ -23,7 +23,7 @@ import pyoxigraph as ox
 from skiros.world import namespaces as ns
 from skiros.world.errors import ParseError
 from skiros.world.namespaces import Namespaces
-from skiros.world.rdf_io import ParsedFile, read_rdf, to_python
+from skiros.world.rdf_io import ParsedFile, Value, read_rdf, to_python
 
 PropertyKind = Literal["object", "data", "annotation"]
 
@@ -188,7 +188,7 @@ class Ontology:
         triples: list[ox.Triple] = []
         prefixes: dict[str, str] = {}
         for f in files:
-            triples.extend(f.triples)
+            triples.extend(f.triples)  # type: ignore[arg-type]  # quads of the default graph, read as triples
             for prefix, namespace in f.prefixes.items():
                 if prefix:
                     prefixes.setdefault(prefix, namespace)
@@ -286,7 +286,7 @@ class Ontology:
             if classes and not (ts & _SCHEMA_TYPES):
                 self.individual_types[s] = classes
         # every named subject's statements (types excluded), for templates and skill descriptions
-        self._statements: dict[str, list[tuple[str, object, bool]]] = defaultdict(list)
+        self._statements: dict[str, list[tuple[str, Value, bool]]] = defaultdict(list)
         for t in self.triples:
             if isinstance(t.subject, ox.NamedNode) and t.predicate.value != ns.RDF_TYPE:
                 if isinstance(t.object, ox.NamedNode):
@@ -328,11 +328,11 @@ class Ontology:
     def is_individual(self, iri: str) -> bool:
         return iri in self.individual_types
 
-    def individual_statements(self, iri: str) -> list[tuple[str, object, bool]]:
+    def individual_statements(self, iri: str) -> list[tuple[str, Value, bool]]:
         """(predicate, object, object-is-IRI) of a template individual, types excluded."""
         return list(self._individual_triples.get(iri, ()))
 
-    def statements(self, iri: str) -> list[tuple[str, object, bool]]:
+    def statements(self, iri: str) -> list[tuple[str, Value, bool]]:
         """(predicate, object, object-is-IRI) of any named subject (a class, property or
         individual), types excluded: how classes carry annotations such as skill parameters."""
         return list(self._statements.get(iri, ()))
@@ -340,7 +340,9 @@ class Ontology:
     def template_children(self, iri: str) -> list[tuple[str, str]]:
         """(edge predicate, child) of a template individual's spatial-tree children."""
         return [
-            (p, o) for p, o, is_iri in self._individual_triples.get(iri, ()) if is_iri and p in self.tree_predicates
+            (p, o)
+            for p, o, is_iri in self._individual_triples.get(iri, ())
+            if is_iri and isinstance(o, str) and p in self.tree_predicates
         ]
 
     # -- help for error messages ------------------------------------------------------
@@ -352,10 +354,10 @@ class Ontology:
                 for t in f.triples:
                     if isinstance(t.subject, ox.NamedNode):
                         self._subject_files[t.subject.value] = f
-        f = self._subject_files.get(iri)
-        if f is None:
+        found = self._subject_files.get(iri)
+        if found is None:
             return None, None
-        return f.path, f.subject_line_of(iri) or f.line_of(iri)
+        return found.path, found.subject_line_of(iri) or found.line_of(iri)
 
     def suggest(self, iri: str, kind: str = "class") -> str:
         """' (did you mean X?)' for the closest known class or property name, or ''."""

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from skiros.world import namespaces as ns
 from skiros.world.errors import CycleError, SanityCheckError, UnknownElementError
@@ -23,7 +23,7 @@ if TYPE_CHECKING:
 
 
 class Transaction:
-    """A change in progress. Obtain it from :meth:`WorldModel.transaction`."""
+    """A change in progress. Obtain it from :meth:`skiros.world.world_model.WorldModel.transaction`."""
 
     def __init__(self, wm: WorldModel) -> None:
         self._wm = wm
@@ -45,9 +45,24 @@ class Transaction:
             self._undo.append((True, s, p, o))
             self._touch(s, p, o)
 
+    def add_all_resolved(self, triples: Iterable[tuple[str, str, object]]) -> None:
+        """``add_resolved`` of many statements (a scene being loaded), with the lookups hoisted."""
+        add, undo, touch = self._index.add, self._undo.append, self.touched.add
+        relations = self._wm._object_predicates
+        for s, p, o in triples:
+            if add(s, p, o):
+                undo((True, s, p, o))
+                touch(s)
+                if p in relations:
+                    touch(o)  # type: ignore[arg-type]
+
     def remove_triple(self, s: str, p: str, o: object) -> None:
         """Retract one statement if present."""
         s, p, o = self._resolve(s, p, o)
+        self._remove_resolved(s, p, o)
+
+    def _remove_resolved(self, s: str, p: str, o: object) -> None:
+        """``remove_triple`` of a statement in full IRIs, as the index holds it."""
         if self._index.remove(s, p, o):
             self._undo.append((False, s, p, o))
             self._touch(s, p, o)
@@ -55,13 +70,13 @@ class Transaction:
     def _touch(self, s: str, p: str, o: object) -> None:
         self.touched.add(s)
         if p in self._wm._object_predicates:
-            self.touched.add(o)  # type: ignore[arg-type]
+            self.touched.add(o)  # type: ignore[arg-type]  # the object of an object predicate is an IRI
 
     def _resolve(self, s: str, p: str, o: object) -> tuple[str, str, object]:
         wm = self._wm
         s, p = wm.iri(s), wm.iri(p)
         if p == ns.RDF_TYPE:
-            return s, p, wm.iri(o)  # type: ignore[arg-type]
+            return s, p, wm.iri(o)  # type: ignore[arg-type]  # a class name; iri() refuses a non-string
         info = wm.ontology.property(p)
         if info is None:
             raise SanityCheckError(
@@ -91,7 +106,9 @@ class Transaction:
 
     def net_changes(self) -> tuple[list[tuple[str, str, object]], list[tuple[str, str, object]]]:
         """(added, removed) triples of the transaction, with add-then-remove pairs cancelled."""
-        state: dict[tuple, tuple[bool, tuple[str, str, object]]] = {}
+        if all(entry[0] for entry in self._undo):  # only additions: each one a triple that was not there
+            return [(s, p, o) for _, s, p, o in self._undo], []
+        state: dict[tuple[str, str, type, object], tuple[bool, tuple[str, str, object]]] = {}
         for added, s, p, o in self._undo:
             key = (s, p, type(o), o)
             previous = state.get(key)
@@ -252,22 +269,39 @@ class Transaction:
             node = self._index.parent(node)
         old_parent, old_relation = edge
         pose = wm.pose_of(e, target) if keep_world_pose else self._index.local_pose(e)
-        self.remove_triple(old_parent, old_relation, e)
-        self.add_triple(target, wm.iri(relation) if relation else old_relation, e)
+        self._remove_resolved(old_parent, old_relation, e)
+        if relation:
+            self.add_triple(target, wm.iri(relation), e)  # checked: a known object property
+        else:
+            self.add_resolved(target, old_relation, e)
         self._write_pose(e, pose)
 
     def _write_pose(self, e: str, pose: Pose) -> None:
         try:
+            # lists from a caller become tuples; validated() checks their lengths
             pose = Pose(tuple(pose.position), tuple(pose.orientation)).validated()  # type: ignore[arg-type]
         except (PoseError, TypeError, ValueError) as exc:
             raise SanityCheckError("pose", self._wm.ns.compact(e), str(exc)) from None
+        index, undo = self._index, self._undo
+        changed = False
         for p, v in zip(ns.POSE_PROPERTIES, (*pose.position, *pose.orientation), strict=True):
-            current = self._index.values(e, p)
-            if len(current) == 1 and current[0] == v:
-                continue
-            for old in list(current):
-                self.remove_triple(e, p, old)
-            self.add_triple(e, p, 0.0 if v == 0 else v)
+            v = 0.0 if v == 0 else float(v)  # the values as the ontology types them (xsd:double)
+            current = index.values(e, p)
+            if any(c == v and type(c) is float for c in current):
+                if len(current) == 1:
+                    continue
+                for old in list(current):
+                    if index.remove(e, p, old):
+                        undo.append((False, e, p, old))
+                index.add(e, p, v)
+                undo.append((True, e, p, v))
+            else:
+                for replaced in index.replace_value(e, p, v):
+                    undo.append((False, e, p, replaced))
+                undo.append((True, e, p, v))
+            changed = True
+        if changed:
+            self.touched.add(e)
 
     # -- templates --------------------------------------------------------------------
     def instantiate(
@@ -298,7 +332,9 @@ class Transaction:
         types = onto.most_specific(onto.individual_types[t])
         statements = onto.individual_statements(t)
         template_pose = pose_from_statements(statements)
-        template_label = next((o for p, o, is_iri in statements if p == ns.RDFS_LABEL and not is_iri), None)
+        template_label = next(
+            (o for p, o, is_iri in statements if p == ns.RDFS_LABEL and not is_iri and isinstance(o, str)), None
+        )
         element = self.add_element(
             types[0], label=label or template_label, parent=parent, pose=pose or template_pose, relation=relation, id=id
         )
@@ -318,7 +354,7 @@ class Transaction:
         return element
 
 
-def pose_from_statements(statements: list[tuple[str, Any, bool]]) -> Pose:
+def pose_from_statements(statements: Iterable[tuple[str, object, bool]]) -> Pose:
     """The pose written by a subject's ``skiros:position*`` / ``orientation*`` statements
     (identity for the missing ones), e.g. of a template individual."""
     v = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
@@ -332,7 +368,8 @@ def pose_from_statements(statements: list[tuple[str, Any, bool]]) -> Pose:
 class Change:
     """A change record; ``wm.tell(*changes)`` applies a list of them in one transaction."""
 
-    def apply(self, tx: Transaction) -> Any:
+    def apply(self, tx: Transaction) -> str | None:
+        """Make the change in ``tx``; the id of a new element, else None."""
         raise NotImplementedError
 
 
@@ -343,7 +380,7 @@ class AddElement(Change):
     parent: str | None = None
     pose: Pose | None = None
     id: str | None = None
-    properties: Mapping[str, Any] | None = None
+    properties: Mapping[str, Value | Iterable[Value]] | None = None
 
     def apply(self, tx: Transaction) -> str:
         return tx.add_element(
@@ -364,7 +401,7 @@ class RemoveElement(Change):
 class SetProperty(Change):
     element: str
     property: str
-    value: Any
+    value: Value | Iterable[Value] | None
 
     def apply(self, tx: Transaction) -> None:
         tx.set_property(self.element, self.property, self.value)

@@ -4,6 +4,12 @@ Reads (*ask*) come from in-memory indexes (:mod:`skiros.world.graph_index`); wri
 (*tell*) go through transactions (:mod:`skiros.world.transaction`) with sanity checks
 and rollback; committed triples land in an RDF store (:mod:`skiros.world.store`) for
 SPARQL and persistence. Several world models can live in one process.
+
+A durable store (on disk) gets every commit as it happens. An in-memory store only serves
+SPARQL, so it follows the indexes lazily: a commit records its net changes, and the next
+SPARQL query (or anything else that reads the store) applies what was recorded first —
+turning every changed triple into RDF terms and writing it costs more than the rest of a
+small transaction, and more than parsing, checking and indexing a whole scene.
 """
 
 from __future__ import annotations
@@ -12,22 +18,22 @@ import itertools
 import logging
 import threading
 from collections.abc import Iterable, Iterator
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager
 from itertools import chain
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import pyoxigraph as ox
 
 from skiros.world import namespaces as ns
-from skiros.world.changes import ChangeSet, Subscriber, Subscription
+from skiros.world.changes import ChangeSet, Subscriber, Subscription, Triple
 from skiros.world.element import Element, Relation
-from skiros.world.errors import UnknownElementError
+from skiros.world.errors import UnknownElementError, UnknownNameError
 from skiros.world.graph_index import GraphIndex
-from skiros.world.ontology import Ontology
+from skiros.world.ontology import Ontology, OntologyCatalog
 from skiros.world.pose import Pose
 from skiros.world.rdf_io import Value, to_literal, to_python
-from skiros.world.sanity import check_elements
-from skiros.world.store import ONTOLOGY_GRAPH, WORLD_GRAPH, OxigraphStore, TripleStore
+from skiros.world.sanity import OntologyFacts, check_elements
+from skiros.world.store import ONTOLOGY_GRAPH, WORLD_GRAPH, OxigraphStore, Term, TripleStore
 from skiros.world.transaction import Change, Transaction
 
 if TYPE_CHECKING:
@@ -37,6 +43,9 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 DEFAULT_WORLD_NAMESPACE = "http://skiros.dev/worlds/world#"
+
+#: what :meth:`WorldModel.sparql` gives: ASK a bool, SELECT rows, CONSTRUCT/DESCRIBE (s, p, o) tuples
+SparqlResult = bool | list[dict[str, Value | None]] | list[tuple[Value | None, Value | None, Value | None]]
 
 
 class WorldModel:
@@ -61,8 +70,16 @@ class WorldModel:
         self._object_predicates = frozenset(p for p, info in self.ontology.properties.items() if info.kind == "object")
         self._index = GraphIndex(self._object_predicates, self.ontology.tree_predicates)
         self._datatypes = {p: info.datatype for p, info in self.ontology.properties.items() if info.kind != "object"}
+        self._ontology_facts = OntologyFacts(self.ontology)
         self._nodes: dict[str, ox.NamedNode] = {}
-        self._store: TripleStore = store if store is not None else OxigraphStore()
+        self._raw_store: TripleStore = store if store is not None else OxigraphStore()
+        #: a store on disk takes each commit at once; an in-memory one is brought up to date when read
+        self._durable = bool(getattr(self._raw_store, "durable", True))
+        # commits not yet in an in-memory store: the first as it came (a loaded scene, say), the
+        # later ones merged into their net effect (a triple added and removed again cancels out)
+        self._pending_first: tuple[list[Triple], list[Triple]] | None = None
+        self._pending_net: dict[tuple[str, str, type, object], tuple[bool, Triple]] = {}
+        self._pending_ontology = False
         self._lock = threading.RLock()
         self._tx: Transaction | None = None
         self._tx_owner: int | None = None
@@ -72,14 +89,19 @@ class WorldModel:
         self.revision = 0
         #: statements about the scene file itself (its owl:Ontology header), kept for saving
         self.header: list[ox.Triple] = []
-        self._store.replace_graph(ONTOLOGY_GRAPH, self.ontology.triples)
+        if self._durable:
+            self._raw_store.replace_graph(ONTOLOGY_GRAPH, self.ontology.triples)
+        else:
+            self._pending_ontology = True
         if create_root:
             with self.transaction() as tx:
                 tx.add_element(ns.WORLD, id=namespace + "world", label="world")
 
     # -- names ------------------------------------------------------------------------
     def iri(self, name: str) -> str:
-        """The full IRI of a prefixed name or IRI; raises ``KeyError`` for an unbound prefix."""
+        """The full IRI of a prefixed name or IRI.
+
+        Raises :class:`~skiros.world.errors.UnknownNameError` (a ``KeyError``) for an unbound prefix."""
         return self.ns.expand(name)
 
     def _require(self, name: str) -> str:
@@ -97,36 +119,32 @@ class WorldModel:
                 return candidate
 
     # -- tell -------------------------------------------------------------------------
-    @contextmanager
-    def transaction(self) -> Iterator[Transaction]:
+    def transaction(self) -> AbstractContextManager[Transaction]:
         """A block of changes that commits as a whole or not at all.
 
         Nested blocks join the outer one. Writers from other threads wait for the lock; so do
         readers inside :meth:`reading`. Plain queries do not lock, so a query from another
         thread may observe a transaction in progress.
         """
-        me = threading.get_ident()
-        if self._tx is not None and self._tx_owner == me:
-            yield self._tx
-            return
-        with self._lock:
-            tx = Transaction(self)
-            self._tx, self._tx_owner = tx, me
-            try:
-                yield tx
-                added, removed = tx.net_changes()
-                check_elements(self, tx.touched, added, removed)
-                self._store.apply(WORLD_GRAPH, [self._to_ox(t) for t in added], [self._to_ox(t) for t in removed])
-            except BaseException:
-                tx.rollback()
-                raise
-            finally:
-                self._tx, self._tx_owner = None, None
-            if added or removed:
-                self.revision += 1
-                change = ChangeSet(tuple(added), tuple(removed), self.revision)
-        if added or removed:
-            self._notify(change)
+        return _Commit(self)
+
+    def _commit(self, tx: Transaction) -> ChangeSet | None:
+        """Check a finished transaction and commit it (the caller holds the lock); the change
+        to announce, if any. A failed check rolls it back and raises."""
+        try:
+            added, removed = tx.net_changes()
+            check_elements(self, tx.touched, added, removed)
+            if self._durable:
+                self._raw_store.apply(WORLD_GRAPH, [self._to_ox(t) for t in added], [self._to_ox(t) for t in removed])
+            elif added or removed:
+                self._defer(added, removed)
+        except BaseException:
+            tx.rollback()
+            raise
+        if not (added or removed):
+            return None
+        self.revision += 1
+        return ChangeSet(tuple(added), tuple(removed), self.revision)
 
     @contextmanager
     def reading(self) -> Iterator[WorldModel]:
@@ -139,7 +157,7 @@ class WorldModel:
         with self._lock:
             yield self
 
-    def tell(self, *changes: Change) -> list[Any]:
+    def tell(self, *changes: Change) -> list[str | None]:
         """Apply change records in one transaction; returns what each returned (new ids)."""
         with self.transaction() as tx:
             return [change.apply(tx) for change in changes]
@@ -156,13 +174,59 @@ class WorldModel:
             except Exception:  # a monitor's bug must not undo a committed change
                 log.exception("world-model subscriber %r failed", callback)
 
+    # -- the store ---------------------------------------------------------------------
+    @property
+    def _store(self) -> TripleStore:
+        """The RDF store, up to date with every commit."""
+        if self._pending_first is not None or self._pending_ontology:
+            self._sync_store()
+        return self._raw_store
+
+    @_store.setter
+    def _store(self, store: TripleStore) -> None:
+        """Swap the store (what is pending goes to the old one first)."""
+        if getattr(self, "_raw_store", None) is not None:
+            self._sync_store()
+        self._raw_store = store
+        self._durable = bool(getattr(store, "durable", True))
+
+    def _defer(self, added: list[Triple], removed: list[Triple]) -> None:
+        """Record a commit's changes for the in-memory store, in time proportional to them."""
+        if self._pending_first is None:
+            self._pending_first = (added, removed)
+            return
+        net = self._pending_net
+        for flag, triples in ((False, removed), (True, added)):
+            for t in triples:
+                key = (t[0], t[1], type(t[2]), t[2])
+                previous = net.get(key)
+                if previous is not None and previous[0] != flag:
+                    del net[key]
+                else:
+                    net[key] = (flag, t)
+
+    def _sync_store(self) -> None:
+        with self._lock:
+            store, to_ox = self._raw_store, self._to_ox
+            if self._pending_ontology:
+                store.replace_graph(ONTOLOGY_GRAPH, self.ontology.triples)
+                self._pending_ontology = False
+            if self._pending_first is not None:
+                added, removed = self._pending_first
+                store.apply(WORLD_GRAPH, [to_ox(t) for t in added], [to_ox(t) for t in removed])
+                net = self._pending_net.values()
+                adds, removes = [to_ox(t) for a, t in net if a], [to_ox(t) for a, t in net if not a]
+                if adds or removes:
+                    store.apply(WORLD_GRAPH, adds, removes)
+                self._pending_first, self._pending_net = None, {}
+
     def _to_ox(self, triple: tuple[str, str, object]) -> ox.Triple:
         s, p, o = triple
         node = self._node
         if p == ns.RDF_TYPE or p in self._object_predicates:
-            obj: ox.NamedNode | ox.Literal = node(o)  # type: ignore[arg-type]
+            obj: ox.NamedNode | ox.Literal = node(o)  # type: ignore[arg-type]  # an IRI
         else:
-            obj = to_literal(o, self._datatypes.get(p))  # type: ignore[arg-type]
+            obj = to_literal(o, self._datatypes.get(p))  # type: ignore[arg-type]  # a Value, checked when told
         return ox.Triple(node(s), node(p), obj)
 
     def _node(self, iri: str) -> ox.NamedNode:
@@ -225,8 +289,8 @@ class WorldModel:
         return types[0] if len(types) == 1 else self.ontology.most_specific(types)[0]
 
     def label(self, name: str) -> str | None:
-        values = self._index.values(self._require(name), ns.RDFS_LABEL)
-        return values[0] if values else None
+        label = self._index.first(self._require(name), ns.RDFS_LABEL)
+        return label if isinstance(label, str) else None
 
     def is_a(self, name: str, cls: str) -> bool:
         """True if the element is an instance of ``cls`` or one of its subclasses."""
@@ -281,15 +345,15 @@ class WorldModel:
         for p in onto.subproperties(self.ns.expand(predicate)):
             info = onto.properties.get(p)
             if direction in ("out", "both"):
-                result.extend(Relation(e, p, o) for o in index.values(e, p))
+                result.extend(Relation(e, p, o) for o in index.objects(e, p))
             if direction in ("in", "both"):
                 result.extend(Relation(s, p, e) for s in index.subjects(p, e))
-            if info is not None and (info.symmetric or info.inverse):
-                mirror = p if info.symmetric else info.inverse
+            mirror = None if info is None else p if info.symmetric else info.inverse
+            if mirror:
                 if direction in ("out", "both"):
                     result.extend(Relation(e, p, s) for s in index.subjects(mirror, e))
                 if direction in ("in", "both"):
-                    result.extend(Relation(o, p, e) for o in index.values(e, mirror))
+                    result.extend(Relation(o, p, e) for o in index.objects(e, mirror))
         return result
 
     def related(self, name: str, predicate: str) -> list[str]:
@@ -384,7 +448,7 @@ class WorldModel:
         return None
 
     # -- ask: SPARQL ------------------------------------------------------------------
-    def sparql(self, query: str) -> Any:
+    def sparql(self, query: str) -> SparqlResult:
         """Run a SPARQL query over the committed world and its ontology.
 
         SELECT gives a list of dicts (variable -> IRI string or Python value, None if
@@ -394,9 +458,14 @@ class WorldModel:
         result = self._store.query(query, self.ns.prefixes)
         if isinstance(result, bool):
             return result
-        if result and isinstance(result[0], dict):
-            return [{k: _term_value(v) for k, v in row.items()} for row in result]
-        return [(_term_value(t.subject), _term_value(t.predicate), _term_value(t.object)) for t in result]
+        rows = [{k: _term_value(v) for k, v in row.items()} for row in result if isinstance(row, dict)]
+        if len(rows) == len(result):
+            return rows
+        return [
+            (_term_value(t.subject), _term_value(t.predicate), _term_value(t.object))
+            for t in result
+            if isinstance(t, ox.Triple)
+        ]
 
     # -- facades ----------------------------------------------------------------------
     @property
@@ -418,7 +487,7 @@ class WorldModel:
         try:
             return self._reasoners[name]
         except KeyError:
-            raise KeyError(
+            raise UnknownNameError(
                 f"no reasoner '{name}' (registered: {', '.join(sorted(self._reasoners)) or 'none'})"
             ) from None
 
@@ -435,7 +504,12 @@ class WorldModel:
 
     @classmethod
     def from_scene(
-        cls, path: str, *, ontologies: Iterable[str] = (), store: TripleStore | None = None, catalog: Any = None
+        cls,
+        path: str,
+        *,
+        ontologies: Iterable[str] = (),
+        store: TripleStore | None = None,
+        catalog: OntologyCatalog | None = None,
     ) -> WorldModel:
         """Load a scene file and the ontologies it imports (plus ``ontologies``)."""
         from skiros.world.scene_io import load_scene
@@ -454,11 +528,10 @@ class WorldModel:
         """Add triples that a loader already checked against the ontology (full IRIs, values of
         the right type), in one transaction; the sanity checks still run at its end."""
         with self.transaction() as tx:
-            for s, p, o in triples:
-                tx.add_resolved(s, p, o)
+            tx.add_all_resolved(triples)
 
     def close(self) -> None:
-        self._store.close()
+        self._raw_store.close()  # a durable store is up to date; an in-memory one is dropped
 
     # defined last: inside the class body the name would shadow the builtin decorator
     def property(self, name: str, prop: str, default: Value | None = None) -> Value | None:
@@ -467,7 +540,46 @@ class WorldModel:
         return default if value is None else value
 
 
-def _term_value(term: Any) -> Any:
+class _Commit:
+    """The context of :meth:`WorldModel.transaction` (a class rather than a generator: it is
+    entered for every change a skill makes)."""
+
+    __slots__ = ("nested", "tx", "wm")
+
+    def __init__(self, wm: WorldModel) -> None:
+        self.wm = wm
+
+    def __enter__(self) -> Transaction:
+        wm = self.wm
+        me = threading.get_ident()
+        if wm._tx is not None and wm._tx_owner == me:
+            self.nested = True
+            return wm._tx
+        self.nested = False
+        wm._lock.acquire()
+        tx = self.tx = Transaction(wm)
+        wm._tx, wm._tx_owner = tx, me
+        return tx
+
+    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None, tb: Any) -> Literal[False]:
+        if self.nested:
+            return False
+        wm = self.wm
+        change = None
+        try:
+            if kind is not None:
+                self.tx.rollback()
+                return False
+            change = wm._commit(self.tx)
+        finally:
+            wm._tx, wm._tx_owner = None, None
+            wm._lock.release()
+        if change is not None:
+            wm._notify(change)
+        return False
+
+
+def _term_value(term: Term | None) -> Value | None:
     if term is None:
         return None
     if isinstance(term, ox.NamedNode):

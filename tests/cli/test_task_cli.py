@@ -60,7 +60,9 @@ def test_run_writes_the_default_trace_and_shows_it(run, tmp_path: Path, monkeypa
     code, out, err = run("run", TASKS / "clear_pallet.yaml")
     assert code == 0, err
     assert out.count("✓ common:WmPlace (place into the bin)") == 4
-    assert "✗ common:WmPick (pick from the pallet) [precondition]" in out  # the expected end
+    # the expected end: a check answered no, not a failure
+    assert "○ common:WmPick (pick from the pallet) — no: no values for object satisfy the pre-conditions" in out
+    assert "✗" not in out and "8 skill runs succeeded, 1 check answered no;" in out
     match = re.search(r"trace: (out/traces/clear-the-pallet-\d{8}-\d{6}(-\d+)?\.jsonl)", out)
     assert match, out
     trace = tmp_path / match.group(1)
@@ -71,6 +73,20 @@ def test_run_writes_the_default_trace_and_shows_it(run, tmp_path: Path, monkeypa
     assert "wm :compressor_1: :gripper → :compartment_b" in shown
     assert "condition: the part is in the location (common:WmPick_object_at_location)" in shown
     assert "✓ task success" in shown
+
+
+def test_trace_show_of_an_edited_trace_says_which_line_is_broken(run, tmp_path: Path) -> None:
+    trace = tmp_path / "t.jsonl"
+    code, _, err = run("run", TASKS / "wm_pick_place.yaml", "--trace", trace)
+    assert code == 0, err
+    lines = trace.read_text().splitlines()
+    number, start = next((i, json.loads(line)) for i, line in enumerate(lines, 1) if '"skill_start"' in line)
+    del start["id"]
+    lines[number - 1] = json.dumps(start)
+    trace.write_text("\n".join(lines) + "\n")
+    code, _, err = run("trace", "show", trace)
+    assert code == 2
+    assert err.strip() == f'error: {trace}:{number}: a skill_start event has no "id" field'
 
 
 def test_run_a_failing_task_exits_1_with_the_typed_failure(run, task_file, tmp_path: Path) -> None:

@@ -1,11 +1,12 @@
 """Reaching a goal: plan, run the plan as a behaviour tree, and on a failure plan again.
 
-:func:`achieve` is what :meth:`TaskManager.achieve <skiros.task.TaskManager.achieve>` runs:
+:func:`achieve` is what :meth:`TaskManager.achieve <skiros.task.TaskManager.achieve>` runs (any
+:class:`TaskRunner` will do):
 
 1. check the goal against the world model (:func:`~skiros.task.planning.goal.resolve_goal`);
    when it already holds, nothing runs;
 2. write the planning problem from the skills of every skill manager and the world model
-   *as it is now* (:mod:`~skiros.task.planning.pddl`), and plan (:class:`Planner`; the plan
+   *as it is now* (:mod:`~skiros.task.planning.pddl`), and plan (:class:`~skiros.task.planning.planner.Planner`; the plan
    is validated);
 3. turn the plan into a sequence of skill steps with grounded parameters, each run by the
    skill manager that offers the skill, and run it with the task manager (pre-conditions
@@ -26,22 +27,52 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
+from skiros.skill.builder import SkillEntry
 from skiros.skill.result import FailureKind, SkillResult
 from skiros.skill.result import Status as SkillStatus
-from skiros.skill.tree_spec import CompositeNode, SkillNode, Source
+from skiros.skill.tree_spec import CompositeNode, Node, SkillNode, Source
 from skiros.task.planning.domain import PlanningSkills, planning_skills
-from skiros.task.planning.goal import Goal, Resolved, describe, goal_holds, parse_goal, resolve_goal
-from skiros.task.planning.pddl import PlanningProblem, build_problem
+from skiros.task.planning.goal import Goal, GoalData, Resolved, describe, goal_holds, parse_goal, resolve_goal
+from skiros.task.planning.pddl import PlanningDomain, PlanningProblem, build_problem
 from skiros.task.planning.planner import DEFAULT_TIMEOUT, Planner, PlanResult, PlanStatus, PlanStep
-from skiros.task.task_file import Task, TaskFileError
+from skiros.task.planning.search import DEFAULT_SEARCH, search_named
+from skiros.task.run_report import TaskProgress, TaskReport
+from skiros.task.task_file import Task
+from skiros.task.trace import Listener, failure_record
+from skiros.task.yaml_document import TaskFileError
 from skiros.world import WorldModel
 
-if TYPE_CHECKING:
-    from skiros.task.task_manager import TaskManager, TaskReport
-
 DEFAULT_MAX_REPLANS = 3
+
+
+class TaskRunner(Protocol):
+    """What reaching a goal needs of a task manager: its world, its skills, and running a task.
+
+    :class:`~skiros.task.TaskManager` is one; the executor depends on this, not on it."""
+
+    @property
+    def wm(self) -> WorldModel: ...
+
+    def skills(self) -> list[SkillEntry]:
+        """Every loaded skill, per skill manager (``entry.manager`` runs it)."""
+        ...
+
+    def run(
+        self,
+        task: Task,
+        *,
+        seed: int | None = None,
+        trace: str | Path | bool | None = None,
+        on_tick: Callable[[TaskProgress], None] | None = None,
+        on_event: Listener | None = None,
+        max_ticks: int | None = None,
+        timeout: float | None = None,
+    ) -> TaskReport:
+        """Run a sequence task to its end (building and checking it first)."""
+        ...
+
 
 #: called after a failed attempt, before planning again: bring observations into the world model
 Observer = Callable[[WorldModel, SkillResult], None]
@@ -106,26 +137,45 @@ class GoalHandle:
 @dataclass
 class PlanningOptions:
     """How to plan: ``planner`` (auto, fast-downward, pyperplan), ``timeout`` (s, per planner
-    call), ``max_replans``, ``skills`` (IRIs or prefixed names the plan may use; None: all)."""
+    call, validation included), ``max_replans``, ``skills`` (IRIs or prefixed names the plan
+    may use; None: all), ``search`` (Fast Downward's: ``first``, ``anytime``, ``optimal`` or a
+    search configuration, see :mod:`~skiros.task.planning.search`), ``optimal`` (the same as
+    ``search: optimal``)."""
 
     planner: str = "auto"
     timeout: float = DEFAULT_TIMEOUT
     max_replans: int = DEFAULT_MAX_REPLANS
     skills: list[str] | None = None
+    search: str = DEFAULT_SEARCH
+    optimal: bool = False
+
+    def __post_init__(self) -> None:
+        if self.optimal:
+            if self.search not in (DEFAULT_SEARCH, "optimal"):
+                raise ValueError(f"optimal: true asks for the optimal search, but search: is {self.search}")
+            self.search = "optimal"
+        search_named(self.search)  # ValueError for an unknown one
 
     @classmethod
     def of(cls, task: Task | None, **overrides: Any) -> PlanningOptions:
         options = dict(task.planning) if task is not None else {}
         options.update({k: v for k, v in overrides.items() if v is not None})
-        return cls(**options)
+        try:
+            return cls(**options)
+        except ValueError as exc:
+            if task is None:
+                raise
+            key = "planning.search" if "search" in options else "planning.optimal"
+            line, where = task.locate(key)
+            raise TaskFileError(f"{where}: {exc}", str(task.path) if task.path else None, line, where) from None
 
 
-def as_goal(goal: Goal | Any) -> Goal:
-    """A :class:`Goal`, or goal data (the ``goal:`` structure) parsed into one."""
+def as_goal(goal: Goal | GoalData) -> Goal:
+    """A :class:`~skiros.task.planning.goal.Goal`, or goal data (the ``goal:`` structure) parsed into one."""
     return goal if isinstance(goal, Goal) else parse_goal(goal)
 
 
-def goal_skills(tm: TaskManager, options: PlanningOptions, task: Task | None = None) -> PlanningSkills:
+def goal_skills(tm: TaskRunner, options: PlanningOptions, task: Task | None = None) -> PlanningSkills:
     """The planning actions of every skill manager of ``tm``; the task's ``managers:`` choose
     who runs a skill several managers offer."""
     wm = tm.wm
@@ -153,17 +203,22 @@ def _skills_error(task: Task | None, message: str) -> TaskFileError:
 
 
 def plan_goal(
-    tm: TaskManager, goal: Goal, options: PlanningOptions, task: Task | None = None
+    tm: TaskRunner, goal: Goal, options: PlanningOptions, task: Task | None = None
 ) -> tuple[Resolved, PlanningProblem, PlanResult]:
     """Check the goal, write the problem from the current world, and plan (no execution)."""
     resolved = resolve_goal(goal, tm.wm)
     pp = build_problem(tm.wm, goal_skills(tm, options, task), resolved, name=task.name if task else "goal")
-    return resolved, pp, Planner(options.planner, options.timeout).solve(pp)
+    return resolved, pp, planner_of(options).solve(pp)
+
+
+def planner_of(options: PlanningOptions) -> Planner:
+    """The planner the options ask for."""
+    return Planner(options.planner, options.timeout, search=options.search)
 
 
 def plan_tree(steps: list[PlanStep], wm: WorldModel, name: str = "plan") -> CompositeNode:
     """The behaviour tree of a plan: a sequence of its skills with their grounded parameters."""
-    children = [
+    children: list[Node] = [
         SkillNode(
             wm.ns.compact(step.skill.iri),
             dict(step.params),
@@ -175,8 +230,9 @@ def plan_tree(steps: list[PlanStep], wm: WorldModel, name: str = "plan") -> Comp
     return CompositeNode("sequence", children, {"memory": True}, name)
 
 
-def plan_task(task: Task, steps: list[PlanStep], wm: WorldModel) -> Task:
-    """The sequence task that runs a plan: the goal task's settings, its skills' managers."""
+def plan_task(task: Task, steps: list[PlanStep], wm: WorldModel, plan: dict[str, Any] | None = None) -> Task:
+    """The sequence task that runs a plan: the goal task's settings, its skills' managers;
+    ``plan`` describes the plan for the trace (see :func:`plan_record`)."""
     managers = dict(task.managers)
     for step in steps:
         managers[wm.ns.compact(step.skill.iri)] = step.manager
@@ -195,12 +251,29 @@ def plan_task(task: Task, steps: list[PlanStep], wm: WorldModel) -> Task:
         path=task.path,
         aliases=dict(task.aliases),
         lines=dict(task.lines),
+        document=task.document,
+        plan=plan,
     )
 
 
+def plan_record(
+    handle: GoalHandle, plan: PlanResult, wm: WorldModel, after: SkillResult | None = None
+) -> dict[str, Any]:
+    """A plan as the trace records it: the goal, which attempt (1: the first plan), the steps,
+    the planner and its time, and the failure this plan answers (a re-plan), else None."""
+    return {
+        "goal": handle.text,
+        "attempt": len(handle.attempts),
+        "steps": [step.text for step in plan.steps],
+        "planner": plan.planner,
+        "seconds": round(plan.seconds, 6),
+        "replanned_after": failure_record(after, wm.ns.compact),
+    }
+
+
 def achieve(
-    tm: TaskManager,
-    goal: Goal | Any,
+    tm: TaskRunner,
+    goal: Goal | GoalData,
     *,
     task: Task | None = None,
     options: PlanningOptions | None = None,
@@ -211,8 +284,8 @@ def achieve(
 ) -> GoalHandle:
     """Reach ``goal`` (see the module doc). ``task`` gives the run's settings (clock, rate,
     managers) — a goal alone runs as a task named "goal" on a simulated clock; ``trace``: as
-    :meth:`TaskManager.run`, a path gets ``-2``, ``-3``... for the re-planned runs;
-    ``run_options`` go to every :meth:`TaskManager.run` (``on_event``, ``max_ticks``...)."""
+    :meth:`skiros.task.task_manager.TaskManager.run`, a path gets ``-2``, ``-3``... for the re-planned runs;
+    ``run_options`` go to every :meth:`skiros.task.task_manager.TaskManager.run` (``on_event``, ``max_ticks``...)."""
     goal = as_goal(goal)
     options = options or PlanningOptions.of(task)
     base = task or Task("goal", goal=goal)
@@ -221,13 +294,14 @@ def achieve(
     handle = GoalHandle(goal, describe(resolved, wm.ns.compact))
     skills = goal_skills(tm, options, task)
     handle.excluded = skills.excluded
-    planner = Planner(options.planner, options.timeout)
+    planner = planner_of(options)
+    domain = PlanningDomain(skills, resolved, name=base.name)  # kept for the re-plans
     failures: list[SkillResult] = []
     for attempt_no in range(options.max_replans + 1):
         if goal_holds(resolved, wm):
             return _finish(handle, GoalStatus.REACHED, _reached(handle, attempt_no), failures)
         started = time.perf_counter()
-        pp = build_problem(wm, skills, resolved, name=base.name)
+        pp = domain.problem(wm)
         problem_seconds = time.perf_counter() - started
         plan = planner.solve(pp)
         attempt = Attempt(plan, problem_seconds=problem_seconds)
@@ -237,7 +311,7 @@ def achieve(
         if plan.status is not PlanStatus.SOLVED:
             status = GoalStatus.UNREACHABLE if plan.status is PlanStatus.UNSOLVABLE else GoalStatus.TIMEOUT
             return _finish(handle, status, _unreached(handle, plan, failures, wm), failures)
-        run = plan_task(base, plan.steps, wm)
+        run = plan_task(base, plan.steps, wm, plan_record(handle, plan, wm, failures[-1] if failures else None))
         report = tm.run(run, trace=_attempt_trace(trace, attempt_no), **run_options)
         attempt.report = report
         if report.ok and goal_holds(resolved, wm):

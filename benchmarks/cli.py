@@ -1,0 +1,224 @@
+"""``skiros bench …``: every benchmark as a command; each prints its table beside a baseline and
+writes ``{"metrics": {name: value}}`` with ``--json OUT`` (the names: ``docs/benchmarks.md``).
+
+Registered by the ``benchmarks`` plugin (:mod:`benchmarks.plugin`). A benchmark module is imported
+when its command runs, so ``skiros --help`` does not pay for pybullet, pinocchio or open3d. Bad
+options and inputs print ``error: …`` and exit with code 2.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.markup import escape
+
+from benchmarks.common import BenchError
+from skiros.cli.common import EXIT_BAD_INPUT, err_console, load_world
+
+app = typer.Typer(no_args_is_help=True, help="Benchmarks (compute time on this machine).")
+
+JsonOption = Annotated[Path | None, typer.Option("--json", help="Write {'metrics': {name: value}} here.")]
+
+
+@contextmanager
+def bad_input(*errors: type[Exception]) -> Iterator[None]:
+    """Turn a :class:`~benchmarks.common.BenchError` (and ``errors``) into ``error: …`` on stderr and exit code 2."""
+    caught: tuple[type[Exception], ...] = (BenchError, *errors)
+    try:
+        yield
+    except caught as exc:
+        err_console.print(f"[red]error:[/red] {escape(str(exc))}")
+        raise typer.Exit(EXIT_BAD_INPUT) from exc
+
+
+def parse_ints(text: str, option: str) -> list[int]:
+    """The comma-separated whole numbers of ``option`` (``"10,100"`` → ``[10, 100]``)."""
+    values = []
+    for item in (s.strip() for s in text.split(",")):
+        if not item:
+            continue
+        try:
+            values.append(int(item))
+        except ValueError:
+            raise BenchError(f"{option}: {item!r} is not a whole number (give comma-separated numbers)") from None
+    return values
+
+
+@app.command("wm")
+def bench_wm(
+    json_out: Annotated[Path | None, typer.Option("--json", help="Write {'metrics': {name: seconds}} here.")] = None,
+    sizes: Annotated[str, typer.Option(help="Comma-separated world sizes (elements).")] = "1000,10000",
+    repeats: Annotated[int, typer.Option(help="Timed repetitions per operation.")] = 200,
+    baseline: Annotated[
+        bool, typer.Option("--baseline/--no-baseline", help="Also time the rdflib + SPARQL baseline.")
+    ] = True,
+) -> None:
+    """World-model operations on generated worlds (trees 5 deep), ours vs rdflib + SPARQL."""
+    with bad_input():
+        from benchmarks.wm import run_wm_bench
+
+        run_wm_bench(parse_ints(sizes, "--sizes"), repeats=repeats, json_out=json_out, baseline=baseline)
+
+
+@app.command("bt")
+def bench_bt(
+    json_out: JsonOption = None,
+    sizes: Annotated[str, typer.Option(help="Comma-separated leaf counts of the flat shape.")] = "10,100,1000",
+    conditions: Annotated[str, typer.Option(help="Comma-separated hold-condition counts (1-20).")] = "5,20",
+    repeats: Annotated[int, typer.Option(help="Timed samples per shape.")] = 60,
+) -> None:
+    """Skill-layer overhead per tick against raw py_trees on the same shapes."""
+    with bad_input():
+        from benchmarks.bt import run_bt_bench
+
+        run_bt_bench(
+            parse_ints(sizes, "--sizes"), parse_ints(conditions, "--conditions"), repeats=repeats, json_out=json_out
+        )
+
+
+@app.command("motion")
+def bench_motion(
+    json_out: JsonOption = None,
+    moves: Annotated[int, typer.Option(help="Random pick-like moves.")] = 200,
+    scene: Annotated[str, typer.Option(help="Scene file (or the name of a shipped scene).")] = "kitting_lab.ttl",
+    robot: Annotated[str, typer.Option(help="Robot model: ur10 or panda.")] = "ur10",
+    library_dir: Annotated[
+        Path, typer.Option("--library-dir", help="Folder of the stored trajectory libraries.")
+    ] = Path("out/motion_library"),
+    seed: Annotated[int, typer.Option(help="Seed of the random targets.")] = 0,
+) -> None:
+    """Planning time per move from scratch (RRTConnect + toppra) vs the trajectory library + residual."""
+    with bad_input(ValueError, FileNotFoundError):  # no arm in the scene, an unknown robot, a missing URDF
+        from benchmarks.motion import run_motion_bench
+
+        run_motion_bench(
+            load_world(scene), moves=moves, json_out=json_out, robot=robot, library_dir=library_dir, seed=seed
+        )
+
+
+@app.command("truss")
+def bench_truss(
+    tests: Annotated[
+        int | None, typer.Option(help="Tests per situation (default: the paper's, 60 for 1 and 20 for the others).")
+    ] = None,
+    situations: Annotated[str, typer.Option(help="Comma-separated situations.")] = "1,2.1,2.2,2.3,3.1,3.2,3.3",
+    seed: Annotated[int, typer.Option(help="Seed of the drawn plants (test i uses seed·10000 + i).")] = 0,
+    json_out: JsonOption = None,
+    plot: Annotated[Path | None, typer.Option("--plot", help="Write Fig. 9 (conclusions) as a PNG here.")] = None,
+    gnn: Annotated[bool, typer.Option("--gnn/--no-gnn", help="Also run the global-nearest-neighbour baseline.")] = True,
+) -> None:
+    """Seed 000's Table I and Fig. 9: truss localization with MHT (and GNN) on the simulated mock plant."""
+    with bad_input():
+        from benchmarks.truss import run_truss_bench
+
+        run_truss_bench(
+            tests=tests,
+            situations=[s.strip() for s in situations.split(",") if s.strip()],
+            seed=seed,
+            json_out=json_out,
+            plot=plot,
+            gnn=gnn,
+        )
+
+
+@app.command("planning")
+def bench_planning(
+    json_out: JsonOption = None,
+    sizes: Annotated[str, typer.Option(help="Comma-separated part counts of the generated worlds.")] = "10,32,100,1000",
+    repeats: Annotated[int, typer.Option(help="Timed samples per size.")] = 5,
+    baseline: Annotated[
+        bool, typer.Option("--baseline/--no-baseline", help="Also time SkiROS2-style problem generation.")
+    ] = True,
+) -> None:
+    """World → PDDL → validated plan on generated worlds (Fast Downward, pyperplan), vs SkiROS2's way."""
+    with bad_input():
+        from benchmarks.planning import run_planning_bench
+
+        run_planning_bench(parse_ints(sizes, "--sizes"), repeats=repeats, json_out=json_out, baseline=baseline)
+
+
+@app.command("kitting")
+def bench_kitting(
+    runs: Annotated[int, typer.Option(help="Runs, each a freshly randomized pallet.")] = 10,
+    scene: Annotated[str, typer.Option(help="Scene file (or the name of a shipped scene).")] = "kitting_experiment.ttl",
+    seed: Annotated[int, typer.Option(help="Seed of the first run (run k uses seed + k).")] = 0,
+    json_out: JsonOption = None,
+    plot: Annotated[Path | None, typer.Option("--plot", help="Write box plots of the four rows here (PNG).")] = None,
+    right_count: Annotated[int, typer.Option("--right", help="Right parts per pallet.")] = 10,
+    peers: Annotated[bool, typer.Option("--peers/--no-peers", help="Also run the Open3D / ICP peers.")] = True,
+) -> None:
+    """Seed 002's kitting experiment (Fig. 7): clear pallets of right and wrong parts in the simulated lab."""
+    with bad_input(ValueError, FileNotFoundError):  # the task file of a run refused (its scene, the load)
+        from benchmarks.kitting import run_kitting_bench
+
+        run_kitting_bench(
+            runs=runs, scene=scene, seed=seed, json_out=json_out, plot=plot, right_count=right_count, peers=peers
+        )
+
+
+@app.command("detection")
+def bench_detection(
+    json_out: JsonOption = None,
+    frames: Annotated[int, typer.Option(help="Frames, each of a freshly loaded pallet.")] = 20,
+    scene: Annotated[str, typer.Option(help="Scene file (or the name of a shipped scene).")] = "kitting_experiment.ttl",
+    seed: Annotated[int, typer.Option(help="Seed of the first pallet (frame k uses seed + k).")] = 0,
+    right_count: Annotated[int, typer.Option("--right", help="Right parts per pallet.")] = 10,
+    repeats: Annotated[int, typer.Option(help="Timed runs of each detector per frame.")] = 3,
+    camera: Annotated[str, typer.Option(help="The workspace camera (its local name).")] = "camera_left",
+    peer: Annotated[bool, typer.Option("--peer/--no-peer", help="Also run the Open3D peer.")] = True,
+) -> None:
+    """Initial part detection on one core against its Open3D peer, on simulated frames of loaded pallets."""
+    with bad_input(FileNotFoundError):
+        from benchmarks.detection import run_detection_command
+
+        run_detection_command(
+            frames=frames,
+            scene=scene,
+            seed=seed,
+            right_count=right_count,
+            repeats=repeats,
+            camera=camera,
+            peer=peer,
+            json_out=json_out,
+        )
+
+
+@app.command("monitor")
+def bench_monitor(json_out: JsonOption = None) -> None:
+    """The web monitor: status → page latency, tick overhead with a page, 1000-node render, replay seek."""
+    with bad_input(OSError):
+        from benchmarks.monitor import run_monitor_bench
+
+        run_monitor_bench(json_out)
+
+
+@app.command("remote")
+def bench_remote(
+    json_out: JsonOption = None,
+    size: Annotated[int, typer.Option(help="Elements of the served world.")] = 10_000,
+    samples: Annotated[int, typer.Option(help="Timed asks per kind (tells: half as many).")] = 2000,
+    commits: Annotated[int, typer.Option(help="Commits timed to the replicas.")] = 300,
+    tells: Annotated[int, typer.Option(help="Tells per writer process.")] = 1000,
+    kitting: Annotated[
+        bool, typer.Option(help="Also run the kitting lab in one process and in three (minutes).")
+    ] = True,
+    kitting_runs: Annotated[int, typer.Option(help="Kitting runs of each kind (after a warm-up run).", min=1)] = 3,
+) -> None:
+    """The world model and devices across processes over Zenoh on loopback: asks, tells, change latency,
+    throughput, consistency, and a distributed kitting run against an in-process one."""
+    with bad_input(OSError):
+        from benchmarks.remote import run_remote_bench
+
+        run_remote_bench(
+            size=size,
+            samples=samples,
+            commits=commits,
+            tells=tells,
+            kitting=kitting,
+            kitting_runs=kitting_runs,
+            json_out=json_out,
+        )
