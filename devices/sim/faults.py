@@ -5,6 +5,9 @@
 - ``stop_carry_once``: the first time the gripper has carried a loaded part 30 cm (horizontally)
   from where it closed on it, the arm stops, as a protective stop does: the move fails with the
   part in the fingers.
+- ``jam_release_once``: the first time the gripper opens on a loaded part it has carried 30 cm
+  (horizontally), the fingers stay where they are, as fingers do that a part has caught on: the
+  opening fails as blocked, the part still between the pads.
 
 Everything after that is physics; the robot learns of it only through its sensing (the gripper's,
 the arm's motion status). A task asks for faults in its ``simulation:`` section
@@ -17,7 +20,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-FAULTS = ("slip_once", "stop_carry_once")
+FAULTS = ("slip_once", "stop_carry_once", "jam_release_once")
 
 
 class _OnceWhileHolding:
@@ -80,7 +83,28 @@ class StopCarryOnce(_OnceWhileHolding):
         self.sim.arm.stop()
 
 
-LISTENERS = {"slip_once": SlipOnce, "stop_carry_once": StopCarryOnce}
+class JamReleaseOnce(StopCarryOnce):
+    """Once a held loaded part has been carried ``distance`` metres, the next opening of the
+    gripper is held still until it ends (the gripper's own stall check calls it blocked)."""
+
+    def __init__(self, sim: Any, distance: float = 0.3) -> None:
+        super().__init__(sim, distance)
+        self.armed = self.jammed = False
+
+    def after_step(self, t: float) -> None:
+        if not self.fired:
+            super().after_step(t)
+        elif self.armed and self.sim.gripper.opening():
+            self.sim.gripper.hold_fingers()
+            self.jammed = True
+        elif self.jammed:  # the jammed opening has ended
+            self.armed = False
+
+    def fire(self) -> None:
+        self.armed = True
+
+
+LISTENERS = {"slip_once": SlipOnce, "stop_carry_once": StopCarryOnce, "jam_release_once": JamReleaseOnce}
 
 
 def inject(sim: Any, faults: list[str]) -> list[Any]:
@@ -97,4 +121,4 @@ def inject(sim: Any, faults: list[str]) -> list[Any]:
     return listeners
 
 
-__all__ = ["FAULTS", "SlipOnce", "StopCarryOnce", "inject"]
+__all__ = ["FAULTS", "JamReleaseOnce", "SlipOnce", "StopCarryOnce", "inject"]

@@ -151,6 +151,24 @@ class SimGripper(Gripper):
         both = touching[0] & touching[1]
         return min(both) if both else None
 
+    # -- for fault injection (devices.sim.faults) ----------------------------------------
+    def opening(self) -> bool:
+        """Whether an opening is under way."""
+        cmd = self._command
+        return cmd is not None and not cmd.closing and not cmd.motion.done
+
+    def hold_fingers(self) -> None:
+        """Drive the fingers to where they are now (as fingers a part has caught on stay)."""
+        states = self.world.bc.getJointStates(self.robot.id, self.robot.finger_indices)
+        self.world.bc.setJointMotorControlArray(
+            self.robot.id,
+            self.robot.finger_indices,
+            p.POSITION_CONTROL,
+            targetPositions=[s[0] for s in states],
+            targetVelocities=[0.0] * len(states),
+            forces=[self._force] * len(states),
+        )
+
     # -- physics ----------------------------------------------------------------------
     def before_step(self, t: float) -> None:
         pass

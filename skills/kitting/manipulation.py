@@ -59,6 +59,9 @@ SETTLE = 0.3
 TILT_STEP = math.radians(10.0)
 #: how much wider than the held part the fingers open to release it (m)
 RELEASE_OPENING = 0.012
+#: an opening that stopped with the fingers less than this much wider than they held the part
+#: (m) did not let it go: the part is caught on the fingers
+LET_GO_MARGIN = 0.004
 #: the part's bottom this far above the compartment floor when released (m)
 RELEASE_CLEARANCE = 0.04
 #: what a compartment's walls take from its outline (m): the world model gives outlines only,
@@ -280,6 +283,8 @@ class _Release(_ArmSkill):
 
     #: properties the released part gets in the world model
     released: tuple[tuple[str, Any], ...] = ()
+    #: why the part did not leave the fingers when they opened ("" while it did)
+    caught = ""
     #: where the part is released into (set by ``prepare``)
     container: str
 
@@ -289,12 +294,15 @@ class _Release(_ArmSkill):
         ``where`` names it in the steps, ``done`` says what happened in the success message."""
         self.above = self.in_arm_frame(above)
         self.fall, self.where, self.done = fall, where, done
+        self.held_width, self.caught = self.gripper.sensing(self.gripper_name())[1], ""
         container, part = self.container, self.part
         return [
             Step(f"move above {where}", self.to_above),
             Step("lower the part", lambda: self.line(self.cartesian, drop, (0.0, 0.0, -1.0), [container], "lower")),
-            Step("open the gripper", self.open_a_little, False),
-            Step("release", self.release, False),
+            Step("open the gripper", self.open_a_little, False, optional=True),
+            Step("let go", lambda: self.grip_if_caught("open the gripper"), False),
+            Step("open again", self.open_again, False, optional=True),
+            Step("release", self.release_unless_caught, False),
             Step(
                 "retreat",
                 lambda: self.line(self.cartesian, drop, (0.0, 0.0, 1.0), [container, part], "retreat"),
@@ -322,6 +330,43 @@ class _Release(_ArmSkill):
             motion = self.gripper.open(self.gripper_name(), None)
         return motion
 
+    def grip_if_caught(self, opening: str) -> Any:
+        """After the ``opening`` step stopped (the notes say why): fingers hardly wider than they
+        held the part did not let it go — it is caught on them. They close on it again, so it is
+        held rather than hanging on one finger (the arm would drag it along)."""
+        stopped = next((n for n in self.notes if n.startswith(f"{opening} stopped")), "")
+        _, width = self.gripper.sensing(self.gripper_name())
+        if not stopped or width > self.held_width + LET_GO_MARGIN:
+            self.caught = ""
+            return None
+        self.caught = f"the part stayed in the fingers ({stopped.split(': ', 1)[-1]})"
+        force = max((g[3] for g in grasps_of(self.wm, self.part)), default=40.0)
+        return self.gripper.close(self.gripper_name(), force)
+
+    def open_again(self) -> Any:
+        """A caught part, gripped again, is let go once more: fully open this time."""
+        if not self.caught:
+            return None
+        self.notes.append(f"{self.caught}: gripped again and opened again")
+        return self.gripper.open(self.gripper_name(), None)
+
+    def release_unless_caught(self) -> Any:
+        """The release (:meth:`release`), unless the part is caught in the fingers a second time:
+        then they grip it again and the skill fails with it held once the arm has retreated (the
+        cycle puts it back where it was picked, and picks it afresh)."""
+        if self.caught:
+            motion = self.grip_if_caught("open again")
+            if motion is not None:
+                return motion
+        self.release()
+        return None
+
+    def finish(self) -> Outcome:
+        if self.caught:
+            return self.failure(f"{self.caught}, twice: gripped again, still held")
+        note = f" ({'; '.join(self.notes)})" if self.notes else ""
+        return self.success(f"{self.done}{note}")
+
     def landing(self) -> Pose:
         """Where the released part comes to rest (world frame): ``fall`` below the fingers (the
         fingers, opened, around its upper half — no longer inside its box)."""
@@ -340,10 +385,6 @@ class _Release(_ArmSkill):
                 tx.set_property(self.part, prop, value)
             if spot is not None:
                 tx.remove_element(spot)
-
-    def finish(self) -> Outcome:
-        note = f" ({'; '.join(self.notes)})" if self.notes else ""
-        return self.success(f"{self.done}{note}")
 
 
 class PlacePart(_Release):

@@ -86,16 +86,10 @@ def _held_while_looking(events: list[dict]) -> list[str]:
     return looked
 
 
-@pytest.mark.parametrize(
-    ("fault", "recovery"),
-    [
-        ("slip_once", "had slipped out of the fingers"),  # the grasp slips during the lift
-        ("stop_carry_once", "put :Alternator-1 back on :pallet"),  # the carry to the kit stops halfway
-    ],
-)
-def test_a_part_held_after_a_failed_step_is_put_back_and_kitted_without_looking_at_the_pallet(
-    tmp_path: Path, monkeypatch, fault: str, recovery: str
-) -> None:
+def _clear_two_parts_with(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, fault: str) -> tuple[TaskManager, list]:
+    """Clear a pallet of two alternators with ``fault`` injected; checks the fault fired, the run
+    succeeded, both parts really are in compartments and the world model says so. Returns the
+    task manager (to close) and the trace's events."""
     monkeypatch.chdir(tmp_path)
     task = yaml.safe_load((REPO / "tasks" / "kitting_lab.yaml").read_text())
     task["scene"] = str(REPO / "ontology" / "scenes" / "kitting_experiment.ttl")
@@ -116,6 +110,25 @@ def test_a_part_held_after_a_failed_step_is_put_back_and_kitted_without_looking_
         assert all(any(part_inside(sim.world, p, c) for c in COMPARTMENTS) for p in sim.pallet_parts)
         kitted = [p for c in COMPARTMENTS for p in wm.children_of(c) if wm.is_a(p, "skiros:Part")]
         assert len(kitted) == 2 and wm.property(":pallet", "ks:reportedEmpty") is True
+    except BaseException:
+        tm.close()
+        raise
+    return tm, events
+
+
+@pytest.mark.parametrize(
+    ("fault", "recovery"),
+    [
+        ("slip_once", "had slipped out of the fingers"),  # the grasp slips during the lift
+        ("stop_carry_once", "put :Alternator-1 back on :pallet"),  # the carry to the kit stops halfway
+    ],
+)
+def test_a_part_held_after_a_failed_step_is_put_back_and_kitted_without_looking_at_the_pallet(
+    tmp_path: Path, monkeypatch, fault: str, recovery: str
+) -> None:
+    tm, events = _clear_two_parts_with(tmp_path, monkeypatch, fault)
+    try:
+        ends = [e for e in events if e["event"] == "skill_end"]
         # the part the failed step left in the fingers (by the world model) went back on the
         # pallet, once, and was picked afresh; no placement of it was tried from where it was held
         failed = [e for e in ends if e["status"] != "success" and e["skill"] in ("ks:PickPart", "ks:PlacePart")]
@@ -125,5 +138,20 @@ def test_a_part_held_after_a_failed_step_is_put_back_and_kitted_without_looking_
         assert places.count("success") == 2 and len(places) == 2 + (fault == "stop_carry_once")
         # and nothing looked at the pallet while the gripper held a part (it is in the wrist camera's view)
         assert not _held_while_looking(events)
+    finally:
+        tm.close()
+
+
+def test_a_part_caught_in_the_opening_fingers_is_gripped_again_and_let_go_once_more(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # before, a blocked opening failed the placement with the part hanging on the fingers, and
+    # the way home dragged it along until the arm stopped (the run too: seed 126 of the bench)
+    tm, events = _clear_two_parts_with(tmp_path, monkeypatch, "jam_release_once")
+    try:
+        places = [e for e in events if e["event"] == "skill_end" and e["skill"] == "ks:PlacePart"]
+        assert [e["status"] for e in places] == ["success", "success"]
+        caught = [e["message"] for e in places if "gripped again and opened again" in e["message"]]
+        assert len(caught) == 1 and "fingers blocked" in caught[0], [e["message"] for e in places]
     finally:
         tm.close()
