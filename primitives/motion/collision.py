@@ -229,6 +229,41 @@ class CollisionChecker:
         self._broad_model_data = model.createData()
         self._broadphase = pin.TreeBroadPhaseManager_DynamicAABBTreeCollisionManager(model, geom, self._broad_data)
 
+    def locked_links_box(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The box (lowest and highest corner, in the tool frame) around the geometry of the links
+        on the model's locked joints — a gripper's fingers, as closed as the planning model holds
+        them — or None when the model locks no joint or the tool is not on their joint. Skills size
+        what the real fingers span at an opening from it (the planning model cannot open them)."""
+        model, robot = self.robot.model, self.robot
+        locked = set(robot.locked_joints)
+        tool = model.frames[robot.tool_id]
+        corners = []
+        for g in self._robot_geoms.geometryObjects:
+            frame = model.frames[g.parentFrame]
+            if model.frames[frame.parentFrame].name not in locked or g.parentJoint != tool.parentJoint:
+                continue
+            g.geometry.computeLocalAABB()
+            lo, hi = np.asarray(g.geometry.aabb_local.min_), np.asarray(g.geometry.aabb_local.max_)
+            placement = tool.placement.inverse() * g.placement
+            for corner in itertools.product(*zip(lo, hi, strict=True)):
+                corners.append(placement.rotation @ np.asarray(corner) + placement.translation)
+        if not corners:
+            return None
+        points = np.asarray(corners)
+        return points.min(axis=0), points.max(axis=0)
+
+    def box_contacts(self, size: tuple[float, float, float], pose: Pose) -> list[str]:
+        """The obstacles (by name) that a free box of ``size`` centred at ``pose`` (arm base
+        frame) touches — for what the planning model does not carry, such as opened fingers."""
+        box, placement = coal.Box(*size), _transform(pose_to_se3(pose))
+        hits = []
+        for ob in self.obstacles:
+            result = coal.CollisionResult()
+            grown = coal.Box(*(np.asarray(ob.size) + 2 * self.padding))
+            if coal.collide(box, placement, grown, _transform(pose_to_se3(ob.pose)), coal.CollisionRequest(), result):
+                hits.append(ob.name)
+        return hits
+
     @property
     def pair_names(self) -> list[tuple[str, str]]:
         """The checked pairs, by geometry name."""
@@ -292,6 +327,10 @@ class CollisionChecker:
             if not self.is_valid(q):
                 return PathCheck(False, len(dense), k, q, tuple(self.contacts(q)))
         return PathCheck(True, len(dense))
+
+
+def _transform(m: pin.SE3) -> coal.Transform3s:
+    return coal.Transform3s(np.asarray(m.rotation), np.asarray(m.translation))
 
 
 def densify(waypoints: np.ndarray, max_step: float = DENSE_STEP) -> np.ndarray:

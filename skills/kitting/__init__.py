@@ -1,6 +1,7 @@
 """The kitting skill library (seed 002): detect, localize and verify, pick, place, report, cycle.
 
-Descriptions in ``kitting_skills.owl`` next to this file; implementations in :mod:`.perception`,
+Descriptions in ``kitting_skills.owl`` next to this file (the domain vocabulary is
+``ontology/kitting.owl``); implementations in :mod:`.perception`,
 :mod:`.manipulation` and :mod:`.supervision`; the plannable skills of kitting orders as goals in
 :mod:`.order`.
 """

@@ -10,7 +10,8 @@
   one fails them, which is what the selectors of the cycle branch on.
 - :class:`KittingCycle` — seed 002's pipeline: detect → localize and verify → pick → place →
   home; an empty pallet, a wrong part or a failed step is reported instead (the cycle fails
-  only when the operator says abort).
+  only when the operator says abort). A part still in the gripper after a failed step is put
+  back where it was picked (and picked afresh by the next cycle) before anything else.
 - :class:`ClearPallet` — cycles until the pallet was reported empty, then checks it was.
 """
 
@@ -26,10 +27,10 @@ from skills.kitting.perception import (
     ORDER_COMPARTMENT,
     REPORTED_EMPTY,
     WRONG_PART_FOUND,
-    candidates,
+    rejected_candidate,
 )
 from skiros.skill import CompoundSkill, Outcome, Skill
-from skiros.skill.tree_spec import Node, no_fail, repeat_until, selector, sequence, skill
+from skiros.skill.tree_spec import Node, no_fail, repeat_until, retry, selector, sequence, skill
 from skiros.world import namespaces as ns
 
 KINDS = ("empty_pallet", "wrong_part", "kit_full", "failure")
@@ -73,8 +74,7 @@ class ReportToOperator(Skill):
         if kind == "empty_pallet":
             message = f"{wm.ns.compact(pallet)} is empty"
         elif kind == "wrong_part":
-            found = candidates(wm, pallet)
-            element = found[0] if found else None
+            element = rejected_candidate(wm, pallet)  # the one the localization rejected, whatever its rank
             confidence = wm.property(element, CONFIDENCE) if element else None
             if element is not None:
                 position = tuple(float(v) for v in wm.pose_of(element).position)
@@ -147,7 +147,7 @@ class HoldingPart(Skill):
         wm = self.wm
         held = [p for p in wm.children_of(self.params["gripper"]) if wm.is_a(p, ns.SKIROS + "Part")]
         self.params["part"] = held[0]
-        return self.success(f"holding {wm.ns.compact(held[0])}: placing it first")
+        return self.success(f"holding {wm.ns.compact(held[0])}: putting it back first")
 
 
 class KitFull(Skill):
@@ -213,13 +213,26 @@ class KittingCycle(CompoundSkill):
         def report(kind: str) -> Any:
             return skill(KS + "ReportToOperator", remap=both, kind=kind, label=f"report {kind.replace('_', ' ')}")
 
+        def home_after_failure() -> Any:
+            # straight up first; a way home that stops on something the world model misplaced
+            # (a part the failed step pushed) is tried once more, from higher up
+            return retry(skill(KS + "ReturnHome", escape=True), attempts=2, label="home after a failure")
+
         return sequence(
             no_fail(sequence(skill(KS + "KitFull", remap={"order": "order"}), report("kit_full")), label="kit full?"),
             selector(
-                sequence(  # a placement failed in an earlier cycle: the part is still in the gripper
+                sequence(  # a step failed with the part in the gripper: where it sits in the fingers
+                    # is not known any more — put it back where it was picked, pick it afresh next
+                    # cycle; never look at the pallet (or fall through to a detection) holding it
                     skill(KS + "HoldingPart", remap={"part": "part"}),
-                    skill(KS + "PlacePart", remap={"part": "part", "order": "order"}, label="place the held part"),
-                    skill(KS + "ReturnHome", label="home"),
+                    selector(
+                        sequence(
+                            skill(KS + "PutBackPart", remap={"part": "part"}, label="put the held part back"),
+                            skill(KS + "ReturnHome", label="home"),
+                        ),
+                        sequence(report("failure"), home_after_failure()),
+                        memory=True,
+                    ),
                     label="held part",
                 ),
                 sequence(
@@ -246,7 +259,7 @@ class KittingCycle(CompoundSkill):
                     skill(KS + "ReturnHome"),
                     label="wrong part",
                 ),
-                sequence(report("failure"), skill(KS + "ReturnHome", escape=True), label="failed step"),
+                sequence(report("failure"), home_after_failure(), label="failed step"),
                 memory=True,
                 label="outcome",
             ),

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from devices.sim.faults import inject
 from devices.sim.pallet_load import on_pallet, part_inside
 from skiros.cli.task_commands import run_task
 from skiros.task.task_manager import TaskManager
@@ -64,5 +65,93 @@ def test_a_pallet_of_three_parts_one_wrong_is_cleared_into_the_kit_and_reported(
         answered = sum(1 for e in ends if e["answered"])
         assert report.skills["answered"] == answered == len(output.answered()) and report.skills["failed"] == len(red)
         assert f"{answered} checks answered no, {len(red)} failed;" in output.text
+    finally:
+        tm.close()
+
+
+def _held_while_looking(events: list[dict]) -> list[str]:
+    """The detections and localizations that started while the world model had a part in the
+    gripper (followed through the trace's world-model changes)."""
+    held: set[str] = set()
+    looked = []
+    for e in events:
+        if e["event"] == "skill_start" and e["skill"] in ("ks:DetectParts", "ks:LocalizePart") and held:
+            looked.append(f"{e['skill']} holding {sorted(held)}")
+        for s, p, o in (e.get("changes") or {}).get("added", []):
+            if s == ":gripper" and p == "skiros:contain":
+                held.add(o)
+        for s, p, o in (e.get("changes") or {}).get("removed", []):
+            if s == ":gripper" and p == "skiros:contain":
+                held.discard(o)
+    return looked
+
+
+def _clear_two_parts_with(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, fault: str) -> tuple[TaskManager, list]:
+    """Clear a pallet of two alternators with ``fault`` injected; checks the fault fired, the run
+    succeeded, both parts really are in compartments and the world model says so. Returns the
+    task manager (to close) and the trace's events."""
+    monkeypatch.chdir(tmp_path)
+    task = yaml.safe_load((REPO / "tasks" / "kitting_lab.yaml").read_text())
+    task["scene"] = str(REPO / "ontology" / "scenes" / "kitting_experiment.ttl")
+    task["simulation"]["pallet_load"] = [{"template": "kit:alternator_model", "count": 2}]
+    task["sequence"] = task["sequence"][:1]  # clear the pallet, no snapshot
+    task["sequence"][0]["params"]["max_cycles"] = 8
+    path = tmp_path / "kitting.yaml"
+    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    tm, parsed = TaskManager.from_task_file(path, seed=4, trace=tmp_path / "trace.jsonl")
+    try:
+        injected = inject(tm.simulation, [fault])[0]
+        report = tm.run(parsed)
+        events = [json.loads(line) for line in (tmp_path / "trace.jsonl").read_text().splitlines()]
+        ends = [e for e in events if e["event"] == "skill_end"]
+        assert injected.fired
+        assert report.ok, [(e["skill"], e["message"]) for e in ends if e["status"] != "success"][-5:]
+        sim, wm = tm.simulation, tm.wm
+        assert all(any(part_inside(sim.world, p, c) for c in COMPARTMENTS) for p in sim.pallet_parts)
+        kitted = [p for c in COMPARTMENTS for p in wm.children_of(c) if wm.is_a(p, "skiros:Part")]
+        assert len(kitted) == 2 and wm.property(":pallet", "ks:reportedEmpty") is True
+    except BaseException:
+        tm.close()
+        raise
+    return tm, events
+
+
+@pytest.mark.parametrize(
+    ("fault", "recovery"),
+    [
+        ("slip_once", "had slipped out of the fingers"),  # the grasp slips during the lift
+        ("stop_carry_once", "put :Alternator-1 back on :pallet"),  # the carry to the kit stops halfway
+    ],
+)
+def test_a_part_held_after_a_failed_step_is_put_back_and_kitted_without_looking_at_the_pallet(
+    tmp_path: Path, monkeypatch, fault: str, recovery: str
+) -> None:
+    tm, events = _clear_two_parts_with(tmp_path, monkeypatch, fault)
+    try:
+        ends = [e for e in events if e["event"] == "skill_end"]
+        # the part the failed step left in the fingers (by the world model) went back on the
+        # pallet, once, and was picked afresh; no placement of it was tried from where it was held
+        failed = [e for e in ends if e["status"] != "success" and e["skill"] in ("ks:PickPart", "ks:PlacePart")]
+        assert len(failed) == 1
+        assert [recovery in e["message"] for e in ends if e["skill"] == "ks:PutBackPart"] == [True]
+        places = [e["status"] for e in ends if e["skill"] == "ks:PlacePart"]
+        assert places.count("success") == 2 and len(places) == 2 + (fault == "stop_carry_once")
+        # and nothing looked at the pallet while the gripper held a part (it is in the wrist camera's view)
+        assert not _held_while_looking(events)
+    finally:
+        tm.close()
+
+
+def test_a_part_caught_in_the_opening_fingers_is_gripped_again_and_let_go_once_more(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # before, a blocked opening failed the placement with the part hanging on the fingers, and
+    # the way home dragged it along until the arm stopped (the run too: seed 126 of the bench)
+    tm, events = _clear_two_parts_with(tmp_path, monkeypatch, "jam_release_once")
+    try:
+        places = [e for e in events if e["event"] == "skill_end" and e["skill"] == "ks:PlacePart"]
+        assert [e["status"] for e in places] == ["success", "success"]
+        caught = [e["message"] for e in places if "gripped again and opened again" in e["message"]]
+        assert len(caught) == 1 and "fingers blocked" in caught[0], [e["message"] for e in places]
     finally:
         tm.close()
