@@ -19,12 +19,25 @@ MOTION_ONTOLOGY = COMMON_ONTOLOGY.with_name("motion.owl")
 
 @hookimpl
 def skiros_ontology_dirs():
-    return [COMMON_ONTOLOGY.parent, GREENHOUSE_ONTOLOGY.parent, KITTING_ONTOLOGY.parent, TABLETOP_ONTOLOGY.parent, NAVIGATION_ONTOLOGY.parent]
+    return [
+        COMMON_ONTOLOGY.parent,
+        GREENHOUSE_ONTOLOGY.parent,
+        KITTING_ONTOLOGY.parent,
+        TABLETOP_ONTOLOGY.parent,
+        NAVIGATION_ONTOLOGY.parent,
+    ]
 
 
 @hookimpl
 def skiros_ontology_files():
-    return [COMMON_ONTOLOGY, MOTION_ONTOLOGY, GREENHOUSE_ONTOLOGY, KITTING_ONTOLOGY, TABLETOP_ONTOLOGY, NAVIGATION_ONTOLOGY]
+    return [
+        COMMON_ONTOLOGY,
+        MOTION_ONTOLOGY,
+        GREENHOUSE_ONTOLOGY,
+        KITTING_ONTOLOGY,
+        TABLETOP_ONTOLOGY,
+        NAVIGATION_ONTOLOGY,
+    ]
 
 
 @hookimpl
