@@ -31,7 +31,7 @@ SCENE = Path(__file__).resolve().parents[1] / "ontology" / "scenes" / "town_husk
 
 
 def classifier_path(folder: Path = MODEL_DIR) -> Path:
-    return Path(folder) / "scene_classifier.pkl"
+    return Path(folder) / "scene_classifier.npz"
 
 
 def relations_path(folder: Path = MODEL_DIR) -> Path:

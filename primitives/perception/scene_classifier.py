@@ -13,11 +13,17 @@ Training (:func:`train_scene_classifier`) takes RGB images with a label image ea
 simulator's segmentation of *training* scenes — the classifier itself never sees a segmentation
 at run time); a part of the images is held out to measure the confusion matrix ``p(label |
 class)`` (pixel-weighted, Laplace-smoothed) that the naive-Bayes label fusion uses (§5.2).
+
+A saved classifier (:meth:`SceneClassifier.save`) is an ``.npz`` of its training set (superpixel
+features, labels, weights), its confusion matrix and settings, read back without pickle (a
+scikit-learn model serializes only with pickle, which runs code when it loads); loading refits the
+forest from that training set with the same seed, the same forest (a few thousand superpixels:
+well under a second).
 """
 
 from __future__ import annotations
 
-import pickle
+import json
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -98,7 +104,10 @@ class Classification:
 
 @dataclass
 class SceneClassifier:
-    """A trained classifier and its held-out confusion ``p(label | class)`` (rows: true class)."""
+    """A trained classifier and its held-out confusion ``p(label | class)`` (rows: true class).
+
+    ``training`` is what the forest was fit on (features, labels, weights): what a saved
+    classifier keeps, and refits from (``trees``, ``seed``)."""
 
     forest: object
     confusion: np.ndarray
@@ -106,6 +115,9 @@ class SceneClassifier:
     params: SegmentationParams = field(default_factory=SegmentationParams)
     accuracy: float = float("nan")
     info: dict[str, float] = field(default_factory=dict)
+    training: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+    trees: int = 60
+    seed: int = 0
 
     def classify(self, rgb: np.ndarray) -> Classification:
         t0 = time.perf_counter()
@@ -117,24 +129,62 @@ class SceneClassifier:
         return Classification(segments, proba, label_image, time.perf_counter() - t0)
 
     def save(self, path: str | Path) -> Path:
+        """Write the classifier as an ``.npz`` (see the module docstring); the path written."""
+        if self.training is None:
+            raise ValueError("this classifier keeps no training set to save (train it with train_scene_classifier)")
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp")
+        x, y, w = self.training
+        settings = {
+            "labels": list(self.labels),
+            "params": [self.params.scale, self.params.sigma, self.params.min_size],
+            "accuracy": self.accuracy,
+            "info": self.info,
+            "trees": self.trees,
+            "seed": self.seed,
+        }
+        tmp = path.with_name(path.name + ".tmp")
         with tmp.open("wb") as f:
-            pickle.dump(self, f)
+            np.savez_compressed(f, x=x, y=y, w=w, confusion=self.confusion, settings=np.array(json.dumps(settings)))
         tmp.replace(path)
         return path
 
     @staticmethod
     def load(path: str | Path) -> SceneClassifier:
+        """A saved classifier, its forest refit from the training set it keeps."""
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"no scene classifier at {path} (train one: skiros train-nav)")
-        with path.open("rb") as f:
-            model = pickle.load(f)
-        if not isinstance(model, SceneClassifier):
-            raise ValueError(f"{path} does not hold a scene classifier")
-        return model
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                x, y, w, confusion = data["x"], data["y"], data["w"], data["confusion"]
+                settings = json.loads(str(data["settings"]))
+            scale, sigma, min_size = settings["params"]
+            params = SegmentationParams(float(scale), float(sigma), int(min_size))
+            trees, seed = int(settings["trees"]), int(settings["seed"])
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise ValueError(f"{path} does not hold a scene classifier ({exc})") from None
+        return SceneClassifier(
+            _fit_forest(x, y, w, trees, seed),
+            confusion,
+            tuple(settings["labels"]),
+            params,
+            float(settings["accuracy"]),
+            {k: float(v) for k, v in settings["info"].items()},
+            (x, y, w),
+            trees,
+            seed,
+        )
+
+
+def _fit_forest(x: np.ndarray, y: np.ndarray, w: np.ndarray, trees: int, seed: int) -> object:
+    from sklearn.ensemble import RandomForestClassifier
+
+    forest = RandomForestClassifier(
+        n_estimators=trees, min_samples_leaf=2, class_weight="balanced_subsample", random_state=seed, n_jobs=1
+    )
+    forest.fit(x, y, sample_weight=w)
+    return forest
 
 
 def train_scene_classifier(
@@ -147,8 +197,6 @@ def train_scene_classifier(
 ) -> SceneClassifier:
     """Train on (RGB, label image) pairs; the last ``held_out`` share of the images measures the
     confusion matrix and the pixel accuracy."""
-    from sklearn.ensemble import RandomForestClassifier
-
     if len(images) < 2:
         raise ValueError("training the scene classifier needs at least two images")
     n_test = max(1, round(len(images) * held_out))
@@ -159,12 +207,16 @@ def train_scene_classifier(
         xs.append(superpixel_features(rgb, seg))
         ys.append(majority_labels(seg, labels))
         ws.append(np.bincount(seg.ravel()))
-    forest = RandomForestClassifier(
-        n_estimators=trees, min_samples_leaf=2, class_weight="balanced_subsample", random_state=seed, n_jobs=1
+    x, y, w = np.concatenate(xs), np.concatenate(ys), np.sqrt(np.concatenate(ws))
+    model = SceneClassifier(
+        _fit_forest(x, y, w, trees, seed),
+        np.eye(len(LABELS)),
+        LABELS,
+        params,
+        training=(x, y, w),
+        trees=trees,
+        seed=seed,
     )
-    x, y = np.concatenate(xs), np.concatenate(ys)
-    forest.fit(x, y, sample_weight=np.sqrt(np.concatenate(ws)))
-    model = SceneClassifier(forest, np.eye(len(LABELS)), LABELS, params)
     counts = np.ones((len(LABELS), len(LABELS)))  # Laplace smoothing
     correct = total = 0
     for rgb, labels in test:

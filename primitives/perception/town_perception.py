@@ -28,7 +28,7 @@ from skiros.primitive.errors import PrimitiveError
 
 #: the classes a cluster can be (the object classes of the labels; ground and sky are not objects)
 OBJECT_CLASSES = ("wall", "traffic_barrel", "car", "gas_pump", "fire_hydrant")
-DEFAULT_MODEL = Path("out/navigation/scene_classifier.pkl")
+DEFAULT_MODEL = Path("out/navigation/scene_classifier.npz")
 
 
 @dataclass(frozen=True)

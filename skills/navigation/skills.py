@@ -160,7 +160,7 @@ class PerceiveTown(_CommandSkill):
     def tick(self) -> Outcome:
         try:
             perception, nav_map = _primitives(self, "town_perception", "navigation_map")
-            perception.model_path = Path(str(self.params.get("models") or DEFAULT_MODELS)) / "scene_classifier.pkl"
+            perception.model_path = Path(str(self.params.get("models") or DEFAULT_MODELS)) / "scene_classifier.npz"
             obs = perception.perceive()
         except LookupError as exc:
             return self.failure(str(exc))

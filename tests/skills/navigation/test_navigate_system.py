@@ -48,7 +48,7 @@ def test_stay_right_of_the_car_with_a_predicted_barrel(nav_models) -> None:
 
 def _skiros(*args: str, models: bool = True) -> str:
     """``skiros ARGS`` in the repository (the default models trained first when missing); its output."""
-    if models and not (ROOT / "out" / "navigation" / "scene_classifier.pkl").is_file():
+    if models and not (ROOT / "out" / "navigation" / "scene_classifier.npz").is_file():
         from benchmarks.navigation_training import train_models
 
         train_models(ROOT / "out" / "navigation")
