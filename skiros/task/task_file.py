@@ -28,6 +28,9 @@ from skiros.task.task_schema import LIST_COMPOSITES, TASK_SCHEMA, check_schema
 from skiros.task.yaml_document import TaskFileError, YamlDocument, YamlPath, hint, key_path, what
 from skiros.world.ontology import core_ontology_dir
 
+#: the largest task file read (a task file is a few kilobytes of text)
+MAX_TASK_BYTES = 10_000_000
+
 __all__ = ["TASK_SCHEMA", "Task", "TaskFileError", "TaskSource", "load_task", "parse_task", "resolve_scene"]
 
 
@@ -119,7 +122,13 @@ class Task:
 def load_task(path: str | Path) -> Task:
     """Parse and check a task file; raises :class:`TaskFileError` naming file, line and key."""
     file = Path(path)
+    if file.is_dir():
+        raise TaskFileError("is a folder, not a task file", str(file))
     try:
+        if file.stat().st_size > MAX_TASK_BYTES:
+            raise TaskFileError(
+                f"refused: larger than {MAX_TASK_BYTES // 1_000_000} MB; a task file is text", str(file)
+            )
         text = file.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise TaskFileError("no such task file", str(file)) from None

@@ -5,6 +5,11 @@ composed into PyYAML nodes first (``start_mark.line``), constructed from those n
 key path (``("sequence", 1, "params", "target")``) is walked back through the nodes to find
 its line. :class:`TaskFileError` is the error of a place in a task file: file, line and key
 path. Keys must be text and unique (PyYAML would silently keep the last duplicate).
+
+A document is composed by :class:`LimitedLoader`, PyYAML's safe loader with two bounds, so a
+hostile or broken file is refused at once instead of exhausting the stack or the memory:
+nesting deeper than :data:`MAX_DEPTH` levels, and aliases that expand the document beyond
+:data:`MAX_VALUES` values (an "alias bomb") or that refer to a value containing them.
 """
 
 from __future__ import annotations
@@ -19,6 +24,11 @@ from skiros.task.errors import TaskError
 
 YamlPath = tuple[str | int, ...]
 
+#: how deep mappings and lists may nest in a YAML document
+MAX_DEPTH = 100
+#: how many values (scalars, lists, mappings) a document may hold with its aliases expanded
+MAX_VALUES = 100_000
+
 
 class TaskFileError(TaskError):
     """A task file that cannot run: ``path``, ``line`` (1-based) and ``key`` say where."""
@@ -29,18 +39,81 @@ class TaskFileError(TaskError):
         super().__init__(f"{where}: {message}" if where else message)
 
 
+class YamlLimitError(yaml.MarkedYAMLError):
+    """A document beyond :class:`LimitedLoader`'s bounds (``problem`` says which, ``problem_mark`` where)."""
+
+
+class LimitedLoader(yaml.SafeLoader):
+    """PyYAML's safe loader that refuses documents nested deeper than ``max_depth`` levels or
+    holding more than ``max_values`` values once aliases are expanded, and aliases that point
+    into the value they are written in (which would make the data contain itself).
+
+    The bounds are checked while the document is composed, before anything walks it: an
+    expanded size is counted, never built, so a billion-laughs file is refused in
+    milliseconds."""
+
+    def __init__(self, stream: str, *, max_depth: int = MAX_DEPTH, max_values: int = MAX_VALUES) -> None:
+        super().__init__(stream)
+        self.max_depth, self.max_values = max_depth, max_values
+        self._depth = 0
+        self._sizes: dict[int, int] = {}  # id(node) -> values below it, aliases expanded
+        self._open: set[str] = set()  # anchors of the collections being composed
+
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            if event.anchor in self._open:
+                raise YamlLimitError(
+                    problem=f"the alias *{event.anchor} refers to the value it is written in (a value cannot "
+                    "contain itself)",
+                    problem_mark=event.start_mark,
+                )
+            return super().compose_node(parent, index)  # an undefined alias is PyYAML's error
+        collection = isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent))
+        if collection:
+            self._depth += 1
+            if self._depth > self.max_depth:
+                raise YamlLimitError(
+                    problem=f"the document nests deeper than {self.max_depth} levels", problem_mark=event.start_mark
+                )
+            if event.anchor is not None:
+                self._open.add(event.anchor)
+        try:
+            node = super().compose_node(parent, index)
+        finally:
+            if collection:
+                self._depth -= 1
+                self._open.discard(event.anchor)
+        size = 1
+        if isinstance(node, yaml.SequenceNode):
+            size += sum(self._sizes.get(id(item), 1) for item in node.value)
+        elif isinstance(node, yaml.MappingNode):
+            size += sum(self._sizes.get(id(k), 1) + self._sizes.get(id(v), 1) for k, v in node.value)
+        if size > self.max_values:
+            raise YamlLimitError(
+                problem=f"the document holds more than {self.max_values} values with its aliases expanded "
+                "(aliases that repeat aliases multiply)",
+                problem_mark=node.start_mark,
+            )
+        self._sizes[id(node)] = size
+        return node
+
+
 class YamlDocument:
     """A YAML document: its data (``data``) and its node tree (``root``), to find the line of any key path."""
 
     def __init__(self, text: str, path: str) -> None:
         self.path = path
-        loader = yaml.SafeLoader(text)
+        loader = LimitedLoader(text)
         try:
             self.root = loader.get_single_node()
             if self.root is None:
                 raise TaskFileError("the task file is empty", path, 1)
             self._check_keys(self.root)
             self.data = loader.construct_document(self.root)
+        except YamlLimitError as exc:
+            line = exc.problem_mark.line + 1 if exc.problem_mark else 1
+            raise TaskFileError(f"refused: {exc.problem}", path, line) from None
         except yaml.MarkedYAMLError as exc:
             raise syntax_error(exc, path) from None
         except yaml.YAMLError as exc:
