@@ -65,6 +65,7 @@ def load_scene(
         if prefix:
             wm.ns.bind(prefix, iri)
     triples = _scene_triples(wm, parsed)
+    _check_world(wm, parsed, triples)
     try:
         wm._ingest(triples)
     except SanityCheckError as exc:
@@ -76,6 +77,33 @@ def load_scene(
         raise ParseError(f"[{exc.check}] {exc.element}: {exc.reason}{hint}", parsed.path, line) from None
     _write_meta(wm)
     return wm
+
+
+def _check_world(wm: WorldModel, parsed: ParsedFile, triples: list[tuple[str, str, object]]) -> None:
+    """A scene has elements, and exactly one of them is a ``skiros:World`` (the root of its tree)."""
+    if not any(p == ns.RDF_TYPE for _, p, _ in triples):
+        raise ParseError(
+            "the scene is empty: it has no elements (a scene holds one skiros:World individual, the root of its "
+            "spatial tree, and the elements below it)",
+            parsed.path,
+            1,
+        )
+    worlds = sorted({s for s, p, o in triples if p == ns.RDF_TYPE and wm.ontology.is_subclass(str(o), ns.WORLD)})
+    if not worlds:
+        raise ParseError(
+            "the scene has no skiros:World individual (a scene needs exactly one, the root of its spatial tree: "
+            ":world a owl:NamedIndividual, skiros:World .)",
+            parsed.path,
+            1,
+        )
+    if len(worlds) > 1:
+        second = worlds[1]
+        raise ParseError(
+            f"the scene has {len(worlds)} skiros:World individuals ({', '.join(wm.ns.compact(w) for w in worlds)}); "
+            "a scene has exactly one, the root of its spatial tree",
+            parsed.path,
+            parsed.subject_line_of(second) or parsed.line_of(second),
+        )
 
 
 def _scene_triples(wm: WorldModel, parsed: ParsedFile) -> list[tuple[str, str, object]]:

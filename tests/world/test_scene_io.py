@@ -86,6 +86,35 @@ def test_unknown_property_and_wrong_literal_are_parse_errors(tmp_path) -> None:
         WorldModel.from_scene(path)
 
 
+HEADER = """@prefix owl: <http://www.w3.org/2002/07/owl#> .
+@prefix skiros: <http://skiros.dev/ontology/skiros.owl#> .
+@prefix : <http://example.org/scenes/s#> .
+<http://example.org/scenes/s> a owl:Ontology .
+"""
+
+
+@pytest.mark.parametrize(
+    ("body", "line", "words"),
+    [
+        ("", 1, "the scene is empty: it has no elements"),
+        ("<http://example.org/scenes/s> owl:versionInfo '1' .\n", 1, "the scene is empty"),
+        (":table a owl:NamedIndividual, skiros:Table .\n", 1, "the scene has no skiros:World individual"),
+        (":order a owl:NamedIndividual, skiros:Order .\n", 1, "the scene has no skiros:World individual"),
+        (
+            ":w1 a owl:NamedIndividual, skiros:World .\n:w2 a owl:NamedIndividual, skiros:World .\n",
+            6,
+            "the scene has 2 skiros:World individuals (:w1, :w2)",
+        ),
+    ],
+)
+def test_an_empty_scene_or_one_without_its_single_world_is_an_error(tmp_path, body: str, line: int, words: str) -> None:
+    path = tmp_path / "scene.ttl"
+    path.write_text(HEADER + body)
+    with pytest.raises(ParseError) as info:
+        WorldModel.from_scene(path)
+    assert words in str(info.value) and info.value.line == line and str(path) in str(info.value)
+
+
 def test_persistent_world_survives_a_killed_process(tmp_path) -> None:
     store = tmp_path / "world.db"
     script = textwrap.dedent(
