@@ -205,11 +205,19 @@ OPERATORS = (*_OPERATORS, "in")
 
 @dataclass(frozen=True)
 class PropertyCondition(SubjectCondition):
-    """``subject.property OP value``; OP is one of ``= != < > <= >= in`` (``in``: one of ``values``)."""
+    """``subject.property OP value``; OP is one of ``= != < > <= >= in`` (``in``: one of ``values``).
+
+    ``absent`` is what a property the world does not state reads as: ``None`` (the default)
+    makes the condition false, whatever it asks; the description reader sets ``False`` for
+    boolean properties — the closed world the planner reasons in, where a fact not stated is
+    false — so ``open = false`` holds for a door whose ``open`` the scene leaves out, in a plan
+    and at run time alike.
+    """
 
     property: str
     operator: str
     values: tuple[Any, ...]
+    absent: Any = None
 
     def __post_init__(self) -> None:
         if self.operator not in OPERATORS:
@@ -226,7 +234,9 @@ class PropertyCondition(SubjectCondition):
     def _holds_for(self, wm: WorldModel, subject: Any, params: Params) -> bool:
         actual = wm.property(subject, self.property)
         if actual is None:
-            return False
+            actual = self.absent
+            if actual is None:
+                return False
         try:
             return bool(self._compare(actual))
         except TypeError:  # a string compared with a number: false, not a crash
@@ -234,11 +244,14 @@ class PropertyCondition(SubjectCondition):
 
     def _explain_for(self, wm: WorldModel, subject: Any, params: Params) -> ConditionCheck:
         actual = wm.property(subject, self.property)
-        if actual is None:
-            return self._fail(f"{_short(wm, subject)} has no {_short(wm, self.property)}", subject)
         expected = " ".join(repr(v) for v in self.values)
+        if actual is None and self.absent is None:
+            return self._fail(f"{_short(wm, subject)} has no {_short(wm, self.property)}", subject)
+        stated = "" if actual is not None else " (not stated: a boolean the world does not state is false)"
+        value = actual if actual is not None else self.absent
         return self._fail(
-            f"{_short(wm, subject)} {_short(wm, self.property)} is {actual!r}, expected {self.operator} {expected}",
+            f"{_short(wm, subject)} {_short(wm, self.property)} is {value!r}{stated}, expected {self.operator} "
+            f"{expected}",
             subject,
         )
 

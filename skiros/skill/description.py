@@ -284,7 +284,8 @@ class _Reader:
                         f"with a value of another type: {exc}",
                         c_iri,
                     ) from None
-            return PropertyCondition(subject(), prop, op, values, **meta)
+            absent = False if datatype == ns.XSD + "boolean" else None  # closed world, as the planner's
+            return PropertyCondition(subject(), prop, op, values, absent, **meta)
         if kind == S + "HasPropertyCondition":
             return HasPropertyCondition(subject(), self.known_property(c_iri, "conditionProperty", None), **meta)
         if kind == S + "ParameterSpecifiedCondition":

@@ -128,6 +128,26 @@ def test_property_missing_or_incomparable(wm: WorldModel) -> None:
     assert not odd.evaluate(wm, {"object": ALT1}).holds
 
 
+@pytest.mark.parametrize(
+    ("operator", "value", "holds"), [("=", False, True), ("!=", True, True), ("=", True, False), ("!=", False, False)]
+)
+def test_a_boolean_the_world_does_not_state_reads_as_false_with_absent_false(
+    wm: WorldModel, operator: str, value: bool, holds: bool
+) -> None:
+    """The closed world of the planner, at run time: the compartment states no skiros:occupied."""
+    assert wm.property(COMP, S + "occupied") is None
+    occupied = PropertyCondition("box", S + "occupied", operator, (value,), absent=False)
+    check = occupied.evaluate(wm, {"box": COMP})
+    assert check.holds is holds
+    if not holds:
+        assert check.message == (
+            f":compartment_a skiros:occupied is False (not stated: a boolean the world does not state is false), "
+            f"expected {operator} {value!r}"
+        )
+    open_world = PropertyCondition("box", S + "occupied", operator, (value,))  # absent=None: no value, false
+    assert not open_world.evaluate(wm, {"box": COMP}).holds
+
+
 def test_unknown_operator_is_refused() -> None:
     with pytest.raises(ValueError, match="unknown operator '~'"):
         PropertyCondition("object", S + "mass", "~", (1.0,))

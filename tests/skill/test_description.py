@@ -149,6 +149,29 @@ b:Heavy_is_box a owl:NamedIndividual, skiros:TypeCondition ;
     assert both.parameters() == ("object",)
 
 
+def test_boolean_property_conditions_read_a_missing_value_as_false(turtle: Callable[..., Path]) -> None:
+    """One semantics with the planner (closed world): the reader sets ``absent=False`` for boolean
+    properties only."""
+    path = turtle(
+        """
+b:Fill a owl:Class ; rdfs:subClassOf skiros:Skill ;
+    skiros:hasParameter b:Fill_box ;
+    skiros:hasPreCondition b:Fill_free , b:Fill_light .
+b:Fill_box a owl:NamedIndividual, skiros:Parameter ;
+    skiros:parameterName "box" ; skiros:parameterType skiros:Storage .
+b:Fill_free a owl:NamedIndividual, skiros:PropertyCondition ;
+    skiros:conditionSubject b:Fill_box ; skiros:conditionProperty skiros:occupied ;
+    skiros:conditionOperator "=" ; skiros:conditionValue false .
+b:Fill_light a owl:NamedIndividual, skiros:PropertyCondition ;
+    skiros:conditionSubject b:Fill_box ; skiros:conditionProperty skiros:mass ;
+    skiros:conditionOperator "<" ; skiros:conditionValue 5.0 .
+"""
+    )
+    free, light = load_description(Ontology.load([path]), B + "Fill").preconditions
+    assert isinstance(free, PropertyCondition) and free.absent is False and free.values == (False,)
+    assert isinstance(light, PropertyCondition) and light.absent is None
+
+
 # -- errors: file, line and name --------------------------------------------------------------
 PICK = """
 b:Pick a owl:Class ; rdfs:subClassOf skiros:Skill ;
