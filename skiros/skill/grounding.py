@@ -9,6 +9,11 @@ false one rejects the candidate and the next is tried. A complete assignment mus
 satisfy every pre-condition, those about parameters left without a value included
 (they fail with "has no value", which is what ``ParameterSpecifiedCondition`` is for).
 The result is deterministic: candidates are tried in world-model order.
+
+When no assignment exists, the failure names the condition that could not be met, not the
+last candidate tried: the conditions whose proposals have nothing in common ("the doors that
+connect :room_a and those that connect :room_c have none in common"), or the condition that
+rejected the most candidates, with the candidates it rejected.
 """
 
 from __future__ import annotations
@@ -66,6 +71,14 @@ class _Search:
         self.description, self.wm, self.conditions, self.free, self.limit = description, wm, conditions, free, limit
         self.names = [c.parameters() for c in conditions]
         self.last: ConditionCheck | None = None
+        #: (parameter, index of the condition) -> the candidates for the parameter it rejected
+        self.rejected: dict[tuple[str, int], list[Any]] = {}
+        #: the given values when a rejection was recorded (for the message)
+        self.context: dict[tuple[str, int], dict[str, Any]] = {}
+        #: the message of the last rejection, per key of ``rejected``
+        self.why: dict[tuple[str, int], str] = {}
+        #: why a parameter had no candidates at all (a condition proposed none, or proposals disagree)
+        self.empty: ConditionCheck | None = None
         self.tried = 0
         self.gave_up = False
 
@@ -77,21 +90,45 @@ class _Search:
         if result is not None:
             return Grounding(result, None, "", self.tried)
         what = ", ".join(self.free)
+        check = None if self.gave_up else self.unmet()
         if self.gave_up:
             reason = f"gave up after {self.limit} candidates"
-        elif self.last is not None:
-            reason = self.last.message
+        elif check is not None:
+            reason = check.message
         else:
             reason = f"no candidates of the right type for {what}"
-        return Grounding(None, self.last, f"no values for {what} satisfy the pre-conditions: {reason}", self.tried)
+        return Grounding(None, check, f"no values for {what} satisfy the pre-conditions: {reason}", self.tried)
+
+    def unmet(self) -> ConditionCheck | None:
+        """The condition that could not be met: the one that rejected the most candidates (with
+        them), else the proposals that left a parameter without candidates, else the last failure."""
+        if self.rejected:
+            (name, index), values = max(self.rejected.items(), key=lambda item: len(item[1]))
+            condition = self.conditions[index]
+            short = self.wm.ns.compact
+            tried = ", ".join(short(str(v)) for v in dict.fromkeys(values))
+            given = self._given(condition, name, self.context[name, index])
+            others = sum(len(v) for k, v in self.rejected.items() if k[0] == name) - len(values)
+            more = f"; {others} more failed other conditions" if others else ""
+            message = (
+                f"no candidate for '{name}' such that {condition.describe()}{given}: tried {tried}{more} "
+                f"(the last: {self.why[name, index]})"
+            )
+            elements = tuple(dict.fromkeys(str(v) for v in values))
+            return ConditionCheck(False, condition, message, elements)
+        return self.empty or self.last
 
     def consistent(self, assignment: dict[str, Any], newly: str | None) -> bool:
         """Every pre-condition that reads ``newly`` (any, if None) and is fully bound holds."""
-        for condition, names in zip(self.conditions, self.names, strict=True):
+        for index, (condition, names) in enumerate(zip(self.conditions, self.names, strict=True)):
             if (newly is None or newly in names) and all(p in assignment for p in names):
                 check = condition.evaluate(self.wm, assignment)
                 if not check.holds:
                     self.last = check
+                    if newly is not None:
+                        self.rejected.setdefault((newly, index), []).append(assignment[newly])
+                        self.context.setdefault((newly, index), {k: v for k, v in assignment.items() if k != newly})
+                        self.why[newly, index] = check.message
                     return False
         return True
 
@@ -109,19 +146,22 @@ class _Search:
         wm = self.wm
         spec = self.description.parameters[name]
         pool: list[Any] | None = None
+        proposers: list[tuple[Condition, list[Any]]] = []
         for condition, names in zip(self.conditions, self.names, strict=True):
             if name not in names:
                 continue
             proposal = condition.candidates(wm, assignment, name)
             if proposal is None:
                 continue
+            proposers.append((condition, list(dict.fromkeys(proposal))))
             if pool is None:
                 pool = list(dict.fromkeys(proposal))
             else:
                 keep = set(proposal)
                 pool = [c for c in pool if c in keep]
-            if not pool:  # this condition leaves nothing: it is the one that fails
-                self.last = self._empty(condition, name, assignment)
+            if not pool:  # this condition leaves nothing: alone, or together with the earlier ones
+                self.empty = self._empty(proposers, name, assignment)
+                self.last = self.empty
                 return []
         if pool is None and spec.is_element:
             pool = wm.instances_of(spec.type)
@@ -131,10 +171,30 @@ class _Search:
             pool = [c for c in pool if isinstance(c, str) and wm.exists(c) and wm.is_a(c, spec.type)]
         return pool
 
-    def _empty(self, condition: Condition, name: str, assignment: dict[str, Any]) -> ConditionCheck:
+    def _given(self, condition: Condition, name: str, assignment: dict[str, Any]) -> str:
+        """`` (from = :room_a, to = :room_c)``: the bound parameters the condition reads besides ``name``."""
         bound = [p for p in condition.parameters() if p != name and p in assignment]
         given = ", ".join(f"{p} = {self.wm.ns.compact(str(assignment[p]))}" for p in bound)
-        message = f"no candidate for '{name}' such that {condition.describe()}" + (f" ({given})" if given else "")
+        return f" ({given})" if given else ""
+
+    def _empty(
+        self, proposers: list[tuple[Condition, list[Any]]], name: str, assignment: dict[str, Any]
+    ) -> ConditionCheck:
+        """Why ``name`` has no candidates: the last proposing condition found none, or the
+        proposals of several conditions have none in common."""
+        condition, proposal = proposers[-1]
+        if not proposal:
+            message = f"no candidate for '{name}' such that {condition.describe()}"
+            bound = [p for p in condition.parameters() if p != name and p in assignment]
+            message += self._given(condition, name, assignment)
+        else:
+            conditions = [c for c, _ in proposers]
+            bound = list(dict.fromkeys(p for c in conditions for p in c.parameters() if p != name and p in assignment))
+            short = self.wm.ns.compact
+            lists = "; ".join(f"{c.describe()} ({', '.join(short(str(v)) for v in found)})" for c, found in proposers)
+            given = ", ".join(f"{p} = {short(str(assignment[p]))}" for p in bound)
+            message = f"no candidate for '{name}' meets all of: {lists} — no element is in every list"
+            message += f" ({given})" if given else ""
         return ConditionCheck(False, condition, message, tuple(str(assignment[p]) for p in bound))
 
     def search(self, i: int, assignment: dict[str, Any]) -> dict[str, Any] | None:

@@ -111,8 +111,13 @@ def test_no_candidate_of_the_right_colour_names_the_colour(world: WorldModel) ->
     g = ground(red, world, {"location": PALLET})
     assert g.params is None and g.tried == 4
     assert g.failure is not None and g.failure.condition is red.preconditions[1]
-    assert g.failure.elements == (PARTS[3],)  # the last candidate tried
-    assert "expected = 'red'" in g.message
+    assert g.failure.elements == tuple(PARTS)  # every candidate it rejected, not only the last one tried
+    colour = red.preconditions[1].describe()
+    assert g.message == (
+        f"no values for object satisfy the pre-conditions: no candidate for 'object' such that {colour}: tried "
+        ":alternator_1, :alternator_2, :alternator_3, :compressor_1 (the last: :compressor_1 t:paint is 'blue', "
+        "expected = 'red')"
+    )
 
 
 def test_given_values_that_break_a_precondition(arm: SkillManager, world: WorldModel) -> None:
@@ -186,3 +191,48 @@ def test_a_value_given_to_the_scope_is_used_not_inferred(arm: SkillManager, log:
     assert log.objects("common:WmPick") == [PARTS[2]]
     assert run.status is Status.SUCCESS
     assert arm.wm.parent_of(PARTS[2]) == GRIPPER
+
+
+def _description(*conditions: Any) -> Any:
+    from skiros.skill.description import ParameterSpec, ParameterUsage, SkillDescription
+
+    specs = {
+        "a": ParameterSpec("a", "http://skiros.dev/ontology/skiros.owl#SpatialThing", ParameterUsage.REQUIRED),
+        "b": ParameterSpec("b", "http://skiros.dev/ontology/skiros.owl#SpatialThing", ParameterUsage.REQUIRED),
+        "x": ParameterSpec("x", "http://skiros.dev/ontology/skiros.owl#SpatialThing", ParameterUsage.INFERRED),
+    }
+    return SkillDescription("urn:test#Joined", "joined", parameters=specs, preconditions=conditions)
+
+
+def test_proposals_with_nothing_in_common_name_both_conditions(world: WorldModel) -> None:
+    """The "no door joins the two rooms" case: each condition proposes candidates, none is in both."""
+    from skiros.skill.conditions import RelationCondition
+
+    contain = "http://skiros.dev/ontology/skiros.owl#contain"
+    in_a = RelationCondition("a", contain, "x", label="x is in a")
+    in_b = RelationCondition("b", contain, "x", label="x is in b")
+    g = ground(_description(in_a, in_b), world, {"a": PALLET, "b": LAB + "kitting_box"})
+    assert g.params is None and g.failure is not None and g.failure.condition is in_b
+    assert g.message == (
+        "no values for x satisfy the pre-conditions: no candidate for 'x' meets all of: x is in a (:alternator_1, "
+        ":alternator_2, :alternator_3, :compressor_1); x is in b (:compartment_a, :compartment_b, :compartment_c, "
+        ":compartment_d) — no element is in every list (a = :pallet, b = :kitting_box)"
+    )
+    assert g.failure.elements == (PALLET, LAB + "kitting_box")
+
+
+def test_candidates_rejected_by_a_later_condition_name_it_and_every_candidate(world: WorldModel) -> None:
+    from skiros.skill.conditions import RelationCondition
+
+    contain = "http://skiros.dev/ontology/skiros.owl#contain"
+    in_a = RelationCondition("a", contain, "x", label="x is in a")
+    in_b = RelationCondition("b", contain, "x", label="x is in b")
+    g = ground(_description(in_a, in_b), world, {"a": PALLET, "b": GRIPPER})  # the gripper holds nothing
+    assert g.failure is not None and g.failure.condition is in_b
+    assert g.message.endswith("no candidate for 'x' such that x is in b (b = :gripper)")
+    not_in_a = RelationCondition("a", contain, "x", holds=False, label="x is not in a")  # proposes nothing: tried
+    g = ground(_description(in_a, not_in_a), world, {"a": PALLET, "b": GRIPPER})
+    assert g.failure is not None and g.failure.condition is not_in_a and g.tried == 4
+    assert "no candidate for 'x' such that x is not in a (a = :pallet): tried :alternator_1, :alternator_2, " in (
+        g.message
+    )
