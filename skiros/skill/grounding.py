@@ -109,6 +109,8 @@ class _Search:
             tried = ", ".join(short(str(v)) for v in dict.fromkeys(values))
             given = self._given(condition, name, self.context[name, index])
             others = sum(len(v) for k, v in self.rejected.items() if k[0] == name) - len(values)
+            if len(set(values)) == 1 and not others:  # one candidate, one reason: the check says it all
+                return ConditionCheck(False, condition, self.why[name, index], (str(values[0]),))
             more = f"; {others} more failed other conditions" if others else ""
             message = (
                 f"no candidate for '{name}' such that {condition.describe()}{given}: tried {tried}{more} "
