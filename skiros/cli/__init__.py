@@ -20,7 +20,14 @@ import typer
 from rich.markup import escape
 
 from skiros.cli import wm as wm_commands
-from skiros.cli.common import EXIT_BAD_INPUT, EXIT_INTERNAL_ERROR, CliOptions, err_console
+from skiros.cli.common import (
+    EXIT_BAD_INPUT,
+    EXIT_INTERNAL_ERROR,
+    ClickException,
+    CliOptions,
+    UsageError,
+    err_console,
+)
 from skiros.cli.demo import demo
 from skiros.cli.monitor import monitor
 from skiros.cli.plan_commands import pddl, plan
@@ -92,20 +99,53 @@ def __getattr__(name: str) -> Any:
 
 def main(argv: list[str] | None = None) -> None:
     """Console-script entry point: runs a command; maps bad input to exit code 2 and a bug to
-    exit code 1 with one line (the traceback only with ``--debug``)."""
+    exit code 1 with one line (the traceback only with ``--debug``).
+
+    Bad input is a :class:`~skiros.core.errors.SkirosError`, a bad argument or option (click's
+    usage errors: an unknown option, a value out of range, an output file that exists) or a
+    file the system refuses to read or write (``OSError``): each is one ``error:`` line."""
     options = CliOptions.from_env()
     try:
-        cli_app()(args=argv, prog_name="skiros", obj=options)
+        code = cli_app()(args=argv, prog_name="skiros", obj=options, standalone_mode=False)
+    except UsageError as exc:
+        _debug(options, exc)
+        if type(exc).__name__ == "NoArgsIsHelpError":  # the help was printed: a group named without a command
+            sys.exit(EXIT_BAD_INPUT)
+        hint = f"\n  (see: {exc.ctx.command_path} --help)" if exc.ctx is not None else ""
+        err_console.print(f"[red]error:[/red] {escape(_sentence(exc.format_message()))}{escape(hint)}")
+        sys.exit(EXIT_BAD_INPUT)
+    except ClickException as exc:
+        _debug(options, exc)
+        err_console.print(f"[red]error:[/red] {escape(_sentence(exc.format_message()))}")
+        sys.exit(EXIT_BAD_INPUT)
+    except typer.Abort:
+        err_console.print("[red]aborted[/red]")
+        sys.exit(130)
     except SkirosError as exc:
-        if options.debug:
-            traceback.print_exception(exc)
+        _debug(options, exc)
         err_console.print(f"[red]error:[/red] {escape(str(exc))}")
         sys.exit(EXIT_BAD_INPUT)
+    except OSError as exc:  # a file the system refuses: permissions, a full disk, a path that is not there
+        _debug(options, exc)
+        where = f"{exc.filename}: " if exc.filename else ""
+        err_console.print(f"[red]error:[/red] {escape(where)}{escape(exc.strerror or str(exc))}")
+        sys.exit(EXIT_BAD_INPUT)
     except Exception as exc:
-        if options.debug:
-            traceback.print_exception(exc)
+        _debug(options, exc)
         err_console.print(
             f"[red]internal error (this is a bug):[/red] {escape(type(exc).__name__)}: {escape(str(exc))}"
             + ("" if options.debug else "; run with --debug for the traceback")
         )
         sys.exit(EXIT_INTERNAL_ERROR)
+    if isinstance(code, int) and code:
+        sys.exit(code)
+
+
+def _debug(options: CliOptions, exc: BaseException) -> None:
+    if options.debug:
+        traceback.print_exception(exc)
+
+
+def _sentence(message: str) -> str:
+    """click's ``Invalid value for '--depth': ...`` as a sentence that starts in lower case."""
+    return message[:1].lower() + message[1:] if message[:2] != message[:2].upper() else message

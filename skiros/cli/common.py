@@ -8,11 +8,21 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import typer
 from rich.console import Console
 
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager, reasoners
 from skiros.world import OntologyCatalog, Pose, WorldModel
 from skiros.world.scene_io import scene_path
+
+try:  # typer vendors click since 0.2x: the contexts and usage errors it raises are its own copy's
+    from typer._click.core import ParameterSource
+    from typer._click.exceptions import ClickException as ClickException
+    from typer._click.exceptions import UsageError as UsageError
+except ModuleNotFoundError:  # pragma: no cover - an older typer, on click itself
+    from click.core import ParameterSource  # type: ignore[assignment]
+    from click.exceptions import ClickException as ClickException  # type: ignore[assignment]
+    from click.exceptions import UsageError as UsageError  # type: ignore[assignment]
 
 console = Console(highlight=False, emoji=False)
 err_console = Console(stderr=True, highlight=False, emoji=False)
@@ -36,6 +46,49 @@ class CliOptions:
     def from_env(cls) -> CliOptions:
         """The defaults, with ``debug`` on when ``SKIROS_DEBUG`` is set to 1 (or true, yes, on)."""
         return cls(debug=os.environ.get(DEBUG_ENV, "").strip().lower() in ("1", "true", "yes", "on"))
+
+
+def new_output_file(ctx: typer.Context, param: typer.CallbackParam, value: Path | None) -> Path | None:
+    """The typer ``callback`` of an option naming a file to write (``--save``, ``--json``,
+    ``--plot``, ``--trace``): refuses, before anything runs, a folder where the file should go,
+    a parent that is a file, and a file that already exists — unless the path is the option's
+    default (a command's own default output may be rewritten)."""
+    if value is None:
+        return None
+    name = f"{param.opts[0] if param.opts else param.name}"
+    default = ctx.get_parameter_source(param.name or "") is ParameterSource.DEFAULT
+    path = Path(value)
+    if path.is_dir():
+        raise typer.BadParameter(f"{path} is a folder; give the path of a file to write", ctx, param, name)
+    parent = next((p for p in path.absolute().parents if p.exists()), None)
+    if parent is not None and not parent.is_dir():
+        raise typer.BadParameter(f"cannot write {path}: {parent} is a file, not a folder", ctx, param, name)
+    if path.exists() and not default:
+        raise typer.BadParameter(f"{path} exists; give a new file (or remove it first)", ctx, param, name)
+    return path
+
+
+def positive(ctx: typer.Context, param: typer.CallbackParam, value: float | None) -> float | None:
+    """The typer ``callback`` of a number that must be above zero (a timeout, a pace, a duration)."""
+    if value is not None and not value > 0:  # NaN too
+        name = f"{param.opts[0] if param.opts else param.name}"
+        raise typer.BadParameter(f"must be greater than 0, got {value:g}", ctx, param, name)
+    return value
+
+
+def output_folder(ctx: typer.Context, param: typer.CallbackParam, value: Path | None) -> Path | None:
+    """The typer ``callback`` of an option naming a folder to write into: refuses a file there
+    (an existing folder is fine: the command writes its files into it)."""
+    if value is None:
+        return None
+    name = f"{param.opts[0] if param.opts else param.name}"
+    path = Path(value)
+    if path.exists() and not path.is_dir():
+        raise typer.BadParameter(f"{path} is a file; give a folder", ctx, param, name)
+    parent = next((p for p in path.absolute().parents if p.exists()), None)
+    if parent is not None and not parent.is_dir():
+        raise typer.BadParameter(f"cannot make the folder {path}: {parent} is a file", ctx, param, name)
+    return path
 
 
 def load_world(scene: str | Path, pm: Any = None) -> WorldModel:

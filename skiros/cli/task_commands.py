@@ -20,7 +20,7 @@ from rich.markup import escape
 from rich.padding import Padding
 from rich.table import Table
 
-from skiros.cli.common import console, load_world
+from skiros.cli.common import console, load_world, new_output_file, positive
 from skiros.cli.trace_view import counts_text, plan_lines, render_trace, skill_line, task_header
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager
 from skiros.skill import SkillEntry, SkillManager
@@ -53,16 +53,36 @@ def _value(wm: WorldModel, value: Any) -> str:
 # -- skiros run ---------------------------------------------------------------------------------
 def run(
     task_file: TaskFileArg,
-    seed: Annotated[int | None, typer.Option("--seed", help="Seed Python's and numpy's random generators.")] = None,
+    seed: Annotated[
+        int | None, typer.Option("--seed", min=0, help="Seed Python's and numpy's random generators.")
+    ] = None,
     trace: Annotated[
-        Path | None, typer.Option("--trace", help="Where to write the trace (default: out/traces/<task>-<time>.jsonl).")
+        Path | None,
+        typer.Option(
+            "--trace",
+            dir_okay=False,
+            callback=new_output_file,
+            help="Where to write the trace (default: out/traces/<task>-<time>.jsonl).",
+        ),
+    ] = None,
+    save: Annotated[
+        Path | None,
+        typer.Option(
+            "--save",
+            dir_okay=False,
+            callback=new_output_file,
+            help="Save the world model as it is after the run (Turtle; `skiros wm show FILE` reads it).",
+        ),
     ] = None,
     monitor: Annotated[
         bool, typer.Option("--monitor", help="Show the run on the web monitor (prints its URL).")
     ] = False,
-    monitor_port: Annotated[int, typer.Option("--monitor-port", help="The monitor's port (0: any free one).")] = 8765,
+    monitor_port: Annotated[
+        int, typer.Option("--monitor-port", min=0, max=65535, help="The monitor's port (0: any free one).")
+    ] = 8765,
     pace: Annotated[
-        float | None, typer.Option("--pace", help="With --monitor: robot seconds per wall second (1: real time).")
+        float | None,
+        typer.Option("--pace", callback=positive, help="With --monitor: robot seconds per wall second (1: real time)."),
     ] = None,
 ) -> None:
     """Run a task file: check it, tick its tree until it ends, print a summary, write a trace.
@@ -80,6 +100,9 @@ def run(
             report = run_task(tm, task, watchers=[(live.on_event, live.on_tick)])
         finally:
             after_run(mon)
+    if save is not None:
+        tm.wm.save(save)
+        console.print(f"  [dim]world:[/dim] {escape(short_path(save))}")
     if not report.ok:
         raise typer.Exit(EXIT_TASK_FAILED)
 

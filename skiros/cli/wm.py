@@ -12,6 +12,7 @@ from rich.tree import Tree
 
 from skiros.cli.common import console, format_pose, load_world
 from skiros.world import WorldModel
+from skiros.world.scene_io import skill_registrations
 
 app = typer.Typer(no_args_is_help=True, help="Inspect world models (scenes).")
 
@@ -47,12 +48,18 @@ def show(
     scene: Annotated[str, typer.Argument(help="Scene file (Turtle), or the name of a scene shipped with skiros.")],
     poses: Annotated[bool, typer.Option("--poses", help="Print each frame's pose relative to its parent.")] = False,
     root: Annotated[str | None, typer.Option(help="Show only the subtree of this element (e.g. ':lab_cell').")] = None,
-    depth: Annotated[int | None, typer.Option(help="Stop this many levels below the root.")] = None,
+    depth: Annotated[int | None, typer.Option(min=1, help="Stop this many levels below the root.")] = None,
+    show_all: Annotated[
+        bool, typer.Option("--all", help="Also list the skill managers' skill registrations (skiros:hasSkill).")
+    ] = False,
 ) -> None:
     """Print the frame tree of a scene with types and labels, then the non-spatial elements."""
     wm = load_world(scene)
+    if root is not None and not wm.exists(_element(wm, root)):
+        raise typer.BadParameter(f"no element {root} in the scene", param_hint="--root")
     console.print(frame_tree(wm, root, poses=poses, max_depth=depth))
-    others = [e for e in wm.elements() if not wm.is_spatial(e)]
+    hidden = set() if show_all else skill_registrations(wm)
+    others = [e for e in wm.elements() if not wm.is_spatial(e) and e not in hidden]
     if others and root is None:
         console.print(f"\n[bold]{len(others)} non-spatial elements[/bold]")
         for e in others:
@@ -60,6 +67,16 @@ def show(
             console.print(
                 f"  {wm.ns.compact(e)}  [cyan]{wm.ns.compact(wm.type_of(e))}[/cyan]" + (f"  {label}" if label else "")
             )
+    if hidden and root is None:
+        console.print(f"[dim]{len(hidden)} skill registrations left out (--all lists them)[/dim]")
+
+
+def _element(wm: WorldModel, name: str) -> str:
+    """The IRI of ``name``, or ``name`` itself when it is not a valid name (it then exists nowhere)."""
+    try:
+        return wm.iri(name)
+    except KeyError:
+        return name
 
 
 @app.command("query")

@@ -150,16 +150,28 @@ def _scene_triples(wm: WorldModel, parsed: ParsedFile) -> list[tuple[str, str, o
     return result
 
 
-def scene_triples_for_saving(wm: WorldModel) -> list[ox.Triple]:
-    """Header, then each element's statements (types first), in a stable order."""
+def skill_registrations(wm: WorldModel) -> set[str]:
+    """The elements that register a skill (instances of ``skiros:Skill`` subclasses, which skill
+    managers add with ``robot skiros:hasSkill element`` when they load their skills)."""
+    return set(wm.instances_of(ns.SKIROS + "Skill"))
+
+
+def scene_triples_for_saving(wm: WorldModel, *, skills: bool = False) -> list[ox.Triple]:
+    """Header, then each element's statements (types first), in a stable order.
+
+    Skill registrations (:func:`skill_registrations`) and the relations to them are left out
+    unless ``skills``: they belong to the skill managers of a run, not to the scene — loading
+    the saved scene with skill managers registers them afresh."""
     header = list(wm.header) or _default_header(wm)
+    hidden = set() if skills else skill_registrations(wm)
     body = sorted(
-        wm.world_triples(),
+        (t for t in wm.world_triples() if t.subject.value not in hidden and t.object.value not in hidden),
         key=lambda t: (t.subject.value, t.predicate.value != ns.RDF_TYPE, t.predicate.value, str(t.object)),
     )
     declared = [
         ox.Triple(ox.NamedNode(e), ox.NamedNode(ns.RDF_TYPE), ox.NamedNode(ns.OWL_NAMED_INDIVIDUAL))
         for e in sorted(wm.elements())
+        if e not in hidden
     ]
     return header + declared + body
 
@@ -174,9 +186,9 @@ def _default_header(wm: WorldModel) -> list[ox.Triple]:
     return triples
 
 
-def save_scene(wm: WorldModel, path: str | os.PathLike[str]) -> None:
-    """Write ``wm`` as a Turtle scene file, atomically."""
-    triples = scene_triples_for_saving(wm)
+def save_scene(wm: WorldModel, path: str | os.PathLike[str], *, skills: bool = False) -> None:
+    """Write ``wm`` as a Turtle scene file, atomically (skill registrations only with ``skills``)."""
+    triples = scene_triples_for_saving(wm, skills=skills)
     used = "\n".join(str(t) for t in triples)
     prefixes = {p: iri for p, iri in wm.ns.prefixes.items() if f"<{iri}" in used}
     write_atomically(path, serialize_turtle(triples, prefixes))

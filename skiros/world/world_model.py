@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import logging
+import os
 import threading
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
@@ -429,11 +430,12 @@ class WorldModel:
         """The world graph as RDF terms."""
         return (self._to_ox(t) for t in self._index.triples())
 
-    def save(self, path: str) -> None:
-        """Write the world as a Turtle scene (atomically: a crash leaves the old file)."""
+    def save(self, path: str | os.PathLike[str], *, skills: bool = False) -> None:
+        """Write the world as a Turtle scene (atomically: a crash leaves the old file). The skill
+        managers' registrations (``robot skiros:hasSkill`` elements) are left out unless ``skills``."""
         from skiros.world.scene_io import save_scene
 
-        save_scene(self, path)
+        save_scene(self, path, skills=skills)
 
     @classmethod
     def from_scene(

@@ -55,6 +55,48 @@ def test_run_the_pick_and_place_task(run, tmp_path: Path) -> None:
     ]
 
 
+def test_run_saves_the_world_it_produced_without_skill_registrations(run, tmp_path: Path) -> None:
+    world = tmp_path / "after.ttl"
+    code, out, err = run("run", TASKS / "wm_pick_place.yaml", "--trace", tmp_path / "t.jsonl", "--save", world)
+    assert code == 0, err
+    assert out.rstrip().endswith(f"world: {world}")
+    text = world.read_text(encoding="utf-8")
+    assert "hasSkill" not in text and "WmPick" not in text  # the skill manager's registrations stay out
+    code, out, err = run("wm", "query", world, "SELECT ?p WHERE { :compartment_a skiros:contain ?p }", "--json")
+    assert code == 0, err
+    assert json.loads(out) == [{"p": "http://skiros.dev/scenes/kitting_lab#alternator_1"}]
+    code, out, err = run("wm", "show", world)
+    assert code == 0 and "skill registrations" not in out
+
+
+def test_wm_show_lists_skill_registrations_only_with_all(run, tmp_path: Path) -> None:
+    tm, _task = TaskManager.from_task_file(TASKS / "wm_pick_place.yaml", trace=False)
+    registered = tmp_path / "registered.ttl"
+    tm.wm.save(registered, skills=True)
+    assert "hasSkill" in registered.read_text(encoding="utf-8")
+    code, out, _ = run("wm", "show", registered)
+    assert code == 0 and ":robot-robot-WmPick" not in out
+    count = len(tm.wm.instances_of("skiros:Skill"))
+    assert f"{count} skill registrations left out (--all lists them)" in out
+    code, out, _ = run("wm", "show", registered, "--all")
+    assert code == 0 and ":robot-robot-WmPick" in out and "left out" not in out
+
+
+def test_run_refuses_an_existing_save_or_trace_file_and_a_folder_before_running(run, tmp_path: Path) -> None:
+    existing = tmp_path / "exists.ttl"
+    existing.write_text("keep me")
+    for option, value, words in (
+        ("--save", existing, "exists; give a new file (or remove it first)"),
+        ("--trace", existing, "exists; give a new file"),
+        ("--save", tmp_path, "is a directory"),
+        ("--save", existing / "x.ttl", "is a file, not a folder"),
+    ):
+        code, out, err = run("run", TASKS / "wm_pick_place.yaml", option, value)
+        assert code == 2 and words in err and "Traceback" not in err + out, (option, value, err)
+        assert "task 'pick" not in out  # nothing ran
+    assert existing.read_text() == "keep me"
+
+
 def test_run_writes_the_default_trace_and_shows_it(run, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
     code, out, err = run("run", TASKS / "clear_pallet.yaml")
