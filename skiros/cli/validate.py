@@ -5,14 +5,17 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated
 
+import pluggy
 import typer
 from rich.markup import escape
 
 from skiros.cli.common import EXIT_BAD_INPUT, console, err_console
 from skiros.cli.task_commands import short_path
 from skiros.plugins import ontology_dirs, plugin_manager
+from skiros.skill import SkillManager
+from skiros.skill.description import load_description, skill_classes_in
 from skiros.task import TaskManager
-from skiros.world import OntologyCatalog
+from skiros.world import Ontology, OntologyCatalog, WorldModel
 from skiros.world.consistency import check_consistency
 from skiros.world.validation import validate_file
 
@@ -38,8 +41,12 @@ def validate(
         message = f"{file}: cannot validate '{file.suffix}' files (expected {expected})"
         err_console.print(f"[red]error:[/red] {escape(message)}")
         raise typer.Exit(EXIT_BAD_INPUT)
-    report = validate_file(file, OntologyCatalog(ontology_dirs(plugin_manager())))
-    console.print(f"[green]✓[/green] {escape(str(file))}: {report.summary}")
+    pm = plugin_manager(on_error=lambda _name, _exc: None)  # a broken plugin is the plugin commands' warning
+    report = validate_file(file, OntologyCatalog(ontology_dirs(pm)))
+    summary = report.summary
+    if report.kind == "ontology":
+        summary += skills_summary(file, pm)
+    console.print(f"[green]✓[/green] {escape(str(file))}: {escape(summary)}")
     if not reasoner:
         return
     result = check_consistency(report.triples)
@@ -50,6 +57,38 @@ def validate(
     else:
         err_console.print(f"[red]error:[/red] {escape(str(file))}: {escape(result.message)}")
         raise typer.Exit(EXIT_BAD_INPUT)
+
+
+def skills_summary(file: Path, pm: pluggy.PluginManager) -> str:
+    """Check the skill descriptions of an ontology file exactly as a skill manager loading them
+    does (classes, properties, parameters, operators; raises :class:`SkillDescriptionError` with
+    file and line), and the installed plugins' implementations of them; their summary."""
+    onto = Ontology.load([file], OntologyCatalog([file.parent, *ontology_dirs(pm)]))
+    described = skill_classes_in(onto, file)
+    if not described:
+        return ""
+    for iri in described:
+        load_description(onto, iri)
+    wm = WorldModel(onto)
+    implementations = [impl for found in pm.hook.skiros_skills() for impl in (found or ())]
+    mine = [impl for impl in implementations if _describes(wm, impl, described)]
+    SkillManager(wm, "validate").load(mine)
+    names = ", ".join(wm.ns.compact(iri) for iri in described)
+    implemented = {wm.iri(impl.description) for impl in mine}
+    missing = [wm.ns.compact(iri) for iri in described if iri not in implemented]
+    text = (
+        f"; {len(described)} skill description(s) ({names}) load, {len(implemented)} implemented by installed plugins"
+    )
+    return text + (f" (not implemented by any: {', '.join(missing)})" if missing else "")
+
+
+def _describes(wm: WorldModel, impl: object, described: list[str]) -> bool:
+    """Whether the skill class ``impl`` names one of the ``described`` descriptions."""
+    name = getattr(impl, "description", "")
+    try:
+        return bool(name) and wm.iri(name) in described
+    except KeyError:  # a prefix this file does not know: another plugin's skill
+        return False
 
 
 def validate_task(file: Path) -> None:

@@ -10,6 +10,7 @@ parameter or operator.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -93,6 +94,17 @@ def skill_classes(onto: Ontology) -> list[str]:
     """Every skill class of the ontology that declares something (parameters or conditions)."""
     marks = {S + "hasParameter", S + "hasPreCondition", S + "hasHoldCondition", S + "hasPostCondition"}
     return sorted(c for c in onto.subclasses(SKILL) if c != SKILL and any(p in marks for p, _, _ in onto.statements(c)))
+
+
+def skill_classes_in(onto: Ontology, path: str | os.PathLike[str]) -> list[str]:
+    """The skill classes (subclasses of ``skiros:Skill``) that the file ``path`` describes."""
+    target = os.path.realpath(path)
+    found = []
+    for c in sorted(onto.subclasses(SKILL)):
+        where, _ = onto.locate(c)
+        if c != SKILL and where is not None and os.path.realpath(where) == target:
+            found.append(c)
+    return found
 
 
 def load_descriptions(onto: Ontology, only: Iterable[str] | None = None) -> dict[str, SkillDescription]:

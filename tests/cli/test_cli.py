@@ -187,6 +187,70 @@ def test_validate_scene_summary(run) -> None:
     assert "22 elements" in out and "1 scenes" in out
 
 
+SKILL_FILE = """@prefix owl: <http://www.w3.org/2002/07/owl#> .
+@prefix rdfs: <http://www.w3.org/2000/01/rdf-schema#> .
+@prefix skiros: <http://skiros.dev/ontology/skiros.owl#> .
+@prefix my: <http://example.org/my.owl#> .
+<http://example.org/my.owl> a owl:Ontology ; owl:imports <http://skiros.dev/ontology/skiros.owl> .
+my:Check a owl:Class ; rdfs:subClassOf skiros:Skill ;
+    skiros:hasParameter my:Check_box ; skiros:hasPreCondition my:Check_free .
+my:Check_box a owl:NamedIndividual, skiros:Parameter ;
+    skiros:parameterName "box" ; skiros:parameterType skiros:Storage .
+my:Check_free a owl:NamedIndividual, skiros:PropertyCondition ;
+    skiros:conditionSubject my:Check_box ; skiros:conditionProperty skiros:occupied ;
+    skiros:conditionOperator "=" ; skiros:conditionValue false .
+"""
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "needle", "words"),
+    [
+        ('skiros:conditionOperator "="', 'skiros:conditionOperator "=="', "my:Check_free a", "has operator '=='"),
+        (
+            "skiros:conditionSubject my:Check_box",
+            "skiros:conditionSubject my:Other_box",
+            "my:Check_free a",
+            "names my:Other_box, which is not a parameter of this skill",
+        ),
+        (
+            "skiros:parameterType skiros:Storage",
+            "skiros:parameterType skiros:Storag",
+            "my:Check_box a",
+            "has the unknown type skiros:Storag (did you mean skiros:Storage?)",
+        ),
+        (
+            "skiros:conditionValue false",
+            'skiros:conditionValue "maybe"',
+            "my:Check_free a",
+            "compares skiros:occupied (xsd:boolean) with a value of another type",
+        ),
+    ],
+)
+def test_validate_checks_skill_descriptions_as_loading_does(
+    run, tmp_path: Path, old: str, new: str, needle: str, words: str
+) -> None:
+    """``skiros validate`` used to say ✓ on descriptions the skill manager then refused."""
+    good = tmp_path / "my.owl"
+    good.write_text(SKILL_FILE)
+    code, out, err = run("validate", good, "--no-reasoner")
+    assert code == 0, err
+    assert "1 skill description(s) (my:Check) load, 0 implemented by installed plugins (not implemented by any" in out
+    text = SKILL_FILE.replace(old, new)
+    bad = tmp_path / "bad.owl"
+    bad.write_text(text)
+    code, out, err = run("validate", bad, "--no-reasoner")
+    assert code == 2 and words in err and "Traceback" not in err, err
+    line = line_number(text, needle)
+    assert f"{bad}:{line}: skill my:Check:" in err
+
+
+def test_validate_checks_the_installed_implementations_of_a_skill_file(run) -> None:
+    code, out, err = run("validate", ROOT / "skills" / "common" / "common.owl", "--no-reasoner")
+    assert code == 0, err
+    assert "6 skill description(s) (common:ClearRelation, common:Log, common:SetRelation, common:Wait, " in out
+    assert "load, 6 implemented by installed plugins" in out
+
+
 def test_validate_rejects_unknown_suffix(run, tmp_path: Path) -> None:
     path = tmp_path / "notes.md"
     path.write_text("# not RDF\n")
