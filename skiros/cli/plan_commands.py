@@ -19,8 +19,12 @@ from skiros.task import Task, TaskManager
 
 if TYPE_CHECKING:
     from skiros.task.planning.executor import PlanningOptions
+    from skiros.task.planning.pddl import PlanningProblem
+    from skiros.world import WorldModel
 
 EXIT_NO_PLAN = 1
+#: skills named per line of the concise list of skills left out of planning
+SHOWN_NAMES = 4
 
 TaskFileArg = Annotated[Path, typer.Argument(help="A YAML task file with a goal: (see docs/planning.md).")]
 PlannerOpt = Annotated[
@@ -39,7 +43,9 @@ def plan(
     task_file: TaskFileArg,
     planner: PlannerOpt = None,
     timeout: TimeoutOpt = None,
-    why: Annotated[bool, typer.Option("--why", help="Also list the skills left out of planning and why.")] = False,
+    why: Annotated[
+        bool, typer.Option("--why", help="List each skill left out of planning with its reason (default: grouped).")
+    ] = False,
 ) -> None:
     """Plan a goal-state task from its scene and print the plan (nothing runs)."""
     from skiros.task.planning.planner import PlannerError
@@ -59,26 +65,58 @@ def plan(
         f"{len(pddl.actions)} actions · {problem.facts} initial facts · {result.planner} "
         f"{result.seconds * 1000:.0f} ms[/dim]"
     )
-    if why or not result.ok:
-        for iri, reason in sorted(problem.skills.excluded.items()):
-            console.print(f"  [dim]left out {escape(wm.ns.compact(iri))}: {escape(reason)}[/dim]")
-        for action, conditions in sorted(problem.runtime_only.items()):
-            for text in conditions:
-                console.print(f"  [dim]{escape(action)}: checked only when it starts: {escape(text)}[/dim]")
     if not result.ok:
         console.print(f"[red]no plan[/red] ({result.status.value}): {escape(result.message)}")
-        raise typer.Exit(EXIT_NO_PLAN)
-    if not result.steps:
+    elif not result.steps:
         console.print("[green]the goal already holds[/green]: nothing to do")
-        return
-    table = Table(show_edge=False, pad_edge=False, box=None)
-    for column in ("#", "skill", "parameters", "manager"):
-        table.add_column(column, style="dim" if column == "#" else None)
-    for i, step in enumerate(result.steps, start=1):
-        params = ", ".join(f"{k}={wm.ns.compact(v)}" for k, v in step.params.items())
-        table.add_row(str(i), escape(wm.ns.compact(step.skill.iri)), escape(params), escape(step.manager))
-    console.print(table)
-    console.print(f"[green]{len(result.steps)} step(s)[/green], validated by unified-planning's plan validator")
+    else:
+        table = Table(show_edge=False, pad_edge=False, box=None)
+        for column in ("#", "skill", "parameters", "manager"):
+            table.add_column(column, style="dim" if column == "#" else None)
+        for i, step in enumerate(result.steps, start=1):
+            params = ", ".join(f"{k}={wm.ns.compact(v)}" for k, v in step.params.items())
+            table.add_row(str(i), escape(wm.ns.compact(step.skill.iri)), escape(params), escape(step.manager))
+        console.print(table)
+        console.print(f"[green]{len(result.steps)} step(s)[/green], validated by unified-planning's plan validator")
+    print_left_out(problem, wm, why)
+    if not result.ok:
+        raise typer.Exit(EXIT_NO_PLAN)
+
+
+def print_left_out(problem: PlanningProblem, wm: WorldModel, why: bool) -> None:
+    """The skills left out of planning: one line per kind of reason (the skills named, a few at
+    most), or with ``why`` one line per skill with its reason, and the pre-conditions the planner
+    cannot express."""
+    skills = problem.skills
+    groups = skills.left_out_by_group()
+    if groups and not why:
+        console.print("[dim]left out of planning (--why: each skill and why):[/dim]")
+    for group, iris in groups.items():
+        iris = sorted(iris, key=wm.ns.compact)
+        if why:
+            console.print(f"[dim]left out, {escape(group)}:[/dim]")
+            for iri in iris:
+                reason = skills.excluded[iri]
+                detail = f": {reason}" if reason != group else ""
+                console.print(f"  [dim]{escape(wm.ns.compact(iri))}{escape(detail)}[/dim]")
+            continue
+        names = [wm.ns.compact(iri) for iri in iris]
+        shown = ", ".join(names[:SHOWN_NAMES]) + (
+            f", … ({len(names) - SHOWN_NAMES} more)" if len(names) > SHOWN_NAMES else ""
+        )
+        console.print(
+            f"  [dim]{len(names)} {'skill' if len(names) == 1 else 'skills'} {escape(group)}: {escape(shown)}[/dim]"
+        )
+    runtime = sorted(problem.runtime_only.items())
+    if why:
+        for action, conditions in runtime:
+            for text in conditions:
+                console.print(f"  [dim]{escape(action)}: checked only when it starts: {escape(text)}[/dim]")
+    elif runtime:
+        count = sum(len(c) for _, c in runtime)
+        console.print(
+            f"  [dim]{count} pre-condition(s) the planner cannot express are checked when their skill starts[/dim]"
+        )
 
 
 def pddl(

@@ -328,3 +328,32 @@ def test_trace_show_a_bad_file(run, tmp_path: Path) -> None:
     path.write_text('{"event": "task_start", "format": "skiros-trace"}\nnot json\n')
     code, _, err = run("trace", "show", path)
     assert code == 2 and err.startswith(f"error: {path}:2: not a JSON object")
+
+
+# -- skiros plan: concise by default, each skill with --why ---------------------------------------
+def test_plan_prints_one_line_per_reason_a_skill_was_left_out_and_each_skill_under_why(
+    run, task_file, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from skiros.task.planning.domain import DATA_PARAMETER, NOT_FOR_PLANNING
+
+    text = (TASKS / "wm_goal.yaml").read_text().replace("  skills: [common:WmPick, common:WmPlace]\n", "")
+    path = task_file(text)
+    tm, task = TaskManager.from_task_file(path, trace=False)
+    groups = tm.plan(task)[0].skills.left_out_by_group()
+    assert NOT_FOR_PLANNING in groups and tm.wm.iri("common:Wait") in groups[NOT_FOR_PLANNING]
+    code, out, err = run("plan", path)
+    assert code == 0, err
+    lines = out.splitlines()
+    start = lines.index("left out of planning (--why: each skill and why):")
+    assert lines[start + 1 : start + 1 + len(groups)] == [
+        line for line in lines[start + 1 :] if re.match(r"^  \d+ skills? ", line)
+    ]
+    assert re.search(
+        rf"^  {len(groups[NOT_FOR_PLANNING])} skills marked skiros:availableForPlanning false: ", out, re.M
+    )
+    assert "common:Wait:" not in out and "4 step(s)" in out
+    code, out, err = run("plan", path, "--why")
+    assert code == 0, err
+    assert "left out, marked skiros:availableForPlanning false:\n" in out and "\n  common:Wait\n" in out
+    assert f"left out, {DATA_PARAMETER}:\n" in out
+    assert "  common:MoveArmToNamedPose: its required parameter 'pose' is data (string), not an element" in out

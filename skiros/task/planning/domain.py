@@ -40,12 +40,36 @@ class PlanningSkill:
         return self.entry.description.iri
 
 
+#: why a skill is left out of planning, in a few words that follow "N skills": the groups ``skiros
+#: plan`` prints one line each
+NOT_AMONG_TASK_SKILLS = "not in the task's planning.skills"
+NOT_FOR_PLANNING = "marked skiros:availableForPlanning false"
+DATA_PARAMETER = "with a required data parameter (a planner grounds elements, not values)"
+NO_EFFECT = "without a post-condition the planner can use as an effect"
+NOT_OFFERED = "in the task's planning.skills but offered by no skill manager"
+
+
 @dataclass
 class PlanningSkills:
-    """The skills a plan may use, by action name, and the ones left out with the reason."""
+    """The skills a plan may use, by action name, and the ones left out with the reason
+    (``excluded``: the reason in full; ``groups``: the kind of reason, one of the constants above)."""
 
     skills: dict[str, PlanningSkill] = field(default_factory=dict)
     excluded: dict[str, str] = field(default_factory=dict)  # skill IRI -> why
+    groups: dict[str, str] = field(default_factory=dict)  # skill IRI -> the kind of reason
+
+    def leave_out(self, iri: str, group: str, reason: str | None = None) -> None:
+        """Record that the skill ``iri`` is left out, for a reason of kind ``group``."""
+        self.excluded[iri] = reason or group
+        self.groups[iri] = group
+
+    def left_out_by_group(self) -> dict[str, list[str]]:
+        """Skill IRIs left out, per kind of reason (in the order of the constants, names sorted)."""
+        order = [NOT_FOR_PLANNING, DATA_PARAMETER, NO_EFFECT, NOT_AMONG_TASK_SKILLS, NOT_OFFERED]
+        found: dict[str, list[str]] = {}
+        for iri in self.excluded:
+            found.setdefault(self.groups.get(iri, self.excluded[iri]), []).append(iri)
+        return dict(sorted(found.items(), key=lambda item: order.index(item[0]) if item[0] in order else len(order)))
 
 
 def action_name(iri: str) -> str:
@@ -100,16 +124,17 @@ def planning_skills(
     for iri, offered in by_iri.items():
         desc = offered[0].description
         if wanted is not None and iri not in wanted:
-            result.excluded[iri] = "not among the task's planning skills"
+            result.leave_out(iri, NOT_AMONG_TASK_SKILLS)
             continue
         if not desc.available_for_planning:
-            result.excluded[iri] = "marked skiros:availableForPlanning false"
+            result.leave_out(iri, NOT_FOR_PLANNING)
             continue
         reason = _unplannable(desc.parameters.values())
-        if reason is None and not any(effect_literals(c, onto) for c in desc.postconditions):
-            reason = "no post-condition the planner can use as an effect"
         if reason is not None:
-            result.excluded[iri] = reason
+            result.leave_out(iri, DATA_PARAMETER, reason)
+            continue
+        if not any(effect_literals(c, onto) for c in desc.postconditions):
+            result.leave_out(iri, NO_EFFECT)
             continue
         chosen = owners.get(iri)
         entry = next((e for e in offered if e.manager == chosen), offered[0])
@@ -122,7 +147,7 @@ def planning_skills(
         result.skills[name] = PlanningSkill(name, entry, params, entry.manager)
     if wanted is not None:
         for iri in wanted - set(by_iri):
-            result.excluded[iri] = "no skill manager offers it"
+            result.leave_out(iri, NOT_OFFERED, "no skill manager offers it")
     return result
 
 
