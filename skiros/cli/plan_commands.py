@@ -48,7 +48,9 @@ def plan(
     ] = False,
 ) -> None:
     """Plan a goal-state task from its scene and print the plan (nothing runs)."""
-    from skiros.task.planning.planner import PlannerError
+    from skiros.task.planning.diagnosis import explain_unreachable
+    from skiros.task.planning.goal import resolve_goal
+    from skiros.task.planning.planner import PlannerError, PlanStatus
 
     tm, task = TaskManager.from_task_file(task_file, trace=False)
     try:
@@ -67,6 +69,9 @@ def plan(
     )
     if not result.ok:
         console.print(f"[red]no plan[/red] ({result.status.value}): {escape(result.message)}")
+        if task.goal is not None and result.status is PlanStatus.UNSOLVABLE:
+            reason = explain_unreachable(resolve_goal(task.goal, wm), problem.skills, wm)
+            console.print(f"  [red]why:[/red] {escape(reason)}")
     elif not result.steps:
         console.print("[green]the goal already holds[/green]: nothing to do")
     else:

@@ -304,10 +304,16 @@ class TaskManager:
         from skiros.task.planning.executor import plan_task
         from skiros.task.planning.planner import PlanStatus
 
-        _problem, result = self.plan(task)
+        problem, result = self.plan(task)
         if result.status is not PlanStatus.SOLVED:
             line, where = task.locate("goal")
-            raise TaskFileError(f"goal: no plan: {result.message}", _path(task), line, where)
+            why = ""
+            if result.status is PlanStatus.UNSOLVABLE and task.goal is not None:
+                from skiros.task.planning.diagnosis import explain_unreachable
+                from skiros.task.planning.goal import resolve_goal
+
+                why = f": {explain_unreachable(resolve_goal(task.goal, self.wm), problem.skills, self.wm)}"
+            raise TaskFileError(f"goal: no plan ({result.message}){why}", _path(task), line, where)
         return plan_task(task, result.steps, self.wm)
 
     def _run_goal(self, task: Task, **options: Any) -> TaskReport:

@@ -33,6 +33,7 @@ from skiros.skill.builder import SkillEntry
 from skiros.skill.result import FailureKind, SkillResult
 from skiros.skill.result import Status as SkillStatus
 from skiros.skill.tree_spec import CompositeNode, SkillNode, Source
+from skiros.task.planning.diagnosis import explain_unreachable
 from skiros.task.planning.domain import PlanningSkills, planning_skills
 from skiros.task.planning.goal import Goal, Resolved, describe, goal_holds, parse_goal, resolve_goal
 from skiros.task.planning.pddl import PlanningProblem, build_problem
@@ -284,7 +285,8 @@ def achieve(
             on_plan(plan)
         if plan.status is not PlanStatus.SOLVED:
             status = GoalStatus.UNREACHABLE if plan.status is PlanStatus.UNSOLVABLE else GoalStatus.TIMEOUT
-            return _finish(handle, status, _unreached(handle, plan, failures, wm), failures)
+            why = explain_unreachable(resolved, skills, wm) if status is GoalStatus.UNREACHABLE else ""
+            return _finish(handle, status, _unreached(handle, plan, failures, why), failures)
         run = plan_task(base, plan.steps, wm, plan_record(handle, plan, wm, failures[-1] if failures else None))
         report = tm.run(run, trace=_attempt_trace(trace, attempt_no), **run_options)
         attempt.report = report
@@ -323,13 +325,18 @@ def _reached(handle: GoalHandle, attempt: int) -> str:
     return f"reached after {attempt} re-plan(s): {handle.text}"
 
 
-def _unreached(handle: GoalHandle, plan: PlanResult, failures: list[SkillResult], wm: WorldModel) -> str:
-    why = plan.message or plan.status.value
-    text = f"the goal cannot be reached from the current world ({why}): {handle.text}"
+def _unreached(handle: GoalHandle, plan: PlanResult, failures: list[SkillResult], why: str = "") -> str:
+    """What the planner said, in the goal's terms when ``why`` has them (see :mod:`.diagnosis`)."""
+    said = plan.message or plan.status.value
+    text = (
+        f"the goal cannot be reached from the current world: {why} ({said})"
+        if why
+        else (f"the goal cannot be reached from the current world ({said}): {handle.text}")
+    )
     if failures:
         text += "; after the failure(s): " + "; ".join(str(f) for f in failures)
     if handle.excluded:
-        text += f" (skills left out of planning: {len(handle.excluded)}; `skiros plan` lists them)"
+        text += f" ({len(handle.excluded)} skills left out of planning: `skiros plan --why` lists them)"
     return text
 
 

@@ -305,24 +305,69 @@ class ResolvedQuantified:
 @dataclass(frozen=True)
 class ResolvedNot:
     operand: Resolved
+    source: GoalSource = field(default_factory=GoalSource, compare=False)
 
 
 @dataclass(frozen=True)
 class ResolvedAnd:
     operands: tuple[Resolved, ...]
+    source: GoalSource = field(default_factory=GoalSource, compare=False)
 
 
 @dataclass(frozen=True)
 class ResolvedOr:
     operands: tuple[Resolved, ...]
+    source: GoalSource = field(default_factory=GoalSource, compare=False)
 
 
 Resolved = ResolvedFact | ResolvedQuantified | ResolvedNot | ResolvedAnd | ResolvedOr
 
 
 def resolve_goal(goal: Goal, wm: WorldModel) -> Resolved:
-    """``goal`` with full IRIs, checked against ``wm``; raises :class:`GoalError` at the goal's line."""
-    return _Resolver(wm).node(goal.root, {})
+    """``goal`` with full IRIs, checked against ``wm``; raises :class:`GoalError` at the goal's line,
+    also for a goal that contradicts itself (a fact asked to hold and not to hold)."""
+    resolved = _Resolver(wm).node(goal.root, {})
+    _check_contradictions(resolved, wm.ns.compact)
+    return resolved
+
+
+def goal_items(node: Resolved) -> list[Resolved]:
+    """The items of a goal as the task file lists them (``goal[0]``, ``goal[1]``...), or the goal
+    itself when it is one item."""
+    if isinstance(node, ResolvedAnd) and node.source.where == "goal":
+        return list(node.operands)
+    return [node]
+
+
+def _literals(node: Resolved, positive: bool = True) -> Iterator[tuple[ResolvedFact, bool]]:
+    """The facts every state reaching ``node`` must have, with their truth: the element facts of
+    nested ``all`` and ``not`` (quantified and ``any`` items promise nothing fact by fact)."""
+    if isinstance(node, ResolvedFact):
+        if not node.subject_var and not node.object_var:
+            yield node, positive
+    elif isinstance(node, ResolvedNot):
+        if isinstance(node.operand, (ResolvedFact, ResolvedNot)):
+            yield from _literals(node.operand, not positive)
+    elif isinstance(node, ResolvedAnd) and positive:
+        for operand in node.operands:
+            yield from _literals(operand, positive)
+
+
+def _check_contradictions(resolved: Resolved, short: Callable[[str], str]) -> None:
+    """Raise :class:`GoalError` for two goal facts that cannot both be true, at the second one's line."""
+    seen: dict[tuple[str, str, str | None], tuple[bool, ResolvedFact]] = {}
+    for fact, positive in _literals(resolved):
+        wanted = positive if fact.kind == "relation" else positive == fact.value
+        key = (fact.predicate, fact.subject, fact.object)
+        if key in seen and seen[key][0] != wanted:
+            first = seen[key][1]
+            text = describe(ResolvedFact(fact.predicate, fact.kind, fact.subject, False, fact.object), short)
+            line = f" (line {first.source.line})" if first.source.line else ""
+            raise fact.source.error(
+                f"the goal contradicts itself: {first.source.where}{line} asks for {'' if seen[key][0] else 'not '}"
+                f"{text}, this asks for {'' if wanted else 'not '}{text}; no world has both"
+            )
+        seen.setdefault(key, (wanted, fact))
 
 
 class _Resolver:
@@ -340,11 +385,11 @@ class _Resolver:
         if isinstance(node, Fact):
             return self.fact(node, scope)
         if isinstance(node, Negation):
-            return ResolvedNot(self.node(node.operand, scope))
+            return ResolvedNot(self.node(node.operand, scope), node.source)
         if isinstance(node, Conjunction):
-            return ResolvedAnd(tuple(self.node(o, scope) for o in node.operands))
+            return ResolvedAnd(tuple(self.node(o, scope) for o in node.operands), node.source)
         if isinstance(node, Disjunction):
-            return ResolvedOr(tuple(self.node(o, scope) for o in node.operands))
+            return ResolvedOr(tuple(self.node(o, scope) for o in node.operands), node.source)
         variables = []
         inner = dict(scope)
         for name, cls in node.variables:
