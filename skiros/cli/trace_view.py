@@ -97,15 +97,22 @@ def plan_lines(plan: dict[str, Any]) -> list[Text]:
     """A goal's plan before it runs: ``plan 1 …`` or ``re-plan 2 after …``, then its numbered steps."""
     attempt = int(plan.get("attempt", 1))
     steps = list(plan.get("steps") or [])
-    size = f"{len(steps)} step{'s' if len(steps) != 1 else ''}"
+    status = plan.get("status", "solved")
     planner = f" ({plan['planner']}, {plan.get('seconds', 0.0) * 1000:.0f} ms)" if plan.get("planner") else ""
-    after = plan.get("replanned_after")
-    if attempt <= 1 or not after:
-        head = Text(f"  plan {attempt}", style="bold cyan")
-        head.append(f" to reach {plan.get('goal', 'the goal')} — {size}{planner}:", style="cyan")
+    if status == "holds":
+        outcome, colon = "the goal already holds: nothing to do", ""
+    elif status != "solved":
+        outcome, colon = f"no plan ({status}{': ' + plan['message'] if plan.get('message') else ''})", ""
     else:
-        head = Text(f"  re-plan {attempt}", style="bold cyan")
-        head.append(f" after {failed_text(after)} — {size}{planner}:", style="cyan")
+        outcome, colon = f"{len(steps)} step{'s' if len(steps) != 1 else ''}{planner}", ":"
+    after = plan.get("replanned_after")
+    style = "cyan" if status in ("solved", "holds") else "red"
+    if attempt <= 1 or not after:
+        head = Text(f"  plan {attempt}", style=f"bold {style}")
+        head.append(f" to reach {plan.get('goal', 'the goal')} — {outcome}{colon}", style=style)
+    else:
+        head = Text(f"  re-plan {attempt}", style=f"bold {style}")
+        head.append(f" after {failed_text(after)} — {outcome}{colon}", style=style)
     return [head, *(Text(f"    {i}. {step}", style="cyan") for i, step in enumerate(steps, start=1))]
 
 
@@ -140,24 +147,32 @@ def render_trace(events: list[dict[str, Any]], *, max_changes: int = 6, params: 
     if head.get("params"):
         lines.append(Text("  variables: " + params_text(head["params"]), style="dim"))
     lines.append(Text(f"  {'sim t':>9}  {'took':>8}", style="dim"))
-    starts = {e["id"]: e for e in events if e["event"] == "skill_start"}
-    ended = {e["id"] for e in events if e["event"] == "skill_end"}
+    # a goal's run holds one segment per attempt, each from its task_start, its skill ids its own
+    segment = 0
+    segments = []
+    for event in events:
+        segment += event["event"] == "task_start"
+        segments.append(segment)
+    starts = {(n, e["id"]): e for n, e in zip(segments, events, strict=True) if e["event"] == "skill_start"}
+    ended = {(n, e["id"]) for n, e in zip(segments, events, strict=True) if e["event"] == "skill_end"}
     pad = " " * 23
 
     def detail(indent: str, text: str, style: str = "dim") -> None:
         lines.append(Text(f"{pad}{indent}  {text}", style=style))
 
-    for event in events[1:]:
+    for n, event in zip(segments[1:], events[1:], strict=True):
         kind = event["event"]
         indent = "  " * int(event.get("depth", 0))
-        if kind == "skill_start" and event["id"] not in ended:
+        if kind == "task_start" and event.get("plan"):  # a goal's next attempt
+            lines.extend(plan_lines(event["plan"]))
+        elif kind == "skill_start" and (n, event["id"]) not in ended:
             line = Text(f"  {event['sim_time']:>8.3f}s  {'':>8}  {indent}")
             line.append("… ", style="yellow")
             line.append(event["skill"], style="bold")
             line.append("  never ended (the run stopped)", style="yellow")
             lines.append(line)
         elif kind == "skill_end":
-            start = starts.get(event["id"])
+            start = starts.get((n, event["id"]))
             lines.append(skill_line(event, started_at=start["sim_time"] if start else event["sim_time"]))
             shown = start["params"] if start else event.get("params", {})
             if params and shown:

@@ -290,15 +290,10 @@ class TaskManager:
         that names unknown things raises :class:`~skiros.task.planning.goal.GoalError`."""
         from skiros.task.planning.executor import achieve
 
-        return achieve(
-            self,
-            goal,
-            task=task,
-            options=options,
-            observe=observe,
-            trace=self.trace if trace is None else trace,
-            **run_options,
-        )
+        trace = self.trace if trace is None else trace
+        if trace is True:  # one file for the whole run: every attempt goes into it
+            trace = default_trace_path(task or Task("goal"))
+        return achieve(self, goal, task=task, options=options, observe=observe, trace=trace, **run_options)
 
     def _planned(self, task: Task) -> Task:
         from skiros.task.planning.executor import plan_task
@@ -340,7 +335,7 @@ class TaskManager:
             sum(r.ticks for r in reports),
             sum(r.sim_seconds for r in reports),
             time.perf_counter() - wall0,
-            reports[-1].trace if reports else None,
+            handle.trace,
             options.get("seed", self.seed),
             reports[-1].params if reports else {},
             counts,
@@ -348,6 +343,43 @@ class TaskManager:
         )
 
     # -- running ------------------------------------------------------------------------
+    def _trace_header(self, task: Task, seed: int | None, params: dict[str, Any]) -> dict[str, Any]:
+        """The fields of a run's ``task_start`` (see ``docs/tasks.md``)."""
+        return {
+            "task": task.name,
+            "file": _display(task.path),
+            "scene": _display(task.scene),
+            "robot": task.robot,
+            "seed": seed,
+            "clock": task.clock,
+            "rate": task.rate,
+            "skill_managers": [m.subsystem for m in self.managers],
+            "simulation": self.simulation_info(),
+            "params": params,
+            **({"plan": task.plan} if task.plan is not None else {}),
+        }
+
+    def record(
+        self,
+        task: Task,
+        failure: SkillResult | None,
+        *,
+        seed: int | None = None,
+        trace: str | Path | bool | None = None,
+        on_event: Listener | None = None,
+        append_trace: bool = False,
+    ) -> Path | None:
+        """Write the trace of a task that ran nothing — a goal's attempt that found no plan
+        (``failure``) or found the goal already holding (None) — as a ``task_start`` and a
+        ``task_end``, to the trace file and to ``on_event``; returns the file (None: no file)."""
+        seed = self.seed if seed is None else seed
+        trace = self.trace if trace is None else trace
+        path = default_trace_path(task) if trace is True else (Path(trace) if trace else None)
+        recorder = TraceRecorder(self.wm, self.clock or make_clock(task.clock), on_event)
+        _open_trace(recorder, path, self._trace_header(task, seed, dict(task.params)), append_trace)
+        recorder.close(Status.FAILURE if failure is not None else Status.SUCCESS, failure, 0, {"params": task.params})
+        return path
+
     def run(
         self,
         task: Task,
@@ -358,6 +390,7 @@ class TaskManager:
         on_event: Listener | None = None,
         max_ticks: int | None = None,
         timeout: float | None = None,
+        append_trace: bool = False,
     ) -> TaskReport:
         """Build (checking everything), then tick the task's tree on its clock until it ends.
 
@@ -368,7 +401,8 @@ class TaskManager:
         Ctrl-C stops it the same way, and so does a preempt of :attr:`control` (which also
         pauses and resumes the loop). A bad task raises before anything runs or is written.
         A goal-state task runs :meth:`achieve` (plan, run, re-plan) and is summed up as one
-        report whose ``goal`` is the request's handle.
+        report whose ``goal`` is the request's handle, and its one trace holds every attempt.
+        ``append_trace`` adds this run to the end of the trace file (a goal's next attempt).
         """
         if task.tree is None:
             return self._run_goal(
@@ -383,26 +417,8 @@ class TaskManager:
             np.random.seed(seed)
         built = self.build(task, recorder=recorder, clock=clock)
         path = default_trace_path(task) if trace is True else (Path(trace) if trace else None)
-        try:
-            recorder.open(
-                path,
-                {
-                    "task": task.name,
-                    "file": _display(task.path),
-                    "scene": _display(task.scene),
-                    "robot": task.robot,
-                    "seed": seed,
-                    "clock": task.clock,
-                    "rate": task.rate,
-                    "skill_managers": [m.subsystem for m in self.managers],
-                    "simulation": self.simulation_info(),
-                    "params": {k: built.scope.values.get(k) for k in task.params},
-                    **({"plan": task.plan} if task.plan is not None else {}),
-                },
-            )
-        except OSError as exc:
-            where = f": {exc.filename}" if exc.filename and str(exc.filename) != str(path) else ""
-            raise TaskFileError(f"cannot write the trace: {exc.strerror or exc}{where}", str(path)) from None
+        params = {k: built.scope.values.get(k) for k in task.params}
+        _open_trace(recorder, path, self._trace_header(task, seed, params), append_trace)
         recorder.record_tree(built.root)
         feeds = [f.subscribe(recorder.observed) for f in self._feeds()]
         progress = TaskProgress(built, recorder)
@@ -469,6 +485,15 @@ class TaskManager:
             params,
             dict(recorder.counts),
         )
+
+
+def _open_trace(recorder: TraceRecorder, path: Path | None, header: dict[str, Any], append: bool) -> None:
+    """Open the trace file (a TaskFileError naming it when the system refuses)."""
+    try:
+        recorder.open(path, header, append=append)
+    except OSError as exc:
+        where = f": {exc.filename}" if exc.filename and str(exc.filename) != str(path) else ""
+        raise TaskFileError(f"cannot write the trace: {exc.strerror or exc}{where}", str(path)) from None
 
 
 def _failed(task: Task, message: str, kind: FailureKind = FailureKind.EXECUTION) -> SkillResult:

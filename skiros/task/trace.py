@@ -24,7 +24,10 @@ decides on the failure (:func:`~skiros.skill.failure_handling.failure_handler`),
 (it did not start, or it ended in the tick it started without changing the world model), such
 as a selector's guard. ``summary.skills`` counts answered checks apart from failures. A run of
 a goal's plan has ``plan`` in its ``task_start`` (the goal, the attempt, the steps, the failure
-it re-plans after). Rendering is the CLI's (:mod:`skiros.cli.trace_view`).
+it re-plans after). A goal's run is one file: each attempt is a ``task_start`` … ``task_end``
+segment, written one after the other, an attempt whose planning failed (or found the goal
+already holding) included — its ``plan`` has a ``status`` other than ``solved`` and no skill
+ran. Rendering is the CLI's (:mod:`skiros.cli.trace_view`).
 
 Version 2 added what a monitor needs to show (and replay) the tree: the ``tree`` event (the
 expanded tree once, before the first tick: :func:`~skiros.task.tree_structure.describe_tree`),
@@ -155,14 +158,16 @@ class TraceRecorder:
         return round(time.perf_counter() - self._wall0, 6)
 
     # -- lifecycle ----------------------------------------------------------------------
-    def open(self, path: str | Path | None, header: dict[str, Any]) -> None:
+    def open(self, path: str | Path | None, header: dict[str, Any], *, append: bool = False) -> None:
         """Start recording: open ``path`` (None: events go only to the listener), subscribe to
-        the world model, and write the ``task_start`` event (``header`` adds task, file, seed...)."""
+        the world model, and write the ``task_start`` event (``header`` adds task, file, seed...).
+        ``append`` adds this run to the end of ``path`` (a goal's next attempt) instead of
+        starting the file afresh."""
         self._sim0, self._wall0 = self.clock.now(), time.perf_counter()
         if path is not None:
             self.path = Path(path)
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._file = self.path.open("w", encoding="utf-8")
+            self._file = self.path.open("a" if append else "w", encoding="utf-8")
         self._subscription = self.wm.subscribe(self._changed)
         self._active = True
         started = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")

@@ -187,3 +187,31 @@ def test_a_trace_of_a_re_plan_shows_its_plan(pick_place_trace: list[dict]) -> No
     lines = render(events).splitlines()
     assert lines[1] == "  re-plan 2 after common:WmPick failed: the grasp slipped — 2 steps (fast-downward, 12 ms):"
     assert lines[2] == "    1. fetchpart(robot, alternator_1a)"
+
+
+def test_a_goal_run_of_several_attempts_renders_each_with_its_own_skill_runs(tmp_path: Path) -> None:
+    from skills.common.wm_pick_place import WmPick, WmPlace
+    from tests.task.test_plan_execution import SOME_ALTERNATOR_IN_A, flaky, make_tm
+
+    tm = make_tm([flaky(WmPick, "drop"), WmPlace])  # the first pick drops the part: one re-plan
+    handle = tm.achieve(SOME_ALTERNATOR_IN_A, trace=tmp_path / "goal.jsonl")
+    assert handle.ok and handle.trace is not None
+    lines = render(read_trace(handle.trace)).splitlines()
+    first = next(i for i, line in enumerate(lines) if line.startswith("  plan 1 to reach "))
+    replan = next(i for i, line in enumerate(lines) if line.startswith("  re-plan 2 after common:WmPick failed its"))
+    picks = [i for i, line in enumerate(lines) if "common:WmPick" in line and ("✓" in line or "✗" in line)]
+    assert first < picks[0] < replan < picks[1]  # skill ids restart per attempt: each run is shown once
+    assert any(line.startswith("✗ task failure") for line in lines[picks[0] : replan])  # attempt 1 ended
+    assert lines[-1].startswith("✓ task success")
+    dropped = tm.wm.ns.compact(handle.attempts[0].plan.steps[0].params["object"])
+    assert f"object={dropped}" in "\n".join(lines[first:replan])
+
+
+def test_a_plan_that_could_not_be_made_or_was_not_needed() -> None:
+    unsolved = plan_lines({**PLAN, "steps": [], "status": "unsolvable", "message": "fast-downward proved no plan"})
+    assert [t.plain for t in unsolved] == [
+        "  plan 1 to reach some $alt: kit:Alternator: :compartment_a skiros:contain $alt — no plan (unsolvable: "
+        "fast-downward proved no plan)"
+    ]
+    holds = plan_lines({**PLAN, "steps": [], "status": "holds"})
+    assert holds[0].plain.endswith("— the goal already holds: nothing to do")

@@ -283,3 +283,60 @@ def test_several_skill_managers_each_run_the_steps_of_their_skills(tmp_path: Pat
     ran = {name: ctx for name, ctx in log}
     assert ran == {"GoTo": base_primitives, "WmPick": arm_primitives, "WmPlace": arm_primitives}
     assert wm.related(":robot", "skiros:at") == [wm.iri(":nav_kit")]
+
+
+# -- one trace per run ----------------------------------------------------------------------------
+def _segments(path: Path) -> list[list[dict[str, Any]]]:
+    """The events of a trace file, split at each task_start (one segment per attempt)."""
+    from skiros.task import read_trace
+
+    segments: list[list[dict[str, Any]]] = []
+    for event in read_trace(path):
+        if event["event"] == "task_start":
+            segments.append([])
+        segments[-1].append(event)
+    return segments
+
+
+def test_a_re_planned_run_writes_one_trace_holding_every_attempt(tmp_path: Path) -> None:
+    tm = make_tm([flaky(WmPick, "drop"), WmPlace])
+    trace = tmp_path / "goal.jsonl"
+    handle = tm.achieve(SOME_ALTERNATOR_IN_A, trace=trace)
+    assert handle.ok and len(handle.attempts) == 2 and handle.trace == trace
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["goal.jsonl"]  # no goal-2.jsonl
+    first, second = _segments(trace)
+    assert [s[0]["plan"]["attempt"] for s in (first, second)] == [1, 2]
+    assert first[0]["plan"]["status"] == "solved" and first[0]["plan"]["replanned_after"] is None
+    assert second[0]["plan"]["replanned_after"]["kind"] == "postcondition"
+    assert first[-1]["event"] == "task_end" and first[-1]["status"] == "failure"
+    assert second[-1]["event"] == "task_end" and second[-1]["status"] == "success"
+    assert [e["skill"] for e in second if e["event"] == "skill_end"] == ["common:WmPick", "common:WmPlace"]
+
+
+def test_an_unreachable_goal_still_writes_its_trace(tmp_path: Path) -> None:
+    tm = make_tm([WmPick, WmPlace])
+    unreachable = {"relation": "skiros:contain", "subject": ":compartment_a", "object": ":kitting_box"}
+    handle = tm.achieve(unreachable, trace=tmp_path / "t.jsonl")
+    assert handle.status is GoalStatus.UNREACHABLE and handle.trace == tmp_path / "t.jsonl"
+    (only,) = _segments(handle.trace)
+    start, end = only
+    assert start["plan"]["status"] == "unsolvable" and start["plan"]["steps"] == []
+    assert "proved no plan" in start["plan"]["message"]
+    assert end["status"] == "failure" and "cannot be reached" in end["failure"]["message"]
+
+
+def test_a_goal_that_already_holds_writes_a_trace_saying_so(tmp_path: Path) -> None:
+    tm = make_tm([WmPick, WmPlace])
+    holds = {"relation": "skiros:contain", "subject": ":pallet", "object": ":alternator_1"}
+    handle = tm.achieve(holds, trace=tmp_path / "t.jsonl")
+    assert handle.ok and handle.attempts == []
+    ((start, end),) = _segments(tmp_path / "t.jsonl")
+    assert start["plan"]["status"] == "holds" and end["status"] == "success"
+
+
+def test_the_default_trace_of_a_goal_task_is_one_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    tm, task = TaskManager.from_task_file(TASKS / "wm_goal.yaml")
+    report = tm.run(task)
+    assert report.ok and report.trace is not None and report.trace.exists()
+    assert [p.name for p in (tmp_path / "out" / "traces").iterdir()] == [report.trace.name]

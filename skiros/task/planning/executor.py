@@ -69,8 +69,23 @@ class TaskRunner(Protocol):
         on_event: Listener | None = None,
         max_ticks: int | None = None,
         timeout: float | None = None,
+        append_trace: bool = False,
     ) -> TaskReport:
-        """Run a sequence task to its end (building and checking it first)."""
+        """Run a sequence task to its end (building and checking it first); ``append_trace`` adds
+        its trace to the end of the file."""
+        ...
+
+    def record(
+        self,
+        task: Task,
+        failure: SkillResult | None,
+        *,
+        seed: int | None = None,
+        trace: str | Path | bool | None = None,
+        on_event: Listener | None = None,
+        append_trace: bool = False,
+    ) -> Path | None:
+        """Write the trace of an attempt that ran nothing (no plan, or the goal already holds)."""
         ...
 
 
@@ -120,6 +135,8 @@ class GoalHandle:
     attempts: list[Attempt] = field(default_factory=list)
     result: GoalReport | None = None
     excluded: dict[str, str] = field(default_factory=dict)
+    #: the one trace file of the request (every attempt, one after the other), None without one
+    trace: Path | None = None
 
     @property
     def plan(self) -> list[PlanStep]:
@@ -233,17 +250,21 @@ def plan_task(task: Task, steps: list[PlanStep], wm: WorldModel, plan: dict[str,
 
 
 def plan_record(
-    handle: GoalHandle, plan: PlanResult, wm: WorldModel, after: SkillResult | None = None
+    handle: GoalHandle, plan: PlanResult | None, wm: WorldModel, after: SkillResult | None = None
 ) -> dict[str, Any]:
     """A plan as the trace records it: the goal, which attempt (1: the first plan), the steps,
-    the planner and its time, and the failure this plan answers (a re-plan), else None."""
+    the planner and its time, the failure this plan answers (a re-plan, else None), and its
+    ``status``: ``solved``, ``unsolvable`` or ``timeout`` (with the planner's ``message``), or
+    ``holds`` (``plan`` None: the goal held, nothing was planned)."""
     return {
         "goal": handle.text,
-        "attempt": len(handle.attempts),
-        "steps": [step.text for step in plan.steps],
-        "planner": plan.planner,
-        "seconds": round(plan.seconds, 6),
+        "attempt": max(1, len(handle.attempts)),
+        "steps": [step.text for step in plan.steps] if plan is not None else [],
+        "planner": plan.planner if plan is not None else None,
+        "seconds": round(plan.seconds, 6) if plan is not None else 0.0,
         "replanned_after": failure_record(after, wm.ns.compact),
+        "status": plan.status.value if plan is not None else "holds",
+        "message": plan.message if plan is not None else "",
     }
 
 
@@ -261,7 +282,10 @@ def achieve(
     """Reach ``goal`` (see the module doc). ``task`` gives the run's settings (clock, rate,
     managers) — a goal alone runs as a task named "goal" on a simulated clock; ``trace``: as
     :meth:`TaskManager.run`, a path gets ``-2``, ``-3``... for the re-planned runs;
-    ``run_options`` go to every :meth:`TaskManager.run` (``on_event``, ``max_ticks``...)."""
+    ``run_options`` go to every :meth:`TaskManager.run` (``on_event``, ``max_ticks``...).
+    ``trace``: one file for every attempt, one after the other (``True`` is the task manager's to
+    resolve to a path first); an attempt that ran nothing — no plan, the goal already held — is
+    in it too (:meth:`TaskRunner.record`)."""
     goal = as_goal(goal)
     options = options or PlanningOptions.of(task)
     base = task or Task("goal", goal=goal)
@@ -272,8 +296,23 @@ def achieve(
     handle.excluded = skills.excluded
     planner = Planner(options.planner, options.timeout)
     failures: list[SkillResult] = []
+    run_options.pop("append_trace", None)  # the attempts decide: the first starts the file
+
+    def record(plan: PlanResult | None, failure: SkillResult | None) -> None:
+        """The trace of an attempt that ran nothing, appended to the run's file."""
+        nothing = plan_task(base, [], wm, plan_record(handle, plan, wm, failures[-1] if failures else None))
+        handle.trace = tm.record(
+            nothing,
+            failure,
+            seed=run_options.get("seed"),
+            trace=trace,
+            on_event=run_options.get("on_event"),
+            append_trace=handle.trace is not None,
+        )
+
     for attempt_no in range(options.max_replans + 1):
         if goal_holds(resolved, wm):
+            record(None, None)
             return _finish(handle, GoalStatus.REACHED, _reached(handle, attempt_no), failures)
         started = time.perf_counter()
         pp = build_problem(wm, skills, resolved, name=base.name)
@@ -286,9 +325,13 @@ def achieve(
         if plan.status is not PlanStatus.SOLVED:
             status = GoalStatus.UNREACHABLE if plan.status is PlanStatus.UNSOLVABLE else GoalStatus.TIMEOUT
             why = explain_unreachable(resolved, skills, wm) if status is GoalStatus.UNREACHABLE else ""
-            return _finish(handle, status, _unreached(handle, plan, failures, why), failures)
+            message = _unreached(handle, plan, failures, why)
+            kind = failures[-1].kind if failures and failures[-1].kind else FailureKind.EXECUTION
+            record(plan, SkillResult(f"goal of {base.name}", SkillStatus.FAILURE, kind, message))
+            return _finish(handle, status, message, failures)
         run = plan_task(base, plan.steps, wm, plan_record(handle, plan, wm, failures[-1] if failures else None))
-        report = tm.run(run, trace=_attempt_trace(trace, attempt_no), **run_options)
+        report = tm.run(run, trace=trace, append_trace=handle.trace is not None, **run_options)
+        handle.trace = handle.trace or report.trace
         attempt.report = report
         if report.ok and goal_holds(resolved, wm):
             return _finish(handle, GoalStatus.REACHED, _reached(handle, attempt_no), failures)
@@ -310,13 +353,6 @@ def achieve(
         else "gave up"
     )
     return _finish(handle, GoalStatus.GAVE_UP, message, failures)
-
-
-def _attempt_trace(trace: str | Path | bool | None, attempt: int) -> str | Path | bool | None:
-    if attempt == 0 or not isinstance(trace, (str, Path)):
-        return trace
-    path = Path(trace)
-    return path.with_name(f"{path.stem}-{attempt + 1}{path.suffix}")
 
 
 def _reached(handle: GoalHandle, attempt: int) -> str:
