@@ -123,6 +123,59 @@ def _load_entry_points(pm: pluggy.PluginManager, on_error: Callable[[str, Except
         pm.register(plugin, name=ep.name)
 
 
+#: the hooks that take no arguments and list what a plugin contributes
+CONTRIBUTION_HOOKS = (
+    "skiros_ontology_dirs",
+    "skiros_ontology_files",
+    "skiros_mesh_dirs",
+    "skiros_reasoners",
+    "skiros_primitives",
+    "skiros_skills",
+    "skiros_simulators",
+)
+
+#: ``on_error(plugin name, exception)``: a plugin that cannot be used, and why
+OnError = Callable[[str, Exception], None]
+
+
+def contributions(pm: pluggy.PluginManager, hook: str, on_error: OnError | None = None) -> list[tuple[str, Any]]:
+    """Each plugin's answer to the argument-less ``hook``, as ``(plugin name, answer)``. A plugin
+    whose hook raises raises, unless ``on_error`` is given: then it is told, the plugin is
+    unregistered (nothing of it is used any more), and the others answer."""
+    found = []
+    for impl in getattr(pm.hook, hook).get_hookimpls():
+        name = impl.plugin_name
+        try:
+            found.append((name, impl.function()))
+        except Exception as exc:
+            if on_error is None:
+                raise
+            on_error(name, exc)
+            pm.unregister(name=name)
+    return found
+
+
+def drop_broken(pm: pluggy.PluginManager, on_error: OnError) -> pluggy.PluginManager:
+    """``pm`` without the plugins that cannot be used — a contribution hook that raises, an
+    ontology file that does not parse — each reported to ``on_error`` and unregistered, so that a
+    broken plugin costs its own skills and commands, not every command. (A plugin whose module
+    does not import is :func:`plugin_manager`'s ``on_error``; a skill description a skill manager
+    refuses is :meth:`SkillManager.load_plugins <skiros.skill.SkillManager.load_plugins>`'.)"""
+    from skiros.world.rdf_io import read_rdf
+
+    for hook in CONTRIBUTION_HOOKS:
+        contributions(pm, hook, on_error)
+    for name, files in contributions(pm, "skiros_ontology_files", on_error):
+        for file in files or ():
+            try:
+                read_rdf(file)
+            except Exception as exc:  # a ParseError naming the file and line, or a file that is not there
+                on_error(name, exc)
+                pm.unregister(name=name)
+                break
+    return pm
+
+
 def ontology_dirs(pm: pluggy.PluginManager) -> list[str]:
     """Every ontology folder the plugins contribute."""
     return [str(d) for dirs in pm.hook.skiros_ontology_dirs() for d in (dirs or ())]

@@ -27,6 +27,7 @@ from skiros.cli.common import (
     CliOptions,
     UsageError,
     err_console,
+    warn,
 )
 from skiros.cli.demo import demo
 from skiros.cli.monitor import monitor
@@ -38,13 +39,11 @@ from skiros.core.errors import SkirosError
 from skiros.plugins import plugin_manager
 
 
-def warn(message: str) -> None:
-    """Print a warning on stderr (a broken plugin, a command left out)."""
-    err_console.print(f"[yellow]warning:[/yellow] {escape(message)}")
-
-
 def _plugin_failed(name: str, exc: Exception) -> None:
-    warn(f"plugin {name!r} failed to load ({type(exc).__name__}: {exc}); its commands are left out")
+    warn(
+        f"plugin {name!r} failed to load ({type(exc).__name__}: {exc}); it is left out (its commands, skills "
+        "and ontologies); tasks that use none of its skills run"
+    )
 
 
 def global_options(

@@ -8,10 +8,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import pluggy
 import typer
 from rich.console import Console
+from rich.markup import escape
 
-from skiros.plugins import ontology_dirs, ontology_files, plugin_manager, reasoners
+from skiros.plugins import drop_broken, ontology_dirs, ontology_files, plugin_manager, reasoners
 from skiros.world import OntologyCatalog, Pose, WorldModel
 from skiros.world.scene_io import scene_path
 
@@ -91,10 +93,27 @@ def output_folder(ctx: typer.Context, param: typer.CallbackParam, value: Path | 
     return path
 
 
+def warn(message: str) -> None:
+    """Print a warning on stderr (a broken plugin, a command left out)."""
+    err_console.print(f"[yellow]warning:[/yellow] {escape(message)}")
+
+
+def plugin_left_out(name: str, exc: Exception) -> None:
+    """Warn that the plugin ``name`` is left out, and why (the ``on_error`` of the commands)."""
+    warn(f"plugin {name!r} is left out ({type(exc).__name__}: {exc}); tasks that use none of its skills run")
+
+
+def plugins() -> pluggy.PluginManager:
+    """The installed plugins, as a command uses them: one that is broken — its module does not
+    import, a hook raises, an ontology file does not parse — is left out with a warning (an import
+    failure is warned about once, when the command line is built) and the others work."""
+    return drop_broken(plugin_manager(on_error=lambda _name, _exc: None), plugin_left_out)
+
+
 def load_world(scene: str | Path, pm: Any = None) -> WorldModel:
     """Load a scene file (or a scene shipped with skiros, by file name) with every plugin's
     ontology folders, ontology files (skill descriptions) and reasoners."""
-    pm = pm if pm is not None else plugin_manager()
+    pm = pm if pm is not None else plugins()
     wm = WorldModel.from_scene(
         str(scene_path(str(scene))), ontologies=ontology_files(pm), catalog=OntologyCatalog(ontology_dirs(pm))
     )

@@ -15,7 +15,8 @@ from rich.markup import escape
 from rich.table import Table
 
 from skiros.cli.common import EXIT_BAD_INPUT, console, err_console
-from skiros.task import Task, TaskManager
+from skiros.cli.task_commands import task_manager
+from skiros.task import Task
 
 if TYPE_CHECKING:
     from skiros.task.planning.executor import PlanningOptions
@@ -52,7 +53,7 @@ def plan(
     from skiros.task.planning.goal import resolve_goal
     from skiros.task.planning.planner import PlannerError, PlanStatus
 
-    tm, task = TaskManager.from_task_file(task_file, trace=False)
+    tm, task = task_manager(task_file, trace=False)
     try:
         problem, result = tm.plan(task, _options(task, planner, timeout))
     except PlannerError as exc:
@@ -133,7 +134,7 @@ def pddl(
     from skiros.task.planning.goal import resolve_goal
     from skiros.task.planning.pddl import build_problem
 
-    tm, task = TaskManager.from_task_file(task_file, trace=False)
+    tm, task = task_manager(task_file, trace=False)
     try:
         if task.goal is None:
             err_console.print(f"[red]error:[/red] {escape(str(task_file))}: the task has no goal: to export")

@@ -20,10 +20,17 @@ from rich.markup import escape
 from rich.padding import Padding
 from rich.table import Table
 
-from skiros.cli.common import console, load_world, new_output_file, positive
+from skiros.cli.common import (
+    console,
+    load_world,
+    new_output_file,
+    plugin_left_out,
+    plugins,
+    positive,
+)
 from skiros.cli.trace_view import counts_text, plan_lines, render_trace, skill_line, task_header
-from skiros.plugins import ontology_dirs, ontology_files, plugin_manager
-from skiros.skill import SkillEntry, SkillManager
+from skiros.plugins import contributions, ontology_dirs, ontology_files
+from skiros.skill import SkillDescriptionError, SkillEntry, SkillManager
 from skiros.skill.conditions import Condition
 from skiros.task import BuiltTask, Task, TaskManager, TaskProgress, TaskReport, read_trace
 from skiros.world import Ontology, OntologyCatalog, WorldModel
@@ -48,6 +55,12 @@ def short_path(path: Path | str | None) -> str:
 
 def _value(wm: WorldModel, value: Any) -> str:
     return wm.ns.compact(value) if isinstance(value, str) and "://" in value else repr(value)
+
+
+def task_manager(path: Path, **options: Any) -> tuple[TaskManager, Task]:
+    """:meth:`TaskManager.from_task_file` with the commands' plugins: a broken plugin that the task
+    does not use is a warning (``options``: ``seed``, ``trace``)."""
+    return TaskManager.from_task_file(path, pm=plugins(), on_plugin_error=plugin_left_out, **options)
 
 
 # -- skiros run ---------------------------------------------------------------------------------
@@ -88,7 +101,7 @@ def run(
     """Run a task file: check it, tick its tree until it ends, print a summary, write a trace.
 
     Exit code 0 when the task succeeds, 1 when it fails, 2 on bad input (nothing runs)."""
-    tm, task = TaskManager.from_task_file(task_file, seed=seed, trace=trace)
+    tm, task = task_manager(task_file, seed=seed, trace=trace)
     if not monitor:
         report = run_task(tm, task)
     else:
@@ -198,7 +211,7 @@ def skills(
 ) -> None:
     """List every skill the plugins offer: parameters (name, type, usage, default) and the
     pre-, hold- and post-conditions the framework checks around it."""
-    pm = plugin_manager()
+    pm = plugins()
     if scene is not None:
         wm = load_world(scene, pm)
     else:
@@ -215,13 +228,17 @@ def skills(
 def load_all_skills(wm: WorldModel, pm: Any) -> list[SkillEntry]:
     """Every plugin skill, loaded (and so checked against its description) by a manager of its
     own subsystem; skills for any subsystem are listed once, under ``any``."""
-    impls = [impl for found in pm.hook.skiros_skills() for impl in (found or ())]
-    by_subsystem: dict[str, list[Any]] = {}
-    for impl in impls:
-        by_subsystem.setdefault(getattr(impl, "subsystem", None) or "any", []).append(impl)
     entries: list[SkillEntry] = []
-    for subsystem, group in by_subsystem.items():
-        entries.extend(SkillManager(wm, subsystem).load(group))
+    for plugin, found in contributions(pm, "skiros_skills", plugin_left_out):
+        by_subsystem: dict[str, list[Any]] = {}
+        for impl in found or ():
+            by_subsystem.setdefault(getattr(impl, "subsystem", None) or "any", []).append(impl)
+        try:
+            loaded = [e for subsystem, group in by_subsystem.items() for e in SkillManager(wm, subsystem).load(group)]
+        except SkillDescriptionError as exc:  # a broken plugin costs its own skills
+            plugin_left_out(plugin, exc)
+            continue
+        entries.extend(loaded)
     return sorted(entries, key=lambda e: wm.ns.compact(e.description.iri))
 
 
@@ -266,7 +283,7 @@ def tree(
     dot: Annotated[bool, typer.Option("--dot", help="Print the tree as Graphviz DOT source.")] = False,
 ) -> None:
     """Print the expanded behaviour tree of a task (compound skills expanded), checked as for a run."""
-    tm, task = TaskManager.from_task_file(task_file, trace=False)
+    tm, task = task_manager(task_file, trace=False)
     built = tm.build(task)
     if dot:
         console.print(dot_source(built), markup=False, highlight=False, soft_wrap=True)

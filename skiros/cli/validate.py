@@ -9,12 +9,11 @@ import pluggy
 import typer
 from rich.markup import escape
 
-from skiros.cli.common import EXIT_BAD_INPUT, console, err_console
-from skiros.cli.task_commands import short_path
-from skiros.plugins import ontology_dirs, plugin_manager
+from skiros.cli.common import EXIT_BAD_INPUT, console, err_console, plugins
+from skiros.cli.task_commands import short_path, task_manager
+from skiros.plugins import ontology_dirs
 from skiros.skill import SkillManager
 from skiros.skill.description import load_description, skill_classes_in
-from skiros.task import TaskManager
 from skiros.world import Ontology, OntologyCatalog, WorldModel
 from skiros.world.consistency import check_consistency
 from skiros.world.validation import validate_file
@@ -41,7 +40,7 @@ def validate(
         message = f"{file}: cannot validate '{file.suffix}' files (expected {expected})"
         err_console.print(f"[red]error:[/red] {escape(message)}")
         raise typer.Exit(EXIT_BAD_INPUT)
-    pm = plugin_manager(on_error=lambda _name, _exc: None)  # a broken plugin is the plugin commands' warning
+    pm = plugins()
     report = validate_file(file, OntologyCatalog(ontology_dirs(pm)))
     summary = report.summary
     if report.kind == "ontology":
@@ -93,7 +92,7 @@ def _describes(wm: WorldModel, impl: object, described: list[str]) -> bool:
 
 def validate_task(file: Path) -> None:
     """Load the task's scene and skills and build its tree (every check of a run), run nothing."""
-    tm, task = TaskManager.from_task_file(file, trace=False)
+    tm, task = task_manager(file, trace=False)
     tm.validate(task)
     steps = task.steps()
     skills = ", ".join(dict.fromkeys(step.skill for step in steps))

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import logging
 import threading
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -100,6 +100,8 @@ class SkillManager:
         self.ctx = SkillContext(wm, self.clock, primitives, self.robot)
         self.recorder = recorder or NullRecorder()
         self._skills: dict[str, SkillEntry] = {}
+        #: plugin name -> why its skills were left out (see :meth:`load_plugins`)
+        self.left_out: dict[str, str] = {}
         self._runs: list[TreeRun] = []
         self._lock = threading.RLock()
         self._thread: threading.Thread | None = None
@@ -108,41 +110,66 @@ class SkillManager:
     # -- loading ----------------------------------------------------------------------
     def load(self, implementations: Iterable[type[Skill] | type[CompoundSkill]]) -> list[SkillEntry]:
         """Check and add skill implementations; raises :class:`SkillDescriptionError` saying where."""
-        added = []
-        for impl in implementations:
-            if not (isinstance(impl, type) and issubclass(impl, (Skill, CompoundSkill))):
-                raise SkillDescriptionError(f"{impl!r} is not a Skill or CompoundSkill class")
-            if not impl.description:
-                raise SkillDescriptionError(
-                    f"{impl.__module__}.{impl.__qualname__} does not name its description (description = ...)"
-                )
-            try:
-                iri = self.wm.iri(impl.description)
-            except UnknownNameError as exc:
-                raise SkillDescriptionError(f"{impl.__qualname__}: {exc.args[0]}") from None
-            where = f"{impl.__module__}.{impl.__qualname__}"
-            if not self.wm.ontology.is_class(iri):
-                raise SkillDescriptionError(
-                    f"{where} names the description {impl.description}, which no loaded "
-                    f"ontology declares{self.wm.ontology.suggest(iri)}"
-                )
-            if not self.wm.ontology.is_subclass(iri, ns.SKIROS + "Skill"):
-                raise SkillDescriptionError(
-                    f"{where} names the description {impl.description}, which is not a subclass of skiros:Skill"
-                )
-            if issubclass(impl, CompoundSkill) and impl.expand is CompoundSkill.expand:
-                raise SkillDescriptionError(f"{where} is a CompoundSkill but does not implement expand()")
-            entry = SkillEntry(impl, load_description(self.wm.ontology, iri), self.subsystem)
-            self._skills[iri] = entry
-            added.append(entry)
+        added = [self._entry(impl) for impl in implementations]
+        for entry in added:
+            self._skills[entry.description.iri] = entry
         self._register(added)
         return added
 
-    def load_plugins(self, pm: Any) -> list[SkillEntry]:
-        """Load the skills every plugin offers for this subsystem (``skiros_skills`` hook)."""
-        found = [impl for impls in pm.hook.skiros_skills() for impl in (impls or ())]
-        mine = [impl for impl in found if getattr(impl, "subsystem", None) in (None, self.subsystem)]
-        return self.load(mine)
+    def _entry(self, impl: Any) -> SkillEntry:
+        """The checked entry of one implementation; raises :class:`SkillDescriptionError` saying where."""
+        if not (isinstance(impl, type) and issubclass(impl, (Skill, CompoundSkill))):
+            raise SkillDescriptionError(f"{impl!r} is not a Skill or CompoundSkill class")
+        if not impl.description:
+            raise SkillDescriptionError(
+                f"{impl.__module__}.{impl.__qualname__} does not name its description (description = ...)"
+            )
+        try:
+            iri = self.wm.iri(impl.description)
+        except UnknownNameError as exc:
+            raise SkillDescriptionError(f"{impl.__qualname__}: {exc.args[0]}") from None
+        where = f"{impl.__module__}.{impl.__qualname__}"
+        if not self.wm.ontology.is_class(iri):
+            raise SkillDescriptionError(
+                f"{where} names the description {impl.description}, which no loaded "
+                f"ontology declares{self.wm.ontology.suggest(iri)}"
+            )
+        if not self.wm.ontology.is_subclass(iri, ns.SKIROS + "Skill"):
+            raise SkillDescriptionError(
+                f"{where} names the description {impl.description}, which is not a subclass of skiros:Skill"
+            )
+        if issubclass(impl, CompoundSkill) and impl.expand is CompoundSkill.expand:
+            raise SkillDescriptionError(f"{where} is a CompoundSkill but does not implement expand()")
+        return SkillEntry(impl, load_description(self.wm.ontology, iri), self.subsystem)
+
+    def load_plugins(self, pm: Any, on_error: Callable[[str, Exception], None] | None = None) -> list[SkillEntry]:
+        """Load the skills every plugin offers for this subsystem (``skiros_skills`` hook).
+
+        A skill that is refused (its description names unknown things, its class does not match)
+        raises :class:`SkillDescriptionError`, unless ``on_error`` is given: then each plugin loads
+        on its own, a plugin with a refused skill is told to ``on_error`` and left out (none of its
+        skills load; :attr:`left_out` keeps why, for messages), and the others load."""
+        loaded: list[SkillEntry] = []
+        for impl in pm.hook.skiros_skills.get_hookimpls():
+            plugin = impl.plugin_name
+            found = impl.function() or ()
+            mine = [cls for cls in found if getattr(cls, "subsystem", None) in (None, self.subsystem)]
+            if on_error is None:
+                loaded.extend(self.load(mine))
+                continue
+            try:
+                self._check_all(mine)
+            except SkillDescriptionError as exc:
+                self.left_out[plugin] = str(exc)
+                on_error(plugin, exc)
+                continue
+            loaded.extend(self.load(mine))
+        return loaded
+
+    def _check_all(self, implementations: Iterable[type[Skill] | type[CompoundSkill]]) -> None:
+        """Check implementations as :meth:`load` does, loading none (a refused one raises)."""
+        for impl in implementations:
+            self._entry(impl)
 
     def _register(self, entries: list[SkillEntry]) -> None:
         if self.robot is None or not entries:

@@ -124,13 +124,22 @@ class TaskManager:
 
     @classmethod
     def from_task_file(
-        cls, path: str | Path, seed: int | None = None, trace: str | Path | bool | None = None, *, pm: Any = None
+        cls,
+        path: str | Path,
+        seed: int | None = None,
+        trace: str | Path | bool | None = None,
+        *,
+        pm: Any = None,
+        on_plugin_error: Callable[[str, Exception], None] | None = None,
     ) -> tuple[TaskManager, Task]:
         """Parse a task file, load its scene with the plugins' ontologies, and one skill manager
         (the file's ``subsystem``, default ``robot``) with every plugin skill.
 
         The file is checked before anything is loaded; the tree is checked by :meth:`build`
         (which :meth:`run` calls first). ``pm`` is a plugin manager (default: the entry points).
+        ``on_plugin_error(plugin, exception)``: a plugin whose skills are refused is left out and
+        told there, instead of failing the task (a task that uses one of its skills then fails
+        as an unknown skill, saying why the plugin was left out).
         """
         task = load_task(path)
         pm = pm if pm is not None else plugin_manager()
@@ -142,7 +151,7 @@ class TaskManager:
         robot = _check_robot(wm, task)
         if task.simulation is None:
             manager = SkillManager(wm, task.subsystem, robot=robot, clock=make_clock(task.clock), rate_hz=task.rate)
-            manager.load_plugins(pm)
+            manager.load_plugins(pm, on_plugin_error)
             return cls(wm, [manager], seed=seed, trace=trace), task
         sim = build_simulation(wm, task, offered_simulators(pm), seed)
         try:
@@ -151,7 +160,7 @@ class TaskManager:
             manager = SkillManager(
                 wm, task.subsystem, robot=robot, clock=sim.clock, rate_hz=task.rate, primitives=primitives
             )
-            manager.load_plugins(pm)
+            manager.load_plugins(pm, on_plugin_error)
         except BaseException:
             sim.close()
             raise

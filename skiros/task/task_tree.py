@@ -65,6 +65,8 @@ class TaskTreeBuilder(TreeBuilder):
         :meth:`TaskManager.resolve <skiros.task.TaskManager.resolve>`); ``known`` lists every
         skill name, for hints."""
         self.resolve, self.task = resolve, task
+        #: plugin name -> why a skill manager left its skills out (named when a task uses an unknown skill)
+        self.left_out = {name: why for m in managers for name, why in m.left_out.items()}
         self.contexts = {m.subsystem: SkillContext(wm, clock, m.ctx.primitives, m.robot) for m in managers}
         default = SkillContext(wm, clock, None, managers[0].robot)
         super().__init__(
@@ -85,6 +87,13 @@ class TaskTreeBuilder(TreeBuilder):
 
     def _skill(self, node: SkillNode, scope: Scope) -> py_trees.behaviour.Behaviour:
         entry = self._lookup(node.skill)  # compound skills' children resolve ambiguity like their parent
+        if entry is None and self.left_out:
+            why = "; ".join(f"plugin {name!r}: {reason}" for name, reason in self.left_out.items())
+            raise TreeError(
+                f"unknown skill '{node.skill}' (plugins left out because they failed to load: {why})",
+                node.source,
+                "skill",
+            )
         if entry is not None:
             self._owners.append(entry.manager)
         try:

@@ -117,7 +117,7 @@ def test_the_command_line_survives_a_broken_plugin(broken_site: Path, tmp_path: 
     )
     assert result.returncode == 0, result.stderr
     assert "warning: plugin 'broken' failed to load (ModuleNotFoundError" in result.stderr
-    assert "its commands are left out" in result.stderr
+    assert "it is left out (its commands, skills and ontologies)" in result.stderr
     assert "Traceback" not in result.stderr
     assert "wm" in result.stdout and "kitting" in result.stdout
     script = textwrap.dedent(
@@ -149,3 +149,20 @@ def test_a_plugins_command_module_may_be_imported_first(tmp_path: Path) -> None:
     assert result.returncode == 0, result.stderr
     assert "warning" not in result.stderr
     assert "'bench'" in result.stdout and "'precompute'" in result.stdout and "'train-part'" in result.stdout
+
+
+def test_a_task_runs_beside_a_plugin_that_fails_to_import(broken_site: Path, tmp_path: Path) -> None:
+    env = dict(os.environ, PYTHONPATH=str(broken_site), COLUMNS="200")
+    skiros = Path(sys.executable).parent / "skiros"
+    task = Path(__file__).parents[2] / "tasks" / "wm_pick_place.yaml"
+    result = subprocess.run(
+        [str(skiros), "run", str(task), "--trace", str(tmp_path / "t.jsonl")],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+        cwd=tmp_path,
+    )
+    assert result.returncode == 0, result.stderr
+    assert result.stderr.count("warning: plugin 'broken' failed to load") == 1  # once, not per stage
+    assert "Traceback" not in result.stderr and "✓ success" in result.stdout

@@ -241,17 +241,34 @@ def test_bad_input_exits_2_naming_file_line_and_key(
     assert not trace.exists()
 
 
-def test_a_skill_description_naming_an_unknown_property(
+def test_a_broken_plugin_the_task_does_not_use_is_a_warning(
+    run, task_file, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """A plugin whose skill description names an unknown property is left out with a warning that
+    says where; a task that uses none of its skills runs."""
+    plugin, owl, line = make_broken_plugin(tmp_path)
+    monkeypatch.setattr(
+        "skiros.cli.common.plugin_manager", lambda **kw: plugin_manager(plugins=[plugin], **kw), raising=True
+    )
+    trace = tmp_path / "t.jsonl"
+    code, out, err = run("run", task_file(BASE_TASK), "--trace", trace)
+    assert code == 0, err
+    assert "warning: plugin " in err and " is left out (SkillDescriptionError: " in err
+    assert f"{owl}:{line}: skill bk:Weigh: condition bk:Weigh_has_weight names skiros:noSuchWeight" in err
+    assert trace.exists() and "✓ success" in out
+
+
+def test_a_task_that_uses_a_skill_of_a_broken_plugin_says_why_it_is_unknown(
     run, task_file, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
     plugin, owl, line = make_broken_plugin(tmp_path)
-    monkeypatch.setattr("skiros.task.task_manager.plugin_manager", lambda: plugin_manager(plugins=[plugin]))
+    monkeypatch.setattr("skiros.cli.common.plugin_manager", lambda **kw: plugin_manager(plugins=[plugin], **kw))
+    weigh = BASE_TASK.replace("  - skill: common:Wait\n    params: {duration: 0.1}\n", "  - skill: bk:Weigh\n")
     trace = tmp_path / "t.jsonl"
-    code, out, err = run("run", task_file(BASE_TASK), "--trace", trace)
+    code, out, err = run("run", task_file(weigh), "--trace", trace)
     assert code == 2
-    assert err.startswith(
-        f"error: {owl}:{line}: skill bk:Weigh: condition bk:Weigh_has_weight names skiros:noSuchWeight"
-    )
+    assert "unknown skill 'bk:Weigh' (plugins left out because they failed to load: plugin " in err
+    assert f"{owl}:{line}: skill bk:Weigh: condition bk:Weigh_has_weight names skiros:noSuchWeight" in err
     assert not trace.exists() and "task '" not in out
 
 

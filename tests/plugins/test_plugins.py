@@ -40,3 +40,36 @@ def test_plugins_contribute_ontology_folders_and_reasoners(lab: WorldModel) -> N
     assert lab.reasoner("nearly").infer(lab, [":table", ":pallet"])[0].predicate.endswith("#near")
     # a second manager in the same process starts empty: no global plugin state
     assert reasoners(plugin_manager(entry_points=False)) == []
+
+
+class RaisingPlugin:
+    @hookimpl
+    def skiros_skills(self):
+        raise RuntimeError("the plugin's own bug")
+
+
+class UnparsablePlugin:
+    def __init__(self, owl: str) -> None:
+        self.owl = owl
+
+    @hookimpl
+    def skiros_ontology_files(self):
+        return [self.owl]
+
+
+def test_drop_broken_leaves_out_a_plugin_whose_hook_raises_or_whose_ontology_does_not_parse(tmp_path) -> None:
+    from skiros.plugins import drop_broken, ontology_files
+
+    owl = tmp_path / "broken.owl"
+    owl.write_text("@prefix : <http://example.org/b#> .\n:a :b \n")
+    good, raising, unparsable = ExamplePlugin(), RaisingPlugin(), UnparsablePlugin(str(owl))
+    pm = plugin_manager(entry_points=False)
+    for name, plugin in (("good", good), ("raising", raising), ("unparsable", unparsable)):
+        pm.register(plugin, name=name)
+    told: list[tuple[str, str]] = []
+    drop_broken(pm, lambda name, exc: told.append((name, f"{type(exc).__name__}: {exc}")))
+    assert [name for name, _ in told] == ["raising", "unparsable"]
+    assert "RuntimeError: the plugin's own bug" in told[0][1]
+    assert told[1][1].startswith(f"ParseError: {owl}:3")  # the statement never ends
+    assert [pm.get_name(p) for p in pm.get_plugins()] == ["good"]
+    assert ontology_files(pm) == [] and ontology_dirs(pm) == ["/opt/example/ontologies"]
