@@ -17,11 +17,17 @@ import typer
 from rich.markup import escape
 
 from benchmarks.common import BenchError
-from skiros.cli.common import EXIT_BAD_INPUT, err_console, load_world
+from skiros.cli.common import EXIT_BAD_INPUT, err_console, load_world, new_output_file, output_folder
 
 app = typer.Typer(no_args_is_help=True, help="Benchmarks (compute time on this machine).")
 
-JsonOption = Annotated[Path | None, typer.Option("--json", help="Write {'metrics': {name: value}} here.")]
+JsonOption = Annotated[
+    Path | None,
+    typer.Option("--json", dir_okay=False, callback=new_output_file, help="Write {'metrics': {name: value}} here."),
+]
+PlotOption = Annotated[
+    Path | None, typer.Option("--plot", dir_okay=False, callback=new_output_file, help="Write the figure here (PNG).")
+]
 
 
 @contextmanager
@@ -49,7 +55,7 @@ def parse_ints(text: str, option: str) -> list[int]:
 
 @app.command("wm")
 def bench_wm(
-    json_out: Annotated[Path | None, typer.Option("--json", help="Write {'metrics': {name: seconds}} here.")] = None,
+    json_out: JsonOption = None,
     sizes: Annotated[str, typer.Option(help="Comma-separated world sizes (elements).")] = "1000,10000",
     repeats: Annotated[int, typer.Option(help="Timed repetitions per operation.")] = 200,
     baseline: Annotated[
@@ -74,9 +80,10 @@ def bench_bt(
     with bad_input():
         from benchmarks.bt import run_bt_bench
 
-        run_bt_bench(
-            parse_ints(sizes, "--sizes"), parse_ints(conditions, "--conditions"), repeats=repeats, json_out=json_out
-        )
+        leaves = parse_ints(sizes, "--sizes")
+        if not leaves:
+            raise BenchError("--sizes names no leaf count (give comma-separated numbers)")
+        run_bt_bench(leaves, parse_ints(conditions, "--conditions"), repeats=repeats, json_out=json_out)
 
 
 @app.command("motion")
@@ -86,9 +93,9 @@ def bench_motion(
     scene: Annotated[str, typer.Option(help="Scene file (or the name of a shipped scene).")] = "kitting_lab.ttl",
     robot: Annotated[str, typer.Option(help="Robot model: ur10 or panda.")] = "ur10",
     library_dir: Annotated[
-        Path, typer.Option("--library-dir", help="Folder of the stored trajectory libraries.")
+        Path, typer.Option("--library-dir", callback=output_folder, help="Folder of the stored trajectory libraries.")
     ] = Path("out/motion_library"),
-    seed: Annotated[int, typer.Option(help="Seed of the random targets.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the random targets.")] = 0,
 ) -> None:
     """Planning time per move from scratch (RRTConnect + toppra) vs the trajectory library + residual."""
     with bad_input(ValueError, FileNotFoundError):  # no arm in the scene, an unknown robot, a missing URDF
@@ -105,9 +112,9 @@ def bench_truss(
         int | None, typer.Option(help="Tests per situation (default: the paper's, 60 for 1 and 20 for the others).")
     ] = None,
     situations: Annotated[str, typer.Option(help="Comma-separated situations.")] = "1,2.1,2.2,2.3,3.1,3.2,3.3",
-    seed: Annotated[int, typer.Option(help="Seed of the drawn plants (test i uses seed·10000 + i).")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the drawn plants (test i uses seed·10000 + i).")] = 0,
     json_out: JsonOption = None,
-    plot: Annotated[Path | None, typer.Option("--plot", help="Write Fig. 9 (conclusions) as a PNG here.")] = None,
+    plot: PlotOption = None,
     gnn: Annotated[bool, typer.Option("--gnn/--no-gnn", help="Also run the global-nearest-neighbour baseline.")] = True,
 ) -> None:
     """Seed 000's Table I and Fig. 9: truss localization with MHT (and GNN) on the simulated mock plant."""
@@ -142,12 +149,12 @@ def bench_planning(
 
 @app.command("kitting")
 def bench_kitting(
-    runs: Annotated[int, typer.Option(help="Runs, each a freshly randomized pallet.")] = 10,
+    runs: Annotated[int, typer.Option(min=1, help="Runs, each a freshly randomized pallet.")] = 10,
     scene: Annotated[str, typer.Option(help="Scene file (or the name of a shipped scene).")] = "kitting_experiment.ttl",
-    seed: Annotated[int, typer.Option(help="Seed of the first run (run k uses seed + k).")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the first run (run k uses seed + k).")] = 0,
     json_out: JsonOption = None,
-    plot: Annotated[Path | None, typer.Option("--plot", help="Write box plots of the four rows here (PNG).")] = None,
-    right_count: Annotated[int, typer.Option("--right", help="Right parts per pallet.")] = 10,
+    plot: PlotOption = None,
+    right_count: Annotated[int, typer.Option("--right", min=0, help="Right parts per pallet.")] = 10,
     peers: Annotated[bool, typer.Option("--peers/--no-peers", help="Also run the Open3D / ICP peers.")] = True,
 ) -> None:
     """Seed 002's kitting experiment (Fig. 7): clear pallets of right and wrong parts in the simulated lab."""
@@ -164,7 +171,7 @@ def bench_detection(
     json_out: JsonOption = None,
     frames: Annotated[int, typer.Option(help="Frames, each of a freshly loaded pallet.")] = 20,
     scene: Annotated[str, typer.Option(help="Scene file (or the name of a shipped scene).")] = "kitting_experiment.ttl",
-    seed: Annotated[int, typer.Option(help="Seed of the first pallet (frame k uses seed + k).")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the first pallet (frame k uses seed + k).")] = 0,
     right_count: Annotated[int, typer.Option("--right", help="Right parts per pallet.")] = 10,
     repeats: Annotated[int, typer.Option(help="Timed runs of each detector per frame.")] = 3,
     camera: Annotated[str, typer.Option(help="The workspace camera (its local name).")] = "camera_left",

@@ -19,7 +19,7 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
-from skiros.cli.common import EXIT_BAD_INPUT, console, err_console, load_world
+from skiros.cli.common import EXIT_BAD_INPUT, console, err_console, load_world, output_folder
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager
 from skiros.world.ontology import Ontology, OntologyCatalog, core_ontology_dir
 
@@ -33,7 +33,7 @@ LIBRARY_DIR = Path("out/motion_library")
 def precompute(
     scene: Annotated[str, typer.Argument(help="Scene file (or the name of a scene shipped with skiros).")],
     robot: Annotated[str, typer.Option(help="Robot model: ur10 or panda.")] = "ur10",
-    out: Annotated[Path, typer.Option(help="Folder of the stored libraries.")] = LIBRARY_DIR,
+    out: Annotated[Path, typer.Option(callback=output_folder, help="Folder of the stored libraries.")] = LIBRARY_DIR,
 ) -> None:
     """Precompute the trajectory library of a scene (named poses, pose grids, trajectories
     between them), or reuse the stored one when robot, poses and static scene are unchanged."""
@@ -98,7 +98,9 @@ def train_part(
     part: Annotated[
         str, typer.Argument(help="Part class or template, e.g. alternator, kit:Alternator, kit:alternator_model.")
     ],
-    out: Annotated[Path, typer.Option(help="Folder of the stored part models.")] = Path("out/part_models"),
+    out: Annotated[Path, typer.Option(callback=output_folder, help="Folder of the stored part models.")] = Path(
+        "out/part_models"
+    ),
     views: Annotated[int, typer.Option(help="Rendered training views on the sphere cap.", min=1)] = 30,
     retrain: Annotated[bool, typer.Option("--retrain", help="Train even if a stored model matches.")] = False,
 ) -> None:

@@ -8,13 +8,15 @@ from typing import Annotated
 import typer
 from rich.markup import escape
 
-from skiros.cli.common import EXIT_BAD_INPUT, console, err_console, format_pose, load_world
+from skiros.cli.common import EXIT_BAD_INPUT, console, err_console, format_pose, load_world, new_output_file
 from skiros.cli.wm import frame_tree
 from skiros.world import CycleError, Pose, WorldModel
 
 
 def demo(
-    out: Annotated[Path, typer.Option(help="Where to save the changed scene.")] = Path("out/kitting_lab_after.ttl"),
+    out: Annotated[
+        Path, typer.Option(dir_okay=False, callback=new_output_file, help="Where to save the changed scene.")
+    ] = Path("out/kitting_lab_after.ttl"),
 ) -> None:
     """Load the kitting lab, ask it questions, pick a part, move the robot, track hypotheses, save."""
     wm = load_world("kitting_lab.ttl")

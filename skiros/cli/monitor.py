@@ -24,7 +24,7 @@ if TYPE_CHECKING:  # the web server's modules load on first use, not with every 
 
 LOOPBACK = "127.0.0.1"
 
-PortOption = Annotated[int, typer.Option("--port", help="The port to listen on (0: any free one).")]
+PortOption = Annotated[int, typer.Option("--port", min=0, max=65535, help="The port to listen on (0: any free one).")]
 PaceOption = Annotated[
     float | None,
     typer.Option("--pace", help="Hold a simulated clock to this many robot seconds per wall second (1: real time)."),

@@ -14,7 +14,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from skiros.cli.common import EXIT_BAD_INPUT, console, err_console
+from skiros.cli.common import EXIT_BAD_INPUT, console, err_console, output_folder, positive
 from skiros.cli.task_commands import task_manager
 from skiros.task import Task
 
@@ -31,7 +31,9 @@ TaskFileArg = Annotated[Path, typer.Argument(help="A YAML task file with a goal:
 PlannerOpt = Annotated[
     str | None, typer.Option("--planner", help="auto, fast-downward or pyperplan (default: the task's, else auto).")
 ]
-TimeoutOpt = Annotated[float | None, typer.Option("--timeout", help="Seconds the planner may take (default 10).")]
+TimeoutOpt = Annotated[
+    float | None, typer.Option("--timeout", callback=positive, help="Seconds the planner may take (default 10).")
+]
 
 
 def _options(task: Task, planner: str | None, timeout: float | None) -> PlanningOptions:
@@ -127,7 +129,9 @@ def print_left_out(problem: PlanningProblem, wm: WorldModel, why: bool) -> None:
 
 def pddl(
     task_file: TaskFileArg,
-    out: Annotated[Path, typer.Option("--out", help="Folder for domain.pddl and problem.pddl.")] = Path("out/pddl"),
+    out: Annotated[
+        Path, typer.Option("--out", callback=output_folder, help="Folder for domain.pddl and problem.pddl.")
+    ] = Path("out/pddl"),
 ) -> None:
     """Write a goal-state task's planning domain and problem as PDDL, for use with any planner."""
     from skiros.task.planning.executor import PlanningOptions, goal_skills

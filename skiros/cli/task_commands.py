@@ -344,7 +344,7 @@ def _is_skill(node: py_trees.behaviour.Behaviour) -> bool:
 def trace_show(
     file: Annotated[Path, typer.Argument(help="A trace file written by `skiros run` (JSON Lines).")],
     params: Annotated[bool, typer.Option("--params/--no-params", help="Show each skill's parameters.")] = True,
-    changes: Annotated[int, typer.Option(help="World-model changes shown per skill (at most).")] = 6,
+    changes: Annotated[int, typer.Option(min=0, help="World-model changes shown per skill (at most).")] = 6,
 ) -> None:
     """Render a trace as a timeline: skills (nested), durations, failures, world-model changes."""
     console.print(render_trace(read_trace(file), max_changes=changes, params=params), soft_wrap=True)

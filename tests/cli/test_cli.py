@@ -513,7 +513,7 @@ def test_unwritable_output_is_bad_input(run, tmp_path: Path) -> None:
     blocked = tmp_path / "file"
     blocked.write_text("")
     code, _, err = run("demo", "--out", blocked / "scene.ttl")
-    assert code == 2 and f"error: {blocked / 'scene.ttl'}: cannot write the scene" in err
+    assert code == 2 and f"cannot write {blocked / 'scene.ttl'}: {blocked} is a file, not a folder" in err
     assert "Traceback" not in err
 
 
