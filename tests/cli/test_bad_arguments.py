@@ -10,11 +10,10 @@ command added later cannot leave a number option without a range or an output pa
 
 from __future__ import annotations
 
+import shlex
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
-
-import shlex
 
 import pytest
 
@@ -159,6 +158,7 @@ def files(tmp_path: Path) -> Callable[[str], list[str]]:
             path.mkdir()
         else:
             path.write_text(text, encoding="utf-8")
+
     def expand(args: str) -> list[str]:
         values = {name: str(tmp_path / name) for name in FILES}
         values["missing"] = str(tmp_path / "missing")
