@@ -19,6 +19,7 @@ import pluggy
 import typer
 from rich.markup import escape
 
+from skiros.cli import new as new_commands
 from skiros.cli import wm as wm_commands
 from skiros.cli.common import (
     EXIT_BAD_INPUT,
@@ -70,6 +71,7 @@ def build_app(pm: pluggy.PluginManager | None = None, *, warn: Callable[[str], N
     app.callback()(global_options)
     app.add_typer(wm_commands.app, name="wm")
     app.add_typer(trace_app, name="trace")
+    app.add_typer(new_commands.app, name="new")
     app.command("validate")(validate)
     app.command("run")(run)
     app.command("skills")(skills)

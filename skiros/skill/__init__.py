@@ -9,7 +9,7 @@ from skiros.skill.errors import SkillError
 from skiros.skill.manager import SkillManager, TreeRun
 from skiros.skill.result import FailureKind, Outcome, SkillResult, Status
 from skiros.skill.scope import Scope
-from skiros.skill.skill import CompoundSkill, Skill, SkillContext
+from skiros.skill.skill import CompoundSkill, Skill, SkillContext, skills_in
 from skiros.skill.tree_spec import (
     CompositeNode,
     SkillNode,
@@ -58,5 +58,6 @@ __all__ = [
     "selector",
     "sequence",
     "skill",
+    "skills_in",
     "timeout",
 ]

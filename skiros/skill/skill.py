@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
+from types import ModuleType
 from typing import Any, ClassVar
 
 from skiros.core.clock import Clock, WallClock
@@ -108,3 +109,19 @@ class CompoundSkill(SkillBase):
 
     def expand(self) -> Node:
         raise NotImplementedError
+
+
+def skills_in(module: ModuleType) -> list[type[Skill] | type[CompoundSkill]]:
+    """The skill classes ``module`` defines (not those it imports), in the order it writes them:
+    what a plugin's ``skiros_skills`` hook returns, so that a class added to the module is offered
+    without a list to keep up to date (``skiros new skill`` relies on it)."""
+    found: list[type[Skill] | type[CompoundSkill]] = []
+    for value in vars(module).values():
+        if (
+            isinstance(value, type)
+            and issubclass(value, (Skill, CompoundSkill))
+            and value not in (Skill, CompoundSkill)
+            and value.__module__ == module.__name__
+        ):
+            found.append(value)
+    return found

@@ -146,6 +146,12 @@ CASES: list[tuple[str, str]] = [
     ("bench detection --right -1", "--right"),
     ("bench detection --camera nope", "nope"),
     ("bench monitor --json {folder}", "is a directory"),
+    # new
+    ("new plugin Bad-Name", "is not a valid plugin name"),
+    ("new plugin my_cell --dir {exists.ttl}", "is a file"),
+    ("new plugin folder --dir {tmp}", "exists; choose another name or folder"),
+    ("new skill lower --plugin {folder}", "'lower' is not a valid skill name"),
+    ("new skill Fine --plugin {folder}", "has no pyproject.toml"),
 ]
 
 
@@ -162,6 +168,7 @@ def files(tmp_path: Path) -> Callable[[str], list[str]]:
     def expand(args: str) -> list[str]:
         values = {name: str(tmp_path / name) for name in FILES}
         values["missing"] = str(tmp_path / "missing")
+        values["tmp"] = str(tmp_path)
         for name, value in values.items():
             args = args.replace("{" + name + "}", shlex.quote(value))
         return shlex.split(args)
@@ -211,7 +218,7 @@ CHECKED_IN_BODY = {
     "skiros bench detection --repeats",
 }
 #: Path options that name something to read, not to write
-READ_PATHS = {"skiros monitor --trace"}
+READ_PATHS = {"skiros monitor --trace", "skiros new skill --plugin"}
 
 
 def _annotation(param: Any) -> Any:
