@@ -82,8 +82,8 @@ def new_plugin(name: str, directory: Path, *, prefix: str | None = None, namespa
         "prefix": prefix,
         "namespace": namespace,
         "ontology_iri": ontology_iri,
-        "scene_iri": f"{ontology_iri}/scenes/cell",
-        "scene_namespace": f"{ontology_iri}/scenes/cell#",
+        "scene_iri": f"{ontology_iri.removesuffix('.owl')}/scenes/cell",
+        "scene_namespace": f"{ontology_iri.removesuffix('.owl')}/scenes/cell#",
     }
     directory.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{name}-", dir=directory))

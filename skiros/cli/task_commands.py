@@ -8,6 +8,7 @@ Bad input (a task file, scene or skill description that is wrong) raises a
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import re
 import time
 from collections.abc import Callable
@@ -205,24 +206,45 @@ def print_report(report: TaskReport, wm: WorldModel) -> None:
 
 # -- skiros skills ------------------------------------------------------------------------------
 def skills(
+    names: Annotated[
+        list[str] | None, typer.Argument(help="Only these skills (prefixed names or IRIs, e.g. common:Wait).")
+    ] = None,
     scene: Annotated[
         str | None, typer.Option(help="Load this scene (a path or a shipped scene name) to check the skills against.")
     ] = None,
 ) -> None:
-    """List every skill the plugins offer: parameters (name, type, usage, default) and the
-    pre-, hold- and post-conditions the framework checks around it."""
+    """List the skills the plugins offer (all, or those named): parameters (name, type, usage,
+    default) and the pre-, hold- and post-conditions the framework checks around it."""
     pm = plugins()
     if scene is not None:
         wm = load_world(scene, pm)
     else:
         wm = WorldModel(Ontology.load(ontology_files(pm), catalog=OntologyCatalog(ontology_dirs(pm))))
     entries = load_all_skills(wm, pm)
+    if names:
+        known = {wm.ns.compact(e.description.iri) for e in entries}
+        wanted = set()
+        for name in names:
+            iri = _skill_iri(wm, name)
+            if iri is None or wm.ns.compact(iri) not in known:
+                close = difflib.get_close_matches(name, sorted(known), n=1)
+                hint = f" (did you mean {close[0]}?)" if close else ""
+                raise typer.BadParameter(f"no skill {name} is loaded{hint}", param_hint="NAMES")
+            wanted.add(iri)
+        entries = [e for e in entries if e.description.iri in wanted]
     if not entries:
         console.print("no skills: no plugin offers any (skiros_skills hook)")
         return
     for entry in entries:
         print_skill(wm, entry)
-    console.print(f"[dim]{len(entries)} skills[/dim]")
+    console.print(f"[dim]{len(entries)} skill{'s' if len(entries) != 1 else ''}[/dim]")
+
+
+def _skill_iri(wm: WorldModel, name: str) -> str | None:
+    try:
+        return wm.iri(name)
+    except KeyError:  # an unknown prefix
+        return None
 
 
 def load_all_skills(wm: WorldModel, pm: Any) -> list[SkillEntry]:
