@@ -168,6 +168,8 @@ class TrajectoryLibrary:
         self.key = dict(key)
         self.limits = limits or Limits.from_velocity(robot.velocity_limits)
         self.trajectories: dict[tuple[str, str], CachedTrajectory] = {}
+        #: bound the residual moves' searches by iterations (a seeded run), not by their timeout
+        self.iterations: int | None = None
         self.loaded = False  # True when read from disk
         self.replanned = 0  # trajectories re-planned after failing re-validation
         self.revalidations = 0
@@ -511,7 +513,7 @@ class TrajectoryLibrary:
                 return None
             self._last_residual = (scene, (path, tr))
             return path, tr
-        result = JointPlanner(self.checker).plan(a, b, timeout=timeout)
+        result = JointPlanner(self.checker, iterations=self.iterations).plan(a, b, timeout=timeout)
         if not result.ok:
             return None
         try:

@@ -2,6 +2,13 @@
 
 Failures are typed (:class:`PlanFailure`) and returned, never raised: a start or goal in
 collision, joint values outside the limits, or no path within the time budget.
+
+A search bounded by wall-clock time depends on how fast the machine is at that moment: a plan
+found in 1.9 s on an idle machine runs out of time on a loaded one, the run takes another
+branch, and two runs with the same seed differ. A planner made with ``iterations`` bounds its
+search by that many iterations instead (and OMPL's sampling is seeded with :func:`seed_ompl`),
+so that a seeded run repeats in any process; the motion primitives do so when the run has a
+seed (:attr:`skiros.primitive.manager.Primitive.seed`).
 """
 
 from __future__ import annotations
@@ -18,6 +25,10 @@ from ompl import util as ou
 from primitives.motion.collision import DENSE_STEP, CollisionChecker
 
 ou.setLogLevel(ou.LOG_WARN)
+
+#: the search bound of a seeded run's plans: about the 2 s default timeout's worth of RRTConnect
+#: iterations on this machine (noisy), far more than a plan in the lab scenes needs
+SEEDED_ITERATIONS = 20_000
 
 
 def seed_ompl(seed: int) -> bool:
@@ -64,8 +75,18 @@ class JointPlanner:
     """
 
     def __init__(
-        self, checker: CollisionChecker, *, range_: float | None = None, resolution: float | None = None
+        self,
+        checker: CollisionChecker,
+        *,
+        range_: float | None = None,
+        resolution: float | None = None,
+        iterations: int | None = None,
     ) -> None:
+        """``iterations``: bound each search by this many planner iterations instead of the
+        ``timeout`` of :meth:`plan` (a reproducible search; see the module doc)."""
+        if iterations is not None and iterations < 1:
+            raise ValueError(f"the iteration bound must be at least 1, got {iterations}")
+        self.iterations = iterations
         self.checker = checker
         robot = checker.robot
         self.dof = robot.dof
@@ -99,7 +120,8 @@ class JointPlanner:
     def plan(
         self, start: np.ndarray, goal: np.ndarray, *, timeout: float = 2.0, simplify: bool = True, attempts: int = 3
     ) -> PlanResult:
-        """A collision-free path from ``start`` to ``goal`` (both joint vectors), within ``timeout`` s."""
+        """A collision-free path from ``start`` to ``goal`` (both joint vectors), within ``timeout`` s
+        (or, for a planner made with ``iterations``, within that many iterations per search)."""
         t0 = time.perf_counter()
         start = np.asarray(start, dtype=float).reshape(-1)
         goal = np.asarray(goal, dtype=float).reshape(-1)
@@ -131,7 +153,7 @@ class JointPlanner:
         )
         for _ in range(max(1, attempts)):  # a re-check failure is rare; a fresh search fixes it
             remaining = timeout - (time.perf_counter() - t0)
-            if remaining <= 0:
+            if remaining <= 0 and self.iterations is None:
                 break
             result = self._search(start, goal, remaining, simplify, t0)
             if result.failure is not PlanFailure.PATH_INVALID:
@@ -142,10 +164,22 @@ class JointPlanner:
         empty = np.zeros((0, self.dof))
         self.setup.clear()
         self.setup.setStartAndGoalStates(self._state(start), self._state(goal))
-        status = self.setup.solve(float(timeout))
+        if self.iterations is None:
+            status = self.setup.solve(float(timeout))
+            budget = f"{timeout:.2f} s"
+        else:
+            counted = [0]
+            bound = self.iterations
+
+            def enough() -> bool:  # asked once per iteration of the search
+                counted[0] += 1
+                return counted[0] > bound
+
+            status = self.setup.solve(ob.PlannerTerminationCondition(enough))
+            budget = f"{bound} iterations"
         solved = status.getStatus() == ob.PlannerStatus.EXACT_SOLUTION
         if not solved:
-            msg = f"no collision-free path within {timeout:.2f} s ({status.asString()})"
+            msg = f"no collision-free path within {budget} ({status.asString()})"
             return PlanResult(False, empty, time.perf_counter() - t0, msg, PlanFailure.TIMEOUT)
         search_time = time.perf_counter() - t0
         p = self.setup.getSolutionPath()

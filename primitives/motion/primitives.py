@@ -17,7 +17,7 @@ import numpy as np
 from primitives.motion.cartesian import cartesian_path
 from primitives.motion.collision import CollisionChecker, Obstacle, inflated, obstacles_from_world
 from primitives.motion.kinematics import RobotModel, model_from_path
-from primitives.motion.planner import JointPlanner, PlanFailure
+from primitives.motion.planner import SEEDED_ITERATIONS, JointPlanner, PlanFailure, seed_ompl
 from primitives.motion.timing import Limits, TimingError, point_to_point, time_parametrize
 from skiros.device.interfaces import Arm, JointTrajectory, Motion, MotionStatus
 from skiros.device.manager import DeviceManager
@@ -133,8 +133,16 @@ class MotionPrimitive(Primitive):
         return arm.execute(plan.trajectory, tracking_tolerance=tracking_tolerance)
 
     # -- shared steps ------------------------------------------------------------------------
+    def joint_planner(self) -> JointPlanner:
+        """A joint planner over the scene: bounded by iterations in a seeded run (its sampling
+        seeded), by the caller's timeout otherwise (see :mod:`primitives.motion.planner`)."""
+        if self.seed is None:
+            return JointPlanner(self.checker)
+        seed_ompl(self.seed)
+        return JointPlanner(self.checker, iterations=SEEDED_ITERATIONS)
+
     def _plan_joints(self, start: np.ndarray, goal: np.ndarray, timeout: float) -> MotionPlan:
-        result = JointPlanner(self.checker).plan(start, goal, timeout=timeout)
+        result = self.joint_planner().plan(start, goal, timeout=timeout)
         times = {"planning": result.planning_time}
         if not result.ok:
             return MotionPlan(False, str(result.failure), result.message, result.path, None, times)

@@ -24,6 +24,10 @@ class Primitive:
 
     name: ClassVar[str] = ""
     feed: PrimitiveFeed | None = None
+    #: the seed of a reproducible run, or None: a primitive that searches at random (a sampling
+    #: motion planner) then bounds its search by iterations, not by wall-clock time, so that the
+    #: same seed gives the same result in any process, on a loaded machine as on an idle one
+    seed: int | None = None
 
     def __init__(self, devices: DeviceManager) -> None:
         self.devices = devices
@@ -32,8 +36,16 @@ class Primitive:
 class PrimitiveManager:
     """The primitives of one robot, over its devices."""
 
-    def __init__(self, devices: DeviceManager | None = None, primitives: Iterable[type[Primitive]] = ()) -> None:
+    def __init__(
+        self,
+        devices: DeviceManager | None = None,
+        primitives: Iterable[type[Primitive]] = (),
+        *,
+        seed: int | None = None,
+    ) -> None:
+        """``seed``: the run's seed, handed to every primitive (:attr:`Primitive.seed`)."""
         self.devices = devices or DeviceManager()
+        self.seed = seed
         #: what this robot's primitives saw and asked (see :mod:`skiros.primitive.feed`)
         self.feed = PrimitiveFeed()
         self._classes: dict[str, type[Primitive]] = {}
@@ -64,6 +76,7 @@ class PrimitiveManager:
                 )
             instance = self._instances[name] = cls(self.devices)
             instance.feed = self.feed
+            instance.seed = self.seed
         return instance
 
     def names(self) -> list[str]:

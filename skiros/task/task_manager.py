@@ -154,8 +154,9 @@ class TaskManager:
             manager.load_plugins(pm, on_plugin_error)
             return cls(wm, [manager], seed=seed, trace=trace), task
         sim = build_simulation(wm, task, offered_simulators(pm), seed)
+        given = task.simulation.get("seed", seed)  # a seed asked for: primitives search reproducibly
         try:
-            primitives = PrimitiveManager(sim.devices)
+            primitives = PrimitiveManager(sim.devices, seed=None if given is None else int(given))
             primitives.load_plugins(pm)
             manager = SkillManager(
                 wm, task.subsystem, robot=robot, clock=sim.clock, rate_hz=task.rate, primitives=primitives

@@ -78,3 +78,9 @@ def test_skills_reach_devices_only_through_primitives() -> None:
     manager.load([CloseViaPrimitive])
     assert manager.run(skill("common:Wait")).status.value == "success"
     assert gripper.closed
+
+
+def test_the_run_s_seed_reaches_every_primitive() -> None:
+    """A seeded run's primitives know it, to search reproducibly (bounded by iterations)."""
+    assert PrimitiveManager(primitives=[CloseGripper], seed=7).get("close_gripper").seed == 7
+    assert PrimitiveManager(primitives=[CloseGripper]).get("close_gripper").seed is None

@@ -91,3 +91,65 @@ def test_many_random_moves_around_the_wall_never_collide(ur10: RobotModel) -> No
             times.append(result.planning_time)
             collisions += not fresh.check_path(result.path, max_step=math.radians(0.5)).ok
     assert collisions == 0 and solved >= 45
+
+
+def test_a_planner_bounded_by_iterations_ignores_the_wall_clock(wall_problem) -> None:
+    """A seeded run's planner: however little time is left (a loaded machine), it searches its
+    iterations; too few iterations are a typed failure that says so."""
+    from primitives.motion.planner import SEEDED_ITERATIONS
+
+    checker, a, b = wall_problem
+    result = JointPlanner(checker, iterations=SEEDED_ITERATIONS).plan(a, b, timeout=1e-5)
+    assert result.ok, result.message
+
+    class Ends(CollisionChecker):  # only the two ends are free: no path exists, the search runs to its bound
+        def collision_free(self, q: np.ndarray) -> bool:
+            return bool(np.allclose(q, a) or np.allclose(q, b))
+
+        def is_valid(self, q: np.ndarray) -> bool:
+            return self.collision_free(np.asarray(q, dtype=float))
+
+    ends = Ends(checker.robot, [UR10_WALL])
+    stuck = JointPlanner(ends, iterations=200).plan(a, b, timeout=60.0, attempts=1)
+    assert not stuck.ok and stuck.failure is PlanFailure.TIMEOUT and "within 200 iterations" in stuck.message
+    with pytest.raises(ValueError, match="at least 1"):
+        JointPlanner(checker, iterations=0)
+
+
+SEEDED_PLAN = """
+import hashlib
+import numpy as np
+from primitives.motion import CollisionChecker, JointPlanner, seed_ompl
+from primitives.motion.kinematics import ur10_model
+from primitives.motion.planner import SEEDED_ITERATIONS
+from skiros.world.pose import Pose
+from tests.primitives.motion.conftest import UR10_HOME, UR10_WALL
+
+robot = ur10_model()
+checker = CollisionChecker(robot, [UR10_WALL])
+a = robot.ik(Pose.from_xyz_rpy(0.7, 0.4, 0.3, roll=np.pi), UR10_HOME).q
+b = robot.ik(Pose.from_xyz_rpy(0.7, -0.4, 0.3, roll=np.pi), UR10_HOME).q
+assert seed_ompl(11)
+paths = [JointPlanner(checker, iterations=SEEDED_ITERATIONS).plan(a, b).path for _ in range(3)]
+print(hashlib.sha256(np.round(np.concatenate(paths), 9).tobytes()).hexdigest())
+"""
+
+
+def test_seeded_plans_repeat_from_process_to_process() -> None:
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).parents[3]
+    env = dict(os.environ, PYTHONPATH=str(root))
+    runs = [
+        subprocess.run(
+            [sys.executable, "-c", SEEDED_PLAN], capture_output=True, text=True, env=env, timeout=300, cwd=root
+        )
+        for _ in range(2)
+    ]
+    for run in runs:
+        assert run.returncode == 0, run.stderr
+    first, second = (run.stdout.strip().splitlines()[-1] for run in runs)
+    assert first == second and len(first) == 64
