@@ -13,18 +13,17 @@ when ``skiros --help`` lists it.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import Annotated, Any
 
 import typer
 from rich.console import Console
 from rich.markup import escape
 
-from skiros.cli.common import EXIT_BAD_INPUT, console, err_console, load_world, output_folder
-from skiros.plugins import ontology_dirs, ontology_files, plugin_manager
+from skiros.cli.common import EXIT_BAD_INPUT, console, err_console, load_world, output_folder, plugins
+from skiros.plugins import ontology_dirs, ontology_files
 from skiros.world.ontology import Ontology, OntologyCatalog, core_ontology_dir
-
-if TYPE_CHECKING:
-    from skiros.world.world_model import WorldModel
+from skiros.world.scene_io import scene_path
+from skiros.world.world_model import WorldModel
 
 #: where ``skiros precompute`` stores the libraries (the motion primitive's default folder)
 LIBRARY_DIR = Path("out/motion_library")
@@ -87,11 +86,20 @@ def precompute_world(
     return {**stats, "path": str(path)}
 
 
-def _ontology() -> Ontology:
-    """The shipped ontologies (core and domains) and every plugin's ontology files."""
-    pm = plugin_manager()
-    files = [*sorted(str(p) for p in core_ontology_dir().glob("*.owl")), *ontology_files(pm)]
-    return Ontology.load(files, catalog=OntologyCatalog(ontology_dirs(pm)), include_core=False)
+def _ontology(scene: str | None = None, extra: list[Path] | None = None) -> Ontology:
+    """The ontology to find part templates in: with ``scene``, the scene's (everything it
+    imports), else the shipped ones (core and domains); with every plugin's ontology files and
+    the ``extra`` files."""
+    pm = plugins()
+    for path in extra or ():
+        if not path.is_file():
+            raise typer.BadParameter(f"{path} is not a file", param_hint="--ontology")
+    files = [*ontology_files(pm), *(str(p) for p in extra or ())]
+    catalog = OntologyCatalog([*ontology_dirs(pm), *(p.parent for p in extra or ())])
+    if scene is not None:
+        return WorldModel.from_scene(str(scene_path(scene)), ontologies=files, catalog=catalog).ontology
+    shipped = sorted(str(p) for p in core_ontology_dir().glob("*.owl"))
+    return Ontology.load([*shipped, *files], catalog=catalog, include_core=False)
 
 
 def train_part(
@@ -103,12 +111,21 @@ def train_part(
     ),
     views: Annotated[int, typer.Option(help="Rendered training views on the sphere cap.", min=1)] = 30,
     retrain: Annotated[bool, typer.Option("--retrain", help="Train even if a stored model matches.")] = False,
+    scene: Annotated[
+        str | None, typer.Option("--scene", help="Find the part among the templates this scene imports.")
+    ] = None,
+    ontology_files_: Annotated[
+        list[Path] | None,
+        typer.Option("--ontology", help="An ontology file with the part's template (repeat for several)."),
+    ] = None,
 ) -> None:
     """Train the part's multi-resolution surfel model from rendered views of its mesh (the setup
-    phase of part localization), or reuse the stored one when mesh and settings are unchanged."""
+    phase of part localization), or reuse the stored one when mesh and settings are unchanged.
+    The part is a template of the shipped ontologies, of a plugin's, of ``--ontology`` files or of
+    what ``--scene`` imports; its ``skiros:meshUri`` is found next to the file that names it."""
     from primitives.perception import part_models
 
-    ontology = _ontology()
+    ontology = _ontology(scene, ontology_files_)
     try:
         spec = part_models.resolve_part(part, ontology)
     except (part_models.UnknownPartError, FileNotFoundError) as exc:

@@ -77,7 +77,7 @@ def _template_body(world: SimWorld, template: str, pose: Pose) -> tuple[int, tup
     mesh = values.get(SKIROS + "meshUri")
     if mesh:
         path = world.resolve_mesh(str(mesh), template)
-        col = bc.createCollisionShape(p.GEOM_MESH, fileName=str(path))
+        col = world.mesh_collision_shape(path)
         vis = bc.createVisualShape(p.GEOM_MESH, fileName=str(path), rgbaColor=PART_COLOR)
     else:
         half = [s / 2 for s in size]

@@ -24,6 +24,7 @@ from devices.sim.noise import DepthNoise
 from devices.sim.quiet import quiet_output
 from devices.sim.robot import MODELS_DIR
 from skiros.device.interfaces import CameraIntrinsics, RGBDFrame
+from skiros.world.model_files import ModelFileError, resolve_model_uri
 from skiros.world.pose import Pose
 
 #: the simulator's part colour (devices.sim.world)
@@ -35,15 +36,14 @@ KINECT_V1 = DepthNoise.kinect_v1()
 WRIST_INTRINSICS = CameraIntrinsics(width=640, height=480, fx=525.0, fy=525.0, cx=319.5, cy=239.5, near=0.05, far=6.0)
 
 
-def resolve_mesh_uri(uri: str, mesh_dirs: tuple[str | Path, ...] = ()) -> Path:
-    """The file of a ``skiros:meshUri`` as the simulator finds it: absolute, ``file://``, or
-    relative to the current folder, one of ``mesh_dirs``, or ``devices/sim/models``."""
-    path = Path(uri.removeprefix("file://")).expanduser()
-    dirs = [Path.cwd(), *(Path(d) for d in mesh_dirs), MODELS_DIR]
-    for candidate in [path] if path.is_absolute() else [d / path for d in dirs]:
-        if candidate.is_file():
-            return candidate
-    raise FileNotFoundError(f"mesh not found: {uri} (looked in {', '.join(str(d) for d in dirs)})")
+def resolve_mesh_uri(uri: str, mesh_dirs: tuple[str | Path, ...] = (), base: Path | None = None) -> Path:
+    """The file of a ``skiros:meshUri`` as the simulator finds it (``package://``, absolute,
+    ``file://``, or relative to ``base`` — the folder of the file that names it —, the current
+    folder, one of ``mesh_dirs``, or ``devices/sim/models``); FileNotFoundError naming the places."""
+    try:
+        return resolve_model_uri(uri, base=base, dirs=[*mesh_dirs, MODELS_DIR])
+    except ModelFileError as exc:
+        raise FileNotFoundError(f"mesh not found: {exc}") from None
 
 
 def sphere_cap_viewpoints(

@@ -3,8 +3,10 @@
 Every physical element with a size becomes a body at its world pose: furniture, pallets and
 other containers are static, a container with compartments is an open box of thin walls (each
 compartment adds its divider walls), parts (``skiros:Part``) are dynamic bodies with their
-``skiros:mass``, shaped by ``skiros:meshUri`` (a mesh file, loaded as its convex hull) or
-``skiros:shapeType`` (box, cylinder, sphere; default box). The robot comes from its URDF
+``skiros:mass``, shaped by ``skiros:meshUri`` (a mesh file: found next to the ontology or scene
+file that names it, in an installed package with ``package://NAME/...``, or in ``mesh_dirs``, see
+:mod:`skiros.world.model_files`; a concave one collides as its convex parts, see
+:mod:`devices.sim.collision_mesh`) or ``skiros:shapeType`` (box, cylinder, sphere; default box). The robot comes from its URDF
 (:mod:`devices.sim.robot`). Time advances in fixed steps (1/240 s by default) only when the
 world is stepped — by a :class:`PhysicsClock`, so a skill manager ticking with that clock
 drives the simulation. Nothing here is random unless drawn from ``world.rng`` (seeded).
@@ -29,10 +31,12 @@ import numpy as np
 import pybullet as p
 from pybullet_utils.bullet_client import BulletClient
 
+from devices.sim.collision_mesh import collision_file
 from devices.sim.quiet import quiet_output
 from devices.sim.robot import MODELS_DIR, MissingModelFileError, SimModelError
 from skiros.core.clock import SimClock
 from skiros.world import namespaces as ns
+from skiros.world.model_files import ModelFileError, model_path, resolve_model_uri
 from skiros.world.pose import Pose
 from skiros.world.world_model import WorldModel
 
@@ -79,9 +83,10 @@ class SimWorld:
     """A deterministic PyBullet world mirroring the physical elements of a world model.
 
     ``body_of(element)`` / ``element_of(body)`` map element IRIs to body ids both ways.
-    ``mesh_dirs`` are folders where relative ``skiros:meshUri`` values are looked up (after
-    the current directory, before ``devices/sim/models``, which ships stand-in meshes of the
-    kitting parts: ``parts/alternator.obj``, ``parts/compressor.obj``).
+    ``mesh_dirs`` are folders where relative ``skiros:meshUri`` values are looked up (after the
+    folder of the file that names the mesh and the current directory, before
+    ``devices/sim/models``, which ships stand-in meshes of the kitting parts:
+    ``parts/alternator.obj``, ``parts/compressor.obj``).
     """
 
     def __init__(
@@ -263,7 +268,7 @@ class SimWorld:
         shape = str(_prop(wm, e, SKIROS + "shapeType") or "box").lower()
         if mesh:
             path = self.resolve_mesh(str(mesh), e)
-            col = bc.createCollisionShape(p.GEOM_MESH, fileName=str(path))
+            col = self.mesh_collision_shape(path)
             vis = bc.createVisualShape(p.GEOM_MESH, fileName=str(path), rgbaColor=color)
         elif shape == "cylinder":
             radius = min(size[0], size[1]) / 2
@@ -281,16 +286,21 @@ class SimWorld:
         return body
 
     def resolve_mesh(self, uri: str, element: str = "") -> Path:
-        """The file of a ``skiros:meshUri``: absolute, ``file://``, or relative to the current
-        folder or one of ``mesh_dirs``. Raises :class:`MissingModelFileError` naming it."""
-        raw = uri.removeprefix("file://")
-        path = Path(raw).expanduser()
-        candidates = [path] if path.is_absolute() else [Path.cwd() / path, *(d / path for d in self.mesh_dirs)]
-        for c in candidates:
-            if c.is_file():
-                return c
-        owner = f" (skiros:meshUri of {self.wm.ns.compact(element)})" if element else ""
-        raise MissingModelFileError(f"mesh not found: {uri}{owner}")
+        """The file of ``element``'s ``skiros:meshUri`` (an element, or the template it comes
+        from): ``package://``, absolute, ``file://``, or relative to the file that names it, the
+        current folder or one of ``mesh_dirs`` (:func:`skiros.world.model_files.model_path`).
+        Raises :class:`MissingModelFileError` naming it and where it looked."""
+        try:
+            if element:
+                return model_path(self.wm, element, uri, self.mesh_dirs)
+            return resolve_model_uri(uri, dirs=self.mesh_dirs)
+        except ModelFileError as exc:
+            raise MissingModelFileError(f"mesh not found: {exc}") from None
+
+    def mesh_collision_shape(self, path: Path) -> int:
+        """A collision shape of the mesh: its convex parts when it is concave (V-HACD, cached),
+        else its hull (:mod:`devices.sim.collision_mesh`)."""
+        return self.bc.createCollisionShape(p.GEOM_MESH, fileName=str(collision_file(path)))
 
     # -- following the world model ----------------------------------------------------
     def _on_change(self, change: object) -> None:

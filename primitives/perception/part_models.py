@@ -102,8 +102,9 @@ def known_parts(ontology: Ontology, mesh_dirs: tuple[str | Path, ...] = ()) -> d
         size = tuple(props.get(ns.SKIROS + f"size{a}") for a in "XYZ")
         part_class = next(c for c in classes if ontology.is_subclass(c, PART))
         name = _local(individual).removesuffix("_model")
+        where, _ = ontology.locate(individual)  # a relative mesh is found next to its ontology file first
         try:
-            mesh = views.resolve_mesh_uri(str(props[MESH_URI]), mesh_dirs)
+            mesh = views.resolve_mesh_uri(str(props[MESH_URI]), mesh_dirs, Path(where).parent if where else None)
         except FileNotFoundError as exc:
             raise FileNotFoundError(f"{_local(individual)}: {exc}") from None
         out[name] = PartSpec(

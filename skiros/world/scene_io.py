@@ -76,6 +76,7 @@ def load_scene(
         line = parsed.subject_line_of(iri) or parsed.line_of(iri)
         raise ParseError(f"[{exc.check}] {exc.element}: {exc.reason}{hint}", parsed.path, line) from None
     _write_meta(wm)
+    wm.source = Path(parsed.path)
     return wm
 
 

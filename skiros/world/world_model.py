@@ -15,6 +15,7 @@ import threading
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from itertools import chain
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import pyoxigraph as ox
@@ -73,6 +74,8 @@ class WorldModel:
         self.revision = 0
         #: statements about the scene file itself (its owl:Ontology header), kept for saving
         self.header: list[ox.Triple] = []
+        #: the scene file the world was loaded from (None: built in Python), for files it names
+        self.source: Path | None = None
         self._store.replace_graph(ONTOLOGY_GRAPH, self.ontology.triples)
         if create_root:
             with self.transaction() as tx:

@@ -30,6 +30,51 @@ def test_train_part_writes_then_reuses_the_model(run, tmp_path) -> None:
     assert code == 0 and "trained compressor" in out and len(list(tmp_path.glob("compressor_*.npz"))) == 2
 
 
+WIDGET_OWL = """\
+@prefix owl: <http://www.w3.org/2002/07/owl#> .
+@prefix rdfs: <http://www.w3.org/2000/01/rdf-schema#> .
+@prefix xsd: <http://www.w3.org/2001/XMLSchema#> .
+@prefix skiros: <http://skiros.dev/ontology/skiros.owl#> .
+@prefix w: <http://example.org/tests/widget.owl#> .
+<http://example.org/tests/widget.owl> a owl:Ontology ; owl:imports <http://skiros.dev/ontology/skiros.owl> .
+w:Widget a owl:Class ; rdfs:subClassOf skiros:Part .
+w:widget_model a owl:NamedIndividual , w:Widget ; skiros:meshUri "meshes/widget.obj" ;
+    skiros:sizeX "0.16"^^xsd:double ; skiros:sizeY "0.10"^^xsd:double ; skiros:sizeZ "0.10"^^xsd:double .
+"""
+
+SCENE = """\
+@prefix owl: <http://www.w3.org/2002/07/owl#> .
+@prefix skiros: <http://skiros.dev/ontology/skiros.owl#> .
+@prefix : <http://example.org/tests/scenes/widget_cell#> .
+<http://example.org/tests/scenes/widget_cell> a owl:Ontology ; owl:imports <http://example.org/tests/widget.owl> .
+:world a owl:NamedIndividual , skiros:World .
+"""
+
+
+def test_train_part_finds_a_user_s_part_by_ontology_or_scene(run, tmp_path, monkeypatch) -> None:
+    """A plugin author's part: its template in their own ontology, its mesh beside it (not in the
+    working folder nor the shipped models)."""
+    plugin = tmp_path / "my_parts"
+    (plugin / "meshes").mkdir(parents=True)
+    (plugin / "widget.owl").write_text(WIDGET_OWL)
+    mesh = Path(__file__).parents[2] / "devices" / "sim" / "models" / "parts" / "compressor.obj"
+    (plugin / "meshes" / "widget.obj").write_bytes(mesh.read_bytes())
+    (plugin / "cell.ttl").write_text(SCENE)
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run("train-part", "widget", "--out", tmp_path / "models")
+    assert code == 2 and "unknown part 'widget'" in err  # the shipped ontologies do not know it
+    code, out, err = run(
+        "train-part", "widget", "--ontology", plugin / "widget.owl", "--out", tmp_path / "models", "--views", "3"
+    )
+    assert code == 0, err
+    assert "trained widget" in out and len(list((tmp_path / "models").glob("widget_*.npz"))) == 1
+    code, out, err = run(
+        "train-part", "w:Widget", "--scene", plugin / "cell.ttl", "--out", tmp_path / "models", "--views", "3"
+    )
+    assert code == 0, err
+    assert "reused widget" in out  # the same template, the same mesh: the stored model
+
+
 def test_unknown_part_exits_2_naming_it_and_the_known_parts(run, tmp_path) -> None:
     code, _, err = run("train-part", "kit:Gearbox", "--out", tmp_path)
     assert code == 2
