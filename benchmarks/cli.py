@@ -20,6 +20,8 @@ from benchmarks.common import BenchError
 from skiros.cli.common import EXIT_BAD_INPUT, err_console, load_world, new_output_file, output_folder
 
 app = typer.Typer(no_args_is_help=True, help="Benchmarks (compute time on this machine).")
+#: the scene of the kitting experiment (seed 002's lab, no parts known to the world model)
+KITTING_SCENE = "kitting_experiment.ttl"
 
 JsonOption = Annotated[
     Path | None,
@@ -150,19 +152,50 @@ def bench_planning(
 @app.command("kitting")
 def bench_kitting(
     runs: Annotated[int, typer.Option(min=1, help="Runs, each a freshly randomized pallet.")] = 10,
-    scene: Annotated[str, typer.Option(help="Scene file (or the name of a shipped scene).")] = "kitting_experiment.ttl",
+    scene: Annotated[str, typer.Option(help="Scene file (or the name of a shipped scene).")] = KITTING_SCENE,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the first run (run k uses seed + k).")] = 0,
     json_out: JsonOption = None,
     plot: PlotOption = None,
     right_count: Annotated[int, typer.Option("--right", min=0, help="Right parts per pallet.")] = 10,
     peers: Annotated[bool, typer.Option("--peers/--no-peers", help="Also run the Open3D / ICP peers.")] = True,
+    task: Annotated[
+        Path | None,
+        typer.Option(
+            "--task", help="A task file whose scene and simulation: pallet_load: each run uses (your own parts)."
+        ),
+    ] = None,
+    load: Annotated[
+        list[str] | None,
+        typer.Option("--load", help="Right parts on each pallet, TEMPLATE=COUNT (repeat; replaces the default load)."),
+    ] = None,
+    wrong: Annotated[
+        list[str] | None, typer.Option("--wrong", help="Wrong parts on each pallet, TEMPLATE=COUNT (repeat).")
+    ] = None,
 ) -> None:
-    """Seed 002's kitting experiment (Fig. 7): clear pallets of right and wrong parts in the simulated lab."""
-    with bad_input(ValueError, FileNotFoundError):  # the task file of a run refused (its scene, the load)
-        from benchmarks.kitting import run_kitting_bench
+    """Seed 002's kitting experiment (Fig. 7): clear pallets of right and wrong parts in the simulated lab.
 
+    The parts of each pallet: ``--task FILE`` (its scene and ``simulation: pallet_load:``), or
+    ``--load``/``--wrong`` TEMPLATE=COUNT, else ``--right`` alternators and one of each wrong part."""
+    with bad_input(ValueError, FileNotFoundError):  # the task file of a run refused (its scene, the load)
+        from benchmarks.kitting import pallet_load_of, parse_load, run_kitting_bench
+
+        pallet = None
+        if task is not None:
+            task_scene, pallet = pallet_load_of(task)
+            scene = scene if scene != KITTING_SCENE else task_scene
+        if load or wrong:
+            pallet = parse_load(load or [], right=True, option="--load") + parse_load(
+                wrong or [], right=False, option="--wrong"
+            )
         run_kitting_bench(
-            runs=runs, scene=scene, seed=seed, json_out=json_out, plot=plot, right_count=right_count, peers=peers
+            runs=runs,
+            scene=scene,
+            seed=seed,
+            json_out=json_out,
+            plot=plot,
+            right_count=right_count,
+            peers=peers,
+            load=pallet,
         )
 
 

@@ -258,15 +258,23 @@ def run_kitting_bench(
     camera: str = ":camera_left",
     peers: bool = True,
     console: Any = None,
+    load: list[dict[str, Any]] | None = None,
 ) -> dict[str, float]:
-    """Run the experiment ``runs`` times, print the table beside the paper's, write JSON/plot."""
+    """Run the experiment ``runs`` times, print the table beside the paper's, write JSON/plot.
+
+    ``load``: the pallet of every run, as a task file's ``simulation: pallet_load:`` (a list of
+    ``{template, count, right}``; see :func:`pallet_load_of`); default ``right_count`` parts of
+    ``right`` and one of each ``wrong`` template."""
     from skiros.cli.common import scene_path
 
     console = console or bench_console()
     scene_file = str(scene_path(scene))
-    load = [{"template": right, "count": right_count, "right": True}] + [
-        {"template": w, "count": 1, "right": False} for w in wrong
-    ]
+    if load is None:
+        load = [{"template": right, "count": right_count, "right": True}] + [
+            {"template": w, "count": 1, "right": False} for w in wrong
+        ]
+    right_count = sum(int(item.get("count", 1)) for item in load if item.get("right", True))
+    wrong = tuple(str(item["template"]) for item in load if not item.get("right", True))
     records: list[RunRecord] = []
     t_start = time.perf_counter()
     for k in range(runs):
@@ -368,6 +376,44 @@ def run_kitting_bench(
         _plot(records, Path(plot))
         console.print(f"plot written to {plot}")
     return metrics
+
+
+def parse_load(items: list[str], *, right: bool, option: str) -> list[dict[str, Any]]:
+    """``TEMPLATE=COUNT`` (or ``TEMPLATE``: one) items of ``--load`` / ``--wrong`` as pallet-load
+    entries; a :class:`~benchmarks.common.BenchError` naming the option for a bad one."""
+    from benchmarks.common import BenchError
+
+    entries = []
+    for item in items:
+        template, _, count = item.partition("=")
+        if not template.strip():
+            raise BenchError(f"{option} {item!r}: give TEMPLATE=COUNT, e.g. kit:alternator_model=10")
+        try:
+            n = int(count) if count else 1
+        except ValueError:
+            raise BenchError(f"{option} {item!r}: the count {count!r} is not a whole number") from None
+        if n < 1:
+            raise BenchError(f"{option} {item!r}: the count must be at least 1")
+        entries.append({"template": template.strip(), "count": n, "right": right})
+    return entries
+
+
+def pallet_load_of(task_file: Path) -> tuple[str, list[dict[str, Any]]]:
+    """The scene and the pallet load of a task file (its ``simulation: pallet_load:``): how a run
+    of the experiment on one's own parts and scene is written down (``--task FILE``). The file is
+    checked as ``skiros validate`` checks it (a :class:`~skiros.task.TaskFileError` at its line)."""
+    from benchmarks.common import BenchError
+    from skiros.task import load_task
+
+    task = load_task(task_file)
+    load = (task.simulation or {}).get("pallet_load")
+    if not load:
+        raise BenchError(f"{task_file}: the task has no simulation: pallet_load: (the parts of each run's pallet)")
+    entries = [
+        {"template": str(item["template"]), "count": int(item.get("count", 1)), "right": bool(item.get("right", True))}
+        for item in load
+    ]
+    return str(task.scene), entries
 
 
 def _localization_peers(cases: list[Any], console: Any) -> dict[str, float]:

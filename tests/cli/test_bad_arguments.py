@@ -141,6 +141,10 @@ CASES: list[tuple[str, str]] = [
     ("bench kitting --seed -1", "--seed"),
     ("bench kitting --plot {exists.ttl}", "exists; give a new file"),
     ("bench kitting --scene {missing}/s.ttl", "s.ttl"),
+    ("bench kitting --load kit:alternator_model=0", "--load 'kit:alternator_model=0': the count must be at least 1"),
+    ("bench kitting --wrong =2", "--wrong '=2': give TEMPLATE=COUNT"),
+    (f"bench kitting --task {PICK_PLACE}", "has no simulation: pallet_load:"),
+    ("bench kitting --task {bomb.yaml}", "bomb.yaml:6: refused"),
     ("bench detection --frames 0", "--frames"),
     ("bench detection --repeats 0", "--repeats"),
     ("bench detection --right -1", "--right"),
@@ -218,7 +222,7 @@ CHECKED_IN_BODY = {
     "skiros bench detection --repeats",
 }
 #: Path options that name something to read, not to write
-READ_PATHS = {"skiros monitor --trace", "skiros new skill --plugin"}
+READ_PATHS = {"skiros monitor --trace", "skiros new skill --plugin", "skiros bench kitting --task"}
 
 
 def _annotation(param: Any) -> Any:
