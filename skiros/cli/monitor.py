@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 from rich.markup import escape
 
-from skiros.cli.common import EXIT_BAD_INPUT, console, err_console
+from skiros.cli.common import EXIT_BAD_INPUT, console, err_console, plugins
 
 if TYPE_CHECKING:  # the web server's modules load on first use, not with every command
     from skiros.monitor import Monitor
@@ -86,7 +86,7 @@ def monitor(
         raise _bad(f"--pace must be > 0, got {pace:g}")
     from skiros.monitor import Monitor
 
-    mon = Monitor(host=host, port=port, pace=pace)
+    mon = Monitor(host=host, port=port, pace=pace, pm=plugins())
     try:
         task = mon.load_task(task_file) if task_file is not None else None
         if trace is not None:
@@ -104,7 +104,7 @@ def run_monitor(tm: TaskManager, task: Task, port: int, pace: float | None) -> t
     """The monitor of ``skiros run --monitor``: serving, showing ``tm``'s run."""
     from skiros.monitor import Monitor
 
-    mon = Monitor(port=port, pace=pace)
+    mon = Monitor(port=port, pace=pace, pm=plugins())
     live = mon.attach(tm, task)
     _started(mon)
     return mon, live
