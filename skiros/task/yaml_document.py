@@ -99,11 +99,46 @@ class LimitedLoader(yaml.SafeLoader):
         return node
 
 
+def check_flow_depth(text: str, path: str, max_depth: int = MAX_DEPTH) -> None:
+    """Refuse flow collections (``[`` / ``{``) nested deeper than ``max_depth``, by one pass over
+    the text (quoted scalars and comments skipped), before PyYAML reads it: its scanner looks up
+    to 1024 characters ahead at every opening bracket, so ``[[[[…`` thousands deep takes it
+    seconds before the composer's bound is reached."""
+    depth, quote, line = 0, "", 1
+    i, n = 0, len(text)
+    while i < n:
+        c = text[i]
+        if c == "\n":
+            line += 1
+        elif quote:
+            if c == "\\" and quote == '"':
+                i += 1
+            elif c == quote:
+                if quote == "'" and i + 1 < n and text[i + 1] == "'":  # '' inside '...' is a quote
+                    i += 1
+                else:
+                    quote = ""
+        elif c in "'\"" and (i == 0 or text[i - 1] in " \t\n[{,:-"):
+            quote = c
+        elif c == "#" and (i == 0 or text[i - 1] in " \t\n"):
+            end = text.find("\n", i)
+            i = n if end < 0 else end
+            continue
+        elif c in "[{":
+            depth += 1
+            if depth > max_depth:
+                raise TaskFileError(f"refused: the document nests deeper than {max_depth} levels", path, line)
+        elif c in "]}" and depth:
+            depth -= 1
+        i += 1
+
+
 class YamlDocument:
     """A YAML document: its data (``data``) and its node tree (``root``), to find the line of any key path."""
 
     def __init__(self, text: str, path: str) -> None:
         self.path = path
+        check_flow_depth(text, path)
         loader = LimitedLoader(text)
         try:
             self.root = loader.get_single_node()

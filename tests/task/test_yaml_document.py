@@ -72,3 +72,9 @@ def test_parse_task_refuses_a_bomb_with_the_file_name() -> None:
     with pytest.raises(TaskFileError) as caught:
         parse_task(bomb(8), "my_task.yaml")
     assert caught.value.path == "my_task.yaml" and caught.value.line == 6  # a5: the first over the bound
+
+
+def test_brackets_in_quoted_text_and_comments_do_not_nest() -> None:
+    brackets = "[{" * 150
+    doc = YamlDocument(f"a: '{brackets}'\nb: \"it's {brackets}\"  # {brackets}\nc: [x, {{y: 'a''[b'}}]\n", "t.yaml")
+    assert doc.data == {"a": brackets, "b": f"it's {brackets}", "c": ["x", {"y": "a'[b"}]}
