@@ -39,8 +39,13 @@ class TaskFileError(TaskError):
         super().__init__(f"{where}: {message}" if where else message)
 
 
-class YamlLimitError(yaml.MarkedYAMLError):
-    """A document beyond :class:`LimitedLoader`'s bounds (``problem`` says which, ``problem_mark`` where)."""
+class YamlLimitError(TaskError):
+    """A document beyond :class:`LimitedLoader`'s bounds: ``problem`` says which, ``problem_mark``
+    where (a PyYAML mark); :class:`YamlDocument` turns it into a :class:`TaskFileError`."""
+
+    def __init__(self, *, problem: str, problem_mark: yaml.Mark | None) -> None:
+        self.problem, self.problem_mark = problem, problem_mark
+        super().__init__(problem)
 
 
 class LimitedLoader(yaml.SafeLoader):
