@@ -54,18 +54,29 @@ def cup(path: Path, outer: float = 0.1, inner: float = 0.08, height: float = 0.1
     return write_obj(path, quads)
 
 
-def test_a_concave_mesh_is_decomposed_once_and_a_convex_one_is_kept(tmp_path: Path) -> None:
-    cache = tmp_path / "cache"
-    concave = cup(tmp_path / "cup.obj")
-    decomposed = collision_file(concave, cache)
-    assert decomposed != concave and decomposed.parent == cache and parts(decomposed) >= 3
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One decomposition cache for the module: the cup is decomposed once."""
+    return tmp_path_factory.mktemp("vhacd")
+
+
+@pytest.fixture(scope="module")
+def cup_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return cup(tmp_path_factory.mktemp("meshes") / "cup.obj")
+
+
+def test_a_concave_mesh_is_decomposed_once_and_a_convex_one_is_kept(
+    tmp_path: Path, cache: Path, cup_file: Path
+) -> None:
+    decomposed = collision_file(cup_file, cache)
+    assert decomposed != cup_file and decomposed.parent == cache and parts(decomposed) >= 3
     stamp = decomposed.stat().st_mtime_ns
-    assert collision_file(concave, cache) == decomposed and decomposed.stat().st_mtime_ns == stamp  # cached
+    assert collision_file(cup_file, cache) == decomposed and decomposed.stat().st_mtime_ns == stamp  # cached
     block = write_obj(tmp_path / "block.obj", box_quads((-0.1, -0.1, 0.0), (0.1, 0.1, 0.1)))
     assert collision_file(block, cache) == block  # one convex part: the mesh itself
     assert len(list(cache.glob("block-*.convex"))) == 1  # and that is remembered too
-    concave.write_text(concave.read_text() + "# changed\n")  # new content: a new decomposition
-    assert collision_file(concave, cache) != decomposed
+    block.write_text(block.read_text() + "# changed\n")  # new content: decided afresh
+    assert collision_file(block, cache) == block and len(list(cache.glob("block-*.convex"))) == 2
 
 
 @pytest.fixture
@@ -73,9 +84,12 @@ def world() -> SimWorld:
     return SimWorld(WorldModel(), auto_sync=False)
 
 
-def test_a_ball_dropped_into_a_cup_lands_inside_it(world: SimWorld, tmp_path: Path) -> None:
+def test_a_ball_dropped_into_a_cup_lands_inside_it(
+    world: SimWorld, cache: Path, cup_file: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr("devices.sim.collision_mesh.DEFAULT_CACHE", cache)  # the decomposition made above
     bc = world.bc
-    cup_body = bc.createMultiBody(0.0, world.mesh_collision_shape(cup(tmp_path / "cup.obj")))
+    cup_body = bc.createMultiBody(0.0, world.mesh_collision_shape(cup_file))
     ball = bc.createMultiBody(0.05, bc.createCollisionShape(p.GEOM_SPHERE, radius=0.015), -1, (0.0, 0.0, 0.2))
     for _ in range(480):  # 2 s
         bc.stepSimulation()

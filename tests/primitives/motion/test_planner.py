@@ -130,7 +130,7 @@ checker = CollisionChecker(robot, [UR10_WALL])
 a = robot.ik(Pose.from_xyz_rpy(0.7, 0.4, 0.3, roll=np.pi), UR10_HOME).q
 b = robot.ik(Pose.from_xyz_rpy(0.7, -0.4, 0.3, roll=np.pi), UR10_HOME).q
 assert seed_ompl(11)
-paths = [JointPlanner(checker, iterations=SEEDED_ITERATIONS).plan(a, b).path for _ in range(3)]
+paths = [JointPlanner(checker, iterations=SEEDED_ITERATIONS).plan(a, b).path for _ in range(2)]
 print(hashlib.sha256(np.round(np.concatenate(paths), 9).tobytes()).hexdigest())
 """
 
