@@ -123,16 +123,9 @@ def _load_entry_points(pm: pluggy.PluginManager, on_error: Callable[[str, Except
         pm.register(plugin, name=ep.name)
 
 
-#: the hooks that take no arguments and list what a plugin contributes
-CONTRIBUTION_HOOKS = (
-    "skiros_ontology_dirs",
-    "skiros_ontology_files",
-    "skiros_mesh_dirs",
-    "skiros_reasoners",
-    "skiros_primitives",
-    "skiros_skills",
-    "skiros_simulators",
-)
+#: the cheap hooks every command reads (folders, files, reasoners); the skills, primitives and
+#: simulators hooks import their plugin's heavy modules and are read where they are used
+CONTRIBUTION_HOOKS = ("skiros_ontology_dirs", "skiros_ontology_files", "skiros_mesh_dirs", "skiros_reasoners")
 
 #: ``on_error(plugin name, exception)``: a plugin that cannot be used, and why
 OnError = Callable[[str, Exception], None]
@@ -156,11 +149,12 @@ def contributions(pm: pluggy.PluginManager, hook: str, on_error: OnError | None 
 
 
 def drop_broken(pm: pluggy.PluginManager, on_error: OnError) -> pluggy.PluginManager:
-    """``pm`` without the plugins that cannot be used — a contribution hook that raises, an
-    ontology file that does not parse — each reported to ``on_error`` and unregistered, so that a
-    broken plugin costs its own skills and commands, not every command. (A plugin whose module
-    does not import is :func:`plugin_manager`'s ``on_error``; a skill description a skill manager
-    refuses is :meth:`SkillManager.load_plugins <skiros.skill.SkillManager.load_plugins>`'.)"""
+    """``pm`` without the plugins that cannot be used — one of the :data:`CONTRIBUTION_HOOKS` that
+    raises, an ontology file that does not parse — each reported to ``on_error`` and
+    unregistered, so that a broken plugin costs its own skills and commands, not every command.
+    (A plugin whose module does not import is :func:`plugin_manager`'s ``on_error``; a skills hook
+    that raises or a skill description a skill manager refuses is
+    :meth:`SkillManager.load_plugins <skiros.skill.SkillManager.load_plugins>`'.)"""
     from skiros.world.rdf_io import read_rdf
 
     for hook in CONTRIBUTION_HOOKS:

@@ -152,7 +152,14 @@ class SkillManager:
         loaded: list[SkillEntry] = []
         for impl in pm.hook.skiros_skills.get_hookimpls():
             plugin = impl.plugin_name
-            found = impl.function() or ()
+            try:
+                found = impl.function() or ()
+            except Exception as exc:  # the plugin's own bug: with on_error, it costs only its skills
+                if on_error is None:
+                    raise
+                self.left_out[plugin] = f"its skiros_skills hook raised {type(exc).__name__}: {exc}"
+                on_error(plugin, exc)
+                continue
             mine = [cls for cls in found if getattr(cls, "subsystem", None) in (None, self.subsystem)]
             if on_error is None:
                 loaded.extend(self.load(mine))

@@ -44,6 +44,10 @@ def test_plugins_contribute_ontology_folders_and_reasoners(lab: WorldModel) -> N
 
 class RaisingPlugin:
     @hookimpl
+    def skiros_ontology_dirs(self):
+        raise RuntimeError("the plugin's own bug")
+
+    @hookimpl
     def skiros_skills(self):
         raise RuntimeError("the plugin's own bug")
 
@@ -73,3 +77,26 @@ def test_drop_broken_leaves_out_a_plugin_whose_hook_raises_or_whose_ontology_doe
     assert told[1][1].startswith(f"ParseError: {owl}:3")  # the statement never ends
     assert [pm.get_name(p) for p in pm.get_plugins()] == ["good"]
     assert ontology_files(pm) == [] and ontology_dirs(pm) == ["/opt/example/ontologies"]
+
+
+def test_a_skills_hook_that_raises_costs_only_its_plugin() -> None:
+    from skills.common import ONTOLOGY
+    from skiros.skill import SkillManager
+    from tests.conftest import KITTING_LAB
+    from tests.skill.conftest import COMMON_SKILLS
+
+    lab = WorldModel.from_scene(str(KITTING_LAB), ontologies=[str(ONTOLOGY)])
+
+    class Good:
+        @hookimpl
+        def skiros_skills(self):
+            return COMMON_SKILLS
+
+    pm = plugin_manager(entry_points=False)
+    pm.register(Good(), name="good")
+    pm.register(RaisingPlugin(), name="raising")
+    manager = SkillManager(lab, "arm")
+    told: list[str] = []
+    loaded = manager.load_plugins(pm, on_error=lambda name, exc: told.append(name))
+    assert told == ["raising"] and len(loaded) == len(COMMON_SKILLS)
+    assert manager.left_out["raising"] == "its skiros_skills hook raised RuntimeError: the plugin's own bug"
