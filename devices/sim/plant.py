@@ -1,4 +1,4 @@
-"""The mock tomato plant of seed 000 (§V-A, Fig. 7 and 8), built in a :class:`SimWorld`.
+"""The mock tomato plant of seed 000 (§V-A, Fig. 7 and 8), built in a :class:`~devices.sim.world.SimWorld`.
 
 A vertical pole stands for the stem; trusses are clusters of red spheres (two rows of 5-7
 tomatoes hanging off the stem at a random azimuth); leaves are thin green plates; an occluding
@@ -134,7 +134,8 @@ def _truss(
         along = col * pitch + (0.5 * pitch if row else 0.0)
         offset = u * along + v * rng.uniform(-0.006, 0.006) + np.array([0.0, 0.0, (0.5 - row) * 1.9 * radius])
         offset += rng.normal(0.0, 0.002, 3)
-        centres.append(tuple(float(c) for c in base + offset))
+        x, y, z = base + offset
+        centres.append((float(x), float(y), float(z)))
     return TrussSpec(index, float(azimuth), tuple(centres), radius)
 
 
@@ -231,7 +232,7 @@ class TrueTruss:
 
 
 class MockPlant:
-    """The bodies of a :class:`PlantSpec` in a :class:`SimWorld`, at the plant frame ``frame``."""
+    """The bodies of a :class:`PlantSpec` in a :class:`~devices.sim.world.SimWorld`, at the plant frame ``frame``."""
 
     def __init__(self, world: SimWorld, spec: PlantSpec, frame: Pose) -> None:
         self.world = world
@@ -264,11 +265,11 @@ class MockPlant:
     def truth(self) -> list[TrueTruss]:
         """Every real truss in the scene (the plant's, then the neighbour's), world frame."""
         out = [
-            TrueTruss(t.index, self.frame.transform_point(t.centre), t.index in self.spec.occluded)  # type: ignore[arg-type]
+            TrueTruss(t.index, self.frame.transform_point(t.centre), t.index in self.spec.occluded)
             for t in self.spec.trusses
         ]
         if self.spec.extra is not None:
-            out.append(TrueTruss(0, self.frame.transform_point(self.spec.extra.centre), False))  # type: ignore[arg-type]
+            out.append(TrueTruss(0, self.frame.transform_point(self.spec.extra.centre), False))
         return out
 
     def remove(self) -> None:

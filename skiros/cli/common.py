@@ -6,7 +6,6 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import pluggy
 import typer
@@ -110,7 +109,7 @@ def plugins() -> pluggy.PluginManager:
     return drop_broken(plugin_manager(on_error=lambda _name, _exc: None), plugin_left_out)
 
 
-def load_world(scene: str | Path, pm: Any = None) -> WorldModel:
+def load_world(scene: str | Path, pm: pluggy.PluginManager | None = None) -> WorldModel:
     """Load a scene file (or a scene shipped with skiros, by file name) with every plugin's
     ontology folders, ontology files (skill descriptions) and reasoners."""
     pm = pm if pm is not None else plugins()

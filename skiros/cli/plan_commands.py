@@ -64,10 +64,10 @@ def plan(
     finally:
         tm.close()
     wm = tm.wm
-    pddl = problem.problem
+    model = problem.model
     console.print(
-        f"[bold]plan for {escape(repr(task.name))}[/bold] [dim]· {len(pddl.all_objects)} objects · "
-        f"{len(pddl.actions)} actions · {problem.facts} initial facts · {result.planner} "
+        f"[bold]plan for {escape(repr(task.name))}[/bold] [dim]· {len(model.objects)} objects · "
+        f"{len(model.schemas)} actions · {problem.facts} initial facts · {result.planner} "
         f"{result.seconds * 1000:.0f} ms[/dim]"
     )
     if not result.ok:
@@ -85,8 +85,13 @@ def plan(
             params = ", ".join(f"{k}={wm.ns.compact(v)}" for k, v in step.params.items())
             table.add_row(str(i), escape(wm.ns.compact(step.skill.iri)), escape(params), escape(step.manager))
         console.print(table)
-        console.print(f"[green]{len(result.steps)} step(s)[/green], validated by unified-planning's plan validator")
+        console.print(f"[green]{len(result.steps)} step(s)[/green], validated (simulated over the whole problem)")
     print_left_out(problem, wm, why)
+    if why or not result.ok:
+        for note in result.notes:
+            console.print(f"  [dim]no plan in a smaller problem: {escape(note)}[/dim]")
+        if result.restriction:
+            console.print(f"  [dim]planned in the sub-problem {escape(result.restriction)}[/dim]")
     if not result.ok:
         raise typer.Exit(EXIT_NO_PLAN)
 

@@ -11,10 +11,11 @@ import dataclasses
 import difflib
 import re
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Annotated, Any
 
+import pluggy
 import py_trees
 import typer
 from rich.markup import escape
@@ -60,7 +61,7 @@ def _value(wm: WorldModel, value: Any) -> str:
 
 def task_manager(path: Path, **options: Any) -> tuple[TaskManager, Task]:
     """:meth:`TaskManager.from_task_file` with the commands' plugins: a broken plugin that the task
-    does not use is a warning (``options``: ``seed``, ``trace``)."""
+    does not use is a warning (``options``: ``seed``, ``trace``, ``wm``, ``simulator``)."""
     return TaskManager.from_task_file(path, pm=plugins(), on_plugin_error=plugin_left_out, **options)
 
 
@@ -98,33 +99,64 @@ def run(
         float | None,
         typer.Option("--pace", callback=positive, help="With --monitor: robot seconds per wall second (1: real time)."),
     ] = None,
+    wm_url: Annotated[
+        str | None,
+        typer.Option("--wm", help="Run on the world served at zenoh://HOST:PORT/WORLD, not the task's scene."),
+    ] = None,
+    sim_url: Annotated[
+        str | None,
+        typer.Option("--sim", help="Run on the simulation served at zenoh://HOST:PORT/WORLD (skiros sim serve)."),
+    ] = None,
 ) -> None:
     """Run a task file: check it, tick its tree until it ends, print a summary, write a trace.
 
     Exit code 0 when the task succeeds, 1 when it fails, 2 on bad input (nothing runs)."""
-    tm, task = task_manager(task_file, seed=seed, trace=trace)
-    if not monitor:
-        report = run_task(tm, task)
-    else:
-        from skiros.cli.monitor import after_run, run_monitor
+    wm = _connect(wm_url) if wm_url is not None else None
+    simulator = _simulator(sim_url) if sim_url is not None else None
+    tm: TaskManager | None = None
+    try:
+        tm, task = task_manager(task_file, seed=seed, trace=trace, wm=wm, simulator=simulator)
+        if not monitor:
+            report = run_task(tm, task)
+        else:
+            from skiros.cli.monitor import after_run, run_monitor
 
-        tm.build(task) if task.tree is not None else None  # bad input before the page opens
-        mon, live = run_monitor(tm, task, monitor_port, pace)
-        try:
-            report = run_task(tm, task, watchers=[(live.on_event, live.on_tick)])
-        finally:
-            after_run(mon)
-    if save is not None:
-        tm.wm.save(save)
-        console.print(f"  [dim]world:[/dim] {escape(short_path(save))}")
+            tm.build(task) if task.tree is not None else None  # bad input before the page opens
+            mon, live = run_monitor(tm, task, monitor_port, pace)
+            try:
+                report = run_task(tm, task, watchers=[(live.on_event, live.on_tick)])
+            finally:
+                after_run(mon)
+        if save is not None:
+            tm.wm.save(save)
+            console.print(f"  [dim]world:[/dim] {escape(short_path(save))}")
+    finally:
+        if tm is not None:
+            tm.close()
+        if wm is not None:
+            wm.close()
     if not report.ok:
         raise typer.Exit(EXIT_TASK_FAILED)
+
+
+def _connect(url: str) -> WorldModel:
+    """A replica of the world served at ``url`` (skiros.remote; requests time out, see docs/remote.md)."""
+    from skiros.remote import connect
+
+    return connect(url)
+
+
+def _simulator(url: str) -> Callable[[WorldModel, Task], Any]:
+    """How a run connects to the simulation served at ``url`` (skiros.remote; requests time out, see docs/remote.md)."""
+    from skiros.remote.device_proxies import RemoteSimulation
+
+    return lambda wm, task: RemoteSimulation.for_task(url, wm, task)
 
 
 Watcher = tuple[Callable[[dict[str, Any]], None], Callable[[TaskProgress], None]]
 
 
-def run_task(tm: TaskManager, task: Task, watchers: list[Watcher] = ()) -> TaskReport:
+def run_task(tm: TaskManager, task: Task, watchers: Sequence[Watcher] = ()) -> TaskReport:
     """Run with a live status line and a line per finished skill; print the summary.
 
     A goal-state task prints its plan before running it, and each re-plan with the failure it
@@ -247,7 +279,7 @@ def _skill_iri(wm: WorldModel, name: str) -> str | None:
         return None
 
 
-def load_all_skills(wm: WorldModel, pm: Any) -> list[SkillEntry]:
+def load_all_skills(wm: WorldModel, pm: pluggy.PluginManager) -> list[SkillEntry]:
     """Every plugin skill, loaded (and so checked against its description) by a manager of its
     own subsystem; skills for any subsystem are listed once, under ``any``."""
     entries: list[SkillEntry] = []
@@ -267,7 +299,7 @@ def load_all_skills(wm: WorldModel, pm: Any) -> list[SkillEntry]:
 def _formal(condition: Condition, wm: WorldModel) -> str:
     """The condition without its label, IRIs compacted (``not gripper skiros:contain some skiros:Part``)."""
     try:
-        bare = dataclasses.replace(condition, label="")  # type: ignore[type-var]
+        bare = dataclasses.replace(condition, label="")  # type: ignore[type-var]  # a dataclass, else TypeError below
     except TypeError:
         return ""
     text = bare.describe()

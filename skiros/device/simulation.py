@@ -5,6 +5,11 @@ manager's ticks (advancing it steps the physics), the devices the primitives dri
 trace records about it (:meth:`Simulation.info`), and :meth:`Simulation.close`. A list of
 devices alone cannot be that: the clock must reach the skill manager.
 
+A simulation of several robots in one world may split its devices per robot with a method
+``robot_devices() -> Mapping[str, DeviceManager]`` (robot name → its devices): a served simulation
+(``skiros sim serve``) then names each robot's devices under its own key; without it, all devices
+are the task's robot's.
+
 A plugin offers simulators under backend names through the ``skiros_simulators`` hook
 (``{"pybullet": SimulatorFactory(...)}``); a task file picks one with
 ``simulation: {backend: pybullet, ...}``. The framework knows only this protocol.
@@ -12,12 +17,15 @@ A plugin offers simulators under backend names through the ``skiros_simulators``
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 from skiros.core.clock import SimClock
 from skiros.device.manager import DeviceManager
+
+if TYPE_CHECKING:
+    from skiros.world.world_model import WorldModel
 
 
 class Simulation(Protocol):
@@ -42,8 +50,10 @@ class Simulation(Protocol):
         ...
 
 
-#: ``build(wm, seed=..., **options)``: the simulation of a world model's scene and robot
-SimulationBuilder = Callable[..., Simulation]
+class SimulationBuilder(Protocol):
+    """``build(wm, seed=..., **options)``: the simulation of a world model's scene and robot."""
+
+    def __call__(self, wm: WorldModel, *, seed: int, **options: Any) -> Simulation: ...
 
 
 @dataclass(frozen=True)

@@ -85,7 +85,7 @@ class Controller:
 
     def attach(self, tm: TaskManager, task: Task | None = None) -> LiveRun:
         """Show ``tm``'s runs (``skiros run --monitor`` runs it itself; ``on_event``/``on_tick``
-        of the returned :class:`LiveRun` go to its run). The controller's RunControl is set on it."""
+        of the returned :class:`~skiros.monitor.live_run.LiveRun` go to its run). The controller's RunControl is set on it."""
         if self.live is not None:
             self.live.close()
         self.replay = None

@@ -105,7 +105,7 @@ def coalesce(items: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 class MonitorHub:
-    """Collects events, keeps the :class:`RunState`, and feeds every connected page."""
+    """Collects events, keeps the :class:`~skiros.monitor.run_state.RunState`, and feeds every connected page."""
 
     def __init__(self, state: RunState | None = None, *, interval: float = DEFAULT_INTERVAL) -> None:
         self.state = state or RunState(world_from_trace=False)
@@ -149,11 +149,10 @@ class MonitorHub:
         items: list[dict[str, Any]] = []
         replaced = False
         while self._inbox:
-            event = self._inbox.popleft()
-            if callable(event):
-                event = event()
-                if event is None:
-                    continue
+            queued = self._inbox.popleft()
+            event = queued() if callable(queued) else queued
+            if event is None:
+                continue
             if event.get("event") == "replace":  # another state: what came before is moot
                 self.state, items, replaced = event["state"], [], True
                 continue

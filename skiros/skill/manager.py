@@ -16,21 +16,24 @@ import logging
 import threading
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import py_trees
 from py_trees.common import Status as PtStatus
 
 from skiros.core.clock import Clock, WallClock
 from skiros.skill.behaviour import NullRecorder, Recorder, SkillRunner, latest_failure, next_seq
-from skiros.skill.builder import SkillEntry, TreeBuilder
+from skiros.skill.builder import Lookup, SkillEntry, TreeBuilder
 from skiros.skill.description import SkillDescriptionError, load_description
 from skiros.skill.result import FailureKind, SkillResult, Status
 from skiros.skill.scope import Scope
-from skiros.skill.skill import CompoundSkill, Skill, SkillContext
+from skiros.skill.skill import CompoundSkill, Primitives, Skill, SkillContext
 from skiros.skill.tree_spec import Node
 from skiros.world import UnknownNameError, WorldModel
 from skiros.world import namespaces as ns
+
+if TYPE_CHECKING:
+    import pluggy
 
 log = logging.getLogger(__name__)
 
@@ -90,7 +93,7 @@ class SkillManager:
         robot: str | None = None,
         clock: Clock | None = None,
         rate_hz: float = 50.0,
-        primitives: Any = None,
+        primitives: Primitives | None = None,
         recorder: Recorder | None = None,
     ) -> None:
         self.wm, self.subsystem = wm, subsystem
@@ -109,7 +112,7 @@ class SkillManager:
 
     # -- loading ----------------------------------------------------------------------
     def load(self, implementations: Iterable[type[Skill] | type[CompoundSkill]]) -> list[SkillEntry]:
-        """Check and add skill implementations; raises :class:`SkillDescriptionError` saying where."""
+        """Check and add skill implementations; raises :class:`~skiros.skill.description.SkillDescriptionError` saying where."""
         added = [self._entry(impl) for impl in implementations]
         for entry in added:
             self._skills[entry.description.iri] = entry
@@ -117,7 +120,8 @@ class SkillManager:
         return added
 
     def _entry(self, impl: Any) -> SkillEntry:
-        """The checked entry of one implementation; raises :class:`SkillDescriptionError` saying where."""
+        """The checked entry of one implementation; raises
+        :class:`~skiros.skill.description.SkillDescriptionError` saying where."""
         if not (isinstance(impl, type) and issubclass(impl, (Skill, CompoundSkill))):
             raise SkillDescriptionError(f"{impl!r} is not a Skill or CompoundSkill class")
         if not impl.description:
@@ -142,13 +146,16 @@ class SkillManager:
             raise SkillDescriptionError(f"{where} is a CompoundSkill but does not implement expand()")
         return SkillEntry(impl, load_description(self.wm.ontology, iri), self.subsystem)
 
-    def load_plugins(self, pm: Any, on_error: Callable[[str, Exception], None] | None = None) -> list[SkillEntry]:
+    def load_plugins(
+        self, pm: pluggy.PluginManager, on_error: Callable[[str, Exception], None] | None = None
+    ) -> list[SkillEntry]:
         """Load the skills every plugin offers for this subsystem (``skiros_skills`` hook).
 
         A skill that is refused (its description names unknown things, its class does not match)
-        raises :class:`SkillDescriptionError`, unless ``on_error`` is given: then each plugin loads
-        on its own, a plugin with a refused skill is told to ``on_error`` and left out (none of its
-        skills load; :attr:`left_out` keeps why, for messages), and the others load."""
+        raises :class:`~skiros.skill.description.SkillDescriptionError`, unless ``on_error`` is
+        given: then each plugin loads on its own, a plugin with a refused skill is told to
+        ``on_error`` and left out (none of its skills load; :attr:`left_out` keeps why, for
+        messages), and the others load."""
         loaded: list[SkillEntry] = []
         for impl in pm.hook.skiros_skills.get_hookimpls():
             plugin = impl.plugin_name
@@ -202,7 +209,7 @@ class SkillManager:
         return [self.wm.ns.compact(i) for i in self._skills]
 
     # -- running ----------------------------------------------------------------------
-    def builder(self, lookup: Any = None, known: Any = None) -> TreeBuilder:
+    def builder(self, lookup: Lookup | None = None, known: Callable[[], list[str]] | None = None) -> TreeBuilder:
         return TreeBuilder(lookup or self.lookup, self.ctx, self.recorder, known or self.names)
 
     def start_tree(

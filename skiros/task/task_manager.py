@@ -32,6 +32,7 @@ import numpy as np
 from py_trees.common import Status as PtStatus
 
 from skiros.core.clock import Clock, SimClock, WallClock
+from skiros.device.manager import DeviceError
 from skiros.device.simulation import Simulation
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager, reasoners
 from skiros.primitive.feed import PrimitiveFeed
@@ -52,8 +53,10 @@ from skiros.world import OntologyCatalog, WorldModel
 from skiros.world import namespaces as ns
 
 if TYPE_CHECKING:  # the planning modules load unified-planning: imported where a goal is planned
+    import pluggy
+
     from skiros.task.planning.executor import GoalHandle, Observer, PlanningOptions
-    from skiros.task.planning.goal import Goal
+    from skiros.task.planning.goal import Goal, GoalData
     from skiros.task.planning.pddl import PlanningProblem
     from skiros.task.planning.planner import PlanResult
 
@@ -129,8 +132,10 @@ class TaskManager:
         seed: int | None = None,
         trace: str | Path | bool | None = None,
         *,
-        pm: Any = None,
+        pm: pluggy.PluginManager | None = None,
         on_plugin_error: Callable[[str, Exception], None] | None = None,
+        wm: WorldModel | None = None,
+        simulator: Callable[[WorldModel, Task], Simulation] | None = None,
     ) -> tuple[TaskManager, Task]:
         """Parse a task file, load its scene with the plugins' ontologies, and one skill manager
         (the file's ``subsystem``, default ``robot``) with every plugin skill.
@@ -140,21 +145,25 @@ class TaskManager:
         ``on_plugin_error(plugin, exception)``: a plugin whose skills are refused is left out and
         told there, instead of failing the task (a task that uses one of its skills then fails
         as an unknown skill, saying why the plugin was left out).
+        ``wm``: a world to run on instead of loading the file's scene (e.g. a remote one).
+        ``simulator(wm, task)``: the simulation to run on instead of the one the file's
+        ``simulation:`` section builds (e.g. one served by another process).
         """
         task = load_task(path)
         pm = pm if pm is not None else plugin_manager()
-        wm = WorldModel.from_scene(
-            str(task.scene), ontologies=ontology_files(pm), catalog=OntologyCatalog(ontology_dirs(pm))
-        )
+        if wm is None:
+            wm = WorldModel.from_scene(
+                str(task.scene), ontologies=ontology_files(pm), catalog=OntologyCatalog(ontology_dirs(pm))
+            )
         for reasoner in reasoners(pm):
             wm.add_reasoner(reasoner)
         robot = _check_robot(wm, task)
-        if task.simulation is None:
+        if task.simulation is None and simulator is None:
             manager = SkillManager(wm, task.subsystem, robot=robot, clock=make_clock(task.clock), rate_hz=task.rate)
             manager.load_plugins(pm, on_plugin_error)
             return cls(wm, [manager], seed=seed, trace=trace), task
-        sim = build_simulation(wm, task, offered_simulators(pm), seed)
-        given = task.simulation.get("seed", seed)  # a seed asked for: primitives search reproducibly
+        sim = simulator(wm, task) if simulator is not None else build_simulation(wm, task, offered_simulators(pm), seed)
+        given = (task.simulation or {}).get("seed", seed)  # a seed asked for: primitives search reproducibly
         try:
             primitives = PrimitiveManager(sim.devices, seed=None if given is None else int(given))
             primitives.load_plugins(pm)
@@ -206,7 +215,7 @@ class TaskManager:
         return [e for e in self.skills() if e.description.iri == iri]
 
     def resolve(self, name: str, task: Task | None = None, prefer: str | None = None) -> SkillEntry | None:
-        """The one skill ``name`` refers to: None if unknown; a :class:`TreeError` if several
+        """The one skill ``name`` refers to: None if unknown; a :class:`~skiros.skill.builder.TreeError` if several
         managers offer it and neither the task's ``managers:`` nor ``prefer`` picks one."""
         found = self.entries(name)
         if len(found) <= 1:
@@ -233,6 +242,7 @@ class TaskManager:
             raise TaskFileError("the task manager has no skill managers: nothing can run", str(task.path or ""))
         if task.tree is None:
             task = self._planned(task)
+        assert task.tree is not None  # a goal's tree is its plan
         self._check_managers(task)
         clock = clock or make_clock(task.clock)
         scope = Scope(dict(task.params), name="task")
@@ -267,25 +277,25 @@ class TaskManager:
 
     # -- goals ----------------------------------------------------------------------------
     def plan(
-        self, task_or_goal: Task | Goal | Any, options: PlanningOptions | None = None
+        self, task_or_goal: Task | Goal | GoalData, options: PlanningOptions | None = None
     ) -> tuple[PlanningProblem, PlanResult]:
         """Plan for a goal-state task (or a goal) from the current world without running anything:
         the planning problem (``.write_pddl(dir)`` exports it) and the validated plan."""
         from skiros.task.planning.executor import PlanningOptions, as_goal, plan_goal
 
         task = task_or_goal if isinstance(task_or_goal, Task) else None
-        if task is None:
+        if not isinstance(task_or_goal, Task):
             goal = as_goal(task_or_goal)
-        elif task.goal is None:
-            raise TaskFileError("the task has no goal: to plan for", _path(task))
+        elif task_or_goal.goal is None:
+            raise TaskFileError("the task has no goal: to plan for", _path(task_or_goal))
         else:
-            goal = task.goal
+            goal = task_or_goal.goal
         _resolved, problem, result = plan_goal(self, goal, options or PlanningOptions.of(task), task)
         return problem, result
 
     def achieve(
         self,
-        goal: Goal | Any,
+        goal: Goal | GoalData,
         *,
         task: Task | None = None,
         options: PlanningOptions | None = None,
@@ -325,6 +335,8 @@ class TaskManager:
         """A goal-state task's run: :meth:`achieve`, summed up as one report."""
         from skiros.task.planning.executor import GoalStatus
 
+        if task.goal is None:
+            raise TaskFileError("the task has neither a tree nor a goal: nothing to run", _path(task))
         wall0 = time.perf_counter()
         handle = self.achieve(task.goal, task=task, **options)
         reports = handle.reports
@@ -466,7 +478,12 @@ class TaskManager:
                     status, failure = Status.FAILURE, _failed(task, stop, FailureKind.PREEMPTED)
                     break
                 # a simulated clock moves a whole period per tick; a wall clock waits out the rest of it
-                clock.wait(built.period if clock.simulated else built.period - (clock.now() - began))
+                try:
+                    clock.wait(built.period if clock.simulated else built.period - (clock.now() - began))
+                except DeviceError as exc:  # a simulation in another process that went away or hangs
+                    root.stop(PtStatus.INVALID)
+                    status, failure = Status.FAILURE, _failed(task, f"the clock stopped: {exc}")
+                    break
                 if on_tick is not None:
                     on_tick(progress)
         except KeyboardInterrupt:

@@ -146,9 +146,10 @@ class YamlDocument:
         check_flow_depth(text, path)
         loader = LimitedLoader(text)
         try:
-            self.root = loader.get_single_node()
-            if self.root is None:
+            root = loader.get_single_node()
+            if root is None:
                 raise TaskFileError("the task file is empty", path, 1)
+            self.root: yaml.Node = root
             self._check_keys(self.root)
             self.data = loader.construct_document(self.root)
         except YamlLimitError as exc:

@@ -115,6 +115,14 @@ def test_an_empty_scene_or_one_without_its_single_world_is_an_error(tmp_path, bo
     assert words in str(info.value) and info.value.line == line and str(path) in str(info.value)
 
 
+def test_an_rdf_triple_term_is_a_parse_error_at_its_line(tmp_path) -> None:
+    """RDF 1.2 triple terms parse, but no world holds them: refused where they are, not a crash."""
+    path, line = _broken(tmp_path, 'rdfs:label "pallet"', "rdfs:label <<( :pallet a kit:Pallet )>>")
+    with pytest.raises(ParseError, match="triple terms") as info:
+        WorldModel.from_scene(path)
+    assert info.value.line == line and info.value.path == path
+
+
 def test_persistent_world_survives_a_killed_process(tmp_path) -> None:
     store = tmp_path / "world.db"
     script = textwrap.dedent(
