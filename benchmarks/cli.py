@@ -239,10 +239,10 @@ def bench_monitor(json_out: JsonOption = None) -> None:
 @app.command("remote")
 def bench_remote(
     json_out: JsonOption = None,
-    size: Annotated[int, typer.Option(help="Elements of the served world.")] = 10_000,
-    samples: Annotated[int, typer.Option(help="Timed asks per kind (tells: half as many).")] = 2000,
-    commits: Annotated[int, typer.Option(help="Commits timed to the replicas.")] = 300,
-    tells: Annotated[int, typer.Option(help="Tells per writer process.")] = 1000,
+    size: Annotated[int, typer.Option(min=1, help="Elements of the served world.")] = 10_000,
+    samples: Annotated[int, typer.Option(min=1, help="Timed asks per kind (tells: half as many).")] = 2000,
+    commits: Annotated[int, typer.Option(min=1, help="Commits timed to the replicas.")] = 300,
+    tells: Annotated[int, typer.Option(min=1, help="Tells per writer process.")] = 1000,
     kitting: Annotated[
         bool, typer.Option(help="Also run the kitting lab in one process and in three (minutes).")
     ] = True,

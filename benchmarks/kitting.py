@@ -275,9 +275,8 @@ def run_kitting_bench(
     console = console or bench_console()
     scene_file = str(scene_path(scene))
     if load is None:
-        load = [{"template": right, "count": right_count, "right": True}] + [
-            {"template": w, "count": 1, "right": False} for w in wrong
-        ]
+        default: list[dict[str, Any]] = [{"template": right, "count": right_count, "right": True}]
+        load = default + [{"template": w, "count": 1, "right": False} for w in wrong]
     right_count = sum(int(item.get("count", 1)) for item in load if item.get("right", True))
     wrong = tuple(str(item["template"]) for item in load if not item.get("right", True))
     records: list[RunRecord] = []

@@ -60,12 +60,12 @@ def new_output_file(ctx: typer.Context, param: typer.CallbackParam, value: Path 
     default = ctx.get_parameter_source(param.name or "") is ParameterSource.DEFAULT
     path = Path(value)
     if path.is_dir():
-        raise typer.BadParameter(f"{path} is a folder; give the path of a file to write", ctx, param, name)
+        raise typer.BadParameter(f"{path} is a folder; give the path of a file to write", ctx, None, name)
     parent = next((p for p in path.absolute().parents if p.exists()), None)
     if parent is not None and not parent.is_dir():
-        raise typer.BadParameter(f"cannot write {path}: {parent} is a file, not a folder", ctx, param, name)
+        raise typer.BadParameter(f"cannot write {path}: {parent} is a file, not a folder", ctx, None, name)
     if path.exists() and not default:
-        raise typer.BadParameter(f"{path} exists; give a new file (or remove it first)", ctx, param, name)
+        raise typer.BadParameter(f"{path} exists; give a new file (or remove it first)", ctx, None, name)
     return path
 
 
@@ -73,7 +73,7 @@ def positive(ctx: typer.Context, param: typer.CallbackParam, value: float | None
     """The typer ``callback`` of a number that must be above zero (a timeout, a pace, a duration)."""
     if value is not None and not value > 0:  # NaN too
         name = f"{param.opts[0] if param.opts else param.name}"
-        raise typer.BadParameter(f"must be greater than 0, got {value:g}", ctx, param, name)
+        raise typer.BadParameter(f"must be greater than 0, got {value:g}", ctx, None, name)
     return value
 
 
@@ -85,10 +85,10 @@ def output_folder(ctx: typer.Context, param: typer.CallbackParam, value: Path | 
     name = f"{param.opts[0] if param.opts else param.name}"
     path = Path(value)
     if path.exists() and not path.is_dir():
-        raise typer.BadParameter(f"{path} is a file; give a folder", ctx, param, name)
+        raise typer.BadParameter(f"{path} is a file; give a folder", ctx, None, name)
     parent = next((p for p in path.absolute().parents if p.exists()), None)
     if parent is not None and not parent.is_dir():
-        raise typer.BadParameter(f"cannot make the folder {path}: {parent} is a file", ctx, param, name)
+        raise typer.BadParameter(f"cannot make the folder {path}: {parent} is a file", ctx, None, name)
     return path
 
 

@@ -60,8 +60,9 @@ def _value(wm: WorldModel, value: Any) -> str:
 
 
 def task_manager(path: Path, **options: Any) -> tuple[TaskManager, Task]:
-    """:meth:`TaskManager.from_task_file` with the commands' plugins: a broken plugin that the task
-    does not use is a warning (``options``: ``seed``, ``trace``, ``wm``, ``simulator``)."""
+    """:meth:`~skiros.task.task_manager.TaskManager.from_task_file` with the commands' plugins: a
+    broken plugin that the task does not use is a warning (``options``: ``seed``, ``trace``,
+    ``wm``, ``simulator``)."""
     return TaskManager.from_task_file(path, pm=plugins(), on_plugin_error=plugin_left_out, **options)
 
 

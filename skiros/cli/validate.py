@@ -60,8 +60,9 @@ def validate(
 
 def skills_summary(file: Path, pm: pluggy.PluginManager) -> str:
     """Check the skill descriptions of an ontology file exactly as a skill manager loading them
-    does (classes, properties, parameters, operators; raises :class:`SkillDescriptionError` with
-    file and line), and the installed plugins' implementations of them; their summary."""
+    does (classes, properties, parameters, operators; raises
+    :class:`~skiros.skill.description.SkillDescriptionError` with file and line), and the
+    installed plugins' implementations of them; their summary."""
     onto = Ontology.load([file], OntologyCatalog([file.parent, *ontology_dirs(pm)]))
     described = skill_classes_in(onto, file)
     if not described:

@@ -11,7 +11,7 @@ from rich.markup import escape
 from rich.table import Table
 from rich.tree import Tree
 
-from skiros.cli.common import console, format_pose, load_world
+from skiros.cli.common import console, format_pose, load_world, output_folder
 from skiros.world import WorldModel
 from skiros.world.scene_io import skill_registrations
 
@@ -118,7 +118,10 @@ def serve(
     store: Annotated[
         str, typer.Option(help="memory, or oxigraph: kept on disk at --path, a restart loses no commit.")
     ] = "memory",
-    path: Annotated[Path | None, typer.Option(help="Folder of the oxigraph store (reopened if it exists).")] = None,
+    path: Annotated[
+        Path | None,
+        typer.Option(callback=output_folder, help="Folder of the oxigraph store (reopened if it exists)."),
+    ] = None,
     world: Annotated[
         str | None, typer.Option(help="The world's name in the key space skiros/<world>/… (default: the scene's).")
     ] = None,
@@ -129,15 +132,23 @@ def serve(
         list[str] | None, typer.Option("--connect", help="Zenoh endpoint to connect to, e.g. a router (repeatable).")
     ] = None,
     auth: Annotated[
-        Path | None, typer.Option(help="Require Zenoh user/password authentication: a file of user:password lines.")
+        Path | None,
+        typer.Option(
+            exists=True,
+            dir_okay=False,
+            help="Require Zenoh user/password authentication: a file of user:password lines.",
+        ),
     ] = None,
     read_only: Annotated[
         list[str] | None, typer.Option("--read-only", help="A user of --auth who may ask but not tell (repeatable).")
     ] = None,
-    history: Annotated[int, typer.Option(help="Commits kept for clients that missed some.")] = 2000,
-    max_request_bytes: Annotated[int, typer.Option(help="Larger requests get an error reply.")] = 16 * 2**20,
+    history: Annotated[int, typer.Option(min=0, help="Commits kept for clients that missed some.")] = 2000,
+    max_request_bytes: Annotated[int, typer.Option(min=1, help="Larger requests get an error reply.")] = 16 * 2**20,
     zenoh_config: Annotated[
-        Path | None, typer.Option(help="A Zenoh JSON5 configuration merged under these settings (TLS, …).")
+        Path | None,
+        typer.Option(
+            exists=True, dir_okay=False, help="A Zenoh JSON5 configuration merged under these settings (TLS, …)."
+        ),
     ] = None,
 ) -> None:
     """Serve a world model to other processes over Zenoh until Ctrl-C or SIGTERM (see docs/remote.md).

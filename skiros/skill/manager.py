@@ -16,7 +16,7 @@ import logging
 import threading
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import py_trees
 from py_trees.common import Status as PtStatus
@@ -160,7 +160,7 @@ class SkillManager:
         for impl in pm.hook.skiros_skills.get_hookimpls():
             plugin = impl.plugin_name
             try:
-                found = impl.function() or ()
+                found = cast("Iterable[Any]", impl.function() or ())
             except Exception as exc:  # the plugin's own bug: with on_error, it costs only its skills
                 if on_error is None:
                     raise

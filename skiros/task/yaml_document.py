@@ -43,7 +43,7 @@ class YamlLimitError(TaskError):
     """A document beyond :class:`LimitedLoader`'s bounds: ``problem`` says which, ``problem_mark``
     where (a PyYAML mark); :class:`YamlDocument` turns it into a :class:`TaskFileError`."""
 
-    def __init__(self, *, problem: str, problem_mark: yaml.Mark | None) -> None:
+    def __init__(self, *, problem: str, problem_mark: Any) -> None:
         self.problem, self.problem_mark = problem, problem_mark
         super().__init__(problem)
 
@@ -64,7 +64,7 @@ class LimitedLoader(yaml.SafeLoader):
         self._sizes: dict[int, int] = {}  # id(node) -> values below it, aliases expanded
         self._open: set[str] = set()  # anchors of the collections being composed
 
-    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node | None:
         event = self.peek_event()
         if isinstance(event, yaml.AliasEvent):
             if event.anchor in self._open:
@@ -89,6 +89,8 @@ class LimitedLoader(yaml.SafeLoader):
             if collection:
                 self._depth -= 1
                 self._open.discard(event.anchor)
+        if node is None:  # PyYAML's own end of a document
+            return node
         size = 1
         if isinstance(node, yaml.SequenceNode):
             size += sum(self._sizes.get(id(item), 1) for item in node.value)

@@ -134,7 +134,7 @@ def _check_world(wm: WorldModel, parsed: ParsedFile, typed: bool, worlds: list[s
 def _scene_triples(wm: WorldModel, parsed: ParsedFile) -> Iterator[tuple[str, str, object]]:
     """Scene statements as (s, p, value), each checked against the ontology as it comes (what a
     predicate is — a type, a relation or a data property of some datatype — is looked up once);
-    at the end, the scene's single ``skiros:World`` is checked (:func:`_check_world`)."""
+    at the end, the scene's single ``skiros:World`` is checked."""
     onto, short = wm.ontology, wm.ns.compact
     header = parsed.ontology_iri
     named, literal = ox.NamedNode, ox.Literal

@@ -76,6 +76,8 @@ CASES: list[tuple[str, str]] = [
     (f"run {PICK_PLACE} --monitor --pace -2", "--pace: must be greater than 0"),
     (f"run {PICK_PLACE} --monitor --pace nan", "--pace: must be greater than 0"),
     (f"run {PICK_PLACE} --nope", "no such option: --nope"),
+    (f"run {PICK_PLACE} --wm nope", "a world address starts with zenoh://"),
+    (f"run {PICK_PLACE} --sim http://x", "a world address starts with zenoh://"),
     # skills, tree
     ("skills --scene {missing}/s.ttl", "s.ttl"),
     ("skills --scene {folder}", "folder"),
@@ -111,6 +113,18 @@ CASES: list[tuple[str, str]] = [
     ("wm show {empty.ttl}", "the scene is empty"),
     ("wm show {no_world.ttl}", "has no skiros:World"),
     (f"wm query {SCENE} 'SELECT nonsense'", "SPARQL"),
+    ("wm serve {empty.ttl}", "the scene is empty"),
+    (f"wm serve {SCENE} --history -1", "--history"),
+    (f"wm serve {SCENE} --max-request-bytes 0", "--max-request-bytes"),
+    (f"wm serve {SCENE} --auth {{missing}}/users.txt", "does not exist"),
+    (f"wm serve {SCENE} --zenoh-config {{folder}}", "is a directory"),
+    (f"wm serve {SCENE} --path {{exists.ttl}}", "is a file; give a folder"),
+    (f"wm serve {SCENE} --store nope", "--store must be one of memory, oxigraph"),
+    # sim
+    ("sim serve {empty.ttl}", "the scene is empty"),
+    (f"sim serve {PICK_PLACE} --seed -1", "--seed"),
+    (f"sim serve {PICK_PLACE} --max-request-bytes 0", "--max-request-bytes"),
+    (f"sim serve {PICK_PLACE} --auth {{folder}}", "is a directory"),
     # trace
     ("trace show {missing}/t.jsonl", "no such trace file"),
     ("trace show {folder}", "folder"),
@@ -150,6 +164,11 @@ CASES: list[tuple[str, str]] = [
     ("bench detection --right -1", "--right"),
     ("bench detection --camera nope", "nope"),
     ("bench monitor --json {folder}", "is a directory"),
+    ("bench remote --size 0", "--size"),
+    ("bench remote --samples 0", "--samples"),
+    ("bench remote --commits -1", "--commits"),
+    ("bench remote --tells 0", "--tells"),
+    ("bench remote --json {exists.json}", "exists; give a new file"),
     # new
     ("new plugin Bad-Name", "is not a valid plugin name"),
     ("new plugin my_cell --dir {exists.ttl}", "is a file"),
@@ -222,7 +241,15 @@ CHECKED_IN_BODY = {
     "skiros bench detection --repeats",
 }
 #: Path options that name something to read, not to write
-READ_PATHS = {"skiros monitor --trace", "skiros new skill --plugin", "skiros bench kitting --task"}
+READ_PATHS = {
+    "skiros monitor --trace",
+    "skiros new skill --plugin",
+    "skiros bench kitting --task",
+    "skiros wm serve --auth",
+    "skiros wm serve --zenoh-config",
+    "skiros sim serve --auth",
+    "skiros sim serve --zenoh-config",
+}
 
 
 def _annotation(param: Any) -> Any:
