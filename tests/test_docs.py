@@ -26,6 +26,8 @@ from tests.conftest import REPO
 
 README = REPO / "README.md"
 DOCS = [README, *sorted((REPO / "docs").glob("*.md"))]
+#: its snippets build on the plugin its first steps make and install: tests/test_tutorial.py runs them in order
+TUTORIAL = REPO / "docs" / "tutorial.md"
 #: folders a snippet may read, linked into the folder it runs in
 SNIPPET_FOLDERS = ("ontology", "tasks", "examples")
 
@@ -76,9 +78,9 @@ def code_blocks(doc: Path) -> list[Block]:
 
 
 ALL_BLOCKS = [block for doc in DOCS for block in code_blocks(doc)]
-SNIPPETS = [b for b in ALL_BLOCKS if b.lang == "python" and b.marker is None]
+SNIPPETS = [b for b in ALL_BLOCKS if b.lang == "python" and b.marker is None and b.doc != TUTORIAL]
 MARKED = [b for b in ALL_BLOCKS if b.marker is not None]
-CONSOLES = [b for b in ALL_BLOCKS if b.lang == "console"]
+CONSOLES = [b for b in ALL_BLOCKS if b.lang == "console" and b.doc != TUTORIAL]
 
 
 @pytest.fixture

@@ -52,7 +52,7 @@ class CliOptions:
 def new_output_file(ctx: typer.Context, param: typer.CallbackParam, value: Path | None) -> Path | None:
     """The typer ``callback`` of an option naming a file to write (``--save``, ``--json``,
     ``--plot``, ``--trace``): refuses, before anything runs, a folder where the file should go,
-    a parent that is a file, and a file that already exists — unless the path is the option's
+    a parent that is a file, and a regular file that already exists — unless the path is the option's
     default (a command's own default output may be rewritten)."""
     if value is None:
         return None
@@ -64,7 +64,7 @@ def new_output_file(ctx: typer.Context, param: typer.CallbackParam, value: Path 
     parent = next((p for p in path.absolute().parents if p.exists()), None)
     if parent is not None and not parent.is_dir():
         raise typer.BadParameter(f"cannot write {path}: {parent} is a file, not a folder", ctx, None, name)
-    if path.exists() and not default:
+    if path.is_file() and not default:  # /dev/null and other special files may be written
         raise typer.BadParameter(f"{path} exists; give a new file (or remove it first)", ctx, None, name)
     return path
 

@@ -132,12 +132,7 @@ def serve(
         list[str] | None, typer.Option("--connect", help="Zenoh endpoint to connect to, e.g. a router (repeatable).")
     ] = None,
     auth: Annotated[
-        Path | None,
-        typer.Option(
-            exists=True,
-            dir_okay=False,
-            help="Require Zenoh user/password authentication: a file of user:password lines.",
-        ),
+        Path | None, typer.Option(help="Require Zenoh user/password authentication: a file of user:password lines.")
     ] = None,
     read_only: Annotated[
         list[str] | None, typer.Option("--read-only", help="A user of --auth who may ask but not tell (repeatable).")
@@ -145,10 +140,7 @@ def serve(
     history: Annotated[int, typer.Option(min=0, help="Commits kept for clients that missed some.")] = 2000,
     max_request_bytes: Annotated[int, typer.Option(min=1, help="Larger requests get an error reply.")] = 16 * 2**20,
     zenoh_config: Annotated[
-        Path | None,
-        typer.Option(
-            exists=True, dir_okay=False, help="A Zenoh JSON5 configuration merged under these settings (TLS, …)."
-        ),
+        Path | None, typer.Option(help="A Zenoh JSON5 configuration merged under these settings (TLS, …).")
     ] = None,
 ) -> None:
     """Serve a world model to other processes over Zenoh until Ctrl-C or SIGTERM (see docs/remote.md).

@@ -221,8 +221,13 @@ def to_literal(value: Value, datatype: str | None = None) -> ox.Literal:
 
 def write_atomically(path: str | os.PathLike[str], data: bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file and a rename, so a reader or a crash
-    never sees a half-written file."""
+    never sees a half-written file. A special file that exists (``/dev/null``, a pipe) is written
+    to as it is: a rename would put a regular file in its place."""
     target = Path(path)
+    if target.exists() and not target.is_file() and not target.is_dir():
+        with target.open("wb") as handle:
+            handle.write(data)
+        return
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     try:

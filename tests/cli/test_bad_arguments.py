@@ -116,15 +116,15 @@ CASES: list[tuple[str, str]] = [
     ("wm serve {empty.ttl}", "the scene is empty"),
     (f"wm serve {SCENE} --history -1", "--history"),
     (f"wm serve {SCENE} --max-request-bytes 0", "--max-request-bytes"),
-    (f"wm serve {SCENE} --auth {{missing}}/users.txt", "does not exist"),
-    (f"wm serve {SCENE} --zenoh-config {{folder}}", "is a directory"),
+    (f"wm serve {SCENE} --auth {{missing}}/users.txt", "cannot read the user/password file"),
+    (f"wm serve {SCENE} --zenoh-config {{folder}}", "not a Zenoh configuration file"),
     (f"wm serve {SCENE} --path {{exists.ttl}}", "is a file; give a folder"),
     (f"wm serve {SCENE} --store nope", "--store must be one of memory, oxigraph"),
     # sim
     ("sim serve {empty.ttl}", "the scene is empty"),
     (f"sim serve {PICK_PLACE} --seed -1", "--seed"),
     (f"sim serve {PICK_PLACE} --max-request-bytes 0", "--max-request-bytes"),
-    (f"sim serve {PICK_PLACE} --auth {{folder}}", "is a directory"),
+    (f"sim serve {PICK_PLACE} --auth {{folder}}", "cannot read the user/password file"),
     # trace
     ("trace show {missing}/t.jsonl", "no such trace file"),
     ("trace show {folder}", "folder"),

@@ -55,6 +55,23 @@ def test_save_is_atomic(lab: WorldModel, tmp_path, monkeypatch) -> None:
     assert [p.name for p in tmp_path.iterdir()] == ["scene.ttl"]
 
 
+def test_save_to_a_special_file_writes_into_it(lab: WorldModel, tmp_path) -> None:
+    """``--save /dev/null`` and pipes: written to, not renamed over (which would leave a regular file)."""
+    import stat
+    import threading
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    got: list[bytes] = []
+    reader = threading.Thread(target=lambda: got.append(fifo.read_bytes()), daemon=True)
+    reader.start()
+    lab.save(str(fifo))
+    reader.join(timeout=30)
+    assert stat.S_ISFIFO(fifo.stat().st_mode)
+    assert got and b"skiros:World" in got[0]
+    assert [p.name for p in tmp_path.iterdir()] == ["pipe"]
+
+
 def _broken(tmp_path, old: str, new: str) -> tuple[str, int]:
     text = KITTING_LAB.read_text()
     assert old in text
