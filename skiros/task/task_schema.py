@@ -9,7 +9,8 @@ checks them when the simulation is built (:mod:`skiros.task.simulators`).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import math
+from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
 import jsonschema
@@ -223,8 +224,24 @@ def schema_error(doc: YamlDocument, error: jsonschema.ValidationError, prefix: Y
     return TaskFileError(f"{where}: {error.message}", doc.path, line, where)
 
 
+def non_finite(data: Any, path: YamlPath = ()) -> Iterator[tuple[YamlPath, float]]:
+    """Where ``data`` holds ``.nan`` or ``.inf`` (YAML's spellings), and which: no key of a task file means
+    them, and they pass every range check (``nan > 0`` is false, and so is ``nan <= 0``)."""
+    if isinstance(data, float) and not math.isfinite(data):
+        yield path, data
+    elif isinstance(data, Mapping):
+        for key, value in data.items():
+            yield from non_finite(value, (*path, key))
+    elif isinstance(data, list):
+        for i, value in enumerate(data):
+            yield from non_finite(value, (*path, i))
+
+
 def check_schema(doc: YamlDocument) -> None:
     """Raise the first schema error of a task file (of two on one line, the more specific)."""
+    for path, value in non_finite(doc.data):
+        where = key_path(path)
+        raise TaskFileError(f"{where}: must be a finite number, got {value}", doc.path, doc.line(path), where)
     errors = [schema_error(doc, e) for e in TASK_VALIDATOR.iter_errors(doc.data)]
     if errors:
         raise min(errors, key=lambda e: (e.line or 0, -len(e.key or "")))

@@ -1,8 +1,9 @@
 """The command line never throws at its user: every command, given bad arguments (numbers out of
 range, output paths that exist or are folders, files that are not there or are folders) or a
 pathological file (YAML nested thousands of levels deep, alias bombs, empty scenes, scenes without
-their skiros:World, goals that contradict themselves), answers with exit code 2 and one ``error:``
-sentence that names what is wrong — never a Python traceback, never an internal error.
+their skiros:World, goals that contradict themselves, numbers that are .nan or .inf), answers
+with exit code 2 and one ``error:`` sentence that names what is wrong — never a Python
+traceback, never an internal error.
 
 The table lists the cases; :func:`test_every_number_and_output_option_is_checked` makes sure a
 command added later cannot leave a number option without a range or an output path unchecked.
@@ -46,6 +47,8 @@ FILES: dict[str, str | None] = {
         "  - not: {relation: skiros:contain, subject: ':compartment_a', object: ':alternator_1'}\n"
     ),
     "not_a_trace.jsonl": '{"event": "skill_end"}\n',
+    "nan.yaml": "scene: kitting_lab.ttl\nrobot: ':robot'\nrate: .nan\nsequence:\n  - skill: common:Wait\n",
+    "inf.yaml": "scene: kitting_lab.ttl\nsequence:\n  - skill: common:Wait\n    params: {duration: .inf}\n",
 }
 
 #: (arguments, words the error must hold); ``{name}`` is the path of FILES[name], ``{missing}`` a path that is not there
@@ -65,6 +68,8 @@ CASES: list[tuple[str, str]] = [
     ("run {folder}", "is a folder, not a task file"),
     ("run {bomb.yaml}", "bomb.yaml:6: refused"),
     ("run {contradiction.yaml}", "the goal contradicts itself"),
+    ("run {nan.yaml}", "nan.yaml:3: rate: must be a finite number, got nan"),
+    ("validate {inf.yaml}", "inf.yaml:4: sequence[0].params.duration: must be a finite number, got inf"),
     (f"run {PICK_PLACE} --seed -1", "--seed"),
     (f"run {PICK_PLACE} --trace {{exists.json}}", "exists; give a new file"),
     (f"run {PICK_PLACE} --trace {{folder}}", "is a directory"),
