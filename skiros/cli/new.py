@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 from rich.markup import escape
 
-from skiros.cli.common import console, output_folder
+from skiros.cli.common import console, output_folder, plugins
 from skiros.cli.scaffold import new_plugin, new_skill
 from skiros.cli.task_commands import short_path
 
@@ -56,7 +56,7 @@ def skill(
 ) -> None:
     """Add a skill to a plugin made by `skiros new plugin`: its description at the end of the
     plugin's ontology and its class at the end of its skills module."""
-    layout = new_skill(plugin_dir, name, children=children, target_type=target_type)
+    layout = new_skill(plugin_dir, name, children=children, target_type=target_type, pm=plugins())
     console.print(f"[green]✓[/green] added {escape(layout.prefix)}:{escape(name)}:")
     console.print(f"  its description: {escape(short_path(layout.ontology))}")
     console.print(f"  its class:       {escape(short_path(layout.skills))}")

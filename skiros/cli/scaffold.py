@@ -23,8 +23,12 @@ import tempfile
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from skiros.core.errors import SkirosError
+
+if TYPE_CHECKING:
+    import pluggy
 
 TEMPLATES = Path(__file__).with_name("templates")
 PACKAGE_NAME = re.compile(r"^[a-z][a-z0-9_]*$")
@@ -134,11 +138,18 @@ class PluginLayout:
 
 
 def new_skill(
-    root: Path, name: str, *, children: list[str] | None = None, target_type: str = "skiros:SpatialThing"
+    root: Path,
+    name: str,
+    *,
+    children: list[str] | None = None,
+    target_type: str = "skiros:SpatialThing",
+    pm: pluggy.PluginManager | None = None,
 ) -> PluginLayout:
     """Add the skill ``name`` to the plugin in ``root``: a leaf skill with a ``target`` of class
     ``target_type``, or with ``children`` (prefixed skill names) a compound skill that runs them
-    in sequence. Returns the layout (the two files written)."""
+    in sequence. The class and the children must be known to the plugin's ontology, what it
+    imports, or the ontology files of ``pm``'s plugins (default: the installed ones). Returns the
+    layout (the two files written)."""
     from skiros.world.errors import ParseError
     from skiros.world.rdf_io import read_rdf
 
@@ -180,12 +191,47 @@ def new_skill(
     try:
         check.write_text(new_ontology, encoding="utf-8")
         read_rdf(check)  # the ontology still parses (a prefix the file does not declare would not)
+        _check_names(check, layout, None if children else target_type, children or [], pm)
     except ParseError as exc:
         raise ScaffoldError(f"{layout.ontology}: the new description would not parse: {exc.reason}") from None
     finally:
         check.unlink(missing_ok=True)
     _write_both(layout.ontology, new_ontology, layout.skills, new_skills)
     return layout
+
+
+def _check_names(
+    ontology_file: Path,
+    layout: PluginLayout,
+    target_type: str | None,
+    children: list[str],
+    pm: pluggy.PluginManager | None,
+) -> None:
+    """Refuse a ``--type`` that names no class and an ``--of`` that names no skill (a
+    ``skiros:Skill`` subclass) of the plugin's ontology (as it would be), its imports and the
+    plugins' ontology files: the description would not load otherwise."""
+    from skiros.plugins import ontology_dirs, ontology_files, plugin_manager
+    from skiros.world import Ontology, OntologyCatalog, UnknownNameError
+    from skiros.world import namespaces as ns
+    from skiros.world.namespaces import Namespaces
+
+    pm = pm if pm is not None else plugin_manager(on_error=lambda _name, _exc: None)
+    own = layout.ontology.resolve()
+    others = [f for f in ontology_files(pm) if Path(f).resolve() != own]  # the plugin itself, installed: as it was
+    onto = Ontology.load([ontology_file, *others], OntologyCatalog([ontology_file.parent, *ontology_dirs(pm)]))
+    names = Namespaces(onto.prefixes)
+    wanted = [("--type", target_type, "class")] if target_type else []
+    wanted += [("--of", child, "skill") for child in children]
+    for option, name, kind in wanted:
+        try:
+            iri = names.expand(name)
+        except UnknownNameError as exc:
+            raise ScaffoldError(f"{option} {name}: {exc.args[0]}") from None
+        if kind == "skill" and onto.is_class(iri) and not onto.is_subclass(iri, ns.SKIROS + "Skill"):
+            raise ScaffoldError(f"{option} {name}: a class, but not a skill (a subclass of skiros:Skill)")
+        if not onto.is_class(iri):
+            where = f"{layout.ontology.name}, what it imports or an installed plugin's ontology"
+            raise ScaffoldError(f"{option} {name}: no {kind} of that name in {where}{onto.suggest(iri)}")
 
 
 def _write_both(first: Path, first_text: str, second: Path, second_text: str) -> None:

@@ -99,6 +99,10 @@ def test_new_skill_adds_descriptions_and_classes_that_load(installed: Path, run)
         ("skill Inspect", "already describes"),
         ("skill Fine --type Container", "--type Container: give a prefixed class name"),
         ("skill Fine --of Inspect", "--of Inspect: give a prefixed skill name"),
+        ("skill Fine --type skiros:Contaner", "no class of that name in scaffold_check.owl, what it imports or"),
+        ("skill Fine --type skiros:Contaner", "(did you mean skiros:Container?)"),
+        (f"skill Fine --of {NAME}:Nope", f"--of {NAME}:Nope: no skill of that name"),
+        ("skill Fine --of skiros:Part", "--of skiros:Part: a class, but not a skill"),
     ],
 )
 def test_bad_names_are_refused_and_nothing_is_written(
