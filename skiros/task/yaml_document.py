@@ -15,6 +15,7 @@ nesting deeper than :data:`MAX_DEPTH` levels, and aliases that expand the docume
 from __future__ import annotations
 
 import difflib
+import re
 from collections.abc import Sequence
 from typing import Any
 
@@ -62,6 +63,7 @@ class LimitedLoader(yaml.SafeLoader):
         self.max_depth, self.max_values = max_depth, max_values
         self._depth = 0
         self._sizes: dict[int, int] = {}  # id(node) -> values below it, aliases expanded
+        self._composed = 0  # nodes composed so far: a document too large is refused on the way, not at its end
         self._open: set[str] = set()  # anchors of the collections being composed
 
     def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node | None:
@@ -91,11 +93,17 @@ class LimitedLoader(yaml.SafeLoader):
                 self._open.discard(event.anchor)
         if node is None:  # PyYAML's own end of a document
             return node
+        self._composed += 1
         size = 1
         if isinstance(node, yaml.SequenceNode):
             size += sum(self._sizes.get(id(item), 1) for item in node.value)
         elif isinstance(node, yaml.MappingNode):
             size += sum(self._sizes.get(id(k), 1) + self._sizes.get(id(v), 1) for k, v in node.value)
+        if self._composed > self.max_values:
+            raise YamlLimitError(
+                problem=f"the document holds more than {self.max_values} values (a task file is far smaller)",
+                problem_mark=node.start_mark,
+            )
         if size > self.max_values:
             raise YamlLimitError(
                 problem=f"the document holds more than {self.max_values} values with its aliases expanded "
@@ -110,34 +118,52 @@ def check_flow_depth(text: str, path: str, max_depth: int = MAX_DEPTH) -> None:
     """Refuse flow collections (``[`` / ``{``) nested deeper than ``max_depth``, by one pass over
     the text (quoted scalars and comments skipped), before PyYAML reads it: its scanner looks up
     to 1024 characters ahead at every opening bracket, so ``[[[[…`` thousands deep takes it
-    seconds before the composer's bound is reached."""
-    depth, quote, line = 0, "", 1
-    i, n = 0, len(text)
-    while i < n:
-        c = text[i]
+    seconds before the composer's bound is reached. A text with no more opening brackets than
+    the bound is not read at all; otherwise the pass jumps from one special character to the next."""
+    if text.count("[") + text.count("{") <= max_depth:
+        return  # the depth never exceeds the number of openers
+    depth, line, pos, n = 0, 1, 0, len(text)
+    while (found := _FLOW_SPECIAL.search(text, pos)) is not None:
+        i = found.start()
+        c, pos = text[i], i + 1
         if c == "\n":
             line += 1
-        elif quote:
-            if c == "\\" and quote == '"':
-                i += 1
-            elif c == quote:
-                if quote == "'" and i + 1 < n and text[i + 1] == "'":  # '' inside '...' is a quote
-                    i += 1
-                else:
-                    quote = ""
-        elif c in "'\"" and (i == 0 or text[i - 1] in " \t\n[{,:-"):
-            quote = c
-        elif c == "#" and (i == 0 or text[i - 1] in " \t\n"):
-            end = text.find("\n", i)
-            i = n if end < 0 else end
-            continue
+        elif c in "'\"":
+            if i == 0 or text[i - 1] in " \t\n[{,:-":  # a quoted scalar starts here
+                pos = _closing_quote(text, i) + 1
+                line += text.count("\n", i, pos)
+        elif c == "#":
+            if i == 0 or text[i - 1] in " \t\n":  # a comment, to the end of its line
+                end = text.find("\n", i)
+                pos = n if end < 0 else end
         elif c in "[{":
             depth += 1
             if depth > max_depth:
                 raise TaskFileError(f"refused: the document nests deeper than {max_depth} levels", path, line)
-        elif c in "]}" and depth:
+        elif depth:
             depth -= 1
-        i += 1
+
+
+_FLOW_SPECIAL = re.compile(r"[\n'\"#\[\]{}]")
+
+
+def _closing_quote(text: str, start: int) -> int:
+    """The index of the quote that closes the scalar opened at ``start`` (the text's length if
+    none): ``\\"`` escapes inside double quotes, ``''`` stands for a quote inside single ones."""
+    quote, k = text[start], start + 1
+    while (j := text.find(quote, k)) >= 0:
+        if quote == '"':
+            between = text[k:j]
+            slashes = len(between) - len(between.rstrip("\\"))
+            if slashes % 2 == 0:
+                return j
+        elif j + 1 < len(text) and text[j + 1] == "'":
+            k = j + 2
+            continue
+        else:
+            return j
+        k = j + 1
+    return len(text)
 
 
 class YamlDocument:

@@ -78,3 +78,22 @@ def test_brackets_in_quoted_text_and_comments_do_not_nest() -> None:
     brackets = "[{" * 150
     doc = YamlDocument(f"a: '{brackets}'\nb: \"it's {brackets}\"  # {brackets}\nc: [x, {{y: 'a''[b'}}]\n", "t.yaml")
     assert doc.data == {"a": brackets, "b": f"it's {brackets}", "c": ["x", {"y": "a'[b"}]}
+
+
+def test_block_nesting_deeper_than_the_bound_is_refused_at_its_line() -> None:
+    text = "scene: kitting_lab.ttl\nsequence:\n" + "".join(" " * i + "- \n" for i in range(1, 1000))
+    with pytest.raises(TaskFileError, match=f"t.yaml:102: refused: the document nests deeper than {MAX_DEPTH} levels"):
+        YamlDocument(text, "t.yaml")
+
+
+def test_a_document_of_too_many_values_is_refused_before_its_end() -> None:
+    """Counted as they are composed: the refusal comes at the value past the bound, not after all."""
+    lines = [f"k{i}: {i}" for i in range(60_000)]  # 120 000 keys and values
+    with pytest.raises(TaskFileError, match=r"t.yaml:50001: refused: the document holds more than 100000 values \("):
+        YamlDocument("\n".join(lines) + "\n", "t.yaml")
+
+
+def test_escaped_quotes_do_not_end_quoted_text() -> None:
+    brackets = "[" * 150
+    doc = YamlDocument(f'a: "x\\" {brackets}"\nb: "y\\\\"\nc: [1]\n', "t.yaml")
+    assert doc.data == {"a": f'x" {brackets}', "b": "y\\", "c": [1]}
