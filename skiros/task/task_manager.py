@@ -1,7 +1,9 @@
 """The task manager (sequence part): run a task's skill tree over the skills of all managers.
 
 A :class:`TaskManager` holds a world model and one or more skill managers
-(:class:`~skiros.skill.SkillManager`, one per subsystem). It merges their skills into one
+(:class:`~skiros.skill.SkillManager`, one per subsystem, or proxies of skill managers in other
+processes: anything of the :class:`~skiros.task.skill_managers.SkillManagerHandle` protocol, whose
+skills then run over there, see :mod:`skiros.task.dispatched_step`). It merges their skills into one
 lookup, builds a task's tree with one :class:`~skiros.skill.TreeBuilder` (every skill runs
 with the context of the manager that offers it, on the task's clock), checks everything
 before anything runs, ticks the tree until it ends, and writes a trace of the run.
@@ -42,9 +44,11 @@ from skiros.skill.builder import SkillEntry, TreeError
 from skiros.skill.manager import SkillManager
 from skiros.skill.result import FailureKind, SkillResult, Status
 from skiros.skill.scope import Scope
+from skiros.task.dispatched_step import running_steps
 from skiros.task.run_control import RunControl
 from skiros.task.run_report import TaskProgress, TaskReport
 from skiros.task.simulators import build_simulation, offered_simulators
+from skiros.task.skill_managers import SkillManagerHandle
 from skiros.task.task_file import Task, load_task
 from skiros.task.task_tree import BuiltTask, TaskTreeBuilder, diagnose
 from skiros.task.trace import Listener, TraceRecorder
@@ -104,7 +108,7 @@ class TaskManager:
     def __init__(
         self,
         wm: WorldModel,
-        managers: Iterable[SkillManager] = (),
+        managers: Iterable[SkillManagerHandle] = (),
         *,
         seed: int | None = None,
         trace: str | Path | bool | None = None,
@@ -112,13 +116,14 @@ class TaskManager:
     ) -> None:
         self.wm = wm
         self.clock = clock
-        self.managers: list[SkillManager] = []
+        self.managers: list[SkillManagerHandle] = []
         self.seed = seed
         self.trace: str | Path | bool = True if trace is None else trace
         for manager in managers:
             self.add_manager(manager)
 
-    def add_manager(self, manager: SkillManager) -> None:
+    def add_manager(self, manager: SkillManagerHandle) -> None:
+        """Add a skill manager (of this process, or a proxy of one in another)."""
         if manager.wm is not self.wm:
             raise ValueError(f"skill manager '{manager.subsystem}' works on another world model")
         if any(m.subsystem == manager.subsystem for m in self.managers):
@@ -135,6 +140,8 @@ class TaskManager:
         pm: pluggy.PluginManager | None = None,
         on_plugin_error: Callable[[str, Exception], None] | None = None,
         wm: WorldModel | None = None,
+        managers: Callable[[WorldModel, str | None], Iterable[SkillManagerHandle]] | None = None,
+        clock: Clock | None = None,
         simulator: Callable[[WorldModel, Task], Simulation] | None = None,
     ) -> tuple[TaskManager, Task]:
         """Parse a task file, load its scene with the plugins' ontologies, and one skill manager
@@ -146,6 +153,9 @@ class TaskManager:
         told there, instead of failing the task (a task that uses one of its skills then fails
         as an unknown skill, saying why the plugin was left out).
         ``wm``: a world to run on instead of loading the file's scene (e.g. a remote one).
+        ``managers(wm, robot)``: the skill managers of the task's robot to use instead of loading
+        the plugins' skills here (proxies of managers in other processes, which have their own
+        devices: no simulation is built here); ``clock``: what every run then ticks on.
         ``simulator(wm, task)``: the simulation to run on instead of the one the file's
         ``simulation:`` section builds (e.g. one served by another process).
         """
@@ -158,6 +168,10 @@ class TaskManager:
         for reasoner in reasoners(pm):
             wm.add_reasoner(reasoner)
         robot = _check_robot(wm, task)
+        if managers is not None:
+            if simulator is not None:
+                raise TaskFileError("a task whose skills run on skill managers elsewhere has no simulation here")
+            return cls(wm, managers(wm, robot), seed=seed, trace=trace, clock=clock), task
         if task.simulation is None and simulator is None:
             manager = SkillManager(wm, task.subsystem, robot=robot, clock=make_clock(task.clock), rate_hz=task.rate)
             manager.load_plugins(pm, on_plugin_error)
@@ -365,15 +379,18 @@ class TaskManager:
         )
 
     # -- running ------------------------------------------------------------------------
-    def _trace_header(self, task: Task, seed: int | None, params: dict[str, Any]) -> dict[str, Any]:
-        """The fields of a run's ``task_start`` (see ``docs/tasks.md``)."""
+    def _trace_header(
+        self, task: Task, seed: int | None, params: dict[str, Any], clock: Clock | None = None
+    ) -> dict[str, Any]:
+        """The fields of a run's ``task_start`` (see ``docs/tasks.md``); ``clock``: what the run
+        ticks on (a wall clock of managers elsewhere says so)."""
         return {
             "task": task.name,
             "file": _display(task.path),
             "scene": _display(task.scene),
             "robot": task.robot,
             "seed": seed,
-            "clock": task.clock,
+            "clock": task.clock if clock is None or clock.simulated else "wall",
             "rate": task.rate,
             "skill_managers": [m.subsystem for m in self.managers],
             "simulation": self.simulation_info(),
@@ -440,7 +457,7 @@ class TaskManager:
         built = self.build(task, recorder=recorder, clock=clock)
         path = default_trace_path(task) if trace is True else (Path(trace) if trace else None)
         params = {k: built.scope.values.get(k) for k in task.params}
-        _open_trace(recorder, path, self._trace_header(task, seed, params), append_trace)
+        _open_trace(recorder, path, self._trace_header(task, seed, params, clock), append_trace)
         recorder.record_tree(built.root)
         feeds = [f.subscribe(recorder.observed) for f in self._feeds()]
         progress = TaskProgress(built, recorder)
@@ -450,7 +467,13 @@ class TaskManager:
         try:
             while True:
                 if control is not None:
-                    control.wait_while_paused()
+                    if control.paused:  # skills of other processes pause over there too
+                        elsewhere = running_steps(root)
+                        for step in elsewhere:
+                            step.pause()
+                        control.wait_while_paused()
+                        for step in elsewhere:
+                            step.resume()
                     reason = control.take_preempt()
                     if reason is not None:
                         root.stop(PtStatus.INVALID)
