@@ -267,10 +267,12 @@ def bench_remote(
 @app.command("fleet")
 def bench_fleet(
     json_out: JsonOption = None,
-    samples: Annotated[int, typer.Option(help="Dispatches timed.")] = 200,
-    ticks: Annotated[int, typer.Option(help="Ticks of the 100-node tree timed, each way.")] = 200,
-    kills: Annotated[int, typer.Option(help="Skill managers killed (and as many frozen) while a skill runs.")] = 5,
-    races: Annotated[int, typer.Option(help="Rounds of two robots racing for one part.")] = 5,
+    samples: Annotated[int, typer.Option(min=1, help="Dispatches timed.")] = 200,
+    ticks: Annotated[int, typer.Option(min=1, help="Ticks of the 100-node tree timed, each way.")] = 200,
+    kills: Annotated[
+        int, typer.Option(min=0, help="Skill managers killed (and as many frozen) while a skill runs.")
+    ] = 5,
+    races: Annotated[int, typer.Option(min=0, help="Rounds of two robots racing for one part.")] = 5,
 ) -> None:
     """Skill managers in their own processes over Zenoh on loopback: dispatch, tick overhead, loss, double claims."""
     with bad_input(OSError):

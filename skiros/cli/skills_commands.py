@@ -7,7 +7,7 @@ from typing import Annotated
 import typer
 from rich.markup import escape
 
-from skiros.cli.common import console
+from skiros.cli.common import console, positive
 from skiros.cli.task_commands import skills
 
 app = typer.Typer(invoke_without_command=True, help="The skills the plugins offer; serve a skill manager.")
@@ -39,12 +39,16 @@ def serve(
     sim: Annotated[
         str | None, typer.Option("--sim", help="The devices of a simulation served at zenoh://… (skiros sim serve).")
     ] = None,
-    rate: Annotated[float | None, typer.Option(help="Ticks per second (default: the task file's, else 50).")] = None,
+    rate: Annotated[
+        float | None, typer.Option(callback=positive, help="Ticks per second (default: the task file's, else 50).")
+    ] = None,
     lease: Annotated[
-        int, typer.Option(help="Zenoh lease in ms: a manager silent this long (a cut network) counts as lost.")
+        int, typer.Option(min=1, help="Zenoh lease in ms: a manager silent this long (a cut network) counts as lost.")
     ] = 800,
-    timeout: Annotated[float, typer.Option(help="Seconds every request to the world-model server may take.")] = 2.0,
-    seed: Annotated[int | None, typer.Option(help="Seed of a simulation built here.")] = None,
+    timeout: Annotated[
+        float, typer.Option(callback=positive, help="Seconds every request to the world-model server may take.")
+    ] = 2.0,
+    seed: Annotated[int | None, typer.Option(min=0, help="Seed of a simulation built here.")] = None,
 ) -> None:
     """Run a skill manager in this process and serve its skills to task managers over Zenoh, until Ctrl-C or
     SIGTERM (see docs/fleet.md). Prints one 'serving skills …' line when ready."""

@@ -113,7 +113,8 @@ def run(
         ),
     ] = False,
     discover_timeout: Annotated[
-        float, typer.Option(help="With --remote-skills: seconds to wait for the robot's skill managers.")
+        float,
+        typer.Option(callback=positive, help="With --remote-skills: seconds to wait for the robot's skill managers."),
     ] = 10.0,
     sim_url: Annotated[
         str | None,

@@ -70,7 +70,7 @@ class TaskTreeBuilder(TreeBuilder):
         skill name, for hints."""
         self.resolve, self.task = resolve, task
         #: plugin name -> why a skill manager left its skills out (named when a task uses an unknown skill)
-        self.left_out = {name: why for m in managers for name, why in m.left_out.items()}
+        self.left_out = {name: why for m in managers for name, why in getattr(m, "left_out", {}).items()}
         self.contexts = {m.subsystem: SkillContext(wm, clock, m.ctx.primitives, m.robot) for m in managers}
         self.dispatchers = {m.subsystem: m for m in managers if isinstance(m, DispatchingSkillManager)}
         default = SkillContext(wm, clock, None, managers[0].robot)
