@@ -17,11 +17,19 @@ import typer
 from rich.markup import escape
 
 from benchmarks.common import BenchError
-from skiros.cli.common import EXIT_BAD_INPUT, err_console, load_world
+from skiros.cli.common import EXIT_BAD_INPUT, err_console, load_world, new_output_file, output_folder
 
 app = typer.Typer(no_args_is_help=True, help="Benchmarks (compute time on this machine).")
+#: the scene of the kitting experiment (seed 002's lab, no parts known to the world model)
+KITTING_SCENE = "kitting_experiment.ttl"
 
-JsonOption = Annotated[Path | None, typer.Option("--json", help="Write {'metrics': {name: value}} here.")]
+JsonOption = Annotated[
+    Path | None,
+    typer.Option("--json", dir_okay=False, callback=new_output_file, help="Write {'metrics': {name: value}} here."),
+]
+PlotOption = Annotated[
+    Path | None, typer.Option("--plot", dir_okay=False, callback=new_output_file, help="Write the figure here (PNG).")
+]
 
 
 @contextmanager
@@ -50,7 +58,7 @@ def parse_ints(text: str, option: str) -> list[int]:
 
 @app.command("wm")
 def bench_wm(
-    json_out: Annotated[Path | None, typer.Option("--json", help="Write {'metrics': {name: seconds}} here.")] = None,
+    json_out: JsonOption = None,
     sizes: Annotated[str, typer.Option(help="Comma-separated world sizes (elements).")] = "1000,10000",
     repeats: Annotated[int, typer.Option(help="Timed repetitions per operation.")] = 200,
     baseline: Annotated[
@@ -75,9 +83,10 @@ def bench_bt(
     with bad_input():
         from benchmarks.bt import run_bt_bench
 
-        run_bt_bench(
-            parse_ints(sizes, "--sizes"), parse_ints(conditions, "--conditions"), repeats=repeats, json_out=json_out
-        )
+        leaves = parse_ints(sizes, "--sizes")
+        if not leaves:
+            raise BenchError("--sizes names no leaf count (give comma-separated numbers)")
+        run_bt_bench(leaves, parse_ints(conditions, "--conditions"), repeats=repeats, json_out=json_out)
 
 
 @app.command("motion")
@@ -87,9 +96,9 @@ def bench_motion(
     scene: Annotated[str, typer.Option(help="Scene file (or the name of a shipped scene).")] = "kitting_lab.ttl",
     robot: Annotated[str, typer.Option(help="Robot model: ur10 or panda.")] = "ur10",
     library_dir: Annotated[
-        Path, typer.Option("--library-dir", help="Folder of the stored trajectory libraries.")
+        Path, typer.Option("--library-dir", callback=output_folder, help="Folder of the stored trajectory libraries.")
     ] = Path("out/motion_library"),
-    seed: Annotated[int, typer.Option(help="Seed of the random targets.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the random targets.")] = 0,
 ) -> None:
     """Planning time per move from scratch (RRTConnect + toppra) vs the trajectory library + residual."""
     with bad_input(ValueError, FileNotFoundError):  # no arm in the scene, an unknown robot, a missing URDF
@@ -106,9 +115,9 @@ def bench_truss(
         int | None, typer.Option(help="Tests per situation (default: the paper's, 60 for 1 and 20 for the others).")
     ] = None,
     situations: Annotated[str, typer.Option(help="Comma-separated situations.")] = "1,2.1,2.2,2.3,3.1,3.2,3.3",
-    seed: Annotated[int, typer.Option(help="Seed of the drawn plants (test i uses seed·10000 + i).")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the drawn plants (test i uses seed·10000 + i).")] = 0,
     json_out: JsonOption = None,
-    plot: Annotated[Path | None, typer.Option("--plot", help="Write Fig. 9 (conclusions) as a PNG here.")] = None,
+    plot: PlotOption = None,
     gnn: Annotated[bool, typer.Option("--gnn/--no-gnn", help="Also run the global-nearest-neighbour baseline.")] = True,
     scene: Annotated[
         str, typer.Option(help="Prior-knowledge scene (a file, or a shipped scene): its plant type is drawn.")
@@ -185,20 +194,51 @@ def bench_planning(
 
 @app.command("kitting")
 def bench_kitting(
-    runs: Annotated[int, typer.Option(help="Runs, each a freshly randomized pallet.")] = 10,
-    scene: Annotated[str, typer.Option(help="Scene file (or the name of a shipped scene).")] = "kitting_experiment.ttl",
-    seed: Annotated[int, typer.Option(help="Seed of the first run (run k uses seed + k).")] = 0,
+    runs: Annotated[int, typer.Option(min=1, help="Runs, each a freshly randomized pallet.")] = 10,
+    scene: Annotated[str, typer.Option(help="Scene file (or the name of a shipped scene).")] = KITTING_SCENE,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the first run (run k uses seed + k).")] = 0,
     json_out: JsonOption = None,
-    plot: Annotated[Path | None, typer.Option("--plot", help="Write box plots of the four rows here (PNG).")] = None,
-    right_count: Annotated[int, typer.Option("--right", help="Right parts per pallet.")] = 10,
+    plot: PlotOption = None,
+    right_count: Annotated[int, typer.Option("--right", min=0, help="Right parts per pallet.")] = 10,
     peers: Annotated[bool, typer.Option("--peers/--no-peers", help="Also run the Open3D / ICP peers.")] = True,
+    task: Annotated[
+        Path | None,
+        typer.Option(
+            "--task", help="A task file whose scene and simulation: pallet_load: each run uses (your own parts)."
+        ),
+    ] = None,
+    load: Annotated[
+        list[str] | None,
+        typer.Option("--load", help="Right parts on each pallet, TEMPLATE=COUNT (repeat; replaces the default load)."),
+    ] = None,
+    wrong: Annotated[
+        list[str] | None, typer.Option("--wrong", help="Wrong parts on each pallet, TEMPLATE=COUNT (repeat).")
+    ] = None,
 ) -> None:
-    """Seed 002's kitting experiment (Fig. 7): clear pallets of right and wrong parts in the simulated lab."""
-    with bad_input(ValueError, FileNotFoundError):  # the task file of a run refused (its scene, the load)
-        from benchmarks.kitting import run_kitting_bench
+    """Seed 002's kitting experiment (Fig. 7): clear pallets of right and wrong parts in the simulated lab.
 
+    The parts of each pallet: ``--task FILE`` (its scene and ``simulation: pallet_load:``), or
+    ``--load``/``--wrong`` TEMPLATE=COUNT, else ``--right`` alternators and one of each wrong part."""
+    with bad_input(ValueError, FileNotFoundError):  # the task file of a run refused (its scene, the load)
+        from benchmarks.kitting import pallet_load_of, parse_load, run_kitting_bench
+
+        pallet = None
+        if task is not None:
+            task_scene, pallet = pallet_load_of(task)
+            scene = scene if scene != KITTING_SCENE else task_scene
+        if load or wrong:
+            pallet = parse_load(load or [], right=True, option="--load") + parse_load(
+                wrong or [], right=False, option="--wrong"
+            )
         run_kitting_bench(
-            runs=runs, scene=scene, seed=seed, json_out=json_out, plot=plot, right_count=right_count, peers=peers
+            runs=runs,
+            scene=scene,
+            seed=seed,
+            json_out=json_out,
+            plot=plot,
+            right_count=right_count,
+            peers=peers,
+            load=pallet,
         )
 
 
@@ -207,7 +247,7 @@ def bench_detection(
     json_out: JsonOption = None,
     frames: Annotated[int, typer.Option(help="Frames, each of a freshly loaded pallet.")] = 20,
     scene: Annotated[str, typer.Option(help="Scene file (or the name of a shipped scene).")] = "kitting_experiment.ttl",
-    seed: Annotated[int, typer.Option(help="Seed of the first pallet (frame k uses seed + k).")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the first pallet (frame k uses seed + k).")] = 0,
     right_count: Annotated[int, typer.Option("--right", help="Right parts per pallet.")] = 10,
     repeats: Annotated[int, typer.Option(help="Timed runs of each detector per frame.")] = 3,
     camera: Annotated[str, typer.Option(help="The workspace camera (its local name).")] = "camera_left",
@@ -266,10 +306,10 @@ def bench_twin(
 @app.command("remote")
 def bench_remote(
     json_out: JsonOption = None,
-    size: Annotated[int, typer.Option(help="Elements of the served world.")] = 10_000,
-    samples: Annotated[int, typer.Option(help="Timed asks per kind (tells: half as many).")] = 2000,
-    commits: Annotated[int, typer.Option(help="Commits timed to the replicas.")] = 300,
-    tells: Annotated[int, typer.Option(help="Tells per writer process.")] = 1000,
+    size: Annotated[int, typer.Option(min=1, help="Elements of the served world.")] = 10_000,
+    samples: Annotated[int, typer.Option(min=1, help="Timed asks per kind (tells: half as many).")] = 2000,
+    commits: Annotated[int, typer.Option(min=1, help="Commits timed to the replicas.")] = 300,
+    tells: Annotated[int, typer.Option(min=1, help="Tells per writer process.")] = 1000,
     kitting: Annotated[
         bool, typer.Option(help="Also run the kitting lab in one process and in three (minutes).")
     ] = True,
@@ -329,10 +369,12 @@ def bench_aimm(
 @app.command("fleet")
 def bench_fleet(
     json_out: JsonOption = None,
-    samples: Annotated[int, typer.Option(help="Dispatches timed.")] = 200,
-    ticks: Annotated[int, typer.Option(help="Ticks of the 100-node tree timed, each way.")] = 200,
-    kills: Annotated[int, typer.Option(help="Skill managers killed (and as many frozen) while a skill runs.")] = 5,
-    races: Annotated[int, typer.Option(help="Rounds of two robots racing for one part.")] = 5,
+    samples: Annotated[int, typer.Option(min=1, help="Dispatches timed.")] = 200,
+    ticks: Annotated[int, typer.Option(min=1, help="Ticks of the 100-node tree timed, each way.")] = 200,
+    kills: Annotated[
+        int, typer.Option(min=0, help="Skill managers killed (and as many frozen) while a skill runs.")
+    ] = 5,
+    races: Annotated[int, typer.Option(min=0, help="Rounds of two robots racing for one part.")] = 5,
 ) -> None:
     """Skill managers in their own processes over Zenoh on loopback: dispatch, tick overhead, loss, double claims."""
     with bad_input(OSError):

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 from rich.markup import escape
 
-from skiros.cli.common import EXIT_BAD_INPUT, console, err_console
+from skiros.cli.common import EXIT_BAD_INPUT, console, err_console, plugins
 
 if TYPE_CHECKING:  # the web server's modules load on first use, not with every command
     from skiros.monitor import Monitor
@@ -24,7 +24,7 @@ if TYPE_CHECKING:  # the web server's modules load on first use, not with every 
 
 LOOPBACK = "127.0.0.1"
 
-PortOption = Annotated[int, typer.Option("--port", help="The port to listen on (0: any free one).")]
+PortOption = Annotated[int, typer.Option("--port", min=0, max=65535, help="The port to listen on (0: any free one).")]
 PaceOption = Annotated[
     float | None,
     typer.Option("--pace", help="Hold a simulated clock to this many robot seconds per wall second (1: real time)."),
@@ -90,7 +90,7 @@ def monitor(
         raise _bad(f"--pace must be > 0, got {pace:g}")
     from skiros.monitor import Monitor
 
-    mon = Monitor(host=host, port=port, pace=pace)
+    mon = Monitor(host=host, port=port, pace=pace, pm=plugins())
     try:
         task = mon.load_task(task_file) if task_file is not None else None
         if trace is not None:
@@ -110,7 +110,7 @@ def run_monitor(tm: TaskManager, task: Task, port: int, pace: float | None) -> t
     """The monitor of ``skiros run --monitor``: serving, showing ``tm``'s run."""
     from skiros.monitor import Monitor
 
-    mon = Monitor(port=port, pace=pace)
+    mon = Monitor(port=port, pace=pace, pm=plugins())
     live = mon.attach(tm, task)
     _started(mon)
     return mon, live

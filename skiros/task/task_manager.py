@@ -138,6 +138,7 @@ class TaskManager:
         trace: str | Path | bool | None = None,
         *,
         pm: pluggy.PluginManager | None = None,
+        on_plugin_error: Callable[[str, Exception], None] | None = None,
         wm: WorldModel | None = None,
         managers: Callable[[WorldModel, str | None], Iterable[SkillManagerHandle]] | None = None,
         clock: Clock | None = None,
@@ -148,6 +149,9 @@ class TaskManager:
 
         The file is checked before anything is loaded; the tree is checked by :meth:`build`
         (which :meth:`run` calls first). ``pm`` is a plugin manager (default: the entry points).
+        ``on_plugin_error(plugin, exception)``: a plugin whose skills are refused is left out and
+        told there, instead of failing the task (a task that uses one of its skills then fails
+        as an unknown skill, saying why the plugin was left out).
         ``wm``: a world to run on instead of loading the file's scene (e.g. a remote one).
         ``managers(wm, robot)``: the skill managers of the task's robot to use instead of loading
         the plugins' skills here (proxies of managers in other processes, which have their own
@@ -170,16 +174,17 @@ class TaskManager:
             return cls(wm, managers(wm, robot), seed=seed, trace=trace, clock=clock), task
         if task.simulation is None and simulator is None:
             manager = SkillManager(wm, task.subsystem, robot=robot, clock=make_clock(task.clock), rate_hz=task.rate)
-            manager.load_plugins(pm)
+            manager.load_plugins(pm, on_plugin_error)
             return cls(wm, [manager], seed=seed, trace=trace), task
         sim = simulator(wm, task) if simulator is not None else build_simulation(wm, task, offered_simulators(pm), seed)
+        given = (task.simulation or {}).get("seed", seed)  # a seed asked for: primitives search reproducibly
         try:
-            primitives = PrimitiveManager(sim.devices)
+            primitives = PrimitiveManager(sim.devices, seed=None if given is None else int(given))
             primitives.load_plugins(pm)
             manager = SkillManager(
                 wm, task.subsystem, robot=robot, clock=sim.clock, rate_hz=task.rate, primitives=primitives
             )
-            manager.load_plugins(pm)
+            manager.load_plugins(pm, on_plugin_error)
         except BaseException:
             sim.close()
             raise
@@ -319,24 +324,25 @@ class TaskManager:
         that names unknown things raises :class:`~skiros.task.planning.goal.GoalError`."""
         from skiros.task.planning.executor import achieve
 
-        return achieve(
-            self,
-            goal,
-            task=task,
-            options=options,
-            observe=observe,
-            trace=self.trace if trace is None else trace,
-            **run_options,
-        )
+        trace = self.trace if trace is None else trace
+        if trace is True:  # one file for the whole run: every attempt goes into it
+            trace = default_trace_path(task or Task("goal"))
+        return achieve(self, goal, task=task, options=options, observe=observe, trace=trace, **run_options)
 
     def _planned(self, task: Task) -> Task:
         from skiros.task.planning.executor import plan_task
         from skiros.task.planning.planner import PlanStatus
 
-        _problem, result = self.plan(task)
+        problem, result = self.plan(task)
         if result.status is not PlanStatus.SOLVED:
             line, where = task.locate("goal")
-            raise TaskFileError(f"goal: no plan: {result.message}", _path(task), line, where)
+            why = ""
+            if result.status is PlanStatus.UNSOLVABLE and task.goal is not None:
+                from skiros.task.planning.diagnosis import explain_unreachable
+                from skiros.task.planning.goal import resolve_goal
+
+                why = f": {explain_unreachable(resolve_goal(task.goal, self.wm), problem.skills, self.wm)}"
+            raise TaskFileError(f"goal: no plan ({result.message}){why}", _path(task), line, where)
         return plan_task(task, result.steps, self.wm)
 
     def _run_goal(self, task: Task, **options: Any) -> TaskReport:
@@ -365,7 +371,7 @@ class TaskManager:
             sum(r.ticks for r in reports),
             sum(r.sim_seconds for r in reports),
             time.perf_counter() - wall0,
-            reports[-1].trace if reports else None,
+            handle.trace,
             options.get("seed", self.seed),
             reports[-1].params if reports else {},
             counts,
@@ -373,6 +379,46 @@ class TaskManager:
         )
 
     # -- running ------------------------------------------------------------------------
+    def _trace_header(
+        self, task: Task, seed: int | None, params: dict[str, Any], clock: Clock | None = None
+    ) -> dict[str, Any]:
+        """The fields of a run's ``task_start`` (see ``docs/tasks.md``); ``clock``: what the run
+        ticks on (a wall clock of managers elsewhere says so)."""
+        return {
+            "task": task.name,
+            "file": _display(task.path),
+            "scene": _display(task.scene),
+            "robot": task.robot,
+            "seed": seed,
+            "clock": task.clock if clock is None or clock.simulated else "wall",
+            "rate": task.rate,
+            "skill_managers": [m.subsystem for m in self.managers],
+            "simulation": self.simulation_info(),
+            "params": params,
+            **({"plan": task.plan} if task.plan is not None else {}),
+        }
+
+    def record(
+        self,
+        task: Task,
+        failure: SkillResult | None,
+        *,
+        seed: int | None = None,
+        trace: str | Path | bool | None = None,
+        on_event: Listener | None = None,
+        append_trace: bool = False,
+    ) -> Path | None:
+        """Write the trace of a task that ran nothing — a goal's attempt that found no plan
+        (``failure``) or found the goal already holding (None) — as a ``task_start`` and a
+        ``task_end``, to the trace file and to ``on_event``; returns the file (None: no file)."""
+        seed = self.seed if seed is None else seed
+        trace = self.trace if trace is None else trace
+        path = default_trace_path(task) if trace is True else (Path(trace) if trace else None)
+        recorder = TraceRecorder(self.wm, self.clock or make_clock(task.clock), on_event)
+        _open_trace(recorder, path, self._trace_header(task, seed, dict(task.params)), append_trace)
+        recorder.close(Status.FAILURE if failure is not None else Status.SUCCESS, failure, 0, {"params": task.params})
+        return path
+
     def run(
         self,
         task: Task,
@@ -383,6 +429,7 @@ class TaskManager:
         on_event: Listener | None = None,
         max_ticks: int | None = None,
         timeout: float | None = None,
+        append_trace: bool = False,
     ) -> TaskReport:
         """Build (checking everything), then tick the task's tree on its clock until it ends.
 
@@ -393,7 +440,8 @@ class TaskManager:
         Ctrl-C stops it the same way, and so does a preempt of :attr:`control` (which also
         pauses and resumes the loop). A bad task raises before anything runs or is written.
         A goal-state task runs :meth:`achieve` (plan, run, re-plan) and is summed up as one
-        report whose ``goal`` is the request's handle.
+        report whose ``goal`` is the request's handle, and its one trace holds every attempt.
+        ``append_trace`` adds this run to the end of the trace file (a goal's next attempt).
         """
         if task.tree is None:
             return self._run_goal(
@@ -408,26 +456,8 @@ class TaskManager:
             np.random.seed(seed)
         built = self.build(task, recorder=recorder, clock=clock)
         path = default_trace_path(task) if trace is True else (Path(trace) if trace else None)
-        try:
-            recorder.open(
-                path,
-                {
-                    "task": task.name,
-                    "file": _display(task.path),
-                    "scene": _display(task.scene),
-                    "robot": task.robot,
-                    "seed": seed,
-                    "clock": task.clock if clock.simulated else "wall",
-                    "rate": task.rate,
-                    "skill_managers": [m.subsystem for m in self.managers],
-                    "simulation": self.simulation_info(),
-                    "params": {k: built.scope.values.get(k) for k in task.params},
-                    **({"plan": task.plan} if task.plan is not None else {}),
-                },
-            )
-        except OSError as exc:
-            where = f": {exc.filename}" if exc.filename and str(exc.filename) != str(path) else ""
-            raise TaskFileError(f"cannot write the trace: {exc.strerror or exc}{where}", str(path)) from None
+        params = {k: built.scope.values.get(k) for k in task.params}
+        _open_trace(recorder, path, self._trace_header(task, seed, params, clock), append_trace)
         recorder.record_tree(built.root)
         feeds = [f.subscribe(recorder.observed) for f in self._feeds()]
         progress = TaskProgress(built, recorder)
@@ -505,6 +535,15 @@ class TaskManager:
             params,
             dict(recorder.counts),
         )
+
+
+def _open_trace(recorder: TraceRecorder, path: Path | None, header: dict[str, Any], append: bool) -> None:
+    """Open the trace file (a TaskFileError naming it when the system refuses)."""
+    try:
+        recorder.open(path, header, append=append)
+    except OSError as exc:
+        where = f": {exc.filename}" if exc.filename and str(exc.filename) != str(path) else ""
+        raise TaskFileError(f"cannot write the trace: {exc.strerror or exc}{where}", str(path)) from None
 
 
 def _failed(task: Task, message: str, kind: FailureKind = FailureKind.EXECUTION) -> SkillResult:

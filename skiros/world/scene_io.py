@@ -99,16 +99,48 @@ def _load_scene(
         line = parsed.subject_line_of(iri) or parsed.line_of(iri)
         raise ParseError(f"[{exc.check}] {exc.element}: {exc.reason}{hint}", parsed.path, line) from None
     _write_meta(wm)
+    wm.source = Path(parsed.path)
     return wm
+
+
+def _check_world(wm: WorldModel, parsed: ParsedFile, typed: bool, worlds: list[str]) -> None:
+    """A scene has elements, and exactly one of them is a ``skiros:World`` (the root of its tree):
+    ``typed`` says whether any element has a type, ``worlds`` are the ``skiros:World`` ones."""
+    if not typed:
+        raise ParseError(
+            "the scene is empty: it has no elements (a scene holds one skiros:World individual, the root of its "
+            "spatial tree, and the elements below it)",
+            parsed.path,
+            1,
+        )
+    worlds = sorted(set(worlds))
+    if not worlds:
+        raise ParseError(
+            "the scene has no skiros:World individual (a scene needs exactly one, the root of its spatial tree: "
+            ":world a owl:NamedIndividual, skiros:World .)",
+            parsed.path,
+            1,
+        )
+    if len(worlds) > 1:
+        second = worlds[1]
+        raise ParseError(
+            f"the scene has {len(worlds)} skiros:World individuals ({', '.join(wm.ns.compact(w) for w in worlds)}); "
+            "a scene has exactly one, the root of its spatial tree",
+            parsed.path,
+            parsed.subject_line_of(second) or parsed.line_of(second),
+        )
 
 
 def _scene_triples(wm: WorldModel, parsed: ParsedFile) -> Iterator[tuple[str, str, object]]:
     """Scene statements as (s, p, value), each checked against the ontology as it comes (what a
-    predicate is — a type, a relation or a data property of some datatype — is looked up once)."""
+    predicate is — a type, a relation or a data property of some datatype — is looked up once);
+    at the end, the scene's single ``skiros:World`` is checked."""
     onto, short = wm.ontology, wm.ns.compact
     header = parsed.ontology_iri
     named, literal = ox.NamedNode, ox.Literal
     kinds: dict[str, object] = {}  # predicate -> _TYPE, _RELATION or the data property's datatype (str)
+    is_world: dict[str, bool] = {}  # class -> whether it is skiros:World or below
+    typed, worlds = False, []
 
     def fail(message: str, iri: str) -> ParseError:
         return ParseError(message, parsed.path, parsed.line_of(iri))
@@ -140,6 +172,12 @@ def _scene_triples(wm: WorldModel, parsed: ParsedFile) -> Iterator[tuple[str, st
                 continue
             if not onto.is_class(cls):
                 raise fail(f"unknown class {short(cls)}{onto.suggest(cls)} for {short(s)}", cls)
+            typed = True
+            world = is_world.get(cls)
+            if world is None:
+                world = is_world[cls] = onto.is_subclass(cls, ns.WORLD)
+            if world:
+                worlds.append(s)
             yield s, p, cls
         elif kind is _RELATION:
             if type(o_term) is not named:
@@ -153,6 +191,7 @@ def _scene_triples(wm: WorldModel, parsed: ParsedFile) -> Iterator[tuple[str, st
             except ValueError as exc:
                 raise fail(f"{short(p)} of {short(s)}: {exc} (range {short(cast(str, kind))})", s) from None
             yield s, p, value
+    _check_world(wm, parsed, typed, worlds)
 
 
 _TYPE, _RELATION = object(), object()
@@ -172,16 +211,28 @@ def collector_paused() -> Iterator[None]:
             gc.enable()
 
 
-def scene_triples_for_saving(wm: WorldModel) -> list[ox.Triple]:
-    """Header, then each element's statements (types first), in a stable order."""
+def skill_registrations(wm: WorldModel) -> set[str]:
+    """The elements that register a skill (instances of ``skiros:Skill`` subclasses, which skill
+    managers add with ``robot skiros:hasSkill element`` when they load their skills)."""
+    return set(wm.instances_of(ns.SKIROS + "Skill"))
+
+
+def scene_triples_for_saving(wm: WorldModel, *, skills: bool = False) -> list[ox.Triple]:
+    """Header, then each element's statements (types first), in a stable order.
+
+    Skill registrations (:func:`skill_registrations`) and the relations to them are left out
+    unless ``skills``: they belong to the skill managers of a run, not to the scene — loading
+    the saved scene with skill managers registers them afresh."""
     header = list(wm.header) or _default_header(wm)
+    hidden = set() if skills else skill_registrations(wm)
     body = sorted(
-        wm.world_triples(),
+        (t for t in wm.world_triples() if term_value(t.subject) not in hidden and term_value(t.object) not in hidden),
         key=lambda t: (term_value(t.subject), t.predicate.value != ns.RDF_TYPE, t.predicate.value, str(t.object)),
     )
     declared = [
         ox.Triple(ox.NamedNode(e), ox.NamedNode(ns.RDF_TYPE), ox.NamedNode(ns.OWL_NAMED_INDIVIDUAL))
         for e in sorted(wm.elements())
+        if e not in hidden
     ]
     return header + declared + body
 
@@ -196,9 +247,9 @@ def _default_header(wm: WorldModel) -> list[ox.Triple]:
     return triples
 
 
-def save_scene(wm: WorldModel, path: str | os.PathLike[str]) -> None:
-    """Write ``wm`` as a Turtle scene file, atomically."""
-    triples = scene_triples_for_saving(wm)
+def save_scene(wm: WorldModel, path: str | os.PathLike[str], *, skills: bool = False) -> None:
+    """Write ``wm`` as a Turtle scene file, atomically (skill registrations only with ``skills``)."""
+    triples = scene_triples_for_saving(wm, skills=skills)
     used = "\n".join(str(t) for t in triples)
     prefixes = {p: iri for p, iri in wm.ns.prefixes.items() if f"<{iri}" in used}
     write_atomically(path, serialize_turtle(triples, prefixes))

@@ -16,10 +16,12 @@ from __future__ import annotations
 
 import itertools
 import logging
+import os
 import threading
 from collections.abc import Iterable, Iterator
 from contextlib import AbstractContextManager, contextmanager
 from itertools import chain
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
 import pyoxigraph as ox
@@ -89,6 +91,8 @@ class WorldModel:
         self.revision = 0
         #: statements about the scene file itself (its owl:Ontology header), kept for saving
         self.header: list[ox.Triple] = []
+        #: the scene file the world was loaded from (None: built in Python), for files it names
+        self.source: Path | None = None
         if self._durable:
             self._raw_store.replace_graph(ONTOLOGY_GRAPH, self.ontology.triples)
         else:
@@ -496,11 +500,12 @@ class WorldModel:
         """The world graph as RDF terms."""
         return (self._to_ox(t) for t in self._index.triples())
 
-    def save(self, path: str) -> None:
-        """Write the world as a Turtle scene (atomically: a crash leaves the old file)."""
+    def save(self, path: str | os.PathLike[str], *, skills: bool = False) -> None:
+        """Write the world as a Turtle scene (atomically: a crash leaves the old file). The skill
+        managers' registrations (``robot skiros:hasSkill`` elements) are left out unless ``skills``."""
         from skiros.world.scene_io import save_scene
 
-        save_scene(self, path)
+        save_scene(self, path, skills=skills)
 
     @classmethod
     def from_scene(
