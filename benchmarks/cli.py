@@ -128,16 +128,18 @@ def bench_truss(
     trusses: Annotated[
         int | None, typer.Option(help="Trusses of the drawn plant (must be the scene's count).", min=1)
     ] = None,
-    spacing: Annotated[float | None, typer.Option(help="Mean inter-truss distance of the drawn plant (m).")] = None,
+    spacing: Annotated[
+        float | None, typer.Option(help="Mean inter-truss distance of the drawn plant (m).", min=0.01)
+    ] = None,
     leaves: Annotated[int | None, typer.Option(help="Leaves above the leaf-removal level.", min=0)] = None,
     partial_leaves: Annotated[
         int | None, typer.Option(help="Trusses a leaf half hides (realistic level; default 2).", min=0)
     ] = None,
     neighbour_distance: Annotated[
-        float | None, typer.Option(help="In-row distance to the neighbour plants' stems (m; default 0.30).")
+        float | None, typer.Option(help="In-row distance to the neighbour plants' stems (m; default 0.30).", min=0.05)
     ] = None,
     peduncle: Annotated[
-        float | None, typer.Option(help="From the stem's axis to a truss's first tomato (m; default 0.035).")
+        float | None, typer.Option(help="From the stem's axis to a truss's first tomato (m; default 0.035).", min=0.0)
     ] = None,
     tomatoes: Annotated[str | None, typer.Option(help="Tomatoes per truss, LOW,HIGH (default 5,7).")] = None,
 ) -> None:
@@ -281,10 +283,15 @@ def bench_monitor(json_out: JsonOption = None) -> None:
 @app.command("twin")
 def bench_twin(
     json_out: JsonOption = None,
-    trials: Annotated[int, typer.Option(help="Trials per task, each a freshly drawn tabletop.")] = 24,
+    trials: Annotated[int, typer.Option(help="Trials per task, each a freshly drawn tabletop.", min=1)] = 24,
     tasks: Annotated[str, typer.Option(help="Comma-separated tasks: banana, stack, cup.")] = "banana,stack,cup",
-    seed: Annotated[int, typer.Option(help="Seed of the first trial (trial k uses seed + k).")] = 0,
-    plot: Annotated[Path | None, typer.Option("--plot", help="Write the failure stages as a bar plot (PNG).")] = None,
+    seed: Annotated[int, typer.Option(help="Seed of the first trial (trial k uses seed + k).", min=0)] = 0,
+    plot: Annotated[
+        Path | None,
+        typer.Option(
+            "--plot", dir_okay=False, callback=new_output_file, help="Write the failure stages as a bar plot (PNG)."
+        ),
+    ] = None,
     baselines: Annotated[
         bool, typer.Option("--baselines/--no-baselines", help="Also run no-sim and random on the same trials.")
     ] = True,
@@ -335,16 +342,19 @@ def bench_remote(
 def bench_aimm(
     json_out: JsonOption = None,
     rounds: Annotated[
-        int, typer.Option(help="Rounds of the mission (1 ≈ the paper's size: ≈ 200 moves, ≈ 340 nodes).")
+        int, typer.Option(help="Rounds of the mission (1 ≈ the paper's size: ≈ 200 moves, ≈ 340 nodes).", min=1)
     ] = 1,
-    seed: Annotated[int, typer.Option(help="Seed of the site, the truth and the noise.")] = 0,
+    seed: Annotated[int, typer.Option(help="Seed of the site, the truth and the noise.", min=0)] = 0,
     served: Annotated[
         bool, typer.Option("--served/--local", help="Run the mission against a served world (Zenoh) or in one process.")
     ] = True,
-    bad: Annotated[int, typer.Option(help="Bad tells sent to the server.")] = 1000,
-    checks: Annotated[int, typer.Option(help="Validity checks per motion-planner query.")] = 100,
+    bad: Annotated[int, typer.Option(help="Bad tells sent to the server.", min=0)] = 1000,
+    checks: Annotated[int, typer.Option(help="Validity checks per motion-planner query.", min=1)] = 100,
     log_out: Annotated[
-        Path | None, typer.Option("--log", help="Write the mission's call log (JSON lines) here.")
+        Path | None,
+        typer.Option(
+            "--log", dir_okay=False, callback=new_output_file, help="Write the mission's call log (JSON lines) here."
+        ),
     ] = None,
     camera: Annotated[
         str, typer.Option(help="Marker sightings: 'model' (noisy poses) or 'rendered' (PyBullet images, OpenCV aruco).")
@@ -386,14 +396,15 @@ def bench_fleet(
 @app.command("navigation")
 def bench_navigation(
     runs: Annotated[
-        int, typer.Option(help="Runs (scenarios), each command of Table 3's expansion at least once.")
+        int, typer.Option(help="Runs (scenarios), each command of Table 3's expansion at least once.", min=1)
     ] = 46,
-    seed: Annotated[int, typer.Option(help="Seed of the scenarios (test towns and start poses).")] = 0,
+    seed: Annotated[int, typer.Option(help="Seed of the scenarios (test towns and start poses).", min=0)] = 0,
     variants: Annotated[
         str, typer.Option(help="Comma-separated variants: ours, noprediction, labels, oracle.")
     ] = "ours,noprediction,labels,oracle",
     models: Annotated[
-        Path, typer.Option(help="Folder of the learned models (trained there first when missing).")
+        Path,
+        typer.Option(callback=output_folder, help="Folder of the learned models (trained there first when missing)."),
     ] = Path("out/navigation"),
     json_out: JsonOption = None,
     verbose: Annotated[bool, typer.Option("--verbose", help="Print every skill's end.")] = False,
@@ -413,11 +424,13 @@ def bench_navigation(
 
 
 def train_nav(
-    models: Annotated[Path, typer.Option(help="Folder to write the models to.")] = Path("out/navigation"),
+    models: Annotated[Path, typer.Option(callback=output_folder, help="Folder to write the models to.")] = Path(
+        "out/navigation"
+    ),
     towns: Annotated[int, typer.Option(help="Training towns rendered.", min=1, max=500)] = 6,
     images: Annotated[int, typer.Option(help="Camera images per training town.", min=2, max=200)] = 10,
     examples: Annotated[int, typer.Option(help="Labelled examples per spatial relation.", min=100)] = 3000,
-    seed: Annotated[int, typer.Option(help="Seed of the poses and examples.")] = 0,
+    seed: Annotated[int, typer.Option(help="Seed of the poses and examples.", min=0)] = 0,
 ) -> None:
     """Train the navigation models (scene classifier, spatial relations) on training towns only."""
     with bad_input(OSError):

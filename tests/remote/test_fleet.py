@@ -243,7 +243,10 @@ def test_two_robots_racing_for_the_last_part_never_both_get_it(
     loser = next(h for h in handles.values() if h.status is GoalStatus.UNREACHABLE)
     assert len(loser.attempts) == 2  # it planned again after its pick was refused
     refused = loser.attempts[0].failure
-    assert refused is not None and refused.kind is FailureKind.PRECONDITION and "reserv" in refused.message
+    # refused at its start: the part reserved by the other robot, or (when the other one's pick
+    # committed first, as a loaded machine may order them) no longer on the pallet
+    assert refused is not None and refused.kind is FailureKind.PRECONDITION
+    assert "reserv" in refused.message or "expected :pallet skiros:contain :alternator_1" in refused.message
     setup.sync()
     holders = [c for c in (":compartment_a", ":compartment_b") if setup.holds(c, "skiros:contain", ":alternator_1")]
     assert len(holders) == 1
