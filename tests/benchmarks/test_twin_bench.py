@@ -8,19 +8,20 @@ import json
 import pytest
 from typer.testing import CliRunner
 
-from skiros.cli import app
+from skiros.cli import app, main
 
 TWIN_ONE_TASK = {"twin_success_banana", "twin_success_banana_nosim", "twin_success_banana_random"}
 TWIN_COMMON = {"twin_checker_f1_banana", "twin_align_success", "twin_trial_s"}
 
 
-def test_bad_options_exit_2_without_a_traceback():
-    runner = CliRunner()
-    for args in (["--tasks", "juggle"], ["--trials", "0"]):
-        result = runner.invoke(app, ["bench", "twin", *args])
-        assert result.exit_code == 2, result.output
-        assert "Traceback" not in result.output
-        assert "error:" in result.output
+def test_bad_options_exit_2_without_a_traceback(capsys: pytest.CaptureFixture[str]) -> None:
+    for args in (["--tasks", "juggle"], ["--trials", "0"]):  # through the command's front door, as a user types it
+        with pytest.raises(SystemExit) as exited:
+            main(["bench", "twin", *args])
+        out, err = capsys.readouterr()
+        assert exited.value.code == 2, out + err
+        assert "Traceback" not in out + err
+        assert "error:" in err
 
 
 @pytest.mark.slow
