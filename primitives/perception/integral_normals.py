@@ -1,17 +1,19 @@
-"""Surface normals of an organized cloud from integral images (summed-area tables), vectorized numpy.
+"""Surface normals of an organized cloud from box sums over image windows, vectorized numpy.
 
 The normal of pixel (v, u) is the cross product of two average 3D gradients (the
 "AVERAGE_3D_GRADIENT" method of Holz et al. and PCL's ``IntegralImageNormalEstimation``):
 the horizontal gradient is the mean 3D point of the half-window right of the pixel minus the
 mean of the half-window left of it, the vertical one the mean below minus the mean above.
-Every mean comes from integral images, so the cost does not depend on the window size: a
-handful of whole-image array operations.
+Every mean is a box sum over a (half-)window, taken separably: sums down the columns over the
+window's rows, then along the rows over the half-window's columns (and the other way round for
+the vertical gradient) — a handful of whole-image array operations.
 
-The summed-area tables are built separably — prefix sums down the columns give the sums over
-the window's rows, prefix sums of those along the rows give the box sums — which is the same
-table arithmetic as the 2D table but keeps every running sum short (one image line), so float32
-is exact to a few micrometres (a 2D float32 table over 10⁵ points of ~1.5 m would lose
-millimetres) and the work stays in contiguous float32 lines.
+The box sums add the window's shifted image lines directly (``window`` − 1 additions down the
+columns, ``window // 2`` − 1 along the rows) instead of differencing running sums (a summed-area
+table): for the small windows used (5–15 px) that is fewer passes than numpy's ``cumsum``,
+which is a slow sequential scan (≈ 3.6 ns per element, measured: 0.37 ms per table at 160 × 120,
+four tables per frame), and every sum adds only ``window`` terms of the centred cloud, so float32
+is exact to well under a micrometre — more precise than differencing table entries.
 
 Undefined normals are NaN: pixels without depth, half-windows with fewer than half their
 pixels valid, and windows that hold a depth discontinuity (a neighbour step larger than
@@ -27,14 +29,18 @@ from __future__ import annotations
 import numpy as np
 
 
-def _prefix(a: np.ndarray, axis: int) -> np.ndarray:
-    """Prefix sums along ``axis`` with a leading zero (length + 1), float32."""
-    shape = list(a.shape)
-    shape[axis] += 1
-    out = np.zeros(shape, dtype=np.float32)
-    idx = [slice(None)] * a.ndim
-    idx[axis] = slice(1, None)
-    np.cumsum(a, axis=axis, out=out[tuple(idx)])
+def _line_sum(a: np.ndarray, axis: int, start: int, count: int, length: int) -> np.ndarray:
+    """Sum of ``count`` consecutive slices of ``a`` along ``axis``: out[i] = Σₖ a[start + i + k]
+    for i < ``length``, k < ``count`` (float32, a new array)."""
+
+    def part(k: int) -> np.ndarray:
+        idx = [slice(None)] * a.ndim
+        idx[axis] = slice(start + k, start + k + length)
+        return a[tuple(idx)]
+
+    out = part(0).copy()
+    for k in range(1, count):
+        out += part(k)
     return out
 
 
@@ -66,9 +72,13 @@ def integral_image_normals(cloud: np.ndarray, *, window: int = 7, max_depth_chan
     valid = np.isfinite(inner[:3]).all(axis=0)
     # centred on the mean point: means shift by a constant that the gradients cancel, and the
     # running sums stay small (float32 precision)
-    centre = inner[:3][:, valid].mean(axis=1, keepdims=True) if valid.any() else np.zeros((3, 1), np.float32)
+    centre = (
+        np.ascontiguousarray(pts[valid].T, dtype=np.float32).mean(axis=1, keepdims=True)
+        if valid.any()
+        else np.zeros((3, 1), np.float32)
+    )
     inner[:3] -= centre[:, :, None]
-    inner[:3][:, ~valid] = 0.0
+    np.copyto(inner[:3], np.float32(0.0), where=~valid)
     inner[3] = valid
     z = np.where(valid, pts[..., 2], np.float32(np.nan)).astype(np.float32, copy=False)
     with np.errstate(invalid="ignore"):
@@ -81,19 +91,15 @@ def integral_image_normals(cloud: np.ndarray, *, window: int = 7, max_depth_chan
     jump[1:] += step_v
     jump[:-1] += step_v
 
-    # rows of the window summed (prefix down the columns), then half-windows left / right
-    rows = _prefix(chans, 1)
-    vsum = rows[:, 2 * r + 1 : 2 * r + 1 + h] - rows[:, :h]  # (5, h, w + 2r)
-    cols = _prefix(vsum, 2)
-    right = cols[:4, :, 2 * r + 1 : 2 * r + 1 + w] - cols[:4, :, r + 1 : r + 1 + w]
-    left = cols[:4, :, r : r + w] - cols[:4, :, :w]
-    edges = cols[4, :, 2 * r + 1 : 2 * r + 1 + w] - cols[4, :, :w]
-    # columns of the window summed (prefix along the rows), then half-windows above / below
-    cols = _prefix(chans[:4], 2)
-    hsum = cols[:, :, 2 * r + 1 : 2 * r + 1 + w] - cols[:, :, :w]  # (4, h + 2r, w)
-    rows = _prefix(hsum, 1)
-    below = rows[:, 2 * r + 1 : 2 * r + 1 + h] - rows[:, r + 1 : r + 1 + h]
-    above = rows[:, r : r + h] - rows[:, :h]
+    # rows of the window summed (down the columns), then half-windows left / right
+    vsum = _line_sum(chans, 1, 0, window, h)  # (5, h, w + 2r)
+    right = _line_sum(vsum[:4], 2, r + 1, r, w)
+    left = _line_sum(vsum[:4], 2, 0, r, w)
+    edges = _line_sum(vsum[4], 1, 0, window, w)
+    # columns of the window summed (along the rows), then half-windows above / below
+    hsum = _line_sum(chans[:4], 2, 0, window, w)  # (4, h + 2r, w)
+    below = _line_sum(hsum, 1, r + 1, r, h)
+    above = _line_sum(hsum, 1, 0, r, h)
 
     half = np.float32(0.5 * window * r)
     ok = valid & (edges < 0.5)
@@ -113,6 +119,6 @@ def integral_image_normals(cloud: np.ndarray, *, window: int = 7, max_depth_chan
         scale = np.where(ok, 1.0 / norm, np.float32(np.nan)).astype(np.float32)
         # orient towards the camera at the origin of the optical frame: n · p < 0
         facing = n[..., 0] * pts[..., 0] + n[..., 1] * pts[..., 1] + n[..., 2] * pts[..., 2]
-    scale[facing > 0] *= -1.0
+    np.negative(scale, out=scale, where=facing > 0)
     n *= scale[..., None]
     return n

@@ -297,15 +297,18 @@ def make_candidates(
     big = sizes >= min_points
     if not big.any():
         return ()
-    pts = np.asarray(world, dtype=np.float64)[idx]
-    loc = np.c_[local_xy[idx], heights[idx]].astype(np.float64)
+    # np.take gathers rows 3-4× faster than fancy indexing; no np.c_ (it copies twice)
+    pts = np.take(world, idx, axis=0).astype(np.float64, copy=False)
+    loc = np.empty((len(idx), 3))
+    loc[:, :2] = np.take(local_xy, idx, axis=0)
+    loc[:, 2] = np.take(heights, idx)
     centroids = np.add.reduceat(pts, starts, axis=0)[big] / sizes[big, None]
     hi, lo = np.maximum.reduceat(loc, starts, axis=0)[big], np.minimum.reduceat(loc, starts, axis=0)[big]
     centres_xy = (hi[:, :2] + lo[:, :2]) / 2 @ rect.axes() + np.asarray(rect.centre)
     base = -(plane.offset + centres_xy @ plane.normal[:2]) / plane.normal[2]
     centres = np.c_[centres_xy, base + hi[:, 2] / 2]
     dist = np.hypot(*(centroids[:, :2] - np.asarray(rect.centre)).T)
-    pix = pixels[idx]
+    pix = np.take(pixels, idx, axis=0)
     out = [
         PartCandidate(centroids[i], pts[a : a + n], pix[a : a + n], hi[i] - lo[i], float(dist[i]), centres[i])
         for i, (a, n) in enumerate(zip(starts[big], sizes[big], strict=True))
@@ -568,13 +571,20 @@ def detect_parts(
         above = (height >= params.min_height) & (height <= params.max_height)
     flat = np.flatnonzero(above)
     rr, cc = np.divmod(flat, above.shape[1])
-    z = dz.reshape(-1)[flat]
-    pts = np.c_[xt[cc] * z, yt[rr] * z, z] @ rot.T + trans
+    z = np.take(dz.reshape(-1), flat)
+    cam = np.empty((len(flat), 3), dtype=np.float32)
+    np.multiply(np.take(xt, cc), z, out=cam[:, 0])
+    np.multiply(np.take(yt, rr), z, out=cam[:, 1])
+    cam[:, 2] = z
+    pts = cam @ rot.T + trans
     local = inner.local(pts)
     half = (inner.size[0] / 2, inner.size[1] / 2)
-    ok = (np.abs(local[:, 0]) <= half[0]) & (np.abs(local[:, 1]) <= half[1])
-    pts, local, heights = pts[ok], local[ok], height.reshape(-1)[flat[ok]]
-    pixels = np.c_[u0 + cc[ok] * cs, v0 + rr[ok] * cs]
+    ok = np.flatnonzero((np.abs(local[:, 0]) <= half[0]) & (np.abs(local[:, 1]) <= half[1]))
+    pts, local = np.take(pts, ok, axis=0), np.take(local, ok, axis=0)
+    heights = np.take(height.reshape(-1), np.take(flat, ok))
+    pixels = np.empty((len(ok), 2), dtype=np.intp)
+    pixels[:, 0] = np.take(cc, ok) * cs + u0
+    pixels[:, 1] = np.take(rr, ok) * cs + v0
     timings["above"] = time.perf_counter() - t
 
     t = time.perf_counter()
