@@ -37,6 +37,15 @@ def pixel_rays(intrinsics: CameraIntrinsics) -> np.ndarray:
     return rays
 
 
+@lru_cache(maxsize=32)
+def subsampled_rays(intrinsics: CameraIntrinsics, step: int) -> np.ndarray:
+    """The rays of every ``step``-th row and column, contiguous (read-only, cached): a strided
+    view of :func:`pixel_rays` costs 2–3× more per multiplication by a subsampled depth image."""
+    rays = np.ascontiguousarray(pixel_rays(intrinsics)[::step, ::step])
+    rays.setflags(write=False)
+    return rays
+
+
 def depth_to_cloud(depth: np.ndarray, intrinsics: CameraIntrinsics) -> np.ndarray:
     """The organized cloud (H, W, 3) float32 in the optical frame of a metric depth image;
     pixels without depth (NaN, ≤ 0 or infinite) are NaN."""

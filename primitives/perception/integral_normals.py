@@ -72,13 +72,10 @@ def integral_image_normals(cloud: np.ndarray, *, window: int = 7, max_depth_chan
     valid = np.isfinite(inner[:3]).all(axis=0)
     # centred on the mean point: means shift by a constant that the gradients cancel, and the
     # running sums stay small (float32 precision)
-    centre = (
-        np.ascontiguousarray(pts[valid].T, dtype=np.float32).mean(axis=1, keepdims=True)
-        if valid.any()
-        else np.zeros((3, 1), np.float32)
-    )
-    inner[:3] -= centre[:, :, None]
     np.copyto(inner[:3], np.float32(0.0), where=~valid)
+    count = np.count_nonzero(valid)
+    centre = inner[:3].sum(axis=(1, 2), dtype=np.float64) / max(count, 1)
+    inner[:3] -= centre.astype(np.float32)[:, None, None] * valid  # invalid pixels stay 0
     inner[3] = valid
     z = np.where(valid, pts[..., 2], np.float32(np.nan)).astype(np.float32, copy=False)
     with np.errstate(invalid="ignore"):
@@ -119,6 +116,6 @@ def integral_image_normals(cloud: np.ndarray, *, window: int = 7, max_depth_chan
         scale = np.where(ok, 1.0 / norm, np.float32(np.nan)).astype(np.float32)
         # orient towards the camera at the origin of the optical frame: n · p < 0
         facing = n[..., 0] * pts[..., 0] + n[..., 1] * pts[..., 1] + n[..., 2] * pts[..., 2]
-    np.negative(scale, out=scale, where=facing > 0)
+    scale = np.where(facing > 0, -scale, scale)
     n *= scale[..., None]
     return n

@@ -51,7 +51,7 @@ import numpy as np
 from scipy import ndimage
 from scipy.spatial import ConvexHull, QhullError
 
-from primitives.perception.clouds import pixel_rays
+from primitives.perception.clouds import subsampled_rays
 from primitives.perception.integral_normals import integral_image_normals
 from primitives.perception.planes import Plane
 from skiros.device.interfaces import CameraIntrinsics
@@ -388,8 +388,9 @@ def check_depth(depth: np.ndarray, intrinsics: CameraIntrinsics, where: str) -> 
     d = d.astype(np.float32, copy=False)
     # NaN already means no return; zeros (many drivers' "no return") and infinities become NaN —
     # two cheap scans, and a copy only when there is something to replace
-    with np.errstate(invalid="ignore"):
-        if (d <= 0).any() or np.isinf(d).any():
+    # (fmin / fmax skip NaN: one vectorized reduction each)
+    if d.size and (np.fmin.reduce(d, axis=None) <= 0 or np.fmax.reduce(d, axis=None) == np.inf):
+        with np.errstate(invalid="ignore"):
             d = np.where((d > 0) & np.isfinite(d), d, np.float32(np.nan))
     return d
 
@@ -420,6 +421,28 @@ def _image_box(
     return v0, v1, u0, u1
 
 
+def _affine_of_rays(
+    affine: tuple[np.ndarray, np.ndarray],
+    xt: np.ndarray,
+    yt: np.ndarray,
+    cols: np.ndarray,
+    rows: np.ndarray,
+    z: np.ndarray,
+) -> np.ndarray:
+    """``A · (z · ray) + b`` (N, len(b)) float64 for the pixels (``cols``, ``rows``) of depth ``z``,
+    whose rays are (``xt[col]``, ``yt[row]``, 1): per output coordinate a column term and a row
+    term gathered, added, scaled by z — linear in N with no per-point matrix product."""
+    a, b = np.asarray(affine[0], dtype=np.float64), np.asarray(affine[1], dtype=np.float64)
+    out = np.empty((len(z), len(b)))
+    for i in range(len(b)):
+        col_term = np.take(a[i, 0] * xt.astype(np.float64) + a[i, 2], cols)
+        col_term += np.take(a[i, 1] * yt.astype(np.float64), rows)
+        col_term *= z
+        col_term += b[i]
+        out[:, i] = col_term
+    return out
+
+
 def support_plane(
     depth: np.ndarray,
     intrinsics: CameraIntrinsics,
@@ -433,7 +456,7 @@ def support_plane(
     t = time.perf_counter()
     s = params.normal_step
     k = intrinsics
-    cloud = pixel_rays(k)[::s, ::s] * depth[::s, ::s, None]
+    cloud = subsampled_rays(k, s) * depth[::s, ::s, None]
     timings["cloud"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -556,7 +579,6 @@ def detect_parts(
     v0, v1, u0, u1 = _image_box(inner, plane, params.max_height, camera_pose, k)
     cs = params.cluster_step
     m = camera_pose.as_matrix()
-    rot, trans = m[:3, :3].astype(np.float32), m[:3, 3].astype(np.float32)
     # a pixel's ray is (x̃(u), ỹ(v), 1): its height above the plane is z · (n·ray) + offset, and
     # n·ray is a row term plus a column term, so the height image costs three array operations
     xt = ((np.arange(u0, u1, cs, dtype=np.float32) - np.float32(k.cx)) / np.float32(k.fx)).astype(np.float32)
@@ -571,20 +593,21 @@ def detect_parts(
         above = (height >= params.min_height) & (height <= params.max_height)
     flat = np.flatnonzero(above)
     rr, cc = np.divmod(flat, above.shape[1])
-    z = np.take(dz.reshape(-1), flat)
-    cam = np.empty((len(flat), 3), dtype=np.float32)
-    np.multiply(np.take(xt, cc), z, out=cam[:, 0])
-    np.multiply(np.take(yt, rr), z, out=cam[:, 1])
-    cam[:, 2] = z
-    pts = cam @ rot.T + trans
-    local = inner.local(pts)
+    z = np.take(dz.reshape(-1), flat).astype(np.float64)
+    # the same separability for every affine function of the camera point z · ray: its value is
+    # z · (column term + row term) + constant, so the rectangle coordinates and the world point of
+    # the selected pixels cost a few gathers each, not 3 × 3 matrix products per point
     half = (inner.size[0] / 2, inner.size[1] / 2)
+    axes = inner.axes()
+    to_local = axes @ m[:2, :3], axes @ (m[:2, 3] - np.asarray(inner.centre))
+    local = _affine_of_rays(to_local, xt, yt, cc, rr, z)
     ok = np.flatnonzero((np.abs(local[:, 0]) <= half[0]) & (np.abs(local[:, 1]) <= half[1]))
-    pts, local = np.take(pts, ok, axis=0), np.take(local, ok, axis=0)
+    local, z, rr, cc = np.take(local, ok, axis=0), np.take(z, ok), np.take(rr, ok), np.take(cc, ok)
+    pts = _affine_of_rays((m[:3, :3], m[:3, 3]), xt, yt, cc, rr, z)
     heights = np.take(height.reshape(-1), np.take(flat, ok))
     pixels = np.empty((len(ok), 2), dtype=np.intp)
-    pixels[:, 0] = np.take(cc, ok) * cs + u0
-    pixels[:, 1] = np.take(rr, ok) * cs + v0
+    pixels[:, 0] = cc * cs + u0
+    pixels[:, 1] = rr * cs + v0
     timings["above"] = time.perf_counter() - t
 
     t = time.perf_counter()
