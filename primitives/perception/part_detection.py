@@ -467,12 +467,13 @@ def support_plane(
     m = camera_pose.as_matrix()
     rot, trans = m[:3, :3].astype(np.float32), m[:3, 3].astype(np.float32)
     up_cam = rot[2]  # world z in the camera frame (R^T e_z)
+    # the subsampled cloud in the world and in the region once, for the plane and the support
+    world_all = cloud.reshape(-1, 3) @ rot.T + trans
     with np.errstate(invalid="ignore"):
-        horizontal = normals @ up_cam >= math.cos(params.normal_angle)
+        inside_all = in_region(region, world_all)
+        horizontal = (normals.reshape(-1, 3) @ up_cam >= math.cos(params.normal_angle)) & inside_all
     idx = np.flatnonzero(horizontal)
-    world = cloud.reshape(-1, 3)[idx] @ rot.T + trans
-    inside = in_region(region, world)
-    idx, world = idx[inside], world[inside]
+    world = np.take(world_all, idx, axis=0)
     if len(idx) < params.min_plane_points:
         return (
             f"no horizontal surface in the expected pallet region: {len(idx)} gravity-aligned points "
@@ -505,16 +506,9 @@ def support_plane(
 
     # support surface: every point within the band, inside the region, largest image component
     t = time.perf_counter()
-    normal_cam = (plane.normal.astype(np.float32) @ rot).astype(np.float32)
-    offset_cam = np.float32(plane.offset + float(plane.normal @ m[:3, 3]))
     with np.errstate(invalid="ignore"):
-        band_mask = np.abs(cloud @ normal_cam + offset_cam) <= params.plane_distance
-    cand = np.flatnonzero(band_mask)
-    cand_world = cloud.reshape(-1, 3)[cand] @ rot.T + trans
-    keep = in_region(region, cand_world)
-    support = np.zeros(band_mask.size, dtype=bool)
-    support[cand[keep]] = True
-    support = support.reshape(band_mask.shape)
+        band = np.abs(world_all @ plane.normal.astype(np.float32) + np.float32(plane.offset)) <= params.plane_distance
+    support = (band & inside_all).reshape(cloud.shape[:2])
     labels, count = ndimage.label(support, structure=_EIGHT)
     if count == 0:
         return "the support plane has no points inside the expected pallet region"
