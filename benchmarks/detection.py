@@ -53,6 +53,8 @@ PAPER = (0.0263, 0.0103, 0.0152, 0.0385, "120 / 120")
 #: the goals of the kitting issue: median time on one core, speed-up over the Open3D peer
 GOAL_MEDIAN_S = 0.015
 GOAL_SPEEDUP = 3.0
+#: the next bar (performance issue 20): median on one core
+GOAL_NEXT_MEDIAN_S = 0.005
 
 Detector = Callable[[np.ndarray, CameraIntrinsics, Pose, PalletRegion, DetectionParams], PartDetection]
 
@@ -354,6 +356,8 @@ def run_detection_command(
     console.print(t)
     console.print(
         f"goal: median ≤ {GOAL_MEDIAN_S * 1e3:g} ms: {verdict(m['detect_median_s'] <= GOAL_MEDIAN_S, 'met', 'missed')}"
+        f"; next bar ≤ {GOAL_NEXT_MEDIAN_S * 1e3:g} ms: "
+        f"{verdict(m['detect_median_s'] <= GOAL_NEXT_MEDIAN_S, 'met', 'missed')}"
         + (
             f"; ≥ {GOAL_SPEEDUP:g}× faster than Open3D: ×{m['detect_speedup']:.1f} wall, "
             f"×{m['detect_cpu_speedup']:.1f} CPU: {verdict(m['detect_speedup'] >= GOAL_SPEEDUP, 'met', 'missed')}"
