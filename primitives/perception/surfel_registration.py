@@ -231,9 +231,13 @@ def associate(
     if len(si) == 0:
         empty = np.zeros((0, 3))
         return Associations(si, mj, np.zeros(0), empty, np.zeros((0, 3, 3)), empty, -math.inf, 0)
-    predicted = model.mean[mj] @ rot.T + t
-    residual = scene.mean[si] - predicted
-    cov = scene.cov[si] + rot @ model.cov[mj] @ rot.T + sigma2 * np.eye(3)
+    predicted = np.take(model.mean, mj, axis=0) @ rot.T + t
+    residual = np.take(scene.mean, si, axis=0) - predicted
+    # R C Rᵀ of every pair at once: vec(R C Rᵀ) = (R ⊗ R) vec(C), one (N, 9) × (9, 9) product
+    # instead of two stacked 3 × 3 matmuls (numpy loops over the stack)
+    rotated = (np.take(model.cov, mj, axis=0).reshape(-1, 9) @ np.kron(rot, rot).T).reshape(-1, 3, 3)
+    cov = np.take(scene.cov, si, axis=0) + rotated
+    cov[:, [0, 1, 2], [0, 1, 2]] += sigma2
     info, logdet = inverse_and_logdet(cov)
     maha = np.einsum("ni,nij,nj->n", residual, info, residual)
     logp = -0.5 * (maha + logdet + 3.0 * _LOG_2PI)
@@ -254,7 +258,8 @@ def associate(
     weight = expd / norm[si]
     total = np.where(has, top_safe + np.log(np.where(has, norm, 1.0)), 0.0)
     # surfels without any candidate count at the outlier level of the typical pair
-    total[~has] = float(np.median(logp_out))
+    if not has.all():  # (the median only when some surfel has no candidate: same result, less work)
+        total[~has] = float(np.median(logp_out))
     inlier_mass = np.zeros((n, k))
     inlier_mass[si, col] = weight
     matched = int(np.count_nonzero(inlier_mass.sum(axis=1) > 0.5))
