@@ -234,12 +234,17 @@ def associate(
     predicted = np.take(model.mean, mj, axis=0) @ rot.T + t
     residual = np.take(scene.mean, si, axis=0) - predicted
     # R C Rᵀ of every pair at once: vec(R C Rᵀ) = (R ⊗ R) vec(C), one (N, 9) × (9, 9) product
-    # instead of two stacked 3 × 3 matmuls (numpy loops over the stack)
-    rotated = (np.take(model.cov, mj, axis=0).reshape(-1, 9) @ np.kron(rot, rot).T).reshape(-1, 3, 3)
+    # instead of two stacked 3 × 3 matmuls (numpy loops over the stack); over the model's surfels
+    # when it has fewer than there are pairs
+    kron = np.kron(rot, rot).T
+    if len(model) < len(mj):
+        rotated = np.take((model.cov.reshape(-1, 9) @ kron).reshape(-1, 3, 3), mj, axis=0)
+    else:
+        rotated = (np.take(model.cov, mj, axis=0).reshape(-1, 9) @ kron).reshape(-1, 3, 3)
     cov = np.take(scene.cov, si, axis=0) + rotated
     cov[:, [0, 1, 2], [0, 1, 2]] += sigma2
     info, logdet = inverse_and_logdet(cov)
-    maha = np.einsum("ni,nij,nj->n", residual, info, residual)
+    maha = np.einsum("ni,ni->n", np.einsum("nij,nj->ni", info, residual), residual)
     logp = -0.5 * (maha + logdet + 3.0 * _LOG_2PI)
     # outlier term per scene surfel: the density at outlier_sigma with the pair's covariance
     # (the most permissive of the surfel's pairs)
