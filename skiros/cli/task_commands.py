@@ -8,6 +8,7 @@ Bad input (a task file, scene or skill description that is wrong) raises a
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import re
 import time
 from collections.abc import Callable, Sequence
@@ -21,10 +22,17 @@ from rich.markup import escape
 from rich.padding import Padding
 from rich.table import Table
 
-from skiros.cli.common import console, load_world
+from skiros.cli.common import (
+    console,
+    load_world,
+    new_output_file,
+    plugin_left_out,
+    plugins,
+    positive,
+)
 from skiros.cli.trace_view import counts_text, plan_lines, render_trace, skill_line, task_header
-from skiros.plugins import ontology_dirs, ontology_files, plugin_manager
-from skiros.skill import SkillEntry, SkillManager
+from skiros.plugins import contributions, ontology_dirs, ontology_files
+from skiros.skill import SkillDescriptionError, SkillEntry, SkillManager
 from skiros.skill.conditions import Condition
 from skiros.task import BuiltTask, Task, TaskFileError, TaskManager, TaskProgress, TaskReport, read_trace
 from skiros.world import Ontology, OntologyCatalog, WorldModel
@@ -51,19 +59,46 @@ def _value(wm: WorldModel, value: Any) -> str:
     return wm.ns.compact(value) if isinstance(value, str) and "://" in value else repr(value)
 
 
+def task_manager(path: Path, **options: Any) -> tuple[TaskManager, Task]:
+    """:meth:`~skiros.task.task_manager.TaskManager.from_task_file` with the commands' plugins: a
+    broken plugin that the task does not use is a warning (``options``: ``seed``, ``trace``,
+    ``wm``, ``simulator``)."""
+    return TaskManager.from_task_file(path, pm=plugins(), on_plugin_error=plugin_left_out, **options)
+
+
 # -- skiros run ---------------------------------------------------------------------------------
 def run(
     task_file: TaskFileArg,
-    seed: Annotated[int | None, typer.Option("--seed", help="Seed Python's and numpy's random generators.")] = None,
+    seed: Annotated[
+        int | None, typer.Option("--seed", min=0, help="Seed Python's and numpy's random generators.")
+    ] = None,
     trace: Annotated[
-        Path | None, typer.Option("--trace", help="Where to write the trace (default: out/traces/<task>-<time>.jsonl).")
+        Path | None,
+        typer.Option(
+            "--trace",
+            dir_okay=False,
+            callback=new_output_file,
+            help="Where to write the trace (default: out/traces/<task>-<time>.jsonl).",
+        ),
+    ] = None,
+    save: Annotated[
+        Path | None,
+        typer.Option(
+            "--save",
+            dir_okay=False,
+            callback=new_output_file,
+            help="Save the world model as it is after the run (Turtle; `skiros wm show FILE` reads it).",
+        ),
     ] = None,
     monitor: Annotated[
         bool, typer.Option("--monitor", help="Show the run on the web monitor (prints its URL).")
     ] = False,
-    monitor_port: Annotated[int, typer.Option("--monitor-port", help="The monitor's port (0: any free one).")] = 8765,
+    monitor_port: Annotated[
+        int, typer.Option("--monitor-port", min=0, max=65535, help="The monitor's port (0: any free one).")
+    ] = 8765,
     pace: Annotated[
-        float | None, typer.Option("--pace", help="With --monitor: robot seconds per wall second (1: real time).")
+        float | None,
+        typer.Option("--pace", callback=positive, help="With --monitor: robot seconds per wall second (1: real time)."),
     ] = None,
     wm_url: Annotated[
         str | None,
@@ -78,7 +113,8 @@ def run(
         ),
     ] = False,
     discover_timeout: Annotated[
-        float, typer.Option(help="With --remote-skills: seconds to wait for the robot's skill managers.")
+        float,
+        typer.Option(callback=positive, help="With --remote-skills: seconds to wait for the robot's skill managers."),
     ] = 10.0,
     sim_url: Annotated[
         str | None,
@@ -116,7 +152,7 @@ def run(
                 trace=trace,
             )
         else:
-            tm, task = TaskManager.from_task_file(task_file, seed=seed, trace=trace, wm=wm, simulator=simulator)
+            tm, task = task_manager(task_file, seed=seed, trace=trace, wm=wm, simulator=simulator)
         watchers: list[Watcher] = []
         if wm is not None and announce:
             announcer = _announce(tm, wm, task.name)
@@ -132,6 +168,9 @@ def run(
                 report = run_task(tm, task, watchers=[*watchers, (live.on_event, live.on_tick)])
             finally:
                 after_run(mon)
+        if save is not None:
+            tm.wm.save(save)
+            console.print(f"  [dim]world:[/dim] {escape(short_path(save))}")
     finally:
         if announcer is not None:
             announcer.close()
@@ -258,39 +297,67 @@ def print_report(report: TaskReport, wm: WorldModel) -> None:
 # -- skiros skills ------------------------------------------------------------------------------
 def skills(
     ctx: typer.Context,
+    names: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--skill", help="Only this skill (a prefixed name or IRI, e.g. common:Wait; repeatable)."
+        ),  # an option: an argument of the group would take `serve` for a skill name
+    ] = None,
     scene: Annotated[
         str | None, typer.Option(help="Load this scene (a path or a shipped scene name) to check the skills against.")
     ] = None,
 ) -> None:
-    """List every skill the plugins offer: parameters (name, type, usage, default) and the
-    pre-, hold- and post-conditions the framework checks around it. (`skiros skills serve`
-    serves a skill manager to other processes.)"""
+    """List the skills the plugins offer (all, or those named): parameters (name, type, usage,
+    default) and the pre-, hold- and post-conditions the framework checks around it.
+    (`skiros skills serve` serves a skill manager to other processes.)"""
     if ctx.invoked_subcommand is not None:
         return
-    pm = plugin_manager()
+    pm = plugins()
     if scene is not None:
         wm = load_world(scene, pm)
     else:
         wm = WorldModel(Ontology.load(ontology_files(pm), catalog=OntologyCatalog(ontology_dirs(pm))))
     entries = load_all_skills(wm, pm)
+    if names:
+        known = {wm.ns.compact(e.description.iri) for e in entries}
+        wanted = set()
+        for name in names:
+            iri = _skill_iri(wm, name)
+            if iri is None or wm.ns.compact(iri) not in known:
+                close = difflib.get_close_matches(name, sorted(known), n=1)
+                hint = f" (did you mean {close[0]}?)" if close else ""
+                raise typer.BadParameter(f"no skill {name} is loaded{hint}", param_hint="--skill")
+            wanted.add(iri)
+        entries = [e for e in entries if e.description.iri in wanted]
     if not entries:
         console.print("no skills: no plugin offers any (skiros_skills hook)")
         return
     for entry in entries:
         print_skill(wm, entry)
-    console.print(f"[dim]{len(entries)} skills[/dim]")
+    console.print(f"[dim]{len(entries)} skill{'s' if len(entries) != 1 else ''}[/dim]")
+
+
+def _skill_iri(wm: WorldModel, name: str) -> str | None:
+    try:
+        return wm.iri(name)
+    except KeyError:  # an unknown prefix
+        return None
 
 
 def load_all_skills(wm: WorldModel, pm: pluggy.PluginManager) -> list[SkillEntry]:
     """Every plugin skill, loaded (and so checked against its description) by a manager of its
     own subsystem; skills for any subsystem are listed once, under ``any``."""
-    impls = [impl for found in pm.hook.skiros_skills() for impl in (found or ())]
-    by_subsystem: dict[str, list[Any]] = {}
-    for impl in impls:
-        by_subsystem.setdefault(getattr(impl, "subsystem", None) or "any", []).append(impl)
     entries: list[SkillEntry] = []
-    for subsystem, group in by_subsystem.items():
-        entries.extend(SkillManager(wm, subsystem).load(group))
+    for plugin, found in contributions(pm, "skiros_skills", plugin_left_out):
+        by_subsystem: dict[str, list[Any]] = {}
+        for impl in found or ():
+            by_subsystem.setdefault(getattr(impl, "subsystem", None) or "any", []).append(impl)
+        try:
+            loaded = [e for subsystem, group in by_subsystem.items() for e in SkillManager(wm, subsystem).load(group)]
+        except SkillDescriptionError as exc:  # a broken plugin costs its own skills
+            plugin_left_out(plugin, exc)
+            continue
+        entries.extend(loaded)
     return sorted(entries, key=lambda e: wm.ns.compact(e.description.iri))
 
 
@@ -334,7 +401,7 @@ def tree(
     dot: Annotated[bool, typer.Option("--dot", help="Print the tree as Graphviz DOT source.")] = False,
 ) -> None:
     """Print the expanded behaviour tree of a task (compound skills expanded), checked as for a run."""
-    tm, task = TaskManager.from_task_file(task_file, trace=False)
+    tm, task = task_manager(task_file, trace=False)
     built = tm.build(task)
     if dot:
         console.print(dot_source(built), markup=False, highlight=False, soft_wrap=True)
@@ -395,7 +462,7 @@ def _is_skill(node: py_trees.behaviour.Behaviour) -> bool:
 def trace_show(
     file: Annotated[Path, typer.Argument(help="A trace file written by `skiros run` (JSON Lines).")],
     params: Annotated[bool, typer.Option("--params/--no-params", help="Show each skill's parameters.")] = True,
-    changes: Annotated[int, typer.Option(help="World-model changes shown per skill (at most).")] = 6,
+    changes: Annotated[int, typer.Option(min=0, help="World-model changes shown per skill (at most).")] = 6,
 ) -> None:
     """Render a trace as a timeline: skills (nested), durations, failures, world-model changes."""
     console.print(render_trace(read_trace(file), max_changes=changes, params=params), soft_wrap=True)

@@ -11,8 +11,9 @@ from rich.markup import escape
 from rich.table import Table
 from rich.tree import Tree
 
-from skiros.cli.common import console, format_pose, load_world
+from skiros.cli.common import console, format_pose, load_world, output_folder
 from skiros.world import WorldModel
+from skiros.world.scene_io import skill_registrations
 
 app = typer.Typer(no_args_is_help=True, help="Inspect world models (scenes).")
 
@@ -48,12 +49,18 @@ def show(
     scene: Annotated[str, typer.Argument(help="Scene file (Turtle), or the name of a scene shipped with skiros.")],
     poses: Annotated[bool, typer.Option("--poses", help="Print each frame's pose relative to its parent.")] = False,
     root: Annotated[str | None, typer.Option(help="Show only the subtree of this element (e.g. ':lab_cell').")] = None,
-    depth: Annotated[int | None, typer.Option(help="Stop this many levels below the root.")] = None,
+    depth: Annotated[int | None, typer.Option(min=1, help="Stop this many levels below the root.")] = None,
+    show_all: Annotated[
+        bool, typer.Option("--all", help="Also list the skill managers' skill registrations (skiros:hasSkill).")
+    ] = False,
 ) -> None:
     """Print the frame tree of a scene with types and labels, then the non-spatial elements."""
     wm = load_world(scene)
+    if root is not None and not wm.exists(_element(wm, root)):
+        raise typer.BadParameter(f"no element {root} in the scene", param_hint="--root")
     console.print(frame_tree(wm, root, poses=poses, max_depth=depth))
-    others = [e for e in wm.elements() if not wm.is_spatial(e)]
+    hidden = set() if show_all else skill_registrations(wm)
+    others = [e for e in wm.elements() if not wm.is_spatial(e) and e not in hidden]
     if others and root is None:
         console.print(f"\n[bold]{len(others)} non-spatial elements[/bold]")
         for e in others:
@@ -61,6 +68,16 @@ def show(
             console.print(
                 f"  {wm.ns.compact(e)}  [cyan]{wm.ns.compact(wm.type_of(e))}[/cyan]" + (f"  {label}" if label else "")
             )
+    if hidden and root is None:
+        console.print(f"[dim]{len(hidden)} skill registrations left out (--all lists them)[/dim]")
+
+
+def _element(wm: WorldModel, name: str) -> str:
+    """The IRI of ``name``, or ``name`` itself when it is not a valid name (it then exists nowhere)."""
+    try:
+        return wm.iri(name)
+    except KeyError:
+        return name
 
 
 @app.command("query")
@@ -101,7 +118,10 @@ def serve(
     store: Annotated[
         str, typer.Option(help="memory, or oxigraph: kept on disk at --path, a restart loses no commit.")
     ] = "memory",
-    path: Annotated[Path | None, typer.Option(help="Folder of the oxigraph store (reopened if it exists).")] = None,
+    path: Annotated[
+        Path | None,
+        typer.Option(callback=output_folder, help="Folder of the oxigraph store (reopened if it exists)."),
+    ] = None,
     world: Annotated[
         str | None, typer.Option(help="The world's name in the key space skiros/<world>/… (default: the scene's).")
     ] = None,
@@ -117,8 +137,8 @@ def serve(
     read_only: Annotated[
         list[str] | None, typer.Option("--read-only", help="A user of --auth who may ask but not tell (repeatable).")
     ] = None,
-    history: Annotated[int, typer.Option(help="Commits kept for clients that missed some.")] = 2000,
-    max_request_bytes: Annotated[int, typer.Option(help="Larger requests get an error reply.")] = 16 * 2**20,
+    history: Annotated[int, typer.Option(min=0, help="Commits kept for clients that missed some.")] = 2000,
+    max_request_bytes: Annotated[int, typer.Option(min=1, help="Larger requests get an error reply.")] = 16 * 2**20,
     zenoh_config: Annotated[
         Path | None, typer.Option(help="A Zenoh JSON5 configuration merged under these settings (TLS, …).")
     ] = None,

@@ -10,6 +10,7 @@ parameter or operator.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -95,6 +96,17 @@ def skill_classes(onto: Ontology) -> list[str]:
     """Every skill class of the ontology that declares something (parameters or conditions)."""
     marks = {S + "hasParameter", S + "hasPreCondition", S + "hasHoldCondition", S + "hasPostCondition"}
     return sorted(c for c in onto.subclasses(SKILL) if c != SKILL and any(p in marks for p, _, _ in onto.statements(c)))
+
+
+def skill_classes_in(onto: Ontology, path: str | os.PathLike[str]) -> list[str]:
+    """The skill classes (subclasses of ``skiros:Skill``) that the file ``path`` describes."""
+    target = os.path.realpath(path)
+    found = []
+    for c in sorted(onto.subclasses(SKILL)):
+        where, _ = onto.locate(c)
+        if c != SKILL and where is not None and os.path.realpath(where) == target:
+            found.append(c)
+    return found
 
 
 def load_descriptions(onto: Ontology, only: Iterable[str] | None = None) -> dict[str, SkillDescription]:
@@ -296,7 +308,8 @@ class _Reader:
                         f"with a value of another type: {exc}",
                         c_iri,
                     ) from None
-            return PropertyCondition(subject(), prop, op, values, **meta)
+            absent = False if datatype == ns.XSD + "boolean" else None  # closed world, as the planner's
+            return PropertyCondition(subject(), prop, op, values, absent, **meta)
         if kind == S + "HasPropertyCondition":
             return HasPropertyCondition(subject(), self.known_property(c_iri, "conditionProperty", None), **meta)
         if kind == S + "ParameterSpecifiedCondition":

@@ -55,6 +55,48 @@ def test_run_the_pick_and_place_task(run, tmp_path: Path) -> None:
     ]
 
 
+def test_run_saves_the_world_it_produced_without_skill_registrations(run, tmp_path: Path) -> None:
+    world = tmp_path / "after.ttl"
+    code, out, err = run("run", TASKS / "wm_pick_place.yaml", "--trace", tmp_path / "t.jsonl", "--save", world)
+    assert code == 0, err
+    assert out.rstrip().endswith(f"world: {world}")
+    text = world.read_text(encoding="utf-8")
+    assert "hasSkill" not in text and "WmPick" not in text  # the skill manager's registrations stay out
+    code, out, err = run("wm", "query", world, "SELECT ?p WHERE { :compartment_a skiros:contain ?p }", "--json")
+    assert code == 0, err
+    assert json.loads(out) == [{"p": "http://skiros.dev/scenes/kitting_lab#alternator_1"}]
+    code, out, err = run("wm", "show", world)
+    assert code == 0 and "skill registrations" not in out
+
+
+def test_wm_show_lists_skill_registrations_only_with_all(run, tmp_path: Path) -> None:
+    tm, _task = TaskManager.from_task_file(TASKS / "wm_pick_place.yaml", trace=False)
+    registered = tmp_path / "registered.ttl"
+    tm.wm.save(registered, skills=True)
+    assert "hasSkill" in registered.read_text(encoding="utf-8")
+    code, out, _ = run("wm", "show", registered)
+    assert code == 0 and ":robot-robot-WmPick" not in out
+    count = len(tm.wm.instances_of("skiros:Skill"))
+    assert f"{count} skill registrations left out (--all lists them)" in out
+    code, out, _ = run("wm", "show", registered, "--all")
+    assert code == 0 and ":robot-robot-WmPick" in out and "left out" not in out
+
+
+def test_run_refuses_an_existing_save_or_trace_file_and_a_folder_before_running(run, tmp_path: Path) -> None:
+    existing = tmp_path / "exists.ttl"
+    existing.write_text("keep me")
+    for option, value, words in (
+        ("--save", existing, "exists; give a new file (or remove it first)"),
+        ("--trace", existing, "exists; give a new file"),
+        ("--save", tmp_path, "is a directory"),
+        ("--save", existing / "x.ttl", "is a file, not a folder"),
+    ):
+        code, out, err = run("run", TASKS / "wm_pick_place.yaml", option, value)
+        assert code == 2 and words in err and "Traceback" not in err + out, (option, value, err)
+        assert "task 'pick" not in out  # nothing ran
+    assert existing.read_text() == "keep me"
+
+
 def test_run_writes_the_default_trace_and_shows_it(run, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
     code, out, err = run("run", TASKS / "clear_pallet.yaml")
@@ -199,17 +241,34 @@ def test_bad_input_exits_2_naming_file_line_and_key(
     assert not trace.exists()
 
 
-def test_a_skill_description_naming_an_unknown_property(
+def test_a_broken_plugin_the_task_does_not_use_is_a_warning(
+    run, task_file, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """A plugin whose skill description names an unknown property is left out with a warning that
+    says where; a task that uses none of its skills runs."""
+    plugin, owl, line = make_broken_plugin(tmp_path)
+    monkeypatch.setattr(
+        "skiros.cli.common.plugin_manager", lambda **kw: plugin_manager(plugins=[plugin], **kw), raising=True
+    )
+    trace = tmp_path / "t.jsonl"
+    code, out, err = run("run", task_file(BASE_TASK), "--trace", trace)
+    assert code == 0, err
+    assert "warning: plugin " in err and " is left out (SkillDescriptionError: " in err
+    assert f"{owl}:{line}: skill bk:Weigh: condition bk:Weigh_has_weight names skiros:noSuchWeight" in err
+    assert trace.exists() and "✓ success" in out
+
+
+def test_a_task_that_uses_a_skill_of_a_broken_plugin_says_why_it_is_unknown(
     run, task_file, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
     plugin, owl, line = make_broken_plugin(tmp_path)
-    monkeypatch.setattr("skiros.task.task_manager.plugin_manager", lambda: plugin_manager(plugins=[plugin]))
+    monkeypatch.setattr("skiros.cli.common.plugin_manager", lambda **kw: plugin_manager(plugins=[plugin], **kw))
+    weigh = BASE_TASK.replace("  - skill: common:Wait\n    params: {duration: 0.1}\n", "  - skill: bk:Weigh\n")
     trace = tmp_path / "t.jsonl"
-    code, out, err = run("run", task_file(BASE_TASK), "--trace", trace)
+    code, out, err = run("run", task_file(weigh), "--trace", trace)
     assert code == 2
-    assert err.startswith(
-        f"error: {owl}:{line}: skill bk:Weigh: condition bk:Weigh_has_weight names skiros:noSuchWeight"
-    )
+    assert "unknown skill 'bk:Weigh' (plugins left out because they failed to load: plugin " in err
+    assert f"{owl}:{line}: skill bk:Weigh: condition bk:Weigh_has_weight names skiros:noSuchWeight" in err
     assert not trace.exists() and "task '" not in out
 
 
@@ -286,3 +345,32 @@ def test_trace_show_a_bad_file(run, tmp_path: Path) -> None:
     path.write_text('{"event": "task_start", "format": "skiros-trace"}\nnot json\n')
     code, _, err = run("trace", "show", path)
     assert code == 2 and err.startswith(f"error: {path}:2: not a JSON object")
+
+
+# -- skiros plan: concise by default, each skill with --why ---------------------------------------
+def test_plan_prints_one_line_per_reason_a_skill_was_left_out_and_each_skill_under_why(
+    run, task_file, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from skiros.task.planning.domain import DATA_PARAMETER, NOT_FOR_PLANNING
+
+    text = (TASKS / "wm_goal.yaml").read_text().replace("  skills: [common:WmPick, common:WmPlace]\n", "")
+    path = task_file(text)
+    tm, task = TaskManager.from_task_file(path, trace=False)
+    groups = tm.plan(task)[0].skills.left_out_by_group()
+    assert NOT_FOR_PLANNING in groups and tm.wm.iri("common:Wait") in groups[NOT_FOR_PLANNING]
+    code, out, err = run("plan", path)
+    assert code == 0, err
+    lines = out.splitlines()
+    start = lines.index("left out of planning (--why: each skill and why):")
+    assert lines[start + 1 : start + 1 + len(groups)] == [
+        line for line in lines[start + 1 :] if re.match(r"^  \d+ skills? ", line)
+    ]
+    assert re.search(
+        rf"^  {len(groups[NOT_FOR_PLANNING])} skills marked skiros:availableForPlanning false: ", out, re.M
+    )
+    assert "common:Wait:" not in out and "4 step(s)" in out
+    code, out, err = run("plan", path, "--why")
+    assert code == 0, err
+    assert "left out, marked skiros:availableForPlanning false:\n" in out and "\n  common:Wait\n" in out
+    assert f"left out, {DATA_PARAMETER}:\n" in out
+    assert "  common:MoveArmToNamedPose: its required parameter 'pose' is data (string), not an element" in out

@@ -55,6 +55,23 @@ def test_save_is_atomic(lab: WorldModel, tmp_path, monkeypatch) -> None:
     assert [p.name for p in tmp_path.iterdir()] == ["scene.ttl"]
 
 
+def test_save_to_a_special_file_writes_into_it(lab: WorldModel, tmp_path) -> None:
+    """``--save /dev/null`` and pipes: written to, not renamed over (which would leave a regular file)."""
+    import stat
+    import threading
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    got: list[bytes] = []
+    reader = threading.Thread(target=lambda: got.append(fifo.read_bytes()), daemon=True)
+    reader.start()
+    lab.save(str(fifo))
+    reader.join(timeout=30)
+    assert stat.S_ISFIFO(fifo.stat().st_mode)
+    assert got and b"skiros:World" in got[0]
+    assert [p.name for p in tmp_path.iterdir()] == ["pipe"]
+
+
 def _broken(tmp_path, old: str, new: str) -> tuple[str, int]:
     text = KITTING_LAB.read_text()
     assert old in text
@@ -84,6 +101,35 @@ def test_unknown_property_and_wrong_literal_are_parse_errors(tmp_path) -> None:
     path, _ = _broken(tmp_path, 'rdfs:label "pallet"', 'skiros:mass "heavy" ; rdfs:label "pallet"')
     with pytest.raises(ParseError, match="not a number"):
         WorldModel.from_scene(path)
+
+
+HEADER = """@prefix owl: <http://www.w3.org/2002/07/owl#> .
+@prefix skiros: <http://skiros.dev/ontology/skiros.owl#> .
+@prefix : <http://example.org/scenes/s#> .
+<http://example.org/scenes/s> a owl:Ontology .
+"""
+
+
+@pytest.mark.parametrize(
+    ("body", "line", "words"),
+    [
+        ("", 1, "the scene is empty: it has no elements"),
+        ("<http://example.org/scenes/s> owl:versionInfo '1' .\n", 1, "the scene is empty"),
+        (":table a owl:NamedIndividual, skiros:Table .\n", 1, "the scene has no skiros:World individual"),
+        (":order a owl:NamedIndividual, skiros:Order .\n", 1, "the scene has no skiros:World individual"),
+        (
+            ":w1 a owl:NamedIndividual, skiros:World .\n:w2 a owl:NamedIndividual, skiros:World .\n",
+            6,
+            "the scene has 2 skiros:World individuals (:w1, :w2)",
+        ),
+    ],
+)
+def test_an_empty_scene_or_one_without_its_single_world_is_an_error(tmp_path, body: str, line: int, words: str) -> None:
+    path = tmp_path / "scene.ttl"
+    path.write_text(HEADER + body)
+    with pytest.raises(ParseError) as info:
+        WorldModel.from_scene(path)
+    assert words in str(info.value) and info.value.line == line and str(path) in str(info.value)
 
 
 def test_an_rdf_triple_term_is_a_parse_error_at_its_line(tmp_path) -> None:
