@@ -38,6 +38,11 @@ and refines the best one on the fine levels.
 
 Speed (one core, 640×480 Kinect-like frame, ≈ 13 000 segment points): segmentation ≈ 18 ms,
 scene map ≈ 6 ms, hypotheses ≈ 24 ms, refinement ≈ 39 ms, verification ≈ 4 ms.
+
+Hand-written by design: no library here registers multi-resolution surfel maps with soft
+assignments, view-direction bins and per-pair covariances (open3d's ICP variants and small_gicp
+are the peers of ``skiros bench kitting``, not the method); the neighbour search is scipy's
+``cKDTree`` (built once per model level), the rest is vectorized numpy over all pairs.
 """
 
 from __future__ import annotations
