@@ -38,6 +38,11 @@ and refines the best one on the fine levels.
 
 Speed (one core, 640×480 Kinect-like frame, ≈ 13 000 segment points): segmentation ≈ 18 ms,
 scene map ≈ 6 ms, hypotheses ≈ 24 ms, refinement ≈ 39 ms, verification ≈ 4 ms.
+
+Hand-written by design: no library here registers multi-resolution surfel maps with soft
+assignments, view-direction bins and per-pair covariances (open3d's ICP variants and small_gicp
+are the peers of ``skiros bench kitting``, not the method); the neighbour search is scipy's
+``cKDTree`` (built once per model level), the rest is vectorized numpy over all pairs.
 """
 
 from __future__ import annotations
@@ -231,11 +236,20 @@ def associate(
     if len(si) == 0:
         empty = np.zeros((0, 3))
         return Associations(si, mj, np.zeros(0), empty, np.zeros((0, 3, 3)), empty, -math.inf, 0)
-    predicted = model.mean[mj] @ rot.T + t
-    residual = scene.mean[si] - predicted
-    cov = scene.cov[si] + rot @ model.cov[mj] @ rot.T + sigma2 * np.eye(3)
+    predicted = np.take(model.mean, mj, axis=0) @ rot.T + t
+    residual = np.take(scene.mean, si, axis=0) - predicted
+    # R C Rᵀ of every pair at once: vec(R C Rᵀ) = (R ⊗ R) vec(C), one (N, 9) × (9, 9) product
+    # instead of two stacked 3 × 3 matmuls (numpy loops over the stack); over the model's surfels
+    # when it has fewer than there are pairs
+    kron = np.kron(rot, rot).T
+    if len(model) < len(mj):
+        rotated = np.take((model.cov.reshape(-1, 9) @ kron).reshape(-1, 3, 3), mj, axis=0)
+    else:
+        rotated = (np.take(model.cov, mj, axis=0).reshape(-1, 9) @ kron).reshape(-1, 3, 3)
+    cov = np.take(scene.cov, si, axis=0) + rotated
+    cov[:, [0, 1, 2], [0, 1, 2]] += sigma2
     info, logdet = inverse_and_logdet(cov)
-    maha = np.einsum("ni,nij,nj->n", residual, info, residual)
+    maha = np.einsum("ni,ni->n", np.einsum("nij,nj->ni", info, residual), residual)
     logp = -0.5 * (maha + logdet + 3.0 * _LOG_2PI)
     # outlier term per scene surfel: the density at outlier_sigma with the pair's covariance
     # (the most permissive of the surfel's pairs)
@@ -254,7 +268,8 @@ def associate(
     weight = expd / norm[si]
     total = np.where(has, top_safe + np.log(np.where(has, norm, 1.0)), 0.0)
     # surfels without any candidate count at the outlier level of the typical pair
-    total[~has] = float(np.median(logp_out))
+    if not has.all():  # (the median only when some surfel has no candidate: same result, less work)
+        total[~has] = float(np.median(logp_out))
     inlier_mass = np.zeros((n, k))
     inlier_mass[si, col] = weight
     matched = int(np.count_nonzero(inlier_mass.sum(axis=1) > 0.5))
