@@ -4,31 +4,8 @@ error (exit code 2, no traceback) and nothing keeps running; a goal task runs on
 from __future__ import annotations
 
 from collections.abc import Callable
-from pathlib import Path
 
-import pytest
-
-from skiros.cli import common, main
 from tests.remote.conftest import REPO, ServerProcess, free_port
-
-
-@pytest.fixture
-def cli(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> Callable[..., tuple[int, str, str]]:
-    """Run ``skiros ARGS`` in this process; (exit code, stdout, stderr)."""
-    for console in (common.console, common.err_console):
-        monkeypatch.setattr(console, "width", 4000)
-
-    def run(*args: str | Path) -> tuple[int, str, str]:
-        capsys.readouterr()
-        try:
-            main([str(a) for a in args])
-            code = 0
-        except SystemExit as exc:
-            code = exc.code if isinstance(exc.code, int) else 0
-        out, err = capsys.readouterr()
-        return code, out, err
-
-    return run
 
 
 def test_bad_skill_manager_options_are_clear_errors(cli: Callable, server: ServerProcess) -> None:
