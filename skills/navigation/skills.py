@@ -102,6 +102,13 @@ class _CommandSkill(Skill):
             raise LookupError("no active command (run nav:ParseCommand first)")
         return c, Command.from_json(str(self.wm.property(c, P["structure"])))
 
+    def map_command_and_models(self) -> tuple[Any, str, Command, Any]:
+        """The navigation map primitive, the active command (element, parse) and the learned models;
+        LookupError, FileNotFoundError or ValueError says which is missing."""
+        (nav_map,) = _primitives(self, "navigation_map")
+        command, parsed = self.command()
+        return nav_map, command, parsed, _models(str(self.params.get("models") or DEFAULT_MODELS))
+
     def robot_xy(self) -> tuple[float, float]:
         p = self.wm.pose_of(self.params["robot"]).position
         return float(p[0]), float(p[1])
@@ -378,9 +385,7 @@ class GroundCommand(_CommandSkill):
 
     def tick(self) -> Outcome:
         try:
-            (nav_map,) = _primitives(self, "navigation_map")
-            command, parsed = self.command()
-            models = _models(str(self.params.get("models") or DEFAULT_MODELS))
+            nav_map, command, parsed, models = self.map_command_and_models()
         except (LookupError, FileNotFoundError, ValueError) as exc:
             return self.failure(str(exc))
         wm = self.wm
@@ -707,9 +712,7 @@ class PlanPath(_CommandSkill):
 
     def tick(self) -> Outcome:
         try:
-            (nav_map,) = _primitives(self, "navigation_map")
-            command, parsed = self.command()
-            models = _models(str(self.params.get("models") or DEFAULT_MODELS))
+            nav_map, command, parsed, models = self.map_command_and_models()
         except (LookupError, FileNotFoundError, ValueError) as exc:
             return self.failure(str(exc))
         wm = self.wm
