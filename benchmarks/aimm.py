@@ -1,7 +1,8 @@
 """``skiros bench aimm``: seed 003's Table II from the logged mission, counted and measured.
 
-The mission (:mod:`missions.aimm.mission`) runs once against a world-model server in this
-process with its five interfaces served over Zenoh, every component on its own session; the
+The mission (:mod:`missions.aimm.mission`) runs once against a world-model server with its five
+interfaces served over Zenoh, every component in a process of its own (:mod:`missions.aimm.processes`;
+``--mode served``: in this process, each on its own session; ``--mode local``: no network); the
 server logs every tell and ask with its caller. From that log:
 
 - **counted** as the paper counts (:mod:`benchmarks.aimm_counts`): couplings with and without
@@ -52,6 +53,7 @@ from benchmarks.common import (
     write_metrics,
 )
 from missions.aimm.mission import CAMERAS, MissionResult, empty_world, run_mission, run_served_mission
+from missions.aimm.processes import run_process_mission
 from missions.aimm.replay import MOVES, REPARENTS, apply_tell, as_interface_call, replay
 from skiros.remote.errors import RemoteError
 from skiros.remote.in_process import served_in_process
@@ -66,6 +68,12 @@ from skiros.world.sanity import check_elements
 from skiros.world.world_model import WorldModel
 
 ARM, ROVER = ":ur10", ":rover"
+#: how the mission runs: ``--mode`` -> what the progress line says
+MODES = {
+    "processes": "every component in its own process, over Zenoh",
+    "served": "components in this process, each on its own Zenoh session",
+    "local": "in one process, no network",
+}
 INTERFACE_NAMES = ("generic", "file", "physical", "perception", "decision")
 
 
@@ -445,7 +453,7 @@ def run_aimm_bench(
     *,
     rounds: int = 1,
     seed: int = 0,
-    served: bool = True,
+    mode: str = "processes",
     bad: int = 1000,
     checks: int = 100,
     log_out: Path | None = None,
@@ -458,12 +466,16 @@ def run_aimm_bench(
         raise BenchError("--rounds must be at least 1")
     if camera not in CAMERAS:
         raise BenchError(f"--camera must be one of {', '.join(CAMERAS)}, not '{camera}'")
-    progress(f"mission ({rounds} round(s), {'served over Zenoh' if served else 'in one process'})")
-    result: MissionResult = (
-        run_served_mission(seed=seed, rounds=rounds, camera=camera)
-        if served
-        else run_mission(seed=seed, rounds=rounds, camera=camera)
-    )
+    if mode not in MODES:
+        raise BenchError(f"--mode must be one of {', '.join(MODES)}, not '{mode}'")
+    progress(f"mission ({rounds} round(s), {MODES[mode]})")
+    if mode == "processes":
+        result, pids = run_process_mission(seed=seed, rounds=rounds, camera=camera)
+        progress(f"{len(pids)} component processes (pids {min(pids.values())}–{max(pids.values())}) stopped")
+    elif mode == "served":
+        result = run_served_mission(seed=seed, rounds=rounds, camera=camera)
+    else:
+        result = run_mission(seed=seed, rounds=rounds, camera=camera)
     calls = list(result.log)
     if log_out is not None:
         result.log.save(log_out)

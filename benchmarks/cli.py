@@ -345,9 +345,12 @@ def bench_aimm(
         int, typer.Option(help="Rounds of the mission (1 ≈ the paper's size: ≈ 200 moves, ≈ 340 nodes).", min=1)
     ] = 1,
     seed: Annotated[int, typer.Option(help="Seed of the site, the truth and the noise.", min=0)] = 0,
-    served: Annotated[
-        bool, typer.Option("--served/--local", help="Run the mission against a served world (Zenoh) or in one process.")
-    ] = True,
+    mode: Annotated[
+        str,
+        typer.Option(
+            help="How the components run: 'processes' (each its own, over Zenoh), 'served' (this process, Zenoh) or 'local'."
+        ),
+    ] = "processes",
     bad: Annotated[int, typer.Option(help="Bad tells sent to the server.", min=0)] = 1000,
     checks: Annotated[int, typer.Option(help="Validity checks per motion-planner query.", min=1)] = 100,
     log_out: Annotated[
@@ -361,13 +364,15 @@ def bench_aimm(
     ] = "model",
 ) -> None:
     """Seed 003's Table II from the logged ARCHES-like mission: counted as the paper counts, and measured."""
-    with bad_input():
+    from missions.aimm.processes import ComponentStartError
+
+    with bad_input(ComponentStartError):
         from benchmarks.aimm import run_aimm_bench
 
         run_aimm_bench(
             rounds=rounds,
             seed=seed,
-            served=served,
+            mode=mode,
             bad=bad,
             checks=checks,
             log_out=log_out,

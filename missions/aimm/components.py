@@ -16,7 +16,6 @@ import yaml
 
 from devices.sim.marker_site import MarkerSighting
 from missions.aimm.site import stone_document
-from primitives.perception.fiducials import marker_poses
 from skiros.world.errors import UnknownElementError
 from skiros.world.pose import Pose
 
@@ -131,6 +130,8 @@ class MarkerDetector:
 def sightings_in_image(rgb: Any, intrinsics: Any, family: str, size_of: Any) -> list[MarkerSighting]:
     """The markers of ``family`` an image shows, with their poses in the camera's optical frame
     (OpenCV's aruco and the marker sizes ``size_of(id)`` gives)."""
+    from primitives.perception.fiducials import marker_poses  # here: a component process without images starts faster
+
     return [MarkerSighting(m.family, m.id, m.pose) for m in marker_poses(rgb, family, intrinsics, size_of)]
 
 

@@ -19,7 +19,7 @@ hardware: odometry, the marker camera, the arm's grip; its truth only scores the
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -54,6 +54,22 @@ COMPONENTS: dict[str, str] = {
     "sampling_point_generator": "generic",
     "executive": "generic",
     "decision": "decision",
+}
+#: component -> its class in :mod:`missions.aimm.components`
+COMPONENT_CLASSES: dict[str, type] = {
+    "file_system": c.FileSystem,
+    "mission_control": c.MissionControl,
+    "object_localizer": c.ObjectLocalizer,
+    "marker_detector": c.MarkerDetector,
+    "environment_map": c.EnvironmentMap,
+    "motion_planner": c.MotionPlanner,
+    "arm_controller": c.ArmController,
+    "localization": c.Localization,
+    "navigation": c.Navigation,
+    "pan_tilt": c.PanTilt,
+    "sampling_point_generator": c.SamplingPointGenerator,
+    "executive": c.Executive,
+    "decision": c.Decision,
 }
 LOCAL_INTERFACES = {
     "generic": GenericInterface,
@@ -101,25 +117,42 @@ class Mission:
     """One run (see the module docstring). ``wm`` is the harness's view for the simulated
     hardware's kinematics (where the camera is mounted), never a component's."""
 
-    def __init__(self, wm: WorldModel, interfaces: InterfaceFactory, *, seed: int = 0, camera: str = "model") -> None:
+    def __init__(
+        self,
+        wm: WorldModel,
+        interfaces: InterfaceFactory | None = None,
+        *,
+        components: Mapping[str, Any] | None = None,
+        seed: int = 0,
+        camera: str = "model",
+    ) -> None:
+        """``interfaces(component, interface)`` builds each component here on its interface; or
+        ``components`` are the thirteen (proxies of components in other processes, say)."""
         if camera not in CAMERAS:
             raise ValueError(f"camera must be one of {', '.join(CAMERAS)}, not '{camera}'")
+        if (interfaces is None) == (components is None):
+            raise ValueError("give the mission either interfaces or components")
         self.wm, self.seed, self.camera = wm, seed, camera
         self.intrinsics = intrinsics_from_fov(640, 480, 60.0, near=0.05, far=20.0)
-        parts = {name: interfaces(name, iface) for name, iface in COMPONENTS.items()}
-        self.file_system = c.FileSystem(parts["file_system"])
-        self.mission_control = c.MissionControl(parts["mission_control"])
-        self.object_localizer = c.ObjectLocalizer(parts["object_localizer"])
-        self.detector = c.MarkerDetector(parts["marker_detector"])
-        self.environment_map = c.EnvironmentMap(parts["environment_map"])
-        self.planner = c.MotionPlanner(parts["motion_planner"])
-        self.controller = c.ArmController(parts["arm_controller"])
-        self.localization = c.Localization(parts["localization"])
-        self.navigation = c.Navigation(parts["navigation"])
-        self.pan_tilt = c.PanTilt(parts["pan_tilt"])
-        self.sampler = c.SamplingPointGenerator(parts["sampling_point_generator"])
-        self.executive = c.Executive(parts["executive"])
-        self.decision = c.Decision(parts["decision"])
+        if components is None:
+            assert interfaces is not None
+            components = {name: COMPONENT_CLASSES[name](interfaces(name, i)) for name, i in COMPONENTS.items()}
+        missing = [name for name in COMPONENTS if name not in components]
+        if missing:
+            raise ValueError(f"the mission needs the component(s) {', '.join(missing)}")
+        self.file_system = components["file_system"]
+        self.mission_control = components["mission_control"]
+        self.object_localizer = components["object_localizer"]
+        self.detector = components["marker_detector"]
+        self.environment_map = components["environment_map"]
+        self.planner = components["motion_planner"]
+        self.controller = components["arm_controller"]
+        self.localization = components["localization"]
+        self.navigation = components["navigation"]
+        self.pan_tilt = components["pan_tilt"]
+        self.sampler = components["sampling_point_generator"]
+        self.executive = components["executive"]
+        self.decision = components["decision"]
         self.site: MarkerSite | None = None
         self.stones: dict[str, Pose] = {}
         self.placed: list[tuple[str, str]] = []
