@@ -3,7 +3,8 @@
 - **1. central WM vs distributed states** (:class:`~benchmarks.aimm_counts.Couplings`): the data couplings with the world
   model — an edge component → WM for a component that tells, WM → component for one that asks
   — against those without it: an edge A → B when B asked about an element whose last change A
-  told (B would have had to get it from A). The paper's random removal (:func:`~benchmarks.aimm_counts.removal_study`),
+  told, or told something in a frame (a pose seen from a camera, a re-parenting that keeps the
+  world pose) whose chain A told (B would have had to get it from A). The paper's random removal (:func:`~benchmarks.aimm_counts.removal_study`),
   its bounds and the fitted growth (linear with, quadratic without).
 - **2. single vs multiple WMs** (:attr:`~benchmarks.aimm_counts.Counts.sync_calls`): with five world models, one per
   interface, every tell must be sent on to the other four.
@@ -110,6 +111,26 @@ def _read_set(wm: WorldModel, call: Call) -> set[str]:
     return found
 
 
+def _tell_read_set(wm: WorldModel, call: Call) -> set[str]:
+    """What a tell read to be resolved: a pose told in another frame than the node's parent reads
+    that frame's chain and the node's parent's; a re-parenting that keeps the world pose reads the
+    node's chain and the new parent's. Without the world model the teller would get those poses
+    from whoever told them."""
+    a, key = call.args, (call.interface, call.operation)
+    chains: list[str] = []
+    if key in (("generic", "set_pose"), ("perception", "tell_body_pose")) and a.get("frame"):
+        parent = wm.parent_of(a["node"]) if wm.exists(a["node"]) else None
+        chains = [a["frame"], *([parent] if parent is not None else [])]
+    elif key in REPARENTS:
+        chains = [a["node"], a["parent"]]
+    found: set[str] = set()
+    for e in chains:
+        if wm.exists(e):
+            found.add(e)
+            found.update(wm.ancestors(e))
+    return found
+
+
 def count(calls: Iterable[Call], *, world_models: int = 5, planner: str = "motion_planner") -> Counts:
     """Every count of Table II from one replay of the log."""
     calls = list(calls)
@@ -126,6 +147,10 @@ def count(calls: Iterable[Call], *, world_models: int = 5, planner: str = "motio
         if call.kind == "tell":
             with_wm.add((caller, "WM"))
             tells += 1
+            for e in _tell_read_set(wm, call):
+                source = writer.get(e)
+                if source is not None and source != caller:
+                    without.add((source, caller))
             for e in call.elements:  # what it changes is its own from now on (the asks come after)
                 writer[e] = caller
             key = (call.interface, call.operation)

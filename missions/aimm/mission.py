@@ -26,7 +26,7 @@ from typing import Any
 from devices.sim.camera import intrinsics_from_fov
 from devices.sim.marker_site import MarkerSite, site_from_world, stones_in_view
 from missions.aimm import components as c
-from missions.aimm.site import MARKER_FAMILY, NAMESPACE, arches_prior, deploy_site, stone_positions
+from missions.aimm.site import MARKER_FAMILY, NAMESPACE, arches_prior, deploy_sites, stone_positions
 from skiros.world import Ontology, WorldModel
 from skiros.world.interfaces import (
     CallLog,
@@ -111,6 +111,7 @@ class MissionResult:
     box_errors: dict[str, float] = field(default_factory=dict)
     placed: list[tuple[str, str]] = field(default_factory=list)
     stones_sampled: int = 0
+    points_analysed: int = 0
 
 
 class Mission:
@@ -157,6 +158,9 @@ class Mission:
         self.stones: dict[str, Pose] = {}
         self.placed: list[tuple[str, str]] = []
         self.sampled = 0
+        #: stone -> its sampling points, for the stones told and not collected
+        self.sampling_points: dict[str, list[str]] = {}
+        self.analysed = 0
 
     # -- hardware helpers (the harness) ----------------------------------------------------
     def _camera(self) -> Pose:
@@ -180,7 +184,8 @@ class Mission:
     def run(self, rounds: int = 2) -> MissionResult:
         prior = arches_prior(self.seed)
         self.file_system.load_prior(prior)
-        self.mission_control.add_scene(deploy_site(self.seed))
+        for document in deploy_sites(self.seed):
+            self.mission_control.add_scene(document)
         self._sync()
         self.site = site_from_world(self.wm, c.ROVER, movable=MOVABLE, seed=self.seed)
         scene_pose = self.wm.pose_of(":sampling_site")
@@ -190,15 +195,27 @@ class Mission:
         }
         self.arrive(":lander_site")
         for r in range(rounds):
+            # 1. sample collection: boxes onto the rover, the shovel, stones into a carried box
             self.load_boxes(":lander_site", 2)
             self.go(":tool_site", ":tool_site_nav_0")
             self.dock_tool(":shovel")
             self.go(":sampling_site", f":sampling_site_nav_{r % 3}")
             self.sample_stones(":sampling_site", 2)
+            # 2. LIBS analyses: the spectrometer instead of the shovel, at every sampling point of the stones left
             self.go(":tool_site", ":tool_site_nav_0")
             self.return_tool(":shovel")
+            self.dock_tool(":libs")
+            self.go(":sampling_site", f":sampling_site_nav_{(r + 1) % 3}")
+            self.analyse_stones(":sampling_site")
+            self.go(":tool_site", ":tool_site_nav_0")
+            self.return_tool(":libs")
+            # 3. LOFAR deployment: the carried boxes onto the pads of one site, two more from the lander onto the other's
             self.go(":deploy_site", f":deploy_site_nav_{r % 3}")
             self.unload_boxes(":deploy_site")
+            self.go(":lander_site", ":lander_site_nav_0")
+            self.load_boxes(":lander_site", 2)
+            self.go(":deploy_site_b", f":deploy_site_b_nav_{r % 3}")
+            self.unload_boxes(":deploy_site_b")
             self.go(":lander_site", ":lander_site_nav_0")
             self.file_system.dump()
         final = self.file_system.dump()
@@ -290,7 +307,7 @@ class Mission:
         rover_in_scene = self.wm.pose_of(c.ROVER, scene)
         stones = self.object_localizer.tell_stones([rover_in_scene * p for p in seen], scene)
         for stone in stones:
-            self.sampler.generate(stone)
+            self.sampling_points[stone] = list(self.sampler.generate(stone))
         self._sync()
         boxes = [
             ch
@@ -302,7 +319,22 @@ class Mission:
             return
         for stone in stones[:count]:
             self.manipulate(stone, self.decision.grasp_of(stone), boxes[0], None, scene)
+            self.sampling_points.pop(stone)
             self.sampled += 1
+
+    def analyse_stones(self, scene: str) -> None:
+        """Measure with the docked spectrometer at every sampling point of the stones left in
+        ``scene``: per point the arm's payload, the scene's collision world, the effector there."""
+        for stone, points in sorted(self.sampling_points.items()):
+            self.decision.support_of(stone)
+            self.pan_tilt.look_at(stone)
+            for point in points:
+                self.controller.payload()
+                self.planner.prepare(scene)
+                self.executive.move_effector(point)
+                self.analysed += 1
+            self.executive.home()
+        self.sampling_points.clear()
 
     def result(self, prior: dict[str, Any], final: str) -> MissionResult:
         assert self.site is not None
@@ -317,7 +349,14 @@ class Mission:
                 )
         log = getattr(self, "log", None)
         return MissionResult(
-            log if log is not None else CallLog(), prior, final, rover_error, boxes, self.placed, self.sampled
+            log if log is not None else CallLog(),
+            prior,
+            final,
+            rover_error,
+            boxes,
+            self.placed,
+            self.sampled,
+            self.analysed,
         )
 
 

@@ -30,7 +30,10 @@ SCENES = (
     ("sampling_site", 25.0, 10.0),
     ("tool_site", -15.0, 20.0),
     ("deploy_site", 30.0, -20.0),
+    ("deploy_site_b", 5.0, -30.0),
 )
+#: the deployment sites (points of interest mission control tells) and the pads of each
+DEPLOY_SITES = {"deploy_site": (0, 1), "deploy_site_b": (2, 3)}
 MARKER_FAMILY = "DICT_APRILTAG_36h11"
 #: a camera's optical frame (x right, y down, z forward) on a frame whose x looks forward
 OPTICAL = (-0.5, 0.5, -0.5, 0.5)
@@ -328,16 +331,17 @@ def tool_scene(b: _Builder) -> list[dict[str, Any]]:
     return [holder, *b.scene_common("tool_site", 18)]
 
 
-def deploy_scene(b: _Builder) -> list[dict[str, Any]]:
-    """Where payload boxes are set out: four marked pads with a storage each, and a board resting
+def deploy_scene(b: _Builder, name: str = "deploy_site") -> list[dict[str, Any]]:
+    """A point of interest where payload boxes are set out (a LOFAR array spreads its boxes over
+    several, seed 003 §II): two marked pads with a storage each; at the first, a board resting
     on two boxes under an abstract common parent (seed 003 §III-B)."""
     pads = []
-    for k in range(4):
+    for k in DEPLOY_SITES[name]:
         pads.append(
             b.node(
                 f"pad_{k}",
                 "aimm:PhysicalBody",
-                Pose((1.2 * k - 1.8, 1.0, 0.0)),
+                Pose((1.2 * (k % 2) - 0.6, 1.0, 0.0)),
                 [
                     b.shape(f"pad_{k}_shape", (0.5, 0.5, 0.05)),
                     b.marker(f"pad_{k}_marker", Pose((0.0, 0.2, 0.03)), 0.08),
@@ -346,6 +350,9 @@ def deploy_scene(b: _Builder) -> list[dict[str, Any]]:
                 skiros__mass=3.0,
             )
         )
+    rocks = 4  # 8 over the two sites: the deployment area has as many nodes as when it was one site of four pads
+    if name != "deploy_site":
+        return [*pads, *b.scene_common(name, rocks)]
     group = b.node(
         "bridge_group",
         "aimm:DependencyGroup",
@@ -370,7 +377,7 @@ def deploy_scene(b: _Builder) -> list[dict[str, Any]]:
             )
         ],
     )
-    return [*pads, group, *b.scene_common("deploy_site", 16)]
+    return [*pads, group, *b.scene_common(name, rocks)]
 
 
 def _document(tree: dict[str, Any], parent: str | None = None) -> dict[str, Any]:
@@ -397,12 +404,18 @@ def arches_prior(seed: int = 0) -> dict[str, Any]:
     return _document(world)
 
 
-def deploy_site(seed: int = 0) -> dict[str, Any]:
-    """The scene mission control tells at a point of interest: a subtree document under the world."""
-    b = _Builder(seed + 1)
-    b.marker_ids = iter(range(400, 587))  # ids the prior does not use
-    name, x, y = SCENES[3]
-    return _document(b.node(name, "skiros:Scene", Pose.from_xyz_rpy(x, y, 0.0), deploy_scene(b)), ":world")
+def deploy_sites(seed: int = 0) -> list[dict[str, Any]]:
+    """The scenes mission control tells at the points of interest, one subtree document under the
+    world each (:data:`~missions.aimm.site.DEPLOY_SITES`)."""
+    documents = []
+    for k, name in enumerate(DEPLOY_SITES):
+        b = _Builder(seed + 1 + k)
+        b.marker_ids = iter(range(400 + 50 * k, 587))  # ids the prior does not use
+        _, x, y = next(scene for scene in SCENES if scene[0] == name)
+        documents.append(
+            _document(b.node(name, "skiros:Scene", Pose.from_xyz_rpy(x, y, 0.0), deploy_scene(b, name)), ":world")
+        )
+    return documents
 
 
 def stone_document(name: str, pose: Pose, scene: str) -> dict[str, Any]:

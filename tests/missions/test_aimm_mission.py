@@ -35,9 +35,16 @@ def test_the_mission_moves_what_it_should_and_localizes(run) -> None:
     placed = [(wm.ns.compact(a), wm.ns.compact(b)) for a, b in result.placed]
     assert placed[:2] == [(":payload_box_0", ":rover_storage_0"), (":payload_box_1", ":rover_storage_1")]
     assert (":shovel", ":ur10_effector") in placed and (":shovel", ":holder_storage_0") in placed
-    assert placed[-2:] == [(":payload_box_0", ":pad_0_storage"), (":payload_box_1", ":pad_1_storage")]
+    assert (":libs", ":ur10_effector") in placed  # the spectrometer, docked and returned
+    assert wm.ns.compact(wm.parent_of(":libs")).startswith(":holder_storage_")
+    deployed = [(":payload_box_0", ":pad_0_storage"), (":payload_box_1", ":pad_1_storage")]
+    deployed += [(":payload_box_2", ":pad_2_storage"), (":payload_box_3", ":pad_3_storage")]  # the second site
+    assert [p for p in placed if p[1].startswith(":pad_")] == deployed
     assert result.stones_sampled == 2
+    assert result.points_analysed == 2 * (len(wm.instances_of("aimm:Stone")) - 2)  # LIBS at the stones left
     assert wm.parent_of(":payload_box_0") == wm.iri(":pad_0_storage")
+    assert wm.parent_of(":payload_box_3") == wm.iri(":pad_3_storage")
+    assert wm.parent_of(":pad_3") is not None and wm.scene_of(":pad_3") == wm.iri(":deploy_site_b")
     assert wm.property(":pad_0_storage", "skiros:occupied") is True
     assert wm.property(":lander_storage_0", "skiros:occupied") is False
     assert wm.parent_of(":rover") == wm.iri(":lander_site")

@@ -77,7 +77,10 @@ class GenericInterface(Interface):
         iri = self.wm.iri(node)
         with self.wm.transaction() as tx:
             tx.set_pose(iri, pose, frame=frame)
-        self._record("set_pose", "tell", {"node": iri, "pose": pose_json(self.wm.local_pose(iri))}, (iri,))
+        args = {"node": iri, "pose": pose_json(self.wm.local_pose(iri))}  # the transform it left (a replay sets it)
+        if frame is not None:
+            args["frame"] = self.wm.iri(frame)  # the frame it was told in (its chain was read to resolve it)
+        self._record("set_pose", "tell", args, (iri,))
 
     def reparent(self, node: str, new_parent: str, *, keep_world_pose: bool = True) -> None:
         """Reassign ``node`` (with its subtree) to a new parent: a pick, a place, a dock."""

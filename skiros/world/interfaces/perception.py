@@ -99,4 +99,13 @@ class PerceptionInterface(Interface):
         iri = wm.iri(body)
         with wm.transaction() as tx:
             tx.set_pose(iri, pose, frame=frame)
-        self._record("tell_body_pose", "tell", {"node": iri, "pose": pose_json(wm.local_pose(iri))}, (iri,))
+        self._record(
+            "tell_body_pose",
+            "tell",
+            {
+                "node": iri,
+                "pose": pose_json(wm.local_pose(iri)),
+                "frame": wm.iri(frame),
+            },  # the pose left, and the frame it came in
+            (iri,),
+        )
