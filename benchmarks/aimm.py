@@ -57,12 +57,12 @@ from missions.aimm.processes import run_process_mission
 from missions.aimm.replay import MOVES, REPARENTS, apply_tell, as_interface_call, replay
 from skiros.remote.errors import RemoteError
 from skiros.remote.in_process import served_in_process
-from skiros.remote.interface_services import CLIENTS, GenericClient, InterfaceClient, InterfaceServices
+from skiros.remote.interface_services import CLIENTS, GenericClient, InterfaceClient, InterfaceServices, to_json
 from skiros.remote.replica import fingerprint
 from skiros.world.errors import WorldModelError
 from skiros.world.interfaces import Call
 from skiros.world.interfaces.generic import pose_from_json
-from skiros.world.interfaces.physical import collision_objects
+from skiros.world.interfaces.physical import PhysicalInterface, collision_objects
 from skiros.world.pose import Pose
 from skiros.world.sanity import check_elements
 from skiros.world.world_model import WorldModel
@@ -221,27 +221,43 @@ def time_tree_vs_list(calls: list[Call]) -> TreeTiming:
 # -- 4. scene vs no scene ---------------------------------------------------------------------
 @dataclass
 class SceneTiming:
-    build_scene: Stat
-    build_state: Stat
+    """At the motion-planner queries, for the scene and for the whole state: the world model's
+    work for the planner's ask of the collision world (``query_*``: the physical interface's
+    search and its reply encoded, as the server runs it), the same ask over Zenoh from another
+    session (``served_*``: plus the round trip), and the planner's use of it (``plan_*``: the
+    objects built in-process, a coal checker of the UR10 set with them, validity checks)."""
+
+    query_scene: Stat
+    query_state: Stat
+    served_scene: Stat
+    served_state: Stat
     plan_scene: Stat
     plan_state: Stat
     objects_scene: float
     objects_state: float
 
     @property
-    def build_speedup(self) -> float:
-        return self.build_state.median / self.build_scene.median
+    def speedup(self) -> float:
+        """What the factor counts, in time: the world model's search for the planner's query."""
+        return self.query_state.median / self.query_scene.median
 
     @property
-    def speedup(self) -> float:
+    def served_speedup(self) -> float:
+        return self.served_state.median / self.served_scene.median
+
+    @property
+    def plan_speedup(self) -> float:
         return self.plan_state.median / self.plan_scene.median
 
 
-def time_scene_vs_state(calls: list[Call], *, checks: int = 100, seed: int = 0) -> SceneTiming:
-    """At each motion-planner query of the replay: the collision world of the scene and of the
-    whole state (in the arm's frame, the rover left out), and the planner's setup with it — a
-    coal checker of the UR10 given the obstacles and ``checks`` validity checks of random
-    configurations."""
+def time_scene_vs_state(calls: list[Call], *, checks: int = 100, seed: int = 0, repeats: int = 3) -> SceneTiming:
+    """At each motion-planner query of the replay (the replayed world served over Zenoh with its
+    interfaces), for the scene and for the whole state alternately (in the arm's frame, the rover
+    left out), ``repeats`` times each, the fastest kept (the machine's other load only ever adds):
+    the physical interface's collision-world ask as the server answers it, the same ask over
+    Zenoh, and the planner's setup with the objects — a coal checker of the UR10 and ``checks``
+    validity checks of random configurations, whose cost hardly depends on far obstacles (the
+    broad phase prunes them)."""
     from primitives.motion.collision import CollisionChecker, obstacles_from_collision_objects
     from primitives.motion.kinematics import ur10_model
 
@@ -249,67 +265,101 @@ def time_scene_vs_state(calls: list[Call], *, checks: int = 100, seed: int = 0) 
     checker = CollisionChecker(robot)
     rng = np.random.default_rng(seed)
     configurations = [robot.random_configuration(rng) for _ in range(checks)]
-    b_scene: list[float] = []
-    b_state: list[float] = []
-    p_scene: list[float] = []
-    p_state: list[float] = []
+    samples: dict[str, list[float]] = {f"{k}{t}": [] for k in "qvp" for t in "sw"}
     n_scene: list[int] = []
     n_state: list[int] = []
     perf = time.perf_counter
+    wm = empty_world()
+    local = PhysicalInterface(wm, caller="motion_planner")
 
-    def plan(wm: WorldModel, scene: str | None, builds: list[float], plans: list[float], counts: list[int]) -> None:
+    def measure(served: Any, scene: str | None) -> tuple[float, float, float, int]:
         t0 = perf()
-        objects, _ = collision_objects(wm, scene=scene, frame=ARM, exclude=[ROVER])
+        to_json(local.collision_world(scene=scene, frame=ARM, exclude=[ROVER]))
         t1 = perf()
+        served.collision_world(scene=scene, frame=ARM, exclude=[ROVER])
+        t2 = perf()
+        objects, _ = collision_objects(wm, scene=scene, frame=ARM, exclude=[ROVER])
         checker.set_obstacles(obstacles_from_collision_objects(objects))
         for q in configurations:
             checker.collision_free(q)
-        t2 = perf()
-        builds.append(t1 - t0)
-        plans.append(t2 - t0)
-        counts.append(len(objects))
+        t3 = perf()
+        return t1 - t0, t2 - t1, t3 - t2, len(objects)
 
-    def before(call: Call, wm: WorldModel) -> None:
-        if call.kind == "ask" and call.caller == "motion_planner" and call.operation == "collision_world":
-            plan(wm, call.args.get("scene"), b_scene, p_scene, n_scene)
-            plan(wm, None, b_state, p_state, n_state)
+    with served_in_process(wm, "aimm_scene", services=[InterfaceServices()]) as (_server, url):
+        served = CLIENTS["physical"](url, "motion_planner")
 
-    replay(calls, before)
-    if not p_scene:
+        def before(call: Call, _wm: WorldModel) -> None:
+            if call.kind == "ask" and call.caller == "motion_planner" and call.operation == "collision_world":
+                runs: dict[str, list[tuple[float, float, float, int]]] = {"s": [], "w": []}
+                for _ in range(repeats):
+                    runs["s"].append(measure(served, call.args.get("scene")))
+                    runs["w"].append(measure(served, None))
+                for tag, rows in runs.items():
+                    for k, kind in enumerate("qvp"):
+                        samples[kind + tag].append(min(r[k] for r in rows))
+                n_scene.append(runs["s"][0][3])
+                n_state.append(runs["w"][0][3])
+
+        try:
+            replay(calls, before, wm=wm)
+        finally:
+            served.close()
+    if not n_scene:
         raise BenchError("the log has no motion-planner query")
+    q = {k: Stat.of(v) for k, v in samples.items()}
     return SceneTiming(
-        Stat.of(b_scene),
-        Stat.of(b_state),
-        Stat.of(p_scene),
-        Stat.of(p_state),
-        float(np.mean(n_scene)),
-        float(np.mean(n_state)),
+        q["qs"], q["qw"], q["vs"], q["vw"], q["ps"], q["pw"], float(np.mean(n_scene)), float(np.mean(n_state))
     )
 
 
 # -- 2. single vs multiple world models -----------------------------------------------------
 @dataclass
 class SyncTiming:
+    """One world model against five synchronizing, over ``repeats`` alternating runs after a warm-up:
+    per run the single server's replay time, the five's, and within the five's the time of the
+    direct writes (each tell to its interface's server) and of the synchronization calls (the same
+    tell to the other four)."""
+
     messages_single: int
     messages_multi: int
-    seconds_single: float
-    seconds_multi: float
+    single: Stat
+    multi: Stat
+    direct: Stat
+    sync: Stat
     consistent: bool
 
     @property
+    def seconds_single(self) -> float:
+        return self.single.median
+
+    @property
+    def seconds_multi(self) -> float:
+        return self.multi.median
+
+    @property
     def wall_ratio(self) -> float:
-        return self.seconds_multi / self.seconds_single
+        """Five synchronizing against one, end to end."""
+        return self.multi.median / self.single.median
+
+    @property
+    def sync_factor(self) -> float:
+        """What the paper's factor counts, in time: the synchronization calls against the direct
+        writes of the single world model."""
+        return self.sync.median / self.single.median
 
 
-def time_sync(calls: list[Call], world_models: int = 5) -> SyncTiming:
+def time_sync(calls: list[Call], world_models: int = 5, *, repeats: int = 3) -> SyncTiming:
     """One served world replaying the tells, against ``world_models`` served worlds on one Zenoh
     network where each tell goes to the world model of its interface and is then synchronized to
-    the others as the same call (messages counted at the senders; time end to end)."""
+    the others as the same call (messages counted at the senders; every message timed). A warm-up
+    replay first (imports, caches), then ``repeats`` runs of each, alternating, so that the
+    machine's load drifts over both alike."""
     tells = [(call.interface, *as_interface_call(call)) for call in calls if call.kind == "tell"]
+    perf = time.perf_counter
 
-    def run(servers: int) -> tuple[int, float, list[str]]:
+    def run(servers: int) -> tuple[int, float, float, float, list[str]]:
         worlds = [empty_world() for _ in range(servers)]
-        messages = 0
+        messages, direct, synced = 0, 0.0, 0.0
         with ExitStack() as stack:
             urls = []
             for k, wm in enumerate(worlds):
@@ -322,20 +372,34 @@ def time_sync(calls: list[Call], world_models: int = 5) -> SyncTiming:
                 stack.callback(shared.close)
                 clients.append(per)
             owner = {name: (i % servers) for i, name in enumerate(INTERFACE_NAMES)}
-            t0 = time.perf_counter()
+            t0 = perf()
             for source, interface, op, args in tells:
                 first = owner.get(source, 0)
-                order = [first, *(k for k in range(servers) if k != first)]
-                for k in order:
+                for k in [first, *(k for k in range(servers) if k != first)]:
+                    t1 = perf()
                     clients[k][interface].call(op, **args)
+                    if k == first:
+                        direct += perf() - t1
+                    else:
+                        synced += perf() - t1
                     messages += 1
-            seconds = time.perf_counter() - t0
+            seconds = perf() - t0
             prints = [fingerprint(wm) for wm in worlds]
-        return messages, seconds, prints
+        return messages, seconds, direct, synced, prints
 
-    m1, s1, p1 = run(1)
-    m5, s5, p5 = run(world_models)
-    return SyncTiming(m1, m5, s1, s5, all(p == p1[0] for p in p5))
+    run(1)  # warm-up
+    singles, multis, directs, syncs = [], [], [], []
+    consistent = True
+    m1 = m5 = 0
+    for _ in range(repeats):
+        m1, s1, _d1, _s, p1 = run(1)
+        m5, s5, d5, y5, p5 = run(world_models)
+        singles.append(s1)
+        multis.append(s5)
+        directs.append(d5)
+        syncs.append(y5)
+        consistent = consistent and all(p == p1[0] for p in p5)
+    return SyncTiming(m1, m5, Stat.of(singles), Stat.of(multis), Stat.of(directs), Stat.of(syncs), consistent)
 
 
 # -- bad writes -------------------------------------------------------------------------------
@@ -456,6 +520,7 @@ def run_aimm_bench(
     mode: str = "processes",
     bad: int = 1000,
     checks: int = 100,
+    repeats: int = 3,
     log_out: Path | None = None,
     json_out: Path | None = None,
     camera: str = "model",
@@ -464,6 +529,8 @@ def run_aimm_bench(
     progress = progress_printer(console)
     if rounds < 1:
         raise BenchError("--rounds must be at least 1")
+    if repeats < 1:
+        raise BenchError("--repeats must be at least 1")
     if camera not in CAMERAS:
         raise BenchError(f"--camera must be one of {', '.join(CAMERAS)}, not '{camera}'")
     if mode not in MODES:
@@ -486,9 +553,9 @@ def run_aimm_bench(
     progress("3. tree vs list: replaying the moves")
     tree = time_tree_vs_list(calls)
     progress("4. scene vs whole state at each motion-planner query")
-    scene = time_scene_vs_state(calls, checks=checks, seed=seed)
+    scene = time_scene_vs_state(calls, checks=checks, seed=seed, repeats=repeats)
     progress("2. one world model against five synchronizing over Zenoh")
-    sync = time_sync(calls)
+    sync = time_sync(calls, repeats=repeats)
     progress(f"{bad} bad tells against the server")
     first_tells = [c for c in calls if c.kind == "tell"][:2]
     bad_result = bad_writes(first_tells, bad, seed)
@@ -527,6 +594,9 @@ def _metrics(
         "aimm_sync_wall_single_s": sync.seconds_single,
         "aimm_sync_wall_multi_s": sync.seconds_multi,
         "aimm_sync_wall_ratio": sync.wall_ratio,
+        "aimm_sync_direct_s": sync.direct.median,
+        "aimm_sync_sync_s": sync.sync.median,
+        "aimm_sync_time_factor": sync.sync_factor,
         "aimm_sync_consistent": float(sync.consistent),
         "aimm_pose_updates": float(counts.tree.pose_updates),
         "aimm_reparents": float(counts.tree.reparents),
@@ -539,7 +609,10 @@ def _metrics(
         "aimm_scene_nodes_mean": float(np.mean(counts.scene.scene_nodes)),
         "aimm_scene_state_nodes_mean": float(np.mean(counts.scene.state_nodes)),
         "aimm_scene_factor": counts.scene.factor,
-        "aimm_scene_build_speedup": scene.build_speedup,
+        "aimm_scene_query_scene_s": scene.query_scene.median,
+        "aimm_scene_query_state_s": scene.query_state.median,
+        "aimm_scene_served_speedup": scene.served_speedup,
+        "aimm_scene_plan_speedup": scene.plan_speedup,
         "aimm_scene_speedup": scene.speedup,
         "aimm_bad_writes": float(bad.sent),
         "aimm_bad_writes_refused": float(bad.refused),
@@ -580,8 +653,9 @@ def _print(
         f"{PAPER['sync']:.2f}",
         f"{c.sync_factor:.2f}",
         verdict(c.sync_factor >= PAPER["sync"]),
-        f"{sync.messages_multi / sync.messages_single:.2f}× msgs, {sync.wall_ratio:.2f}× time",
-        verdict(sync.wall_ratio >= c.sync_factor),
+        f"{sync.messages_multi / sync.messages_single:.2f}× msgs; sync calls {sync.sync_factor:.2f}× the direct writes' time"
+        f" ({sync.wall_ratio:.2f}× end to end)",
+        verdict(sync.sync_factor >= c.sync_factor),
     )
     t.add_row(
         "3. tree representation",
@@ -598,7 +672,8 @@ def _print(
         f"{PAPER['scene']:.2f}",
         f"{c.scene.factor:.2f}",
         verdict(c.scene.factor >= PAPER["scene"]),
-        f"{scene.build_speedup:.2f}× build, {scene.speedup:.2f}× build+checks",
+        f"{scene.speedup:.2f}× the WM's search for the query ({scene.served_speedup:.2f}× with the Zenoh round trip,"
+        f" {scene.plan_speedup:.2f}× with {checks} checks)",
         verdict(scene.speedup >= c.scene.factor),
     )
     console.print(t)
@@ -642,9 +717,11 @@ def _print(
         ("move on the tree (local transforms)", tree.tree),
         ("move on the list (global poses)", tree.list),
         ("move through the world model (transaction, checks)", tree.wm),
-        ("collision world of the scene", scene.build_scene),
-        ("collision world of the whole state", scene.build_state),
-        (f"… + UR10 checker + {checks} validity checks, scene", scene.plan_scene),
+        ("the WM's search for the planner's query: the scene", scene.query_scene),
+        ("… the whole state", scene.query_state),
+        ("the same query over Zenoh: the scene", scene.served_scene),
+        ("… the whole state", scene.served_state),
+        (f"objects + UR10 checker + {checks} validity checks, scene", scene.plan_scene),
         ("… the same, whole state", scene.plan_state),
     ):
         m.add_row(
@@ -653,12 +730,15 @@ def _print(
             format_seconds(stat.mean),
             f"{format_seconds(stat.p10)} – {format_seconds(stat.p90)}",
         )
-    m.add_row(
-        "replay of the tells: 1 server / 5 synchronizing",
-        f"{sync.seconds_single:.2f} s / {sync.seconds_multi:.2f} s",
-        "",
-        f"{sync.messages_single} / {sync.messages_multi} messages",
-    )
+    for name, stat in (
+        (f"replay of the tells, 1 server ({sync.messages_single} messages)", sync.single),
+        (f"replay of the tells, 5 synchronizing ({sync.messages_multi} messages)", sync.multi),
+        ("… of which the direct writes", sync.direct),
+        ("… of which the synchronization calls", sync.sync),
+    ):
+        m.add_row(
+            name, f"{stat.median:.2f} s", f"{stat.mean:.2f} s", f"{stat.min:.2f} s – {stat.max:.2f} s ({stat.n} runs)"
+        )
     console.print(m)
     console.print(
         f"bad tells: {bad.sent} sent ({', '.join(f'{k} {v}' for k, v in sorted(bad.kinds.items()))}), {bad.refused} refused, "

@@ -353,6 +353,12 @@ def bench_aimm(
     ] = "processes",
     bad: Annotated[int, typer.Option(help="Bad tells sent to the server.", min=0)] = 1000,
     checks: Annotated[int, typer.Option(help="Validity checks per motion-planner query.", min=1)] = 100,
+    repeats: Annotated[
+        int,
+        typer.Option(
+            help="Runs of each timed replay (alternating, after a warm-up), and queries per planner query.", min=1
+        ),
+    ] = 3,
     log_out: Annotated[
         Path | None,
         typer.Option(
@@ -375,6 +381,7 @@ def bench_aimm(
             mode=mode,
             bad=bad,
             checks=checks,
+            repeats=repeats,
             log_out=log_out,
             json_out=json_out,
             camera=camera,

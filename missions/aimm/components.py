@@ -12,9 +12,11 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
 import yaml
 
 from devices.sim.marker_site import MarkerSighting
+from missions.aimm.landmark_fit import PlanarFit, fit_planar_pose
 from missions.aimm.site import stone_document
 from skiros.world.errors import UnknownElementError
 from skiros.world.pose import Pose
@@ -136,7 +138,12 @@ def sightings_in_image(rgb: Any, intrinsics: Any, family: str, size_of: Any) -> 
 
 
 class Localization:
-    """Estimates the rover's pose from landmark markers and tells it (generic interface)."""
+    """Estimates the rover's pose from landmark markers and tells it (generic interface).
+
+    While the rover stands, it observes (:meth:`observe`) what the camera shows at each look (the head
+    turns between looks); :meth:`localize` then fits the planar pose to every landmark marker
+    seen, by least squares with outliers left out (:mod:`missions.aimm.landmark_fit`), and tells
+    it. One marker alone gives its full pose (orientation and all) instead."""
 
     name = "localization"
 
@@ -144,11 +151,9 @@ class Localization:
         self.generic = generic
         self._markers: dict[tuple[str, int], tuple[str, str]] | None = None
         self.sizes: dict[tuple[str, int], float] = {}
-
-    def localize_from_image(self, rgb: Any, intrinsics: Any, family: str, camera: str = CAMERA) -> bool:
-        """Find the landmarks' markers in a camera image and tell the rover's pose from them."""
-        self._landmark_markers()
-        return self.localize(sightings_in_image(rgb, intrinsics, family, lambda i: self.sizes.get((family, i))), camera)
+        #: the sightings of this stop: (marker in the base frame, marker in the world, weight, full-pose estimate)
+        self._seen: list[tuple[Pose, Pose, float, Pose]] = []
+        self.last_fit: PlanarFit | None = None
 
     def _landmark_markers(self) -> dict[tuple[str, int], tuple[str, str]]:
         if self._markers is None:
@@ -163,21 +168,50 @@ class Localization:
             self._markers = found
         return self._markers
 
-    def localize(self, sightings: list[MarkerSighting], camera: str = CAMERA) -> bool:
-        """Tell the rover's world pose from the landmark sightings; False when none was seen."""
+    def observe_image(self, rgb: Any, intrinsics: Any, family: str, camera: str = CAMERA) -> int:
+        """Find the landmarks' markers in a camera image and keep them for :meth:`localize`."""
+        self._landmark_markers()
+        return self.observe(sightings_in_image(rgb, intrinsics, family, lambda i: self.sizes.get((family, i))), camera)
+
+    def observe(self, sightings: list[MarkerSighting], camera: str = CAMERA) -> int:
+        """Keep the landmark sightings (poses in ``camera``'s optical frame) for :meth:`localize`; how many were landmarks'."""
         known = self._landmark_markers()
+        landmarks = [s for s in sightings if (s.family, s.id) in known]
+        if not landmarks:
+            return 0
         camera_in_base = self.generic.pose(camera, ROVER)
-        estimates = []
-        for s in sightings:
-            if (s.family, s.id) in known:
-                _, marker = known[(s.family, s.id)]
-                marker_world = self.generic.pose(marker)
-                estimates.append(marker_world * s.pose.inverse() * camera_in_base.inverse())
-        if not estimates:
+        for s in landmarks:
+            _, marker = known[(s.family, s.id)]
+            marker_world = self.generic.pose(marker)
+            in_base = camera_in_base * s.pose
+            distance = max(1.0, math.hypot(*s.pose.position))
+            full = marker_world * s.pose.inverse() * camera_in_base.inverse()
+            self._seen.append((in_base, marker_world, 1.0 / distance**2, full))
+        return len(landmarks)
+
+    def localize(self, sightings: list[MarkerSighting] | None = None, camera: str = CAMERA) -> bool:
+        """Tell the rover's world pose from what was observed since the last call (and
+        ``sightings``); False, and nothing told, when no landmark was seen or no two agree."""
+        if sightings:
+            self.observe(sightings, camera)
+        seen, self._seen = self._seen, []
+        self.last_fit = None
+        if not seen:
             return False
-        mean = _average(estimates)
-        yaw = estimates[0].rpy()[2]
-        self.generic.set_pose(ROVER, Pose.from_xyz_rpy(mean.position[0], mean.position[1], 0.0, yaw=yaw), frame=WORLD)
+        if len(seen) == 1:
+            full = seen[0][3]
+            x, y, yaw = full.position[0], full.position[1], full.rpy()[2]
+        else:
+            fit = fit_planar_pose(
+                np.array([p.position[:2] for p, _, _, _ in seen]),
+                np.array([m.position[:2] for _, m, _, _ in seen]),
+                np.array([w for _, _, w, _ in seen]),
+            )
+            if fit is None:
+                return False
+            self.last_fit = fit
+            x, y, yaw = fit.x, fit.y, fit.yaw
+        self.generic.set_pose(ROVER, Pose.from_xyz_rpy(x, y, 0.0, yaw=yaw), frame=WORLD)
         return True
 
 

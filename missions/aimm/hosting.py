@@ -43,7 +43,7 @@ ACTIONS: dict[str, tuple[str, ...]] = {
     "environment_map": ("known_objects",),
     "motion_planner": ("prepare",),
     "arm_controller": ("payload",),
-    "localization": ("localize", "localize_from_image"),
+    "localization": ("observe", "observe_image", "localize"),
     "navigation": ("drive",),
     "pan_tilt": ("look_at",),
     "sampling_point_generator": ("generate",),

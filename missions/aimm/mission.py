@@ -229,16 +229,17 @@ class Mission:
         self.arrive(scene)
 
     def arrive(self, scene: str) -> None:
-        """Localize from the landmarks of ``scene`` (looking at each) and map its known objects."""
+        """Localize from the landmarks of ``scene`` (looking at each in turn, one fit over all) and map its known objects."""
         self._sync()
         for landmark in sorted(self.wm.instances_of("aimm:Landmark", scene=scene)):
             self.pan_tilt.look_at(landmark)
             self._sync()
             if self.camera == "rendered":
-                image = self._image()
-                self.localization.localize_from_image(image, self.intrinsics, MARKER_FAMILY)
+                self.localization.observe_image(self._image(), self.intrinsics, MARKER_FAMILY)
             else:
-                self.localization.localize(self._sightings({landmark}))
+                self.localization.observe(self._sightings({landmark}))
+        self.localization.localize()  # from every landmark seen at this stop
+        self._sync()
         self.environment_map.known_objects(scene)
 
     def manipulate(
