@@ -326,6 +326,8 @@ class SyncTiming:
     multi: Stat
     direct: Stat
     sync: Stat
+    #: per run, the synchronization calls' time over the direct writes'
+    ratios: Stat
     consistent: bool
 
     @property
@@ -344,8 +346,10 @@ class SyncTiming:
     @property
     def sync_factor(self) -> float:
         """What the paper's factor counts, in time: the synchronization calls against the direct
-        writes of the single world model."""
-        return self.sync.median / self.single.median
+        writes, both of the same five-server runs (each tell's direct write and its four
+        synchronizations follow one another, so the machine's load weighs on both alike; a direct
+        write is the single server's write, the same call on the same state)."""
+        return self.ratios.median
 
 
 def time_sync(calls: list[Call], world_models: int = 5, *, repeats: int = 3) -> SyncTiming:
@@ -388,7 +392,7 @@ def time_sync(calls: list[Call], world_models: int = 5, *, repeats: int = 3) -> 
         return messages, seconds, direct, synced, prints
 
     run(1)  # warm-up
-    singles, multis, directs, syncs = [], [], [], []
+    singles, multis, directs, syncs, ratios = [], [], [], [], []
     consistent = True
     m1 = m5 = 0
     for _ in range(repeats):
@@ -398,8 +402,11 @@ def time_sync(calls: list[Call], world_models: int = 5, *, repeats: int = 3) -> 
         multis.append(s5)
         directs.append(d5)
         syncs.append(y5)
+        ratios.append(y5 / d5)
         consistent = consistent and all(p == p1[0] for p in p5)
-    return SyncTiming(m1, m5, Stat.of(singles), Stat.of(multis), Stat.of(directs), Stat.of(syncs), consistent)
+    return SyncTiming(
+        m1, m5, Stat.of(singles), Stat.of(multis), Stat.of(directs), Stat.of(syncs), Stat.of(ratios), consistent
+    )
 
 
 # -- bad writes -------------------------------------------------------------------------------

@@ -1,14 +1,16 @@
 """The ARCHES-like mission of seed 003, run with every tell and ask logged with its caller.
 
-The rover starts at the lander. Per round it loads two marker-tagged payload boxes from the
-lander's storages onto its own, drives to the tool site and docks a shovel, drives to the
-sampling site where the object localizer tells the stones it sees and the sampling-point
-generator their sampling points, puts stones into a carried box with the shovel, returns the
-shovel, sets the boxes out on the marked pads of the deployment site (a scene mission control
-tells at the start) and drives back. At each stop it localizes from landmark markers; before
-each manipulation the marker detector updates the target's pose, the motion planner asks the
-collision world of the scene, the arm controller the payload. Thirteen components, each with
-exactly one interface (:mod:`missions.aimm.components`).
+The rover starts at the lander. A round is the paper's three missions (seed 003 §II): *sample
+collection* — two marker-tagged payload boxes from the lander's storages onto the rover, the
+shovel docked at the tool site, at the sampling site the object localizer tells the stones it
+sees and the sampling-point generator their sampling points, two stones put into a carried box;
+*LIBS analyses* — the shovel exchanged for the spectrometer, the arm brought to every sampling
+point of the stones left, the spectrometer returned; *LOFAR deployment* — the carried boxes set
+out on the marked pads of one point of interest, two more fetched from the lander for another's
+(mission control tells both scenes at the start). At each stop the rover looks at each landmark
+and localizes from all of them at once; before each manipulation the marker detector updates the
+target's pose, the motion planner asks the collision world of the scene, the arm controller the
+payload. Thirteen components, each with exactly one interface (:mod:`missions.aimm.components`).
 
 ``interfaces(component, interface)`` gives each component its interface: the local ones of
 :mod:`skiros.world.interfaces` over one world model by default, or clients of a world-model
