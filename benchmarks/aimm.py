@@ -1,7 +1,7 @@
 """``skiros bench aimm``: seed 003's Table II from the logged mission, counted and measured.
 
 The mission (:mod:`missions.aimm.mission`) runs once against a world-model server with its five
-interfaces served over Zenoh, every component in a process of its own (:mod:`missions.aimm.processes`;
+interfaces served over Zenoh, the server and every component in a process of its own (:mod:`missions.aimm.processes`;
 ``--mode served``: in this process, each on its own session; ``--mode local``: no network); the
 server logs every tell and ask with its caller. From that log:
 
@@ -70,7 +70,7 @@ from skiros.world.world_model import WorldModel
 ARM, ROVER = ":ur10", ":rover"
 #: how the mission runs: ``--mode`` -> what the progress line says
 MODES = {
-    "processes": "every component in its own process, over Zenoh",
+    "processes": "the world model and every component in a process of its own, over Zenoh",
     "served": "components in this process, each on its own Zenoh session",
     "local": "in one process, no network",
 }
@@ -545,7 +545,9 @@ def run_aimm_bench(
     progress(f"mission ({rounds} round(s), {MODES[mode]})")
     if mode == "processes":
         result, pids = run_process_mission(seed=seed, rounds=rounds, camera=camera)
-        progress(f"{len(pids)} component processes (pids {min(pids.values())}–{max(pids.values())}) stopped")
+        progress(
+            f"the world model's process and {len(pids) - 1} component processes (pids {min(pids.values())}–{max(pids.values())}) stopped"
+        )
     elif mode == "served":
         result = run_served_mission(seed=seed, rounds=rounds, camera=camera)
     else:

@@ -32,7 +32,7 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
-def _watch_stdin(stop: threading.Event) -> None:
+def watch_stdin(stop: threading.Event) -> None:
     """Stop when standard input closes: the parent that holds its other end has ended."""
     try:
         while sys.stdin.read(4096):
@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
             f"serving component {name} ({interface} interface) on world '{client.address.world}', pid {os.getpid()}",
             flush=True,
         )
-        threading.Thread(target=_watch_stdin, args=(stop,), daemon=True).start()
+        threading.Thread(target=watch_stdin, args=(stop,), daemon=True).start()
         stop.wait()
     except KeyboardInterrupt:
         pass

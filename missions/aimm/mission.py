@@ -177,10 +177,10 @@ class Mission:
         return self.site.render(self._camera(), self.intrinsics)
 
     def _sync(self) -> None:
-        """A replica reads what its server committed (a no-op for a local world model)."""
-        refresh = getattr(self.wm, "refresh", None)
-        if refresh is not None:
-            refresh()
+        """A replica catches up with what its server committed (a no-op for a local world model)."""
+        sync = getattr(self.wm, "sync", None)
+        if sync is not None:
+            sync()
 
     # -- the mission -------------------------------------------------------------------------
     def run(self, rounds: int = 2) -> MissionResult:

@@ -1,13 +1,16 @@
-"""The mission with each of its thirteen components in a process of its own.
+"""The mission with each of its thirteen components in a process of its own, and the world model in one more.
 
-:func:`~missions.aimm.processes.run_process_mission` serves the world model with its five
-interfaces (in this process, on a loopback port), starts one :mod:`missions.aimm.host` process per
-component, waits until each says it is ready, and runs :class:`~missions.aimm.mission.Mission`
-with a :class:`~missions.aimm.hosting.ComponentProxy` for each: the mission script (the
-executive's state machine, as RAFCON is on LRU2) calls a component's action, the component's
-process makes its tells and asks through its own interface client, the server logs them with its
-caller. The simulated site stays here as the hardware (navigation drives it over Zenoh). Every
-process is stopped at the end, whatever happened: SIGTERM, then SIGKILL after a few seconds.
+:func:`~missions.aimm.processes.run_process_mission` starts the world-model server with its five
+interfaces (:mod:`missions.aimm.world_host`, on a free loopback port), then one
+:mod:`missions.aimm.host` process per component, waits until each says it is ready, and runs
+:class:`~missions.aimm.mission.Mission` with a :class:`~missions.aimm.hosting.ComponentProxy` for
+each: the mission script (the executive's state machine, as RAFCON is on LRU2) calls a
+component's action, the component's process makes its tells and asks through its own interface
+client, the server logs them with its caller. The mission process holds a replica of the world
+only for the simulated hardware's kinematics (where the camera is, what the arm holds) and the
+simulated site itself (navigation drives its base over Zenoh); the log is fetched from the server
+at the end. Every process is stopped at the end, whatever happened: SIGTERM, then SIGKILL after a
+few seconds.
 """
 
 from __future__ import annotations
@@ -18,15 +21,16 @@ import threading
 import time
 from collections import deque
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager
 from dataclasses import dataclass, field
 
 from missions.aimm.hosting import ComponentProxy, SiteService
-from missions.aimm.mission import COMPONENTS, Mission, MissionResult, empty_world
-from skiros.remote.client import WorldClient
-from skiros.remote.in_process import served_in_process
-from skiros.remote.interface_services import InterfaceServices
+from missions.aimm.mission import COMPONENTS, Mission, MissionResult
+from missions.aimm.world_host import READY as WORLD_READY
+from skiros.remote.in_process import free_port
+from skiros.remote.interface_services import fetch_calls
 from skiros.remote.queryables import HandlerServer
+from skiros.remote.replica import RemoteWorldModel
 
 #: how long a component process may take to say it is ready (13 interpreters start on 2 cores)
 START_TIMEOUT = 180.0
@@ -44,6 +48,7 @@ class ComponentProcess:
 
     name: str
     popen: subprocess.Popen[str]
+    ready_line: str = "serving component "
     ready: threading.Event = field(default_factory=threading.Event)
     tail: deque[str] = field(default_factory=lambda: deque(maxlen=20))
 
@@ -51,7 +56,7 @@ class ComponentProcess:
         assert self.popen.stdout is not None
         for line in self.popen.stdout:
             self.tail.append(line.rstrip("\n"))
-            if line.startswith(READY):
+            if line.startswith(self.ready_line):
                 self.ready.set()
 
     @property
@@ -60,21 +65,22 @@ class ComponentProcess:
 
 
 @contextmanager
-def component_processes(
-    url: str, names: list[str], *, start_timeout: float = START_TIMEOUT
+def started_processes(
+    commands: dict[str, list[str]], *, ready: str = READY, start_timeout: float = START_TIMEOUT
 ) -> Iterator[list[ComponentProcess]]:
-    """One :mod:`missions.aimm.host` process per component of ``names``, all ready; stopped at the end."""
+    """One process per ``name -> command`` (a Python module and its arguments), all started at once,
+    each ready (it printed a line starting with ``ready``); all stopped at the end."""
     started: list[ComponentProcess] = []
     try:
-        for name in names:
+        for name, command in commands.items():
             popen = subprocess.Popen(
-                [sys.executable, "-m", "missions.aimm.host", name, url],
+                [sys.executable, "-m", *command],
                 stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE,
                 stderr=subprocess.STDOUT,
                 text=True,
             )
-            process = ComponentProcess(name, popen)
+            process = ComponentProcess(name, popen, ready)
             threading.Thread(target=process.read, daemon=True).start()
             started.append(process)
         deadline = time.monotonic() + start_timeout
@@ -89,6 +95,22 @@ def component_processes(
     finally:
         for process in reversed(started):
             _stop(process.popen)
+
+
+def component_processes(
+    url: str, names: list[str], *, start_timeout: float = START_TIMEOUT
+) -> AbstractContextManager[list[ComponentProcess]]:
+    """One :mod:`missions.aimm.host` process per component of ``names``, all ready; stopped at the end."""
+    return started_processes({name: ["missions.aimm.host", name, url] for name in names}, start_timeout=start_timeout)
+
+
+def world_process(
+    world: str, port: int, *, start_timeout: float = START_TIMEOUT
+) -> AbstractContextManager[list[ComponentProcess]]:
+    """The :mod:`missions.aimm.world_host` process serving ``world`` on ``port``, ready; stopped at the end."""
+    return started_processes(
+        {"world_model": ["missions.aimm.world_host", world, str(port)]}, ready=WORLD_READY, start_timeout=start_timeout
+    )
 
 
 def _stop(popen: subprocess.Popen[str]) -> None:
@@ -106,22 +128,27 @@ def _stop(popen: subprocess.Popen[str]) -> None:
 def run_process_mission(
     *, seed: int = 0, rounds: int = 2, world: str = "arches", camera: str = "model"
 ) -> tuple[MissionResult, dict[str, int]]:
-    """The mission with every component in its own process; the result and each component's pid."""
-    wm = empty_world()
-    services = InterfaceServices()
-    with served_in_process(wm, world, services=[services]) as (_server, url):
-        client = WorldClient(url, timeout=10.0)
+    """The mission with the world model and every component in a process of its own; the result
+    (its log the server's) and each process's pid (``world_model`` the server's)."""
+    port = free_port()
+    url = f"zenoh://127.0.0.1:{port}/{world}"
+    with world_process(world, port) as server:
+        replica = RemoteWorldModel.connect(url, timeout=10.0)
+        client = replica.client
         try:
             with component_processes(url, list(COMPONENTS)) as processes:
                 mission = Mission(
-                    wm, components={name: ComponentProxy(client, name) for name in COMPONENTS}, seed=seed, camera=camera
+                    replica,
+                    components={name: ComponentProxy(client, name) for name in COMPONENTS},
+                    seed=seed,
+                    camera=camera,
                 )
                 site = HandlerServer(client, SiteService(world, lambda: mission.site).handlers())
                 try:
-                    mission.log = services.log  # type: ignore[attr-defined]
                     result = mission.run(rounds)
                 finally:
                     site.close()
-                return result, {p.name: p.pid for p in processes}
+                result.log = fetch_calls(client)
+                return result, {p.name: p.pid for p in [*server, *processes]}
         finally:
-            client.close()
+            replica.close()

@@ -1,6 +1,7 @@
 """The mission's components in processes of their own: what crosses between processes comes back
 as it went, a component process makes its calls under its name, bad arguments are one line and
-exit code 2, and (slow) the whole mission in thirteen processes makes the same calls as in one."""
+exit code 2, the world model serves from a process of its own, and (slow) the whole mission in
+fourteen processes makes the same calls as in one."""
 
 from __future__ import annotations
 
@@ -16,12 +17,12 @@ from devices.sim.camera import intrinsics_from_fov
 from devices.sim.marker_site import MarkerSighting
 from missions.aimm import mission as m
 from missions.aimm.hosting import ComponentProxy, decode, encode
-from missions.aimm.processes import ComponentStartError, component_processes, run_process_mission
+from missions.aimm.processes import ComponentStartError, component_processes, run_process_mission, world_process
 from missions.aimm.site import arches_prior
 from skiros.remote.client import WorldClient
 from skiros.remote.errors import RemoteError
-from skiros.remote.in_process import served_in_process
-from skiros.remote.interface_services import InterfaceServices
+from skiros.remote.in_process import free_port, served_in_process
+from skiros.remote.interface_services import FileClient, InterfaceServices, fetch_calls
 from skiros.world.interfaces import FileInterface
 from skiros.world.pose import Pose
 
@@ -105,11 +106,44 @@ def test_a_proxy_without_its_process_says_so(served_prior) -> None:
         client.close()
 
 
+def test_the_world_model_in_its_own_process_logs_each_call_with_its_caller() -> None:
+    port = free_port()
+    url = f"zenoh://127.0.0.1:{port}/arches_world_test"
+    with world_process("arches_world_test", port, start_timeout=120) as (server,):
+        assert server.pid != os.getpid()
+        file = FileClient(url, "file_system")
+        try:
+            told = file.load_text(yaml.safe_dump(arches_prior()))
+            calls = fetch_calls(file.client)
+        finally:
+            file.close()
+    assert ":rover" in told or any(t.endswith("#rover") for t in told)
+    assert [(c.caller, c.interface, c.operation, c.kind) for c in calls] == [("file_system", "file", "load", "tell")]
+    assert server.popen.returncode is not None  # stopped with the block
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [(["no world!", "7447"], "world name 'no world!' must be"), (["arches", "70000"], "port must be in 1–65535")],
+)
+def test_the_world_host_refuses_bad_arguments_in_one_line(args: list[str], message: str) -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "missions.aimm.world_host", *args],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert done.returncode == 2 and done.stderr.startswith("error: ") and message in done.stderr
+    assert "Traceback" not in done.stderr
+
+
 @pytest.mark.slow
 def test_in_thirteen_processes_the_mission_makes_the_same_calls() -> None:
     local = m.run_mission(rounds=1)
     result, pids = run_process_mission(rounds=1)
-    assert set(pids) == set(m.COMPONENTS) and len(set(pids.values())) == 13 and os.getpid() not in pids.values()
+    assert set(pids) == {*m.COMPONENTS, "world_model"} and len(set(pids.values())) == 14
+    assert os.getpid() not in pids.values()
     assert [(c.caller, c.interface, c.operation, c.kind, c.args, c.elements) for c in result.log] == [
         (c.caller, c.interface, c.operation, c.kind, c.args, c.elements) for c in local.log
     ]
