@@ -158,6 +158,8 @@ class Mission:
         self.decision = components["decision"]
         self.site: MarkerSite | None = None
         self.stones: dict[str, Pose] = {}
+        #: the true stones the object localizer has told
+        self.detected: set[str] = set()
         self.placed: list[tuple[str, str]] = []
         self.sampled = 0
         #: stone -> its sampling points, for the stones told and not collected
@@ -306,7 +308,14 @@ class Mission:
         assert self.site is not None
         self.pan_tilt.look_at(scene)
         self._sync()
-        seen = stones_in_view(self.site, self.stones, self._camera())
+        camera = self._camera()
+        seen = []  # the segmentation finds the stones not yet known (each detected once)
+        for key, pose in self.stones.items():
+            if key not in self.detected:
+                found = stones_in_view(self.site, {key: pose}, camera)
+                if found:
+                    self.detected.add(key)
+                    seen.extend(found)
         rover_in_scene = self.wm.pose_of(c.ROVER, scene)
         stones = self.object_localizer.tell_stones([rover_in_scene * p for p in seen], scene)
         for stone in stones:
