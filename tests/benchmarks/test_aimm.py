@@ -10,7 +10,7 @@ import yaml
 
 from benchmarks.aimm import GlobalPoseList, LocalPoseTree, bad_writes
 from benchmarks.aimm_counts import count, removal_study
-from missions.aimm.mission import empty_world
+from missions.aimm.mission import COMPONENTS, empty_world
 from missions.aimm.site import arches_prior
 from skiros.world import Pose
 from skiros.world.interfaces import CallLog, FileInterface, GenericInterface, PhysicalInterface
@@ -139,10 +139,18 @@ AIMM = {
 
 @pytest.mark.slow
 def test_bench_aimm(run, tmp_path) -> None:
-    metrics = bench(
-        run, tmp_path / "aimm.json", "aimm", "--bad", "40", "--checks", "5", "--log", tmp_path / "calls.jsonl"
-    )
+    args = ("--bad", "40", "--checks", "5", "--repeats", "1", "--log", tmp_path / "calls.jsonl")
+    metrics = bench(run, tmp_path / "aimm.json", "aimm", *args)  # the mission in fourteen processes
     assert set(metrics) == AIMM
     assert metrics["aimm_inconsistent"] == 0 and metrics["aimm_bad_writes_refused"] == 40
     assert metrics["aimm_sync_consistent"] == 1
-    assert CallLog.load(tmp_path / "calls.jsonl")
+    assert metrics["aimm_components"] == 13 and metrics["aimm_coupling_factor"] >= 2.6  # the paper's 2.60
+    calls = CallLog.load(tmp_path / "calls.jsonl")
+    assert {c.caller for c in calls} == set(COMPONENTS)
+
+
+def test_bench_aimm_refuses_an_unknown_mode(run) -> None:
+    code, _out, err = run("bench", "aimm", "--mode", "threads")
+    assert code == 2
+    assert "--mode must be one of processes, served, local, not 'threads'" in err
+    assert "Traceback" not in err
