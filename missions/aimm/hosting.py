@@ -28,6 +28,7 @@ import numpy as np
 from devices.sim.marker_site import MarkerSighting, MarkerSite
 from skiros.device.interfaces import CameraIntrinsics
 from skiros.remote.client import WorldClient
+from skiros.remote.errors import ServerUnavailableError
 from skiros.remote.keys import WorldKeys
 from skiros.remote.payloads import dumps
 from skiros.remote.queryables import Handler
@@ -171,12 +172,15 @@ class ComponentProxy:
 
     def _caller(self, key: str, action: str) -> Callable[..., Any]:
         def call(*args: Any, **kwargs: Any) -> Any:
-            reply = self.client.request(
-                key,
-                {"args": encode(list(args)), "kwargs": encode(kwargs)},
-                what=f"{self.name} {action}",
-                timeout=self.timeout,
-            )
+            what = f"{self.name} {action}"
+            try:
+                reply = self.client.request(
+                    key, {"args": encode(list(args)), "kwargs": encode(kwargs)}, what=what, timeout=self.timeout
+                )
+            except ServerUnavailableError:  # nothing serves the key: the component's process is not there
+                raise ServerUnavailableError(
+                    f"{what}: component '{self.name}' does not answer (its process is gone, or was never started)"
+                ) from None
             return decode(reply["result"])
 
         return call

@@ -389,7 +389,7 @@ def _document(tree: dict[str, Any], parent: str | None = None) -> dict[str, Any]
 
 def arches_prior(seed: int = 0) -> dict[str, Any]:
     """The mission's initial state as a YAML state document (:mod:`skiros.world.interfaces.file`):
-    the rover at the lander, the sampling site and the tool site (the deployment site comes later
+    the rover at the lander, the sampling site and the tool site (the deployment sites come later
     from mission control, :func:`~missions.aimm.site.deploy_sites`; the stones from the object localizer)."""
     b = _Builder(seed)
     builders = {"lander_site": lander_scene, "sampling_site": sampling_scene, "tool_site": tool_scene}

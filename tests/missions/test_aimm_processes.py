@@ -100,7 +100,7 @@ def test_a_proxy_without_its_process_says_so(served_prior) -> None:
     _wm, _services, url = served_prior
     client = WorldClient(url, timeout=1.0)
     try:
-        with pytest.raises(RemoteError, match="pan_tilt look_at"):
+        with pytest.raises(RemoteError, match="pan_tilt look_at: component 'pan_tilt' does not answer"):
             ComponentProxy(client, "pan_tilt", timeout=1.0).look_at(":lander")
     finally:
         client.close()
