@@ -345,11 +345,20 @@ def bench_aimm(
         int, typer.Option(help="Rounds of the mission (1 ≈ the paper's size: ≈ 200 moves, ≈ 340 nodes).", min=1)
     ] = 1,
     seed: Annotated[int, typer.Option(help="Seed of the site, the truth and the noise.", min=0)] = 0,
-    served: Annotated[
-        bool, typer.Option("--served/--local", help="Run the mission against a served world (Zenoh) or in one process.")
-    ] = True,
+    mode: Annotated[
+        str,
+        typer.Option(
+            help="How the components run: 'processes' (each its own, over Zenoh), 'served' (this process, Zenoh) or 'local'."
+        ),
+    ] = "processes",
     bad: Annotated[int, typer.Option(help="Bad tells sent to the server.", min=0)] = 1000,
     checks: Annotated[int, typer.Option(help="Validity checks per motion-planner query.", min=1)] = 100,
+    repeats: Annotated[
+        int,
+        typer.Option(
+            help="Runs of each timed replay (alternating, after a warm-up), and queries per planner query.", min=1
+        ),
+    ] = 3,
     log_out: Annotated[
         Path | None,
         typer.Option(
@@ -361,15 +370,18 @@ def bench_aimm(
     ] = "model",
 ) -> None:
     """Seed 003's Table II from the logged ARCHES-like mission: counted as the paper counts, and measured."""
-    with bad_input():
+    from missions.aimm.processes import ComponentStartError
+
+    with bad_input(ComponentStartError):
         from benchmarks.aimm import run_aimm_bench
 
         run_aimm_bench(
             rounds=rounds,
             seed=seed,
-            served=served,
+            mode=mode,
             bad=bad,
             checks=checks,
+            repeats=repeats,
             log_out=log_out,
             json_out=json_out,
             camera=camera,

@@ -1,14 +1,16 @@
 """The ARCHES-like mission of seed 003, run with every tell and ask logged with its caller.
 
-The rover starts at the lander. Per round it loads two marker-tagged payload boxes from the
-lander's storages onto its own, drives to the tool site and docks a shovel, drives to the
-sampling site where the object localizer tells the stones it sees and the sampling-point
-generator their sampling points, puts stones into a carried box with the shovel, returns the
-shovel, sets the boxes out on the marked pads of the deployment site (a scene mission control
-tells at the start) and drives back. At each stop it localizes from landmark markers; before
-each manipulation the marker detector updates the target's pose, the motion planner asks the
-collision world of the scene, the arm controller the payload. Thirteen components, each with
-exactly one interface (:mod:`missions.aimm.components`).
+The rover starts at the lander. A round is the paper's three missions (seed 003 §II): *sample
+collection* — two marker-tagged payload boxes from the lander's storages onto the rover, the
+shovel docked at the tool site, at the sampling site the object localizer tells the stones it
+sees and the sampling-point generator their sampling points, two stones put into a carried box;
+*LIBS analyses* — the shovel exchanged for the spectrometer, the arm brought to every sampling
+point of the stones left, the spectrometer returned; *LOFAR deployment* — the carried boxes set
+out on the marked pads of one point of interest, two more fetched from the lander for another's
+(mission control tells both scenes at the start). At each stop the rover looks at each landmark
+and localizes from all of them at once; before each manipulation the marker detector updates the
+target's pose, the motion planner asks the collision world of the scene, the arm controller the
+payload. Thirteen components, each with exactly one interface (:mod:`missions.aimm.components`).
 
 ``interfaces(component, interface)`` gives each component its interface: the local ones of
 :mod:`skiros.world.interfaces` over one world model by default, or clients of a world-model
@@ -19,14 +21,14 @@ hardware: odometry, the marker camera, the arm's grip; its truth only scores the
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 from devices.sim.camera import intrinsics_from_fov
 from devices.sim.marker_site import MarkerSite, site_from_world, stones_in_view
 from missions.aimm import components as c
-from missions.aimm.site import MARKER_FAMILY, NAMESPACE, arches_prior, deploy_site, stone_positions
+from missions.aimm.site import MARKER_FAMILY, NAMESPACE, arches_prior, deploy_sites, stone_positions
 from skiros.world import Ontology, WorldModel
 from skiros.world.interfaces import (
     CallLog,
@@ -54,6 +56,22 @@ COMPONENTS: dict[str, str] = {
     "sampling_point_generator": "generic",
     "executive": "generic",
     "decision": "decision",
+}
+#: component -> its class in :mod:`missions.aimm.components`
+COMPONENT_CLASSES: dict[str, type] = {
+    "file_system": c.FileSystem,
+    "mission_control": c.MissionControl,
+    "object_localizer": c.ObjectLocalizer,
+    "marker_detector": c.MarkerDetector,
+    "environment_map": c.EnvironmentMap,
+    "motion_planner": c.MotionPlanner,
+    "arm_controller": c.ArmController,
+    "localization": c.Localization,
+    "navigation": c.Navigation,
+    "pan_tilt": c.PanTilt,
+    "sampling_point_generator": c.SamplingPointGenerator,
+    "executive": c.Executive,
+    "decision": c.Decision,
 }
 LOCAL_INTERFACES = {
     "generic": GenericInterface,
@@ -95,35 +113,58 @@ class MissionResult:
     box_errors: dict[str, float] = field(default_factory=dict)
     placed: list[tuple[str, str]] = field(default_factory=list)
     stones_sampled: int = 0
+    points_analysed: int = 0
 
 
 class Mission:
     """One run (see the module docstring). ``wm`` is the harness's view for the simulated
     hardware's kinematics (where the camera is mounted), never a component's."""
 
-    def __init__(self, wm: WorldModel, interfaces: InterfaceFactory, *, seed: int = 0, camera: str = "model") -> None:
+    def __init__(
+        self,
+        wm: WorldModel,
+        interfaces: InterfaceFactory | None = None,
+        *,
+        components: Mapping[str, Any] | None = None,
+        seed: int = 0,
+        camera: str = "model",
+    ) -> None:
+        """``interfaces(component, interface)`` builds each component here on its interface; or
+        ``components`` are the thirteen (proxies of components in other processes, say)."""
         if camera not in CAMERAS:
             raise ValueError(f"camera must be one of {', '.join(CAMERAS)}, not '{camera}'")
+        if (interfaces is None) == (components is None):
+            raise ValueError("give the mission either interfaces or components")
         self.wm, self.seed, self.camera = wm, seed, camera
         self.intrinsics = intrinsics_from_fov(640, 480, 60.0, near=0.05, far=20.0)
-        parts = {name: interfaces(name, iface) for name, iface in COMPONENTS.items()}
-        self.file_system = c.FileSystem(parts["file_system"])
-        self.mission_control = c.MissionControl(parts["mission_control"])
-        self.object_localizer = c.ObjectLocalizer(parts["object_localizer"])
-        self.detector = c.MarkerDetector(parts["marker_detector"])
-        self.environment_map = c.EnvironmentMap(parts["environment_map"])
-        self.planner = c.MotionPlanner(parts["motion_planner"])
-        self.controller = c.ArmController(parts["arm_controller"])
-        self.localization = c.Localization(parts["localization"])
-        self.navigation = c.Navigation(parts["navigation"])
-        self.pan_tilt = c.PanTilt(parts["pan_tilt"])
-        self.sampler = c.SamplingPointGenerator(parts["sampling_point_generator"])
-        self.executive = c.Executive(parts["executive"])
-        self.decision = c.Decision(parts["decision"])
+        if components is None:
+            assert interfaces is not None
+            components = {name: COMPONENT_CLASSES[name](interfaces(name, i)) for name, i in COMPONENTS.items()}
+        missing = [name for name in COMPONENTS if name not in components]
+        if missing:
+            raise ValueError(f"the mission needs the component(s) {', '.join(missing)}")
+        self.file_system = components["file_system"]
+        self.mission_control = components["mission_control"]
+        self.object_localizer = components["object_localizer"]
+        self.detector = components["marker_detector"]
+        self.environment_map = components["environment_map"]
+        self.planner = components["motion_planner"]
+        self.controller = components["arm_controller"]
+        self.localization = components["localization"]
+        self.navigation = components["navigation"]
+        self.pan_tilt = components["pan_tilt"]
+        self.sampler = components["sampling_point_generator"]
+        self.executive = components["executive"]
+        self.decision = components["decision"]
         self.site: MarkerSite | None = None
         self.stones: dict[str, Pose] = {}
+        #: the true stones the object localizer has told
+        self.detected: set[str] = set()
         self.placed: list[tuple[str, str]] = []
         self.sampled = 0
+        #: stone -> its sampling points, for the stones told and not collected
+        self.sampling_points: dict[str, list[str]] = {}
+        self.analysed = 0
 
     # -- hardware helpers (the harness) ----------------------------------------------------
     def _camera(self) -> Pose:
@@ -138,16 +179,17 @@ class Mission:
         return self.site.render(self._camera(), self.intrinsics)
 
     def _sync(self) -> None:
-        """A replica reads what its server committed (a no-op for a local world model)."""
-        refresh = getattr(self.wm, "refresh", None)
-        if refresh is not None:
-            refresh()
+        """A replica catches up with what its server committed (a no-op for a local world model)."""
+        sync = getattr(self.wm, "sync", None)
+        if sync is not None:
+            sync()
 
     # -- the mission -------------------------------------------------------------------------
     def run(self, rounds: int = 2) -> MissionResult:
         prior = arches_prior(self.seed)
         self.file_system.load_prior(prior)
-        self.mission_control.add_scene(deploy_site(self.seed))
+        for document in deploy_sites(self.seed):
+            self.mission_control.add_scene(document)
         self._sync()
         self.site = site_from_world(self.wm, c.ROVER, movable=MOVABLE, seed=self.seed)
         scene_pose = self.wm.pose_of(":sampling_site")
@@ -157,15 +199,27 @@ class Mission:
         }
         self.arrive(":lander_site")
         for r in range(rounds):
+            # 1. sample collection: boxes onto the rover, the shovel, stones into a carried box
             self.load_boxes(":lander_site", 2)
             self.go(":tool_site", ":tool_site_nav_0")
             self.dock_tool(":shovel")
             self.go(":sampling_site", f":sampling_site_nav_{r % 3}")
             self.sample_stones(":sampling_site", 2)
+            # 2. LIBS analyses: the spectrometer instead of the shovel, at every sampling point of the stones left
             self.go(":tool_site", ":tool_site_nav_0")
             self.return_tool(":shovel")
+            self.dock_tool(":libs")
+            self.go(":sampling_site", f":sampling_site_nav_{(r + 1) % 3}")
+            self.analyse_stones(":sampling_site")
+            self.go(":tool_site", ":tool_site_nav_0")
+            self.return_tool(":libs")
+            # 3. LOFAR deployment: the carried boxes onto the pads of one site, two more from the lander onto the other's
             self.go(":deploy_site", f":deploy_site_nav_{r % 3}")
             self.unload_boxes(":deploy_site")
+            self.go(":lander_site", ":lander_site_nav_0")
+            self.load_boxes(":lander_site", 2)
+            self.go(":deploy_site_b", f":deploy_site_b_nav_{r % 3}")
+            self.unload_boxes(":deploy_site_b")
             self.go(":lander_site", ":lander_site_nav_0")
             self.file_system.dump()
         final = self.file_system.dump()
@@ -179,16 +233,17 @@ class Mission:
         self.arrive(scene)
 
     def arrive(self, scene: str) -> None:
-        """Localize from the landmarks of ``scene`` (looking at each) and map its known objects."""
+        """Localize from the landmarks of ``scene`` (looking at each in turn, one fit over all) and map its known objects."""
         self._sync()
         for landmark in sorted(self.wm.instances_of("aimm:Landmark", scene=scene)):
             self.pan_tilt.look_at(landmark)
             self._sync()
             if self.camera == "rendered":
-                image = self._image()
-                self.localization.localize_from_image(image, self.intrinsics, MARKER_FAMILY)
+                self.localization.observe_image(self._image(), self.intrinsics, MARKER_FAMILY)
             else:
-                self.localization.localize(self._sightings({landmark}))
+                self.localization.observe(self._sightings({landmark}))
+        self.localization.localize()  # from every landmark seen at this stop
+        self._sync()
         self.environment_map.known_objects(scene)
 
     def manipulate(
@@ -253,11 +308,18 @@ class Mission:
         assert self.site is not None
         self.pan_tilt.look_at(scene)
         self._sync()
-        seen = stones_in_view(self.site, self.stones, self._camera())
+        camera = self._camera()
+        seen = []  # the segmentation finds the stones not yet known (each detected once)
+        for key, pose in self.stones.items():
+            if key not in self.detected:
+                found = stones_in_view(self.site, {key: pose}, camera)
+                if found:
+                    self.detected.add(key)
+                    seen.extend(found)
         rover_in_scene = self.wm.pose_of(c.ROVER, scene)
         stones = self.object_localizer.tell_stones([rover_in_scene * p for p in seen], scene)
         for stone in stones:
-            self.sampler.generate(stone)
+            self.sampling_points[stone] = list(self.sampler.generate(stone))
         self._sync()
         boxes = [
             ch
@@ -269,7 +331,22 @@ class Mission:
             return
         for stone in stones[:count]:
             self.manipulate(stone, self.decision.grasp_of(stone), boxes[0], None, scene)
+            self.sampling_points.pop(stone)
             self.sampled += 1
+
+    def analyse_stones(self, scene: str) -> None:
+        """Measure with the docked spectrometer at every sampling point of the stones left in
+        ``scene``: per point the arm's payload, the scene's collision world, the effector there."""
+        for stone, points in sorted(self.sampling_points.items()):
+            self.decision.support_of(stone)
+            self.pan_tilt.look_at(stone)
+            for point in points:
+                self.controller.payload()
+                self.planner.prepare(scene)
+                self.executive.move_effector(point)
+                self.analysed += 1
+            self.executive.home()
+        self.sampling_points.clear()
 
     def result(self, prior: dict[str, Any], final: str) -> MissionResult:
         assert self.site is not None
@@ -284,7 +361,14 @@ class Mission:
                 )
         log = getattr(self, "log", None)
         return MissionResult(
-            log if log is not None else CallLog(), prior, final, rover_error, boxes, self.placed, self.sampled
+            log if log is not None else CallLog(),
+            prior,
+            final,
+            rover_error,
+            boxes,
+            self.placed,
+            self.sampled,
+            self.analysed,
         )
 
 
