@@ -117,6 +117,22 @@ def build_pybullet(wm: WorldModel, *, seed: int, **options: Any) -> Simulation:
     return build_sim(wm, robot, seed=seed, **options)
 
 
+#: the options of a ``simulation:`` section with the ``hall`` backend: several robots in one world
+HALL_OPTIONS: dict[str, Any] = {
+    "title": "fleet hall simulation",
+    "type": "object",
+    "properties": {k: PYBULLET_OPTIONS["properties"][k] for k in ("robot", "grasp_mode", "cameras", "pallet_load")},
+    "additionalProperties": False,
+}
+
+
+def build_hall(wm: WorldModel, *, seed: int, **options: Any) -> Simulation:
+    """Every robot of ``wm`` in one PyBullet world (:func:`devices.sim.hall.build_hall_sim`)."""
+    from devices.sim.hall import build_hall_sim
+
+    return build_hall_sim(wm, options.pop("robot", "ur10"), seed=seed, **options)
+
+
 @hookimpl
 def skiros_mesh_dirs() -> list[Path]:
     """The stand-in part meshes (``skiros:meshUri "parts/alternator.obj"``), without importing pybullet."""
@@ -151,6 +167,11 @@ def skiros_simulators() -> dict[str, SimulatorFactory]:
             build_tabletop,
             TABLETOP_OPTIONS,
             "seed 004's tabletop in PyBullet: objects drawn by the seed, true physics, and the robot's own sandbox",
+        ),
+        "hall": SimulatorFactory(
+            build_hall,
+            HALL_OPTIONS,
+            "PyBullet in DIRECT mode: every robot of the scene in one world (a fleet hall), its devices split per robot",
         ),
         "town": SimulatorFactory(
             build_town,

@@ -438,8 +438,12 @@ class RemoteSimClock(SimClock):
     Driving, ``advance(dt)`` is one request: the server steps its physics by ``dt`` and replies with
     the new time and the robots' states (passed to ``on_states``). With ``world`` (the replica the
     task runs on) the request names the world version this process holds, so a simulation that follows
-    the same world applies this process's changes before it steps. Following, ``advance(dt)`` waits
-    (at most ``follow_timeout`` wall seconds) until the published time has moved ``dt``.
+    the same world applies this process's changes before it steps. ``shared`` (the default) lets other
+    processes drive the same clock: the request asks for the time this clock read plus ``dt``, and the
+    server steps only what the other drivers have not (:mod:`skiros.remote.device_server`); so the
+    clock may move more than ``dt`` in one advance, as a real robot's clock moves on while it computes.
+    ``shared=False`` steps ``dt`` whatever the others did. Following, ``advance(dt)`` waits (at most
+    ``follow_timeout`` wall seconds) until the published time has moved ``dt``.
     """
 
     def __init__(
@@ -451,9 +455,11 @@ class RemoteSimClock(SimClock):
         world: RemoteWorldModel | None = None,
         on_states: Callable[[Mapping[str, Any]], None] = lambda states: None,
         follow_timeout: float = 30.0,
+        shared: bool = True,
     ) -> None:
         super().__init__(start)
         self.link, self.drive, self.world = link, drive, world
+        self.shared = shared
         self.on_states = on_states
         self.follow_timeout = follow_timeout
         self._moved = threading.Condition()
@@ -471,6 +477,8 @@ class RemoteSimClock(SimClock):
             self._follow(seconds)
             return
         header: dict[str, Any] = {"seconds": float(seconds)}
+        if self.shared:
+            header["since"] = self._now
         world = self.world
         if world is not None and world.epoch is not None:
             header["world"] = {"epoch": world.epoch, "revision": world.revision}

@@ -7,7 +7,11 @@ Operator) — to device proxies in other processes (:mod:`skiros.remote.device_p
 * ``…/sim/clock/advance`` steps the simulation: this process owns the physics, and only a
   request moves it. The reply carries the new time and every robot's state (joint positions,
   gripper width, force and sensed grasp, base pose, camera poses, the motions in progress), so
-  the proxies of the process that ticks read exactly what an in-process device would report;
+  the proxies of the process that ticks read exactly what an in-process device would report.
+  Several processes may drive one clock (the skill managers of two robots in one hall): an
+  advance that says ``since`` (the time its driver last saw) asks for the clock to stand at
+  ``since + seconds`` at least, and steps only what is missing — the physics runs for the union
+  of the drivers' requests, never twice for one interval, and no driver waits for another;
 * the same states and the time are published on ``…/sim/robots/<robot>/state`` and
   ``…/sim/clock`` after every advance, for processes that follow the clock without driving it;
 * commands and captures are requests to ``…/robots/<robot>/devices/<device>/<operation>``: a
@@ -171,6 +175,7 @@ class DeviceServer:
         }
         #: advances served, simulated seconds stepped, and wall seconds spent serving (for the summary)
         self.advances = 0
+        self.stepped = 0.0
         self.requests = 0
         self.busy_seconds = 0.0
         #: requests served per operation (``advance``, ``capture``, …), and the bytes of their replies' arrays
@@ -388,13 +393,21 @@ class DeviceServer:
 
     # -- the clock ----------------------------------------------------------------------
     def _advance(self, message: Message, key: str) -> dict[str, Any]:
-        f = _take(message, key, {"seconds": (int, float)}, {"world": dict})
+        f = _take(message, key, {"seconds": (int, float)}, {"world": dict, "since": (int, float)})
         seconds = float(f["seconds"])
         if not math.isfinite(seconds) or not 0.0 <= seconds <= self.limits.max_advance:
             raise DeviceRequestError(f"{key}: 'seconds' must be in [0, {self.limits.max_advance:g}], not {seconds}")
         if "world" in f:
             self._wait_for_world(f["world"], key)
-        self.simulation.clock.advance(seconds)
+        step = seconds
+        if "since" in f:  # a shared clock: step only what the other drivers have not stepped yet
+            since = float(f["since"])
+            if not math.isfinite(since) or since < 0.0:
+                raise DeviceRequestError(f"{key}: 'since' must be a simulated time (s, ≥ 0), not {since}")
+            step = max(0.0, since + seconds - self._now())
+        if step > 0.0:
+            self.simulation.clock.advance(step)
+            self.stepped += step
         self.advances += 1
         now = self._now()
         states = {robot: self._state(robot) for robot in self.robots}
