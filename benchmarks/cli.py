@@ -385,12 +385,19 @@ def bench_fleet(
         int, typer.Option(min=0, help="Skill managers killed (and as many frozen) while a skill runs.")
     ] = 5,
     races: Annotated[int, typer.Option(min=0, help="Rounds of two robots racing for one part.")] = 5,
+    hall: Annotated[
+        int,
+        typer.Option(
+            min=0, max=10, help="Runs of the fleet hall each way (both robots, then robot A alone); 0 skips them."
+        ),
+    ] = 1,
 ) -> None:
-    """Skill managers in their own processes over Zenoh on loopback: dispatch, tick overhead, loss, double claims."""
+    """Skill managers in their own processes over Zenoh on loopback: dispatch, tick overhead, loss, double claims,
+    and the two-robot hall's throughput."""
     with bad_input(OSError):
         from benchmarks.fleet import run_fleet_bench
 
-        run_fleet_bench(samples=samples, ticks=ticks, kills=kills, races=races, json_out=json_out)
+        run_fleet_bench(samples=samples, ticks=ticks, kills=kills, races=races, hall=hall, json_out=json_out)
 
 
 @app.command("navigation")

@@ -20,17 +20,22 @@ shared one (median and spread are printed):
   the same part (both plan before either acts) and race for it: parts that entered both robots'
   grippers (goal 0). ``fleet_race_winners`` counts rounds with exactly one winner.
 
-``fleet_throughput_ratio`` (two robots / one on a shared hall) needs the two-robot simulated hall:
-part 2 of the issue.
+* ``fleet_throughput_ratio`` — the fleet hall (:mod:`benchmarks.fleet_hall`, ``deploy/fleet.yaml``: every
+  component its own process) runs both robots' kitting orders at once, then robot A's alone on the same
+  hall: parts kitted per hour of simulated time, two robots over one (goal ≥ 1.8; ``--hall`` runs each
+  way, the median ratio). The hall's runs count in ``fleet_double_claims`` too (parts both robots'
+  orders fetched); ``fleet_hall_orders`` is the orders that reached their goal over the orders run.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import statistics
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -42,6 +47,7 @@ from py_trees.common import Status as PtStatus
 from rich.console import Console
 
 from benchmarks.common import BenchError, Stat, bench_console, format_seconds, table, verdict, write_metrics
+from benchmarks.fleet_hall import HallRun, run_hall
 from benchmarks.remote import served
 from skiros.core.clock import WallClock
 from skiros.plugins import ontology_dirs, ontology_files, plugin_manager
@@ -66,6 +72,7 @@ GOALS: dict[str, tuple[str, Callable[[float], bool]]] = {
     "fleet_tick_overhead": ("≤ 2", lambda v: v <= 2.0),
     "fleet_lost_detect_s": ("≤ 1 s median", lambda v: v <= 1.0),
     "fleet_double_claims": ("0", lambda v: v == 0),
+    "fleet_throughput_ratio": ("≥ 1.8", lambda v: v >= 1.8),
 }
 
 
@@ -279,6 +286,7 @@ def run_fleet_bench(
     ticks: int = 200,
     kills: int = 5,
     races: int = 5,
+    hall: int = 1,
     json_out: Path | None = None,
     console: Console | None = None,
 ) -> dict[str, float]:
@@ -286,6 +294,8 @@ def run_fleet_bench(
     for name, value in (("--samples", samples), ("--ticks", ticks), ("--kills", kills), ("--races", races)):
         if value < 1:
             raise BenchError(f"{name} must be at least 1, got {value}")
+    if hall < 0:
+        raise BenchError(f"--hall must be at least 0, got {hall}")
     console = console or bench_console(160)
     scene = scene_path(SCENE)
     pm = plugin_manager()
@@ -309,6 +319,7 @@ def run_fleet_bench(
             frozen = bench_lost(url, wm, ":robot_a", kills, freeze=True)
         finally:
             wm.close()
+    halls = bench_hall(hall, console)
     remote_tick, local_tick = statistics.median(tick["remote"]), statistics.median(tick["inprocess"])
     metrics = {
         "fleet_dispatch_s": statistics.median(dispatch),
@@ -317,13 +328,49 @@ def run_fleet_bench(
         "fleet_tick_inprocess_s": local_tick,
         "fleet_lost_detect_s": statistics.median(lost),
         "fleet_lost_frozen_s": statistics.median(frozen),
-        "fleet_double_claims": float(race["double_claims"]),
+        "fleet_double_claims": float(race["double_claims"] + sum(r.double_claims for r in halls["two"])),
         "fleet_race_winners": float(race["winners"]),
     }
-    _report(console, metrics, dispatch, tick, lost, frozen, races)
+    if hall:
+        metrics.update(_hall_metrics(halls))
+    _report(console, metrics, dispatch, tick, lost, frozen, races, halls)
     if json_out is not None:
         write_metrics(metrics, json_out, console)
     return metrics
+
+
+def bench_hall(runs: int, console: Console) -> dict[str, list[HallRun]]:
+    """``runs`` runs of the hall with both robots, and as many with robot A alone (see the module docstring)."""
+    out: dict[str, list[HallRun]] = {"two": [], "one": []}
+    with tempfile.TemporaryDirectory(prefix="skiros-bench-hall-") as tmp:
+        for k in range(runs):
+            for which, robots in (("two", ("a", "b")), ("one", ("a",))):
+                console.print(f"[dim]the fleet hall, run {k + 1} of {runs}: robots {', '.join(robots)}…[/dim]")
+                run = run_hall(Path(tmp) / f"{which}-{k}", robots)
+                if not math.isfinite(run.simulated) or run.simulated <= 0:
+                    raise BenchError(f"the hall's simulation did not say how long it ran: {run.result.message}")
+                out[which].append(run)
+    return out
+
+
+def _throughput(run: HallRun) -> float:
+    """Parts kitted per hour of simulated time."""
+    return 3600.0 * run.kitted / run.simulated
+
+
+def _hall_metrics(halls: dict[str, list[HallRun]]) -> dict[str, float]:
+    two, one = halls["two"], halls["one"]
+    ratios = [_throughput(t) / _throughput(o) if _throughput(o) > 0 else 0.0 for t, o in zip(two, one, strict=True)]
+    orders = [run.reached(robot) for run in (*two, *one) for robot in run.placed]
+    return {
+        "fleet_throughput_ratio": statistics.median(ratios),
+        "fleet_hall_two_parts_per_hour": statistics.median(_throughput(r) for r in two),
+        "fleet_hall_one_parts_per_hour": statistics.median(_throughput(r) for r in one),
+        "fleet_hall_two_simulated_s": statistics.median(r.simulated for r in two),
+        "fleet_hall_one_simulated_s": statistics.median(r.simulated for r in one),
+        "fleet_hall_orders": float(sum(orders)),
+        "fleet_hall_orders_run": float(len(orders)),
+    }
 
 
 def _spread(values: list[float]) -> str:
@@ -339,6 +386,7 @@ def _report(
     lost: list[float],
     frozen: list[float],
     races: int,
+    halls: dict[str, list[HallRun]],
 ) -> None:
     t = table("skiros bench fleet — loopback, wall time on this machine", ["metric", "value", "spread", "goal", ""])
     rows: list[tuple[str, str, str]] = [
@@ -352,16 +400,28 @@ def _report(
         (
             "fleet_double_claims",
             f"{metrics['fleet_double_claims']:.0f}",
-            f"{races} races, {metrics['fleet_race_winners']:.0f} with one winner",
+            f"{races} races, {metrics['fleet_race_winners']:.0f} with one winner; {len(halls['two'])} two-robot hall runs",
         ),
     ]
+    if halls["two"]:
+        rows.append(
+            (
+                "fleet_throughput_ratio",
+                f"{metrics['fleet_throughput_ratio']:.2f}",
+                f"{metrics['fleet_hall_two_parts_per_hour']:.0f} parts/h in {metrics['fleet_hall_two_simulated_s']:.1f} s "
+                f"simulated (2 robots) vs {metrics['fleet_hall_one_parts_per_hour']:.0f} in "
+                f"{metrics['fleet_hall_one_simulated_s']:.1f} s (robot A alone); orders reached "
+                f"{metrics['fleet_hall_orders']:.0f}/{metrics['fleet_hall_orders_run']:.0f}",
+            )
+        )
     for name, value, spread in rows:
         goal, ok = GOALS[name]
         t.add_row(name, value, spread, goal, verdict(ok(metrics[name])))
     t.add_row(
         "fleet_lost_frozen_s", format_seconds(metrics["fleet_lost_frozen_s"]), _spread(frozen), "(lease 0.8 s)", ""
     )
-    t.add_row("fleet_throughput_ratio", "—", "needs the two-robot simulated hall (part 2)", "≥ 1.8", "")
+    if not halls["two"]:
+        t.add_row("fleet_throughput_ratio", "—", "not measured (--hall 0)", GOALS["fleet_throughput_ratio"][0], "")
     console.print(t)
 
 

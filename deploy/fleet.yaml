@@ -21,29 +21,35 @@ components:
     subsystem: arm
     task: ../tasks/hall_order_a.yaml
     sim: sim
+    offer: [ks:FetchPart, ks:PlacePart]          # what this subsystem does (it keeps the rest for its compound skills)
+    restarts: 1                                  # a manager that dies is started again (its order waits for it)
   base_a:
     kind: skills
     robot: ":robot_a"
     subsystem: base
     task: ../tasks/hall_order_a.yaml
     sim: sim
+    offer: [ks:DriveTo]                          # what this subsystem does (it keeps the rest for its compound skills)
+    restarts: 1                                  # a manager that dies is started again (its order waits for it)
   arm_b:
     kind: skills
     robot: ":robot_b"
     subsystem: arm
     task: ../tasks/hall_order_b.yaml
     sim: sim
+    offer: [ks:FetchPart, ks:PlacePart]          # what this subsystem does (it keeps the rest for its compound skills)
+    restarts: 1                                  # a manager that dies is started again (its order waits for it)
   base_b:
     kind: skills
     robot: ":robot_b"
     subsystem: base
     task: ../tasks/hall_order_b.yaml
     sim: sim
+    offer: [ks:DriveTo]                          # what this subsystem does (it keeps the rest for its compound skills)
+    restarts: 1                                  # a manager that dies is started again (its order waits for it)
   order_a:
     kind: task
     task: ../tasks/hall_order_a.yaml
-    trace: ../out/traces/hall_order_a.jsonl
   order_b:
     kind: task
     task: ../tasks/hall_order_b.yaml
-    trace: ../out/traces/hall_order_b.jsonl

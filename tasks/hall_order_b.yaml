@@ -35,4 +35,5 @@ planning:
   planner: auto
   timeout: 10
   max_replans: 6
+  manager_wait: 60                   # a skill manager that went away may come back (deploy/fleet.yaml restarts them)
   skills: [ks:DriveTo, ks:FetchPart, ks:PlacePart]

@@ -49,6 +49,13 @@ def serve(
         float, typer.Option(callback=positive, help="Seconds every request to the world-model server may take.")
     ] = 2.0,
     seed: Annotated[int | None, typer.Option(min=0, help="Seed of a simulation built here.")] = None,
+    offer: Annotated[
+        str | None,
+        typer.Option(
+            help="The skills it offers, comma-separated (e.g. ks:FetchPart,ks:PlacePart; default: every skill it has). "
+            "It still has the others, for the compound skills it runs."
+        ),
+    ] = None,
 ) -> None:
     """Run a skill manager in this process and serve its skills to task managers over Zenoh, until Ctrl-C or
     SIGTERM (see docs/fleet.md). Prints one 'serving skills …' line when ready."""
@@ -64,6 +71,7 @@ def serve(
         lease_ms=lease,
         timeout=timeout,
         seed=seed,
+        offer=[name.strip() for name in offer.split(",") if name.strip()] if offer is not None else None,
     )
 
     def say(line: str) -> None:  # flushed: a launcher reads the readiness line from a pipe

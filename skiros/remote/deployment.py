@@ -150,6 +150,8 @@ def _skills_command(c: Component, d: Deployment) -> list[str]:
     for key in ("rate", "lease", "seed"):
         if c.get(key) is not None:
             command += [f"--{key}", str(c.get(key))]
+    if c.get("offer") is not None:
+        command += ["--offer", ",".join(c.get("offer"))]
     return command
 
 
@@ -209,6 +211,8 @@ COMPONENT_KINDS: dict[str, ComponentKind] = {
             "rate": {"type": "number", "exclusiveMinimum": 0},
             "lease": {"type": "integer", "minimum": 100},
             "seed": {"type": "integer", "minimum": 0},
+            "restarts": {"type": "integer", "minimum": 0, "maximum": 100},
+            "offer": {"type": "array", "minItems": 1, "items": _STRING},
         },
         _skills_command,
         rank=2,

@@ -128,9 +128,11 @@ class WorldKeys:
 
     @property
     def commands(self) -> list[str]:
-        """What read-only users may not query: the tell, the tells of served interfaces, and the
-        control of the runs announced in the world."""
-        return [self.tell, f"{self.wm}/*/tell/*", f"{self.root}/runs/*/control"]
+        """What read-only users may not query: the tell, the tells of served interfaces, the
+        control of the runs announced in the world, and the start and control of skills on the
+        world's skill managers (they may still describe them and follow their reports)."""
+        skills = f"{self.root}/skills/*/*"
+        return [self.tell, f"{self.wm}/*/tell/*", f"{self.root}/runs/*/control", f"{skills}/start", f"{skills}/control"]
 
     def is_tell(self, key: str) -> bool:
         """True for the tell and the tells of served interfaces (what changes the world)."""

@@ -8,8 +8,9 @@
 2. every line a component prints is shown prefixed with its name, in its colour;
 3. the deployment ends when every task has ended (exit code 0 if all succeeded, else 1 naming the
    task that failed), when a component dies (1, naming it: "component 'arm' (skills) died with
-   exit code -9"), when one fails to start (1, naming it, with its last lines), or on Ctrl-C or
-   SIGTERM (130);
+   exit code -9") — unless it may be started again (a skill manager's ``restarts``: it comes back,
+   and the task managers use it again) —, when one fails to start (1, naming it, with its last
+   lines), or on Ctrl-C or SIGTERM (130);
 4. then every process still running is stopped, in the reverse order of their start: SIGTERM to
    its process group, SIGKILL after the deployment's ``stop_timeout``. Nothing is left running.
 
@@ -56,6 +57,8 @@ class _Process:
     ready: threading.Event = field(default_factory=threading.Event)
     tail: deque[str] = field(default_factory=lambda: deque(maxlen=15))
     reader: threading.Thread | None = None
+    #: how many times it was started again after it died (at most its component's ``restarts``)
+    restarted: int = 0
 
     @property
     def name(self) -> str:
@@ -131,8 +134,8 @@ class Launcher:
                     return failed
         return None
 
-    def _start(self, component: Component) -> _Process:
-        colour = COLOURS[len(self.processes) % len(COLOURS)]
+    def _start(self, component: Component, colour: str | None = None) -> _Process:
+        colour = colour or COLOURS[len(self.processes) % len(COLOURS)]
         popen = subprocess.Popen(
             self.command(component),
             stdin=subprocess.DEVNULL,
@@ -153,6 +156,25 @@ class Launcher:
         self.processes.append(process)
         self.say(f"started {process.what}: pid {popen.pid}")
         return process
+
+    def _restart(self, process: _Process) -> bool:
+        """Start a component that died again if its ``restarts`` allow (a skill manager coming back)."""
+        allowed = int(process.component.get("restarts", 0))
+        if process.restarted >= allowed:
+            return False
+        self.say(
+            f"{process.what} died with exit code {process.exit_code()}: starting it again "
+            f"({process.restarted + 1} of {allowed})"
+        )
+        if process.reader is not None:
+            process.reader.join(timeout=2)
+        index = self.processes.index(process)
+        self.processes.remove(process)
+        again = self._start(process.component, process.colour)
+        again.restarted = process.restarted + 1
+        self.processes.remove(again)
+        self.processes.insert(index, again)  # its place in the stop order
+        return True
 
     def _read(self, process: _Process, stream: IO[str] | None, ready: re.Pattern[str] | None) -> None:
         if stream is None:
@@ -204,6 +226,9 @@ class Launcher:
         else:
             self.say("running; Ctrl-C stops every component")
         while not self._stop.wait(0.1):
+            for process in list(self.processes):
+                if not COMPONENT_KINDS[process.component.kind].task and process.exit_code() is not None:
+                    self._restart(process)
             died = self._died()
             if died is not None:
                 return died

@@ -278,13 +278,15 @@ class RemoteSkillManager:
         def on_done() -> None:
             if call.answered():
                 return
-            # ended before its timeout without an answer: the queryable went away with its manager
-            gone = not self._available or time.monotonic() - call.dispatched_at < self.timeout * 0.9
+            early = time.monotonic() - call.dispatched_at < self.timeout * 0.9
+            if early and self._available:  # dropped unanswered: by the router's access control, or the manager went
+                threading.Thread(target=self._unanswered, args=(call,), name="skill-start-check", daemon=True).start()
+                return
             where = f"{self.keys.robot}/{self.subsystem}"
             self._end(
                 call,
                 f"{LOST}: {where} went away before it answered"
-                if gone
+                if early
                 else f"no answer from {where} within {self.timeout:g} s",
             )
 
@@ -299,6 +301,22 @@ class RemoteSkillManager:
         except zenoh.ZError as exc:
             self._end(call, f"cannot send to {self.keys.robot}/{self.subsystem}: {exc}")
         return call
+
+    def _unanswered(self, call: RemoteSkillCall) -> None:
+        """A start that ended at once without an answer: if the manager still answers ``describe`` (which
+        read-only users may ask), the world-model server's access control dropped it — refused, not lost."""
+        where = f"{self.keys.robot}/{self.subsystem}"
+        try:
+            self._request(self.keys.describe, {}, "describe")
+        except (RemoteError, zenoh.ZError):
+            self._end(call, f"{LOST}: {where} went away before it answered")
+            return
+        user = f"user '{self.wm.client.address.user}'" if self.wm.client.address.user else "this client"
+        self._end(
+            call,
+            f"{where} refused to start it: the server's access control dropped the request: {user} has read-only "
+            f"access to the world '{self.keys.world}' (nothing was started)",
+        )
 
     def _end(self, call: RemoteSkillCall, message: str) -> None:
         with self._lock:

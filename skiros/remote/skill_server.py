@@ -30,7 +30,7 @@ import logging
 import threading
 import time
 from collections import OrderedDict
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -104,10 +104,15 @@ class _CallRecorder:
 class SkillServer:
     """Serves ``manager`` (which has a robot) on ``session`` in ``world`` (see the module docstring)."""
 
-    def __init__(self, manager: SkillManager, session: zenoh.Session, world: str) -> None:
+    def __init__(
+        self, manager: SkillManager, session: zenoh.Session, world: str, *, offer: Collection[str] | None = None
+    ) -> None:
         if manager.robot is None:
             raise RequestError(f"the skill manager '{manager.subsystem}' has no robot: a served manager needs --robot")
         self.manager = manager
+        #: the IRIs of the skills it offers (None: every skill of the manager); the manager keeps the
+        #: others for the compound skills it runs
+        self.offer = frozenset(offer) if offer is not None else None
         self.session = session
         self.keys = SkillManagerKeys(world, robot_key(manager.robot), manager.subsystem)
         #: this server process's id: a manager that restarted is another instance
@@ -200,7 +205,7 @@ class SkillServer:
                 "compound": entry.impl is not None and issubclass(entry.impl, CompoundSkill),
                 "digest": description_digest(entry.description),
             }
-            for entry in manager.skills()
+            for entry in self._offered()
         ]
         return dumps(
             {
@@ -211,6 +216,14 @@ class SkillServer:
                 "skills": skills,
             }
         )
+
+    def _offered(self) -> list[Any]:
+        """The manager's skill entries this server offers."""
+        return [e for e in self.manager.skills() if self.offer is None or e.description.iri in self.offer]
+
+    def offered_names(self) -> list[str]:
+        """The prefixed names of the skills it offers, as the manager names them."""
+        return [self.manager.wm.ns.compact(e.description.iri) for e in self._offered()]
 
     def _describe(self, request: Mapping[str, Any]) -> bytes:
         fields(request, "describe")
@@ -234,10 +247,10 @@ class SkillServer:
                 f"start: the request is {time.time() - sent:.1f} s old and its caller gave up after {timeout:g} s; not started"
             )
         entry = manager.lookup(f["skill"])
-        if entry is None:
+        if entry is None or (self.offer is not None and entry.description.iri not in self.offer):
             raise RequestError(
                 f"start: the skill manager '{manager.subsystem}' of {manager.wm.ns.compact(manager.robot or '')} "
-                f"offers no skill {f['skill']} (it offers: {', '.join(manager.names()) or 'none'})"
+                f"offers no skill {f['skill']} (it offers: {', '.join(self.offered_names()) or 'none'})"
             )
         with self._lock:
             if call_id in self._calls or call_id in self._ended:

@@ -115,8 +115,12 @@ def open_served_manager(
     seed: int | None = None,
     pm: Any = None,
     zenoh_config: str | os.PathLike[str] | None = None,
+    offer: list[str] | None = None,
 ) -> ServedManager:
-    """Connect, build the devices and the manager, and declare the server (not started yet)."""
+    """Connect, build the devices and the manager, and declare the server (not started yet).
+
+    ``offer``: the skills it offers task managers (names or IRIs; default: all it has). It keeps the
+    others for the compound skills it runs; a name it does not have is a ConfigurationError."""
     task = load_task(task_or_scene) if task_or_scene is not None and _is_task(task_or_scene) else None
     robot = robot or (task.robot if task is not None else None)
     if robot is None:
@@ -144,15 +148,33 @@ def open_served_manager(
         hz = rate if rate is not None else (task.rate if task is not None else 50.0)
         manager = SkillManager(wm, subsystem, robot=robot_iri, clock=clock, rate_hz=hz, primitives=primitives)
         manager.load_plugins(pm)
+        offered = _offered(manager, offer) if offer is not None else None
         config = client_config(address, extra=zenoh_config)
         config.insert_json5("transport/link/tx/lease", str(int(lease_ms)))
         session = open_session(config, f"the world '{address.world}' at {address.endpoint}")
-        return ServedManager(manager, wm, SkillServer(manager, session, address.world), simulation, sim_url)
+        server = SkillServer(manager, session, address.world, offer=offered)
+        return ServedManager(manager, wm, server, simulation, sim_url)
     except BaseException:
         if simulation is not None:
             simulation.close()
         wm.close()
         raise
+
+
+def _offered(manager: SkillManager, names: list[str]) -> list[str]:
+    """The IRIs of the skills ``names`` (prefixed names or IRIs) among the manager's; an unknown one is named."""
+    if not names:
+        raise ConfigurationError("--offer: name at least one skill (e.g. --offer ks:FetchPart)")
+    found = []
+    for name in names:
+        entry = manager.lookup(name)
+        if entry is None:
+            raise ConfigurationError(
+                f"--offer {name}: the skill manager '{manager.subsystem}' has no such skill "
+                f"(it has: {', '.join(manager.names()) or 'none'})"
+            )
+        found.append(entry.description.iri)
+    return found
 
 
 def serve_skills(
@@ -164,7 +186,7 @@ def serve_skills(
     manager = served.manager
     try:
         served.server.start()
-        names = manager.names()
+        names = served.server.offered_names()
         robot = manager.wm.ns.compact(manager.robot or "")
         devices = "no devices"
         if served.simulation is not None:

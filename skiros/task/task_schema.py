@@ -132,6 +132,7 @@ TASK_SCHEMA: dict[str, Any] = {
                 "skills": {"type": "array", "minItems": 1, "items": {"type": "string", "minLength": 1}},
                 "search": {"type": "string", "minLength": 1},
                 "optimal": {"type": "boolean"},
+                "manager_wait": {"type": "number", "minimum": 0, "maximum": 3600},
             },
             "additionalProperties": False,
         },

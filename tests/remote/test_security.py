@@ -152,3 +152,31 @@ def test_read_only_users_cannot_tell_through_the_interfaces(
     finally:
         reader.close()
         writer.close()
+
+
+def test_read_only_users_cannot_start_skills_and_are_told_so_not_that_the_manager_is_lost(
+    server_factory: Callable[..., ServerProcess],
+    users: Path,
+    client_factory: Callable,
+    skill_worker: Callable,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from skiros.remote.skill_discovery import SkillManagerDiscovery
+    from skiros.remote.skill_proxy import LOST
+    from skiros.skill import Status
+
+    server = server_factory(args=("--auth", str(users), "--read-only", "reader"))
+    skill_worker(f"zenoh://writer:w-secret@127.0.0.1:{server.port}/lab", ":robot", "arm")
+    monkeypatch.setenv(PASSWORD_ENV, "r-secret")
+    reader = client_factory(f"zenoh://reader@127.0.0.1:{server.port}/lab")
+    discovery = SkillManagerDiscovery(reader, ":robot")
+    try:
+        (arm,) = discovery.wait(30)  # describing is reading: allowed
+        call = arm.dispatch("http://skiros.dev/ontology/skills/common.owl#Wait", {"duration": 0.1})
+        wait_until(lambda: call.done, 10, "the refused start to end")
+        failure = call.update().result
+        assert call.update().status is Status.FAILURE and failure is not None
+        assert "user 'reader' has read-only access" in failure.message and "nothing was started" in failure.message
+        assert LOST not in failure.message and arm.available  # refused, not lost: the manager is still there
+    finally:
+        discovery.close()

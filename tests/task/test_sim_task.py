@@ -104,7 +104,7 @@ def test_a_bad_pallet_load_entry_is_refused_at_its_line(tmp_path: Path) -> None:
 
 def test_an_unknown_backend_names_the_known_ones(tmp_path: Path) -> None:
     with pytest.raises(
-        TaskFileError, match=r"no simulator backend 'gazebo' \(known backends: pybullet, tabletop, town\)"
+        TaskFileError, match=r"no simulator backend 'gazebo' \(known backends: hall, pybullet, tabletop, town\)"
     ) as info:
         TaskManager.from_task_file(_task(tmp_path, "{backend: gazebo}"), trace=False)
     assert info.value.line == 3

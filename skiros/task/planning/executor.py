@@ -164,7 +164,9 @@ class PlanningOptions:
     call, validation included), ``max_replans``, ``skills`` (IRIs or prefixed names the plan
     may use; None: all), ``search`` (Fast Downward's: ``first``, ``anytime``, ``optimal`` or a
     search configuration, see :mod:`~skiros.task.planning.search`), ``optimal`` (the same as
-    ``search: optimal``)."""
+    ``search: optimal``), ``manager_wait`` (s: how long a goal whose plan needs the skills of a
+    skill manager that went away waits for it to come back before it reports the goal unreachable;
+    0: it reports at once)."""
 
     planner: str = "auto"
     timeout: float = DEFAULT_TIMEOUT
@@ -172,6 +174,7 @@ class PlanningOptions:
     skills: list[str] | None = None
     search: str = DEFAULT_SEARCH
     optimal: bool = False
+    manager_wait: float = 0.0
 
     def __post_init__(self) -> None:
         if self.optimal:
@@ -352,6 +355,7 @@ def achieve(
     domain = PlanningDomain(skills, resolved, name=base.name, robot=robot)  # kept for the re-plans
     failures: list[SkillResult] = []
     run_options.pop("append_trace", None)  # the attempts decide: the first starts the file
+    wait_until: float | None = None  # when waiting for lost skill managers to come back ends
 
     def record(plan: PlanResult | None, failure: SkillResult | None) -> None:
         """The trace of an attempt that ran nothing, appended to the run's file."""
@@ -390,6 +394,11 @@ def achieve(
             why = explain_unreachable(resolved, skills, wm) if status is GoalStatus.UNREACHABLE else ""
             message = _unreached(handle, plan, failures, wm, gone, why)
             kind = failures[-1].kind if failures and failures[-1].kind else FailureKind.EXECUTION
+            if gone and options.manager_wait > 0 and attempt_no < options.max_replans:
+                wait_until = wait_until or time.monotonic() + options.manager_wait
+                if _came_back(tm, set(gone), wait_until):  # plan again with them
+                    record(plan, SkillResult(f"goal of {base.name}", SkillStatus.FAILURE, kind, message))
+                    continue
             record(plan, SkillResult(f"goal of {base.name}", SkillStatus.FAILURE, kind, message))
             return _finish(handle, status, message, failures)
         lost = _lost_step(plan, _offered(tm), wm)
@@ -450,6 +459,15 @@ def _offered(tm: TaskRunner) -> dict[str, list[str]]:
     for entry in tm.skills():
         offered.setdefault(entry.description.iri, []).append(entry.manager)
     return offered
+
+
+def _came_back(tm: TaskRunner, skills: set[str], until: float) -> bool:
+    """Wait (until ``time.monotonic()`` reaches ``until``) for every skill of ``skills`` to be offered again."""
+    while not skills <= set(_offered(tm)):
+        if time.monotonic() >= until:
+            return False
+        time.sleep(0.1)
+    return True
 
 
 def _lost_step(plan: PlanResult, offered: dict[str, list[str]], wm: WorldModel) -> SkillResult | None:
