@@ -102,7 +102,7 @@ def test_a_port_in_use_is_refused_naming_the_component(tmp_path: Path, capsys: p
 
 
 def test_the_shipped_deployments_check(capsys: pytest.CaptureFixture[str]) -> None:
-    for name in ("wm_goal.yaml", "kitting_distributed.yaml", "shared_pallet.yaml"):
+    for name in ("wm_goal.yaml", "kitting_distributed.yaml", "shared_pallet.yaml", "fleet.yaml"):
         path = REPO / "deploy" / name
         d = load_deployment(path, check_ports=False)
         assert d.components and d.world.host == "127.0.0.1"
@@ -176,6 +176,27 @@ def test_a_component_that_dies_stops_the_deployment_naming_it(tmp_path: Path, la
     wait_until(lambda: ("launch", "running; Ctrl-C stops every component") in run.lines, 120, "the deployment to run")
     arm = next(p for p in run.launcher.processes if p.name == "arm")
     os.kill(arm.popen.pid, signal.SIGKILL)
+    result = run.join()
+    assert result.code == EXIT_FAILED and result.message.startswith("component 'arm' (skills) died with exit code -9")
+    assert run.all_ended()
+
+
+@pytest.mark.slow
+def test_a_skill_manager_with_restarts_that_dies_is_started_again(tmp_path: Path, launched: list[Run]) -> None:
+    arm = '  arm: {kind: skills, robot: ":robot", subsystem: arm, restarts: 1, offer: [common:Wait]}\n'
+    run = Run(deployment(tmp_path, f"components:\n{WM}{arm}")).start()
+    launched.append(run)
+    wait_until(lambda: ("launch", "running; Ctrl-C stops every component") in run.lines, 120, "the deployment to run")
+    first = next(p for p in run.launcher.processes if p.name == "arm")
+    os.kill(first.popen.pid, signal.SIGKILL)
+    again = "component 'arm' (skills) died with exit code -9: starting it again (1 of 1)"
+    wait_until(lambda: ("launch", again) in run.lines, 60, "the manager to be started again")
+    serving = [line for name, line in run.lines if name == "arm" and line.startswith("serving skills")]
+    wait_until(lambda: len([x for n, x in run.lines if n == "arm" and x.startswith("serving skills")]) == 2, 120)
+    assert serving and "(1 skills, no devices): common:Wait" in serving[0]
+    second = next(p for p in run.launcher.processes if p.name == "arm")
+    assert second is not first and second.restarted == 1
+    os.kill(second.popen.pid, signal.SIGKILL)  # no restarts left: the deployment ends, naming it
     result = run.join()
     assert result.code == EXIT_FAILED and result.message.startswith("component 'arm' (skills) died with exit code -9")
     assert run.all_ended()

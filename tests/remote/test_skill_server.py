@@ -31,11 +31,16 @@ def serve_manager(server: ServerProcess) -> Iterator[Callable[..., SkillServer]]
     session of its own connected to ``server``; closed at teardown."""
     started: list[SkillServer] = []
 
-    def start(wm: WorldModel, subsystem: str, skills: tuple[type, ...] = (Wait, WmPick, WmPlace)) -> SkillServer:
+    def start(
+        wm: WorldModel,
+        subsystem: str,
+        skills: tuple[type, ...] = (Wait, WmPick, WmPlace),
+        offer: tuple[str, ...] | None = None,
+    ) -> SkillServer:
         manager = SkillManager(wm, subsystem, robot=":robot", clock=WallClock())
         manager.load(list(skills))
         session = open_session(client_config(WorldAddress.parse(server.url)), "the test's skill server")
-        skill_server = SkillServer(manager, session, server.world)
+        skill_server = SkillServer(manager, session, server.world, offer=offer)
         skill_server.start()
         started.append(skill_server)
         return skill_server
@@ -126,3 +131,30 @@ def test_a_start_whose_first_tick_is_slow_is_answered_within_its_callers_timeout
         assert reply["call"] == "slow-1" and reply["status"] == "running"
     finally:
         client.close()
+
+
+def test_a_manager_offers_only_the_skills_it_is_told_to_and_refuses_the_others(
+    server: ServerProcess, client_factory, serve_manager, requests: WorldClient
+) -> None:
+    wait = "http://skiros.dev/ontology/skills/common.owl#Wait"
+    pick = "http://skiros.dev/ontology/skills/common.owl#WmPick"
+    keys: SkillManagerKeys = serve_manager(client_factory(server.url), "base", offer=(wait,)).keys
+    described = requests.request(keys.describe, {}, what="describe")
+    assert [s["iri"] for s in described["skills"]] == [wait]
+    with pytest.raises(RequestError, match=r"offers no skill .*WmPick \(it offers: common:Wait\)"):
+        requests.request(keys.start, {"call": "p-1", "skill": pick, "params": {}}, what="start")
+    wm: RemoteWorldModel = client_factory(server.url)
+    discovery = SkillManagerDiscovery(wm, ":robot")
+    try:
+        (base,) = discovery.wait(10)
+        assert [e.description.iri for e in base.skills()] == [wait]  # a task manager plans with that one only
+    finally:
+        discovery.close()
+
+
+def test_offering_a_skill_the_manager_does_not_have_is_a_clear_error(server: ServerProcess) -> None:
+    from skiros.remote.errors import ConfigurationError
+    from skiros.remote.skills_serve import open_served_manager
+
+    with pytest.raises(ConfigurationError, match=r"--offer common:Fly: the skill manager 'arm' has no such skill"):
+        open_served_manager(":robot", "arm", wm_url=server.url, offer=["common:Wait", "common:Fly"])
