@@ -16,6 +16,9 @@ What a run shows comes from what the processes wrote, never from the simulator's
 
 ``fleet_throughput_ratio`` (:mod:`benchmarks.fleet`) is the parts kitted per hour of simulated time of
 the two robots on the hall over that of robot A alone on the same hall and order.
+
+Every skill manager writes its own trace too (``arm_a.jsonl``…, ``arm_b.1.jsonl`` once started again):
+the skills below each dispatched step, on the hall's clock.
 """
 
 from __future__ import annotations
@@ -106,7 +109,8 @@ def hall_deployment(folder: Path, robots: Sequence[str], *, restarts: int = 1) -
         for subsystem, offer in OFFERS.items():
             lines.append(
                 f"  {subsystem}_{r}: {{kind: skills, robot: ':robot_{r}', subsystem: {subsystem}, "
-                f"task: '{tasks[r]}', sim: sim, offer: {offer}, restarts: {restarts}}}"
+                f"task: '{tasks[r]}', sim: sim, offer: {offer}, restarts: {restarts}, "
+                f"trace: '{folder / f'{subsystem}_{r}.jsonl'}'}}"
             )
     for r in robots:
         lines.append(f"  order_{r}: {{kind: task, task: '{tasks[r]}', trace: '{folder / f'order_{r}.jsonl'}'}}")

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.markup import escape
 
-from skiros.cli.common import console, positive
+from skiros.cli.common import console, new_output_file, positive
 from skiros.cli.task_commands import skills
 
 app = typer.Typer(invoke_without_command=True, help="The skills the plugins offer; serve a skill manager.")
@@ -49,6 +50,13 @@ def serve(
         float, typer.Option(callback=positive, help="Seconds every request to the world-model server may take.")
     ] = 2.0,
     seed: Annotated[int | None, typer.Option(min=0, help="Seed of a simulation built here.")] = None,
+    trace: Annotated[
+        Path | None,
+        typer.Option(
+            callback=new_output_file,
+            help="Write a trace of every skill this manager runs (the sub-skills of compound ones too) to FILE.",
+        ),
+    ] = None,
     offer: Annotated[
         str | None,
         typer.Option(
@@ -72,6 +80,7 @@ def serve(
         timeout=timeout,
         seed=seed,
         offer=[name.strip() for name in offer.split(",") if name.strip()] if offer is not None else None,
+        trace=trace,
     )
 
     def say(line: str) -> None:  # flushed: a launcher reads the readiness line from a pipe

@@ -152,6 +152,8 @@ def _skills_command(c: Component, d: Deployment) -> list[str]:
             command += [f"--{key}", str(c.get(key))]
     if c.get("offer") is not None:
         command += ["--offer", ",".join(c.get("offer"))]
+    if c.get("trace") is not None:
+        command += ["--trace", str(d.file(c.get("trace")))]
     return command
 
 
@@ -213,6 +215,7 @@ COMPONENT_KINDS: dict[str, ComponentKind] = {
             "seed": {"type": "integer", "minimum": 0},
             "restarts": {"type": "integer", "minimum": 0, "maximum": 100},
             "offer": {"type": "array", "minItems": 1, "items": _STRING},
+            "trace": _STRING,
         },
         _skills_command,
         rank=2,

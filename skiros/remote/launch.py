@@ -22,6 +22,7 @@ world-model server).
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
 import signal
@@ -32,6 +33,7 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import IO
 
 from skiros.remote.deployment import COMPONENT_KINDS, Component, Deployment
@@ -170,7 +172,7 @@ class Launcher:
             process.reader.join(timeout=2)
         index = self.processes.index(process)
         self.processes.remove(process)
-        again = self._start(process.component, process.colour)
+        again = self._start(_next_life(process.component, process.restarted + 1), process.colour)
         again.restarted = process.restarted + 1
         self.processes.remove(again)
         self.processes.insert(index, again)  # its place in the stop order
@@ -256,6 +258,17 @@ class Launcher:
             _signal(process, signal.SIGKILL)
             if process.reader is not None:
                 process.reader.join(timeout=2)
+
+
+def _next_life(component: Component, n: int) -> Component:
+    """The component as started again the ``n``-th time: its trace in a file of its own (``arm.1.jsonl``)."""
+    trace = component.get("trace")
+    if trace is None:
+        return component
+    path = Path(trace)
+    return dataclasses.replace(
+        component, options={**component.options, "trace": str(path.with_stem(f"{path.stem}.{n}"))}
+    )
 
 
 def _signal(process: _Process, sig: signal.Signals) -> None:

@@ -35,8 +35,10 @@ from skiros.remote.serve import default_world_name, stop_on_sigterm
 from skiros.remote.session import client_config, open_session
 from skiros.remote.skill_server import SkillServer
 from skiros.skill.manager import SkillManager
+from skiros.skill.result import Status
 from skiros.task.simulators import build_simulation, offered_simulators
 from skiros.task.task_file import Task, load_task
+from skiros.task.trace import TraceRecorder
 
 #: the Zenoh lease of a served skill manager's session, in milliseconds: a manager whose link is
 #: silent this long (a cut network, a frozen process) is dropped, and its token with it
@@ -54,11 +56,15 @@ class ServedManager:
     simulation: Simulation | None = None
     #: where the simulation is served (``--sim``), None when it runs here or there is none
     sim_url: str | None = None
+    #: the trace of the skills it runs (``--trace``), None when it writes none
+    trace: TraceRecorder | None = None
 
     def close(self) -> None:
-        """Stop serving (token first, running calls preempted), then the simulation and the world."""
+        """Stop serving (token first, running calls preempted), end the trace, then the simulation and the world."""
         self.server.close()
         self.server.session.close()
+        if self.trace is not None:
+            self.trace.close(Status.SUCCESS, None, 0)
         if self.simulation is not None:
             self.simulation.close()
         self.wm.close()
@@ -116,11 +122,13 @@ def open_served_manager(
     pm: Any = None,
     zenoh_config: str | os.PathLike[str] | None = None,
     offer: list[str] | None = None,
+    trace: str | os.PathLike[str] | None = None,
 ) -> ServedManager:
     """Connect, build the devices and the manager, and declare the server (not started yet).
 
     ``offer``: the skills it offers task managers (names or IRIs; default: all it has). It keeps the
-    others for the compound skills it runs; a name it does not have is a ConfigurationError."""
+    others for the compound skills it runs; a name it does not have is a ConfigurationError. ``trace``:
+    a file for the trace of every skill it runs, sub-skills included (:func:`manager_trace`)."""
     task = load_task(task_or_scene) if task_or_scene is not None and _is_task(task_or_scene) else None
     robot = robot or (task.robot if task is not None else None)
     if robot is None:
@@ -152,13 +160,36 @@ def open_served_manager(
         config = client_config(address, extra=zenoh_config)
         config.insert_json5("transport/link/tx/lease", str(int(lease_ms)))
         session = open_session(config, f"the world '{address.world}' at {address.endpoint}")
-        server = SkillServer(manager, session, address.world, offer=offered)
-        return ServedManager(manager, wm, server, simulation, sim_url)
+        recorder = manager_trace(manager, trace, simulation) if trace is not None else None
+        server = SkillServer(manager, session, address.world, offer=offered)  # wraps the manager's recorder
+        return ServedManager(manager, wm, server, simulation, sim_url, recorder)
     except BaseException:
         if simulation is not None:
             simulation.close()
         wm.close()
         raise
+
+
+def manager_trace(manager: SkillManager, path: str | os.PathLike[str], simulation: Simulation | None) -> TraceRecorder:
+    """Record every skill ``manager`` runs to ``path``: a trace as a task's (``skill_start`` and ``skill_end``
+    of each skill, compound ones' children below them, the world-model changes made while one runs), on the
+    manager's clock, with a ``task_start`` naming the manager. Changes other processes make while one of its
+    skills runs are that skill's too (as in a task's trace of a dispatched step)."""
+    recorder = TraceRecorder(manager.wm, manager.clock)
+    robot = manager.wm.ns.compact(manager.robot or "")
+    header = {
+        "task": f"skill manager {robot}/{manager.subsystem}",
+        "robot": manager.robot,
+        "subsystem": manager.subsystem,
+        "clock": "simulated" if manager.clock.simulated else "wall",
+        "rate": 1.0 / manager.period,
+        "skill_managers": [manager.subsystem],
+        "simulation": simulation.info() if simulation is not None else None,
+        "params": {},
+    }
+    recorder.open(path, header)
+    manager.recorder = recorder
+    return recorder
 
 
 def _offered(manager: SkillManager, names: list[str]) -> list[str]:
@@ -204,4 +235,12 @@ def serve_skills(
         served.close()
 
 
-__all__ = ["DEFAULT_LEASE_MS", "ServedManager", "open_devices", "open_served_manager", "serve_skills", "world_address"]
+__all__ = [
+    "DEFAULT_LEASE_MS",
+    "ServedManager",
+    "manager_trace",
+    "open_devices",
+    "open_served_manager",
+    "serve_skills",
+    "world_address",
+]

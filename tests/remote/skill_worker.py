@@ -29,6 +29,7 @@ def main() -> None:
     parser.add_argument("--lease", type=int, default=800)
     parser.add_argument("--sim")
     parser.add_argument("--task")
+    parser.add_argument("--trace")
     args = parser.parse_args()
     plugins = [skills.plugin, primitives.plugin] if args.sim else [skills.plugin]
     pm = plugin_manager(entry_points=False, plugins=plugins)
@@ -42,6 +43,7 @@ def main() -> None:
         lease_ms=args.lease,
         timeout=10.0,
         pm=pm,
+        trace=args.trace,
     )
     serve_skills(served, say=lambda line: print(line, flush=True))
 

@@ -251,3 +251,22 @@ def test_two_robots_racing_for_the_last_part_never_both_get_it(
     holders = [c for c in (":compartment_a", ":compartment_b") if setup.holds(c, "skiros:contain", ":alternator_1")]
     assert len(holders) == 1
     assert setup.related_to(RESERVED_BY, ":robot_a") == [] and setup.related_to(RESERVED_BY, ":robot_b") == []
+
+
+def test_a_served_manager_writes_a_trace_of_the_skills_it_runs(
+    server: ServerProcess, skill_worker, client_factory, discover, tmp_path: Path
+) -> None:
+    trace = tmp_path / "arm.jsonl"
+    worker = skill_worker(server.url, ":robot", "arm", "--trace", str(trace))
+    wm = client_factory(server.url)
+    tm = TaskManager(wm, discover(wm, ":robot").managers(), clock=WallClock())
+    tree = skill("common:WmPick", gripper=":gripper", location=":pallet", object=":alternator_1")
+    report = tm.run(Task("pick", tree=tree, robot=":robot"))
+    assert report.ok, report.failure
+    assert worker.stop() == 0  # the trace ends when the manager stops
+    events = read_trace(trace)
+    assert events[0]["event"] == "task_start" and events[0]["task"] == "skill manager :robot/arm"
+    (end,) = [e for e in events if e["event"] == "skill_end"]
+    assert end["skill"] == "common:WmPick" and end["status"] == "success"
+    assert end["summary"] == [":alternator_1: :pallet → :gripper"]  # what it changed, recorded where it ran
+    assert events[-1]["event"] == "task_end"

@@ -21,6 +21,7 @@ from skiros.remote.device_server import DeviceServer
 from skiros.remote.keys import SimKeys
 from skiros.remote.session import open_session, server_config
 from skiros.remote.sim_serve import ServedSimulation, open_simulation
+from skiros.task import read_trace
 from skiros.world.pose import Pose
 from tests.remote.conftest import free_port, wait_until
 
@@ -146,6 +147,9 @@ def test_two_robots_complete_their_orders_in_one_hall_and_no_part_is_claimed_twi
     assert sorted(run.placed["b"]) == [":alternator_1b", ":compressor_2b"]
     assert run.double_claims == 0 and not set(run.fetched["a"]) & set(run.fetched["b"])
     assert run.simulated > 0  # the four skill managers drove the one clock
+    arm = read_trace(tmp_path / "arm_a.jsonl")  # each manager's own trace: the skills below the dispatched steps
+    below = {e["skill"] for e in arm if e["event"] == "skill_end" and e["depth"] > 0}
+    assert {"ks:DetectParts", "ks:LocalizePart", "ks:PickPart"} <= below
 
 
 @pytest.mark.slow
