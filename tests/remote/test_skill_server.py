@@ -158,3 +158,19 @@ def test_offering_a_skill_the_manager_does_not_have_is_a_clear_error(server: Ser
 
     with pytest.raises(ConfigurationError, match=r"--offer common:Fly: the skill manager 'arm' has no such skill"):
         open_served_manager(":robot", "arm", wm_url=server.url, offer=["common:Wait", "common:Fly"])
+
+
+def test_a_task_run_against_a_manager_whose_description_differs_exits_2_naming_skill_and_manager(
+    server: ServerProcess, serve_manager, cli, tmp_path: Path
+) -> None:
+    changed = tmp_path / "common.owl"  # the pick's part no longer reserved: another contract
+    changed.write_text(
+        COMMON.read_text(encoding="utf-8").replace("skiros:parameterReserved true", ""), encoding="utf-8"
+    )
+    serve_manager(WorldModel.from_scene(str(SCENE), ontologies=[str(changed)]), "odd")
+    trace = tmp_path / "run.jsonl"
+    task = Path(__file__).resolve().parents[2] / "tasks" / "wm_goal.yaml"
+    code, out, err = cli("run", task, "--wm", server.url, "--remote-skills", "--trace", trace)
+    assert code == 2, out + err
+    assert "robot/odd offers common:WmPick with a description that differs" in err and "Traceback" not in err
+    assert not trace.exists()  # nothing ran
