@@ -32,6 +32,7 @@ import os
 import tempfile
 import threading
 import time
+import uuid
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -81,6 +82,9 @@ DEFAULT_CAPTURE_TIMEOUT = 30.0
 DEFAULT_OPERATOR_TIMEOUT = 600.0
 #: an advance may take this many wall seconds per simulated second on top of the timeout
 ADVANCE_WALL_PER_SIM_SECOND = 20.0
+#: how long an advance of a shared clock may wait for the other drivers, on top (s; longer than the
+#: device server waits for a silent driver, DeviceServerLimits.driver_silence)
+LOCKSTEP_WAIT = 10.0
 GONE = "the simulation server went away"
 
 
@@ -438,11 +442,12 @@ class RemoteSimClock(SimClock):
     Driving, ``advance(dt)`` is one request: the server steps its physics by ``dt`` and replies with
     the new time and the robots' states (passed to ``on_states``). With ``world`` (the replica the
     task runs on) the request names the world version this process holds, so a simulation that follows
-    the same world applies this process's changes before it steps. ``shared`` (the default) lets other
-    processes drive the same clock: the request asks for the time this clock read plus ``dt``, and the
-    server steps only what the other drivers have not (:mod:`skiros.remote.device_server`); so the
-    clock may move more than ``dt`` in one advance, as a real robot's clock moves on while it computes.
-    ``shared=False`` steps ``dt`` whatever the others did. Following, ``advance(dt)`` waits (at most
+    the same world applies this process's changes before it steps. ``shared`` lets other processes
+    drive the same clock in lockstep (``skiros skills serve`` drives it so): the request names this
+    clock as a driver and asks for the time it read plus ``dt``; the server answers once every active
+    driver has asked (:mod:`skiros.remote.clock_drivers`), so no driver's computation costs simulated
+    time; :meth:`idle` says this driver is done for now. Unshared (the default), an advance steps
+    ``dt`` at once. Following, ``advance(dt)`` waits (at most
     ``follow_timeout`` wall seconds) until the published time has moved ``dt``.
     """
 
@@ -455,11 +460,13 @@ class RemoteSimClock(SimClock):
         world: RemoteWorldModel | None = None,
         on_states: Callable[[Mapping[str, Any]], None] = lambda states: None,
         follow_timeout: float = 30.0,
-        shared: bool = True,
+        shared: bool = False,
     ) -> None:
         super().__init__(start)
         self.link, self.drive, self.world = link, drive, world
         self.shared = shared
+        #: this clock's name among the drivers of the served clock
+        self.driver = uuid.uuid4().hex[:16]
         self.on_states = on_states
         self.follow_timeout = follow_timeout
         self._moved = threading.Condition()
@@ -477,8 +484,10 @@ class RemoteSimClock(SimClock):
             self._follow(seconds)
             return
         header: dict[str, Any] = {"seconds": float(seconds)}
-        if self.shared:
-            header["since"] = self._now
+        timeout = self.link.timeout + ADVANCE_WALL_PER_SIM_SECOND * seconds
+        if self.shared:  # the lockstep clock: answered once every active driver asked (or was silent too long)
+            header.update(driver=self.driver, since=self._now)
+            timeout += LOCKSTEP_WAIT
         world = self.world
         if world is not None and world.epoch is not None:
             header["world"] = {"epoch": world.epoch, "revision": world.revision}
@@ -487,12 +496,26 @@ class RemoteSimClock(SimClock):
             self.link.keys.advance,
             header,
             what="advance the simulated clock",
-            timeout=self.link.timeout + ADVANCE_WALL_PER_SIM_SECOND * seconds,
+            timeout=timeout,
         )
         self.advance_wall_seconds += time.perf_counter() - start
         self.advances += 1
         self._moved_to(float(reply.header["time"]))
         self.on_states(reply.header.get("robots") or {})
+
+    def idle(self) -> None:
+        """Say this driver runs nothing for now, so the other drivers of a shared clock do not wait for it
+        (it takes part again with its next advance); errors are logged, not raised."""
+        if not (self.drive and self.shared):
+            return
+        try:
+            self.link.request(
+                self.link.keys.advance,
+                {"seconds": 0.0, "driver": self.driver, "since": self._now, "idle": True},
+                what="say the clock's driver is idle",
+            )
+        except (DeviceLinkError, DeviceError) as exc:
+            log.debug("cannot say the driver %s is idle: %s", self.driver, exc)
 
     def _moved_to(self, now: float) -> None:
         with self._moved:
@@ -540,6 +563,7 @@ class RemoteSimulation:
         capture_timeout: float = DEFAULT_CAPTURE_TIMEOUT,
         operator_timeout: float = DEFAULT_OPERATOR_TIMEOUT,
         cache_dir: Path | None = None,
+        shared: bool = False,
     ) -> None:
         self.link = link
         self.robot = robot
@@ -547,7 +571,7 @@ class RemoteSimulation:
         described = info["robots"][robot]
         self._robot = RobotLink(link, robot, described.get("state") or {})
         self._clock = RemoteSimClock(
-            link, float(info.get("time", 0.0)), drive=drive, world=world, on_states=self._states
+            link, float(info.get("time", 0.0)), drive=drive, world=world, on_states=self._states, shared=shared
         )
         devices: list[Device] = []
         for device in described.get("devices", []):
@@ -590,10 +614,12 @@ class RemoteSimulation:
         capture_timeout: float = DEFAULT_CAPTURE_TIMEOUT,
         operator_timeout: float = DEFAULT_OPERATOR_TIMEOUT,
         cache_dir: Path | None = None,
+        shared: bool = False,
     ) -> RemoteSimulation:
         """The simulation served at ``zenoh://HOST:PORT/WORLD``, with the devices of ``robot`` (default: the
         only robot served). ``world``: the replica the task runs on (its version goes with every advance);
-        ``drive=False`` follows a clock another process drives."""
+        ``drive=False`` follows a clock another process drives; ``shared``: drives it in lockstep with the
+        other processes that do (:class:`RemoteSimClock`)."""
         link = DeviceLink(address, timeout=timeout, zenoh_config=zenoh_config)
         try:
             info = link.request(link.keys.info, what="info").header
@@ -627,6 +653,7 @@ class RemoteSimulation:
                 capture_timeout=capture_timeout,
                 operator_timeout=operator_timeout,
                 cache_dir=cache_dir,
+                shared=shared,
             )
         except BaseException:
             link.close()
@@ -656,6 +683,7 @@ class RemoteSimulation:
         if self._closed:
             return
         self._closed = True
+        self._clock.idle()  # the other drivers of the clock go on without this one
         for entity in self._entities:
             try:
                 entity.undeclare()

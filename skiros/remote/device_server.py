@@ -9,9 +9,10 @@ Operator) — to device proxies in other processes (:mod:`skiros.remote.device_p
   gripper width, force and sensed grasp, base pose, camera poses, the motions in progress), so
   the proxies of the process that ticks read exactly what an in-process device would report.
   Several processes may drive one clock (the skill managers of two robots in one hall): an
-  advance that says ``since`` (the time its driver last saw) asks for the clock to stand at
-  ``since + seconds`` at least, and steps only what is missing — the physics runs for the union
-  of the drivers' requests, never twice for one interval, and no driver waits for another;
+  advance that names its ``driver`` and says ``since`` (the time it last read) asks for the clock
+  to stand at ``since + seconds``, and is answered once the clock is there — which it moves to when
+  every active driver has asked (a lockstep clock, :mod:`skiros.remote.clock_drivers`): a robot's
+  computation costs no simulated time, and a driver that is done says ``idle``;
 * the same states and the time are published on ``…/sim/robots/<robot>/state`` and
   ``…/sim/clock`` after every advance, for processes that follow the clock without driving it;
 * commands and captures are requests to ``…/robots/<robot>/devices/<device>/<operation>``: a
@@ -60,6 +61,7 @@ from skiros.device.interfaces import (
 )
 from skiros.device.manager import Device, DeviceError, DeviceManager
 from skiros.device.simulation import Simulation
+from skiros.remote.clock_drivers import ClockDrivers
 from skiros.remote.device_payloads import (
     Message,
     build,
@@ -107,6 +109,8 @@ class DeviceServerLimits:
     world_wait: float = 5.0
     #: requests waiting to be served; more get a "busy" error reply
     queue: int = 1000
+    #: wall seconds an active driver of the lockstep clock may stay silent before the others go on without it
+    driver_silence: float = 5.0
 
 
 def interface_of(device: Device) -> str | None:
@@ -156,6 +160,7 @@ class DeviceServer:
         self._motions: dict[int, tuple[str, Motion]] = {}
         self._done_at: dict[int, int] = {}
         self._next_motion = 1
+        self._drivers = ClockDrivers(self.limits.driver_silence)
         self._queue: queue.Queue[zenoh.Query] = queue.Queue(self.limits.queue)
         self._stopping = threading.Event()
         self._thread: threading.Thread | None = None
@@ -232,14 +237,20 @@ class DeviceServer:
             try:
                 query = self._queue.get(timeout=0.1)
             except queue.Empty:
+                self._settle()  # a silent driver may hold nobody back any more
                 continue
             start = time.perf_counter()
-            with query:
-                self._serve(query)
+            if not self._serve(query):
+                query.drop()  # answered: the querier's get ends
+            self._settle()
             self.requests += 1
             self.busy_seconds += time.perf_counter() - start
+        for waiting in self._drivers.all_waiting():
+            self._answer(waiting.request, None, error_reply("device", "the simulation is stopping"))
+            waiting.request.drop()
 
-    def _serve(self, query: zenoh.Query) -> None:
+    def _serve(self, query: zenoh.Query) -> bool:
+        """Answer ``query``; True if it waits for the lockstep clock (answered later, by :meth:`_settle`)."""
         key = str(query.key_expr)
         try:
             reply = self._handle(key, query)
@@ -250,8 +261,28 @@ class DeviceServer:
             else:
                 log.debug("refused %s: %s", key, message)
             self._answer(query, None, error_reply(kind, message))
-            return
+            return False
+        if reply is None:
+            return True
         self._answer(query, reply, None)
+        return False
+
+    def _settle(self) -> None:
+        """Move the lockstep clock as far as every active driver asked, and answer those it reached."""
+        drivers = self._drivers
+        goal = drivers.goal()
+        while drivers.dropped:
+            log.warning("clock driver %s silent for %g s: not waited for", drivers.dropped.pop(0), drivers.silence)
+        if goal is None:
+            return
+        if goal > self._now():
+            self._step(goal - self._now())
+        reached = drivers.reached(self._now())
+        if reached:
+            reply = encode(self._advanced())
+            for waiting in reached:
+                self._answer(waiting.request, reply, None)
+                waiting.request.drop()
 
     def _answer(self, query: zenoh.Query, reply: tuple[bytes, bytes] | None, error: bytes | None) -> None:
         try:
@@ -264,7 +295,7 @@ class DeviceServer:
         except zenoh.ZError as exc:  # the querier went away; nothing to tell it
             log.debug("cannot answer %s: %s", query.key_expr, exc)
 
-    def _handle(self, key: str, query: zenoh.Query) -> tuple[bytes, bytes]:
+    def _handle(self, key: str, query: zenoh.Query) -> tuple[bytes, bytes] | None:
         if "*" in key or "$" in key:
             raise DeviceRequestError(f"{key}: wildcard queries are not served; ask one key of {self.keys.root}/…")
         payload = query.payload
@@ -288,6 +319,9 @@ class DeviceServer:
             return encode({"time": self._now()})
         if rest == "clock/advance":
             self.served["advance"] += 1
+            if "driver" in message.header:
+                self._lockstep(message, key, query)
+                return None
             return encode(self._advance(message, key))
         match = re.fullmatch(r"robots/([^/]+)/(?:state|devices/([^/]+)/([^/]+))", rest)
         if match is None:
@@ -393,21 +427,42 @@ class DeviceServer:
 
     # -- the clock ----------------------------------------------------------------------
     def _advance(self, message: Message, key: str) -> dict[str, Any]:
-        f = _take(message, key, {"seconds": (int, float)}, {"world": dict, "since": (int, float)})
-        seconds = float(f["seconds"])
-        if not math.isfinite(seconds) or not 0.0 <= seconds <= self.limits.max_advance:
-            raise DeviceRequestError(f"{key}: 'seconds' must be in [0, {self.limits.max_advance:g}], not {seconds}")
+        f = _take(message, key, {"seconds": (int, float)}, {"world": dict})
+        seconds = _seconds(f, key, self.limits.max_advance)
         if "world" in f:
             self._wait_for_world(f["world"], key)
-        step = seconds
-        if "since" in f:  # a shared clock: step only what the other drivers have not stepped yet
-            since = float(f["since"])
-            if not math.isfinite(since) or since < 0.0:
-                raise DeviceRequestError(f"{key}: 'since' must be a simulated time (s, ≥ 0), not {since}")
-            step = max(0.0, since + seconds - self._now())
-        if step > 0.0:
-            self.simulation.clock.advance(step)
-            self.stepped += step
+        self._step(seconds)
+        return self._advanced()
+
+    def _lockstep(self, message: Message, key: str, query: zenoh.Query) -> None:
+        """An advance of a driver of the lockstep clock: held until every active driver asked (or is idle)."""
+        f = _take(
+            message,
+            key,
+            {"seconds": (int, float), "driver": str, "since": (int, float)},
+            {"world": dict, "idle": bool},
+        )
+        seconds, since = _seconds(f, key, self.limits.max_advance), float(f["since"])
+        if not math.isfinite(since) or since < 0.0:
+            raise DeviceRequestError(f"{key}: 'since' must be a simulated time (s, ≥ 0), not {since}")
+        if not f["driver"]:
+            raise DeviceRequestError(f"{key}: 'driver' must name the driver")
+        if f.get("idle"):  # done for now: answered at once, holds nobody back
+            self._drivers.idle(f["driver"])
+            self._answer(query, encode({"time": self._now(), "robots": {}}), None)
+            query.drop()
+            return
+        if "world" in f:
+            self._wait_for_world(f["world"], key)
+        self._drivers.ask(f["driver"], since + seconds, query)
+
+    def _step(self, seconds: float) -> None:
+        if seconds > 0.0:
+            self.simulation.clock.advance(seconds)
+            self.stepped += seconds
+
+    def _advanced(self) -> dict[str, Any]:
+        """The reply to an advance (the time and every robot's state), also published for followers."""
         self.advances += 1
         now = self._now()
         states = {robot: self._state(robot) for robot in self.robots}
@@ -534,6 +589,13 @@ class _ArmModel:
         except ET.ParseError as exc:
             raise DeviceError(f"the arm model {path} is not valid XML: {exc}") from None
         return cls(path, path.name, hashlib.sha256(data).hexdigest(), meshes)
+
+
+def _seconds(f: Mapping[str, Any], key: str, most: float) -> float:
+    seconds = float(f["seconds"])
+    if not math.isfinite(seconds) or not 0.0 <= seconds <= most:
+        raise DeviceRequestError(f"{key}: 'seconds' must be in [0, {most:g}], not {seconds}")
+    return seconds
 
 
 def _bytes_array(data: bytes) -> np.ndarray:

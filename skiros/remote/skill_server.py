@@ -306,9 +306,14 @@ class SkillServer:
 
     def _loop(self) -> None:
         manager, clock = self.manager, self.manager.clock
+        idle = getattr(clock, "idle", None)  # a served simulation's clock: say when this manager drives it no more
         next_tick = time.monotonic()
+        ran = False
         while not self._stop.is_set():
             if not self._running_calls():
+                if ran and callable(idle):
+                    idle()
+                ran = False
                 self._wake.wait(0.5)
                 self._wake.clear()
                 next_tick = time.monotonic()
@@ -318,6 +323,7 @@ class SkillServer:
                 if remaining > 0 and not self._wake.is_set():
                     self._wake.wait(remaining)
             self._wake.clear()
+            ran = True
             try:
                 manager.tick_once()
             except Exception:  # a bug around the trees; the trees' own errors end their runs

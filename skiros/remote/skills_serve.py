@@ -98,11 +98,11 @@ def open_devices(
     """The devices of a served manager: the device proxies of the simulation served at ``sim_url``
     (``skiros sim serve``; ``robot``'s devices, this manager driving its clock), or a simulation
     built here from a task's ``simulation:`` section, or none."""
-    if sim_url is not None:
+    if sim_url is not None:  # other managers may drive the same simulation: in lockstep
         if task is not None and (robot is None or task.robot is None or wm.iri(task.robot) == robot):
-            return RemoteSimulation.for_task(sim_url, wm, task, timeout=timeout)
+            return RemoteSimulation.for_task(sim_url, wm, task, timeout=timeout, shared=True)
         name = local_name(wm, robot) if robot is not None else None
-        return RemoteSimulation.connect(sim_url, robot=name, world=wm, timeout=timeout)
+        return RemoteSimulation.connect(sim_url, robot=name, world=wm, timeout=timeout, shared=True)
     if task is None or task.simulation is None:
         return None
     return build_simulation(wm, task, offered_simulators(pm), seed)
@@ -187,7 +187,7 @@ def manager_trace(manager: SkillManager, path: str | os.PathLike[str], simulatio
         "simulation": simulation.info() if simulation is not None else None,
         "params": {},
     }
-    recorder.open(path, header)
+    recorder.open(Path(path), header)
     manager.recorder = recorder
     return recorder
 

@@ -1,7 +1,8 @@
 """Two robots in one simulated hall (``ontology/scenes/fleet_hall.ttl``, ``deploy/fleet.yaml``).
 
-* default run: the hall simulated once, both robots' devices apart; several drivers of its served clock
-  step the physics for the union of their requests (never twice for one interval, nobody waiting);
+* default run: the hall simulated once, both robots' devices apart; the drivers of its served clock move
+  it in lockstep (each waits for the others' next request; one that is idle, or silent too long, does not
+  hold them back);
 * slow (real processes, the hall's eight: world model, simulation, four skill managers, two orders):
   both kitting orders complete with no part claimed twice; robot B's arm manager killed mid-order is
   started again and its order plans again with it and completes, robot A's undisturbed.
@@ -75,18 +76,24 @@ def test_the_hall_simulates_both_robots_in_one_world_each_ones_devices_apart(hal
     assert len(sim.simulation.pallet_parts) == 4  # one part on each side of each pallet (ground truth)
 
 
-def test_drivers_of_the_hall_clock_step_the_union_of_their_requests(hall, connect) -> None:
+def test_the_drivers_of_the_hall_clock_move_it_in_lockstep(hall, connect) -> None:
     _, server, url = hall
-    a, b = connect(url, robot="robot_a"), connect(url, robot="robot_b")
-    a.clock.advance(0.0)
+    a, b = connect(url, robot="robot_a", shared=True), connect(url, robot="robot_b", shared=True)
+    a.clock.advance(0.0)  # both drivers take part, at the hall's time
     b.clock.advance(0.0)
     start, stepped = a.clock.now(), server.stepped
+    asked = threading.Thread(target=a.clock.advance, args=(0.1,))
+    asked.start()
+    asked.join(1.0)
+    assert asked.is_alive() and server.simulation.clock.now() == start  # A waits for B: B is still computing
+    b.clock.advance(0.1)
+    asked.join(30)
+    assert not asked.is_alive() and a.clock.now() == b.clock.now() == pytest.approx(start + 0.1)
+    assert server.stepped - stepped == pytest.approx(0.1)  # stepped once for both
+
+    b.clock.idle()  # B runs nothing now: A goes on alone
     a.clock.advance(0.1)
-    b.clock.advance(0.1)  # B last read the time A started from: A stepped this interval already
-    assert b.clock.now() == a.clock.now() == pytest.approx(start + 0.1)
-    assert server.stepped - stepped == pytest.approx(0.1)
-    a.clock.advance(0.1)  # B is behind now: A alone moves the hall
-    assert a.clock.now() == pytest.approx(start + 0.2) and server.stepped - stepped == pytest.approx(0.2)
+    assert a.clock.now() == pytest.approx(start + 0.2)
 
     motion = b.devices.get("mobile_base_b").go_to(Pose((1.4, 2.6, 0.0), (0.0, 0.0, 1.0, 0.0)))
     ends: dict[str, list[float]] = {"a": [], "b": []}
@@ -96,27 +103,37 @@ def test_drivers_of_the_hall_clock_step_the_union_of_their_requests(hall, connec
             remote.clock.advance(0.05)
             ends[name].append(remote.clock.now())
 
+    b.clock.advance(0.0)  # B takes part again from the hall's time
     threads = [threading.Thread(target=drive, args=(n, r)) for n, r in (("a", a), ("b", b))]
-    before = server.simulation.clock.now()
     for thread in threads:
         thread.start()
     for thread in threads:
         thread.join(120)
-    now = server.simulation.clock.now()
-    for times in ends.values():
-        assert len(times) == 40 and times == sorted(times)  # every driver's clock only moves on
-    # each driver had its 40 periods, and the hall moved less than both together would have stepped
-    assert 2.0 - 1e-6 <= now - before < 4.0 - 1e-6
-    assert server.stepped - stepped == pytest.approx(now - start, abs=1e-6)  # the physics stepped what the clock says
+    assert ends["a"] == ends["b"] == pytest.approx([start + 0.2 + 0.05 * k for k in range(1, 41)])  # in lockstep
+    assert server.stepped - stepped == pytest.approx(0.2 + 2.0)  # the physics stepped what the clock says, once
     wait_until(lambda: motion.progress > 0, 10, "robot B's base to move with the hall's physics")
 
 
-def test_an_unshared_driver_steps_whatever_the_others_did(hall, connect) -> None:
+def test_a_silent_driver_holds_the_others_back_only_so_long() -> None:
+    from skiros.remote.clock_drivers import ClockDrivers
+
+    drivers = ClockDrivers(silence=0.2)
+    drivers.ask("a", 1.0, "request of a")
+    drivers.ask("b", 1.0, "request of b")
+    assert drivers.goal() == 1.0 and [w.request for w in drivers.reached(1.0)] == ["request of a", "request of b"]
+    drivers.ask("a", 1.05, "a again")  # b computes (or died): a waits
+    assert drivers.goal() == 1.0 and drivers.reached(1.0) == []
+    wait_until(lambda: drivers.goal() == 1.05, 5, "the silent driver to be dropped")
+    assert drivers.dropped == ["b"] and [w.request for w in drivers.reached(1.05)] == ["a again"]
+    drivers.ask("b", 1.1, "b is back")  # takes part again
+    drivers.idle("a")
+    assert drivers.goal() == 1.1
+
+
+def test_an_unshared_driver_steps_at_once(hall, connect) -> None:
     _, server, url = hall
-    a = connect(url, robot="robot_a")
-    a.clock.advance(0.0)
-    a.clock.shared = False
-    now, stepped = a.clock.now(), server.stepped
+    a = connect(url, robot="robot_a")  # not shared: as a single process drives a simulation
+    now, stepped = server.simulation.clock.now(), server.stepped
     a.clock.advance(0.05)
     a.clock.advance(0.05)
     assert a.clock.now() == pytest.approx(now + 0.1) and server.stepped - stepped == pytest.approx(0.1)
