@@ -1,6 +1,7 @@
 """A fleet hall: several mobile manipulators in one PyBullet world (issue 13, "two robots, one world").
 
-:func:`build_hall_sim` simulates every ``skiros:Robot`` of a world model in one :class:`SimWorld`:
+:func:`build_hall_sim` simulates every ``skiros:Robot`` of a world model in one
+:class:`~devices.sim.world.SimWorld`:
 each robot's arm (a UR10 with the parallel gripper by default) at its arm element's pose, its
 gripper, its mobile base carrying what is mounted on it, and its cameras — as
 :func:`devices.sim.build_sim` does for one robot — plus the pallet load every robot draws from.
@@ -8,7 +9,7 @@ Devices are named after their elements, so the robots' elements must have names 
 (``:ur10_a``, ``:ur10_b``…); :meth:`SimHall.robot_devices` splits them per robot (the robot's
 local name → its devices), which is how ``skiros sim serve`` serves each robot under its own key.
 
-One physics, one clock (:class:`PhysicsClock`): the robots meet as bodies — an arm stops on
+One physics, one clock (:class:`~devices.sim.world.PhysicsClock`): the robots meet as bodies — an arm stops on
 contact with the other robot's arm, a base stops when it touches the other robot's chassis (a
 static obstacle to it) — and every camera renders whatever is in view, the other robot too.
 """
@@ -93,7 +94,7 @@ def build_hall_sim(
 
     ``robot``: the arm model of every robot (``"ur10"``, ``"panda"``, a URDF path; None: each arm
     element's ``skiros:modelUri``). A robot without an arm, or two robots without names of their
-    own for their devices, is a :class:`SimModelError` naming them.
+    own for their devices, is a :class:`~devices.sim.robot.SimModelError` naming them.
     """
     from devices.sim import DEFAULT_INTRINSICS
 

@@ -503,6 +503,12 @@ class RemoteSimClock(SimClock):
         self._moved_to(float(reply.header["time"]))
         self.on_states(reply.header.get("robots") or {})
 
+    def join(self) -> None:
+        """Take part in a shared clock from now on (a manager about to tick a skill): the others wait for
+        this driver's next advance, so its first tick's computation costs no simulated time either."""
+        if self.drive and self.shared:
+            self.advance(0.0)
+
     def idle(self) -> None:
         """Say this driver runs nothing for now, so the other drivers of a shared clock do not wait for it
         (it takes part again with its next advance); errors are logged, not raised."""

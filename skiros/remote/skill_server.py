@@ -306,7 +306,8 @@ class SkillServer:
 
     def _loop(self) -> None:
         manager, clock = self.manager, self.manager.clock
-        idle = getattr(clock, "idle", None)  # a served simulation's clock: say when this manager drives it no more
+        # a served simulation's clock, shared with other managers: say when this manager drives it, and when no more
+        join, idle = getattr(clock, "join", None), getattr(clock, "idle", None)
         next_tick = time.monotonic()
         ran = False
         while not self._stop.is_set():
@@ -323,8 +324,10 @@ class SkillServer:
                 if remaining > 0 and not self._wake.is_set():
                     self._wake.wait(remaining)
             self._wake.clear()
-            ran = True
             try:
+                if not ran and callable(join):
+                    join()
+                ran = True
                 manager.tick_once()
             except Exception:  # a bug around the trees; the trees' own errors end their runs
                 log.exception("ticking the skill manager's trees raised")
