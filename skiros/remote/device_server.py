@@ -250,7 +250,7 @@ class DeviceServer:
             waiting.request.drop()
 
     def _serve(self, query: zenoh.Query) -> bool:
-        """Answer ``query``; True if it waits for the lockstep clock (answered later, by :meth:`_settle`)."""
+        """Answer ``query``; True if it waits for the lockstep clock (answered once the clock is there)."""
         key = str(query.key_expr)
         try:
             reply = self._handle(key, query)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import os
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,7 +29,7 @@ from skiros.device.simulation import Simulation
 from skiros.plugins import plugin_manager, reasoners
 from skiros.primitive.manager import PrimitiveManager
 from skiros.remote.device_proxies import RemoteSimulation, local_name
-from skiros.remote.errors import ConfigurationError
+from skiros.remote.errors import ConfigurationError, ConflictError
 from skiros.remote.keys import DEFAULT_PORT, WorldAddress, robot_key
 from skiros.remote.replica import RemoteWorldModel
 from skiros.remote.serve import default_world_name, stop_on_sigterm
@@ -154,8 +155,7 @@ def open_served_manager(
             primitives = PrimitiveManager(simulation.devices)
             primitives.load_plugins(pm)
         hz = rate if rate is not None else (task.rate if task is not None else 50.0)
-        manager = SkillManager(wm, subsystem, robot=robot_iri, clock=clock, rate_hz=hz, primitives=primitives)
-        manager.load_plugins(pm)
+        manager = _loaded_manager(wm, subsystem, robot_iri, clock, hz, primitives, pm)
         offered = _offered(manager, offer) if offer is not None else None
         config = client_config(address, extra=zenoh_config)
         config.insert_json5("transport/link/tx/lease", str(int(lease_ms)))
@@ -168,6 +168,29 @@ def open_served_manager(
             simulation.close()
         wm.close()
         raise
+
+
+#: how many times a manager registers its skills again when another process changed its robot at once
+REGISTER_RETRIES = 5
+
+
+def _loaded_manager(
+    wm: RemoteWorldModel, subsystem: str, robot: str, clock: Clock, hz: float, primitives: Any, pm: Any
+) -> SkillManager:
+    """The manager with every plugin skill, registered under its robot. The robot's other managers
+    (arm and base, started together) register theirs at the same time: a registration the server refused
+    for that (a conflict on the robot) is made again on the fresher replica."""
+    for attempt in range(REGISTER_RETRIES + 1):
+        manager = SkillManager(wm, subsystem, robot=robot, clock=clock, rate_hz=hz, primitives=primitives)
+        try:
+            manager.load_plugins(pm)
+            return manager
+        except ConflictError:
+            if attempt == REGISTER_RETRIES:
+                raise
+            wm.sync()
+            time.sleep(0.05 * (attempt + 1))
+    raise AssertionError("unreachable")
 
 
 def manager_trace(manager: SkillManager, path: str | os.PathLike[str], simulation: Simulation | None) -> TraceRecorder:

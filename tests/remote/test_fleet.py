@@ -270,3 +270,35 @@ def test_a_served_manager_writes_a_trace_of_the_skills_it_runs(
     assert end["skill"] == "common:WmPick" and end["status"] == "success"
     assert end["summary"] == [":alternator_1: :pallet → :gripper"]  # what it changed, recorded where it ran
     assert events[-1]["event"] == "task_end"
+
+
+def test_a_robots_managers_started_at_once_all_register_their_skills(server: ServerProcess, client_factory) -> None:
+    """Arm and base managers of one robot register their skills under it at the same time: the server
+    refuses the second registration (a conflict on the robot), which is made again, not an error."""
+    from skills import plugin as skills_plugin
+    from skiros.plugins import plugin_manager
+    from skiros.remote.skills_serve import open_served_manager
+
+    pm = plugin_manager(entry_points=False, plugins=[skills_plugin])
+    opened: dict[str, object] = {}
+
+    def start(subsystem: str) -> None:
+        try:
+            opened[subsystem] = open_served_manager(":robot", subsystem, wm_url=server.url, pm=pm, timeout=10.0)
+        except Exception as exc:  # the test says which
+            opened[subsystem] = exc
+
+    threads = [threading.Thread(target=start, args=(s,)) for s in ("arm", "base", "head")]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(60)
+    try:
+        assert all(not isinstance(o, Exception) for o in opened.values()), opened
+        fresh = client_factory(server.url)
+        skills = {fresh.ns.compact(r.object) for r in fresh.relations_of(":robot", "skiros:hasSkill")}
+        assert {":robot-arm-Wait", ":robot-base-Wait", ":robot-head-Wait"} <= skills
+    finally:
+        for served in opened.values():
+            if not isinstance(served, Exception):
+                served.close()  # type: ignore[attr-defined]
