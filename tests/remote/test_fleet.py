@@ -18,7 +18,7 @@ from skiros.remote.skill_proxy import LOST, RemoteSkillCall, RemoteSkillManager
 from skiros.skill import FailureKind, Status, WallClock, sequence, skill
 from skiros.skill.reservations import RESERVED_BY
 from skiros.task import RunControl, Task, TaskManager, load_task, read_trace
-from skiros.task.planning.executor import GoalHandle, GoalStatus, achieve
+from skiros.task.planning.executor import GoalHandle, GoalStatus, PlanningOptions, achieve
 from tests.remote.conftest import ServerProcess, SkillWorker, wait_until
 
 pytestmark = pytest.mark.timeout(240)
@@ -199,6 +199,25 @@ def test_a_goal_that_needs_a_lost_manager_says_so(
     assert handle.status is GoalStatus.UNREACHABLE
     assert handle.result is not None and LOST in handle.result.message
     assert "no skill manager offers any more: common:WmPick (of the skill manager arm)" in handle.result.message
+
+
+@pytest.mark.slow
+def test_a_goal_with_manager_wait_plans_again_when_the_lost_manager_is_back(
+    server: ServerProcess, skill_worker, client_factory, discover
+) -> None:
+    arm: SkillWorker = skill_worker(server.url, ":robot", "arm")
+    wm = client_factory(server.url)
+    discovery = discover(wm, ":robot")
+    tm = TaskManager(wm, discovery.managers(), clock=WallClock())
+    discovery.attach(tm)
+    task = load_task(REPO / "tasks" / "wm_goal.yaml")
+    options = PlanningOptions.of(task, manager_wait=60.0)
+    arm.freeze()  # gone (its lease runs out) while the goal starts; back 3 s later
+    threading.Timer(3.0, arm.thaw).start()
+    handle = achieve(tm, task.goal, task=task, options=options, trace=False)
+    assert handle.status is GoalStatus.REACHED, handle.result
+    assert any(a.failure is not None and a.failure.message.startswith(LOST) for a in handle.attempts)
+    assert any(a.plan.status.value == "unsolvable" for a in handle.attempts)  # no plan while it was gone: waited
 
 
 def test_two_robots_racing_for_the_last_part_never_both_get_it(
