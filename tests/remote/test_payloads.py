@@ -170,7 +170,13 @@ def test_access_rules_deny_tells_to_read_only_users(tmp_path) -> None:
     assert read_users(users) == ["writer", "reader"]
     rules = access_rules(WorldKeys("lab"), ["writer", "reader"], ["reader"])
     no_tell = next(r for r in rules["rules"] if r["id"] == "no-tell")  # type: ignore[index, union-attr]
-    assert no_tell["key_exprs"] == ["skiros/lab/wm/tell", "skiros/lab/wm/*/tell/*", "skiros/lab/runs/*/control"]
+    assert no_tell["key_exprs"] == [
+        "skiros/lab/wm/tell",
+        "skiros/lab/wm/*/tell/*",
+        "skiros/lab/runs/*/control",
+        "skiros/lab/skills/*/*/start",  # starting and controlling skills on the world's skill managers
+        "skiros/lab/skills/*/*/control",
+    ]
     assert no_tell["permission"] == "deny"
     bad = tmp_path / "bad.txt"
     bad.write_text("writer\n")
