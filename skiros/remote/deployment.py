@@ -150,6 +150,10 @@ def _skills_command(c: Component, d: Deployment) -> list[str]:
     for key in ("rate", "lease", "seed"):
         if c.get(key) is not None:
             command += [f"--{key}", str(c.get(key))]
+    if c.get("offer") is not None:
+        command += ["--offer", ",".join(c.get("offer"))]
+    if c.get("trace") is not None:
+        command += ["--trace", str(d.file(c.get("trace")))]
     return command
 
 
@@ -209,6 +213,9 @@ COMPONENT_KINDS: dict[str, ComponentKind] = {
             "rate": {"type": "number", "exclusiveMinimum": 0},
             "lease": {"type": "integer", "minimum": 100},
             "seed": {"type": "integer", "minimum": 0},
+            "restarts": {"type": "integer", "minimum": 0, "maximum": 100},
+            "offer": {"type": "array", "minItems": 1, "items": _STRING},
+            "trace": _STRING,
         },
         _skills_command,
         rank=2,
