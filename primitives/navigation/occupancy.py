@@ -4,6 +4,12 @@ they went through (seen free), for cost maps and for "is that place in view".
 The town's ground is flat, so a return lower than ``ground_height`` is ground (the ray's end is
 free, traversable) and a higher one an obstacle. Rays are rasterized by sampling every half cell
 along them (numpy, vectorized); each sample counts half a pass.
+
+A ray without a return says the space along it is free only if it really met nothing: a return can
+also drop out (the sensor's dropouts), and a dropped ray that is taken to run to the maximum range
+carves free space through the wall it hit. :func:`dropout_reach` tells the two apart from the scan
+alone: a no-return ray whose neighbours in its ring returned is a dropout, free only as far as they
+reached.
 """
 
 from __future__ import annotations
@@ -63,6 +69,38 @@ class GridFrame:
         """(rows, cols, 2) world centres of every cell."""
         r, c = np.mgrid[0 : self.rows, 0 : self.cols]
         return self.centres(r, c)
+
+
+def dropout_reach(ranges: np.ndarray, directions: np.ndarray, neighbours: int = 2) -> np.ndarray:
+    """How far each ray of a scan saw free space (N,): its range where it returned; for a ray without
+    a return, the nearest return of the ``neighbours`` rays either side of it in its ring (the same
+    elevation, next azimuths) when any returned — a dropout, its return lost, not open space — else
+    NaN (the ray met nothing: free to the sensor's range)."""
+    ranges = np.asarray(ranges, dtype=float)
+    out = ranges.copy()
+    lost = ~np.isfinite(ranges)
+    if not lost.any():
+        return out
+    elevation = np.round(np.arcsin(np.clip(directions[:, 2], -1.0, 1.0)), 4)
+    azimuth = np.arctan2(directions[:, 1], directions[:, 0])
+    for ring in np.unique(elevation[lost]):
+        idx = np.flatnonzero(elevation == ring)
+        idx = idx[np.argsort(azimuth[idx])]
+        if len(idx) < 2:
+            continue
+        az = azimuth[idx]
+        step = float(np.median(np.diff(az)))
+        r = ranges[idx]
+        near = np.full(len(idx), np.inf)
+        for k in range(1, neighbours + 1):
+            for shift in (k, -k):
+                other = np.roll(r, shift)
+                gap = np.abs((az - np.roll(az, shift) + np.pi) % (2 * np.pi) - np.pi)
+                ok = np.isfinite(other) & (gap <= (k + 0.5) * step)  # no wrap across a scan's open back
+                near = np.where(ok, np.minimum(near, np.where(ok, other, np.inf)), near)
+        fill = ~np.isfinite(r) & np.isfinite(near)
+        out[idx[fill]] = near[fill]
+    return out
 
 
 @dataclass

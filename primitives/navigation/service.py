@@ -20,7 +20,7 @@ from scipy.ndimage import binary_dilation
 
 from primitives.control import DevicePrimitive
 from primitives.navigation.costmap import CostWeights, combine, polygon_mask
-from primitives.navigation.occupancy import GridFrame, OccupancyGrid
+from primitives.navigation.occupancy import GridFrame, OccupancyGrid, dropout_reach
 from primitives.navigation.paths import CostField, cost_field, smooth
 from skiros.device.interfaces import MobileBase, Motion, RangeScan
 from skiros.device.manager import DeviceManager
@@ -58,11 +58,14 @@ class NavigationMap(DevicePrimitive):
                 continue
             origin = np.asarray(scan.sensor_pose.position)
             grid = self._grid(float(origin[0]), float(origin[1]))
-            ends, returned = scan.ray_ends(), np.isfinite(scan.ranges)
-            grid.add_hits(ends[returned])
+            grid.add_hits(scan.points())
+            # a dropped return is free only as far as its neighbours saw (not through the wall it hit)
+            reach = dropout_reach(scan.ranges, scan.directions)
+            ends = RangeScan(reach, scan.directions, scan.sensor_pose, scan.stamp, scan.max_range).ray_ends()
             # free space from every second ray that does not climb (a rising ray soon passes over what it could hit)
             low = np.flatnonzero(scan.directions[:, 2] <= 0.06)[::2] if len(ends) > 1000 else np.arange(len(ends))
-            grid.integrate(origin, ends[low], returned[low], free_range=min(30.0, scan.max_range), hits=False)
+            ended = np.isfinite(reach)  # a return, or a dropout's neighbours' (stop a cell short of it)
+            grid.integrate(origin, ends[low], ended[low], free_range=min(30.0, scan.max_range), hits=False)
 
     @property
     def frame(self) -> GridFrame:

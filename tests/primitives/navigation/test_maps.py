@@ -50,3 +50,31 @@ def test_paths_go_around_walls_and_predicted_buildings() -> None:
     blocked = combine(frame, grid.occupied(), grid.seen(), predicted_outlines=[building], keep_free=[(0.0, 0.0)])
     field = cost_field(frame, blocked, (0.0, 0.0))
     assert not np.isfinite(field.cost_at(np.array([[11.0, 0.0]]))[0])
+
+
+def test_a_dropped_return_does_not_carve_free_space_through_the_wall() -> None:
+    """A wall along x = 6 (|y| ≤ 4) seen by one LADAR ring; every tenth return dropped out. The
+    dropouts end where their neighbours returned, so nothing behind the wall is seen free; the
+    rays past the wall's ends, whose neighbours met nothing either, still run free to full range."""
+    from primitives.navigation.occupancy import dropout_reach
+    from primitives.navigation.service import NavigationMap
+    from skiros.device.interfaces import RangeScan
+    from skiros.world.pose import Pose
+
+    az = np.radians(np.linspace(-60, 60, 241))
+    directions = np.stack([np.cos(az), np.sin(az), np.zeros_like(az)], axis=1)
+    t = 6.0 / directions[:, 0]
+    ranges = np.where(np.abs(t * directions[:, 1]) <= 4.0, t, np.nan)
+    wall = np.isfinite(ranges)
+    dropped = ranges.copy()
+    dropped[np.flatnonzero(wall)[::10]] = np.nan
+    reach = dropout_reach(dropped, directions)
+    assert np.allclose(reach[wall], ranges[wall], atol=0.1)  # a dropout ends about where its neighbours did
+    edge = np.convolve(wall, np.ones(5), mode="same") > 0  # within two rays of the wall
+    assert np.isnan(reach[~edge]).all()  # open space stays open
+    nav = NavigationMap.__new__(NavigationMap)
+    nav.grid, nav.half_size, nav.resolution = None, 20.0, 0.5
+    for _ in range(5):
+        nav.integrate(RangeScan(dropped, directions, Pose((0.0, 0.0, 0.7)), 0.0, 20.0))
+    assert nav.free_share(np.array([[8.0, y] for y in np.linspace(-3.0, 3.0, 13)])) == 0.0  # behind the wall
+    assert nav.free_share(np.array([[8.0, 9.0], [3.0, 0.0]])) == 1.0  # past its end, and before it
