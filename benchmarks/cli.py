@@ -406,6 +406,10 @@ def bench_navigation(
         Path,
         typer.Option(callback=output_folder, help="Folder of the learned models (trained there first when missing)."),
     ] = Path("out/navigation"),
+    only: Annotated[
+        str,
+        typer.Option(help="Run only these scenarios (1-based numbers and ranges of the --runs ones: 2,18,24-25)."),
+    ] = "",
     json_out: JsonOption = None,
     verbose: Annotated[bool, typer.Option("--verbose", help="Print every skill's end.")] = False,
 ) -> None:
@@ -417,6 +421,7 @@ def bench_navigation(
             runs=runs,
             seed=seed,
             variants=[v.strip() for v in variants.split(",") if v.strip()],
+            only=only,
             json_out=json_out,
             models=models,
             verbose=verbose,

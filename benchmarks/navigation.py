@@ -495,11 +495,30 @@ def _print(console: Console, metrics: dict[str, float], stats: dict[str, Variant
     console.print(goals)
 
 
+def scenario_numbers(only: str, runs: int) -> list[int]:
+    """The 0-based indices of the scenarios ``--only`` names (1-based numbers and ranges, ``2,18,24-25``;
+    empty: all ``runs``); BenchError for a malformed list or a number outside 1..runs."""
+    if not only.strip():
+        return list(range(runs))
+    chosen: set[int] = set()
+    for part in only.split(","):
+        lo, _, hi = part.strip().partition("-")
+        try:
+            a, b = int(lo), int(hi or lo)
+        except ValueError:
+            raise BenchError(f"--only: '{part.strip()}' is not a scenario number or range (like 2,18,24-25)") from None
+        if not 1 <= a <= b <= runs:
+            raise BenchError(f"--only: '{part.strip()}' is outside the scenarios 1..{runs}")
+        chosen.update(range(a - 1, b))
+    return sorted(chosen)
+
+
 def run_navigation_bench(
     *,
     runs: int = 46,
     seed: int = 0,
     variants: Sequence[str] = VARIANTS,
+    only: str = "",
     json_out: Path | None = None,
     models: Path = MODEL_DIR,
     console: Console | None = None,
@@ -515,10 +534,11 @@ def run_navigation_bench(
         raise BenchError(
             f"--variants must include ours and name only {', '.join(VARIANTS)} (got {', '.join(variants)})"
         )
+    chosen = scenario_numbers(only, runs)
     say = progress or (lambda m: console.print(f"[dim]{m}[/dim]"))
     load_or_train(models, progress=say)
     setup = _Setup(models)
-    scenarios = [scenario(i, TEMPLATES[i % len(TEMPLATES)], seed) for i in range(runs)]
+    scenarios = [scenario(i, TEMPLATES[i % len(TEMPLATES)], seed) for i in chosen]
     stats: dict[str, VariantStats] = {v: VariantStats() for v in variants}
     wall0 = time.perf_counter()
     for sc in scenarios:
@@ -549,5 +569,6 @@ __all__ = [
     "run_navigation_bench",
     "run_one",
     "scenario",
+    "scenario_numbers",
     "truth_of",
 ]

@@ -170,6 +170,8 @@ CASES: list[tuple[str, str]] = [
     ("bench detection --camera nope", "nope"),
     ("bench monitor --json {folder}", "is a directory"),
     ("bench fleet --samples 0", "--samples"),
+    ("bench navigation --only 47", "--only: '47' is outside the scenarios 1..46"),
+    ("bench navigation --only 3-x", "--only: '3-x' is not a scenario number or range"),
     ("bench fleet --kills -1", "--kills"),
     ("skills serve --lease 0", "--lease"),
     ("skills serve --timeout 0", "--timeout: must be greater than 0"),
