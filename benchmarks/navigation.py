@@ -230,6 +230,8 @@ class RunResult:
     dropped: int
     #: building predictions given another outline for the same walls (neither confirmed nor dropped)
     revised: int = 0
+    #: command predictions removed because the goal was found elsewhere (farther than CONFIRM_RADIUS): wrong, unchecked
+    superseded: int = 0
 
 
 class _Setup:
@@ -330,6 +332,7 @@ def run_one(
         confirmed = sum(part.startswith("confirmed") for part in outcomes.split(" | ") if part)
         dropped = sum(part.startswith("dropped") for part in outcomes.split(" | ") if part)
         revised = sum(part.startswith("revised") for part in outcomes.split(" | ") if part)
+        superseded = sum(part.startswith("superseded") for part in outcomes.split(" | ") if part)
         detections = len(wm.instances_of(DETECTION)) + len(wm.instances_of(NAV + "WallDetection"))
         predicted = [
             o for o in wm.instances_of(TOWN_OBJECT) if wm.property(o, P["origin"]) in ("building template", "command")
@@ -352,6 +355,7 @@ def run_one(
             confirmed,
             dropped,
             revised,
+            superseded,
         )
     finally:
         sim.close()
@@ -411,7 +415,12 @@ def metrics_of(stats: dict[str, VariantStats], unique: int) -> dict[str, float]:
     out["nav_predictions_confirmed"] = float(confirmed)
     out["nav_predictions_dropped"] = float(dropped)
     out["nav_predictions_revised"] = float(sum(r.revised for r in ours))
+    superseded = sum(r.superseded for r in ours)
+    out["nav_predictions_superseded"] = float(superseded)
     out["nav_prediction_confirmed_rate"] = confirmed / (confirmed + dropped) if confirmed + dropped else math.nan
+    # the strict rate: a prediction the goal turned up elsewhere than is counted as wrong too
+    settled = confirmed + dropped + superseded
+    out["nav_prediction_confirmed_rate_strict"] = confirmed / settled if settled else math.nan
     out["nav_incomplete"] = float(stats["ours"].kinds().get("incomplete", 0))
     for kind, n in stats["ours"].kinds().items():
         out[f"nav_failures_{kind.replace(' ', '_')}"] = float(n)
@@ -459,9 +468,9 @@ def _print(console: Console, metrics: dict[str, float], stats: dict[str, Variant
         "{:.1f} ± {:.1f}".format(*PAPER_MEAN_STD["predictions"]),
     )
     t2.add_row(
-        "predictions confirmed / dropped (revised)",
+        "predictions confirmed / dropped / superseded (revised)",
         f"{metrics['nav_predictions_confirmed']:.0f} / {metrics['nav_predictions_dropped']:.0f}"
-        f" ({metrics['nav_predictions_revised']:.0f})",
+        f" / {metrics['nav_predictions_superseded']:.0f} ({metrics['nav_predictions_revised']:.0f})",
         "—",
     )
     console.print(t2)
@@ -489,8 +498,11 @@ def _print(console: Console, metrics: dict[str, float], stats: dict[str, Variant
     ratio = metrics.get("nav_time_to_goal_ratio_noprediction", math.nan)
     goals.add_row("time to goal below the no-prediction baseline", f"ratio {ratio:.2f}", verdict(ratio < 1.0))
     rate = metrics["nav_prediction_confirmed_rate"]
+    strict = metrics["nav_prediction_confirmed_rate_strict"]
     goals.add_row(
-        "predictions confirmed more often than dropped", f"{rate:.0%}" if rate == rate else "—", verdict(rate > 0.5)
+        "predictions confirmed more often than dropped",
+        f"{rate:.0%} ({strict:.0%} counting superseded as wrong)" if rate == rate else "—",
+        verdict(rate > 0.5),
     )
     console.print(goals)
 
@@ -549,7 +561,8 @@ def run_navigation_bench(
             say(
                 f"{sc.index + 1}/{runs} {variant}: {mark} — {sc.command} (town {sc.town}) {r.distance:.1f} m, "
                 f"robot {r.robot_s:.0f} s, compute {r.compute_s:.1f} s, {r.detections} detections, {r.predictions} "
-                f"predictions ({r.confirmed} confirmed, {r.dropped} dropped, {r.revised} revised); {r.message}"
+                f"predictions ({r.confirmed} confirmed, {r.dropped} dropped, {r.superseded} superseded, {r.revised} revised);"
+                f" {r.message}"
             )
     unique = len({sc.command for sc in scenarios})
     metrics = metrics_of(stats, unique)

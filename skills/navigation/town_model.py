@@ -46,6 +46,7 @@ P = {
         "grounding",
         "commandState",
         "commandReached",
+        "constraintPassed",
         "startPose",
         "radius",
         "points",
