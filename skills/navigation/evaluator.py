@@ -55,7 +55,7 @@ class TruthObject:
 @dataclass(frozen=True)
 class Judgement:
     success: bool
-    kind: str  # success, wrong goal, constraint violated, not at goal
+    kind: str  # success, wrong goal, constraint violated, goal on the forbidden side, not at goal
     message: str
     goals: tuple[str, ...] = field(default=())
 
@@ -179,7 +179,39 @@ def judge(
         kind = "wrong goal" if near else "not at goal"
         where = f"ended at ({final[0]:.1f}, {final[1]:.1f})"
         return Judgement(False, kind, f"{where}{', by ' + near[0].id + ' (not the one meant)' if near else ''}")
+    if command.goal.region is None and _goal_on_forbidden_side(command, truth, start, goals, meant):
+        # "stay to the left of the building; navigate to a barrel to the right of it", the barrel within the
+        # band the constraint guards: no path reaches it without crossing the forbidden side
+        return Judgement(False, "goal on the forbidden side", f"{why}; the goal stands there too", goals)
     return Judgement(False, "constraint violated", why, goals)
+
+
+def _goal_on_forbidden_side(
+    command: Command,
+    truth: Sequence[TruthObject],
+    start: tuple[float, float, float],
+    goals: Sequence[str],
+    meant: dict[str, str] | None,
+) -> bool:
+    """Whether every reached goal object stands on a side-constraint's forbidden side, within :data:`BESIDE`."""
+    objects = [o for o in truth if o.id in goals]
+    for rel in command.action_constraints:
+        if rel.relation not in ("left_of", "right_of"):
+            continue
+        landmarks = resolve(rel.landmark, truth, start, meant, landmark=True)
+        if not landmarks:
+            continue
+        lm = min(landmarks, key=lambda o: float(o.footprint.distance(np.array([start[:2]]))[0]))
+        heading = start[2] if lm.label == "robot" else None
+        frame = landmark_frame(lm.footprint, (start[0], start[1]), heading)
+        other = {"left_of": "right_of", "right_of": "left_of"}[rel.relation]
+        if objects and all(
+            holds(other, o.footprint.centre[None], lm.footprint, frame)[0]
+            and float(lm.footprint.distance(o.footprint.centre[None])[0]) <= BESIDE
+            for o in objects
+        ):
+            return True
+    return False
 
 
 def path_length(path: Sequence[tuple[float, float]]) -> float:

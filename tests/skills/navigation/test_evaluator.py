@@ -41,6 +41,20 @@ def test_the_action_constraint_along_the_path() -> None:
     assert not verdict.success and verdict.kind == "constraint violated" and "car_1" in verdict.message
 
 
+def test_a_goal_on_the_forbidden_side_is_its_own_kind_of_failure() -> None:
+    """Stay to the left of the car, a barrel to the right of it within the guarded band: any way there
+    crosses the forbidden side, and the judge says so apart from an ordinary violation."""
+    right_barrel = TruthObject("barrel_3", "traffic_barrel", Footprint.square(10.0, -5.0, 0.6))
+    command = parse_command(
+        "Stay to the left of the car; navigate to a traffic barrel that is to the right of the car."
+    )
+    verdict = judge(command, [CAR, right_barrel], START, [(0.0, 0.0), (5.0, -3.0), (9.0, -4.0)])
+    assert not verdict.success and verdict.kind == "goal on the forbidden side"
+    behind = parse_command("Stay to the left of the car; navigate to a traffic barrel that is behind the car.")
+    by_the_right = [(0.0, 0.0), (8.0, -4.0), (13.0, -3.0), (15.0, -1.5)]
+    assert judge(behind, TRUTH, START, by_the_right).kind == "constraint violated"
+
+
 def test_regions_and_the_robot_as_landmark() -> None:
     back = parse_command("Navigate to the back of the car.")
     assert judge(back, TRUTH, START, [(0.0, 0.0), (14.0, 0.5)]).success
