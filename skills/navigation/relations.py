@@ -5,7 +5,8 @@ position, :func:`features` are the distances past each face of the landmark in t
 (along the robot→landmark axis and across it) and their positive parts, the gap between ``p`` and
 the landmark's footprint and its square root, the cosine and sine of the angle between the
 robot→landmark axis and the landmark→``p`` axis, and how far ``p`` is off each face's extent per
-metre past that face. ``p(relation | φ) = σ(wᵀφ + b)`` with ``w`` learned
+metre past that face, and hinges of the distance past each face (0 up to 5, 10, 15 or 20 m, then
+growing: a piecewise-linear basis, so that a relation's reach is one weight). ``p(relation | φ) = σ(wᵀφ + b)`` with ``w`` learned
 by L1-regularized maximum likelihood (scikit-learn's ``LogisticRegression(l1_ratio=1)``: sparse
 weights, as the paper's) from labelled examples (:func:`train_relations`, labels from
 :mod:`skills.navigation.semantics` on random layouts). At run time only the weights are used.
@@ -22,6 +23,8 @@ import numpy as np
 
 from skills.navigation.semantics import EGOCENTRIC, Footprint, Frame, landmark_frame
 
+#: distances (m) past a face where a hinge feature starts: a piecewise-linear basis of how far out a point is
+HINGES = (5.0, 10.0, 15.0, 20.0)
 LEARNED = ("left_of", "right_of", "behind", "in_front_of", "near", "around")
 FEATURES = (
     "past_back",
@@ -40,6 +43,7 @@ FEATURES = (
     "across_front",
     "across_left",
     "across_right",
+    *(f"past_{face}>{d:g}" for face in ("back", "front", "left", "right") for d in HINGES),
 )
 
 
@@ -75,6 +79,7 @@ def features(points: np.ndarray, landmark: Footprint, frame: Frame) -> np.ndarra
             off_side / (1.0 + relu(pf, 0)),
             off_along / (1.0 + relu(pl, 0)),
             off_along / (1.0 + relu(pr, 0)),
+            *(relu(past - d, 0) for past in (pb, pf, pl, pr) for d in HINGES),
         ],
         axis=1,
     )
@@ -185,7 +190,7 @@ def labelled_examples(relation: str, count: int, seed: int = 0) -> tuple[np.ndar
     return np.array(xs), np.array(ys, dtype=int)
 
 
-def train_relations(count: int = 3000, seed: int = 0, c: float = 1.0) -> RelationModels:
+def train_relations(count: int = 3000, seed: int = 0, c: float = 10.0) -> RelationModels:
     """Fit every relation of :data:`LEARNED` by L1-regularized logistic regression; the accuracy is
     measured on a fifth of the examples held out."""
     from sklearn.linear_model import LogisticRegression
