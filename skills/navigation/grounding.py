@@ -98,17 +98,26 @@ def ground(
 
 #: metres over which a definite landmark's salience falls by e (the nearer to the start, the likelier meant)
 SALIENCE = 25.0
+#: the half field of view (rad) of the robot's camera when the command was given, and the weight of a
+#: landmark outside it: "the car" is the one the commander and the robot look at, not one behind the robot
+IN_VIEW = math.radians(45.0)
+OUT_OF_VIEW = 0.3
 
 
 def salient(scores: dict[str, float], by_id: dict[str, Candidate], view: Viewpoint) -> dict[str, float]:
-    """Scores weighed by salience (distance from the viewpoint), the most salient kept at its score."""
+    """Scores weighed by salience (distance from the viewpoint, and whether the landmark was in view
+    there), the most salient kept at its score."""
     if not scores:
         return scores
     here = np.array([view.xy])
-    weighted = {
-        k: v * math.exp(-float(by_id[k].footprint.distance(here)[0]) / SALIENCE) if by_id[k].kind != "robot" else v
-        for k, v in scores.items()
-    }
+
+    def salience(c: Candidate) -> float:
+        d = c.centre - here[0]
+        bearing = math.atan2(float(d[1]), float(d[0])) - view.yaw
+        ahead = abs((bearing + math.pi) % (2 * math.pi) - math.pi) <= IN_VIEW
+        return math.exp(-float(c.footprint.distance(here)[0]) / SALIENCE) * (1.0 if ahead else OUT_OF_VIEW)
+
+    weighted = {k: v * salience(by_id[k]) if by_id[k].kind != "robot" else v for k, v in scores.items()}
     top = max(weighted.values())
     return {k: v * max(scores.values()) / top for k, v in weighted.items()} if top > 0 else weighted
 
