@@ -66,3 +66,16 @@ def test_the_building_near_the_car_by_its_wall(models) -> None:
     target = parse_command("Navigate to the building that is near the car.").goal.target
     scores = ground(target, [_car(10.0, 0.0), near, far], models, VIEW)
     assert best(scores)[0] == "near" and scores["near"] > 0.5 > scores["far"]
+
+
+def test_the_car_meant_is_the_one_in_view(models) -> None:
+    """Two cars: one 12 m ahead (in the camera's view), one 8 m behind the robot. "The car" is the
+    one the robot looks at, although the other is nearer."""
+    from skills.navigation.grounding import salient
+
+    pool = [_car(12.0, 0.0, "ahead"), _car(-8.0, 0.0, "behind_me")]
+    landmark = parse_command("Navigate to the left of the car.").goal.target
+    scores = salient(ground(landmark, pool, models, VIEW), {c.id: c for c in pool}, VIEW)
+    assert best(scores)[0] == "ahead"
+    turned = Viewpoint(0.0, 0.0, np.pi)  # looking the other way, the other car is meant
+    assert best(salient(ground(landmark, pool, models, turned), {c.id: c for c in pool}, turned))[0] == "behind_me"

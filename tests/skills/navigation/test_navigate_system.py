@@ -74,3 +74,14 @@ def test_the_order_as_a_goal_is_planned() -> None:
 def test_the_order_as_a_goal_is_reached() -> None:
     out = _skiros("run", "tasks/navigate_goal.yaml")
     assert ":order.nav:commandReached = true" in out
+
+
+@pytest.mark.slow
+def test_stay_around_the_barrel_passes_by_it(nav_models) -> None:
+    """With every object known (the oracle map), "stay around the traffic barrel" goes by the barrel
+    (a via point) before the building left of it, though the straight way misses the barrel by 10 m."""
+    index = TEMPLATES.index(
+        "Stay around the traffic barrel; navigate quickly to the building that is to the left of the traffic barrel."
+    )
+    result = run_one(_Setup(Path(nav_models)), scenario(index, TEMPLATES[index], seed=0), "oracle")
+    assert result.success, result.message
