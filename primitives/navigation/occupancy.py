@@ -189,4 +189,4 @@ class OccupancyGrid:
         )
 
 
-__all__ = ["GridFrame", "OccupancyGrid"]
+__all__ = ["GridFrame", "OccupancyGrid", "dropout_reach"]
