@@ -112,9 +112,10 @@ def salient(scores: dict[str, float], by_id: dict[str, Candidate], view: Viewpoi
     here = np.array([view.xy])
 
     def salience(c: Candidate) -> float:
-        d = c.centre - here[0]
-        bearing = math.atan2(float(d[1]), float(d[0])) - view.yaw
-        ahead = abs((bearing + math.pi) % (2 * math.pi) - math.pi) <= IN_VIEW
+        # in view if its centre or a corner is (a building seen at the edge of the view, its outline partly a guess)
+        d = np.vstack([c.centre, c.footprint.outline]) - here[0]
+        bearing = np.arctan2(d[:, 1], d[:, 0]) - view.yaw
+        ahead = bool((np.abs((bearing + math.pi) % (2 * math.pi) - math.pi) <= IN_VIEW).any())
         return math.exp(-float(c.footprint.distance(here)[0]) / SALIENCE) * (1.0 if ahead else OUT_OF_VIEW)
 
     weighted = {k: v * salience(by_id[k]) if by_id[k].kind != "robot" else v for k, v in scores.items()}
