@@ -17,6 +17,7 @@ warm start — ≈ 0.1 % of random UR10 configurations, with or without the broa
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Iterable
@@ -155,6 +156,8 @@ class CollisionChecker:
         self.padding = padding
         self._robot_geoms = self._load_robot_geometry(robot)
         self.attached: list[Obstacle] = []
+        #: counts the scene's changes (obstacles or carried boxes): what callers cache by
+        self.revision = 0
         self.set_obstacles(obstacles)
 
     # -- geometry -------------------------------------------------------------------------
@@ -196,6 +199,7 @@ class CollisionChecker:
         self._rebuild()
 
     def _rebuild(self) -> None:
+        self.revision += 1
         geom = self._robot_geoms.copy()
         robot = self.robot
         tool = robot.model.frames[robot.tool_id]
@@ -228,6 +232,7 @@ class CollisionChecker:
         self._broad_data = pin.GeometryData(geom)
         self._broad_model_data = model.createData()
         self._broadphase = pin.TreeBroadPhaseManager_DynamicAABBTreeCollisionManager(model, geom, self._broad_data)
+        self._pool: pin.TreeBroadPhaseManagerPool_DynamicAABBTreeCollisionManager | None = None  # built when first used
 
     def locked_links_box(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The box (lowest and highest corner, in the tool frame) around the geometry of the links
@@ -320,6 +325,26 @@ class CollisionChecker:
             return "in collision: " + ", ".join(f"{c.first}–{c.second}" for c in contacts)
         return "collision-free"
 
+    def segment_free(self, a: np.ndarray, b: np.ndarray, max_step: float = DENSE_STEP) -> bool:
+        """The straight joint segment ``a`` → ``b`` within the limits and collision-free at
+        ≤ ``max_step`` rad per joint (its ends included), checked coarse to fine: a collision
+        anywhere along it is found after a few checks, a free segment costs all of them. The
+        limits hold along it when they hold at its ends (they are a box)."""
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        if not (self.robot.within_limits(a) and self.robot.within_limits(b)):
+            return False
+        n = max(1, math.ceil(float(np.max(np.abs(b - a))) / max_step))
+        fractions = _coarse_to_fine(n) / n
+        return self.none_collide(a + fractions[:, None] * (b - a))
+
+    def none_collide(self, configurations: np.ndarray) -> bool:
+        """True when no configuration of ``configurations`` (N, dof) collides, checked in their
+        order in one call (stopping at the first that collides; joint limits not tested)."""
+        if self._pool is None:  # coal's broad phase over a batch, without a Python call per configuration
+            self._pool = pin.TreeBroadPhaseManagerPool_DynamicAABBTreeCollisionManager(self.robot.model, self.geom, 1)
+        batch = np.asfortranarray(np.asarray(configurations, dtype=float).T)
+        return not np.any(pin.computeCollisionsInParallel(1, self._pool, batch, True, True))
+
     def check_path(self, waypoints: np.ndarray, max_step: float = DENSE_STEP) -> PathCheck:
         """Dense re-check of a piecewise-linear joint path at ≤ ``max_step`` rad per joint."""
         dense = densify(np.asarray(waypoints, dtype=float), max_step)
@@ -343,6 +368,22 @@ def densify(waypoints: np.ndarray, max_step: float = DENSE_STEP) -> np.ndarray:
         s = np.linspace(0.0, 1.0, n + 1)[1:, None]
         rows.append(a + s * (b - a))
     return np.vstack(rows)
+
+
+@functools.lru_cache(maxsize=1024)
+def _coarse_to_fine(n: int) -> np.ndarray:
+    """0 … ``n`` ordered so that every prefix about halves the largest gap (the ends, the middle,
+    the quarters, …): van der Corput's sequence scaled to ``n`` steps (read-only)."""
+    bits = max(1, (n - 1).bit_length())
+    j = np.arange(1 << bits)
+    reversed_bits = np.zeros_like(j)
+    for b in range(bits):
+        reversed_bits |= ((j >> b) & 1) << (bits - 1 - b)
+    k = np.concatenate([[0, n], np.rint(reversed_bits * n / (1 << bits)).astype(int)])
+    _, first = np.unique(k, return_index=True)
+    order = k[np.sort(first)]
+    order.setflags(write=False)
+    return order
 
 
 def _adjacent(model: pin.Model, a: int, b: int) -> bool:

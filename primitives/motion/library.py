@@ -34,10 +34,12 @@ from typing import Any
 
 import numpy as np
 
-from primitives.motion.collision import CollisionChecker, Obstacle, densify
+from primitives.motion.blending import Blender
+from primitives.motion.collision import CollisionChecker, Obstacle
 from primitives.motion.kinematics import RobotModel
 from primitives.motion.planner import JointPlanner
-from primitives.motion.timing import Limits, TimingError, point_to_point, time_parametrize
+from primitives.motion.shortcut import shortcut
+from primitives.motion.timing import Limits, TimingError, concatenate, or_zero, point_to_point, time_parametrize
 from skiros.device.interfaces import JointTrajectory
 from skiros.world.pose import Pose
 
@@ -126,29 +128,6 @@ def reverse_trajectory(tr: JointTrajectory) -> JointTrajectory:
     return JointTrajectory(tr.joint_names, times, tr.positions[::-1].copy(), vel, acc)
 
 
-def concatenate(parts: Sequence[JointTrajectory]) -> JointTrajectory:
-    """Rest-to-rest trajectories one after the other (the first sample of each later part is dropped)."""
-    first = parts[0]
-    times, pos, vel, acc = (
-        [first.times],
-        [first.positions],
-        [_or_zero(first.velocities, first)],
-        [_or_zero(first.accelerations, first)],
-    )
-    offset = first.duration
-    for tr in parts[1:]:
-        times.append(offset + tr.times[1:])
-        pos.append(tr.positions[1:])
-        vel.append(_or_zero(tr.velocities, tr)[1:])
-        acc.append(_or_zero(tr.accelerations, tr)[1:])
-        offset += tr.duration
-    return JointTrajectory(first.joint_names, np.concatenate(times), np.vstack(pos), np.vstack(vel), np.vstack(acc))
-
-
-def _or_zero(a: np.ndarray | None, tr: JointTrajectory) -> np.ndarray:
-    return np.zeros_like(tr.positions) if a is None else a
-
-
 class TrajectoryLibrary:
     """Precomputed trajectories between library poses, re-validated before use (see module doc)."""
 
@@ -174,10 +153,15 @@ class TrajectoryLibrary:
         self.loaded = False  # True when read from disk
         self.replanned = 0  # trajectories re-planned after failing re-validation
         self.revalidations = 0
+        #: moves flow through the poses they are joined at (shortcut, blended, timed once)
+        self.blending = True
+        self.blender = Blender(self.limits, robot.joint_names)
         self.skipped: list[str] = []  # grid poses without a collision-free IK solution
         self._aux: CollisionChecker | None = None
-        self._last_residual: tuple[frozenset[str], tuple[np.ndarray, JointTrajectory]] | None = None
+        self._last_residual: tuple[frozenset[str], np.ndarray] | None = None
         self._grid = [p for p in poses if p.group != "named"]
+        self._digests: tuple[tuple[int, int], frozenset[str]] | None = None
+        self._grid_valid: tuple[tuple[int, int], list[LibraryPose]] | None = None
 
     # -- construction ------------------------------------------------------------------------
     @classmethod
@@ -275,7 +259,7 @@ class TrajectoryLibrary:
             trajectory = time_parametrize(result.path, self.limits, self.robot.joint_names)
         except TimingError:
             return None
-        return CachedTrajectory(a, b, result.path, trajectory, self._scene_digests())
+        return CachedTrajectory(a, b, result.path, trajectory, set(self._scene_digests()))
 
     # -- disk --------------------------------------------------------------------------------
     @staticmethod
@@ -305,8 +289,8 @@ class TrajectoryLibrary:
             arrays[f"path_{k}"] = entry.path
             arrays[f"times_{k}"] = tr.times
             arrays[f"pos_{k}"] = tr.positions
-            arrays[f"vel_{k}"] = _or_zero(tr.velocities, tr)
-            arrays[f"acc_{k}"] = _or_zero(tr.accelerations, tr)
+            arrays[f"vel_{k}"] = or_zero(tr.velocities, tr)
+            arrays[f"acc_{k}"] = or_zero(tr.accelerations, tr)
         tmp = path.with_suffix(".tmp.npz")
         # numpy's stub takes a ** mapping to maybe hold allow_pickle, which these keys never are
         np.savez_compressed(tmp, meta=np.array(json.dumps(meta)), **arrays)  # type: ignore[arg-type]
@@ -357,6 +341,8 @@ class TrajectoryLibrary:
         against (``full``: against the whole current scene, self-collisions included)."""
         self.revalidations += 1
         digests = self._scene_digests()
+        if not full and digests <= entry.checked:
+            return True  # checked against every obstacle and carried box there is
         if not full and any(d.startswith("attached:") and d not in entry.checked for d in digests):
             full = True  # the tool carries something new: the robot's own geometry changed
         if full:
@@ -370,11 +356,26 @@ class TrajectoryLibrary:
             entry.checked |= digests
         return ok
 
-    def _scene_digests(self) -> set[str]:
-        """Digests of the checker's obstacles and (prefixed ``attached:``) of the tool's boxes."""
-        return {obstacle_digest(o) for o in self.checker.obstacles} | {
-            "attached:" + obstacle_digest(o) for o in self.checker.attached
-        }
+    def _scene_digests(self) -> frozenset[str]:
+        """Digests of the checker's obstacles and (prefixed ``attached:``) of the tool's boxes
+        (kept while the checker's scene stays the same)."""
+        key = (id(self.checker), self.checker.revision)
+        if self._digests is None or self._digests[0] != key:
+            digests = frozenset({obstacle_digest(o) for o in self.checker.obstacles}) | {
+                "attached:" + obstacle_digest(o) for o in self.checker.attached
+            }
+            self._digests = (key, digests)
+        return self._digests[1]
+
+    def _valid_grid(self) -> list[LibraryPose]:
+        """The grid poses valid in the checker's current scene (kept while it stays the same)."""
+        key = (id(self.checker), self.checker.revision)
+        if self._grid_valid is None or self._grid_valid[0] != key:
+            self._grid_valid = (
+                key,
+                [p for p in (self._grid or list(self.poses.values())) if self.checker.is_valid(p.q)],
+            )
+        return self._grid_valid[1]
 
     def _aux_checker(self, obstacles: list[Obstacle]) -> CollisionChecker:
         if self._aux is None:
@@ -405,8 +406,7 @@ class TrajectoryLibrary:
 
     def nearest(self, target: Pose) -> LibraryPose:
         """The grid pose nearest to a tool pose (position plus ``ROTATION_WEIGHT`` × rotation)."""
-        candidates = [p for p in (self._grid or list(self.poses.values())) if self.checker.is_valid(p.q)]
-        candidates = candidates or self._grid or list(self.poses.values())
+        candidates = self._valid_grid() or self._grid or list(self.poses.values())
         best, best_d = candidates[0], math.inf
         tx = np.asarray(target.position)
         for p in candidates:
@@ -428,7 +428,9 @@ class TrajectoryLibrary:
 
     def plan_to(self, start_q: np.ndarray, target: Pose, *, timeout: float = 1.0, seeds: int = 8) -> LibraryPlan:
         """A move from ``start_q`` to a tool pose: residual to the nearest library configuration,
-        the stored trajectory to the grid pose nearest the target, residual to the target."""
+        the stored trajectory to the grid pose nearest the target, residual to the target —
+        joined, shortcut and blended into one trajectory (:attr:`blending`), or stopping at
+        every pose it was joined at (``blending`` off, or the blend could not be timed)."""
         t0 = time.perf_counter()
         start_q = np.asarray(start_q, dtype=float)
         empty = np.zeros((0, self.robot.dof))
@@ -439,37 +441,73 @@ class TrajectoryLibrary:
             return LibraryPlan(
                 False, "no collision-free IK solution for the target", empty, None, time.perf_counter() - t0
             )
+        if self.blending and self.checker.segment_free(start_q, goal_q):
+            # the straight move is free: the shortest shortcut of any joined path, nothing to join
+            direct = self._blended(np.vstack([start_q, goal_q]), {"legs": 1.0})
+            if direct is not None:
+                path, trajectory = direct
+                return LibraryPlan(True, "direct", path, trajectory, time.perf_counter() - t0, {"legs": 1.0})
         start_node = self.nearest_configuration(start_q)
-        legs: list[tuple[np.ndarray, JointTrajectory]] = []
+        legs: list[tuple[np.ndarray, JointTrajectory | None]] = []  # joint path, its stored timing
         replans = self.replanned
         # leg 1: residual from the start to its nearest library configuration
-        leg = self._residual(start_q, start_node.q, timeout)
-        if leg is None:
+        residual = self._residual(start_q, start_node.q, timeout)
+        if residual is None:
             return self._fail("no residual move from the start to the library", t0)
-        legs.append(leg)
+        legs.append((residual, None))
         if start_node.name != goal_node.name:
             stored = self._route(start_node.name, goal_node.name, timeout)
             if stored is None:
                 return self._fail(f"no trajectory {start_node.name} → {goal_node.name}", t0)
             legs.extend((entry.path, entry.trajectory) for entry in stored)
-        leg = self._residual(goal_node.q, goal_q, timeout)
-        if leg is None:
+        residual = self._residual(goal_node.q, goal_q, timeout)
+        if residual is None:
             return self._fail("no residual move from the grid pose to the target", t0)
-        legs.append(leg)
+        legs.append((residual, None))
         legs = [(p, tr) for p, tr in legs if len(p) > 1]
         if not legs:
             tr = JointTrajectory(self.robot.joint_names, np.zeros(1), start_q[None].copy())
             return LibraryPlan(True, "already there", start_q[None].copy(), tr, time.perf_counter() - t0)
         path = np.vstack([legs[0][0], *(p[1:] for p, _ in legs[1:])])
-        trajectory = concatenate([tr for _, tr in legs])
         info = {
             "legs": float(len(legs)),
             "replanned": float(self.replanned - replans),
             "residual_goal_distance": float(np.max(np.abs(goal_q - goal_node.q))),
         }
+        flowing = self._blended(path, info) if self.blending else None
+        if flowing is not None:
+            path, trajectory = flowing
+        else:
+            try:
+                trajectory = concatenate([tr if tr is not None else self._stopped(p) for p, tr in legs])
+            except TimingError as exc:
+                return self._fail(f"the joined move could not be timed: {exc}", t0)
         return LibraryPlan(
             True, f"via {start_node.name} → {goal_node.name}", path, trajectory, time.perf_counter() - t0, info
         )
+
+    def _blended(self, path: np.ndarray, info: dict[str, float]) -> tuple[np.ndarray, JointTrajectory] | None:
+        """The joined path shortcut where straight segments are free, its corners blended and
+        timed in one pass (a blend that collides is a stop); None when toppra fails."""
+        short = shortcut(path, self.checker.segment_free)
+        try:
+            result = self.blender.blend(short, self.checker.is_valid)
+        except TimingError:
+            return None
+        info.update(
+            {"shortcut_waypoints": float(len(path) - len(short)), "blends": float(result.blended)},
+            stops=float(result.stops),
+        )
+        return short, result.trajectory
+
+    def _stopped(self, path: np.ndarray) -> JointTrajectory:
+        """A residual leg timed rest to rest: ruckig on a straight segment when it stays on it,
+        else toppra segment by segment."""
+        if len(path) == 2:
+            tr = point_to_point(path[0], path[1], self.limits, self.robot.joint_names)
+            if _off_segment(tr.positions, path[0], path[1]) <= 1e-6:
+                return tr
+        return time_parametrize(path, self.limits, self.robot.joint_names)
 
     def _route(self, start: str, goal: str, timeout: float) -> list[CachedTrajectory] | None:
         """The stored trajectory ``start`` → ``goal``, or two through a named pose when the pair
@@ -489,49 +527,24 @@ class TrajectoryLibrary:
     def _fail(self, message: str, t0: float) -> LibraryPlan:
         return LibraryPlan(False, message, np.zeros((0, self.robot.dof)), None, time.perf_counter() - t0)
 
-    def _residual(self, a: np.ndarray, b: np.ndarray, timeout: float) -> tuple[np.ndarray, JointTrajectory] | None:
-        """A short move ``a`` → ``b``: the straight joint segment (ruckig when it stays on it,
-        else toppra) if it is free, else a short RRTConnect plan."""
+    def _residual(self, a: np.ndarray, b: np.ndarray, timeout: float) -> np.ndarray | None:
+        """The joint path of a short move ``a`` → ``b``: the straight segment if it is free,
+        else a short RRTConnect plan (both checked densely)."""
         if float(np.max(np.abs(b - a))) < 1e-9:
-            return np.vstack([a]), JointTrajectory(self.robot.joint_names, np.zeros(1), a[None].copy())
-        scene = frozenset(self._scene_digests())
+            return np.vstack([a])
+        scene = self._scene_digests()
         last = self._last_residual
-        if (
-            last is not None
-            and last[0] == scene
-            and np.array_equal(last[1][0][-1], a)
-            and np.array_equal(last[1][0][0], b)
-        ):
-            # the previous move's final residual backwards, already checked against this scene
-            path, tr = last[1]
-            return path[::-1].copy(), reverse_trajectory(tr)
-        if self._segment_free(a, b):
+        if last is not None and last[0] == scene and np.array_equal(last[1][-1], a) and np.array_equal(last[1][0], b):
+            return last[1][::-1].copy()  # the previous move's final residual backwards, checked in this scene
+        if self.checker.segment_free(a, b):
             path = np.vstack([a, b])
-            try:
-                tr = point_to_point(a, b, self.limits, self.robot.joint_names)
-                if _off_segment(tr.positions, a, b) > 1e-6:
-                    tr = time_parametrize(path, self.limits, self.robot.joint_names)
-            except TimingError:
+        else:
+            result = JointPlanner(self.checker, iterations=self.iterations).plan(a, b, timeout=timeout)
+            if not result.ok:
                 return None
-            self._last_residual = (scene, (path, tr))
-            return path, tr
-        result = JointPlanner(self.checker, iterations=self.iterations).plan(a, b, timeout=timeout)
-        if not result.ok:
-            return None
-        try:
-            leg = result.path, time_parametrize(result.path, self.limits, self.robot.joint_names)
-        except TimingError:
-            return None
-        self._last_residual = (scene, leg)
-        return leg
-
-    def _segment_free(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """The straight segment ``a`` → ``b`` densely checked (≤ 1° per joint); the joint limits
-        hold along it when they hold at its ends (the limits are a box)."""
-        robot, checker = self.robot, self.checker
-        if not (robot.within_limits(a) and robot.within_limits(b)):
-            return False
-        return all(checker.collision_free(q) for q in densify(np.vstack([a, b])))
+            path = result.path
+        self._last_residual = (scene, path)
+        return path
 
 
 def _off_segment(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:

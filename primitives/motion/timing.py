@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -77,7 +78,7 @@ def time_parametrize(
     path = np.atleast_2d(np.asarray(waypoints, dtype=float))
     if path.ndim != 2 or path.shape[1] != len(limits.velocity) or not np.all(np.isfinite(path)):
         raise TimingError(f"waypoints must be finite with {len(limits.velocity)} columns, got shape {path.shape}")
-    path = _drop_repeats(path)
+    path = drop_repeats(path)
     if len(path) < 2:  # no motion: a single sample at rest
         zero = np.zeros_like(path[:1])
         return JointTrajectory(tuple(joint_names), np.zeros(1), path[:1].copy(), zero, zero.copy())
@@ -129,7 +130,7 @@ def smooth_parametrize(
     if path.ndim != 2 or path.shape[1] != len(limits.velocity) or not np.all(np.isfinite(path)):
         raise TimingError(f"waypoints must be finite with {len(limits.velocity)} columns, got shape {path.shape}")
     if path_parameter is None:
-        path = _drop_repeats(path)
+        path = drop_repeats(path)
         s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
     else:
         s = np.asarray(path_parameter, dtype=float)
@@ -220,12 +221,37 @@ def limit_violation(trajectory: JointTrajectory, limits: Limits) -> tuple[float,
     return float(np.max(np.abs(v) / limits.velocity)), float(np.max(np.abs(a) / limits.acceleration))
 
 
+def concatenate(parts: Sequence[JointTrajectory]) -> JointTrajectory:
+    """Rest-to-rest trajectories one after the other (the first sample of each later part is dropped)."""
+    first = parts[0]
+    times, pos, vel, acc = (
+        [first.times],
+        [first.positions],
+        [or_zero(first.velocities, first)],
+        [or_zero(first.accelerations, first)],
+    )
+    offset = first.duration
+    for tr in parts[1:]:
+        times.append(offset + tr.times[1:])
+        pos.append(tr.positions[1:])
+        vel.append(or_zero(tr.velocities, tr)[1:])
+        acc.append(or_zero(tr.accelerations, tr)[1:])
+        offset += tr.duration
+    return JointTrajectory(first.joint_names, np.concatenate(times), np.vstack(pos), np.vstack(vel), np.vstack(acc))
+
+
+def or_zero(a: np.ndarray | None, tr: JointTrajectory) -> np.ndarray:
+    """``a``, or zeros shaped like the trajectory's positions when it is None."""
+    return np.zeros_like(tr.positions) if a is None else a
+
+
 def _sample_times(duration: float, rate: float) -> np.ndarray:
     n = max(2, math.ceil(duration * rate) + 1)
     return np.linspace(0.0, duration, n)
 
 
-def _drop_repeats(path: np.ndarray, eps: float = 1e-9) -> np.ndarray:
+def drop_repeats(path: np.ndarray, eps: float = 1e-9) -> np.ndarray:
+    """The waypoints without consecutive repeats (within ``eps``)."""
     keep = np.concatenate([[True], np.linalg.norm(np.diff(path, axis=0), axis=1) > eps])
     return path[keep]
 
