@@ -2,18 +2,24 @@
 
 Targets alternate between a random point above a pallet (0.2–0.5 m over its top, inside 70 %
 of its area) and a random point in a kit compartment's opening (0.05–0.12 m over its top),
-tool pointing down with a random yaw (±45°). Each method chains its own moves from ``home``:
+tool pointing down with a random yaw (±45°). Both methods plan every move from the same start
+(the library's previous end, from ``home``) to the same target:
 
-* **scratch**: verified IK seeded from the current configuration (collision-free), OMPL
-  RRTConnect (2 s budget, simplified) and toppra;
-* **library**: :meth:`primitives.motion.library.TrajectoryLibrary.plan_to` — residual to the nearest library
-  configuration, the stored trajectory (re-validated against the current scene), residual to
-  the target from the nearest grid pose's IK (ruckig on the straight segment, or toppra).
+* **scratch**: verified IK seeded from the start (collision-free), OMPL RRTConnect (2 s budget,
+  simplified) and toppra (stopping at the planner's waypoints);
+* **library**: :meth:`primitives.motion.library.TrajectoryLibrary.plan_to` — the straight move
+  when it is free, else residual to the nearest library configuration, the stored trajectory
+  (re-validated against the current scene), residual to the target from the nearest grid pose's
+  IK; joined, shortcut and blended through its corners, timed once by toppra. The same move
+  planned with the stops at the joined poses (``blending`` off) gives
+  ``exec_library_stopped_over_scratch``, the robot time before blending.
 
-The goal compares the *mean* planning time per move (total planning time / moves):
-scratch times are bimodal (a free straight joint move costs ~10 ms, a searched one
-~100–200 ms), so their median jumps between the modes with the seed; the median reduction
-is reported too (``planning_time_reduction_median``).
+Robot time: ``exec_library_over_scratch`` is the library's total trajectory duration over the
+scratch one's, on the moves both planned (same start, same target pose; the IK solutions may
+differ). The planning goal compares the mean and the median time per move. Scratch times are
+bimodal — a free straight move needs no search, a blocked one an RRTConnect search — so their
+median moves with the share of direct moves (``scratch_direct_fraction``); the table gives both
+modes' medians.
 
 Every planned trajectory is then re-checked densely (all its samples, ≤ 1° apart) against
 the whole scene: ``collisions`` counts the library's failures (``collisions_scratch`` the
@@ -45,6 +51,10 @@ from skiros.world.pose import Pose
 from skiros.world.world_model import WorldModel
 
 GOAL_REDUCTION = 0.90
+#: library moves execute within this factor of the scratch moves' robot time (issue 20)
+GOAL_EXEC_RATIO = 1.1
+#: library planning time per move at p90 (s, issue 20)
+GOAL_LIBRARY_P90_S = 0.003
 
 
 def random_targets(scene: LabScene, n: int, rng: np.random.Generator) -> list[tuple[str, Pose]]:
@@ -69,8 +79,9 @@ def random_targets(scene: LabScene, n: int, rng: np.random.Generator) -> list[tu
 
 def plan_scratch(
     scene: LabScene, start: np.ndarray, target: Pose, limits: Limits, rng: np.random.Generator, timeout: float
-) -> tuple[bool, JointTrajectory | None, float, np.ndarray]:
-    """IK + RRTConnect + toppra from scratch; returns ok, trajectory, seconds, final configuration."""
+) -> tuple[bool, JointTrajectory | None, float, np.ndarray, bool]:
+    """IK + RRTConnect + toppra from scratch; returns ok, trajectory, seconds, final
+    configuration, and whether the straight move was free (no search)."""
     t0 = time.perf_counter()
     robot, checker = scene.robot, scene.checker
     ik = robot.ik(target, start, seeds=8, rng=rng)
@@ -79,15 +90,16 @@ def plan_scratch(
         ik = robot.ik(target, robot.random_configuration(rng), seeds=8, rng=rng)
         tries += 1
     if not ik.ok or not checker.is_valid(ik.q):
-        return False, None, time.perf_counter() - t0, start
+        return False, None, time.perf_counter() - t0, start, False
     result = JointPlanner(checker).plan(start, ik.q, timeout=timeout)
+    direct = result.ok and result.message == "direct move"
     if not result.ok:
-        return False, None, time.perf_counter() - t0, start
+        return False, None, time.perf_counter() - t0, start, direct
     try:
         trajectory = time_parametrize(result.path, limits, robot.joint_names)
     except TimingError:
-        return False, None, time.perf_counter() - t0, start
-    return True, trajectory, time.perf_counter() - t0, ik.q
+        return False, None, time.perf_counter() - t0, start, direct
+    return True, trajectory, time.perf_counter() - t0, ik.q, direct
 
 
 def camera_metrics(
@@ -168,24 +180,36 @@ def run_motion_bench(
     rows: dict[str, dict[str, list[float]]] = {
         m: {"time": [], "duration": [], "ok": [], "collision": []} for m in ("scratch", "library")
     }
-    q_scratch, q_lib = home.copy(), home.copy()
+    paired: list[tuple[float, float, float]] = []  # robot time of the moves both planned: library, stopped, scratch
+    scratch_direct: list[bool] = []
+    q = home.copy()
     ik_rng = np.random.default_rng(seed + 1)
     for k, (_, target) in enumerate(targets):
-        ok, tr, dt, q_end = plan_scratch(scene, q_scratch, target, limits, ik_rng, timeout)
+        ok, tr, dt, _, direct = plan_scratch(scene, q, target, limits, ik_rng, timeout)
         _record(rows["scratch"], ok, tr, dt, checker)
-        if ok:
-            q_scratch = q_end
-        plan = lib.plan_to(q_lib, target, timeout=timeout)
+        scratch_direct.append(direct)
+        plan = lib.plan_to(q, target, timeout=timeout)
         _record(rows["library"], plan.ok, plan.trajectory, plan.planning_time, checker)
         if plan.ok and plan.trajectory is not None:
-            q_lib = plan.trajectory.positions[-1].copy()
-            err = scene.robot.pose_error(q_lib, target)
-            if err[0] > 1e-3:  # the residual must reach the target
+            if scene.robot.pose_error(plan.trajectory.positions[-1], target)[0] > 1e-3:  # the residual must reach it
                 rows["library"]["ok"][-1] = 0.0
+            elif ok and tr is not None:
+                lib.blending = False  # the same move with its stops, for the robot time before blending
+                stopped = lib.plan_to(q, target, timeout=timeout)
+                lib.blending = True
+                if stopped.ok and stopped.trajectory is not None:
+                    paired.append((plan.trajectory.duration, stopped.trajectory.duration, tr.duration))
+            q = plan.trajectory.positions[-1].copy()
+        elif ok and tr is not None:
+            q = tr.positions[-1].copy()
         if (k + 1) % 50 == 0:
             console.print(f"[dim]{time.perf_counter() - t_start:7.1f} s[/dim]  {k + 1}/{moves} moves")
     s, lb = rows["scratch"], rows["library"]
     scratch, library = Stat.of(s["time"]), Stat.of(lb["time"])
+    robot_time = np.asarray(paired, dtype=float).reshape(-1, 3)
+    scratch_total = float(robot_time[:, 2].sum())
+    direct_times = [t for t, d in zip(s["time"], scratch_direct, strict=True) if d]
+    searched_times = [t for t, d in zip(s["time"], scratch_direct, strict=True) if not d]
     metrics = {
         "moves": float(moves),
         "plan_scratch_median_s": scratch.median,
@@ -202,6 +226,12 @@ def run_motion_bench(
         "plan_library_mean_s": library.mean,
         "planning_time_reduction": 1.0 - library.mean / scratch.mean if scratch.mean > 0 else math.nan,
         "planning_time_reduction_median": 1.0 - library.median / scratch.median if scratch.median > 0 else math.nan,
+        "exec_library_over_scratch": float(robot_time[:, 0].sum()) / scratch_total if scratch_total > 0 else math.nan,
+        "exec_library_stopped_over_scratch": (
+            float(robot_time[:, 1].sum()) / scratch_total if scratch_total > 0 else math.nan
+        ),
+        "exec_moves_compared": float(len(robot_time)),
+        "scratch_direct_fraction": float(np.mean(scratch_direct)),
         "library_trajectories": float(len(lib.trajectories)),
         "library_reused": stats["reused"],
         "precompute_s": stats["seconds"],
@@ -221,13 +251,31 @@ def run_motion_bench(
         f"{metrics['duration_scratch_median_s']:.2f} s",
         f"{metrics['duration_library_median_s']:.2f} s",
     )
+    t.add_row(
+        "robot time, same moves (library / scratch)",
+        f"{scratch_total:.1f} s ({len(robot_time)} moves)",
+        f"× {metrics['exec_library_over_scratch']:.2f} (with stops: × {metrics['exec_library_stopped_over_scratch']:.2f})",
+    )
     console.print(t)
-    reduction = metrics["planning_time_reduction"]
-    passed = reduction >= GOAL_REDUCTION and metrics["collisions"] == 0
     console.print(
-        f"goal: library cuts planning time per move by ≥ {GOAL_REDUCTION:.0%} with 0 collisions — "
-        f"{reduction:.1%} (mean per move; median {metrics['planning_time_reduction_median']:.1%}), "
+        f"scratch: {len(direct_times)} straight moves (median {median(direct_times) * 1e3:.1f} ms), "
+        f"{len(searched_times)} searched (median {median(searched_times) * 1e3:.1f} ms)"
+    )
+    reduction, reduction_median = metrics["planning_time_reduction"], metrics["planning_time_reduction_median"]
+    exec_ratio, p90 = metrics["exec_library_over_scratch"], metrics["plan_library_p90_s"]
+    passed = reduction >= GOAL_REDUCTION and reduction_median >= GOAL_REDUCTION and metrics["collisions"] == 0
+    console.print(
+        f"goal: library cuts planning time per move by ≥ {GOAL_REDUCTION:.0%} on the mean and the median with 0 "
+        f"collisions — {reduction:.1%} (mean), {reduction_median:.1%} (median), "
         f"{int(metrics['collisions'])} collisions: " + verdict(passed)
+    )
+    console.print(
+        f"goal: library moves take ≤ {GOAL_EXEC_RATIO:.1f}× the robot time of scratch moves — × {exec_ratio:.2f}: "
+        + verdict(exec_ratio <= GOAL_EXEC_RATIO)
+    )
+    console.print(
+        f"goal: library planning ≤ {GOAL_LIBRARY_P90_S * 1e3:.0f} ms per move at p90 — {p90 * 1e3:.2f} ms: "
+        + verdict(p90 <= GOAL_LIBRARY_P90_S)
     )
     console.print(f"[dim]moves planned and checked in {time.perf_counter() - t_start:.1f} s[/dim]")
     metrics.update(camera_metrics(wm, robot=robot, seed=seed, frames=camera_frames, console=console))

@@ -34,9 +34,9 @@ MAX_RADIUS = 0.3
 #: radii tried at a corner before it becomes a stop (fractions of the largest that fits)
 SHRINK = (1.0, 0.5, 0.25)
 #: toppra's gridpoints: one every this much path length on a straight part (at least 2 intervals)
-STRAIGHT_STEP = 0.25
+STRAIGHT_STEP = 0.5
 #: toppra's intervals in a blend
-BLEND_INTERVALS = 4
+BLEND_INTERVALS = 8
 
 
 class BlendedPath(AbstractGeometricPath):
@@ -150,13 +150,14 @@ class Blender:
         self.joint_names = tuple(joint_names)
         self.max_radius = max_radius
         self.rate = rate
-        self._constraints: dict[float, list[tc.LinearConstraint]] = {}
+        self._constraints: dict[tuple[float, ...], list[tc.LinearConstraint]] = {}
 
     def blend(self, waypoints: np.ndarray, valid: Callable[[np.ndarray], bool]) -> BlendResult:
         """The fastest trajectory along ``waypoints`` (K, dof) through blended corners, rest to
         rest at its ends, within the limits. The segments must be collision-free already;
-        ``valid(q)`` (joint limits and collisions) checks the blends, and a corner whose blend
-        stays invalid at a quarter of its radius is a stop. Raises :class:`TimingError` when
+        ``valid(configurations)`` (joint limits and collisions of an (N, dof) batch, e.g.
+        :meth:`CollisionChecker.all_valid`) checks the blends, and a corner whose blend stays
+        invalid at a quarter of its radius is a stop. Raises :class:`TimingError` when
         toppra fails."""
         limits = self.limits
         w = drop_repeats(np.atleast_2d(np.asarray(waypoints, dtype=float)))
@@ -191,35 +192,57 @@ class Blender:
         """toppra over one blended piece, rest to rest, sampled at the rate; the limits are
         tightened until the samples between toppra's gridpoints respect them too."""
         path = BlendedPath(waypoints, radii)
-        grid = path.gridpoints()
-        margin, worst = 1.0, 1.0
+        grid = (
+            self._straight_grid(waypoints) if len(waypoints) == 2 else path.gridpoints(STRAIGHT_STEP, BLEND_INTERVALS)
+        )
+        margins, worst = (1.0, 1.0), 1.0
         for _ in range(4):
-            instance = ta.TOPPRA(self._constraints_at(margin), path, gridpoints=grid, solver_wrapper="seidel")
+            instance = ta.TOPPRA(self._constraints_at(margins), path, gridpoints=grid, solver_wrapper="seidel")
             _, sd, _ = instance.compute_parameterization(0.0, 0.0)
             if sd is None or not np.all(np.isfinite(sd)):
                 raise TimingError("toppra found no feasible parametrization of the blended path")
             trajectory = _sample(path, grid, np.asarray(sd, dtype=float), self.joint_names, self.rate)
             trajectory.positions[0], trajectory.positions[-1] = waypoints[0], waypoints[-1]
-            worst = max(limit_violation(trajectory, self.limits))
+            excess = limit_violation(trajectory, self.limits)
+            worst = max(excess)
             if worst <= 1.0 + 1e-3:
                 return trajectory
-            margin = round(margin * 0.98 / worst, 4)
+            # tighten only the limit that is exceeded (velocity or acceleration), by as much
+            margins = tuple(round(m * min(1.0, 0.99 / e), 4) for m, e in zip(margins, excess, strict=True))
         raise TimingError(f"the blended trajectory exceeds the limits by {100 * (worst - 1):.1f} % between gridpoints")
 
-    def _constraints_at(self, margin: float) -> list[tc.LinearConstraint]:
-        if margin not in self._constraints:
-            v, a = margin * self.limits.velocity, margin * self.limits.acceleration
-            self._constraints[margin] = [
+    def _straight_grid(self, segment: np.ndarray) -> np.ndarray:
+        """toppra's gridpoints on one straight segment: its ends and where the fastest rest-to-rest
+        profile (the path's speed and acceleration bounds are constant along it) stops
+        accelerating and starts braking — toppra is exact there with three intervals."""
+        d = segment[1] - segment[0]
+        length = float(np.linalg.norm(d))
+        u = np.abs(d) / length
+        moving = u > 1e-12
+        speed = float(np.min(self.limits.velocity[moving] / u[moving]))
+        accel = float(np.min(self.limits.acceleration[moving] / u[moving]))
+        ramp = speed**2 / (2 * accel)
+        if 2 * ramp >= length:
+            return np.array([0.0, length / 2, length])
+        return np.array([0.0, ramp, length - ramp, length])
+
+    def _constraints_at(self, margins: tuple[float, ...]) -> list[tc.LinearConstraint]:
+        """toppra's constraints at ``margins`` (velocity, acceleration) times the limits."""
+        if margins not in self._constraints:
+            v, a = margins[0] * self.limits.velocity, margins[1] * self.limits.acceleration
+            self._constraints[margins] = [
                 tc.JointVelocityConstraint(np.column_stack([-v, v])),
-                tc.JointAccelerationConstraint(np.column_stack([-a, a])),
+                # at each interval's start only: the acceleration jumps where a blend begins or ends
+                # (its curvature does), and toppra's default (both ends of an interval, with the
+                # next piece's curvature at a blend's start) would stop the arm there
+                tc.JointAccelerationConstraint(np.column_stack([-a, a]), tc.DiscretizationType.Collocation),
             ]
-        return self._constraints[margin]
+        return self._constraints[margins]
 
 
 def _blend_valid(corner: np.ndarray, radius: float, valid: Callable[[np.ndarray], bool]) -> bool:
     """The blend of radius ``radius`` at the middle of three waypoints: valid everywhere."""
-    path = BlendedPath(corner, np.array([radius]))
-    return all(valid(q) for q in path.blend_samples(0))
+    return valid(BlendedPath(corner, np.array([radius])).blend_samples(0))
 
 
 def _sample(

@@ -337,6 +337,13 @@ class CollisionChecker:
         fractions = _coarse_to_fine(n) / n
         return self.none_collide(a + fractions[:, None] * (b - a))
 
+    def all_valid(self, configurations: np.ndarray) -> bool:
+        """True when every configuration of ``configurations`` (N, dof) is within the joint
+        limits and collision-free (one batch call, stopping at the first collision)."""
+        qs = np.atleast_2d(np.asarray(configurations, dtype=float))
+        lo, hi = self.robot.lower - 1e-9, self.robot.upper + 1e-9
+        return bool(np.all((qs >= lo) & (qs <= hi))) and self.none_collide(qs)
+
     def none_collide(self, configurations: np.ndarray) -> bool:
         """True when no configuration of ``configurations`` (N, dof) collides, checked in their
         order in one call (stopping at the first that collides; joint limits not tested)."""

@@ -161,7 +161,7 @@ class TrajectoryLibrary:
         self._last_residual: tuple[frozenset[str], np.ndarray] | None = None
         self._grid = [p for p in poses if p.group != "named"]
         self._digests: tuple[tuple[int, int], frozenset[str]] | None = None
-        self._grid_valid: tuple[tuple[int, int], list[LibraryPose]] | None = None
+        self._valid: tuple[tuple[int, int], frozenset[str]] | None = None
 
     # -- construction ------------------------------------------------------------------------
     @classmethod
@@ -367,15 +367,12 @@ class TrajectoryLibrary:
             self._digests = (key, digests)
         return self._digests[1]
 
-    def _valid_grid(self) -> list[LibraryPose]:
-        """The grid poses valid in the checker's current scene (kept while it stays the same)."""
+    def _valid_names(self) -> frozenset[str]:
+        """The library poses valid in the checker's current scene (kept while it stays the same)."""
         key = (id(self.checker), self.checker.revision)
-        if self._grid_valid is None or self._grid_valid[0] != key:
-            self._grid_valid = (
-                key,
-                [p for p in (self._grid or list(self.poses.values())) if self.checker.is_valid(p.q)],
-            )
-        return self._grid_valid[1]
+        if self._valid is None or self._valid[0] != key:
+            self._valid = (key, frozenset(p.name for p in self.poses.values() if self.checker.is_valid(p.q)))
+        return self._valid[1]
 
     def _aux_checker(self, obstacles: list[Obstacle]) -> CollisionChecker:
         if self._aux is None:
@@ -406,7 +403,9 @@ class TrajectoryLibrary:
 
     def nearest(self, target: Pose) -> LibraryPose:
         """The grid pose nearest to a tool pose (position plus ``ROTATION_WEIGHT`` × rotation)."""
-        candidates = self._valid_grid() or self._grid or list(self.poses.values())
+        valid = self._valid_names()
+        candidates = [p for p in (self._grid or list(self.poses.values())) if p.name in valid]
+        candidates = candidates or self._grid or list(self.poses.values())
         best, best_d = candidates[0], math.inf
         tx = np.asarray(target.position)
         for p in candidates:
@@ -424,7 +423,8 @@ class TrajectoryLibrary:
         valid in the current scene (a carried part may make some invalid); the nearest of all
         when none is."""
         ranked = sorted(self.poses.values(), key=lambda p: float(np.max(np.abs(p.q - q))))
-        return next((p for p in ranked if self.checker.is_valid(p.q)), ranked[0])
+        valid = self._valid_names()
+        return next((p for p in ranked if p.name in valid), ranked[0])
 
     def plan_to(self, start_q: np.ndarray, target: Pose, *, timeout: float = 1.0, seeds: int = 8) -> LibraryPlan:
         """A move from ``start_q`` to a tool pose: residual to the nearest library configuration,
@@ -441,7 +441,8 @@ class TrajectoryLibrary:
             return LibraryPlan(
                 False, "no collision-free IK solution for the target", empty, None, time.perf_counter() - t0
             )
-        if self.blending and self.checker.segment_free(start_q, goal_q):
+        direct_free = self.blending and self.checker.segment_free(start_q, goal_q)
+        if direct_free:
             # the straight move is free: the shortest shortcut of any joined path, nothing to join
             direct = self._blended(np.vstack([start_q, goal_q]), {"legs": 1.0})
             if direct is not None:
@@ -474,7 +475,7 @@ class TrajectoryLibrary:
             "replanned": float(self.replanned - replans),
             "residual_goal_distance": float(np.max(np.abs(goal_q - goal_node.q))),
         }
-        flowing = self._blended(path, info) if self.blending else None
+        flowing = self._blended(path, info, direct_blocked=not direct_free) if self.blending else None
         if flowing is not None:
             path, trajectory = flowing
         else:
@@ -486,12 +487,16 @@ class TrajectoryLibrary:
             True, f"via {start_node.name} → {goal_node.name}", path, trajectory, time.perf_counter() - t0, info
         )
 
-    def _blended(self, path: np.ndarray, info: dict[str, float]) -> tuple[np.ndarray, JointTrajectory] | None:
-        """The joined path shortcut where straight segments are free, its corners blended and
-        timed in one pass (a blend that collides is a stop); None when toppra fails."""
-        short = shortcut(path, self.checker.segment_free)
+    def _blended(
+        self, path: np.ndarray, info: dict[str, float], *, direct_blocked: bool = False
+    ) -> tuple[np.ndarray, JointTrajectory] | None:
+        """The joined path shortcut where straight segments are free (``direct_blocked``: its
+        first to its last waypoint is known not to be), its corners blended and timed in one
+        pass (a blend that collides is a stop); None when toppra fails."""
+        blocked = {(0, len(path) - 1)} if direct_blocked else set()
+        short = shortcut(path, self.checker.segment_free, blocked=blocked)
         try:
-            result = self.blender.blend(short, self.checker.is_valid)
+            result = self.blender.blend(short, self.checker.all_valid)
         except TimingError:
             return None
         info.update(

@@ -9,20 +9,27 @@ free, the next waypoint is kept, so the result is never worse than the path it c
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 
 import numpy as np
 
 
-def shortcut(waypoints: np.ndarray, segment_free: Callable[[np.ndarray, np.ndarray], bool]) -> np.ndarray:
+def shortcut(
+    waypoints: np.ndarray,
+    segment_free: Callable[[np.ndarray, np.ndarray], bool],
+    *,
+    blocked: Collection[tuple[int, int]] = (),
+) -> np.ndarray:
     """The waypoints (K, dof) with every run that a free straight segment can skip left out;
-    the first and the last waypoint are kept. The given path's own segments are taken as free."""
+    the first and the last waypoint are kept. The given path's own segments are taken as free,
+    the segments between the waypoint indices in ``blocked`` as not (already checked)."""
     w = np.atleast_2d(np.asarray(waypoints, dtype=float))
     if len(w) <= 2:
         return w.copy()
     kept, i, last = [0], 0, len(w) - 1
     while i < last:
-        j = next((j for j in range(last, i + 1, -1) if segment_free(w[i], w[j])), i + 1)
+        free = (j for j in range(last, i + 1, -1) if (i, j) not in blocked and segment_free(w[i], w[j]))
+        j = next(free, i + 1)
         kept.append(j)
         i = j
     return w[kept]
