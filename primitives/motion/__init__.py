@@ -3,7 +3,8 @@
 The front door: load a model (:func:`ur10_model`, :func:`panda_model`, :meth:`RobotModel.from_urdf`),
 check collisions against the world model's boxes (:class:`CollisionChecker`,
 :func:`obstacles_from_world`), plan (:class:`JointPlanner`), time the path
-(:func:`time_parametrize`, :func:`point_to_point`), move on a line (:func:`cartesian_path`);
+(:func:`time_parametrize`, :func:`point_to_point`; through blended corners without stopping,
+:class:`~primitives.motion.blending.Blender`), move on a line (:func:`cartesian_path`);
 skills use the :class:`~skiros.primitive.manager.Primitive` classes of :mod:`.primitives`.
 """
 

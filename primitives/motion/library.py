@@ -17,7 +17,10 @@ checked against — obstacles it was planned or already re-checked with cannot h
 (an obstacle that moves has a new digest; a new box carried by the tool means a full
 re-check) — and re-planned when it fails. A move to an
 arbitrary tool pose uses the nearest grid pose: IK seeded from the grid pose's configuration,
-and only the short residual motions are planned.
+and only the short residual motions are planned. The move does not stop where its legs meet:
+the straight move when it is free, else the joined legs shortcut (:mod:`.shortcut`), blended
+through their corners and timed once by toppra (:mod:`.blending`); ``blending`` off gives the
+stopped legs (the fallback when toppra fails).
 """
 
 from __future__ import annotations
