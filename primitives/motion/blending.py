@@ -36,7 +36,9 @@ SHRINK = (1.0, 0.5, 0.25)
 #: toppra's gridpoints: one every this much path length on a straight part (at least 2 intervals)
 STRAIGHT_STEP = 0.5
 #: toppra's intervals in a blend
-BLEND_INTERVALS = 8
+BLEND_INTERVALS = 4
+#: half the length of the interval around a breakpoint, as a fraction of the path's length
+BREAKPOINT_GAP = 1e-4
 
 
 class BlendedPath(AbstractGeometricPath):
@@ -114,14 +116,18 @@ class BlendedPath(AbstractGeometricPath):
         return self(np.linspace(a, b, n))
 
     def gridpoints(self, straight_step: float = STRAIGHT_STEP, blend_intervals: int = BLEND_INTERVALS) -> np.ndarray:
-        """toppra's gridpoints: every breakpoint, a few along each straight part and each blend."""
+        """toppra's gridpoints: a few along each straight part and each blend, and a short
+        interval around every breakpoint (where the curvature jumps), so that toppra's check of
+        every interval at both of its ends sees each piece's own curvature: the acceleration is
+        then linear in the path parameter inside every interval, and within the limits."""
         grid = []
         blends = set(self.blends.tolist())
+        eps = BREAKPOINT_GAP * self._length
         for k, (a, b) in enumerate(zip(self.breakpoints[:-1], self.breakpoints[1:], strict=True)):
             n = blend_intervals if k in blends else max(2, int(np.ceil((b - a) / straight_step)))
-            grid.append(np.linspace(a, b, n + 1)[:-1])
-        grid.append([self._length])
-        return np.concatenate(grid)
+            inner = np.linspace(a, b, n + 1)[1:-1]
+            grid.append([a + eps if k > 0 else a, *inner, b - eps if k + 2 < len(self.breakpoints) else b])
+        return np.unique(np.concatenate(grid))
 
 
 @dataclass(frozen=True)
@@ -232,10 +238,7 @@ class Blender:
             v, a = margins[0] * self.limits.velocity, margins[1] * self.limits.acceleration
             self._constraints[margins] = [
                 tc.JointVelocityConstraint(np.column_stack([-v, v])),
-                # at each interval's start only: the acceleration jumps where a blend begins or ends
-                # (its curvature does), and toppra's default (both ends of an interval, with the
-                # next piece's curvature at a blend's start) would stop the arm there
-                tc.JointAccelerationConstraint(np.column_stack([-a, a]), tc.DiscretizationType.Collocation),
+                tc.JointAccelerationConstraint(np.column_stack([-a, a])),  # at both ends of every interval
             ]
         return self._constraints[margins]
 

@@ -14,6 +14,7 @@ from primitives.motion.library import (
     scene_hash,
 )
 from primitives.motion.planner import JointPlanner
+from primitives.motion.timing import limit_violation
 from skiros.world.pose import Pose
 from tests.primitives.motion.conftest import UR10_HOME
 
@@ -166,3 +167,28 @@ def test_lab_library_poses_come_from_the_world_model(lab) -> None:
     static_names = {o.name for o in scene.static}
     assert ":alternator_1" not in static_names and ":pallet" in static_names  # parts move: not in the hash
     assert len(scene.checker.obstacles) > len(scene.static)
+
+
+def test_blended_moves_keep_start_and_goal_stay_free_and_within_limits(ur10: RobotModel) -> None:
+    """Around the wall (the straight move is blocked): the joined legs flow through their
+    corners — same ends as the stopped move, collision-free, within the limits, not slower."""
+    wall = Obstacle("wall", (0.8, 0.05, 1.0), Pose((0.7, 0.0, 0.3)))
+    lib = build(ur10, [FLOOR, wall])
+    start = lib.poses["grid/0"].q + np.array([0.05, 0.0, 0.0, 0.0, 0.0, 0.1])
+    target = Pose.from_xyz_rpy(0.68, -0.42, 0.32, roll=np.pi, yaw=0.2)
+    assert lib.checker.is_valid(start)
+    lib.blending = False
+    stopped = lib.plan_to(start, target)
+    lib.blending = True
+    flowing = lib.plan_to(start, target)
+    assert stopped.ok and flowing.ok, (stopped.message, flowing.message)
+    assert flowing.message != "direct"  # the wall blocks the straight move
+    tr, before = flowing.trajectory, stopped.trajectory
+    assert tr is not None and before is not None
+    assert np.array_equal(tr.positions[0], start) and np.allclose(tr.positions[-1], before.positions[-1])
+    assert ur10.pose_error(tr.positions[-1], target)[0] < 1e-3
+    assert lib.checker.check_path(tr.positions).ok
+    assert all(ur10.within_limits(q) for q in tr.positions)
+    assert max(limit_violation(tr, lib.limits)) <= 1.0 + 1e-3
+    assert tr.duration <= before.duration
+    assert flowing.info["stops"] + flowing.info["blends"] == len(flowing.path) - 2
