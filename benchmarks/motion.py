@@ -79,9 +79,8 @@ def random_targets(scene: LabScene, n: int, rng: np.random.Generator) -> list[tu
 
 def plan_scratch(
     scene: LabScene, start: np.ndarray, target: Pose, limits: Limits, rng: np.random.Generator, timeout: float
-) -> tuple[bool, JointTrajectory | None, float, np.ndarray, bool]:
-    """IK + RRTConnect + toppra from scratch; returns ok, trajectory, seconds, final
-    configuration, and whether the straight move was free (no search)."""
+) -> tuple[bool, JointTrajectory | None, float, np.ndarray]:
+    """IK + RRTConnect + toppra from scratch; returns ok, trajectory, seconds, final configuration."""
     t0 = time.perf_counter()
     robot, checker = scene.robot, scene.checker
     ik = robot.ik(target, start, seeds=8, rng=rng)
@@ -90,16 +89,15 @@ def plan_scratch(
         ik = robot.ik(target, robot.random_configuration(rng), seeds=8, rng=rng)
         tries += 1
     if not ik.ok or not checker.is_valid(ik.q):
-        return False, None, time.perf_counter() - t0, start, False
+        return False, None, time.perf_counter() - t0, start
     result = JointPlanner(checker).plan(start, ik.q, timeout=timeout)
-    direct = result.ok and result.message == "direct move"
     if not result.ok:
-        return False, None, time.perf_counter() - t0, start, direct
+        return False, None, time.perf_counter() - t0, start
     try:
         trajectory = time_parametrize(result.path, limits, robot.joint_names)
     except TimingError:
-        return False, None, time.perf_counter() - t0, start, direct
-    return True, trajectory, time.perf_counter() - t0, ik.q, direct
+        return False, None, time.perf_counter() - t0, start
+    return True, trajectory, time.perf_counter() - t0, ik.q
 
 
 def camera_metrics(
@@ -185,9 +183,9 @@ def run_motion_bench(
     q = home.copy()
     ik_rng = np.random.default_rng(seed + 1)
     for k, (_, target) in enumerate(targets):
-        ok, tr, dt, _, direct = plan_scratch(scene, q, target, limits, ik_rng, timeout)
+        ok, tr, dt, q_end = plan_scratch(scene, q, target, limits, ik_rng, timeout)
         _record(rows["scratch"], ok, tr, dt, checker)
-        scratch_direct.append(direct)
+        scratch_direct.append(ok and checker.check_path(np.vstack([q, q_end])).ok)  # the planner's "direct move"
         plan = lib.plan_to(q, target, timeout=timeout)
         _record(rows["library"], plan.ok, plan.trajectory, plan.planning_time, checker)
         if plan.ok and plan.trajectory is not None:

@@ -201,7 +201,8 @@ class Blender:
         grid = (
             self._straight_grid(waypoints) if len(waypoints) == 2 else path.gridpoints(STRAIGHT_STEP, BLEND_INTERVALS)
         )
-        margins, worst = (1.0, 1.0), 1.0
+        margins: tuple[float, ...] = (1.0, 1.0)
+        worst = 1.0
         for _ in range(4):
             instance = ta.TOPPRA(self._constraints_at(margins), path, gridpoints=grid, solver_wrapper="seidel")
             _, sd, _ = instance.compute_parameterization(0.0, 0.0)

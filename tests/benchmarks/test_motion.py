@@ -41,6 +41,9 @@ def test_bench_motion_smoke(tmp_path: Path) -> None:
     assert 0.0 <= written["library_success_rate"] <= 1.0 and 0.0 <= written["scratch_success_rate"] <= 1.0
     assert written["collisions"] == 0
     assert math.isfinite(written["plan_library_median_s"]) and written["plan_library_median_s"] > 0
+    assert 0 < written["exec_moves_compared"] <= 4  # robot time compared on the moves both planned
+    assert written["exec_library_over_scratch"] > 0 and written["exec_library_stopped_over_scratch"] > 0
+    assert 0.0 <= written["scratch_direct_fraction"] <= 1.0
     again = run_motion_bench(
         load_world("kitting_lab.ttl"), moves=2, library_dir=tmp_path / "lib", camera_frames=0, **SMALL
     )
