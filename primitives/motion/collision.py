@@ -200,6 +200,22 @@ class CollisionChecker:
 
     def _rebuild(self) -> None:
         self.revision += 1
+        geom = self._geometry(self.padding)
+        model = self.robot.model
+        self.geom = geom
+        self.geom_data = pin.GeometryData(geom)
+        self.data = model.createData()
+        # the yes/no queries go through coal's dynamic AABB tree (it keeps the pair list):
+        # ≈ 3× fewer narrow-phase calls than testing every pair, same answers (tested)
+        self._broad_data = pin.GeometryData(geom)
+        self._broad_model_data = model.createData()
+        self._broadphase = pin.TreeBroadPhaseManager_DynamicAABBTreeCollisionManager(model, geom, self._broad_data)
+        #: batch checkers by clearance, built when first used
+        self._pools: dict[float, pin.TreeBroadPhaseManagerPool_DynamicAABBTreeCollisionManager] = {}
+
+    def _geometry(self, padding: float) -> pin.GeometryModel:
+        """The arm's links, the carried boxes and the obstacles grown by ``padding``, with the
+        pairs to check."""
         geom = self._robot_geoms.copy()
         robot = self.robot
         tool = robot.model.frames[robot.tool_id]
@@ -211,7 +227,7 @@ class CollisionChecker:
             geom.addGeometryObject(obj)
         n_robot = geom.ngeoms
         for ob in self.obstacles:
-            size = np.asarray(ob.size) + 2 * self.padding
+            size = np.asarray(ob.size) + 2 * padding
             obj = pin.GeometryObject(f"obstacle:{ob.name}", 0, 0, pose_to_se3(ob.pose), coal.Box(*size))
             geom.addGeometryObject(obj)
         model = robot.model
@@ -224,15 +240,7 @@ class CollisionChecker:
             for j in range(n_robot):
                 if joints[j] != 0:
                     geom.addCollisionPair(pin.CollisionPair(j, i))
-        self.geom = geom
-        self.geom_data = pin.GeometryData(geom)
-        self.data = model.createData()
-        # the yes/no queries go through coal's dynamic AABB tree (it keeps the pair list):
-        # ≈ 3× fewer narrow-phase calls than testing every pair, same answers (tested)
-        self._broad_data = pin.GeometryData(geom)
-        self._broad_model_data = model.createData()
-        self._broadphase = pin.TreeBroadPhaseManager_DynamicAABBTreeCollisionManager(model, geom, self._broad_data)
-        self._pool: pin.TreeBroadPhaseManagerPool_DynamicAABBTreeCollisionManager | None = None  # built when first used
+        return geom
 
     def locked_links_box(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The box (lowest and highest corner, in the tool frame) around the geometry of the links
@@ -325,32 +333,41 @@ class CollisionChecker:
             return "in collision: " + ", ".join(f"{c.first}–{c.second}" for c in contacts)
         return "collision-free"
 
-    def segment_free(self, a: np.ndarray, b: np.ndarray, max_step: float = DENSE_STEP) -> bool:
+    def segment_free(
+        self, a: np.ndarray, b: np.ndarray, max_step: float = DENSE_STEP, *, clearance: float = 0.0
+    ) -> bool:
         """The straight joint segment ``a`` → ``b`` within the limits and collision-free at
         ≤ ``max_step`` rad per joint (its ends included), checked coarse to fine: a collision
         anywhere along it is found after a few checks, a free segment costs all of them. The
-        limits hold along it when they hold at its ends (they are a box)."""
+        limits hold along it when they hold at its ends (they are a box). ``clearance``: the
+        obstacles grown by that much (m) for this check."""
         a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
         if not (self.robot.within_limits(a) and self.robot.within_limits(b)):
             return False
         n = max(1, math.ceil(float(np.max(np.abs(b - a))) / max_step))
         fractions = _coarse_to_fine(n) / n
-        return self.none_collide(a + fractions[:, None] * (b - a))
+        return self.none_collide(a + fractions[:, None] * (b - a), clearance=clearance)
 
-    def all_valid(self, configurations: np.ndarray) -> bool:
+    def all_valid(self, configurations: np.ndarray, *, clearance: float = 0.0) -> bool:
         """True when every configuration of ``configurations`` (N, dof) is within the joint
-        limits and collision-free (one batch call, stopping at the first collision)."""
+        limits and collision-free (one batch call, stopping at the first collision; obstacles
+        grown by ``clearance``)."""
         qs = np.atleast_2d(np.asarray(configurations, dtype=float))
         lo, hi = self.robot.lower - 1e-9, self.robot.upper + 1e-9
-        return bool(np.all((qs >= lo) & (qs <= hi))) and self.none_collide(qs)
+        return bool(np.all((qs >= lo) & (qs <= hi))) and self.none_collide(qs, clearance=clearance)
 
-    def none_collide(self, configurations: np.ndarray) -> bool:
-        """True when no configuration of ``configurations`` (N, dof) collides, checked in their
-        order in one call (stopping at the first that collides; joint limits not tested)."""
-        if self._pool is None:  # coal's broad phase over a batch, without a Python call per configuration
-            self._pool = pin.TreeBroadPhaseManagerPool_DynamicAABBTreeCollisionManager(self.robot.model, self.geom, 1)
+    def none_collide(self, configurations: np.ndarray, *, clearance: float = 0.0) -> bool:
+        """True when no configuration of ``configurations`` (N, dof) collides with the obstacles
+        grown by ``clearance`` (m) or with itself, checked in their order in one call (stopping
+        at the first that collides; joint limits not tested)."""
+        pool = self._pools.get(clearance)
+        if pool is None:  # coal's broad phase over a batch, without a Python call per configuration
+            geom = self.geom if clearance == 0.0 else self._geometry(self.padding + clearance)
+            pool = self._pools[clearance] = pin.TreeBroadPhaseManagerPool_DynamicAABBTreeCollisionManager(
+                self.robot.model, geom, 1
+            )
         batch = np.asfortranarray(np.asarray(configurations, dtype=float).T)
-        return not np.any(pin.computeCollisionsInParallel(1, self._pool, batch, True, True))
+        return not np.any(pin.computeCollisionsInParallel(1, pool, batch, True, True))
 
     def check_path(self, waypoints: np.ndarray, max_step: float = DENSE_STEP) -> PathCheck:
         """Dense re-check of a piecewise-linear joint path at ≤ ``max_step`` rad per joint."""

@@ -48,6 +48,9 @@ from skiros.world.pose import Pose
 
 #: Weight (m per rad) of the rotation error in the nearest-grid-pose distance.
 ROTATION_WEIGHT = 0.1
+#: clearance (m) of what a flowing move adds to its legs (a shortcut, a blend) from every obstacle:
+#: a free sample every 1° per joint can still step over a grazing contact with a thin wall
+FLOW_CLEARANCE = 0.01
 FORMAT_VERSION = 1
 
 Progress = Callable[[int, int, str], None]
@@ -158,6 +161,7 @@ class TrajectoryLibrary:
         self.revalidations = 0
         #: moves flow through the poses they are joined at (shortcut, blended, timed once)
         self.blending = True
+        self.flow_clearance = FLOW_CLEARANCE
         self.blender = Blender(self.limits, robot.joint_names)
         self.skipped: list[str] = []  # grid poses without a collision-free IK solution
         self._aux: CollisionChecker | None = None
@@ -444,7 +448,7 @@ class TrajectoryLibrary:
             return LibraryPlan(
                 False, "no collision-free IK solution for the target", empty, None, time.perf_counter() - t0
             )
-        direct_free = self.blending and self.checker.segment_free(start_q, goal_q)
+        direct_free = self.blending and self._flow_segment_free(start_q, goal_q)
         if direct_free:
             # the straight move is free: the shortest shortcut of any joined path, nothing to join
             direct = self._blended(np.vstack([start_q, goal_q]), {"legs": 1.0})
@@ -497,9 +501,9 @@ class TrajectoryLibrary:
         first to its last waypoint is known not to be), its corners blended and timed in one
         pass (a blend that collides is a stop); None when toppra fails."""
         blocked = {(0, len(path) - 1)} if direct_blocked else set()
-        short = shortcut(path, self.checker.segment_free, blocked=blocked)
+        short = shortcut(path, self._flow_segment_free, blocked=blocked)
         try:
-            result = self.blender.blend(short, self.checker.all_valid)
+            result = self.blender.blend(short, lambda qs: self.checker.all_valid(qs, clearance=self.flow_clearance))
         except TimingError:
             return None
         info.update(
@@ -507,6 +511,9 @@ class TrajectoryLibrary:
             stops=float(result.stops),
         )
         return short, result.trajectory
+
+    def _flow_segment_free(self, a: np.ndarray, b: np.ndarray) -> bool:
+        return self.checker.segment_free(a, b, clearance=self.flow_clearance)
 
     def _stopped(self, path: np.ndarray) -> JointTrajectory:
         """A residual leg timed rest to rest: ruckig on a straight segment when it stays on it,
