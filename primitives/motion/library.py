@@ -167,8 +167,8 @@ class TrajectoryLibrary:
         self._aux: CollisionChecker | None = None
         self._last_residual: tuple[frozenset[str], np.ndarray] | None = None
         self._grid = [p for p in poses if p.group != "named"]
-        self._digests: tuple[tuple[int, int], frozenset[str]] | None = None
-        self._valid: tuple[tuple[int, int], frozenset[str]] | None = None
+        self._digests: tuple[tuple[CollisionChecker, int], frozenset[str]] | None = None
+        self._valid: tuple[tuple[CollisionChecker, int], frozenset[str]] | None = None
 
     # -- construction ------------------------------------------------------------------------
     @classmethod
@@ -366,18 +366,23 @@ class TrajectoryLibrary:
     def _scene_digests(self) -> frozenset[str]:
         """Digests of the checker's obstacles and (prefixed ``attached:``) of the tool's boxes
         (kept while the checker's scene stays the same)."""
-        key = (id(self.checker), self.checker.revision)
-        if self._digests is None or self._digests[0] != key:
+        key = self._scene_key()
+        if self._digests is None or self._digests[0][0] is not key[0] or self._digests[0][1] != key[1]:
             digests = frozenset({obstacle_digest(o) for o in self.checker.obstacles}) | {
                 "attached:" + obstacle_digest(o) for o in self.checker.attached
             }
             self._digests = (key, digests)
         return self._digests[1]
 
+    def _scene_key(self) -> tuple[CollisionChecker, int]:
+        """What the per-scene caches are kept by: the checker itself (held, so that no other
+        checker can be mistaken for it) and its scene's revision."""
+        return (self.checker, self.checker.revision)
+
     def _valid_names(self) -> frozenset[str]:
         """The library poses valid in the checker's current scene (kept while it stays the same)."""
-        key = (id(self.checker), self.checker.revision)
-        if self._valid is None or self._valid[0] != key:
+        key = self._scene_key()
+        if self._valid is None or self._valid[0][0] is not key[0] or self._valid[0][1] != key[1]:
             self._valid = (key, frozenset(p.name for p in self.poses.values() if self.checker.is_valid(p.q)))
         return self._valid[1]
 

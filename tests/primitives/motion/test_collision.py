@@ -190,3 +190,22 @@ def test_broad_phase_agrees_with_exact_pairwise_checks(lab: WorldModel, ur10: Ro
     answers = [(not checker.collision_free(q), _exact_collision(checker, q)) for q in configurations]
     assert sum(fast != exact for fast, exact in answers) <= 3
     assert 20 < sum(exact for _, exact in answers) < len(answers) - 20  # both kinds were seen
+
+
+def test_batch_checks_answer_like_one_configuration_at_a_time(lab: WorldModel, ur10: RobotModel) -> None:
+    """``none_collide`` / ``all_valid`` (one batch call) and ``segment_free`` (coarse to fine)
+    agree with ``collision_free`` / ``check_path``; a clearance only ever rejects more."""
+    checker = CollisionChecker(ur10, obstacles_from_world(lab, ":ur10"))
+    rng = np.random.default_rng(5)
+    configurations = np.array([ur10.random_configuration(rng) for _ in range(120)])
+    for q in configurations:
+        assert checker.none_collide(q[None]) == checker.collision_free(q)
+    free = [q for q in configurations if checker.collision_free(q)]
+    assert checker.none_collide(np.array(free)) and checker.all_valid(np.array(free))
+    assert not checker.none_collide(configurations)  # some collide
+    assert not checker.all_valid(np.array([ur10.upper + 0.1]))  # outside the joint limits
+    for a, b in zip(free[:-1:2], free[1::2], strict=False):
+        assert checker.segment_free(a, b) == checker.check_path(np.vstack([a, b])).ok
+        if checker.segment_free(a, b, clearance=0.05):
+            assert checker.segment_free(a, b)
+    assert sum(checker.segment_free(a, b) for a, b in zip(free[:-1:2], free[1::2], strict=False)) > 0
