@@ -162,9 +162,9 @@ class Blender:
         """The fastest trajectory along ``waypoints`` (K, dof) through blended corners, rest to
         rest at its ends, within the limits. The segments must be collision-free already;
         ``valid(configurations)`` (joint limits and collisions of an (N, dof) batch, e.g.
-        :meth:`CollisionChecker.all_valid`) checks the blends, and a corner whose blend stays
-        invalid at a quarter of its radius is a stop. Raises :class:`TimingError` when
-        toppra fails."""
+        :meth:`~primitives.motion.collision.CollisionChecker.all_valid`) checks the blends,
+        and a corner whose blend stays invalid at a quarter of its radius is a stop. Raises
+        :class:`~primitives.motion.timing.TimingError` when toppra fails."""
         limits = self.limits
         w = drop_repeats(np.atleast_2d(np.asarray(waypoints, dtype=float)))
         if w.ndim != 2 or w.shape[1] != len(limits.velocity) or not np.all(np.isfinite(w)):
