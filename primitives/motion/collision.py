@@ -17,6 +17,7 @@ warm start — ≈ 0.1 % of random UR10 configurations, with or without the broa
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Iterable
@@ -155,6 +156,8 @@ class CollisionChecker:
         self.padding = padding
         self._robot_geoms = self._load_robot_geometry(robot)
         self.attached: list[Obstacle] = []
+        #: counts the scene's changes (obstacles or carried boxes): what callers cache by
+        self.revision = 0
         self.set_obstacles(obstacles)
 
     # -- geometry -------------------------------------------------------------------------
@@ -196,6 +199,23 @@ class CollisionChecker:
         self._rebuild()
 
     def _rebuild(self) -> None:
+        self.revision += 1
+        geom = self._geometry(self.padding)
+        model = self.robot.model
+        self.geom = geom
+        self.geom_data = pin.GeometryData(geom)
+        self.data = model.createData()
+        # the yes/no queries go through coal's dynamic AABB tree (it keeps the pair list):
+        # ≈ 3× fewer narrow-phase calls than testing every pair, same answers (tested)
+        self._broad_data = pin.GeometryData(geom)
+        self._broad_model_data = model.createData()
+        self._broadphase = pin.TreeBroadPhaseManager_DynamicAABBTreeCollisionManager(model, geom, self._broad_data)
+        #: batch checkers by clearance, built when first used
+        self._pools: dict[float, pin.TreeBroadPhaseManagerPool_DynamicAABBTreeCollisionManager] = {}
+
+    def _geometry(self, padding: float) -> pin.GeometryModel:
+        """The arm's links, the carried boxes and the obstacles grown by ``padding``, with the
+        pairs to check."""
         geom = self._robot_geoms.copy()
         robot = self.robot
         tool = robot.model.frames[robot.tool_id]
@@ -207,7 +227,7 @@ class CollisionChecker:
             geom.addGeometryObject(obj)
         n_robot = geom.ngeoms
         for ob in self.obstacles:
-            size = np.asarray(ob.size) + 2 * self.padding
+            size = np.asarray(ob.size) + 2 * padding
             obj = pin.GeometryObject(f"obstacle:{ob.name}", 0, 0, pose_to_se3(ob.pose), coal.Box(*size))
             geom.addGeometryObject(obj)
         model = robot.model
@@ -220,14 +240,7 @@ class CollisionChecker:
             for j in range(n_robot):
                 if joints[j] != 0:
                     geom.addCollisionPair(pin.CollisionPair(j, i))
-        self.geom = geom
-        self.geom_data = pin.GeometryData(geom)
-        self.data = model.createData()
-        # the yes/no queries go through coal's dynamic AABB tree (it keeps the pair list):
-        # ≈ 3× fewer narrow-phase calls than testing every pair, same answers (tested)
-        self._broad_data = pin.GeometryData(geom)
-        self._broad_model_data = model.createData()
-        self._broadphase = pin.TreeBroadPhaseManager_DynamicAABBTreeCollisionManager(model, geom, self._broad_data)
+        return geom
 
     def locked_links_box(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The box (lowest and highest corner, in the tool frame) around the geometry of the links
@@ -320,6 +333,42 @@ class CollisionChecker:
             return "in collision: " + ", ".join(f"{c.first}–{c.second}" for c in contacts)
         return "collision-free"
 
+    def segment_free(
+        self, a: np.ndarray, b: np.ndarray, max_step: float = DENSE_STEP, *, clearance: float = 0.0
+    ) -> bool:
+        """The straight joint segment ``a`` → ``b`` within the limits and collision-free at
+        ≤ ``max_step`` rad per joint (its ends included), checked coarse to fine: a collision
+        anywhere along it is found after a few checks, a free segment costs all of them. The
+        limits hold along it when they hold at its ends (they are a box). ``clearance``: the
+        obstacles grown by that much (m) for this check."""
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        if not (self.robot.within_limits(a) and self.robot.within_limits(b)):
+            return False
+        n = max(1, math.ceil(float(np.max(np.abs(b - a))) / max_step))
+        fractions = _coarse_to_fine(n) / n
+        return self.none_collide(a + fractions[:, None] * (b - a), clearance=clearance)
+
+    def all_valid(self, configurations: np.ndarray, *, clearance: float = 0.0) -> bool:
+        """True when every configuration of ``configurations`` (N, dof) is within the joint
+        limits and collision-free (one batch call, stopping at the first collision; obstacles
+        grown by ``clearance``)."""
+        qs = np.atleast_2d(np.asarray(configurations, dtype=float))
+        lo, hi = self.robot.lower - 1e-9, self.robot.upper + 1e-9
+        return bool(np.all((qs >= lo) & (qs <= hi))) and self.none_collide(qs, clearance=clearance)
+
+    def none_collide(self, configurations: np.ndarray, *, clearance: float = 0.0) -> bool:
+        """True when no configuration of ``configurations`` (N, dof) collides with the obstacles
+        grown by ``clearance`` (m) or with itself, checked in their order in one call (stopping
+        at the first that collides; joint limits not tested)."""
+        pool = self._pools.get(clearance)
+        if pool is None:  # coal's broad phase over a batch, without a Python call per configuration
+            geom = self.geom if clearance == 0.0 else self._geometry(self.padding + clearance)
+            pool = self._pools[clearance] = pin.TreeBroadPhaseManagerPool_DynamicAABBTreeCollisionManager(
+                self.robot.model, geom, 1
+            )
+        batch = np.asfortranarray(np.asarray(configurations, dtype=float).T)
+        return not np.any(pin.computeCollisionsInParallel(1, pool, batch, True, True))
+
     def check_path(self, waypoints: np.ndarray, max_step: float = DENSE_STEP) -> PathCheck:
         """Dense re-check of a piecewise-linear joint path at ≤ ``max_step`` rad per joint."""
         dense = densify(np.asarray(waypoints, dtype=float), max_step)
@@ -343,6 +392,22 @@ def densify(waypoints: np.ndarray, max_step: float = DENSE_STEP) -> np.ndarray:
         s = np.linspace(0.0, 1.0, n + 1)[1:, None]
         rows.append(a + s * (b - a))
     return np.vstack(rows)
+
+
+@functools.lru_cache(maxsize=1024)
+def _coarse_to_fine(n: int) -> np.ndarray:
+    """0 … ``n`` ordered so that every prefix about halves the largest gap (the ends, the middle,
+    the quarters, …): van der Corput's sequence scaled to ``n`` steps (read-only)."""
+    bits = max(1, (n - 1).bit_length())
+    j = np.arange(1 << bits)
+    reversed_bits = np.zeros_like(j)
+    for b in range(bits):
+        reversed_bits |= ((j >> b) & 1) << (bits - 1 - b)
+    k = np.concatenate([[0, n], np.rint(reversed_bits * n / (1 << bits)).astype(int)])
+    _, first = np.unique(k, return_index=True)
+    order = k[np.sort(first)]
+    order.setflags(write=False)
+    return order
 
 
 def _adjacent(model: pin.Model, a: int, b: int) -> bool:
