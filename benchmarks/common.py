@@ -10,7 +10,9 @@ every ``skiros bench …``:
 - output: :func:`bench_console`, :func:`table`, :func:`verdict`, :func:`format_seconds`,
   :func:`progress_printer`, :func:`machine_summary`, :func:`write_metrics` (``{"metrics": {…}}``),
   :func:`pyplot` and :func:`save_figure` (matplotlib, headless);
-- :class:`BenchError`: a benchmark cannot run as asked; the command line prints it and exits 2.
+- :class:`BenchError`: a benchmark cannot run as asked; the command line prints it and exits 2;
+- :func:`one_core_pool` and :func:`single_core`: a worker process on one core with one thread per
+  pool, for compute benchmarks on a shared machine.
 
 Every time here is compute (wall) time of ``time.perf_counter`` on the machine that runs the
 benchmark; robot (simulated) time is measured by the benchmarks themselves, on their clocks.
@@ -234,3 +236,39 @@ def save_figure(fig: Any, path: Path | str, *, dpi: int = 120) -> Path:
     fig.savefig(path, dpi=dpi)
     pyplot().close(fig)
     return path
+
+
+#: the thread-pool sizes a one-core worker is started with
+THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def one_core_pool() -> Any:
+    """A ``multiprocessing`` pool of one "spawn" worker started with ``THREAD_VARS`` = 1 and the
+    affinity of one CPU, which its thread pools (numpy's OpenBLAS, open3d's TBB) see when they
+    load: they are sized at load and cannot be resized afterwards, and pinning a started pool to
+    one CPU makes OpenBLAS's spinning threads fight for it. The caller's environment and affinity
+    are restored. A calling script needs the ``if __name__ == "__main__":`` guard."""
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("spawn")
+    saved_env = {k: os.environ.get(k) for k in THREAD_VARS}
+    saved_mask = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
+    try:
+        os.environ.update(dict.fromkeys(THREAD_VARS, "1"))
+        if saved_mask is not None:
+            os.sched_setaffinity(0, {min(saved_mask)})
+        return ctx.Pool(1)  # spawned now: inherits the environment and the one-CPU mask
+    finally:
+        for k, v in saved_env.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+        if saved_mask is not None:
+            os.sched_setaffinity(0, saved_mask)
+
+
+def single_core() -> bool:
+    """Whether this process runs on one CPU with one thread per pool (see :func:`one_core_pool`)."""
+    one_cpu = hasattr(os, "sched_getaffinity") and len(os.sched_getaffinity(0)) == 1
+    return one_cpu and all(os.environ.get(k) == "1" for k in THREAD_VARS)

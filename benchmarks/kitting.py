@@ -198,9 +198,9 @@ def run_one(
                 rec.wrong_total += 1
                 rec.wrong_detected += int(not run.accepted)
                 rec.localize_ok.append(not run.accepted)
-            if keep_cases and part.right and run.localization is not None:
+            if keep_cases and run.localization is not None:  # wrong parts too: the verification's cases
                 model = localization.model(run.part, tm.wm.ontology)
-                rec.cases.append((run, wrist_intrinsics, np.asarray(true.as_matrix()), model))
+                rec.cases.append((run, wrist_intrinsics, np.asarray(true.as_matrix()), model, part.right))
 
         def on_plan(q0: np.ndarray, target: Any, plan: Any) -> None:
             rec.plans.append((q0.copy(), target, float(plan.times.get("planning", math.nan)), bool(plan.ok)))
@@ -434,7 +434,9 @@ def _localization_peers(cases: list[Any], console: Any) -> dict[str, float]:
     from primitives.perception.services import horizontal_plane
 
     built = []
-    for run, intrinsics, truth, model in cases:
+    for run, intrinsics, truth, model, right in cases:
+        if not right:
+            continue
         seg = run.localization.segment
         plane = horizontal_plane(-seg.plane.offset / seg.plane.normal[2])
         built.append(LocalizationCase(run.frame, intrinsics, plane, seg.centroid, truth, model, None, True))

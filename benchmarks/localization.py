@@ -8,19 +8,31 @@ time; for ours (segmentation, surfel EM, verification) also the verification out
 case says whether the part is the right one. The peers
 (:mod:`primitives.perception.icp_peers`) register the same model to the same segment from the
 same starts. ``skiros bench kitting`` runs it on the cases of its runs.
+
+``skiros bench localization`` times ours on the Fig. 7 frames: :func:`kitting_cases` runs the
+kitting experiment (``benchmarks.kitting.run_one``, seeded) and keeps every wrist-camera frame
+that ``ks:LocalizePart`` localized on — right and wrong parts, with what the skill asked (support
+height, expected centroid) and the true pose (scoring only); :func:`save_cases` /
+:func:`load_cases` store them (``.npz``) so that a later run, or another checkout, times the same
+frames. :func:`time_localization` runs ours ``repeats`` times per case in a one-core, one-thread
+worker (:func:`benchmarks.common.one_core_pool`) and reports the median and spread of the whole
+and of every stage (segmentation, scene map, hypotheses, refinement, verification).
 """
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from benchmarks.common import median
+from benchmarks.common import BenchError, Stat, median, one_core_pool, single_core
 from primitives.perception.icp_peers import PEERS, run_peer, small_gicp_available
 from primitives.perception.part_segmentation import segment_part
 from primitives.perception.part_verification import DEFAULT_THRESHOLD, verify_part
@@ -28,6 +40,12 @@ from primitives.perception.planes import Plane
 from primitives.perception.surfel_map import SurfelMap
 from primitives.perception.surfel_registration import initial_poses, localize_segment
 from skiros.device.interfaces import CameraIntrinsics, RGBDFrame
+from skiros.world.pose import Pose
+
+#: version of the layout :func:`save_cases` writes
+CASES_FORMAT = 1
+#: the localization stages a :class:`~primitives.perception.surfel_registration.Localization` times
+STAGES = ("segment", "scene_map", "hypotheses", "refine", "verify")
 
 
 @dataclass
@@ -45,6 +63,8 @@ class LocalizationCase:
     model: SurfelMap
     initial: np.ndarray | None = None
     is_right_part: bool | None = True
+    #: the name the model was loaded by (a template), to load it again with the saved case
+    part: str = ""
 
 
 def pose_errors(estimate: np.ndarray, truth: np.ndarray, points: np.ndarray) -> tuple[float, float, float]:
@@ -149,16 +169,254 @@ def run_localization_bench(
     for peer, rows in peer_rows.items():
         metrics.update(_summary(f"peer_{peer}_", rows))
     if right_conf or wrong_conf:
-        metrics["verify_threshold"] = threshold
-        metrics["verify_false_rejects"] = float(sum(c < threshold for c in right_conf))
-        metrics["verify_right_total"] = float(len(right_conf))
-        metrics["verify_wrong_detected"] = float(sum(c < threshold for c in wrong_conf))
-        metrics["verify_wrong_total"] = float(len(wrong_conf))
-        if right_conf:
-            metrics["verify_right_confidence_min"] = min(right_conf)
-        if wrong_conf:
-            metrics["verify_wrong_confidence_max"] = max(wrong_conf)
+        metrics.update(verification_metrics(right_conf, wrong_conf, threshold))
     return metrics
 
 
-__all__ = ["LocalizationCase", "pose_errors", "run_localization_bench"]
+def verification_metrics(
+    right_conf: Sequence[float], wrong_conf: Sequence[float], threshold: float
+) -> dict[str, float]:
+    """``verify_*``: right parts rejected (confidence below ``threshold``), wrong parts rejected,
+    their totals and the closest confidences to the threshold on either side."""
+    m = {
+        "verify_threshold": threshold,
+        "verify_false_rejects": float(sum(c < threshold for c in right_conf)),
+        "verify_right_total": float(len(right_conf)),
+        "verify_wrong_detected": float(sum(c < threshold for c in wrong_conf)),
+        "verify_wrong_total": float(len(wrong_conf)),
+    }
+    if right_conf:
+        m["verify_right_confidence_min"] = min(right_conf)
+    if wrong_conf:
+        m["verify_wrong_confidence_max"] = max(wrong_conf)
+    return m
+
+
+def kitting_cases(
+    runs: int = 1,
+    *,
+    seed: int = 0,
+    scene: str = "kitting_experiment.ttl",
+    log: Callable[[str], None] | None = print,
+) -> list[LocalizationCase]:
+    """The wrist-camera frames of ``runs`` seeded runs of the kitting experiment (run k: seed
+    ``seed + k``; ten alternators and one of each wrong part, as ``skiros bench kitting``), one
+    case per localization that segmented a part, right and wrong parts alike."""
+    from benchmarks.detection import RIGHT_TEMPLATE, WRONG_TEMPLATES
+    from benchmarks.kitting import run_one
+    from primitives.perception.services import horizontal_plane
+    from skiros.cli.common import scene_path
+
+    load: list[dict[str, Any]] = [{"template": RIGHT_TEMPLATE, "count": 10, "right": True}]
+    load += [{"template": w, "count": 1, "right": False} for w in WRONG_TEMPLATES]
+    cases: list[LocalizationCase] = []
+    for k in range(runs):
+        rec = run_one(str(scene_path(scene)), load, seed + k, peers=False, keep_cases=True)
+        for run, intrinsics, truth, model, right in rec.cases:
+            plane = horizontal_plane(run.support_height)
+            cases.append(
+                LocalizationCase(
+                    run.frame, intrinsics, plane, run.expected_centroid, truth, model, None, right, run.part
+                )
+            )
+        if log is not None:
+            log(f"run {k + 1}/{runs} (seed {seed + k}): {len(cases)} cases so far")
+    return cases
+
+
+def save_cases(cases: Sequence[LocalizationCase], path: str | Path) -> Path:
+    """Write ``cases`` (frames, planes, expected centroids, true poses, model names) to ``path``
+    (.npz); the models themselves stay in their folder (``load_cases`` loads them by name)."""
+    path = Path(path)
+    arrays: dict[str, np.ndarray] = {}
+    index = []
+    for i, c in enumerate(cases):
+        if not c.part:
+            raise BenchError(f"save_cases: case {i} names no part model")
+        k = c.intrinsics
+        arrays[f"c{i}_depth"] = np.asarray(c.frame.depth, dtype=np.float32)
+        arrays[f"c{i}_rgb"] = np.asarray(c.frame.rgb, dtype=np.uint8)
+        arrays[f"c{i}_camera"] = c.frame.camera_pose.as_matrix()
+        arrays[f"c{i}_plane"] = np.append(c.plane.normal, c.plane.offset)
+        arrays[f"c{i}_expected"] = np.asarray(c.expected_centroid, dtype=np.float64)
+        arrays[f"c{i}_truth"] = np.asarray(c.ground_truth, dtype=np.float64)
+        if c.initial is not None:
+            arrays[f"c{i}_initial"] = np.asarray(c.initial, dtype=np.float64)
+        intr = [k.width, k.height, k.fx, k.fy, k.cx, k.cy, k.near, k.far]
+        index.append({"part": c.part, "right": c.is_right_part, "intrinsics": intr})
+    arrays["index"] = np.array(json.dumps({"format": CASES_FORMAT, "cases": index}))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(path.name + ".partial")
+    with partial.open("wb") as fh:
+        np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
+    partial.replace(path)  # nothing half-written at ``path``
+    return path
+
+
+def load_cases(path: str | Path, model_folder: str | Path | None = None) -> list[LocalizationCase]:
+    """The cases :func:`save_cases` wrote, their models loaded (or trained) from ``model_folder``
+    (default: ``out/part_models``). A missing or foreign file is a :class:`BenchError`."""
+    from primitives.perception.part_models import DEFAULT_FOLDER, load_part_model
+    from primitives.perception.planes import Plane
+
+    path = Path(path)
+    if not path.is_file():
+        raise BenchError(f"{path}: no such cases file (write one with skiros bench localization --save-cases)")
+    try:
+        data = np.load(path, allow_pickle=False)
+        index = json.loads(str(data["index"]))
+    except (OSError, ValueError, KeyError) as exc:
+        raise BenchError(f"{path}: not a cases file of skiros bench localization ({exc})") from None
+    if index.get("format") != CASES_FORMAT:
+        raise BenchError(f"{path}: cases format {index.get('format')}, this code reads {CASES_FORMAT}")
+    models: dict[str, SurfelMap] = {}
+    cases = []
+    with data:
+        for i, entry in enumerate(index["cases"]):
+            part = str(entry["part"])
+            if part not in models:
+                models[part] = load_part_model(part, model_folder or DEFAULT_FOLDER, progress=None)
+            w, h, fx, fy, cx, cy, near, far = entry["intrinsics"]
+            intrinsics = CameraIntrinsics(int(w), int(h), fx, fy, cx, cy, near, far)
+            plane = data[f"c{i}_plane"]
+            frame = RGBDFrame(
+                data[f"c{i}_rgb"], data[f"c{i}_depth"], None, Pose.from_matrix(data[f"c{i}_camera"]), 0.0
+            )  # fmt: skip
+            initial = data.get(f"c{i}_initial", None)
+            cases.append(
+                LocalizationCase(
+                    frame,
+                    intrinsics,
+                    Plane(plane[:3], float(plane[3]), np.zeros(0, dtype=np.int64), 0.0),
+                    data[f"c{i}_expected"],
+                    data[f"c{i}_truth"],
+                    models[part],
+                    initial,
+                    entry["right"],
+                    part,
+                )
+            )
+    return cases
+
+
+def _localize_once(case: LocalizationCase, threshold: float) -> tuple[np.ndarray, float, dict[str, float]]:
+    """Ours on one case: the pose, the verification confidence and the seconds per stage."""
+    t0 = time.perf_counter()
+    segment = segment_part(case.frame, case.intrinsics, case.plane, case.expected_centroid)
+    t1 = time.perf_counter()
+    loc = localize_segment(segment, case.model, initial=case.initial)
+    ver = verify_part(
+        case.model, loc.scene, loc.matrix, case.frame.depth, case.intrinsics, case.frame.camera_pose,
+        threshold=threshold,
+    )  # fmt: skip
+    t2 = time.perf_counter()
+    stages = {"segment": t1 - t0, **{k.removesuffix("_s"): v for k, v in loc.times.items()}, "verify": ver.seconds}
+    stages["total"] = t2 - t0
+    return loc.matrix, ver.confidence, stages
+
+
+def _time_cases(path: str, model_folder: str | None, repeats: int, threshold: float) -> dict[str, Any]:
+    cases = load_cases(path, model_folder)
+    return _time_loaded(cases, repeats, threshold)
+
+
+def _time_loaded(cases: Sequence[LocalizationCase], repeats: int, threshold: float) -> dict[str, Any]:
+    times: dict[str, list[float]] = {s: [] for s in (*STAGES, "total")}
+    cpu: list[float] = []
+    rows: list[dict[str, Any]] = []
+    for case in cases:
+        matrix, confidence, _ = _localize_once(case, threshold)  # warm-up, and the scored result
+        te, re, add = pose_errors(matrix, case.ground_truth, case.model.levels[-1].mean)
+        case_totals = []
+        for _ in range(repeats):
+            c0 = time.process_time()
+            again, conf_again, stages = _localize_once(case, threshold)
+            cpu.append(time.process_time() - c0)
+            if not (np.array_equal(again, matrix) and conf_again == confidence):
+                raise RuntimeError("localization is not deterministic: a repeat gave another pose or confidence")
+            for stage in times:
+                times[stage].append(stages.get(stage, 0.0))
+            case_totals.append(stages["total"])
+        limit = 0.1 * _diameter(case.model)
+        rows.append(
+            {
+                "part": case.part,
+                "right": case.is_right_part,
+                "trans_err_m": te,
+                "rot_err_deg": re,
+                "add_m": add,
+                "success": add < limit,
+                "confidence": confidence,
+                "time_median_s": median(case_totals),
+            }
+        )
+    return {"times": times, "cpu": cpu, "rows": rows, "single_core": single_core()}
+
+
+def time_localization(
+    cases: Sequence[LocalizationCase] | str | Path,
+    *,
+    repeats: int = 3,
+    threshold: float = DEFAULT_THRESHOLD,
+    model_folder: str | Path | None = None,
+    isolate: bool = True,
+) -> tuple[dict[str, float], list[dict[str, Any]]]:
+    """Time ours (segmentation, surfel EM, verification) ``repeats`` times per case after one
+    untimed, scored run; a repeat that gives another pose or confidence is an error. ``cases``
+    is a list, or the path of a cases file (with ``isolate``, the default, it must be a path: the
+    one-core worker loads it). Returns the metrics and one row per case."""
+    if repeats < 1:
+        raise BenchError(f"time_localization: repeats must be ≥ 1, got {repeats}")
+    if isinstance(cases, str | Path):
+        folder = None if model_folder is None else str(model_folder)
+        if isolate:
+            with one_core_pool() as pool:
+                out = pool.apply(_time_cases, (str(cases), folder, repeats, threshold))
+        else:
+            out = _time_cases(str(cases), folder, repeats, threshold)
+    elif isolate:
+        raise BenchError("time_localization: give the cases file's path to time in the one-core worker")
+    else:
+        out = _time_loaded(cases, repeats, threshold)
+    rows: list[dict[str, Any]] = out["rows"]
+    right = [r for r in rows if r["right"] is not False]
+    total, cpu = Stat.of(out["times"]["total"]), Stat.of(out["cpu"])
+    m: dict[str, float] = {
+        "single_core": float(out["single_core"]),
+        "localize_cases": float(len(right)),
+        "localize_wrong_cases": float(len(rows) - len(right)),
+        "localize_repeats": float(repeats),
+        "localize_time_median_s": total.median,
+        "localize_verify_median_s": total.median,
+        "localize_time_mean_s": total.mean,
+        "localize_time_p10_s": total.p10,
+        "localize_time_p90_s": total.p90,
+        "localize_time_min_s": total.min,
+        "localize_time_max_s": total.max,
+        "localize_cpu_median_s": cpu.median,
+    }
+    for stage in STAGES:
+        m[f"localize_stage_{stage}_median_s"] = median(out["times"][stage])
+    if right:
+        m["localize_success_rate"] = sum(r["success"] for r in right) / len(right)
+        m["localize_success"] = float(sum(r["success"] for r in right))
+        m["localize_trans_err_median_m"] = median(r["trans_err_m"] for r in right)
+        m["localize_rot_err_median_deg"] = median(r["rot_err_deg"] for r in right)
+        m["localize_trans_err_max_m"] = max(r["trans_err_m"] for r in right)
+        m["localize_rot_err_max_deg"] = max(r["rot_err_deg"] for r in right)
+    right_conf = [r["confidence"] for r in rows if r["right"] is True]
+    wrong_conf = [r["confidence"] for r in rows if r["right"] is False]
+    m.update(verification_metrics(right_conf, wrong_conf, threshold))
+    return m, rows
+
+
+__all__ = [
+    "LocalizationCase",
+    "kitting_cases",
+    "load_cases",
+    "pose_errors",
+    "run_localization_bench",
+    "save_cases",
+    "time_localization",
+    "verification_metrics",
+]

@@ -22,6 +22,7 @@ from scipy.spatial import cKDTree
 
 from primitives.perception.clouds import pixel_rays
 from primitives.perception.planes import Plane
+from primitives.perception.voxel_groups import unique_codes, voxel_codes
 from skiros.device.interfaces import CameraIntrinsics, RGBDFrame
 
 
@@ -72,6 +73,45 @@ def _window(
     return r0, r1, c0, c1
 
 
+#: a pixel is lifted exactly when its height and horizontal distance, computed in image form,
+#: are within the limits widened by this margin (m): far more than float32 rounding at a few metres
+_PREFILTER_MARGIN = 1e-3
+
+
+def _near_pixels(
+    depth: np.ndarray,
+    rays: np.ndarray,
+    pose: np.ndarray,
+    expected: np.ndarray,
+    up: Plane,
+    heights: tuple[float, float],
+    radius: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rows and columns of the window's pixels whose point may lie in the search cylinder (the
+    limits widened by :data:`_PREFILTER_MARGIN`; the caller applies the exact test to these).
+
+    A pixel's ray is separable — x depends on the column, y on the row — so every world
+    coordinate is the depth times a row term plus a column term: three products over the
+    window in image form instead of lifting every pixel to 3D and gathering it first."""
+    xr = rays[0, :, 0] if rays.shape[0] else np.zeros(rays.shape[1], np.float32)
+    yr = rays[:, 0, 1] if rays.shape[1] else np.zeros(rays.shape[0], np.float32)
+    rot, t = pose[:3, :3], pose[:3, 3]
+
+    def coordinate(direction: np.ndarray, offset: float) -> np.ndarray:
+        a = rot.T @ direction  # the coordinate along ``direction`` of a unit-depth ray, per pixel
+        coef = np.float32(a[0]) * xr[None, :] + (np.float32(a[1]) * yr + np.float32(a[2]))[:, None]
+        return depth * coef + np.float32(offset)
+
+    m = _PREFILTER_MARGIN
+    with np.errstate(invalid="ignore"):
+        height = coordinate(up.normal, float(up.normal @ t + up.offset))
+        near = (depth > 0) & (height >= heights[0] - m) & (height <= heights[1] + m)
+        dx = coordinate(np.array([1.0, 0.0, 0.0]), float(t[0] - expected[0]))
+        dy = coordinate(np.array([0.0, 1.0, 0.0]), float(t[1] - expected[1]))
+        near &= dx * dx + dy * dy <= np.float32((radius + m) ** 2)
+    return np.nonzero(near)
+
+
 def segment_part(
     frame: RGBDFrame,
     intrinsics: CameraIntrinsics,
@@ -98,10 +138,10 @@ def segment_part(
     pose = frame.camera_pose.as_matrix()
     r0, r1, c0, c1 = _window(intrinsics, pose, expected, up, search_radius, max_height)
     sub = depth[r0:r1, c0:c1]
-    with np.errstate(invalid="ignore"):
-        vr, vc = np.nonzero(np.isfinite(sub) & (sub > 0))
+    rays_window = pixel_rays(intrinsics)[r0:r1, c0:c1]
+    vr, vc = _near_pixels(sub, rays_window, pose, expected, up, (min_height, max_height), search_radius)
     valid = (vr + r0) * w + (vc + c0)
-    rays = pixel_rays(intrinsics)[r0:r1, c0:c1][vr, vc]
+    rays = rays_window[vr, vc]
     rot = pose[:3, :3].astype(np.float32)
     pts_all = (rays * sub[vr, vc, None]) @ rot.T + pose[:3, 3].astype(np.float32)
     height = pts_all @ up.normal.astype(np.float32) + np.float32(up.offset)
@@ -114,11 +154,8 @@ def segment_part(
             f"{tuple(np.round(expected, 3))} (need {min_points})"
         )
     pts = pts_all[keep].astype(np.float64)
-    keys = np.floor(pts / voxel).astype(np.int64)
-    keys -= keys.min(axis=0)
-    span = keys.max(axis=0) + 1
-    code = (keys[:, 0] * span[1] + keys[:, 1]) * span[2] + keys[:, 2]
-    _, inverse, counts = np.unique(code, return_inverse=True, return_counts=True)
+    code, _, _, cells = voxel_codes(np.floor(pts / voxel).astype(np.int64))
+    _, inverse, counts = unique_codes(code, cells)
     centres = np.stack([np.bincount(inverse, weights=pts[:, j]) for j in range(3)], 1) / counts[:, None]
     # Euclidean clustering of the voxel centroids: connected components of the graph of pairs
     # closer than the tolerance (scipy; a few hundred voxels, where open3d's threaded DBSCAN

@@ -37,6 +37,7 @@ import numpy as np
 from scipy.ndimage import minimum_filter
 
 from primitives.perception.surfel_map import SurfelLevel, SurfelMap, view_bins
+from primitives.perception.surfel_math import inverse_and_logdet, log_determinants, rotated_covariances
 from skiros.device.interfaces import CameraIntrinsics
 from skiros.world.pose import Pose
 
@@ -104,16 +105,16 @@ def _scene_terms(
     valid &= model.bins[idx_safe] == view_bins(view @ rot)[:, None]
     # the fallback covariance of surfels without a candidate: their own plus the floor
     base_cov = scene.cov + sigma2 * np.eye(3)
-    _, base_logdet = np.linalg.slogdet(base_cov)
+    base_logdet = log_determinants(base_cov)
     self_ll = -0.5 * (base_logdet + 3.0 * _LOG_2PI)
     obs_ll = self_ll - 0.5 * s.outlier_sigma**2
     si, col = np.nonzero(valid)
     if len(si):
         mj = idx_safe[si, col]
-        cov = scene.cov[si] + rot @ model.cov[mj] @ rot.T + sigma2 * np.eye(3)
+        cov = scene.cov[si] + rotated_covariances(model.cov, rot, mj) + sigma2 * np.eye(3)
         r = scene.mean[si] - (model.mean[mj] @ rot.T + t)
-        maha = np.einsum("ni,nij,nj->n", r, np.linalg.inv(cov), r)
-        _, logdet = np.linalg.slogdet(cov)
+        info, logdet = inverse_and_logdet(cov)
+        maha = np.einsum("ni,ni->n", np.einsum("nij,nj->ni", info, r), r)
         zero = -0.5 * (logdet + 3.0 * _LOG_2PI)
         ll = zero - 0.5 * np.minimum(maha, s.outlier_sigma**2)
         # the best pair per scene surfel decides both its score and its self reference

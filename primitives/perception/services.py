@@ -115,6 +115,10 @@ class LocalizationRun:
     times: dict[str, float] = field(default_factory=dict)
     #: the part model it was localized with (template or class name)
     part: str = ""
+    #: what the localization was asked: the support plane's height and the expected centroid
+    #: (world frame), so that a benchmark can run it again on the same frame
+    support_height: float = float("nan")
+    expected_centroid: np.ndarray | None = None
 
     @property
     def pose(self) -> Pose | None:
@@ -164,11 +168,12 @@ class PartLocalizationService(DevicePrimitive):
         device = self.device(camera)
         model = self.model(part, ontology)
         frame = device.capture()
+        asked = {"support_height": float(support_height), "expected_centroid": np.asarray(expected_centroid, float)}
         t0 = time.perf_counter()
         try:
             loc = localize_part(frame, device.intrinsics, horizontal_plane(support_height), expected_centroid, model)
         except PartNotFoundError as exc:
-            missed = LocalizationRun(frame, False, str(exc), seconds=time.perf_counter() - t0)
+            missed = LocalizationRun(frame, False, str(exc), seconds=time.perf_counter() - t0, part=part, **asked)
             if self.observer is not None:
                 self.observer(missed)
             publish_frame(self.feed, device.name, frame, device.intrinsics, (), f"localize: {exc}")
@@ -178,8 +183,7 @@ class PartLocalizationService(DevicePrimitive):
         )
         seconds = time.perf_counter() - t0
         times = {**loc.times, "verify_s": verification.seconds, "total_s": seconds}
-        run = LocalizationRun(frame, True, "", loc, verification, seconds, times)
-        run.part = part
+        run = LocalizationRun(frame, True, "", loc, verification, seconds, times, part, **asked)
         if self.observer is not None:
             self.observer(run)
         if self.feed is not None and self.feed.watched:

@@ -27,6 +27,8 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
+from primitives.perception.voxel_groups import unique_codes, voxel_codes
+
 #: version of the .npz layout written by :meth:`SurfelMap.save`
 FORMAT_VERSION = 1
 #: voxel sizes (m) of the levels, coarse to fine
@@ -38,8 +40,8 @@ VIEW_DIRECTIONS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0,
 def view_bins(directions: np.ndarray) -> np.ndarray:
     """Index (0–5) into :data:`VIEW_DIRECTIONS` of the dominant axis of each direction (N, 3)."""
     d = np.asarray(directions, dtype=np.float64)
-    axis = np.argmax(np.abs(d), axis=1)
-    negative = d[np.arange(len(d)), axis] < 0
+    axis = np.abs(d).argmax(axis=1)
+    negative = np.take_along_axis(d, axis[:, None], axis=1)[:, 0] < 0
     return (2 * axis + negative).astype(np.int8)
 
 
@@ -56,6 +58,7 @@ class SurfelLevel:
     normal: np.ndarray  # (M, 3) float64, unit, towards the viewer
     color: np.ndarray  # (M, 3) float32 in [0, 1]
     _tree: cKDTree | None = field(default=None, repr=False)
+    _padded_bins: np.ndarray | None = field(default=None, repr=False)
 
     def __len__(self) -> int:
         return len(self.count)
@@ -66,6 +69,14 @@ class SurfelLevel:
         if self._tree is None:
             self._tree = cKDTree(self.mean if len(self.mean) else np.zeros((0, 3)))
         return self._tree
+
+    @property
+    def padded_bins(self) -> np.ndarray:
+        """The view bins with one −1 appended (built on first use): indexed by a KD-tree query's
+        neighbour indices, a missing neighbour (index ``len(self)``) matches no view bin."""
+        if self._padded_bins is None:
+            self._padded_bins = np.append(self.bins, np.int8(-1)).astype(np.int8)
+        return self._padded_bins
 
     def transformed(self, matrix: np.ndarray) -> SurfelLevel:
         """The surfels moved by a rigid 4×4 transform (means, covariances, normals; the voxel
@@ -137,11 +148,8 @@ class SurfelMap:
 
 def _group(keys: np.ndarray, bins: np.ndarray, columns: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Group rows by (voxel key, view bin): the keys and bins of the groups and the column sums."""
-    lo = keys.min(axis=0)
-    k = keys - lo
-    span = k.max(axis=0) + 1
-    code = ((k[:, 0] * span[1] + k[:, 1]) * span[2] + k[:, 2]) * 6 + bins
-    uniq, inverse = np.unique(code, return_inverse=True)
+    code, lo, span, cells = voxel_codes(keys)
+    uniq, inverse, _ = unique_codes(code * 6 + bins, cells * 6)
     m = len(uniq)
     sums = np.stack([np.bincount(inverse, weights=columns[:, j], minlength=m) for j in range(columns.shape[1])], 1)
     rest, ubins = np.divmod(uniq, 6)

@@ -57,6 +57,7 @@ from scipy.spatial.transform import Rotation
 from primitives.perception.part_segmentation import PartSegment, segment_part
 from primitives.perception.planes import Plane
 from primitives.perception.surfel_map import SurfelLevel, SurfelMap, build_surfel_map, view_bins
+from primitives.perception.surfel_math import inverse_and_logdet, rotated_covariances
 from skiros.device.interfaces import CameraIntrinsics, RGBDFrame
 from skiros.world.pose import Pose
 
@@ -160,26 +161,6 @@ def _rotation_matrix(rotvec: np.ndarray) -> np.ndarray:
     return np.eye(3) + math.sin(angle) * kx + (1.0 - math.cos(angle)) * (kx @ kx)
 
 
-def inverse_and_logdet(cov: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Inverses and log-determinants of (N, 3, 3) symmetric positive-definite matrices, in closed
-    form (the adjugate; several times faster than ``np.linalg.inv`` + ``slogdet`` for 3×3)."""
-    a, b, c = cov[:, 0, 0], cov[:, 0, 1], cov[:, 0, 2]
-    d, e, f = cov[:, 1, 1], cov[:, 1, 2], cov[:, 2, 2]
-    c00 = d * f - e * e
-    c01 = c * e - b * f
-    c02 = b * e - c * d
-    c11 = a * f - c * c
-    c12 = b * c - a * e
-    c22 = a * d - b * b
-    det = a * c00 + b * c01 + c * c02
-    inv = np.empty_like(cov)
-    inv[:, 0, 0], inv[:, 0, 1], inv[:, 0, 2] = c00, c01, c02
-    inv[:, 1, 0], inv[:, 1, 1], inv[:, 1, 2] = c01, c11, c12
-    inv[:, 2, 0], inv[:, 2, 1], inv[:, 2, 2] = c02, c12, c22
-    inv /= det[:, None, None]
-    return inv, np.log(det)
-
-
 def _skew(v: np.ndarray) -> np.ndarray:
     """(N, 3) → (N, 3, 3) cross-product matrices."""
     z = np.zeros(len(v))
@@ -222,31 +203,21 @@ def associate(
     (towards the camera, world frame)."""
     rot, t = matrix[:3, :3], matrix[:3, 3]
     res = scene.resolution
+    n = len(scene)
     q = (scene.mean - t) @ rot  # scene means in the model frame
     k = min(settings.neighbours, max(1, len(model)))
-    dist, idx = model.tree.query(q, k=k, distance_upper_bound=settings.radius_factor * res)
-    dist, idx = np.asarray(dist).reshape(len(q), k), np.asarray(idx).reshape(len(q), k)
-    bins = view_bins(scene_view @ rot)
-    valid = np.isfinite(dist)
-    idx_safe = np.where(valid, idx, 0)
-    valid &= model.bins[idx_safe] == bins[:, None]
-    si, col = np.nonzero(valid)
-    mj = idx_safe[si, col]
+    _, idx = model.tree.query(q, k=k, distance_upper_bound=settings.radius_factor * res)
+    idx = np.asarray(idx).reshape(n, k)
+    # a missing neighbour has the index len(model), whose padded bin (−1) matches no view
+    si, col = np.nonzero(model.padded_bins[idx] == view_bins(scene_view @ rot)[:, None])
+    mj = idx[si, col]
     sigma2 = (settings.noise_sigma + _factor(settings, res) * res) ** 2
     if len(si) == 0:
         empty = np.zeros((0, 3))
         return Associations(si, mj, np.zeros(0), empty, np.zeros((0, 3, 3)), empty, -math.inf, 0)
     predicted = np.take(model.mean, mj, axis=0) @ rot.T + t
     residual = np.take(scene.mean, si, axis=0) - predicted
-    # R C Rᵀ of every pair at once: vec(R C Rᵀ) = (R ⊗ R) vec(C), one (N, 9) × (9, 9) product
-    # instead of two stacked 3 × 3 matmuls (numpy loops over the stack); over the model's surfels
-    # when it has fewer than there are pairs
-    kron = np.kron(rot, rot).T
-    if len(model) < len(mj):
-        rotated = np.take((model.cov.reshape(-1, 9) @ kron).reshape(-1, 3, 3), mj, axis=0)
-    else:
-        rotated = (np.take(model.cov, mj, axis=0).reshape(-1, 9) @ kron).reshape(-1, 3, 3)
-    cov = np.take(scene.cov, si, axis=0) + rotated
+    cov = np.take(scene.cov, si, axis=0) + rotated_covariances(model.cov, rot, mj)
     cov[:, [0, 1, 2], [0, 1, 2]] += sigma2
     info, logdet = inverse_and_logdet(cov)
     maha = np.einsum("ni,ni->n", np.einsum("nij,nj->ni", info, residual), residual)
@@ -254,7 +225,6 @@ def associate(
     # outlier term per scene surfel: the density at outlier_sigma with the pair's covariance
     # (the most permissive of the surfel's pairs)
     logp_out = -0.5 * (settings.outlier_sigma**2 + logdet + 3.0 * _LOG_2PI)
-    n = len(q)
     dense = np.full((n, k), -np.inf)
     dense[si, col] = logp
     dense_out = np.full((n, k), -np.inf)
@@ -264,15 +234,13 @@ def associate(
     has = np.isfinite(top)
     top_safe = np.where(has, top, 0.0)
     expd = np.exp(logp - top_safe[si])
-    norm = np.exp(dense - top_safe[:, None]).sum(axis=1) + np.where(has, np.exp(out - top_safe), 0.0)
+    norm = np.bincount(si, weights=expd, minlength=n) + np.where(has, np.exp(out - top_safe), 0.0)
     weight = expd / norm[si]
     total = np.where(has, top_safe + np.log(np.where(has, norm, 1.0)), 0.0)
     # surfels without any candidate count at the outlier level of the typical pair
     if not has.all():  # (the median only when some surfel has no candidate: same result, less work)
         total[~has] = float(np.median(logp_out))
-    inlier_mass = np.zeros((n, k))
-    inlier_mass[si, col] = weight
-    matched = int(np.count_nonzero(inlier_mass.sum(axis=1) > 0.5))
+    matched = int(np.count_nonzero(np.bincount(si, weights=weight, minlength=n) > 0.5))
     return Associations(si, mj, weight, residual, info, predicted, float(total.mean()), matched)
 
 
@@ -283,11 +251,14 @@ def _gauss_newton_step(
     ``prior`` (3×3 information, rad⁻²) pulls the rotation back by ``phi`` (its rotation vector
     from the start)."""
     p = a.predicted - centre
-    jac = np.concatenate([_skew(p), -np.broadcast_to(np.eye(3), (len(p), 3, 3))], axis=2)  # (N, 3, 6)
-    wi = a.info * a.weight[:, None, None]
-    jt_w = np.einsum("nki,nkl->nil", jac, wi)  # Jᵀ W
-    h = np.einsum("nil,nlj->ij", jt_w, jac)
-    g = np.einsum("nil,nl->i", jt_w, a.residual)
+    jac = np.zeros((len(p), 3, 6))  # (N, 3, 6): [[p]ₓ, −I]
+    jac[:, :, :3] = _skew(p)
+    jac[:, [0, 1, 2], [3, 4, 5]] = -1.0
+    # W J per pair (a stacked 3 × 3 by 3 × 6 product), then JᵀWJ and JᵀWr summed over all pairs
+    # as one (6, 3N) × (3N, 6) matrix product (BLAS) instead of einsum's loop over the pairs
+    wj = np.matmul(a.info * a.weight[:, None, None], jac).reshape(-1, 6)
+    h = jac.reshape(-1, 6).T @ wj
+    g = wj.T @ a.residual.reshape(-1)
     if prior is not None and phi is not None:
         h[:3, :3] += prior
         g[:3] += prior @ phi
@@ -439,7 +410,7 @@ def register(
         )
         stats.append(st)
         if settings.axis_search and stop == len(levels) and i == len(levels) - 1:
-            matrix, extra = _axis_search(model, (m_lvl, s_lvl), matrix, vp, settings)
+            matrix, extra = _axis_search(model, (m_lvl, s_lvl), matrix, st.log_likelihood, vp, settings)
             stats.extend(extra)
     times = {f"level_{s.resolution * 100:.3g}cm_s": s.seconds for s in stats}
     return RegistrationResult(
@@ -463,16 +434,17 @@ def _axis_search(
     model: SurfelMap,
     pair: tuple[SurfelLevel, SurfelLevel],
     matrix: np.ndarray,
+    current: float,
     vp: np.ndarray,
     settings: RegistrationSettings,
 ) -> tuple[np.ndarray, list[LevelStats]]:
     """Escape the local optima of nearly rotation-symmetric parts: try turning the part about
     its long axis by ``settings.axis_search`` angles; if one scores a higher likelihood on this
-    level, refine from it (once) and keep the better result."""
+    level than ``current`` (the likelihood at ``matrix``, which the level's EM already
+    computed), refine from it (once) and keep the better result."""
     m_lvl, s_lvl = pair
     view = _scene_view(s_lvl, vp)
     axis, centre = principal_axis(model)
-    current = associate(s_lvl, m_lvl, matrix, view, settings).log_likelihood
     best, best_ll = None, current + 1e-6
     for angle in settings.axis_search:
         turn = np.eye(4)
