@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -201,23 +202,43 @@ def associate(
     """E-step: soft associations of the scene surfels to model surfels under pose ``matrix``
     (part → world). ``scene_view`` (N, 3) are the unit view directions of the scene surfels
     (towards the camera, world frame)."""
-    rot, t = matrix[:3, :3], matrix[:3, 3]
+    return associate_poses(scene, model, [matrix], scene_view, settings)[0]
+
+
+def associate_poses(
+    scene: SurfelLevel,
+    model: SurfelLevel,
+    matrices: Sequence[np.ndarray],
+    scene_view: np.ndarray,
+    settings: RegistrationSettings = RegistrationSettings(),
+) -> list[Associations]:
+    """The E-step (:func:`associate`) under each of several poses at once: one KD-tree query and
+    one pass of array operations over the pairs of all poses, which on the coarse levels (tens of
+    surfels) costs little more than one pose, since numpy's per-call overhead dominates there.
+    Every pose's result is what :func:`associate` computes for it alone."""
     res = scene.resolution
-    n = len(scene)
-    q = (scene.mean - t) @ rot  # scene means in the model frame
+    n, poses = len(scene), len(matrices)
+    rots = [np.asarray(m, dtype=np.float64)[:3, :3] for m in matrices]
+    ts = [np.asarray(m, dtype=np.float64)[:3, 3] for m in matrices]
+    # scene means in the model frame, pose after pose (rows h·n … (h+1)·n − 1 belong to pose h)
+    q = np.concatenate([(scene.mean - t) @ rot for rot, t in zip(rots, ts, strict=True)])
     k = min(settings.neighbours, max(1, len(model)))
     _, idx = model.tree.query(q, k=k, distance_upper_bound=settings.radius_factor * res)
-    idx = np.asarray(idx).reshape(n, k)
+    idx = np.asarray(idx).reshape(n * poses, k)
+    bins = np.concatenate([view_bins(scene_view @ rot) for rot in rots])
     # a missing neighbour has the index len(model), whose padded bin (−1) matches no view
-    si, col = np.nonzero(model.padded_bins[idx] == view_bins(scene_view @ rot)[:, None])
-    mj = idx[si, col]
+    row, col = np.nonzero(model.padded_bins[idx] == bins[:, None])
+    mj = idx[row, col]
+    bounds = np.searchsorted(row, np.arange(poses + 1) * n)  # the pairs of pose h: bounds[h]:bounds[h + 1]
+    si = row - np.repeat(np.arange(poses) * n, np.diff(bounds)) if poses > 1 else row
     sigma2 = (settings.noise_sigma + _factor(settings, res) * res) ** 2
-    if len(si) == 0:
-        empty = np.zeros((0, 3))
-        return Associations(si, mj, np.zeros(0), empty, np.zeros((0, 3, 3)), empty, -math.inf, 0)
-    predicted = np.take(model.mean, mj, axis=0) @ rot.T + t
+    blocks = [slice(int(bounds[h]), int(bounds[h + 1])) for h in range(poses)]
+    predicted = np.concatenate(
+        [np.take(model.mean, mj[b], axis=0) @ rot.T + t for b, rot, t in zip(blocks, rots, ts, strict=True)]
+    )
     residual = np.take(scene.mean, si, axis=0) - predicted
-    cov = np.take(scene.cov, si, axis=0) + rotated_covariances(model.cov, rot, mj)
+    rotated = np.concatenate([rotated_covariances(model.cov, rot, mj[b]) for b, rot in zip(blocks, rots, strict=True)])
+    cov = np.take(scene.cov, si, axis=0) + rotated
     cov[:, [0, 1, 2], [0, 1, 2]] += sigma2
     info, logdet = inverse_and_logdet(cov)
     maha = np.einsum("ni,ni->n", np.einsum("nij,nj->ni", info, residual), residual)
@@ -225,23 +246,38 @@ def associate(
     # outlier term per scene surfel: the density at outlier_sigma with the pair's covariance
     # (the most permissive of the surfel's pairs)
     logp_out = -0.5 * (settings.outlier_sigma**2 + logdet + 3.0 * _LOG_2PI)
-    dense = np.full((n, k), -np.inf)
-    dense[si, col] = logp
-    dense_out = np.full((n, k), -np.inf)
-    dense_out[si, col] = logp_out
+    rows = n * poses
+    dense = np.full((rows, k), -np.inf)
+    dense[row, col] = logp
+    dense_out = np.full((rows, k), -np.inf)
+    dense_out[row, col] = logp_out
     out = dense_out.max(axis=1)
     top = np.maximum(dense.max(axis=1), out)
     has = np.isfinite(top)
     top_safe = np.where(has, top, 0.0)
-    expd = np.exp(logp - top_safe[si])
-    norm = np.bincount(si, weights=expd, minlength=n) + np.where(has, np.exp(out - top_safe), 0.0)
-    weight = expd / norm[si]
+    expd = np.exp(logp - top_safe[row])
+    norm = np.bincount(row, weights=expd, minlength=rows) + np.where(has, np.exp(out - top_safe), 0.0)
+    weight = expd / norm[row]
     total = np.where(has, top_safe + np.log(np.where(has, norm, 1.0)), 0.0)
-    # surfels without any candidate count at the outlier level of the typical pair
-    if not has.all():  # (the median only when some surfel has no candidate: same result, less work)
-        total[~has] = float(np.median(logp_out))
-    matched = int(np.count_nonzero(np.bincount(si, weights=weight, minlength=n) > 0.5))
-    return Associations(si, mj, weight, residual, info, predicted, float(total.mean()), matched)
+    inlier = np.bincount(row, weights=weight, minlength=rows) > 0.5
+    results = []
+    for h, b in enumerate(blocks):
+        if b.start == b.stop:
+            empty = np.zeros((0, 3))
+            results.append(Associations(si[b], mj[b], np.zeros(0), empty, np.zeros((0, 3, 3)), empty, -math.inf, 0))
+            continue
+        surfels = slice(h * n, (h + 1) * n)
+        scores = total[surfels]
+        # surfels without any candidate count at the outlier level of the pose's typical pair
+        # (the median only when some surfel has no candidate: same result, less work)
+        if not has[surfels].all():
+            scores = scores.copy()
+            scores[~has[surfels]] = float(np.median(logp_out[b]))
+        matched = int(np.count_nonzero(inlier[surfels]))
+        results.append(
+            Associations(si[b], mj[b], weight[b], residual[b], info[b], predicted[b], float(scores.mean()), matched)
+        )
+    return results
 
 
 def _gauss_newton_step(
@@ -290,25 +326,24 @@ def _scene_view(scene: SurfelLevel, viewpoint: np.ndarray) -> np.ndarray:
     return v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-12)
 
 
-def register_level(
-    model: SurfelLevel,
+#: one level's EM as a coroutine: it yields the poses whose E-step it needs next, is sent their
+#: associations and returns the level's pose and stats
+LevelRun = Generator[np.ndarray, Associations, tuple[np.ndarray, LevelStats]]
+
+
+def _level_em(
     scene: SurfelLevel,
     initial: np.ndarray,
-    viewpoint: np.ndarray,
     *,
     max_iterations: int,
-    settings: RegistrationSettings = RegistrationSettings(),
-    rotation_prior: float | None = None,
-    prior_axis: np.ndarray | None = None,
-) -> tuple[np.ndarray, LevelStats]:
-    """EM on one resolution from pose ``initial``; returns the pose and the level's stats.
-    ``rotation_prior`` (rad): σ of a Gaussian prior on the rotation away from the start about
-    ``prior_axis`` (part frame; MAP-EM), which holds a direction the level cannot resolve (the
-    roll of a nearly cylindrical part about its long axis at 2.5 cm) where it started instead of
-    letting it drift."""
+    settings: RegistrationSettings,
+    rotation_prior: float | None,
+    prior_axis: np.ndarray | None,
+) -> LevelRun:
+    """The EM of :func:`register_level`, asking for its E-steps by ``yield`` (so that the E-steps
+    of several starts can run together, :func:`_run_levels`)."""
     t0 = time.perf_counter()
     matrix = np.asarray(initial, dtype=np.float64).copy()
-    view = _scene_view(scene, viewpoint)
     centre = scene.mean.mean(axis=0) if len(scene) else np.zeros(3)
     converged, it = False, 0
     r0 = matrix[:3, :3].copy()
@@ -325,7 +360,7 @@ def register_level(
         phi = rotation_vector(m[:3, :3] @ r0.T)
         return assoc.log_likelihood * len(scene) - 0.5 * float(phi @ prior @ phi)
 
-    a = associate(scene, model, matrix, view, settings)
+    a = yield matrix
     post = posterior(a, matrix)
     damping = settings.damping
     for it in range(1, max_iterations + 1):  # noqa: B007 - the count is reported
@@ -340,7 +375,7 @@ def register_level(
                 _gauss_newton_step(a, centre, damping, prior if has_prior else None, phi), settings.max_step
             )
             candidate = _apply(matrix, delta, centre)
-            b = associate(scene, model, candidate, view, settings)
+            b = yield candidate
             post_b = posterior(b, candidate)
             if post_b >= post - 1e-9 or not settings.monotone:
                 matrix, a, post = candidate, b, post_b
@@ -363,6 +398,69 @@ def register_level(
         scene.resolution, it, converged, a.log_likelihood, a.matched, len(scene), time.perf_counter() - t0
     )
     return matrix, stats
+
+
+def _run_levels(
+    runs: list[LevelRun], estep: Callable[[list[np.ndarray]], list[Associations]]
+) -> list[tuple[np.ndarray, LevelStats]]:
+    """Drive several level EMs together: each round, the E-steps all of them ask for in one
+    ``estep`` call (:func:`associate_poses`). Each run's result is the one it reaches alone."""
+    results: list[tuple[np.ndarray, LevelStats] | None] = [None] * len(runs)
+    asked = {i: next(run) for i, run in enumerate(runs)}
+    while asked:
+        ids = list(asked)
+        for i, assoc in zip(ids, estep([asked[i] for i in ids]), strict=True):
+            try:
+                asked[i] = runs[i].send(assoc)
+            except StopIteration as done:
+                results[i] = done.value
+                del asked[i]
+    return [r for r in results if r is not None]
+
+
+def register_level(
+    model: SurfelLevel,
+    scene: SurfelLevel,
+    initial: np.ndarray,
+    viewpoint: np.ndarray,
+    *,
+    max_iterations: int,
+    settings: RegistrationSettings = RegistrationSettings(),
+    rotation_prior: float | None = None,
+    prior_axis: np.ndarray | None = None,
+) -> tuple[np.ndarray, LevelStats]:
+    """EM on one resolution from pose ``initial``; returns the pose and the level's stats.
+    ``rotation_prior`` (rad): σ of a Gaussian prior on the rotation away from the start about
+    ``prior_axis`` (part frame; MAP-EM), which holds a direction the level cannot resolve (the
+    roll of a nearly cylindrical part about its long axis at 2.5 cm) where it started instead of
+    letting it drift."""
+    return _register_levels(model, scene, [initial], viewpoint, max_iterations, settings, rotation_prior, prior_axis)[0]
+
+
+def _register_levels(
+    model: SurfelLevel,
+    scene: SurfelLevel,
+    starts: list[np.ndarray],
+    viewpoint: np.ndarray,
+    max_iterations: int,
+    settings: RegistrationSettings,
+    rotation_prior: float | None,
+    prior_axis: np.ndarray | None,
+) -> list[tuple[np.ndarray, LevelStats]]:
+    """:func:`register_level` from every start, their E-steps batched."""
+    view = _scene_view(scene, viewpoint)
+    runs = [
+        _level_em(
+            scene,
+            start,
+            max_iterations=max_iterations,
+            settings=settings,
+            rotation_prior=rotation_prior,
+            prior_axis=prior_axis,
+        )
+        for start in starts
+    ]
+    return _run_levels(runs, lambda poses: associate_poses(scene, model, poses, view, settings))
 
 
 def _levels(model: SurfelMap, scene: SurfelMap) -> list[tuple[SurfelLevel, SurfelLevel]]:
@@ -392,30 +490,49 @@ def register(
     """Register ``model`` (part frame) to ``scene`` (world frame) coarse to fine from the pose
     ``initial`` of the part in the world; ``viewpoint`` is the camera position of the scene.
     ``start_level`` / ``stop_level`` run only levels ``start_level <= i < stop_level``."""
-    matrix = initial.as_matrix() if isinstance(initial, Pose) else np.asarray(initial, dtype=np.float64)
+    return register_starts(
+        model, scene, [initial], viewpoint, settings=settings, start_level=start_level, stop_level=stop_level
+    )[0]
+
+
+def register_starts(
+    model: SurfelMap,
+    scene: SurfelMap,
+    starts: Sequence[np.ndarray | Pose],
+    viewpoint: np.ndarray | tuple[float, float, float],
+    *,
+    settings: RegistrationSettings = RegistrationSettings(),
+    start_level: int = 0,
+    stop_level: int | None = None,
+) -> list[RegistrationResult]:
+    """:func:`register` from each of ``starts``, level by level with the E-steps of all starts
+    in one batch (:func:`associate_poses`); every result is the one :func:`register` gives."""
+    matrices = [s.as_matrix() if isinstance(s, Pose) else np.asarray(s, dtype=np.float64) for s in starts]
     vp = np.asarray(viewpoint, dtype=np.float64)
-    stats: list[LevelStats] = []
-    pairs_run: list[tuple[SurfelLevel, SurfelLevel]] = []
+    stats: list[list[LevelStats]] = [[] for _ in matrices]
     levels = _levels(model, scene)
     axis = principal_axis(model)[0] if any(p is not None for p in settings.rotation_prior) else None
     stop = len(levels) if stop_level is None else min(stop_level, len(levels))
     for i, (m_lvl, s_lvl) in enumerate(levels):
         if i < start_level or i >= stop:
             continue
-        pairs_run.append((m_lvl, s_lvl))
         iters = settings.max_iterations[min(i, len(settings.max_iterations) - 1)]
         prior = settings.rotation_prior[i] if i < len(settings.rotation_prior) else None
-        matrix, st = register_level(
-            m_lvl, s_lvl, matrix, vp, max_iterations=iters, settings=settings, rotation_prior=prior, prior_axis=axis
-        )
-        stats.append(st)
+        done = _register_levels(m_lvl, s_lvl, matrices, vp, iters, settings, prior, axis)
+        matrices = [m for m, _ in done]
+        for h, (_, st) in enumerate(done):
+            stats[h].append(st)
         if settings.axis_search and stop == len(levels) and i == len(levels) - 1:
-            matrix, extra = _axis_search(model, (m_lvl, s_lvl), matrix, st.log_likelihood, vp, settings)
-            stats.extend(extra)
-    times = {f"level_{s.resolution * 100:.3g}cm_s": s.seconds for s in stats}
-    return RegistrationResult(
-        matrix, sum(s.iterations for s in stats), bool(stats) and stats[-1].converged, stats, times
-    )
+            for h in range(len(matrices)):
+                matrices[h], extra = _axis_search(
+                    model, (m_lvl, s_lvl), matrices[h], stats[h][-1].log_likelihood, vp, settings
+                )
+                stats[h].extend(extra)
+    out = []
+    for matrix, st in zip(matrices, stats, strict=True):
+        times = {f"level_{s.resolution * 100:.3g}cm_s": s.seconds for s in st}
+        out.append(RegistrationResult(matrix, sum(s.iterations for s in st), bool(st) and st[-1].converged, st, times))
+    return out
 
 
 def principal_axis(model: SurfelMap) -> tuple[np.ndarray, np.ndarray]:
@@ -445,15 +562,16 @@ def _axis_search(
     m_lvl, s_lvl = pair
     view = _scene_view(s_lvl, vp)
     axis, centre = principal_axis(model)
-    best, best_ll = None, current + 1e-6
+    candidates = []
     for angle in settings.axis_search:
         turn = np.eye(4)
         rot = Rotation.from_rotvec(math.radians(angle) * axis).as_matrix()
         turn[:3, :3], turn[:3, 3] = rot, centre - rot @ centre
-        candidate = matrix @ turn
-        ll = associate(s_lvl, m_lvl, candidate, view, settings).log_likelihood
-        if ll > best_ll:
-            best, best_ll = candidate, ll
+        candidates.append(matrix @ turn)
+    best, best_ll = None, current + 1e-6
+    for candidate, assoc in zip(candidates, associate_poses(s_lvl, m_lvl, candidates, view, settings), strict=True):
+        if assoc.log_likelihood > best_ll:
+            best, best_ll = candidate, assoc.log_likelihood
     if best is None:
         return matrix, []
     refined, st = register_level(m_lvl, s_lvl, best, vp, max_iterations=settings.max_iterations[-1], settings=settings)
@@ -567,12 +685,10 @@ def localize_segment(
     split = min(settings.hypothesis_levels, len(pairs) - 1)
     # several hypotheses: a few iterations each on the coarse levels; a single start: the full count
     quick = replace(settings, max_iterations=(settings.hypothesis_iterations,)) if len(starts) > 1 else settings
-    scored = []
-    for start in starts:
-        coarse = register(model, scene, start, vp, settings=quick, stop_level=split)
-        judge_m, judge_s = pairs[split]
-        ll = associate(judge_s, judge_m, coarse.matrix, _scene_view(judge_s, vp), settings).log_likelihood
-        scored.append((coarse, ll))
+    coarse = register_starts(model, scene, starts, vp, settings=quick, stop_level=split)
+    judge_m, judge_s = pairs[split]
+    judged = associate_poses(judge_s, judge_m, [c.matrix for c in coarse], _scene_view(judge_s, vp), settings)
+    scored = [(c, a.log_likelihood) for c, a in zip(coarse, judged, strict=True)]
     best_i = int(np.argmax([ll for _, ll in scored]))
     best = scored[best_i][0]
     t2 = time.perf_counter()
@@ -613,11 +729,13 @@ __all__ = [
     "RegistrationResult",
     "RegistrationSettings",
     "associate",
+    "associate_poses",
     "initial_poses",
     "localize_part",
     "localize_segment",
     "model_top_view",
     "register",
     "register_level",
+    "register_starts",
     "scene_map",
 ]
