@@ -271,6 +271,28 @@ def bench_detection(
         )
 
 
+@app.command("localization")
+def bench_localization(
+    json_out: JsonOption = None,
+    cases: Annotated[
+        Path | None,
+        typer.Option("--cases", dir_okay=False, help="Time the cases of this file (written by --save-cases)."),
+    ] = None,
+    save_cases: Annotated[
+        Path | None,
+        typer.Option("--save-cases", dir_okay=False, callback=new_output_file, help="Write the recorded cases here."),
+    ] = None,
+    runs: Annotated[int, typer.Option(min=1, max=100, help="Kitting runs to record the cases from.")] = 2,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the first kitting run (run k uses seed + k).")] = 0,
+    repeats: Annotated[int, typer.Option(min=1, max=100, help="Timed runs per case.")] = 3,
+) -> None:
+    """Part localization + verification on one core, on the wrist-camera frames of seeded kitting runs."""
+    with bad_input(FileNotFoundError):
+        from benchmarks.localization import run_localization_command
+
+        run_localization_command(cases=cases, save=save_cases, runs=runs, seed=seed, repeats=repeats, json_out=json_out)
+
+
 @app.command("monitor")
 def bench_monitor(json_out: JsonOption = None) -> None:
     """The web monitor: status → page latency, tick overhead with a page, 1000-node render, replay seek."""

@@ -46,6 +46,13 @@ from skiros.world.pose import Pose
 CASES_FORMAT = 1
 #: the localization stages a :class:`~primitives.perception.surfel_registration.Localization` times
 STAGES = ("segment", "scene_map", "hypotheses", "refine", "verify")
+#: the goals of performance issue 20 (item 2): median wall time of localization + verification
+#: on one core, median pose errors of the right parts
+GOAL_MEDIAN_S = 0.060
+GOAL_TRANS_M = 0.0005
+GOAL_ROT_DEG = 1.0
+#: the kitting issue's goal (``skiros bench kitting``)
+GOAL_KITTING_MEDIAN_S = 0.100
 
 
 @dataclass
@@ -410,12 +417,86 @@ def time_localization(
     return m, rows
 
 
+def run_localization_command(
+    *,
+    cases: Path | None = None,
+    save: Path | None = None,
+    runs: int = 2,
+    seed: int = 0,
+    repeats: int = 3,
+    json_out: Path | None = None,
+    console: Any = None,
+) -> dict[str, float]:
+    """``skiros bench localization``: the cases of ``cases`` (a file :func:`save_cases` wrote),
+    else of ``runs`` seeded kitting runs (written to ``save`` if given), timed on one core
+    (:func:`time_localization`); prints the stages, the errors, the verdicts and the goals, writes
+    ``{"metrics": ...}`` to ``json_out``; returns the metrics."""
+    import tempfile
+
+    from benchmarks.common import bench_console, format_seconds, table, verdict, write_metrics
+
+    if runs < 1:
+        raise BenchError(f"--runs must be at least 1, got {runs}")
+    if repeats < 1:
+        raise BenchError(f"--repeats must be at least 1, got {repeats}")
+    console = console or bench_console(min_width=140)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = cases
+        if path is None:
+            console.print(f"recording the wrist-camera frames of {runs} kitting run(s) from seed {seed}…")
+            recorded = kitting_cases(runs, seed=seed, log=lambda line: console.print(f"[dim]{line}[/dim]"))
+            if not recorded:
+                raise BenchError("the kitting runs localized no part: no cases to time")
+            path = save_cases(recorded, save if save is not None else Path(tmp) / "cases.npz")
+            if save is not None:
+                console.print(f"cases written to {save}")
+        else:
+            load_cases(path)  # a bad file is an error here, before the worker starts
+        m, rows = time_localization(path, repeats=repeats)
+    t = table(
+        f"part localization + verification: {len(rows)} wrist-camera frames of the kitting experiment "
+        f"(seed 002, Fig. 7), {repeats} timed runs each, wall time on {'one core' if m['single_core'] else 'all cores'}",
+        ["stage", "median"],
+    )
+    for stage in STAGES:
+        t.add_row(stage, format_seconds(m[f"localize_stage_{stage}_median_s"]))
+    t.add_row(
+        "total",
+        f"{format_seconds(m['localize_time_median_s'])} (p10–p90 {format_seconds(m['localize_time_p10_s'])}–"
+        f"{format_seconds(m['localize_time_p90_s'])}, CPU {format_seconds(m['localize_cpu_median_s'])})",
+    )
+    console.print(t)
+    err_ok = (
+        m.get("localize_trans_err_median_m", math.inf) <= GOAL_TRANS_M
+        and m.get("localize_rot_err_median_deg", math.inf) <= GOAL_ROT_DEG
+    )
+    verified = m["verify_wrong_detected"] == m["verify_wrong_total"] and m["verify_false_rejects"] == 0
+    console.print(
+        f"right parts {int(m['localize_cases'])}: median error {m.get('localize_trans_err_median_m', math.nan) * 1e3:.2f} mm"
+        f" / {m.get('localize_rot_err_median_deg', math.nan):.2f}°, success {int(m.get('localize_success', 0))}; "
+        f"wrong parts rejected {int(m['verify_wrong_detected'])}/{int(m['verify_wrong_total'])}, "
+        f"false rejects {int(m['verify_false_rejects'])}"
+    )
+    median_s = m["localize_time_median_s"]
+    console.print(
+        f"goal: median ≤ {GOAL_MEDIAN_S * 1e3:g} ms: {verdict(median_s <= GOAL_MEDIAN_S, 'met', 'missed')}"
+        f" (kitting issue ≤ {GOAL_KITTING_MEDIAN_S * 1e3:g} ms: "
+        f"{verdict(median_s <= GOAL_KITTING_MEDIAN_S, 'met', 'missed')}); median error ≤ {GOAL_TRANS_M * 1e3:g} mm "
+        f"and ≤ {GOAL_ROT_DEG:g}°: {verdict(err_ok, 'met', 'missed')}; every wrong part rejected, 0 false rejects: "
+        f"{verdict(verified, 'met', 'missed')}"
+    )
+    if json_out is not None:
+        write_metrics(m, json_out, console)
+    return m
+
+
 __all__ = [
     "LocalizationCase",
     "kitting_cases",
     "load_cases",
     "pose_errors",
     "run_localization_bench",
+    "run_localization_command",
     "save_cases",
     "time_localization",
     "verification_metrics",
