@@ -293,19 +293,26 @@ def make_candidates(
     small = labels.max() < 2**15  # a stable sort of int16 is a radix sort: linear time
     order = np.argsort(labels.astype(np.int16) if small else labels, kind="stable")
     idx = np.flatnonzero(keep)[order]
-    sorted_labels = labels[order]
-    starts = np.flatnonzero(np.r_[True, sorted_labels[1:] != sorted_labels[:-1]])
-    sizes = np.diff(np.r_[starts, len(order)])
+    # the runs of the sorted labels: their lengths by one count (labels merged away have none)
+    counts = np.bincount(labels)
+    sizes = counts[counts > 0]
+    starts = np.zeros(len(sizes), dtype=np.intp)
+    np.cumsum(sizes[:-1], out=starts[1:])
     big = sizes >= min_points
     if not big.any():
         return ()
-    # np.take gathers rows 3-4× faster than fancy indexing; no np.c_ (it copies twice)
+    # np.take gathers rows 3-4× faster than fancy indexing; no np.c_ (it copies twice), and the
+    # plane coordinates and heights reduced apart (filling columns of one array is a strided copy)
     pts = np.take(world, idx, axis=0).astype(np.float64, copy=False)
-    loc = np.empty((len(idx), 3))
-    loc[:, :2] = np.take(local_xy, idx, axis=0)
-    loc[:, 2] = np.take(heights, idx)
+    loc_xy, loc_z = np.take(local_xy, idx, axis=0), np.take(heights, idx)
     centroids = np.add.reduceat(pts, starts, axis=0)[big] / sizes[big, None]
-    hi, lo = np.maximum.reduceat(loc, starts, axis=0)[big], np.minimum.reduceat(loc, starts, axis=0)[big]
+    hi = np.empty((int(big.sum()), 3))
+    lo = np.empty_like(hi)
+    hi[:, :2], lo[:, :2] = (
+        np.maximum.reduceat(loc_xy, starts, axis=0)[big],
+        np.minimum.reduceat(loc_xy, starts, axis=0)[big],
+    )
+    hi[:, 2], lo[:, 2] = np.maximum.reduceat(loc_z, starts)[big], np.minimum.reduceat(loc_z, starts)[big]
     centres_xy = (hi[:, :2] + lo[:, :2]) / 2 @ rect.axes() + np.asarray(rect.centre)
     base = -(plane.offset + centres_xy @ plane.normal[:2]) / plane.normal[2]
     centres = np.c_[centres_xy, base + hi[:, 2] / 2]
