@@ -39,9 +39,9 @@ VIEW_DIRECTIONS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0,
 
 def view_bins(directions: np.ndarray) -> np.ndarray:
     """Index (0–5) into :data:`VIEW_DIRECTIONS` of the dominant axis of each direction (N, 3)."""
-    d = np.asarray(directions, dtype=np.float64)
+    d = np.ascontiguousarray(directions, dtype=np.float64).reshape(-1, 3)
     axis = np.abs(d).argmax(axis=1)
-    negative = np.take_along_axis(d, axis[:, None], axis=1)[:, 0] < 0
+    negative = d.reshape(-1)[np.arange(0, 3 * len(d), 3) + axis] < 0  # the dominant component's sign
     return (2 * axis + negative).astype(np.int8)
 
 

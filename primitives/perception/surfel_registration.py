@@ -162,15 +162,6 @@ def _rotation_matrix(rotvec: np.ndarray) -> np.ndarray:
     return np.eye(3) + math.sin(angle) * kx + (1.0 - math.cos(angle)) * (kx @ kx)
 
 
-def _skew(v: np.ndarray) -> np.ndarray:
-    """(N, 3) → (N, 3, 3) cross-product matrices."""
-    z = np.zeros(len(v))
-    return np.stack(
-        [np.stack([z, -v[:, 2], v[:, 1]], 1), np.stack([v[:, 2], z, -v[:, 0]], 1), np.stack([-v[:, 1], v[:, 0], z], 1)],
-        1,
-    )
-
-
 @dataclass
 class Associations:
     """Candidate pairs of one E-step: scene index, model index, weights and per-pair terms."""
@@ -288,8 +279,10 @@ def _gauss_newton_step(
     from the start)."""
     p = a.predicted - centre
     jac = np.zeros((len(p), 3, 6))  # (N, 3, 6): [[p]ₓ, −I]
-    jac[:, :, :3] = _skew(p)
-    jac[:, [0, 1, 2], [3, 4, 5]] = -1.0
+    jac[:, 0, 1], jac[:, 0, 2] = -p[:, 2], p[:, 1]
+    jac[:, 1, 0], jac[:, 1, 2] = p[:, 2], -p[:, 0]
+    jac[:, 2, 0], jac[:, 2, 1] = -p[:, 1], p[:, 0]
+    jac[:, 0, 3] = jac[:, 1, 4] = jac[:, 2, 5] = -1.0
     # W J per pair (a stacked 3 × 3 by 3 × 6 product), then JᵀWJ and JᵀWr summed over all pairs
     # as one (6, 3N) × (3N, 6) matrix product (BLAS) instead of einsum's loop over the pairs
     wj = np.matmul(a.info * a.weight[:, None, None], jac).reshape(-1, 6)
