@@ -285,12 +285,20 @@ def bench_localization(
     runs: Annotated[int, typer.Option(min=1, max=100, help="Kitting runs to record the cases from.")] = 2,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the first kitting run (run k uses seed + k).")] = 0,
     repeats: Annotated[int, typer.Option(min=1, max=100, help="Timed runs per case.")] = 3,
+    models: Annotated[
+        Path | None,
+        typer.Option(
+            "--models", file_okay=False, help="Folder of the part models of --cases (default out/part_models)."
+        ),
+    ] = None,
 ) -> None:
     """Part localization + verification on one core, on the wrist-camera frames of seeded kitting runs."""
     with bad_input(FileNotFoundError):
         from benchmarks.localization import run_localization_command
 
-        run_localization_command(cases=cases, save=save_cases, runs=runs, seed=seed, repeats=repeats, json_out=json_out)
+        run_localization_command(
+            cases=cases, save=save_cases, runs=runs, seed=seed, repeats=repeats, json_out=json_out, models=models
+        )
 
 
 @app.command("monitor")

@@ -425,10 +425,12 @@ def run_localization_command(
     seed: int = 0,
     repeats: int = 3,
     json_out: Path | None = None,
+    models: Path | None = None,
     console: Any = None,
 ) -> dict[str, float]:
-    """``skiros bench localization``: the cases of ``cases`` (a file :func:`save_cases` wrote),
-    else of ``runs`` seeded kitting runs (written to ``save`` if given), timed on one core
+    """``skiros bench localization``: the cases of ``cases`` (a file :func:`save_cases` wrote;
+    their models from ``models``, default ``out/part_models``), else of ``runs`` seeded kitting
+    runs (written to ``save`` if given), timed on one core
     (:func:`time_localization`); prints the stages, the errors, the verdicts and the goals, writes
     ``{"metrics": ...}`` to ``json_out``; returns the metrics."""
     import tempfile
@@ -451,8 +453,8 @@ def run_localization_command(
             if save is not None:
                 console.print(f"cases written to {save}")
         else:
-            load_cases(path)  # a bad file is an error here, before the worker starts
-        m, rows = time_localization(path, repeats=repeats)
+            load_cases(path, models)  # a bad file is an error here, before the worker starts
+        m, rows = time_localization(path, repeats=repeats, model_folder=models if cases is not None else None)
     t = table(
         f"part localization + verification: {len(rows)} wrist-camera frames of the kitting experiment "
         f"(seed 002, Fig. 7), {repeats} timed runs each, wall time on {'one core' if m['single_core'] else 'all cores'}",

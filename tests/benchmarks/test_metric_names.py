@@ -149,6 +149,25 @@ DETECTION = {*DETECTION_EACH, *(f"peer_{m}" for m in DETECTION_EACH)} | {
 }
 
 
+#: ``skiros bench localization`` (new with issue 20)
+LOCALIZATION = {
+    "single_core",
+    "localize_cases",
+    "localize_wrong_cases",
+    "localize_repeats",
+    *(f"localize_time_{m}_s" for m in ("median", "mean", "p10", "p90", "min", "max")),
+    "localize_verify_median_s",
+    "localize_cpu_median_s",
+    *(f"localize_stage_{s}_median_s" for s in ("segment", "scene_map", "hypotheses", "refine", "verify")),
+    "localize_success_rate",
+    "localize_success",
+    *(f"localize_{m}" for m in ("trans_err_median_m", "rot_err_median_deg", "trans_err_max_m", "rot_err_max_deg")),
+    *(f"verify_{m}" for m in ("threshold", "false_rejects", "right_total", "wrong_detected", "wrong_total")),
+    "verify_right_confidence_min",
+    "verify_wrong_confidence_max",
+}
+
+
 def bench(run, out: Path, *args: str | Path) -> dict[str, float]:
     """Run ``skiros bench ARGS --json OUT``; the metrics it wrote (all numbers)."""
     code, stdout, err = run("bench", *args, "--json", out)
@@ -216,8 +235,25 @@ def test_bench_detection(run, tmp_path: Path) -> None:
     assert metrics["detect_matched"] + metrics["detect_missed"] == 5
 
 
+def test_bench_localization(run, tmp_path: Path, tmp_path_factory) -> None:
+    from benchmarks.localization import save_cases
+    from tests.primitives.perception.part_scenes import trained_model
+    from tests.primitives.perception.test_icp_peers import case
+
+    _, model = trained_model("alternator", tmp_path_factory)
+    cases = [case(model, "alternator", 0.3, seed=2), case(model, "compressor", -1.0, seed=3)]
+    for c in cases:
+        c.part = "kit:alternator_model"
+    path = save_cases(cases, tmp_path / "cases.npz")
+    models = tmp_path_factory.getbasetemp() / "part_models"
+    metrics = bench(run, tmp_path / "loc.json", "localization", "--cases", path, "--models", models, "--repeats", "1")
+    assert set(metrics) == LOCALIZATION, sorted(set(metrics) ^ LOCALIZATION)
+    assert metrics["localize_cases"] == 1 and metrics["localize_wrong_cases"] == 1 and metrics["single_core"] == 1
+    assert metrics["verify_wrong_detected"] == 1 and metrics["verify_false_rejects"] == 0
+
+
 def test_bench_help_lists_every_bench(run) -> None:
     code, out, _ = run("bench", "--help")
     assert code == 0
     listed = {line.split()[1] for line in out.splitlines() if line.startswith("│ ") and len(line.split()) > 2}
-    assert {"wm", "bt", "motion", "truss", "planning", "kitting", "detection"} <= listed
+    assert {"wm", "bt", "motion", "truss", "planning", "kitting", "detection", "localization"} <= listed

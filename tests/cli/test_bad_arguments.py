@@ -264,6 +264,7 @@ READ_PATHS = {
     "skiros new skill --plugin",
     "skiros bench kitting --task",
     "skiros bench localization --cases",
+    "skiros bench localization --models",
     "skiros wm serve --auth",
     "skiros wm serve --zenoh-config",
     "skiros sim serve --auth",
