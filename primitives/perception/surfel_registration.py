@@ -36,8 +36,13 @@ two coarse levels (a few iterations) from every hypothesis, judges them by the l
 the next level (one E-step: the 5 and 2.5 cm levels alone cannot tell a part from its 180° turn)
 and refines the best one on the fine levels.
 
-Speed (one core, 640×480 Kinect-like frame, ≈ 13 000 segment points): segmentation ≈ 18 ms,
-scene map ≈ 6 ms, hypotheses ≈ 24 ms, refinement ≈ 39 ms, verification ≈ 4 ms.
+Speed: every level's EM is a coroutine that asks for its E-steps, so the four hypotheses run
+their coarse levels in lockstep with one batched E-step per round (:func:`associate_poses`: one
+KD-tree query and one pass of array operations for all poses — on the 5 and 2.5 cm levels, tens
+of surfels, numpy's per-call overhead is most of an E-step); the judge and the axis search's six
+turns are one batch each. Every pose's result is the one it reaches alone. The normal equations
+are one BLAS product over all pairs. CPU time per localization + verification on the Fig. 7
+wrist frames (``skiros bench localization``): see ``docs/benchmarks.md``.
 
 Hand-written by design: no library here registers multi-resolution surfel maps with soft
 assignments, view-direction bins and per-pair covariances (open3d's ICP variants and small_gicp
