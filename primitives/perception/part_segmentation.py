@@ -109,7 +109,8 @@ def _near_pixels(
         dx = coordinate(np.array([1.0, 0.0, 0.0]), float(t[0] - expected[0]))
         dy = coordinate(np.array([0.0, 1.0, 0.0]), float(t[1] - expected[1]))
         near &= dx * dx + dy * dy <= np.float32((radius + m) ** 2)
-    return np.nonzero(near)
+    rows, cols = np.nonzero(near)
+    return rows, cols
 
 
 def segment_part(

@@ -168,12 +168,20 @@ class PartLocalizationService(DevicePrimitive):
         device = self.device(camera)
         model = self.model(part, ontology)
         frame = device.capture()
-        asked = {"support_height": float(support_height), "expected_centroid": np.asarray(expected_centroid, float)}
+        height, expected = float(support_height), np.asarray(expected_centroid, dtype=np.float64)
         t0 = time.perf_counter()
         try:
             loc = localize_part(frame, device.intrinsics, horizontal_plane(support_height), expected_centroid, model)
         except PartNotFoundError as exc:
-            missed = LocalizationRun(frame, False, str(exc), seconds=time.perf_counter() - t0, part=part, **asked)
+            missed = LocalizationRun(
+                frame,
+                False,
+                str(exc),
+                seconds=time.perf_counter() - t0,
+                part=part,
+                support_height=height,
+                expected_centroid=expected,
+            )
             if self.observer is not None:
                 self.observer(missed)
             publish_frame(self.feed, device.name, frame, device.intrinsics, (), f"localize: {exc}")
@@ -183,7 +191,7 @@ class PartLocalizationService(DevicePrimitive):
         )
         seconds = time.perf_counter() - t0
         times = {**loc.times, "verify_s": verification.seconds, "total_s": seconds}
-        run = LocalizationRun(frame, True, "", loc, verification, seconds, times, part, **asked)
+        run = LocalizationRun(frame, True, "", loc, verification, seconds, times, part, height, expected)
         if self.observer is not None:
             self.observer(run)
         if self.feed is not None and self.feed.watched:

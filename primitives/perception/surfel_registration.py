@@ -527,9 +527,10 @@ def register_starts(
                 )
                 stats[h].extend(extra)
     out = []
-    for matrix, st in zip(matrices, stats, strict=True):
-        times = {f"level_{s.resolution * 100:.3g}cm_s": s.seconds for s in st}
-        out.append(RegistrationResult(matrix, sum(s.iterations for s in st), bool(st) and st[-1].converged, st, times))
+    for matrix, run in zip(matrices, stats, strict=True):
+        times = {f"level_{s.resolution * 100:.3g}cm_s": s.seconds for s in run}
+        converged = bool(run) and run[-1].converged
+        out.append(RegistrationResult(matrix, sum(s.iterations for s in run), converged, run, times))
     return out
 
 
