@@ -262,7 +262,8 @@ def save_cases(cases: Sequence[LocalizationCase], path: str | Path) -> Path:
 
 def load_cases(path: str | Path, model_folder: str | Path | None = None) -> list[LocalizationCase]:
     """The cases :func:`save_cases` wrote, their models loaded (or trained) from ``model_folder``
-    (default: ``out/part_models``). A missing or foreign file is a :class:`BenchError`."""
+    (default: ``out/part_models``). A missing or foreign file is a
+    :class:`~benchmarks.common.BenchError`."""
     from primitives.perception.part_models import DEFAULT_FOLDER, load_part_model
     from primitives.perception.planes import Plane
 
