@@ -36,14 +36,18 @@ import numpy as np
 
 from primitives.motion.collision import CollisionChecker, Obstacle, densify
 from primitives.motion.kinematics import RobotModel
-from primitives.motion.planner import JointPlanner
+from primitives.motion.planner import SEEDED_ITERATIONS, JointPlanner
 from primitives.motion.timing import Limits, TimingError, point_to_point, time_parametrize
 from skiros.device.interfaces import JointTrajectory
 from skiros.world.pose import Pose
 
 #: Weight (m per rad) of the rotation error in the nearest-grid-pose distance.
 ROTATION_WEIGHT = 0.1
-FORMAT_VERSION = 1
+#: 2: trajectories planned seeded and bounded by iterations (version 1 libraries were planned
+#: against the wall clock: what a loaded machine built differed)
+FORMAT_VERSION = 2
+#: the OMPL seed of every library's own trajectories
+BUILD_SEED = 0
 
 Progress = Callable[[int, int, str], None]
 
@@ -169,8 +173,10 @@ class TrajectoryLibrary:
         self.key = dict(key)
         self.limits = limits or Limits.from_velocity(robot.velocity_limits)
         self.trajectories: dict[tuple[str, str], CachedTrajectory] = {}
-        #: bound the residual moves' searches by iterations (a seeded run), not by their timeout
+        #: bound the searches of residual moves and re-plans by iterations, not by their timeout,
+        #: with OMPL's sampling seeded (a seeded run: see :mod:`primitives.motion.planner`)
         self.iterations: int | None = None
+        self.seed: int | None = None
         self.loaded = False  # True when read from disk
         self.replanned = 0  # trajectories re-planned after failing re-validation
         self.revalidations = 0
@@ -259,7 +265,7 @@ class TrajectoryLibrary:
         for k, (a, b) in enumerate(todo):
             if progress is not None:
                 progress(k, len(todo), f"{a} → {b}")
-            entry = self._plan_entry(a, b, timeout)
+            entry = self._plan_entry(a, b, timeout, self._build_planner())
             if entry is not None:
                 self.trajectories[(a, b)] = entry
                 planned += 1
@@ -267,8 +273,17 @@ class TrajectoryLibrary:
             progress(len(todo), len(todo), "done")
         return planned
 
-    def _plan_entry(self, a: str, b: str, timeout: float) -> CachedTrajectory | None:
-        result = JointPlanner(self.checker).plan(self.poses[a].q, self.poses[b].q, timeout=timeout)
+    def _build_planner(self) -> JointPlanner:
+        """The planner of the library's own trajectories: seeded and bounded by iterations, so a
+        library is a function of its key (its scene) — not of the machine's load when it was built."""
+        return JointPlanner(self.checker, iterations=SEEDED_ITERATIONS, seed=BUILD_SEED)
+
+    def _run_planner(self) -> JointPlanner:
+        """The planner of a run's residual moves and re-plans (seeded in a seeded run)."""
+        return JointPlanner(self.checker, iterations=self.iterations, seed=self.seed)
+
+    def _plan_entry(self, a: str, b: str, timeout: float, planner: JointPlanner) -> CachedTrajectory | None:
+        result = planner.plan(self.poses[a].q, self.poses[b].q, timeout=timeout)
         if not result.ok:
             return None
         try:
@@ -391,7 +406,7 @@ class TrajectoryLibrary:
         if entry is None:
             return None
         if not self.revalidate(entry, full=full):
-            replanned = self._plan_entry(*key, timeout)
+            replanned = self._plan_entry(*key, timeout, self._run_planner())
             self.replanned += 1
             if replanned is None:
                 del self.trajectories[key]
@@ -515,7 +530,7 @@ class TrajectoryLibrary:
                 return None
             self._last_residual = (scene, (path, tr))
             return path, tr
-        result = JointPlanner(self.checker, iterations=self.iterations).plan(a, b, timeout=timeout)
+        result = self._run_planner().plan(a, b, timeout=timeout)
         if not result.ok:
             return None
         try:

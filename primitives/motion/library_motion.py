@@ -20,7 +20,7 @@ import numpy as np
 
 from primitives.motion.lab_library import DEFAULT_DIR, lab_scene, open_library
 from primitives.motion.library import TrajectoryLibrary
-from primitives.motion.planner import SEEDED_ITERATIONS, PlanFailure, seed_ompl
+from primitives.motion.planner import SEEDED_ITERATIONS, PlanFailure
 from primitives.motion.primitives import MotionPlan, MotionPrimitive
 from primitives.motion.timing import slowed
 from skiros.primitive.manager import PrimitiveError
@@ -59,9 +59,8 @@ class LibraryMotion(MotionPrimitive):
         scene = lab_scene(wm, self.robot, arm_element, padding=self.padding)
         self._checker = scene.checker
         self.library, self.stats = open_library(scene, directory=directory, progress=progress)
-        if self.seed is not None:  # a seeded run: residual moves searched reproducibly
-            seed_ompl(self.seed)
-            self.library.iterations = SEEDED_ITERATIONS
+        if self.seed is not None:  # a seeded run: residual moves and re-plans searched reproducibly
+            self.library.iterations, self.library.seed = SEEDED_ITERATIONS, self.seed
         self._prepared_for = key
         return self.stats
 

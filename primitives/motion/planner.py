@@ -6,9 +6,16 @@ collision, joint values outside the limits, or no path within the time budget.
 A search bounded by wall-clock time depends on how fast the machine is at that moment: a plan
 found in 1.9 s on an idle machine runs out of time on a loaded one, the run takes another
 branch, and two runs with the same seed differ. A planner made with ``iterations`` bounds its
-search by that many iterations instead (and OMPL's sampling is seeded with :func:`seed_ompl`),
-so that a seeded run repeats in any process; the motion primitives do so when the run has a
-seed (:attr:`skiros.primitive.manager.Primitive.seed`).
+search by that many iterations instead, so that a seeded run repeats on any machine at any
+load; the motion primitives do so when the run has a seed
+(:attr:`skiros.primitive.manager.Primitive.seed`). A wall-clock bound stays on such a search
+only as a safety net (:data:`SAFETY_NET_S`, far above what its iterations take).
+
+OMPL's random numbers come from one process-wide seed generator that every new random stream
+(a sampler, a path simplifier) draws its seed from. A planner made with ``seed`` re-seeds that
+generator when it is made and before every plan, so its streams start afresh: the plan is a
+function of the seed, the start, the goal and the scene only — not of how many plans (or runs,
+in a benchmark that runs many seeds in one process) came before it.
 """
 
 from __future__ import annotations
@@ -29,18 +36,28 @@ ou.setLogLevel(ou.LOG_WARN)
 #: the search bound of a seeded run's plans: about the 2 s default timeout's worth of RRTConnect
 #: iterations on this machine (noisy), far more than a plan in the lab scenes needs
 SEEDED_ITERATIONS = 20_000
+#: seconds of wall time after which a search bounded by iterations stops anyway: a safety net for
+#: a machine that hangs, about 60× what its iterations take on an idle machine (it never decides
+#: an outcome at any ordinary load)
+SAFETY_NET_S = 120.0
 
 
-def seed_ompl(seed: int) -> bool:
-    """Seed OMPL's sampling so plans repeat run to run.
+def seed_ompl(seed: int) -> None:
+    """Re-seed OMPL's seed generator: the random streams made from now on repeat for one seed.
 
-    OMPL's seed is process-wide and takes effect only before its first random number (the
-    first plan); returns False when sampling had already started (then runs differ).
+    OMPL takes seeds from 1 up (0 would be ignored): ``seed`` ≥ 0 is mapped one-to-one onto them.
+    Re-seeding after sampling started is what makes plans independent of earlier ones; OMPL
+    logs an error that it is "not deterministic" then (true only of streams made before), so
+    its log is silenced for the call.
     """
-    if ou.RNG.getSeed() == seed:
-        return True
-    ou.RNG.setSeed(int(seed))
-    return ou.RNG.getSeed() == seed
+    if seed < 0:
+        raise ValueError(f"an OMPL seed is a whole number from 0, got {seed}")
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_NONE)
+    try:
+        ou.RNG.setSeed(int(seed) % 0xFFFF_FFFE + 1)
+    finally:
+        ou.setLogLevel(level)
 
 
 class PlanFailure(StrEnum):
@@ -81,12 +98,16 @@ class JointPlanner:
         range_: float | None = None,
         resolution: float | None = None,
         iterations: int | None = None,
+        seed: int | None = None,
     ) -> None:
         """``iterations``: bound each search by this many planner iterations instead of the
-        ``timeout`` of :meth:`plan` (a reproducible search; see the module doc)."""
+        ``timeout`` of :meth:`plan`; ``seed``: OMPL's random streams start afresh from it when
+        the planner is made and at every plan (a reproducible search; see the module doc)."""
         if iterations is not None and iterations < 1:
             raise ValueError(f"the iteration bound must be at least 1, got {iterations}")
-        self.iterations = iterations
+        self.iterations, self.seed = iterations, seed
+        if seed is not None:  # before the OMPL objects below make their random streams
+            seed_ompl(seed)
         self.checker = checker
         robot = checker.robot
         self.dof = robot.dof
@@ -140,6 +161,8 @@ class JointPlanner:
         if not self.checker.is_valid(goal):
             msg = f"goal configuration is invalid: {self.checker.explain(goal)}"
             return PlanResult(False, empty, time.perf_counter() - t0, msg, PlanFailure.GOAL_INVALID)
+        if self.seed is not None:
+            seed_ompl(self.seed)
         direct = self.checker.check_path(np.vstack([start, goal]))
         if direct.ok:  # the straight joint move is free: no sampling needed
             path = np.vstack([start, goal])
@@ -169,14 +192,18 @@ class JointPlanner:
             budget = f"{timeout:.2f} s"
         else:
             counted = [0]
-            bound = self.iterations
+            bound, net = self.iterations, time.perf_counter() + SAFETY_NET_S
 
             def enough() -> bool:  # asked once per iteration of the search
                 counted[0] += 1
-                return counted[0] > bound
+                return counted[0] > bound or time.perf_counter() > net
 
             status = self.setup.solve(ob.PlannerTerminationCondition(enough))
-            budget = f"{bound} iterations"
+            budget = (
+                f"{bound} iterations"
+                if counted[0] > bound
+                else f"the {SAFETY_NET_S:.0f} s safety net ({counted[0]} of {bound} iterations)"
+            )
         solved = status.getStatus() == ob.PlannerStatus.EXACT_SOLUTION
         if not solved:
             msg = f"no collision-free path within {budget} ({status.asString()})"

@@ -17,7 +17,7 @@ import numpy as np
 from primitives.motion.cartesian import cartesian_path
 from primitives.motion.collision import CollisionChecker, Obstacle, inflated, obstacles_from_world
 from primitives.motion.kinematics import RobotModel, model_from_path
-from primitives.motion.planner import SEEDED_ITERATIONS, JointPlanner, PlanFailure, seed_ompl
+from primitives.motion.planner import SEEDED_ITERATIONS, JointPlanner, PlanFailure
 from primitives.motion.timing import Limits, TimingError, point_to_point, time_parametrize
 from skiros.device.interfaces import Arm, JointTrajectory, Motion, MotionStatus
 from skiros.device.manager import DeviceManager
@@ -141,8 +141,7 @@ class MotionPrimitive(Primitive):
         seeded), by the caller's timeout otherwise (see :mod:`primitives.motion.planner`)."""
         if self.seed is None:
             return JointPlanner(self.checker)
-        seed_ompl(self.seed)
-        return JointPlanner(self.checker, iterations=SEEDED_ITERATIONS)
+        return JointPlanner(self.checker, iterations=SEEDED_ITERATIONS, seed=self.seed)
 
     def _plan_joints(self, start: np.ndarray, goal: np.ndarray, timeout: float) -> MotionPlan:
         result = self.joint_planner().plan(start, goal, timeout=timeout)

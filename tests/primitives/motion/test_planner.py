@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from primitives.motion import CollisionChecker, JointPlanner, PlanFailure, RobotModel
+from primitives.motion.planner import SEEDED_ITERATIONS
 from tests.primitives.motion.conftest import UR10_HOME, UR10_WALL
 
 
@@ -96,7 +97,6 @@ def test_many_random_moves_around_the_wall_never_collide(ur10: RobotModel) -> No
 def test_a_planner_bounded_by_iterations_ignores_the_wall_clock(wall_problem) -> None:
     """A seeded run's planner: however little time is left (a loaded machine), it searches its
     iterations; too few iterations are a typed failure that says so."""
-    from primitives.motion.planner import SEEDED_ITERATIONS
 
     checker, a, b = wall_problem
     result = JointPlanner(checker, iterations=SEEDED_ITERATIONS).plan(a, b, timeout=1e-5)
@@ -119,7 +119,7 @@ def test_a_planner_bounded_by_iterations_ignores_the_wall_clock(wall_problem) ->
 SEEDED_PLAN = """
 import hashlib
 import numpy as np
-from primitives.motion import CollisionChecker, JointPlanner, seed_ompl
+from primitives.motion import CollisionChecker, JointPlanner
 from primitives.motion.kinematics import ur10_model
 from primitives.motion.planner import SEEDED_ITERATIONS
 from skiros.world.pose import Pose
@@ -129,10 +129,24 @@ robot = ur10_model()
 checker = CollisionChecker(robot, [UR10_WALL])
 a = robot.ik(Pose.from_xyz_rpy(0.7, 0.4, 0.3, roll=np.pi), UR10_HOME).q
 b = robot.ik(Pose.from_xyz_rpy(0.7, -0.4, 0.3, roll=np.pi), UR10_HOME).q
-assert seed_ompl(11)
-paths = [JointPlanner(checker, iterations=SEEDED_ITERATIONS).plan(a, b).path for _ in range(2)]
+paths = [JointPlanner(checker, iterations=SEEDED_ITERATIONS, seed=11).plan(a, b).path for _ in range(2)]
 print(hashlib.sha256(np.round(np.concatenate(paths), 9).tobytes()).hexdigest())
 """
+
+
+def test_a_seeded_plan_does_not_depend_on_the_plans_made_before_it(wall_problem) -> None:
+    """OMPL's seed generator is process-wide: a benchmark running seed after seed in one process
+    (or a test running one pallet twice) gave each run the streams the runs before it left. A
+    seeded planner starts its streams afresh, so its plan is the same after any other plans —
+    and seed 0 (which OMPL itself would ignore) is a seed like the others."""
+    checker, a, b = wall_problem
+    for seed in (0, 7):
+        first = JointPlanner(checker, iterations=SEEDED_ITERATIONS, seed=seed).plan(a, b)
+        JointPlanner(checker).plan(a, b)  # unseeded sampling in between
+        JointPlanner(checker, iterations=SEEDED_ITERATIONS, seed=seed + 1).plan(a, b)
+        again = JointPlanner(checker, iterations=SEEDED_ITERATIONS, seed=seed).plan(a, b)
+        assert first.ok and again.ok and len(first.path) > 2  # a search, not the direct move
+        assert np.array_equal(first.path, again.path)
 
 
 def test_seeded_plans_repeat_from_process_to_process() -> None:
