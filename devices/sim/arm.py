@@ -4,7 +4,11 @@ On every physics step the arm's motors get the trajectory's position (and veloci
 end of that step, with the URDF's effort limits as motor forces. After the step the tracking
 error (largest joint deviation from the target) is measured and contacts are checked: the
 motion fails, and the arm holds where it is, when the error exceeds the tolerance or a robot
-link touches anything but the object held between the fingers.
+link touches anything but the object held between the fingers. A contact the motion started in
+(a part that came to lean on a finger when it was released, an obstacle the arm was stopped at)
+stops it only when it presses deeper — by the collision depth more than at the start — or moves
+to another link: a move away from it, or sliding off it, is what a protective stop allows too
+(it reacts to rising force, not to a touch that is already there and easing).
 """
 
 from __future__ import annotations
@@ -35,6 +39,8 @@ class _Execution:
     motion: Motion
     target: np.ndarray
     settle_since: float | None = None
+    #: penetration (m) of every contact the motion started in, by (body, robot link)
+    initial_contacts: dict[tuple[int, int], float] | None = None
 
 
 class SimArm(Arm):
@@ -128,6 +134,7 @@ class SimArm(Arm):
             self._active = _Execution(
                 trajectory, order, self.world.time, tracking_tolerance, motion, positions[0].copy()
             )
+            self._active.initial_contacts = self._contacts()
         return motion
 
     def stop(self) -> None:
@@ -236,10 +243,23 @@ class SimArm(Arm):
         else:
             self._hold_here()
 
+    def _contacts(self) -> dict[tuple[int, int], float]:
+        """The deepest penetration (m) of each (body, robot link) in contact now (the held parts,
+        the robot itself and its base left out)."""
+        held = self.held_bodies()
+        deepest: dict[tuple[int, int], float] = {}
+        for c in self.world.bc.getContactPoints(bodyA=self.robot.id):
+            other, link, depth = c[2], c[3], -c[8]
+            if other == self.robot.id or link == -1 or other in held or depth <= 0.0:
+                continue
+            deepest[(other, link)] = max(depth, deepest.get((other, link), 0.0))
+        return deepest
+
     def _collision(self) -> str:
         """A description of the first robot contact that is a collision, or ''."""
         bc, robot = self.world.bc, self.robot
         held: set[int] | None = None
+        initial = (self._active.initial_contacts if self._active is not None else None) or {}
         for c in bc.getContactPoints(bodyA=robot.id):
             other, link, depth = c[2], c[3], c[8]
             if other == robot.id or link == -1 or depth > -self.collision_depth:
@@ -248,6 +268,8 @@ class SimArm(Arm):
                 held = self.held_bodies()
             if other in held:
                 continue
+            if (other, link) in initial and -depth <= initial[(other, link)] + self.collision_depth:
+                continue  # a contact the motion started in, not pressed deeper
             element = self.world.element_of(other)
             what = self.world.wm.ns.compact(element) if element else f"body {other}"
             link_name = next((n for n, i in robot.links.items() if i == link), str(link))

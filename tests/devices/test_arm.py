@@ -51,6 +51,37 @@ def test_trajectory_through_an_obstacle_fails_and_the_arm_stops() -> None:
     sim.close()
 
 
+def test_a_move_away_from_the_obstacle_the_arm_stopped_at_runs_one_pressing_deeper_stops() -> None:
+    """Stopped in contact (or with a released part leaning on a finger), the arm can leave: a
+    contact it starts in is no collision unless it presses deeper (seed 105 of the kitting bench:
+    every way home, the escape upwards first, stopped at once on the part touching a finger)."""
+    wm = cell()
+    sim = build_sim(wm)
+    r = np.hypot(UR10_HOME_TCP[0], UR10_HOME_TCP[1])
+    angle = np.arctan2(UR10_HOME_TCP[1], UR10_HOME_TCP[0]) + np.radians(45)
+    add_box(wm, "crate", (r * np.cos(angle), r * np.sin(angle), UR10_HOME_TCP[2]), 0.15, cls="skiros:Table")
+    sim.world.sync_from_world_model()
+    arm = sim.arm
+    q0 = arm.joint_positions()
+    into = arm.execute(_trajectory(arm.joint_names, q0, q0 + np.array([1.5, 0, 0, 0, 0, 0]), 2.0))
+    sim.run_until(into, timeout=5.0)
+    assert into.status is MotionStatus.FAILED and ":crate" in into.message
+    stopped_at = arm.joint_positions()
+    assert arm._contacts(), "the arm stopped touching the crate"  # the situation this test is about
+    deeper = arm.execute(_trajectory(arm.joint_names, stopped_at, stopped_at + np.array([0.3, 0, 0, 0, 0, 0]), 1.0))
+    sim.run_until(deeper, timeout=5.0)
+    # pressing on stops it: the contact deepens, or the crate holds the arm back beyond its tolerance
+    assert deeper.status is MotionStatus.FAILED, deeper.message
+    assert ":crate" in deeper.message or "tracking error" in deeper.message
+    assert arm.joint_positions()[0] < stopped_at[0] + 0.05  # not pushed on through
+    here = arm.joint_positions()
+    away = arm.execute(_trajectory(arm.joint_names, here, q0, 2.0))
+    sim.run_until(away, timeout=5.0)
+    assert away.status is MotionStatus.SUCCEEDED, away.message
+    assert not arm._contacts() and np.abs(arm.joint_positions() - q0).max() < 0.01
+    sim.close()
+
+
 def test_targets_outside_the_joint_limits_fail_without_moving(sim_cell) -> None:
     arm = sim_cell.arm
     q0 = arm.joint_positions()
