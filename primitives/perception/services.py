@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from primitives.control import DevicePrimitive
+from primitives.perception.box_occupancy import BoxOccupancyService
 from primitives.perception.frame_feed import publish_frame
 from primitives.perception.part_detection import DetectionParams, PalletRegion, PartDetection, detect_parts
 from primitives.perception.part_models import DEFAULT_FOLDER, load_part_model
@@ -191,7 +192,11 @@ class PartLocalizationService(DevicePrimitive):
         return run
 
 
-PERCEPTION_PRIMITIVES: tuple[type[Primitive], ...] = (PartDetectionService, PartLocalizationService)
+PERCEPTION_PRIMITIVES: tuple[type[Primitive], ...] = (
+    PartDetectionService,
+    PartLocalizationService,
+    BoxOccupancyService,
+)
 
 __all__ = [
     "PERCEPTION_PRIMITIVES",

@@ -11,7 +11,9 @@ retreats are Cartesian lines (``cartesian_move``); the gripper through ``gripper
   first whose grasp and pre-grasp have a collision-free IK solution wins. Then: open, library
   move to the pre-grasp, approach, close, lift. The part goes into the gripper in the world
   model only when the gripper senses the grasp; the post-conditions check exactly that.
-- :class:`PlacePart` — above the first compartment of the kitting order without a part,
+- :class:`PlacePart` — above the first compartment of the kitting order without a part (by
+  the world model, and by a look into it with the fixed camera nearest it: something lying there
+  unknown to the world model — a part that dropped — is recorded and the compartment skipped),
   lowered until the part is 4 cm over the floor (or, when the opened fingers would not fit
   between the compartment's walls, until their tips are 1 cm over its rim), released,
   retreated; the part is then in the compartment (aligned with its long side), where it lands.
@@ -42,6 +44,7 @@ from skiros.world.transaction import pose_from_statements
 GRASP = ns.SKIROS + "Grasp"
 GRIPPER_WIDTH, GRASP_FORCE = ns.SKIROS + "gripperWidth", ns.SKIROS + "graspForce"
 COMPARTMENT = KIT + "KitCompartment"
+CAMERA, PART = ns.SKIROS + "RGBDCamera", ns.SKIROS + "Part"
 #: distance of the pre-grasp from the grasp along the approach, of the lift and of the place descent (m)
 APPROACH, LIFT, PLACE_DROP = 0.12, 0.25, 0.25
 #: library moves with a part in the gripper take this many times longer (the elbow of a UR10
@@ -102,6 +105,16 @@ def grasps_of(wm: Any, part: str) -> list[tuple[str, Pose, float, float]]:
 def pick_spot(wm: Any, part: str) -> str | None:
     """The measurement of where ``part`` lay when it was picked (a child of its pallet), if any."""
     return next((m for m in wm.related_to(MEASUREMENT_OF, part) if wm.label(m) == PICK_SPOT), None)
+
+
+def _fixed_camera_nearest(wm: Any, arm: str, pose: Pose) -> str | None:
+    """The RGB-D camera nearest ``pose`` that the arm does not carry (the wrist camera would
+    look past the held part), or None."""
+    fixed = [c for c in sorted(wm.instances_of(CAMERA)) if wm.iri(arm) not in wm.ancestors(c)]
+    if not fixed:
+        return None
+    target = np.asarray(pose.position)
+    return min(fixed, key=lambda c: float(np.linalg.norm(np.asarray(wm.pose_of(c).position) - target)))
 
 
 def _tilt(pose: Pose) -> float:
@@ -445,14 +458,55 @@ class PlacePart(_Release):
         return max(0.0, box[2] / 2 + RIM_CLEARANCE - float(local[:, 2].min()))
 
     def _free_compartment(self) -> str:
+        """The first compartment of the order that holds no part — by the world model, and by a
+        look into it with the fixed camera nearest it: one that holds something the world model
+        does not know of (a part that dropped out of the fingers) gets it recorded and is skipped."""
         wm, order = self.wm, self.params["order"]
         listed = [r.object for r in wm.relations_of(order) if r.predicate == ORDER_COMPARTMENT]
         if not listed:
             raise StepFailed(f"{wm.ns.compact(order)} names no kit:orderCompartment")
         for c in listed:
-            if not any(wm.is_a(ch, ns.SKIROS + "Part") for ch in wm.children_of(c)):
+            if any(wm.is_a(ch, ns.SKIROS + "Part") for ch in wm.children_of(c)):
+                continue
+            seen = self._look_into(c)
+            if seen is None:
                 return c
+            self.notes.append(f"{wm.ns.compact(c)} holds something already ({seen} points seen): recorded")
         raise StepFailed(f"the kit is full: every compartment of {wm.ns.compact(order)} holds a part")
+
+    def _look_into(self, compartment: str) -> int | None:
+        """Look into ``compartment`` with the fixed camera nearest it; when something lies in it,
+        record it there (an object of the compartment's outline, its points' box) and return how
+        many points it showed; None when it is empty or no fixed camera sees into it."""
+        wm = self.wm
+        c_pose, box = wm.pose_of(compartment), size_of(wm, compartment)
+        camera = _fixed_camera_nearest(wm, self.params["arm"], c_pose)
+        if camera is None:
+            return None
+        try:
+            seen = self.prim("box_occupancy").look(wm.ns.compact(camera).split(":", 1)[-1], c_pose, box)
+        except LookupError as exc:  # no such device or primitive: the world model's word stands
+            self.notes.append(f"{wm.ns.compact(compartment)} not looked into: {exc}")
+            return None
+        if not seen.occupied:
+            return None
+        local = np.asarray([(c_pose.inverse()).transform_point(tuple(p)) for p in seen.points])
+        lo, hi = local.min(axis=0), local.max(axis=0)
+        lo[2] = -box[2] / 2  # down to the floor: it lies there
+        with wm.transaction() as tx:
+            tx.add_element(
+                PART,
+                label="object seen in the compartment",
+                parent=compartment,
+                pose=Pose(tuple(float(v) for v in (lo + hi) / 2)),  # type: ignore[arg-type]
+                properties={
+                    FROM_PERCEPTION: True,
+                    ns.SIZE_X: round(float(hi[0] - lo[0]), 4),
+                    ns.SIZE_Y: round(float(hi[1] - lo[1]), 4),
+                    ns.SIZE_Z: round(float(hi[2] - lo[2]), 4),
+                },
+            )
+        return len(seen.points)
 
 
 class PutBackPart(_Release):
