@@ -8,25 +8,18 @@ import json
 from pathlib import Path
 
 import pytest
-import yaml
 
 from devices.sim.pallet_load import part_inside
 from skiros.task.task_manager import TaskManager
 from skiros.world.pose import Pose
-from tests.conftest import REPO
+from tests.skills.kitting.lab_task import write_lab_task
 
 
 def test_a_part_lying_in_a_compartment_it_believes_free_is_seen_and_that_compartment_skipped(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.chdir(tmp_path)  # the trajectory library and the part models go to ./out
-    task = yaml.safe_load((REPO / "tasks" / "kitting_lab.yaml").read_text())
-    task["scene"] = str(REPO / "ontology" / "scenes" / "kitting_experiment.ttl")
-    task["simulation"]["pallet_load"] = [{"template": "kit:alternator_model", "count": 3}]
-    task["sequence"] = task["sequence"][:1]  # clear the pallet, no snapshot
-    task["sequence"][0]["params"]["max_cycles"] = 8
-    path = tmp_path / "kitting.yaml"
-    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    path = write_lab_task(tmp_path, [{"template": "kit:alternator_model", "count": 3}], max_cycles=8, snapshot=False)
     tm, parsed = TaskManager.from_task_file(path, seed=5, trace=tmp_path / "trace.jsonl")
     try:
         sim, wm = tm.simulation, tm.wm

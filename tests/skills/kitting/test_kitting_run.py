@@ -7,14 +7,13 @@ import json
 from pathlib import Path
 
 import pytest
-import yaml
 
 from devices.sim.faults import inject
 from devices.sim.pallet_load import on_pallet, part_inside
 from skiros.cli.task_commands import run_task
 from skiros.task.task_manager import TaskManager
 from tests.cli.output import capture_run_output
-from tests.conftest import REPO
+from tests.skills.kitting.lab_task import write_lab_task
 
 COMPARTMENTS = [":compartment_a", ":compartment_b", ":compartment_c", ":compartment_d"]
 
@@ -23,14 +22,13 @@ def test_a_pallet_of_three_parts_one_wrong_is_cleared_into_the_kit_and_reported(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.chdir(tmp_path)  # the trajectory library, part models and snapshot go to ./out
-    task = yaml.safe_load((REPO / "tasks" / "kitting_lab.yaml").read_text())
-    task["scene"] = str(REPO / "ontology" / "scenes" / "kitting_experiment.ttl")
-    task["simulation"]["pallet_load"] = [
-        {"template": "kit:alternator_model", "count": 2},
-        {"template": "kit:compressor_model", "count": 1, "right": False},
-    ]
-    path = tmp_path / "kitting.yaml"
-    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    path = write_lab_task(
+        tmp_path,
+        [
+            {"template": "kit:alternator_model", "count": 2},
+            {"template": "kit:compressor_model", "count": 1, "right": False},
+        ],
+    )
     output = capture_run_output(monkeypatch)
     tm, parsed = TaskManager.from_task_file(path, seed=1, trace=tmp_path / "trace.jsonl")
     try:
@@ -91,13 +89,7 @@ def _clear_two_parts_with(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, fault
     succeeded, both parts really are in compartments and the world model says so. Returns the
     task manager (to close) and the trace's events."""
     monkeypatch.chdir(tmp_path)
-    task = yaml.safe_load((REPO / "tasks" / "kitting_lab.yaml").read_text())
-    task["scene"] = str(REPO / "ontology" / "scenes" / "kitting_experiment.ttl")
-    task["simulation"]["pallet_load"] = [{"template": "kit:alternator_model", "count": 2}]
-    task["sequence"] = task["sequence"][:1]  # clear the pallet, no snapshot
-    task["sequence"][0]["params"]["max_cycles"] = 8
-    path = tmp_path / "kitting.yaml"
-    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    path = write_lab_task(tmp_path, [{"template": "kit:alternator_model", "count": 2}], max_cycles=8, snapshot=False)
     tm, parsed = TaskManager.from_task_file(path, seed=4, trace=tmp_path / "trace.jsonl")
     try:
         injected = inject(tm.simulation, [fault])[0]

@@ -11,10 +11,9 @@ import sys
 from pathlib import Path
 
 import pytest
-import yaml
 
 from skiros.task.task_manager import TaskManager
-from tests.conftest import REPO
+from tests.skills.kitting.lab_task import write_lab_task
 
 #: wall times a message quotes ("(12 ms)"): the only part of a step's outcome that may differ
 WALL_MS = re.compile(r"\d+(\.\d+)? ms\b")
@@ -52,16 +51,15 @@ def test_one_seeded_pallet_run_twice_has_one_outcome_also_beside_a_cpu_hog(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.chdir(tmp_path)  # the trajectory library and the part models go to ./out
-    task = yaml.safe_load((REPO / "tasks" / "kitting_lab.yaml").read_text())
-    task["scene"] = str(REPO / "ontology" / "scenes" / "kitting_experiment.ttl")
-    task["simulation"]["pallet_load"] = [
-        {"template": "kit:alternator_model", "count": 2},
-        {"template": "kit:compressor_model", "count": 1, "right": False},
-    ]
-    task["sequence"] = task["sequence"][:1]  # clear the pallet, no snapshot
-    task["sequence"][0]["params"]["max_cycles"] = 10
-    path = tmp_path / "kitting.yaml"
-    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    path = write_lab_task(
+        tmp_path,
+        [
+            {"template": "kit:alternator_model", "count": 2},
+            {"template": "kit:compressor_model", "count": 1, "right": False},
+        ],
+        max_cycles=10,
+        snapshot=False,
+    )
     first = _run(path, tmp_path / "first.jsonl")
     hog = subprocess.Popen([sys.executable, "-c", "while True: pass"])  # the second run on a busier machine
     try:
