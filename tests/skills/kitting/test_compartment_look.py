@@ -7,8 +7,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import pytest
-
 from devices.sim.pallet_load import part_inside
 from skiros.task.task_manager import TaskManager
 from skiros.world.pose import Pose
@@ -16,9 +14,8 @@ from tests.skills.kitting.lab_task import write_lab_task
 
 
 def test_a_part_lying_in_a_compartment_it_believes_free_is_seen_and_that_compartment_skipped(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path,
 ) -> None:
-    monkeypatch.chdir(tmp_path)  # the trajectory library and the part models go to ./out
     path = write_lab_task(tmp_path, [{"template": "kit:alternator_model", "count": 3}], max_cycles=8, snapshot=False)
     tm, parsed = TaskManager.from_task_file(path, seed=5, trace=tmp_path / "trace.jsonl")
     try:

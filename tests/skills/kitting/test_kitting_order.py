@@ -116,8 +116,7 @@ def _assert_kitted(tm: TaskManager, report: Any, events: list[dict]) -> Any:
     return handle
 
 
-def test_the_order_is_kitted_after_a_wrong_part_at_the_first_candidate(tmp_path: Path, monkeypatch) -> None:
-    monkeypatch.chdir(tmp_path)  # the trajectory library and part models go to ./out
+def test_the_order_is_kitted_after_a_wrong_part_at_the_first_candidate(tmp_path: Path) -> None:
     tm, report, events = _run(tmp_path, WRONG_FIRST_SEED, slip=False)
     try:
         handle = _assert_kitted(tm, report, events)
@@ -138,8 +137,7 @@ def test_the_order_is_kitted_after_a_wrong_part_at_the_first_candidate(tmp_path:
 
 
 @pytest.mark.slow
-def test_the_order_is_kitted_after_a_wrong_part_and_a_slipped_grasp(tmp_path: Path, monkeypatch) -> None:
-    monkeypatch.chdir(tmp_path)
+def test_the_order_is_kitted_after_a_wrong_part_and_a_slipped_grasp(tmp_path: Path) -> None:
     tm, report, events = _run(tmp_path, WRONG_FIRST_SEED, slip=True)
     try:
         handle = _assert_kitted(tm, report, events)
@@ -155,8 +153,7 @@ def test_the_order_is_kitted_after_a_wrong_part_and_a_slipped_grasp(tmp_path: Pa
 
 
 @pytest.mark.slow
-def test_the_order_is_kitted_after_a_slipped_grasp_without_wrong_parts(tmp_path: Path, monkeypatch) -> None:
-    monkeypatch.chdir(tmp_path)
+def test_the_order_is_kitted_after_a_slipped_grasp_without_wrong_parts(tmp_path: Path) -> None:
     load = [
         {"pallet": ":pallet_1", "template": "kit:alternator_model", "count": 2},
         {"pallet": ":pallet_2", "template": "kit:compressor_model", "count": 2},
@@ -182,9 +179,8 @@ TWO_ALTERNATORS = [
 
 
 def test_an_announced_part_that_is_not_there_is_marked_missing_and_the_goal_reported_unreachable(
-    tmp_path: Path, monkeypatch
+    tmp_path: Path,
 ) -> None:
-    monkeypatch.chdir(tmp_path)
     # two alternators announced on pallet 1, one really there: the second fetch finds the pallet empty
     path = _task_file(
         tmp_path, load=[{"pallet": ":pallet_1", "template": "kit:alternator_model", "count": 1}], goal=TWO_ALTERNATORS

@@ -21,7 +21,6 @@ COMPARTMENTS = [":compartment_a", ":compartment_b", ":compartment_c", ":compartm
 def test_a_pallet_of_three_parts_one_wrong_is_cleared_into_the_kit_and_reported(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.chdir(tmp_path)  # the trajectory library, part models and snapshot go to ./out
     path = write_lab_task(
         tmp_path,
         [
@@ -84,11 +83,10 @@ def _held_while_looking(events: list[dict]) -> list[str]:
     return looked
 
 
-def _clear_two_parts_with(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, fault: str) -> tuple[TaskManager, list]:
+def _clear_two_parts_with(tmp_path: Path, fault: str) -> tuple[TaskManager, list]:
     """Clear a pallet of two alternators with ``fault`` injected; checks the fault fired, the run
     succeeded, both parts really are in compartments and the world model says so. Returns the
     task manager (to close) and the trace's events."""
-    monkeypatch.chdir(tmp_path)
     path = write_lab_task(tmp_path, [{"template": "kit:alternator_model", "count": 2}], max_cycles=8, snapshot=False)
     tm, parsed = TaskManager.from_task_file(path, seed=4, trace=tmp_path / "trace.jsonl")
     try:
@@ -116,9 +114,9 @@ def _clear_two_parts_with(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, fault
     ],
 )
 def test_a_part_held_after_a_failed_step_is_put_back_and_kitted_without_looking_at_the_pallet(
-    tmp_path: Path, monkeypatch, fault: str, recovery: str
+    tmp_path: Path, fault: str, recovery: str
 ) -> None:
-    tm, events = _clear_two_parts_with(tmp_path, monkeypatch, fault)
+    tm, events = _clear_two_parts_with(tmp_path, fault)
     try:
         ends = [e for e in events if e["event"] == "skill_end"]
         # the part the failed step left in the fingers (by the world model) went back on the
@@ -134,12 +132,10 @@ def test_a_part_held_after_a_failed_step_is_put_back_and_kitted_without_looking_
         tm.close()
 
 
-def test_a_part_caught_in_the_opening_fingers_is_gripped_again_and_let_go_once_more(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_a_part_caught_in_the_opening_fingers_is_gripped_again_and_let_go_once_more(tmp_path: Path) -> None:
     # before, a blocked opening failed the placement with the part hanging on the fingers, and
     # the way home dragged it along until the arm stopped (the run too: seed 126 of the bench)
-    tm, events = _clear_two_parts_with(tmp_path, monkeypatch, "jam_release_once")
+    tm, events = _clear_two_parts_with(tmp_path, "jam_release_once")
     try:
         places = [e for e in events if e["event"] == "skill_end" and e["skill"] == "ks:PlacePart"]
         assert [e["status"] for e in places] == ["success", "success"]

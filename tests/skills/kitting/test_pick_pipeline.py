@@ -40,8 +40,7 @@ TASK = {
 }
 
 
-def test_the_robot_finds_localizes_and_picks_a_part_it_did_not_know(tmp_path: Path, monkeypatch) -> None:
-    monkeypatch.chdir(tmp_path)  # the trajectory library and the part models go to ./out
+def test_the_robot_finds_localizes_and_picks_a_part_it_did_not_know(tmp_path: Path) -> None:
     path = tmp_path / "pick.yaml"
     path.write_text(yaml.safe_dump(TASK, sort_keys=False))
     tm, task = TaskManager.from_task_file(path, seed=2, trace=tmp_path / "trace.jsonl")
@@ -81,9 +80,8 @@ def test_the_robot_finds_localizes_and_picks_a_part_it_did_not_know(tmp_path: Pa
     ],
 )
 def test_a_part_whose_side_is_blocked_is_picked_from_the_top_and_released_over_the_rim(
-    tmp_path: Path, monkeypatch, post: tuple[float, float, float], why: str
+    tmp_path: Path, post: tuple[float, float, float], why: str
 ) -> None:
-    monkeypatch.chdir(tmp_path)
     task = {**TASK, "sequence": TASK["sequence"][:2]}  # detect, localize
     task["simulation"] = {**TASK["simulation"], "pallet_load": [{"template": "kit:alternator_model", "count": 1}]}
     path = tmp_path / "localize.yaml"

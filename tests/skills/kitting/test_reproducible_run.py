@@ -48,9 +48,8 @@ def _run(task_file: Path, trace: Path) -> list[tuple]:
 
 @pytest.mark.slow
 def test_one_seeded_pallet_run_twice_has_one_outcome_also_beside_a_cpu_hog(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path,
 ) -> None:
-    monkeypatch.chdir(tmp_path)  # the trajectory library and the part models go to ./out
     path = write_lab_task(
         tmp_path,
         [
