@@ -293,7 +293,8 @@ def run_kitting_bench(
         rec = run_one(scene_file, load, seed + k, camera=camera, peers=peers)
         records.append(rec)
         console.print(
-            f"[dim]{time.perf_counter() - t_start:7.1f} s[/dim]  run {k + 1}/{runs}: kitted {rec.kitted}, "
+            f"[dim]{time.perf_counter() - t_start:7.1f} s[/dim]  run {k + 1}/{runs} (seed {seed + k}): "
+            f"kitted {rec.kitted}, grasps {sum(rec.grasp_ok)}/{len(rec.grasp_ok)}, "
             f"wrong parts found {rec.wrong_detected}/{rec.wrong_total}, false rejects {rec.false_rejects}, "
             f"{'pallet empty reported' if rec.empty_reported else 'pallet NOT cleared'} "
             f"({rec.robot_s:.0f} s robot time, {rec.wall_s:.0f} s wall)"
