@@ -18,7 +18,7 @@ from skiros.remote.skill_proxy import LOST, RemoteSkillCall, RemoteSkillManager
 from skiros.skill import FailureKind, Status, WallClock, sequence, skill
 from skiros.skill.reservations import RESERVED_BY
 from skiros.task import RunControl, Task, TaskManager, load_task, read_trace
-from skiros.task.planning.executor import GoalHandle, GoalStatus, achieve
+from skiros.task.planning.executor import GoalHandle, GoalStatus, PlanningOptions, achieve
 from tests.remote.conftest import ServerProcess, SkillWorker, wait_until
 
 pytestmark = pytest.mark.timeout(240)
@@ -201,6 +201,25 @@ def test_a_goal_that_needs_a_lost_manager_says_so(
     assert "no skill manager offers any more: common:WmPick (of the skill manager arm)" in handle.result.message
 
 
+@pytest.mark.slow
+def test_a_goal_with_manager_wait_plans_again_when_the_lost_manager_is_back(
+    server: ServerProcess, skill_worker, client_factory, discover
+) -> None:
+    arm: SkillWorker = skill_worker(server.url, ":robot", "arm")
+    wm = client_factory(server.url)
+    discovery = discover(wm, ":robot")
+    tm = TaskManager(wm, discovery.managers(), clock=WallClock())
+    discovery.attach(tm)
+    task = load_task(REPO / "tasks" / "wm_goal.yaml")
+    options = PlanningOptions.of(task, manager_wait=60.0)
+    arm.freeze()  # gone (its lease runs out) while the goal starts; back 3 s later
+    threading.Timer(3.0, arm.thaw).start()
+    handle = achieve(tm, task.goal, task=task, options=options, trace=False)
+    assert handle.status is GoalStatus.REACHED, handle.result
+    assert any(a.failure is not None and a.failure.message.startswith(LOST) for a in handle.attempts)
+    assert any(a.plan.status.value == "unsolvable" for a in handle.attempts)  # no plan while it was gone: waited
+
+
 def test_two_robots_racing_for_the_last_part_never_both_get_it(
     server_factory, skill_worker, client_factory, discover
 ) -> None:
@@ -251,3 +270,54 @@ def test_two_robots_racing_for_the_last_part_never_both_get_it(
     holders = [c for c in (":compartment_a", ":compartment_b") if setup.holds(c, "skiros:contain", ":alternator_1")]
     assert len(holders) == 1
     assert setup.related_to(RESERVED_BY, ":robot_a") == [] and setup.related_to(RESERVED_BY, ":robot_b") == []
+
+
+def test_a_served_manager_writes_a_trace_of_the_skills_it_runs(
+    server: ServerProcess, skill_worker, client_factory, discover, tmp_path: Path
+) -> None:
+    trace = tmp_path / "arm.jsonl"
+    worker = skill_worker(server.url, ":robot", "arm", "--trace", str(trace))
+    wm = client_factory(server.url)
+    tm = TaskManager(wm, discover(wm, ":robot").managers(), clock=WallClock())
+    tree = skill("common:WmPick", gripper=":gripper", location=":pallet", object=":alternator_1")
+    report = tm.run(Task("pick", tree=tree, robot=":robot"))
+    assert report.ok, report.failure
+    assert worker.stop() == 0  # the trace ends when the manager stops
+    events = read_trace(trace)
+    assert events[0]["event"] == "task_start" and events[0]["task"] == "skill manager :robot/arm"
+    (end,) = [e for e in events if e["event"] == "skill_end"]
+    assert end["skill"] == "common:WmPick" and end["status"] == "success"
+    assert end["summary"] == [":alternator_1: :pallet → :gripper"]  # what it changed, recorded where it ran
+    assert events[-1]["event"] == "task_end"
+
+
+def test_a_robots_managers_started_at_once_all_register_their_skills(server: ServerProcess, client_factory) -> None:
+    """Arm and base managers of one robot register their skills under it at the same time: the server
+    refuses the second registration (a conflict on the robot), which is made again, not an error."""
+    from skills import plugin as skills_plugin
+    from skiros.plugins import plugin_manager
+    from skiros.remote.skills_serve import open_served_manager
+
+    pm = plugin_manager(entry_points=False, plugins=[skills_plugin])
+    opened: dict[str, object] = {}
+
+    def start(subsystem: str) -> None:
+        try:
+            opened[subsystem] = open_served_manager(":robot", subsystem, wm_url=server.url, pm=pm, timeout=10.0)
+        except Exception as exc:  # the test says which
+            opened[subsystem] = exc
+
+    threads = [threading.Thread(target=start, args=(s,)) for s in ("arm", "base", "head")]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(60)
+    try:
+        assert all(not isinstance(o, Exception) for o in opened.values()), opened
+        fresh = client_factory(server.url)
+        skills = {fresh.ns.compact(r.object) for r in fresh.relations_of(":robot", "skiros:hasSkill")}
+        assert {":robot-arm-Wait", ":robot-base-Wait", ":robot-head-Wait"} <= skills
+    finally:
+        for served in opened.values():
+            if not isinstance(served, Exception):
+                served.close()  # type: ignore[attr-defined]
