@@ -7,14 +7,13 @@ import json
 from pathlib import Path
 
 import pytest
-import yaml
 
 from devices.sim.faults import inject
 from devices.sim.pallet_load import on_pallet, part_inside
 from skiros.cli.task_commands import run_task
 from skiros.task.task_manager import TaskManager
 from tests.cli.output import capture_run_output
-from tests.conftest import REPO
+from tests.skills.kitting.lab_task import write_lab_task
 
 COMPARTMENTS = [":compartment_a", ":compartment_b", ":compartment_c", ":compartment_d"]
 
@@ -22,15 +21,13 @@ COMPARTMENTS = [":compartment_a", ":compartment_b", ":compartment_c", ":compartm
 def test_a_pallet_of_three_parts_one_wrong_is_cleared_into_the_kit_and_reported(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.chdir(tmp_path)  # the trajectory library, part models and snapshot go to ./out
-    task = yaml.safe_load((REPO / "tasks" / "kitting_lab.yaml").read_text())
-    task["scene"] = str(REPO / "ontology" / "scenes" / "kitting_experiment.ttl")
-    task["simulation"]["pallet_load"] = [
-        {"template": "kit:alternator_model", "count": 2},
-        {"template": "kit:compressor_model", "count": 1, "right": False},
-    ]
-    path = tmp_path / "kitting.yaml"
-    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    path = write_lab_task(
+        tmp_path,
+        [
+            {"template": "kit:alternator_model", "count": 2},
+            {"template": "kit:compressor_model", "count": 1, "right": False},
+        ],
+    )
     output = capture_run_output(monkeypatch)
     tm, parsed = TaskManager.from_task_file(path, seed=1, trace=tmp_path / "trace.jsonl")
     try:
@@ -86,18 +83,11 @@ def _held_while_looking(events: list[dict]) -> list[str]:
     return looked
 
 
-def _clear_two_parts_with(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, fault: str) -> tuple[TaskManager, list]:
+def _clear_two_parts_with(tmp_path: Path, fault: str) -> tuple[TaskManager, list]:
     """Clear a pallet of two alternators with ``fault`` injected; checks the fault fired, the run
     succeeded, both parts really are in compartments and the world model says so. Returns the
     task manager (to close) and the trace's events."""
-    monkeypatch.chdir(tmp_path)
-    task = yaml.safe_load((REPO / "tasks" / "kitting_lab.yaml").read_text())
-    task["scene"] = str(REPO / "ontology" / "scenes" / "kitting_experiment.ttl")
-    task["simulation"]["pallet_load"] = [{"template": "kit:alternator_model", "count": 2}]
-    task["sequence"] = task["sequence"][:1]  # clear the pallet, no snapshot
-    task["sequence"][0]["params"]["max_cycles"] = 8
-    path = tmp_path / "kitting.yaml"
-    path.write_text(yaml.safe_dump(task, sort_keys=False))
+    path = write_lab_task(tmp_path, [{"template": "kit:alternator_model", "count": 2}], max_cycles=8, snapshot=False)
     tm, parsed = TaskManager.from_task_file(path, seed=4, trace=tmp_path / "trace.jsonl")
     try:
         injected = inject(tm.simulation, [fault])[0]
@@ -124,9 +114,9 @@ def _clear_two_parts_with(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, fault
     ],
 )
 def test_a_part_held_after_a_failed_step_is_put_back_and_kitted_without_looking_at_the_pallet(
-    tmp_path: Path, monkeypatch, fault: str, recovery: str
+    tmp_path: Path, fault: str, recovery: str
 ) -> None:
-    tm, events = _clear_two_parts_with(tmp_path, monkeypatch, fault)
+    tm, events = _clear_two_parts_with(tmp_path, fault)
     try:
         ends = [e for e in events if e["event"] == "skill_end"]
         # the part the failed step left in the fingers (by the world model) went back on the
@@ -142,12 +132,10 @@ def test_a_part_held_after_a_failed_step_is_put_back_and_kitted_without_looking_
         tm.close()
 
 
-def test_a_part_caught_in_the_opening_fingers_is_gripped_again_and_let_go_once_more(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_a_part_caught_in_the_opening_fingers_is_gripped_again_and_let_go_once_more(tmp_path: Path) -> None:
     # before, a blocked opening failed the placement with the part hanging on the fingers, and
     # the way home dragged it along until the arm stopped (the run too: seed 126 of the bench)
-    tm, events = _clear_two_parts_with(tmp_path, monkeypatch, "jam_release_once")
+    tm, events = _clear_two_parts_with(tmp_path, "jam_release_once")
     try:
         places = [e for e in events if e["event"] == "skill_end" and e["skill"] == "ks:PlacePart"]
         assert [e["status"] for e in places] == ["success", "success"]
