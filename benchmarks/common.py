@@ -10,6 +10,7 @@ every ``skiros bench …``:
 - output: :func:`bench_console`, :func:`table`, :func:`verdict`, :func:`format_seconds`,
   :func:`progress_printer`, :func:`machine_summary`, :func:`write_metrics` (``{"metrics": {…}}``),
   :func:`pyplot` and :func:`save_figure` (matplotlib, headless);
+- :func:`one_core_pool`: a fresh process of one CPU and one thread per library pool;
 - :class:`BenchError`: a benchmark cannot run as asked; the command line prints it and exits 2.
 
 Every time here is compute (wall) time of ``time.perf_counter`` on the machine that runs the
@@ -21,6 +22,8 @@ from __future__ import annotations
 import gc
 import json
 import math
+import multiprocessing
+import multiprocessing.pool
 import os
 import platform
 import time
@@ -234,3 +237,41 @@ def save_figure(fig: Any, path: Path | str, *, dpi: int = 120) -> Path:
     fig.savefig(path, dpi=dpi)
     pyplot().close(fig)
     return path
+
+
+#: the thread-pool sizes a one-core process is started with
+THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def one_core_pool(preload: Sequence[str] = ()) -> multiprocessing.pool.Pool:
+    """A pool of one fresh (spawned) process on one CPU with one thread per library pool.
+
+    numpy's OpenBLAS and open3d's TBB size their pools when they load and cannot be resized
+    afterwards, so the process is started with ``OMP/OPENBLAS/MKL_NUM_THREADS = 1`` and a CPU
+    affinity of one core, which its pools see when they load (timing one thread; and a TBB pool
+    of one thread runs open3d's parallel RANSAC in a fixed order, so a seeded run repeats). The
+    caller's environment and affinity are restored; use the pool in a ``with`` block.
+
+    With ``preload`` (module names) the process is forked from a server that imported those
+    modules once — started, the first time, on one CPU with one thread per pool, and only
+    importing, so no pool or random stream was started before the fork — instead of spawned
+    and importing them each time (seconds per process on a loaded machine).
+    """
+    ctx: Any = multiprocessing.get_context("forkserver" if preload else "spawn")
+    if preload:
+        ctx.set_forkserver_preload(list(preload))
+    saved_env = {k: os.environ.get(k) for k in THREAD_VARS}
+    saved_mask = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
+    try:
+        os.environ.update(dict.fromkeys(THREAD_VARS, "1"))
+        if saved_mask is not None:
+            os.sched_setaffinity(0, {min(saved_mask)})
+        return ctx.Pool(1)  # spawned now: inherits the environment and the one-CPU mask
+    finally:
+        for k, v in saved_env.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+        if saved_mask is not None:
+            os.sched_setaffinity(0, saved_mask)

@@ -26,7 +26,6 @@ of what one free core would take).
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import time
 from collections.abc import Callable, Sequence
@@ -37,7 +36,18 @@ import numpy as np
 from rich.console import Console
 from scipy.optimize import linear_sum_assignment
 
-from benchmarks.common import BenchError, Stat, bench_console, format_seconds, median, table, verdict, write_metrics
+from benchmarks.common import (
+    THREAD_VARS,
+    BenchError,
+    Stat,
+    bench_console,
+    format_seconds,
+    median,
+    one_core_pool,
+    table,
+    verdict,
+    write_metrics,
+)
 from primitives.perception.open3d_detection import detect_parts_open3d
 from primitives.perception.part_detection import DetectionParams, PalletRegion, PartDetection, detect_parts
 from skiros.device.interfaces import CameraIntrinsics
@@ -179,27 +189,9 @@ def run_detection_bench(
     args = (list(frames), params, repeats, match_radius, detector, peer)
     if not isolate:
         return _run(*args)
-    ctx = multiprocessing.get_context("spawn")
-    saved_env = {k: os.environ.get(k) for k in _THREAD_VARS}
-    saved_mask = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
-    try:
-        os.environ.update(dict.fromkeys(_THREAD_VARS, "1"))
-        if saved_mask is not None:
-            os.sched_setaffinity(0, {min(saved_mask)})
-        pool = ctx.Pool(1)  # spawned now: inherits the environment and the one-CPU mask
-    finally:
-        for k, v in saved_env.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-        if saved_mask is not None:
-            os.sched_setaffinity(0, saved_mask)
+    pool = one_core_pool()
     with pool:
         return pool.apply(_run, args)
-
-
-_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def _run(
@@ -225,7 +217,7 @@ def _run(
                 for stage, v in det.timings.items():
                     scores[prefix].stages.setdefault(stage, []).append(v)
     one_cpu = hasattr(os, "sched_getaffinity") and len(os.sched_getaffinity(0)) == 1
-    single = one_cpu and all(os.environ.get(k) == "1" for k in _THREAD_VARS)
+    single = one_cpu and all(os.environ.get(k) == "1" for k in THREAD_VARS)
     metrics: dict[str, float] = {"single_core": float(single), "detect_parts_true": sum(len(f.parts) for f in frames)}
     for prefix, _ in methods:
         metrics.update(_summary(prefix, scores[prefix], len(frames)))

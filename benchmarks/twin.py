@@ -20,6 +20,7 @@ Tables printed: 4.3 (success per task), 4.5 (checker), 4.1 (alignment, ours vs d
 from __future__ import annotations
 
 import math
+import multiprocessing
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,6 +33,7 @@ from benchmarks.common import (
     BenchError,
     Stat,
     bench_console,
+    one_core_pool,
     progress_printer,
     pyplot,
     save_figure,
@@ -195,6 +197,32 @@ def run_trial(spec: TaskSpec, seed: int, reach: ReachabilityMap, *, baselines: b
         result.wall_s = time.perf_counter() - t0
 
 
+#: a trial's far-off wall-clock net (s): a child still running then is stopped and counted an error
+TRIAL_WALL_LIMIT = 1800.0
+
+
+def run_trial_isolated(spec: TaskSpec, seed: int, *, baselines: bool = True) -> TrialResult:
+    """:func:`run_trial` in a fresh process of one CPU and one thread (:func:`one_core_pool`).
+    OMPL's sampling is seeded once per process, before its first plan, and open3d's parallel
+    RANSAC repeats only in a pool of one thread: so a trial's outcome is the same alone or
+    among others, twice, and on an idle or a loaded machine."""
+    with one_core_pool(preload=["benchmarks.twin"]) as pool:
+        pending = pool.apply_async(_trial_child, (spec, seed, baselines))
+        try:
+            result: TrialResult = pending.get(TRIAL_WALL_LIMIT)
+            return result
+        except multiprocessing.TimeoutError:
+            return TrialResult(spec.key, seed, "error", False, message=f"no result within {TRIAL_WALL_LIMIT:.0f} s")
+
+
+def _trial_child(spec: TaskSpec, seed: int, baselines: bool) -> TrialResult:
+    try:
+        reach = ReachabilityMap.cached(ur10_model("tool0"), "ur10", tcp=TCP_OFFSET)
+        return run_trial(spec, seed, reach, baselines=baselines)
+    except Exception as exc:  # a bug in one trial is reported, counted, and the bench goes on
+        return TrialResult(spec.key, seed, "error", False, message=f"{type(exc).__name__}: {exc}")
+
+
 def _alignment_row(robot: _Robot, obj: TwinObject, name: str) -> tuple[str, bool, float, bool, float]:
     """Table 4.1's row of one object: ours and direct alignment against the true pose."""
     truth = robot.initial[name]
@@ -274,14 +302,11 @@ def run_twin_bench(
     console = bench_console(110)
     progress = progress_printer(console)
     progress("reachability map (Algorithm 1): stored under out/reachability")
-    reach = ReachabilityMap.cached(ur10_model("tool0"), "ur10", tcp=TCP_OFFSET)
+    ReachabilityMap.cached(ur10_model("tool0"), "ur10", tcp=TCP_OFFSET)  # built once, here, if not stored
     results: dict[str, list[TrialResult]] = {t: [] for t in tasks}
     for key in tasks:
         for k in range(trials):
-            try:
-                r = run_trial(TASKS[key], seed + k, reach, baselines=baselines)
-            except Exception as exc:  # a bug in one trial is reported, counted, and the bench goes on
-                r = TrialResult(key, seed + k, "error", False, message=f"{type(exc).__name__}: {exc}")
+            r = run_trial_isolated(TASKS[key], seed + k, baselines=baselines)
             results[key].append(r)
             progress(
                 f"{key} trial {k + 1}/{trials}: {r.stage}{' ✓' if r.success else ''} (no-sim {r.nosim}, random {r.random}) {r.wall_s:.1f} s {r.message}"
@@ -381,4 +406,4 @@ def _plot(results: dict[str, list[TrialResult]], path: Path) -> None:
     save_figure(fig, path)
 
 
-__all__ = ["TASKS", "f1", "rotation_error", "run_trial", "run_twin_bench"]
+__all__ = ["TASKS", "f1", "rotation_error", "run_trial", "run_trial_isolated", "run_twin_bench"]

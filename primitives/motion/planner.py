@@ -81,12 +81,16 @@ class JointPlanner:
         range_: float | None = None,
         resolution: float | None = None,
         iterations: int | None = None,
+        wall_limit: float | None = None,
     ) -> None:
         """``iterations``: bound each search by this many planner iterations instead of the
-        ``timeout`` of :meth:`plan` (a reproducible search; see the module doc)."""
+        ``timeout`` of :meth:`plan` (a reproducible search; see the module doc). ``wall_limit``
+        (s, with ``iterations`` only): a far-off safety net that also ends a search — set it well
+        above what the iterations take on a loaded machine, or runs stop repeating."""
         if iterations is not None and iterations < 1:
             raise ValueError(f"the iteration bound must be at least 1, got {iterations}")
         self.iterations = iterations
+        self.wall_limit = wall_limit
         self.checker = checker
         robot = checker.robot
         self.dof = robot.dof
@@ -164,16 +168,17 @@ class JointPlanner:
         empty = np.zeros((0, self.dof))
         self.setup.clear()
         self.setup.setStartAndGoalStates(self._state(start), self._state(goal))
+        counted = [0]
         if self.iterations is None:
             status = self.setup.solve(float(timeout))
             budget = f"{timeout:.2f} s"
         else:
-            counted = [0]
             bound = self.iterations
+            deadline = time.perf_counter() + self.wall_limit if self.wall_limit is not None else float("inf")
 
             def enough() -> bool:  # asked once per iteration of the search
                 counted[0] += 1
-                return counted[0] > bound
+                return counted[0] > bound or time.perf_counter() > deadline
 
             status = self.setup.solve(ob.PlannerTerminationCondition(enough))
             budget = f"{bound} iterations"
@@ -190,7 +195,12 @@ class JointPlanner:
         path[0], path[-1] = start, goal
         check = self.checker.check_path(path)
         elapsed = time.perf_counter() - t0
-        info = {"search_time": search_time, "waypoints": float(len(path)), "dense_samples": float(check.checked)}
+        info = {
+            "search_time": search_time,
+            "waypoints": float(len(path)),
+            "dense_samples": float(check.checked),
+            "iterations": float(counted[0]),
+        }
         if not check.ok:
             msg = f"planned path fails the dense re-check: {check.message}"
             return PlanResult(False, path, elapsed, msg, PlanFailure.PATH_INVALID, info)

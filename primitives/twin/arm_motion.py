@@ -4,6 +4,10 @@
 the robot perceived) and executes on the arm device. Poses are of the tool centre point (TCP,
 between the fingers), in the robot's base frame. Every failure is a typed :class:`MoveResult`,
 never an exception, so the skills can say which stage failed.
+
+Searches are bounded by RRTConnect iterations, not by wall-clock time, and OMPL is seeded with
+the run's seed: a trial then takes the same path on an idle and on a loaded machine (a time
+budget made the outcome depend on the load). A wall-clock limit stays only as a far-off net.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ import numpy as np
 from primitives.motion.cartesian import cartesian_path
 from primitives.motion.collision import CollisionChecker, Obstacle
 from primitives.motion.kinematics import RobotModel
-from primitives.motion.planner import JointPlanner
+from primitives.motion.planner import JointPlanner, seed_ompl
 from primitives.motion.timing import Limits, TimingError, time_parametrize
 from skiros.device.interfaces import Arm, JointTrajectory, Motion, MotionStatus
 from skiros.world.pose import Pose
@@ -28,6 +32,9 @@ TCP_OFFSET = Pose((0.0, 0.0, 0.11))
 GRIPPER_BOX = Obstacle("gripper", (0.07, 0.21, 0.13), Pose((0.0, 0.0, 0.065)))
 #: the parallel gripper's palm (6 × 20 × 5 cm on the flange) and fingers (8 cm long, 1.2 cm thick)
 PALM_HEIGHT, FINGER_LENGTH, FINGER_THICKNESS = 0.05, 0.08, 0.012
+#: RRTConnect iterations per search, and the wall-clock safety net (s) no search should reach
+PLAN_ITERATIONS = 4000
+PLAN_WALL_LIMIT = 60.0
 
 
 def gripper_boxes(opening: float) -> list[Obstacle]:
@@ -62,14 +69,20 @@ class ArmMotion:
         *,
         rng: np.random.Generator | None = None,
         speed: float = 0.5,
+        seed: int | None = None,
+        iterations: int = PLAN_ITERATIONS,
     ) -> None:
+        """``seed`` seeds OMPL's sampling (process-wide, and only before the process's first plan:
+        a benchmark runs each trial in a fresh process for that)."""
         self.robot = robot
+        self.seeded = seed_ompl(seed + 1) if seed is not None else False  # OMPL takes no seed 0
         self.arm = arm
         self.run = run
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.checker = CollisionChecker(robot)
         self.checker.attach([GRIPPER_BOX])
         self.limits = Limits.from_velocity(robot.velocity_limits, scale=speed, acceleration=2.0)
+        self.planner = JointPlanner(self.checker, iterations=iterations, wall_limit=PLAN_WALL_LIMIT)
 
     def set_obstacles(
         self, obstacles: Iterable[Obstacle], held: Iterable[Obstacle] = (), *, opening: float | None = None
@@ -117,16 +130,16 @@ class ArmMotion:
         reason = "in collision" if ik.ok else ik.message
         return MoveResult(False, "ik", f"no IK solution for the TCP at {_fmt(tcp_pose.position)}: {reason}")
 
-    def plan(self, goal: np.ndarray, *, runs: int = 1, timeout: float = 1.5) -> tuple[MoveResult, np.ndarray | None]:
+    def plan(self, goal: np.ndarray, *, runs: int = 1) -> tuple[MoveResult, np.ndarray | None]:
         """RRTConnect from the current configuration, ``runs`` times, keeping the shortest path
         in joint space (the thesis runs it ten times)."""
         start = self.q()
-        planner = JointPlanner(self.checker)
+        planner = self.planner
         best: np.ndarray | None = None
         best_len = math.inf
         message = ""
         for _ in range(max(1, runs)):
-            result = planner.plan(start, goal, timeout=timeout)
+            result = planner.plan(start, goal)
             if not result.ok:
                 message = result.message
                 continue

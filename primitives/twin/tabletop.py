@@ -179,7 +179,7 @@ class TwinPipeline:
         self.sandbox: PhysicsSandbox = devices.of_kind("physics_sandbox")[0]  # type: ignore[assignment]
         self.run, self.wait = run, wait
         self.rng = np.random.default_rng(seed)
-        self.motion = ArmMotion(robot, arm, run, rng=np.random.default_rng(seed))  # type: ignore[arg-type]
+        self.motion = ArmMotion(robot, arm, run, rng=np.random.default_rng(seed), seed=seed)  # type: ignore[arg-type]
         self.library = MeshLibrary(np.random.default_rng(seed + 7))
         self.reach = reachability or ReachabilityMap.cached(robot, robot_name, tcp=TCP_OFFSET)
         self.table_height = 0.0
