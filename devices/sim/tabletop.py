@@ -30,7 +30,7 @@ from devices.sim.noise import DepthNoise
 from devices.sim.quiet import quiet_output
 from devices.sim.robot import RobotBody, build_urdf, robot_spec
 from devices.sim.sandbox import body_origin_pose, create_compound
-from devices.sim.tabletop_objects import OBJECTS, TrueObject, make, random_layout, resting_pose, table_spec
+from devices.sim.tabletop_objects import OBJECTS, TrueObject, draw, placed, random_layout, table_spec
 from devices.sim.world import PhysicsClock, StepListener, from_bullet
 from skiros.device.interfaces import CameraIntrinsics, Motion
 from skiros.device.manager import DeviceManager
@@ -81,7 +81,11 @@ class TabletopWorld:
         noise: DepthNoise | None = None,
         time_step: float = 1.0 / 240.0,
         objects: tuple[str, ...] = tuple(OBJECTS),
+        varied: bool = True,
     ) -> None:
+        """``varied``: the objects' sizes and bounce drawn per seed
+        (:data:`devices.sim.tabletop_objects.VARIATION`), else all as made (the scenes before
+        2026-12-17's issue 19 work); the layout is the seed's either way."""
         self.seed = seed
         self.rng = np.random.default_rng(seed)
         self.time_step = time_step
@@ -104,8 +108,10 @@ class TabletopWorld:
         self.objects: dict[str, TrueObject] = {}
         self.bodies: dict[str, int] = {}
         layout = random_layout(self.rng, OBJECT_REGION, objects)
+        # a stream of its own, so that a seed's layout is the same with and without variation
+        variation = np.random.default_rng((seed, 4)) if varied else None
         for name, (x, y, yaw, flip) in layout.items():
-            obj = make(name, resting_pose(name, x, y, yaw, TABLE_TOP, flip))
+            obj = placed(draw(name, variation), x, y, yaw, TABLE_TOP, flip)
             body = create_compound(self.bc, obj.spec)
             self.objects[name], self.bodies[name] = obj, body
             self._names[body] = name

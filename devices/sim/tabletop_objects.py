@@ -14,7 +14,7 @@ x–y plane).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -47,9 +47,11 @@ def _about_z(angle: float) -> tuple[float, float, float, float]:
     return (0.0, 0.0, math.sin(angle / 2), math.cos(angle / 2))
 
 
-def banana(pose: Pose) -> TrueObject:
-    """A curved, tapered capsule chain: 20 cm along an arc of radius 12 cm, 3.6 cm thick."""
-    radius, span, n = 0.12, math.radians(95), 9
+def banana(pose: Pose, *, length: float = 0.2, bend: float = math.radians(95), thickness: float = 0.036) -> TrueObject:
+    """A curved, tapered capsule chain: ``length`` along an arc bent by ``bend``, ``thickness``
+    thick in the middle (20 cm, 95°, 3.6 cm as made by default)."""
+    n = 9
+    radius, span = length / bend, bend
     parts = []
     pts = []
     for i in range(n):
@@ -62,19 +64,25 @@ def banana(pose: Pose) -> TrueObject:
     for i, (x, y) in enumerate(pts):
         a = -span / 2 + span * (i + 0.5) / n
         taper = 1.0 - 0.45 * abs(i - (n - 1) / 2) / ((n - 1) / 2)
-        r = 0.018 * taper
+        r = thickness / 2 * taper
         # a capsule's axis is its z: turn it to lie along the arc's tangent (x rotated by a)
         q_tangent = _about_z(a)
         q_lie = _about_y(math.pi / 2)
         q = Pose((0, 0, 0), q_tangent) * Pose((0, 0, 0), q_lie)
         parts.append(ShapePart("capsule", (r, seg * 0.9), Pose((x, y - y_mid, 0.0), q.orientation), YELLOW))
-    spec = BodySpec("banana", tuple(parts), pose, mass=0.15, friction=0.8, restitution=0.1)
-    return TrueObject(spec, (0.21, max(ys) - min(ys) + 0.036, 0.036))
+    spec = BodySpec("banana", tuple(parts), pose, mass=0.15 * length / 0.2, friction=0.8, restitution=0.1)
+    ends = 2 * thickness / 2 * 0.55  # the tapered tips stick out beyond the end capsules' centres
+    size = (
+        max(x for x, _ in pts) - min(x for x, _ in pts) + seg * 0.9 + ends,
+        max(ys) - min(ys) + thickness,
+        thickness,
+    )
+    return TrueObject(spec, size)
 
 
-def basket(pose: Pose) -> TrueObject:
-    """An open basket 26 × 20 × 10 cm with 6 mm walls; soft: it swallows a drop."""
-    sx, sy, sz, t = 0.13, 0.10, 0.05, 0.003
+def basket(pose: Pose, *, size: tuple[float, float, float] = (0.26, 0.2, 0.1)) -> TrueObject:
+    """An open basket (26 × 20 × 10 cm as made) with 6 mm walls; soft: it swallows a drop."""
+    sx, sy, sz, t = size[0] / 2, size[1] / 2, size[2] / 2, 0.003
     parts = (
         ShapePart("box", (sx, sy, t), Pose((0, 0, -sz + t)), RED),
         ShapePart("box", (t, sy, sz), Pose((sx - t, 0, 0)), RED),
@@ -86,16 +94,25 @@ def basket(pose: Pose) -> TrueObject:
     return TrueObject(spec, (2 * sx, 2 * sy, 2 * sz))
 
 
-def cube(name: str, pose: Pose, colour: tuple[float, float, float, float]) -> TrueObject:
-    """A hollow rubber cube of 5 cm: 12 g, and it bounces (restitution 0.7)."""
-    h = 0.025
-    spec = BodySpec(name, (ShapePart("box", (h, h, h), Pose.identity(), colour),), pose, 0.012, 0.9, 0.7)
+def cube(
+    name: str,
+    pose: Pose,
+    colour: tuple[float, float, float, float],
+    *,
+    edge: float = 0.05,
+    restitution: float = 0.7,
+) -> TrueObject:
+    """A hollow rubber cube (5 cm as made): a shell's mass (12 g at 5 cm, growing with its area),
+    and it bounces (restitution 0.7 as made)."""
+    h = edge / 2
+    mass = 0.012 * (edge / 0.05) ** 2
+    spec = BodySpec(name, (ShapePart("box", (h, h, h), Pose.identity(), colour),), pose, mass, 0.9, restitution)
     return TrueObject(spec, (2 * h, 2 * h, 2 * h))
 
 
-def cup(pose: Pose) -> TrueObject:
-    """A glossy cup, 9 cm tall, 7.4 cm across, opening along +z; its inside is a lighter blue."""
-    r, h, t, n = 0.037, 0.045, 0.004, 14
+def cup(pose: Pose, *, radius: float = 0.037, height: float = 0.09) -> TrueObject:
+    """A glossy cup (9 cm tall, 7.4 cm across as made), opening along +z; its inside is a lighter blue."""
+    r, h, t, n = radius, height / 2, 0.004, 14
     seg = 2 * r * math.tan(math.pi / n) + 0.002
     parts = []
     for i in range(n):
@@ -115,21 +132,58 @@ def cup(pose: Pose) -> TrueObject:
     return TrueObject(spec, (2 * r, 2 * r, 2 * h))
 
 
-def wooden_box(pose: Pose) -> TrueObject:
-    """A closed wooden box 14 × 14 × 7 cm, 450 g."""
-    half = (0.07, 0.07, 0.035)
-    spec = BodySpec("wooden_box", (ShapePart("box", half, Pose.identity(), WOOD),), pose, 0.45, 0.7, 0.05)
-    return TrueObject(spec, (0.14, 0.14, 0.07))
+def wooden_box(pose: Pose, *, size: tuple[float, float, float] = (0.14, 0.14, 0.07)) -> TrueObject:
+    """A closed wooden box (14 × 14 × 7 cm, 450 g as made; the mass grows with its volume)."""
+    half = (size[0] / 2, size[1] / 2, size[2] / 2)
+    mass = 0.45 * (size[0] * size[1] * size[2]) / (0.14 * 0.14 * 0.07)
+    spec = BodySpec("wooden_box", (ShapePart("box", half, Pose.identity(), WOOD),), pose, mass, 0.7, 0.05)
+    return TrueObject(spec, (size[0], size[1], size[2]))
 
 
-def resting_pose(name: str, x: float, y: float, yaw: float, table_z: float, flip: bool = False) -> Pose:
-    """How each object lies on the table: upright, except the cup, which has fallen on its side
-    (its opening towards +x of its yaw, or −x when ``flip``)."""
-    sizes = {"banana": 0.036, "basket": 0.10, "green_cube": 0.05, "yellow_cube": 0.05, "wooden_box": 0.07}
+#: how the objects of one trial vary from the ones as made (seed 004 works with objects it has never
+#: seen: the scenes vary in the objects' sizes and bounce, as real bananas, baskets and cubes do).
+#: name → {parameter: (low, high)}, drawn uniformly per trial.
+VARIATION: dict[str, dict[str, tuple[float, float]]] = {
+    # bananas from short to long: a long one fits the basket only along its length
+    "banana": {"length": (0.17, 0.25), "bend": (math.radians(80), math.radians(110)), "thickness": (0.032, 0.04)},
+    # within the ±8 % the robot's mesh library allows for its generic basket
+    "basket": {"x": (0.24, 0.28), "y": (0.185, 0.215), "z": (0.09, 0.11)},
+    # cubes of different sizes (the thesis' two cubes differ), hollow rubber that bounces more or less
+    "green_cube": {"edge": (0.04, 0.065), "restitution": (0.55, 0.8)},
+    "yellow_cube": {"edge": (0.04, 0.065), "restitution": (0.55, 0.8)},
+    "blue_cup": {"radius": (0.034, 0.04), "height": (0.083, 0.097)},
+    "wooden_box": {"x": (0.13, 0.15), "y": (0.13, 0.15), "z": (0.065, 0.075)},
+}
+
+
+def draw(name: str, rng: np.random.Generator | None = None) -> TrueObject:
+    """The object ``name`` of one trial at the origin: its parameters drawn from :data:`VARIATION`
+    with ``rng``, or as made when ``rng`` is None."""
+    if rng is None:
+        return make(name, Pose.identity())
+    v = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in VARIATION[name].items()}
+    origin = Pose.identity()
+    if name == "banana":
+        return banana(origin, length=v["length"], bend=v["bend"], thickness=v["thickness"])
+    if name == "basket":
+        return basket(origin, size=(v["x"], v["y"], v["z"]))
+    if name in ("green_cube", "yellow_cube"):
+        colour = GREEN if name == "green_cube" else CUBE_YELLOW
+        return cube(name, origin, colour, edge=v["edge"], restitution=v["restitution"])
     if name == "blue_cup":
+        return cup(origin, radius=v["radius"], height=v["height"])
+    return wooden_box(origin, size=(v["x"], v["y"], v["z"]))
+
+
+def placed(obj: TrueObject, x: float, y: float, yaw: float, table_z: float, flip: bool = False) -> TrueObject:
+    """``obj`` resting on the table at (x, y) turned ``yaw``: upright, except the cup, which has
+    fallen on its side (its opening towards +x of its yaw, or −x when ``flip``)."""
+    if obj.spec.name == "blue_cup":
         lie = Pose((0, 0, 0), _about_y(math.pi / 2 if not flip else -math.pi / 2))
-        return Pose((x, y, table_z + 0.037 + 0.0005), _about_z(yaw)) * lie
-    return Pose((x, y, table_z + sizes[name] / 2 + 0.0005), _about_z(yaw))
+        pose = Pose((x, y, table_z + obj.size[0] / 2 + 0.0005), _about_z(yaw)) * lie
+    else:
+        pose = Pose((x, y, table_z + obj.size[2] / 2 + 0.0005), _about_z(yaw))
+    return TrueObject(replace(obj.spec, pose=pose), obj.size)
 
 
 def make(name: str, pose: Pose) -> TrueObject:
@@ -192,4 +246,4 @@ def random_layout(
     raise RuntimeError(f"could not place {len(names)} objects in region {region}")
 
 
-__all__ = ["OBJECTS", "TrueObject", "make", "random_layout", "resting_pose", "table_spec"]
+__all__ = ["OBJECTS", "VARIATION", "TrueObject", "draw", "make", "placed", "random_layout", "table_spec"]

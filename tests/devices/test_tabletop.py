@@ -66,3 +66,32 @@ def test_outcome_predicates():
     )
     with pytest.raises(KeyError):
         task_success("juggle", flipped, yellow, (1, 1, 1), (1, 1, 1))
+
+
+def test_the_objects_vary_per_seed_within_their_ranges_and_as_made_without():
+    from devices.sim.tabletop_objects import VARIATION
+
+    sizes = []
+    for seed in (0, 1):
+        w = TabletopWorld(seed)
+        try:
+            sizes.append({n: w.objects[n].size for n in OBJECTS})
+            lo, hi = VARIATION["green_cube"]["edge"]
+            assert lo <= w.objects["green_cube"].size[0] <= hi
+            for name in OBJECTS:  # resting on the table whatever its size
+                z = w.true_pose(name).position[2]
+                assert TABLE_TOP < z < TABLE_TOP + 0.07
+        finally:
+            w.close()
+    assert sizes[0]["banana"] != sizes[1]["banana"] and sizes[0]["green_cube"] != sizes[0]["yellow_cube"]
+    plain = TabletopWorld(0, varied=False)
+    try:
+        assert plain.objects["green_cube"].size == (0.05, 0.05, 0.05)
+        # the layout is the seed's with and without the variation
+        varied = TabletopWorld(0)
+        try:
+            assert np.allclose(plain.true_pose("basket").position[:2], varied.true_pose("basket").position[:2])
+        finally:
+            varied.close()
+    finally:
+        plain.close()
