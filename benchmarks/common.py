@@ -265,7 +265,8 @@ def one_core_pool(preload: Sequence[str] = ()) -> multiprocessing.pool.Pool:
     try:
         os.environ.update(dict.fromkeys(THREAD_VARS, "1"))
         if saved_mask is not None:
-            os.sched_setaffinity(0, {min(saved_mask)})
+            cpus = sorted(saved_mask)  # benchmarks running side by side land on different CPUs
+            os.sched_setaffinity(0, {cpus[os.getpid() % len(cpus)]})
         return ctx.Pool(1)  # spawned now: inherits the environment and the one-CPU mask
     finally:
         for k, v in saved_env.items():

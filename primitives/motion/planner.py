@@ -39,7 +39,12 @@ def seed_ompl(seed: int) -> bool:
     """
     if ou.RNG.getSeed() == seed:
         return True
-    ou.RNG.setSeed(int(seed))
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_NONE)  # a late seed is reported by the return value, not on stderr
+    try:
+        ou.RNG.setSeed(int(seed))
+    finally:
+        ou.setLogLevel(level)
     return ou.RNG.getSeed() == seed
 
 
