@@ -22,6 +22,7 @@ import open3d as o3d
 
 from primitives.perception.clouds import depth_to_cloud, to_open3d, transform_cloud
 from primitives.perception.mesh_library import Mesh
+from primitives.perception.part_detection import min_area_rectangle
 from skiros.device.interfaces import CameraIntrinsics
 from skiros.device.physics_sandbox import BodySpec, PhysicsSandbox
 from skiros.world.pose import Pose
@@ -151,6 +152,18 @@ def _probe(sandbox: PhysicsSandbox, mesh: Mesh) -> None:
     sandbox.add_body(BodySpec(PROBE, mesh.parts, Pose((0.0, 0.0, -10.0))))
 
 
+def object_extent(points: np.ndarray) -> np.ndarray:
+    """An object's sides from its points, largest first: the horizontal minimum-area rectangle's
+    two sides and the height. Not the axis-aligned box's sides — those of a square box turned
+    45° are √2 too long, and a twin scaled by them is too big to match its own image."""
+    height = float(points[:, 2].max() - points[:, 2].min())
+    try:
+        sides = min_area_rectangle(points[:, :2]).size
+    except ValueError:  # collinear or too few points: the axis-aligned sides
+        sides = tuple(points[:, :2].max(axis=0) - points[:, :2].min(axis=0))
+    return np.sort(np.array([sides[0], sides[1], height]))[::-1]
+
+
 def scale_from_boxes(observed: np.ndarray, rendered: np.ndarray) -> float:
     """The uniform scale that makes the rendered partial cloud's bounding box match the
     observed one's (the mean ratio of the two largest sides)."""
@@ -246,8 +259,7 @@ def align(
     if len(observed) < 20:
         raise ValueError(f"too few points ({len(observed)}) of the {mesh.noun} to align a mesh")
     obs = crop(obs)
-    extent = np.sort(observed.max(axis=0) - observed.min(axis=0))[::-1]
-    scale0 = float(extent[0] / max(mesh.size))  # first guess: the largest sides agree
+    scale0 = float(object_extent(observed)[0] / max(mesh.size))  # first guess: the largest sides agree
     mesh_s = mesh.scaled(scale0)
     _probe(sandbox, mesh_s)
     try:
