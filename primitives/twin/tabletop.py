@@ -25,7 +25,7 @@ from primitives.perception.mesh_alignment import Alignment, Observation, align
 from primitives.perception.mesh_library import COLOURS, Mesh, MeshLibrary
 from primitives.perception.rgbd_segmentation import Segment, pick, segment_frame
 from primitives.twin.arm_motion import TCP_OFFSET, ArmMotion, down_pose, pointing_pose
-from primitives.twin.checker import Task, check, checker_camera
+from primitives.twin.checker import Task, check, checker_camera, clearest_view
 from primitives.twin.reachability import ReachabilityMap, farthest_point_rotations, perturb
 from primitives.twin.simulate_before_execute import Ranked, simulate_before_execute
 from primitives.twin.success_model import phi
@@ -475,6 +475,7 @@ class TwinPipeline:
         target_name: str,
         checker_target: np.ndarray,
         variants: list[tuple[BodySpec, BodySpec]] = (),  # type: ignore[assignment]
+        view: Pose | None = None,
     ) -> TwinOutcome:
         """One candidate in the twin: the open gripper at the reached TCP pose, the object in it,
         released; after settling, the twin rendered from the checker's −60° viewpoint (and the
@@ -483,7 +484,7 @@ class TwinPipeline:
         their renderings sample the twin's uncertainty, E over p_W in Eq. 1.2."""
         sb = self.sandbox
         saved = sb.save()
-        camera = checker_camera(checker_target)
+        camera = checker_camera(checker_target) if view is None else view
         images = []
         try:
             for k, variant in enumerate([None, *variants]):
@@ -545,9 +546,15 @@ class TwinPipeline:
         twins), image checker, GP; among the accepted, the ones accepted in more twins first."""
         look_at = np.asarray(target.pose.position) + np.array([0.0, 0.0, 0.05])
         variants = self.variants(moved, target) if moved is not None else []
+        # the front view that sees the support best, before anything is placed (the moved object
+        # is still in the hand, out of the twin's scene)
+        saved = self.sandbox.save()
+        self.sandbox.set_pose(moved_name, Pose((0.0, 0.0, -5.0)))
+        view = clearest_view(lambda cam: self.sandbox.render(cam, CHECKER_INTRINSICS), look_at, task.target_colour)
+        self.sandbox.restore(saved)
         return simulate_before_execute(
             candidates,
-            lambda c: self.simulate(c, moved_name, target_name, look_at, variants),
+            lambda c: self.simulate(c, moved_name, target_name, look_at, variants, view),
             lambda c, outcome: check(outcome.image, task),
             features=lambda c: phi(np.asarray(c.tcp_pose.position), np.asarray(c.tcp_pose.orientation))[0],
             score=lambda c, outcome: float(np.mean([check(i, task) for i in [outcome.image, *outcome.variant_images]])),
