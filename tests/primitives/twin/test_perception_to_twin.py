@@ -119,3 +119,49 @@ def test_the_checker_sees_an_askew_cup_upside_down_and_a_lying_one_not(tilt, ups
         assert check(image, Task("blue", "brown", "on", upside_down=True)) is upside_down
     finally:
         sb.release()
+
+
+def _stack_scene(sb, green_half, green_pose, *, occluder=False):
+    sb.add_body(BodySpec("table", (ShapePart("box", (0.5, 0.5, 0.01)),), Pose((0.6, 0.0, -0.01))))
+    sb.add_body(_cube("yellow", "yellow", Pose((0.6, 0.0, 0.0255))))
+    if occluder:  # a tall red box in front of the support, from the robot's side
+        red = (*COLOURS["red"], 1.0)
+        sb.add_body(BodySpec("wall", (ShapePart("box", (0.01, 0.03, 0.12), rgba=red),), Pose((0.5, 0.0, 0.12))))
+    parts = (ShapePart("box", (green_half,) * 3, rgba=(*COLOURS["green"], 1.0)),)
+    sb.add_body(BodySpec("green", parts, green_pose, 0.0))
+
+
+@pytest.mark.parametrize(
+    ("half", "pose", "stacked"),
+    [
+        # a bigger cube overhanging the support towards the camera: the support's top edge hidden
+        (0.033, Pose((0.585, 0.0, 0.051 + 0.033)), True),
+        # a cube turned 45° on the support: the support's top shows in pieces beside it
+        (0.02, Pose((0.6, 0.0, 0.051 + 0.02), (0.0, 0.0, math.sin(math.pi / 8), math.cos(math.pi / 8))), True),
+        # the bigger cube beside the support on the table, touching it
+        (0.033, Pose((0.6, 0.06, 0.033)), False),
+    ],
+)
+def test_the_checker_sees_stacks_the_support_is_partly_hidden_in(half, pose, stacked):
+    sb = SimPhysicsSandbox()
+    try:
+        _stack_scene(sb, half, pose)
+        image = sb.render(checker_camera(np.array([0.6, 0.0, 0.05])), CHECKER_INTRINSICS)
+        assert check(image, Task("green", "yellow", "on")) is stacked
+    finally:
+        sb.release()
+
+
+def test_the_checker_looks_past_an_object_in_front_of_the_support():
+    from primitives.twin.checker import clearest_view
+
+    sb = SimPhysicsSandbox()
+    try:
+        _stack_scene(sb, 0.025, Pose((0.0, 0.0, -5.0)), occluder=True)  # the green cube still in the hand
+        target = np.array([0.6, 0.0, 0.05])
+        view = clearest_view(lambda cam: sb.render(cam, CHECKER_INTRINSICS), target, "yellow")
+        assert not np.allclose(view.as_matrix(), checker_camera(target).as_matrix())  # the front one is blocked
+        sb.set_pose("green", Pose((0.6, 0.0, 0.0765)))
+        assert check(sb.render(view, CHECKER_INTRINSICS), Task("green", "yellow", "on"))
+    finally:
+        sb.release()
