@@ -2,7 +2,8 @@
 
 Each object is a :class:`~skiros.device.physics_sandbox.BodySpec` — a compound of convex
 primitives with a mass, friction and restitution. These are the *world's* values: hollow rubber
-cubes that weigh 12 g and bounce, a soft basket that swallows a drop, a glossy cup. The robot
+cubes that weigh a shell's few grams and bounce, a soft basket that swallows a drop, a glossy cup;
+:func:`draw` varies their sizes and bounce per trial (:data:`VARIATION`). The robot
 never reads them; it guesses its own from a material table (``primitives.perception.materials``)
 and its own mesh library, so its twin is never exact — the gap the experiment is about.
 

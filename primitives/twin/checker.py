@@ -5,7 +5,8 @@ the task is fulfilled. Without a downloadable vision-language model, this checke
 rendered RGB-D image with explicit image predicates: the objects are found by their colours in
 the rendering (as any viewer would), their visible surface back-projected with the rendered
 depth, and the relation tested on those points — *inside* (the moved object's points inside the
-container's outline and below its rim), *on* (its lowest visible points at the support's top, high above the table, and beside the support's centre),
+container's outline and below its rim), *on* (its lowest visible points at the support's top — or above it, where it hides the support's
+upper edge —, high above the table, its middle over the support across and along the view),
 *upside down* (standing, its top face a filled disc — a bottom — not the ring of a rim). It never reads the
 twin's body poses: that ground truth only scores the checker (Table 4.5).
 """
