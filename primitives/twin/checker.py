@@ -113,7 +113,9 @@ def _nearest_cluster(points: np.ndarray, camera: Pose, near: np.ndarray | None) 
         # pieces within a few centimetres of the one nearest the view's centre are the same object
         tree = cKDTree(chosen)
         pieces = [
-            c.points for c in clusters if c.points is not chosen and tree.query(c.points, k=1)[0].min() < JOIN_GAP
+            c.points
+            for c in clusters
+            if c.points is not chosen and float(np.min(tree.query(c.points, k=1)[0])) < JOIN_GAP
         ]
         return np.vstack([chosen, *pieces])
     return min(clusters, key=lambda c: float(np.linalg.norm(c.centroid[:2] - near[:2]))).points
