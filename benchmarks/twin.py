@@ -202,7 +202,7 @@ TRIAL_WALL_LIMIT = 1800.0
 
 
 def run_trial_isolated(spec: TaskSpec, seed: int, *, baselines: bool = True) -> TrialResult:
-    """:func:`run_trial` in a fresh process of one CPU and one thread (:func:`one_core_pool`).
+    """:func:`run_trial` in a fresh process of one CPU and one thread (:func:`benchmarks.common.one_core_pool`).
     OMPL's sampling is seeded once per process, before its first plan, and open3d's parallel
     RANSAC repeats only in a pool of one thread: so a trial's outcome is the same alone or
     among others, twice, and on an idle or a loaded machine."""

@@ -3,7 +3,8 @@
 Each object is a :class:`~skiros.device.physics_sandbox.BodySpec` — a compound of convex
 primitives with a mass, friction and restitution. These are the *world's* values: hollow rubber
 cubes that weigh a shell's few grams and bounce, a soft basket that swallows a drop, a glossy cup;
-:func:`draw` varies their sizes and bounce per trial (:data:`VARIATION`). The robot
+:func:`devices.sim.tabletop_objects.draw` varies their sizes and bounce per trial
+(:data:`devices.sim.tabletop_objects.VARIATION`). The robot
 never reads them; it guesses its own from a material table (``primitives.perception.materials``)
 and its own mesh library, so its twin is never exact — the gap the experiment is about.
 
