@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.markup import escape
 
-from skiros.cli.common import console, positive
+from skiros.cli.common import console, new_output_file, positive
 from skiros.cli.task_commands import skills
 
 app = typer.Typer(invoke_without_command=True, help="The skills the plugins offer; serve a skill manager.")
@@ -49,6 +50,20 @@ def serve(
         float, typer.Option(callback=positive, help="Seconds every request to the world-model server may take.")
     ] = 2.0,
     seed: Annotated[int | None, typer.Option(min=0, help="Seed of a simulation built here.")] = None,
+    trace: Annotated[
+        Path | None,
+        typer.Option(
+            callback=new_output_file,
+            help="Write a trace of every skill this manager runs (the sub-skills of compound ones too) to FILE.",
+        ),
+    ] = None,
+    offer: Annotated[
+        str | None,
+        typer.Option(
+            help="The skills it offers, comma-separated (e.g. ks:FetchPart,ks:PlacePart; default: every skill it has). "
+            "It still has the others, for the compound skills it runs."
+        ),
+    ] = None,
 ) -> None:
     """Run a skill manager in this process and serve its skills to task managers over Zenoh, until Ctrl-C or
     SIGTERM (see docs/fleet.md). Prints one 'serving skills …' line when ready."""
@@ -64,6 +79,8 @@ def serve(
         lease_ms=lease,
         timeout=timeout,
         seed=seed,
+        offer=[name.strip() for name in offer.split(",") if name.strip()] if offer is not None else None,
+        trace=trace,
     )
 
     def say(line: str) -> None:  # flushed: a launcher reads the readiness line from a pipe
