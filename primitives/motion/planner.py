@@ -99,13 +99,18 @@ class JointPlanner:
         resolution: float | None = None,
         iterations: int | None = None,
         seed: int | None = None,
+        wall_limit: float | None = None,
     ) -> None:
         """``iterations``: bound each search by this many planner iterations instead of the
         ``timeout`` of :meth:`plan`; ``seed``: OMPL's random streams start afresh from it when
-        the planner is made and at every plan (a reproducible search; see the module doc)."""
+        the planner is made and at every plan (a reproducible search; see the module doc).
+        ``wall_limit`` (s, with ``iterations`` only): the far-off safety net that also ends a
+        search (default :data:`SAFETY_NET_S`) — set it well above what the iterations take on a
+        loaded machine, or runs stop repeating."""
         if iterations is not None and iterations < 1:
             raise ValueError(f"the iteration bound must be at least 1, got {iterations}")
         self.iterations, self.seed = iterations, seed
+        self.wall_limit = SAFETY_NET_S if wall_limit is None else wall_limit
         if seed is not None:  # before the OMPL objects below make their random streams
             seed_ompl(seed)
         self.checker = checker
@@ -187,12 +192,13 @@ class JointPlanner:
         empty = np.zeros((0, self.dof))
         self.setup.clear()
         self.setup.setStartAndGoalStates(self._state(start), self._state(goal))
+        counted = [0]
         if self.iterations is None:
             status = self.setup.solve(float(timeout))
             budget = f"{timeout:.2f} s"
         else:
-            counted = [0]
-            bound, net = self.iterations, time.perf_counter() + SAFETY_NET_S
+            bound, net_s = self.iterations, self.wall_limit
+            net = time.perf_counter() + net_s
 
             def enough() -> bool:  # asked once per iteration of the search
                 counted[0] += 1
@@ -202,7 +208,7 @@ class JointPlanner:
             budget = (
                 f"{bound} iterations"
                 if counted[0] > bound
-                else f"the {SAFETY_NET_S:.0f} s safety net ({counted[0]} of {bound} iterations)"
+                else f"the {net_s:.0f} s safety net ({counted[0]} of {bound} iterations)"
             )
         solved = status.getStatus() == ob.PlannerStatus.EXACT_SOLUTION
         if not solved:
@@ -217,7 +223,12 @@ class JointPlanner:
         path[0], path[-1] = start, goal
         check = self.checker.check_path(path)
         elapsed = time.perf_counter() - t0
-        info = {"search_time": search_time, "waypoints": float(len(path)), "dense_samples": float(check.checked)}
+        info = {
+            "search_time": search_time,
+            "waypoints": float(len(path)),
+            "dense_samples": float(check.checked),
+            "iterations": float(counted[0]),
+        }
         if not check.ok:
             msg = f"planned path fails the dense re-check: {check.message}"
             return PlanResult(False, path, elapsed, msg, PlanFailure.PATH_INVALID, info)
