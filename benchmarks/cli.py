@@ -244,6 +244,26 @@ def bench_kitting(
         )
 
 
+@app.command("faults")
+def bench_faults(
+    json_out: JsonOption = None,
+    count: Annotated[
+        int, typer.Option(min=1, max=1000, help="Runs of each fault (kitting and truss alternately).")
+    ] = 20,
+    faults: Annotated[
+        str | None, typer.Option(help="Comma-separated faults to inject (default: the whole catalogue).")
+    ] = None,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of a fault's first run (run k uses seed + k).")] = 0,
+) -> None:
+    """Issue 16's fault catalogue: each fault injected COUNT times into the kitting lab and the truss scan;
+    injected / recovered / reported / world model inconsistent / crashed."""
+    with bad_input():
+        from benchmarks.faults import run_faults_bench
+
+        names = [f.strip() for f in faults.split(",") if f.strip()] if faults is not None else None
+        run_faults_bench(count=count, faults=names, seed=seed, json_out=json_out)
+
+
 @app.command("detection")
 def bench_detection(
     json_out: JsonOption = None,

@@ -51,6 +51,23 @@ PLANT_OPTIONS: dict[str, Any] = {
     "additionalProperties": False,
 }
 
+#: the faults a ``simulation: faults:`` list may name (:data:`devices.sim.faults.FAULTS`, written here
+#: so that loading the plugin imports no pybullet; a test keeps the two lists equal)
+FAULT_NAMES = (
+    "black_frame_once",
+    "dropped_frame_once",
+    "nan_depth_once",
+    "arm_silent_once",
+    "tracking_error_once",
+    "skill_exception_once",
+    "slip_once",
+    "stop_carry_once",
+    "jam_release_once",
+    "missed_grasp_once",
+    "part_knocked_off_once",
+    "obstacle_on_path_once",
+)
+
 #: the options of a ``simulation:`` section with the pybullet backend (JSON schema 2020-12)
 PYBULLET_OPTIONS: dict[str, Any] = {
     "title": "pybullet simulation",
@@ -77,7 +94,7 @@ PYBULLET_OPTIONS: dict[str, Any] = {
             },
         },
         "operator": {"enum": ["auto", "console", "web"]},
-        "faults": {"type": "array", "items": {"enum": ["slip_once"]}},
+        "faults": {"type": "array", "items": {"enum": list(FAULT_NAMES)}},
     },
     "additionalProperties": False,
 }

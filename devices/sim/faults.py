@@ -1,124 +1,99 @@
-"""Faults the simulation can inject, to show that a task recovers from them.
+"""The fault catalogue of the simulation: faults a task asks for by name, to show it recovers.
 
-- ``slip_once``: the first time the gripper holds a loaded part (:mod:`devices.sim.pallet_load`)
-  and has lifted it 5 cm, the fingers open — the part drops back, as a grasp that slips does.
-- ``stop_carry_once``: the first time the gripper has carried a loaded part 30 cm (horizontally)
-  from where it closed on it, the arm stops, as a protective stop does: the move fails with the
-  part in the fingers.
-- ``jam_release_once``: the first time the gripper opens on a loaded part it has carried 30 cm
-  (horizontally), the fingers stay where they are, as fingers do that a part has caught on: the
-  opening fails as blocked, the part still between the pads.
+A task asks for faults in its ``simulation:`` section (``faults: [slip_once, black_frame_once]``;
+the task-file schema lists the names :data:`FAULTS` accepts, a wrong one is refused at its line);
+tests and benchmarks call :func:`inject`. Every fault is injected where a real robot would meet
+it — in what a device returns or does, or in the physical scene — never in the world model; the
+robot learns of it only through its sensing (frames, the gripper's width and force, the arm's
+motion status) and either recovers (retry, re-plan, re-detect) or reports a typed failure.
 
-Everything after that is physics; the robot learns of it only through its sensing (the gripper's,
-the arm's motion status). A task asks for faults in its ``simulation:`` section
-(``faults: [slip_once]``; the task-file schema lists the names it accepts); tests call
-:func:`inject`.
+======================  ====================================================================
+name                    what happens (once per run)
+======================  ====================================================================
+``black_frame_once``    the second camera frame is all zeros (RGB and depth)
+``dropped_frame_once``  the second camera frame never arrives (``TimeoutError``)
+``nan_depth_once``      the second camera frame's depth is NaN everywhere
+``arm_silent_once``     the second arm trajectory is swallowed: no motion, no answer
+``tracking_error_once`` the arm's shoulder and elbow lose torque a third into a motion
+``skill_exception_once`` the second arm trajectory raises ``RuntimeError`` in the driver
+``slip_once``           the first lifted part slips out of the fingers 5 cm up
+``stop_carry_once``     the arm stops 30 cm into carrying a part
+``jam_release_once``    the fingers stick when they first let a carried part go
+``missed_grasp_once``   the first part the fingers close on has slid out from between them
+``part_knocked_off_once`` the first part the open gripper comes near falls off the pallet
+``obstacle_on_path_once`` a box drops onto the first library route, ahead of the tool
+======================  ====================================================================
+
+The camera faults are in :mod:`devices.sim.camera_faults`, the arm's in
+:mod:`devices.sim.arm_faults`, the grip faults in :mod:`devices.sim.grip_faults`, the scene's in
+:mod:`devices.sim.scene_faults`. :func:`devices.sim.agreement.disagreements` checks afterwards that
+the world model agrees with the simulator on what the robot holds and where the parts are.
 """
 
 from __future__ import annotations
 
-import math
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
-FAULTS = ("slip_once", "stop_carry_once", "jam_release_once")
+from devices.sim.arm_faults import ArmSilentOnce, DriverErrorOnce, TrackingErrorOnce
+from devices.sim.camera_faults import BlackFrameOnce, DroppedFrameOnce, NanDepthOnce
+from devices.sim.grip_faults import JamReleaseOnce, SlipOnce, StopCarryOnce
+from devices.sim.scene_faults import MissedGraspOnce, ObstacleOnPathOnce, PartKnockedOffOnce
 
 
-class _OnceWhileHolding:
-    """A step listener that fires once, while the gripper holds a loaded part, when the part has
-    moved far enough from where the gripper closed on it (``moved`` says)."""
+@dataclass(frozen=True)
+class Fault:
+    """One fault of the catalogue: its ``name``, what installs it in a simulated robot, what it
+    does, and whether it needs parts loaded on a pallet (the kitting task) to mean anything."""
 
-    def __init__(self, sim: Any) -> None:
-        self.sim, self.start, self.fired = sim, None, False
-
-    def before_step(self, t: float) -> None:
-        pass
-
-    def after_step(self, t: float) -> None:
-        if self.fired:
-            return
-        held = self.sim.gripper.held_bodies() & {p.body for p in self.sim.pallet_parts if not p.removed}
-        if not held:
-            self.start = None
-            return
-        position = self.sim.world.body_pose(min(held)).position
-        if self.start is None:
-            self.start = position
-        elif self.moved(self.start, position):
-            self.fire()
-            self.fired = True
-
-    def moved(self, start: Any, position: Any) -> bool:
-        raise NotImplementedError
-
-    def fire(self) -> None:
-        raise NotImplementedError
+    name: str
+    install: Callable[[Any], Any]
+    summary: str
+    needs_parts: bool = False
 
 
-class SlipOnce(_OnceWhileHolding):
-    """Opens the gripper once, ``rise`` metres into the first lift of a loaded part."""
-
-    def __init__(self, sim: Any, rise: float = 0.05) -> None:
-        super().__init__(sim)
-        self.rise = rise
-
-    def moved(self, start: Any, position: Any) -> bool:
-        return position[2] > start[2] + self.rise
-
-    def fire(self) -> None:
-        self.sim.gripper.open()
-
-
-class StopCarryOnce(_OnceWhileHolding):
-    """Stops the arm once, when a held loaded part has been carried ``distance`` metres
-    (horizontally) from where the gripper closed on it."""
-
-    def __init__(self, sim: Any, distance: float = 0.3) -> None:
-        super().__init__(sim)
-        self.distance = distance
-
-    def moved(self, start: Any, position: Any) -> bool:
-        return math.dist(position[:2], start[:2]) > self.distance
-
-    def fire(self) -> None:
-        self.sim.arm.stop()
-
-
-class JamReleaseOnce(StopCarryOnce):
-    """Once a held loaded part has been carried ``distance`` metres, the next opening of the
-    gripper is held still until it ends (the gripper's own stall check calls it blocked)."""
-
-    def __init__(self, sim: Any, distance: float = 0.3) -> None:
-        super().__init__(sim, distance)
-        self.armed = self.jammed = False
-
-    def after_step(self, t: float) -> None:
-        if not self.fired:
-            super().after_step(t)
-        elif self.armed and self.sim.gripper.opening():
-            self.sim.gripper.hold_fingers()
-            self.jammed = True
-        elif self.jammed:  # the jammed opening has ended
-            self.armed = False
-
-    def fire(self) -> None:
-        self.armed = True
-
-
-LISTENERS = {"slip_once": SlipOnce, "stop_carry_once": StopCarryOnce, "jam_release_once": JamReleaseOnce}
+CATALOGUE: dict[str, Fault] = {
+    f.name: f
+    for f in (
+        Fault("black_frame_once", BlackFrameOnce, "the second camera frame is all zeros (RGB and depth)"),
+        Fault("dropped_frame_once", DroppedFrameOnce, "the second camera frame never arrives"),
+        Fault("nan_depth_once", NanDepthOnce, "the second camera frame's depth is NaN everywhere"),
+        Fault("arm_silent_once", ArmSilentOnce, "the second arm trajectory is swallowed: no motion, no answer"),
+        Fault("tracking_error_once", TrackingErrorOnce, "shoulder and elbow lose torque a third into a motion"),
+        Fault("skill_exception_once", DriverErrorOnce, "the second arm trajectory raises RuntimeError in the driver"),
+        Fault("slip_once", SlipOnce, "the first lifted part slips out of the fingers 5 cm up", True),
+        Fault("stop_carry_once", StopCarryOnce, "the arm stops 30 cm into carrying a part", True),
+        Fault("jam_release_once", JamReleaseOnce, "the fingers stick when they first let a carried part go", True),
+        Fault("missed_grasp_once", MissedGraspOnce, "the first part the fingers close on has slid out of them", True),
+        Fault("part_knocked_off_once", PartKnockedOffOnce, "the first part the gripper comes near falls off", True),
+        Fault("obstacle_on_path_once", ObstacleOnPathOnce, "a box drops onto the first library route", True),
+    )
+}
+#: the names a task file's ``simulation: faults:`` accepts
+FAULTS = tuple(CATALOGUE)
 
 
 def inject(sim: Any, faults: list[str]) -> list[Any]:
-    """Install the named faults in a simulated robot; returns their listeners."""
+    """Install the named faults in a simulated robot; returns their listeners (each has ``fired``)."""
     from devices.sim.robot import SimModelError
 
     listeners = []
     for name in faults:
-        if name not in FAULTS:
+        if name not in CATALOGUE:
             raise SimModelError(f"unknown fault '{name}' (faults: {', '.join(FAULTS)})")
-        listener = LISTENERS[name](sim)
+        listener = CATALOGUE[name].install(sim)
         sim.world.add_listener(listener)
         listeners.append(listener)
     return listeners
 
 
-__all__ = ["FAULTS", "JamReleaseOnce", "SlipOnce", "StopCarryOnce", "inject"]
+__all__ = [
+    "CATALOGUE",
+    "FAULTS",
+    "Fault",
+    "JamReleaseOnce",
+    "SlipOnce",
+    "StopCarryOnce",
+    "inject",
+]

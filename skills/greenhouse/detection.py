@@ -6,7 +6,9 @@ Both move the wrist camera through a list of viewpoints (camera poses looking at
 in the world model (``gh:TomatoMeasurement``, filtered over views). Their configuration comes from
 world-model queries (:mod:`skills.greenhouse.queries`): A's region of interest from the predicted
 trusses and leaf-removal level; B's centre from the prediction of a missing truss under one open
-hypothesis. A viewpoint the arm cannot reach is skipped (and said so), not fatal.
+hypothesis. A viewpoint the arm cannot reach is skipped (and said so), not fatal; so is one the
+arm stopped answering on the way to (:class:`~primitives.motion.watchdog.MotionWatchdog`: the arm is
+stopped).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from primitives.motion.watchdog import MotionWatchdog
 from skills.greenhouse import queries as q
 from skills.greenhouse.viewpoints import camera_looking_at, facing_azimuth
 from skiros.skill import Outcome, Skill
@@ -46,6 +49,7 @@ class _ViewSkill(Skill):
             return self.failure(str(exc))
         self.tracks, self.elements = self._load_tracks()
         self.motion: Any = None
+        self.watchdog = MotionWatchdog(self.clock.now)
         self.index = -1
         self.taken = 0
         self.skipped: list[str] = []
@@ -126,7 +130,11 @@ class _ViewSkill(Skill):
         if self.motion is None:
             return self.finish()
         status = str(getattr(self.motion, "status", "failed"))
-        if status == "running":
+        silent = self.watchdog.silent(self.motion) if status == "running" else None
+        if silent is not None:  # the arm stopped answering: stop it, skip the view
+            self.on_preempt()
+            status = f"lost ({silent})"
+        elif status == "running":
             return self.running(
                 f"view {self.index + 1}/{len(self.views)}", progress=self.index / max(1, len(self.views))
             )

@@ -3,7 +3,9 @@
 Picking is "move to the pre-grasp, approach, close, lift" — one skill with one set of
 conditions, but several motions. :class:`StepSkill` runs a list of :class:`Step` s: a step's
 ``start`` plans and starts a motion (or acts at once and returns None); ``tick`` polls the
-motion; a failed plan or motion fails the skill with the step's name. After every arm motion
+motion; a failed plan or motion fails the skill with the step's name, and so does a motion whose
+device stopped answering (no progress for 10 s: :class:`~primitives.motion.watchdog.MotionWatchdog`;
+the arm is stopped). After every arm motion
 the gripper element's pose follows FK of the measured joints (like the common motion skills).
 """
 
@@ -13,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from primitives.motion.watchdog import MotionWatchdog
 from skiros.skill import Outcome, Skill
 from skiros.world.pose import Pose
 
@@ -69,6 +72,7 @@ class StepSkill(Skill):
         self._index = -1
         self.notes: list[str] = []
         self.robot_time0 = self.clock.now()
+        self._watchdog = MotionWatchdog(self.clock.now)
         try:
             self._steps = self.prepare()
         except (LookupError, StepFailed, ValueError) as exc:
@@ -79,10 +83,13 @@ class StepSkill(Skill):
         while True:
             if self._motion is not None:
                 status = _status(self._motion)
-                if status == "running":
-                    step = self._steps[self._index]
-                    return self.running(f"{step.name}: {self._motion.message}", progress=self._progress())
                 step = self._steps[self._index]
+                if status == "running":
+                    silent = self._watchdog.silent(self._motion)
+                    if silent is None:
+                        return self.running(f"{step.name}: {self._motion.message}", progress=self._progress())
+                    self.stop_motion()
+                    return self.failure(f"{step.name}: {silent}")
                 if step.arm_motion:
                     self.update_gripper_pose()
                 if status != "succeeded":
@@ -108,10 +115,14 @@ class StepSkill(Skill):
     def on_preempt(self) -> None:
         motion = getattr(self, "_motion", None)
         if motion is not None and _status(motion) == "running":
-            arm = self.prim("library_motion").arm
-            if arm is not None:
-                arm.stop()
-            self.update_gripper_pose()
+            self.stop_motion()
+
+    def stop_motion(self) -> None:
+        """Stop the arm where it is and put the gripper element where FK says it is."""
+        arm = self.prim("library_motion").arm
+        if arm is not None:
+            arm.stop()
+        self.update_gripper_pose()
 
     def _progress(self) -> float:
         n = max(1, len(self._steps))
