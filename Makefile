@@ -4,7 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-all bench lint docs setup fuzz
+.PHONY: demo test test-all bench lint docs setup fuzz soak
 
 setup: $(STAMP)
 
@@ -44,3 +44,12 @@ FUZZ_SECONDS ?= 60
 FUZZ_RUNS ?=
 fuzz: $(STAMP)
 	$(PY) -m fuzz --seconds $(FUZZ_SECONDS) $(if $(FUZZ_RUNS),--runs $(FUZZ_RUNS))
+
+# issue 16's soak: SOAK_CYCLES kitting cycles in one process (pallets reloaded; 1000 take hours),
+# sampling RSS, PyBullet bodies, file handles, world-model and trace size, lost world-model changes;
+# prints the table and writes SOAK_JSON (soak_cycles, soak_rss_growth_ratio, soak_lost_changes, ...)
+SOAK_CYCLES ?= 1000
+SOAK_JSON ?= out/soak.json
+soak: $(STAMP)
+	rm -f $(SOAK_JSON)
+	$(VENV)/bin/skiros bench soak --cycles $(SOAK_CYCLES) --json $(SOAK_JSON)

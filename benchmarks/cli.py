@@ -264,6 +264,23 @@ def bench_faults(
         run_faults_bench(count=count, faults=names, seed=seed, json_out=json_out)
 
 
+@app.command("soak")
+def bench_soak(
+    json_out: JsonOption = None,
+    cycles: Annotated[
+        int, typer.Option(min=1, max=100000, help="Kitting cycles (parts kitted) in one process.")
+    ] = 1000,
+    parts: Annotated[int, typer.Option(min=1, max=12, help="Parts on each pallet.")] = 10,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the run (the pallets are drawn from it).")] = 0,
+) -> None:
+    """Issue 16's soak: kitting cycles in one process, pallets reloaded; RSS, bodies, file handles,
+    world-model and trace size, and every world-model change seen by every subscriber."""
+    with bad_input():
+        from benchmarks.soak import run_soak_bench
+
+        run_soak_bench(cycles=cycles, parts=parts, seed=seed, json_out=json_out)
+
+
 @app.command("detection")
 def bench_detection(
     json_out: JsonOption = None,

@@ -28,6 +28,7 @@ CASES = [
     (("detection", "--frames", "0"), "error: --frames must be at least 1, got 0"),
     (("detection", "--frames", "1", "--camera", "nope"), "no camera 'nope' (cameras: camera_kit, camera_left"),
     (("detection", "--scene", "greenhouse_3truss.ttl"), "greenhouse_3truss.ttl: no kit:Pallet to load parts on"),
+    (("faults", "--faults", "slip_once,slip_twice"), "error: --faults: unknown slip_twice (faults: black_frame_once"),
 ]
 
 
