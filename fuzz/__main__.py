@@ -27,6 +27,7 @@ TARGETS = (
     "wm_requests",
     "monitor_messages",
     "run_control",
+    "skill_requests",
 )
 _DONE = re.compile(r"Done (\d+) runs in (\d+) second")
 _STATUS = re.compile(r"^#(\d+)\s", re.MULTILINE)
