@@ -171,7 +171,8 @@ def run_one(fault: str, task: str, seed: int) -> FaultRun:
         path = _task_file(task, fault, Path(tmp))
         tm, parsed = TaskManager.from_task_file(path, seed=seed, trace=False)
         try:
-            listeners = list(tm.simulation.faults)
+            sim: Any = tm.simulation
+            listeners = list(sim.faults)
             if fault == PLANNER_TIMEOUT:
                 listeners.append(PlannerTimeoutOnce(tm.managers[0].ctx.primitives))
             try:
@@ -183,17 +184,18 @@ def run_one(fault: str, task: str, seed: int) -> FaultRun:
                 detail = f"{type(exc).__name__}: {exc} ({where})"
                 return FaultRun(fault, task, seed, fired, "crashed", detail, time.perf_counter() - wall0)
             fired = any(getattr(x, "fired", False) for x in listeners)
-            wrong = disagreements(tm.simulation, tm.wm) if task == "kitting" else _truss_disagreements(tm)
+            wrong = disagreements(sim, tm.wm) if task == "kitting" else _truss_disagreements(tm)
             failure = report.failure
-            if failure is not None and failure.kind.value == "preempted":
-                outcome, detail = "crashed", f"no end within {BOUND_S[task]:.0f} s of robot time: {failure.message}"
+            kind = failure.kind.value if failure is not None and failure.kind is not None else "?"
+            message = failure.message if failure is not None else ""
+            if kind == "preempted":
+                outcome, detail = "crashed", f"no end within {BOUND_S[task]:.0f} s of robot time: {message}"
             elif wrong:
                 outcome, detail = "inconsistent", "; ".join(wrong)
             elif report.ok:
                 outcome, detail = "recovered", ""
             else:
-                kind = failure.kind.value if failure is not None else "?"
-                outcome, detail = "reported", f"{kind}: {failure.message if failure is not None else ''}"
+                outcome, detail = "reported", f"{kind}: {message}"
         finally:
             tm.close()
     return FaultRun(fault, task, seed, fired, outcome, detail, time.perf_counter() - wall0)

@@ -141,7 +141,10 @@ def soak(cycles: int, *, parts: int = 10, seed: int = 0, console: Any = None, fo
         path.write_text(_task_yaml(parts))
         tm, task = TaskManager.from_task_file(path, seed=seed, trace=trace)
         try:
-            sim, wm = tm.simulation, tm.wm
+            sim: Any = tm.simulation
+            wm = tm.wm
+            if sim is None:
+                raise BenchError("the soak's task built no simulation")
             watches = [RevisionWatch(wm), RevisionWatch(wm)]
             revision0 = wm.revision
             kitted = 0

@@ -123,8 +123,8 @@ class MissedGraspOnce(_SceneFault):
                     return False
         wm = world.wm
         for pallet in _pallets(self.sim):
-            sx, sy = (float(wm.property(pallet, k)) for k in (ns.SIZE_X, ns.SIZE_Y))  # type: ignore[arg-type]
-            x, y, _ = wm.pose_of(pallet).inverse().transform_point(tuple(float(v) for v in target))  # type: ignore[arg-type]
+            sx, sy = (float(wm.property(pallet, k)) for k in (ns.SIZE_X, ns.SIZE_Y))
+            x, y, _ = wm.pose_of(pallet).inverse().transform_point(tuple(float(v) for v in target))
             r = _radius(part)
             if abs(x) + r <= sx / 2 and abs(y) + r <= sy / 2:
                 return True
@@ -155,7 +155,7 @@ class PartKnockedOffOnce(_SceneFault):
         pallet = min(
             _pallets(self.sim), key=lambda p: np.linalg.norm(np.asarray(wm.pose_of(p).position) - _tcp(self.sim))
         )
-        sx, sy, sz = (float(wm.property(pallet, k)) for k in (ns.SIZE_X, ns.SIZE_Y, ns.SIZE_Z))  # type: ignore[arg-type]
+        sx, sy, sz = (float(wm.property(pallet, k)) for k in (ns.SIZE_X, ns.SIZE_Y, ns.SIZE_Z))
         frame = wm.pose_of(pallet)
         robot = np.asarray(world.bc.getBasePositionAndOrientation(self.sim.arm.robot.id)[0])
         beside = [
