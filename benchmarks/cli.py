@@ -244,6 +244,43 @@ def bench_kitting(
         )
 
 
+@app.command("faults")
+def bench_faults(
+    json_out: JsonOption = None,
+    count: Annotated[
+        int, typer.Option(min=1, max=1000, help="Runs of each fault (kitting and truss alternately).")
+    ] = 20,
+    faults: Annotated[
+        str | None, typer.Option(help="Comma-separated faults to inject (default: the whole catalogue).")
+    ] = None,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of a fault's first run (run k uses seed + k).")] = 0,
+) -> None:
+    """Issue 16's fault catalogue: each fault injected COUNT times into the kitting lab and the truss scan;
+    injected / recovered / reported / world model inconsistent / crashed."""
+    with bad_input():
+        from benchmarks.faults import run_faults_bench
+
+        names = [f.strip() for f in faults.split(",") if f.strip()] if faults is not None else None
+        run_faults_bench(count=count, faults=names, seed=seed, json_out=json_out)
+
+
+@app.command("soak")
+def bench_soak(
+    json_out: JsonOption = None,
+    cycles: Annotated[
+        int, typer.Option(min=1, max=100000, help="Kitting cycles (parts kitted) in one process.")
+    ] = 1000,
+    parts: Annotated[int, typer.Option(min=1, max=12, help="Parts on each pallet.")] = 10,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the run (the pallets are drawn from it).")] = 0,
+) -> None:
+    """Issue 16's soak: kitting cycles in one process, pallets reloaded; RSS, bodies, file handles,
+    world-model and trace size, and every world-model change seen by every subscriber."""
+    with bad_input():
+        from benchmarks.soak import run_soak_bench
+
+        run_soak_bench(cycles=cycles, parts=parts, seed=seed, json_out=json_out)
+
+
 @app.command("detection")
 def bench_detection(
     json_out: JsonOption = None,
