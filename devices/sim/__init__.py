@@ -12,7 +12,7 @@ the mobile base and one RGB-D camera per ``skiros:RGBDCamera`` element (when
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -169,32 +169,22 @@ def build_sim(
     gripper_el = _first(wm, GRIPPER, inside=arm_el)
     base_el = _first(wm, MOBILE_BASE)
     world = SimWorld(wm, seed=seed, time_step=time_step, mesh_dirs=mesh_dirs, auto_sync=False)
-    world.skip.add(arm_el)
-    body = RobotBody(world.bc, spec, urdf, to_bullet(wm.pose_of(arm_el)))
-    world.register(arm_el, body.id)
-    gripper = SimGripper(_local(wm, gripper_el) if gripper_el else "gripper", world, body, grasp_mode=grasp_mode)
-    arm = SimArm(_local(wm, arm_el), world, body, held_bodies=gripper.held_bodies)
+    body, arm, gripper = arm_devices(wm, world, spec, urdf, arm_el, gripper_el, grasp_mode)
     devices: list[Device] = [arm, gripper]
 
     carrier: str | None = None
     base: SimMobileBase | None = None
     if base_el is not None:
         carrier = next((a for a in wm.ancestors(base_el) if wm.is_a(a, ROBOT)), base_el)
-        carried_elements = {e for e in world.bodies() if wm.is_inside(e, carrier)}
-        world.carried |= carried_elements
-        base = SimMobileBase(
-            _local(wm, base_el),
-            world,
-            wm.pose_of(carrier),
-            {world.body_of(e) for e in carried_elements},
-            max_speed=base_speed,
-            max_turn_rate=base_turn_rate,
-        )
+        base = base_device(wm, world, base_el, carrier, base_speed, base_turn_rate)
         devices.append(base)
 
     camera_devices: dict[str, SimRGBDCamera] = {}
     if cameras:
-        camera_devices = _cameras(wm, world, body, gripper_el, carrier, base, camera_intrinsics, camera_noise)
+        every = wm.instances_of(RGBD_CAMERA)  # each its own noise stream, fixed by the world's seed
+        camera_devices = camera_devices_of(
+            wm, world, body, every, gripper_el, carrier, base, camera_intrinsics, camera_noise, world.seed * 1000
+        )
         devices.extend(camera_devices.values())
     world._subscription = wm.subscribe(world._on_change) if hasattr(wm, "subscribe") else None
     sim = SimRobot(world, PhysicsClock(world), DeviceManager(devices), arm, gripper, base, camera_devices, spec)
@@ -265,25 +255,57 @@ def _operator(mode: str, world: SimWorld, parts: list[Any]) -> Device:
     raise SimModelError(f"unknown operator '{mode}' (use auto, console or web)")
 
 
-def _cameras(
+def arm_devices(
+    wm: WorldModel,
+    world: SimWorld,
+    spec: Any,
+    urdf: Path,
+    arm_el: str,
+    gripper_el: str | None,
+    grasp_mode: str,
+) -> tuple[RobotBody, SimArm, SimGripper]:
+    """The arm element's robot body in ``world`` (at its pose), with its arm and gripper devices."""
+    world.skip.add(arm_el)
+    body = RobotBody(world.bc, spec, urdf, to_bullet(wm.pose_of(arm_el)))
+    world.register(arm_el, body.id)
+    gripper = SimGripper(_local(wm, gripper_el) if gripper_el else "gripper", world, body, grasp_mode=grasp_mode)
+    return body, SimArm(_local(wm, arm_el), world, body, held_bodies=gripper.held_bodies), gripper
+
+
+def base_device(
+    wm: WorldModel, world: SimWorld, base_el: str, carrier: str, max_speed: float, max_turn_rate: float
+) -> SimMobileBase:
+    """The mobile base ``base_el``, carrying every simulated body inside ``carrier`` (its robot)."""
+    carried = {e for e in world.bodies() if wm.is_inside(e, carrier)}
+    world.carried |= carried
+    return SimMobileBase(
+        _local(wm, base_el),
+        world,
+        wm.pose_of(carrier),
+        {world.body_of(e) for e in carried},
+        max_speed=max_speed,
+        max_turn_rate=max_turn_rate,
+    )
+
+
+def camera_devices_of(
     wm: WorldModel,
     world: SimWorld,
     body: RobotBody,
+    cameras: Iterable[str],
     gripper_el: str | None,
     carrier: str | None,
     base: SimMobileBase | None,
     intrinsics: CameraIntrinsics,
     noise: DepthNoise | None,
+    first_seed: int,
 ) -> dict[str, SimRGBDCamera]:
-    """One SimRGBDCamera per skiros:RGBDCamera element."""
+    """One SimRGBDCamera per element of ``cameras``, the i-th with the noise stream ``first_seed + i + 1``."""
     out: dict[str, SimRGBDCamera] = {}
-    for i, cam in enumerate(wm.instances_of(RGBD_CAMERA)):
+    for i, cam in enumerate(cameras):
         mount = _mount(wm, world, body, cam, gripper_el, carrier, base)
         name = _local(wm, cam)
-        # each camera its own noise stream, fixed by the world's seed
-        out[name] = SimRGBDCamera(
-            world, name, mount, intrinsics, noise, world.seed * 1000 + i + 1, clock=lambda: world.time
-        )
+        out[name] = SimRGBDCamera(world, name, mount, intrinsics, noise, first_seed + i + 1, clock=lambda: world.time)
     return out
 
 

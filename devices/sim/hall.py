@@ -30,15 +30,15 @@ from devices.sim import (
     SimRobot,
     _load_pallets,
     _local,
-    _mount,
+    arm_devices,
+    base_device,
+    camera_devices_of,
 )
-from devices.sim.arm import SimArm
 from devices.sim.base import SimMobileBase
 from devices.sim.camera import SimRGBDCamera
-from devices.sim.gripper import SimGripper
 from devices.sim.noise import DepthNoise
-from devices.sim.robot import RobotBody, SimModelError, build_urdf, robot_spec
-from devices.sim.world import PhysicsClock, SimWorld, to_bullet
+from devices.sim.robot import SimModelError, build_urdf, robot_spec
+from devices.sim.world import PhysicsClock, SimWorld
 from skiros.device.interfaces import CameraIntrinsics
 from skiros.device.manager import Device, DeviceManager
 from skiros.world import WorldModel
@@ -164,34 +164,18 @@ def _robot(
             raise SimModelError(f"{wm.ns.compact(arm_el)} has no skiros:modelUri and no robot model was given")
         model = str(uri)
     spec = robot_spec(model)
-    world.skip.add(arm_el)
-    body = RobotBody(world.bc, spec, build_urdf(spec, cache_dir), to_bullet(wm.pose_of(arm_el)))
-    world.register(arm_el, body.id)
     gripper_el = _inside(wm, GRIPPER, arm_el)
-    gripper = SimGripper(_local(wm, gripper_el) if gripper_el else "gripper", world, body, grasp_mode=grasp_mode)
-    arm = SimArm(_local(wm, arm_el), world, body, held_bodies=gripper.held_bodies)
+    body, arm, gripper = arm_devices(wm, world, spec, build_urdf(spec, cache_dir), arm_el, gripper_el, grasp_mode)
     devices: list[Device] = [arm, gripper]
     base: SimMobileBase | None = None
     base_el = _inside(wm, MOBILE_BASE, element)
     if base_el is not None:
-        carried = {e for e in world.bodies() if wm.is_inside(e, element)}
-        world.carried |= carried
-        base = SimMobileBase(
-            _local(wm, base_el),
-            world,
-            wm.pose_of(element),
-            {world.body_of(e) for e in carried},
-            max_speed=base_speed,
-            max_turn_rate=base_turn_rate,
-        )
+        base = base_device(wm, world, base_el, element, base_speed, base_turn_rate)
         devices.append(base)
     found: dict[str, SimRGBDCamera] = {}
     if cameras:
-        for i, cam in enumerate(sorted(c for c in wm.instances_of(RGBD_CAMERA) if wm.is_inside(c, element))):
-            mount = _mount(wm, world, body, cam, gripper_el, element, base)
-            found[_local(wm, cam)] = SimRGBDCamera(
-                world, _local(wm, cam), mount, intrinsics, noise, noise_seed + i + 1, clock=lambda: world.time
-            )
+        own = sorted(c for c in wm.instances_of(RGBD_CAMERA) if wm.is_inside(c, element))
+        found = camera_devices_of(wm, world, body, own, gripper_el, element, base, intrinsics, noise, noise_seed)
         devices.extend(found.values())
     return SimRobot(world, clock, DeviceManager(devices), arm, gripper, base, found, spec)
 
