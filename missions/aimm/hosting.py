@@ -19,6 +19,7 @@ the same tells and asks.
 from __future__ import annotations
 
 import base64
+import time
 from collections.abc import Callable, Mapping
 from dataclasses import asdict
 from typing import Any
@@ -64,6 +65,9 @@ ACTIONS: dict[str, tuple[str, ...]] = {
 }
 #: how long the mission waits for one action (a drive tells dozens of poses)
 ACTION_TIMEOUT = 120.0
+#: how long a call waits for a component's queryable to be routed to this session: a process that
+#: has just declared it (and said it is ready) is known to the router a moment before to the caller
+ROUTE_WAIT = 3.0
 #: the tag a site passed to a component becomes: the process's :class:`RemoteBase`
 BASE_TAG = "$base"
 
@@ -173,15 +177,19 @@ class ComponentProxy:
     def _caller(self, key: str, action: str) -> Callable[..., Any]:
         def call(*args: Any, **kwargs: Any) -> Any:
             what = f"{self.name} {action}"
-            try:
-                reply = self.client.request(
-                    key, {"args": encode(list(args)), "kwargs": encode(kwargs)}, what=what, timeout=self.timeout
-                )
-            except ServerUnavailableError:  # nothing serves the key: the component's process is not there
-                raise ServerUnavailableError(
-                    f"{what}: component '{self.name}' does not answer (its process is gone, or was never started)"
-                ) from None
-            return decode(reply["result"])
+            request = {"args": encode(list(args)), "kwargs": encode(kwargs)}
+            routed_by = time.monotonic() + ROUTE_WAIT
+            while True:
+                try:
+                    reply = self.client.request(key, request, what=what, timeout=self.timeout)
+                    return decode(reply["result"])
+                except ServerUnavailableError:  # nothing serves the key (yet, or any more)
+                    if time.monotonic() > routed_by:
+                        raise ServerUnavailableError(
+                            f"{what}: component '{self.name}' does not answer (its process is gone, or was never "
+                            "started)"
+                        ) from None
+                    time.sleep(0.05)
 
         return call
 
